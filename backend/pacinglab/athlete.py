@@ -1,0 +1,162 @@
+"""The athlete file (`athlete.json`): the exchange format of every command and of the API.
+
+One pydantic model validates it. Each number has a range and a unit; a value outside it is
+refused by name ("cda_m2 = 3.2 is outside 0.1–1.0 m²; did you mean 0.32?").
+
+Physiology (the paper's Table II and Eq. 3–5): `cp_w` critical power, `awc_j` anaerobic work
+capacity, `alpha_per_s` the slope of the max-power model Pmax = alpha·w + CP (Eq. 5),
+`recovery_a` and `recovery_b_w` the recovery model P_adj = a·P + b (Eq. 4). The calibration
+parameters alpha, a and b may be null until a 3MT or interval tests have been fitted.
+
+Ride physics (Eq. 9): rider and bike mass, drag area, rolling resistance, drivetrain efficiency
+(1.0 as in the paper, which equates the pedal power with the power at the wheel) and air density
+(1.225 kg/m³, sea level at 15 °C, the paper's constant ρ).
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+
+from pacinglab.errors import InputError
+
+# field: (lowest, highest, unit) — ranges wide enough for any adult rider, narrow enough to
+# catch a unit mistake (kJ for J, a CdA typed without its decimal point).
+RANGES: dict[str, tuple[float, float, str]] = {
+    "cp_w": (50.0, 700.0, "W"),
+    "awc_j": (500.0, 60000.0, "J"),
+    "alpha_per_s": (0.001, 0.5, "1/s"),
+    "recovery_a": (0.0, 1.0, ""),
+    "recovery_b_w": (0.0, 700.0, "W"),
+    "mass_kg": (30.0, 150.0, "kg"),
+    "bike_mass_kg": (3.0, 40.0, "kg"),
+    "cda_m2": (0.1, 1.0, "m²"),
+    "crr": (0.001, 0.03, ""),
+    "drivetrain_efficiency": (0.8, 1.0, ""),
+    "air_density_kg_m3": (0.8, 1.4, "kg/m³"),
+}
+
+
+def range_message(name: str, value: float) -> str:
+    """A one-line refusal of `value` for field `name`, with a guess when it is off by 10×."""
+    low, high, unit = RANGES[name]
+    unit_text = f" {unit}" if unit else ""
+    message = f"{name} = {value:g} is outside {low:g}–{high:g}{unit_text}"
+    centre = math.sqrt(low * high) if low > 0 else high / 2
+    guesses = [value / f for f in (10.0, 100.0, 1000.0, 0.1, 0.01, 0.001) if value > 0]
+    guesses = [g for g in guesses if low <= g <= high]
+    if guesses:
+        best = min(guesses, key=lambda g: abs(math.log(g / centre)))
+        return f"{message}; did you mean {best:g}?"
+    return message
+
+
+class AthleteProfile(BaseModel):
+    """A validated athlete file. Unknown keys are refused, so a typo cannot pass silently."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str | None = None
+    cp_w: float
+    awc_j: float
+    alpha_per_s: float | None = None
+    recovery_a: float | None = None
+    recovery_b_w: float | None = None
+    mass_kg: float = 70.0
+    bike_mass_kg: float = 8.0
+    cda_m2: float = 0.32
+    crr: float = 0.004
+    drivetrain_efficiency: float = 1.0
+    air_density_kg_m3: float = 1.225
+
+    @model_validator(mode="before")
+    @classmethod
+    def _check(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            raise ValueError("the athlete file must be a JSON object of keys such as cp_w, awc_j")
+        known = set(cls.model_fields)
+        for key in data:
+            if key not in known:
+                close = difflib.get_close_matches(str(key), sorted(known), n=1)
+                hint = f"; did you mean {close[0]}?" if close else ""
+                raise ValueError(f"unknown key {key!r}{hint} (known keys: {', '.join(known)})")
+        for key in ("cp_w", "awc_j"):
+            if data.get(key) is None:
+                raise ValueError(f"{key} is missing; fit a 3MT with `pacinglab fit 3mt FILE`")
+        for key, value in data.items():
+            if key == "name" or value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"{key} = {value!r} is not a number")
+            if value != value or not (RANGES[key][0] <= value <= RANGES[key][1]):
+                raise ValueError(range_message(key, float(value)))
+        a, b = data.get("recovery_a"), data.get("recovery_b_w")
+        if (a is None) != (b is None):
+            raise ValueError("recovery_a and recovery_b_w come together: give both or neither")
+        if b is not None and b >= data["cp_w"]:
+            raise ValueError(
+                f"recovery_b_w = {b:g} W is not below cp_w = {data['cp_w']:g} W: the athlete "
+                "could never recover, even at 0 W (Eq. 4; Table II has b ≈ 0.8–0.9·CP)"
+            )
+        return data
+
+
+def parse_athlete(data: Any, *, source: str = "athlete file") -> AthleteProfile:
+    """Validate a decoded athlete document; raise InputError naming the first bad field."""
+    try:
+        return AthleteProfile.model_validate(data)
+    except ValidationError as error:
+        first = error.errors()[0]
+        context = first.get("ctx", {}).get("error")
+        detail = str(context) if context is not None else first["msg"]
+        raise InputError(f"{source}: {detail}") from None
+
+
+def load_athlete(path: str | Path) -> AthleteProfile:
+    """Read and validate `athlete.json`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file; create it with `pacinglab athlete init`") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: cannot read it as a UTF-8 text file ({error})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InputError(
+            f"{path}: not valid JSON ({error.msg} at line {error.lineno} column {error.colno})"
+        ) from None
+    return parse_athlete(data, source=str(path))
+
+
+def save_athlete(profile: AthleteProfile, path: str | Path) -> None:
+    """Write the athlete file atomically: a crash never leaves a half-written file."""
+    path = Path(path)
+    text = json.dumps(profile.model_dump(), indent=2) + "\n"
+    directory = path.parent if str(path.parent) else Path(".")
+    handle, temporary = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def update_athlete(path: str | Path, **values: float | None) -> AthleteProfile:
+    """Merge fitted values into the athlete file at `path` (created when absent) and save it."""
+    path = Path(path)
+    current: dict[str, Any] = load_athlete(path).model_dump() if path.exists() else {}
+    current.update(values)
+    profile = parse_athlete(current, source=str(path))
+    save_athlete(profile, path)
+    return profile
