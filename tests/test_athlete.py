@@ -51,7 +51,7 @@ def test_bad_values_are_refused_by_name(values, expected):
 def test_load_reports_bad_json_with_its_position(tmp_path):
     path = tmp_path / "athlete.json"
     path.write_text('{"cp_w": 242,\n "awc_j": }')
-    with pytest.raises(InputError, match="not valid JSON .* line 2"):
+    with pytest.raises(InputError, match=r"not valid JSON .* line 2"):
         load_athlete(path)
 
 

@@ -319,9 +319,11 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("file", metavar="FILE", help="FIT, TCX, GPX or CSV file")
     info.add_argument("--json", action="store_true", help="print JSON")
 
-    fit = commands.add_parser("fit", help="Fit models: 3mt, recovery, curve.", description=(
-        "Fit the athlete's models from test files."
-    ))
+    fit = commands.add_parser(
+        "fit",
+        help="Fit models: 3mt, recovery, curve.",
+        description=("Fit the athlete's models from test files."),
+    )
     fit_commands = fit.add_subparsers(dest="fit_command", metavar="MODEL", parser_class=_Parser)
     fit.set_defaults(handler=lambda _args: _missing_subcommand(fit))
 
@@ -363,8 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
     curve = _add(
         fit_commands,
         "curve",
-        "CP and W' from rides' mean-maximal power (2- and 3-parameter models); "
-        "alpha needs a 3MT.",
+        "CP and W' from rides' mean-maximal power (2- and 3-parameter models); alpha needs a 3MT.",
         "pacinglab fit curve ride1.fit ride2.fit --json",
         _cmd_fit_curve,
     )
