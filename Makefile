@@ -25,7 +25,6 @@ run: install
 	@echo "  $(BIN)/pacinglab fit recovery INTERVAL1.fit INTERVAL2.fit --cp-w 242 --awc-j 7841"
 	@echo "  $(BIN)/pacinglab wbal RIDE.fit --athlete athlete.json --model paper"
 	@echo "  $(BIN)/pacinglab fit curve RIDE1.fit RIDE2.fit"
-	@echo "A demo: $(BIN)/pacinglab demo writes a synthetic 3MT and athlete.json to try these on."
 
 lint: install
 	$(BIN)/ruff check backend tests benchmarks

@@ -44,11 +44,18 @@ RANGES: dict[str, tuple[float, float, str]] = {
 }
 
 
+def range_text(name: str) -> str:
+    """The allowed range of `name` as people write it: "0.1–1.0 m²", "50–700 W"."""
+    low, high, unit = RANGES[name]
+    mixed = low.is_integer() != high.is_integer()
+    bounds = [f"{x:.1f}" if mixed and x.is_integer() else f"{x:g}" for x in (low, high)]
+    return f"{bounds[0]}–{bounds[1]}" + (f" {unit}" if unit else "")
+
+
 def range_message(name: str, value: float) -> str:
     """A one-line refusal of `value` for field `name`, with a guess when it is off by 10×."""
     low, high, unit = RANGES[name]
-    unit_text = f" {unit}" if unit else ""
-    message = f"{name} = {value:g} is outside {low:g}–{high:g}{unit_text}"
+    message = f"{name} = {value:g} is outside {range_text(name)}"
     centre = math.sqrt(low * high) if low > 0 else high / 2
     guesses = [value / f for f in (10.0, 100.0, 1000.0, 0.1, 0.01, 0.001) if value > 0]
     guesses = [g for g in guesses if low <= g <= high]

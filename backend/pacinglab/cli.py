@@ -406,11 +406,11 @@ def build_parser() -> argparse.ArgumentParser:
     init.add_argument("-o", "--output", default="athlete.json", help="file to write")
     init.add_argument("--force", action="store_true", help="overwrite an existing file")
     init.add_argument("--name", help="athlete's name")
-    from pacinglab.athlete import RANGES
+    from pacinglab.athlete import RANGES, range_text
 
-    for key, (low, high, unit) in RANGES.items():
+    for key in RANGES:
         flag = "--" + key.replace("_", "-")
-        init.add_argument(flag, dest=key, type=float, help=f"{low:g}–{high:g} {unit}".strip())
+        init.add_argument(flag, dest=key, type=float, help=range_text(key))
     check = _add(
         athlete_commands,
         "check",

@@ -1,0 +1,98 @@
+"""The command line: help with examples, exit codes, one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from pacinglab import __version__
+from pacinglab.cli import main
+
+SUBCOMMANDS = [
+    ["info"],
+    ["fit", "3mt"],
+    ["fit", "recovery"],
+    ["fit", "curve"],
+    ["wbal"],
+    ["athlete", "init"],
+    ["athlete", "check"],
+]
+
+
+def run(capsys, *argv):
+    try:
+        code = main(list(argv))
+    except SystemExit as exit_:  # argparse exits for --help, --version and usage errors
+        code = exit_.code
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_version(capsys):
+    code, out, _ = run(capsys, "--version")
+    assert (code, out.strip()) == (0, f"pacinglab {__version__}")
+
+
+@pytest.mark.parametrize("command", SUBCOMMANDS, ids=" ".join)
+def test_every_subcommand_help_shows_an_example(capsys, command):
+    code, out, _ = run(capsys, *command, "--help")
+    assert code == 0
+    assert f"example:\n  pacinglab {' '.join(command)} " in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["fit", "3mt"], "the following arguments are required: FILE"),
+        (["wbal", "ride.fit", "--athlete", "a.json", "--model", "nope"], "invalid choice: 'nope'"),
+        (["info", "/no/such/file.fit"], "/no/such/file.fit"),
+        (["athlete", "check", "/no/such/athlete.json"], "no such file"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, argv, expected):
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert expected in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+
+
+def test_athlete_init_then_check_round_trips(capsys, tmp_path):
+    path = tmp_path / "athlete.json"
+    code, _, err = run(
+        capsys, "athlete", "init", "-o", str(path), "--cp-w", "242", "--awc-j", "7841"
+    )
+    assert (code, err) == (0, "")
+    code, out, _ = run(capsys, "athlete", "check", str(path), "--json")
+    assert code == 0
+    document = json.loads(out)
+    assert (document["cp_w"], document["awc_j"], document["mass_kg"]) == (242, 7841, 70)
+    # a second init refuses to overwrite what the user has
+    code, _, err = run(capsys, "athlete", "init", "-o", str(path), "--cp-w", "250", "--awc-j", "1")
+    assert code == 2 and "exists" in err
+
+
+def test_athlete_init_refuses_a_unit_mistake(capsys, tmp_path):
+    path = tmp_path / "athlete.json"
+    code, _, err = run(
+        capsys, "athlete", "init", "-o", str(path), "--cp-w", "242", "--awc-j", "7841",
+        "--cda-m2", "3.2",
+    )  # fmt: skip
+    assert code == 2
+    assert "cda_m2 = 3.2 is outside 0.1–1.0 m²; did you mean 0.32?" in err
+    assert not path.exists()
+
+
+def test_console_script_runs_without_a_traceback(tmp_path):
+    garbage = tmp_path / "ride.fit"
+    garbage.write_bytes(b"\x00\x01garbage" * 10)
+    result = subprocess.run(
+        [sys.executable, "-m", "pacinglab.cli", "info", str(garbage)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    assert str(garbage) in result.stderr
