@@ -17,7 +17,7 @@ $(STAMP): requirements.lock pyproject.toml
 
 run: install
 	@echo ""
-	@echo "PacingLab $$($(BIN)/pacinglab --version) is installed in $(VENV)."
+	@echo "$$($(BIN)/pacinglab --version) is installed in $(VENV)."
 	@echo "Try it:"
 	@echo "  $(BIN)/pacinglab --help"
 	@echo "  $(BIN)/pacinglab info RIDE.fit"
