@@ -176,7 +176,7 @@ def _cmd_fit_recovery(args: argparse.Namespace) -> int:
             flag = "  (tank refilled: left out)" if test.saturated else ""
             print(
                 f"  {Path(test.label).name[:40]:<40} {test.recovery_power_w:8.1f} "
-                f"{test.recovery_duration_s:8.0f} {test.energy_recovered_j:8.0f} "
+                f"{test.recovery_s:8.0f} {test.recovered_j:8.0f} "
                 f"{test.adjusted_power_w:8.1f}{flag}"
             )
         if determined:
@@ -242,11 +242,12 @@ def _cmd_wbal(args: argparse.Namespace) -> int:
         _print_json(document)
         return EXIT_OK
     print(f"W' balance: {args.file} (CP {athlete.cp_w:g} W, AWC {athlete.awc_j:g} J)")
-    print(f"  {'model':<20} {'min w J':>9} {'at s':>7} {'min %AWC':>9}")
+    print(f"  {'model':<20} {'min w J':>9} {'at s':>7} {'min %AWC':>9} {'<0 s':>6} {'tau s':>7}")
     for name, result in results.items():
         print(
             f"  {name:<20} {result.min_w_j:9.0f} {result.min_time_s:7.0f} "
-            f"{100 * result.min_w_j / athlete.awc_j:8.1f}%"
+            f"{100 * result.min_w_j / athlete.awc_j:8.1f}% {result.time_below_zero_s:6.0f} "
+            f"{_fmt(result.tau_s, '7.0f')}"
         )
     for name, reason in skipped.items():
         print(f"  {name:<20} skipped: {reason}")

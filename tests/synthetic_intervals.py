@@ -1,0 +1,93 @@
+"""Interval tests (the paper's Fig. 4) simulated by the paper's own model, for testing the fit.
+
+The rider's energy w follows Eq. (10) at 1 Hz: dw/dt = −(P − CP) above CP and
+dw/dt = CP − (a·P + b) below CP (Eq. (3) with Eq. (4)), capped at AWC; in the all-out the
+rider holds the maximum power of Eq. (5), P = CP + alpha·w, so w decays exponentially and each
+second's power is the exact mean of that exponential over the second.
+
+Noise (all three off with zero): the rider's power in the steady phases scatters around the
+target with a standard deviation of `noise_w` (2 W by default, what an ergometer in ERG mode
+shows second to second); in the all-out the rider falls short of the maximum by a random
+fraction |N(0, all_out_shortfall)| of the excess each second (2 % by default); and the meter
+records whole watts (`meter_resolution_w`). The model is driven by the power the rider actually
+produced, so only the rounding is measurement error.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+RAMP_UP_FRACTIONS = (0.35, 0.75)
+"""Fraction of the maximal excess power held in the first seconds of the all-out (flywheel)."""
+
+
+def synthetic_interval_test(
+    cp_w: float,
+    awc_j: float,
+    alpha_per_s: float,
+    recovery_a: float,
+    recovery_b_w: float,
+    *,
+    recovery_power_w: float,
+    recovery_s: int,
+    seed: int,
+    noise_w: float = 2.0,
+    all_out_shortfall: float = 0.02,
+    meter_resolution_w: float = 1.0,
+    warmup_s: int = 600,
+    warmup_power_w: float | None = None,
+    all_out_s: int = 180,
+    cooldown_s: int = 300,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One interval test at 1 Hz: (time_s, power_w).
+
+    Warm-up at `warmup_power_w` (0.6·CP by default), 120 s at CP4 = CP + AWC/240, `recovery_s`
+    at `recovery_power_w`, `all_out_s` of maximal effort, and a cool-down at the warm-up power.
+    """
+    rng = np.random.default_rng(seed)
+    easy_w = 0.6 * cp_w if warmup_power_w is None else warmup_power_w
+    cp4_w = cp_w + awc_j / 240.0
+
+    def steady(target_w: float, n: int) -> np.ndarray:
+        return np.maximum(target_w + noise_w * rng.standard_normal(n), 0.0)
+
+    w_j = awc_j
+    recorded: list[float] = []
+
+    def ride(power: np.ndarray) -> None:
+        nonlocal w_j
+        for p in power.tolist():
+            rate = cp_w - p if p >= cp_w else cp_w - (recovery_a * p + recovery_b_w)
+            w_j = min(w_j + rate, awc_j)
+            recorded.append(p)
+
+    ride(steady(easy_w, warmup_s))
+    ride(steady(cp4_w, 120))
+    ride(steady(recovery_power_w, recovery_s))
+    shortfall = np.minimum(np.abs(all_out_shortfall * rng.standard_normal(all_out_s)), 0.2)
+    for k in range(all_out_s):
+        effort = RAMP_UP_FRACTIONS[k] if k < len(RAMP_UP_FRACTIONS) else 1.0 - shortfall[k]
+        w_next = w_j * math.exp(-effort * alpha_per_s)
+        recorded.append(cp_w + (w_j - w_next))
+        w_j = w_next
+    ride(steady(easy_w, cooldown_s))
+
+    power_w = np.array(recorded)
+    if meter_resolution_w > 0:
+        power_w = np.round(power_w / meter_resolution_w) * meter_resolution_w
+    return np.arange(power_w.size, dtype=float), power_w
+
+
+def true_recovered_j(
+    cp_w: float,
+    awc_j: float,
+    recovery_a: float,
+    recovery_b_w: float,
+    *,
+    recovery_power_w: float,
+    recovery_s: float,
+) -> float:
+    """Energy the model recovers in a noiseless test: min(AWC/2, T·(CP − a·P − b)) (Eq. (10))."""
+    return min(awc_j / 2.0, recovery_s * (cp_w - recovery_a * recovery_power_w - recovery_b_w))

@@ -1,0 +1,119 @@
+"""Mean-maximal power and the power-duration fits (Eq. 1 and Morton's 3-parameter model)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pacinglab.errors import InputError
+from pacinglab.physiology.power_curve import fit_power_curve, mean_maximal_power
+
+from synthetic import synthetic_power_curve_rides
+
+EFFORTS_2P_S = [120, 180, 300, 480, 720, 1200]
+EFFORTS_3P_S = [60, 120, 180, 300, 480, 720, 1200]
+
+
+def _mmp_brute_force(power_w: np.ndarray, duration_s: int) -> float:
+    """Mean of every window, one by one."""
+    if duration_s > power_w.size:
+        return math.nan
+    return max(
+        float(np.mean(power_w[i : i + duration_s])) for i in range(power_w.size - duration_s + 1)
+    )
+
+
+def test_mean_maximal_power_matches_brute_force():
+    rng = np.random.default_rng(3)
+    power_w = rng.gamma(2.0, 100.0, 400)
+    durations = [1, 2, 7, 30, 399, 400, 401, 1000]
+    expected = [_mmp_brute_force(power_w, d) for d in durations]
+    # cumulative sums of 400 values of ~200 W lose at most ~1e-10 W to rounding
+    np.testing.assert_allclose(mean_maximal_power(power_w, durations), expected, rtol=1e-10)
+    # longer than the ride: NaN
+    assert np.isnan(mean_maximal_power(power_w, [401])[0])
+
+
+def test_mmp_is_the_maximum_across_rides():
+    a = np.concatenate([np.full(60, 400.0), np.full(600, 250.0)])
+    b = np.full(300, 300.0)
+    fit = fit_power_curve([a, b], durations_s=[60, 300, 600])
+    # 60 s: ride a's 400 W; 300 s: ride b's 300 W beats a's (60·400 + 240·250)/300 = 280 W;
+    # 600 s: only ride a is long enough, (60·400 + 540·250)/600 = 265 W
+    assert fit.mmp_w == pytest.approx((400.0, 300.0, 265.0))
+
+
+def test_two_parameter_fit_recovers_cp_and_w_prime():
+    # Each effort holds exactly CP + W'/t and nothing else in the rides beats it, so the
+    # best powers lie on Eq. (1) and the linear work-time fit is exact to rounding.
+    rides = synthetic_power_curve_rides(250.0, 20000.0, EFFORTS_2P_S)
+    fit = fit_power_curve(rides, durations_s=EFFORTS_2P_S)
+    m = fit.two_parameter
+    assert m.cp_w == pytest.approx(250.0, rel=1e-9)
+    assert m.w_prime_j == pytest.approx(20000.0, rel=1e-9)
+    assert m.durations_s == tuple(EFFORTS_2P_S)
+    assert m.rms_error_w < 1e-9
+    # data exactly on Eq. (1) are Morton's model with Pmax = ∞ (tau = 0): said, not hidden
+    assert fit.warnings == (
+        "the 3-parameter fit found no finite Pmax (the efforts follow the 2-parameter model): "
+        "add maximal efforts of 1–2 min",
+    )
+
+
+def test_three_parameter_fit_recovers_cp_w_prime_and_pmax():
+    # Efforts on Morton's curve with Pmax 900 W: the 3-parameter least squares is exact.
+    rides = synthetic_power_curve_rides(280.0, 18000.0, EFFORTS_3P_S, pmax_w=900.0)
+    fit = fit_power_curve(rides, durations_s=EFFORTS_3P_S)
+    m = fit.three_parameter
+    assert m.cp_w == pytest.approx(280.0, rel=1e-6)
+    assert m.w_prime_j == pytest.approx(18000.0, rel=1e-6)
+    assert m.pmax_w == pytest.approx(900.0, rel=1e-5)
+    assert m.rms_error_w < 1e-6
+
+
+def test_noisy_efforts_are_recovered_within_their_standard_errors():
+    # 5 W of noise per second averages to 5/√t W on a t-second effort (0.14–0.46 W for
+    # 2–20 min): the fitted values lie within 4 of their reported SEs of the truth.
+    rides = synthetic_power_curve_rides(250.0, 20000.0, EFFORTS_2P_S, seed=5, noise_w=5.0)
+    m = fit_power_curve(rides, durations_s=EFFORTS_2P_S).two_parameter
+    assert abs(m.cp_w - 250.0) < 4 * m.cp_se_w
+    assert abs(m.w_prime_j - 20000.0) < 4 * m.w_prime_se_j
+    # the SEs themselves are of the size the noise allows: CP to well under 1 W
+    assert 0 < m.cp_se_w < 1.0
+
+
+def test_a_submaximal_effort_is_flagged():
+    # the 5-min effort 8 % short of the curve drags the fit but stays > 3 % below it
+    rides = synthetic_power_curve_rides(250.0, 20000.0, EFFORTS_2P_S, shortfall={300: 0.08})
+    fit = fit_power_curve(rides, durations_s=EFFORTS_2P_S)
+    assert any(w.startswith("the best 300 s") and "sub-maximal" in w for w in fit.warnings)
+
+
+def test_too_few_durations_warn_and_leave_the_3_parameter_model_out():
+    rides = synthetic_power_curve_rides(250.0, 20000.0, [180, 720])
+    fit = fit_power_curve(rides, durations_s=[180, 720])
+    # two durations fix Eq. (1) exactly: CP and W' come out, without standard errors
+    assert fit.two_parameter.cp_w == pytest.approx(250.0, rel=1e-9)
+    assert math.isnan(fit.two_parameter.cp_se_w)
+    assert fit.three_parameter is None
+    assert any(w.startswith("only 2 duration(s) between 120 and 1200 s") for w in fit.warnings)
+    assert any("3-parameter model needs 4 or more" in w for w in fit.warnings)
+
+
+def test_alpha_is_said_to_need_a_three_minute_test():
+    rides = synthetic_power_curve_rides(250.0, 20000.0, EFFORTS_2P_S)
+    fit = fit_power_curve(rides, durations_s=[*EFFORTS_2P_S, 100_000])
+    assert any("needs a 3-minute all-out test" in note for note in fit.notes)
+    document = fit.to_dict()
+    assert document["notes"] == list(fit.notes)
+    # 100 000 s is longer than every ride: no best power, None in JSON
+    assert document["mmp_w"][-1] is None
+
+
+def test_empty_input_is_refused():
+    with pytest.raises(InputError, match="no rides given"):
+        fit_power_curve([])
+    with pytest.raises(InputError, match="hold no power samples"):
+        fit_power_curve([np.array([])])
+    with pytest.raises(InputError, match="whole seconds"):
+        mean_maximal_power(np.ones(10), [0])

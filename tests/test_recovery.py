@@ -1,0 +1,287 @@
+"""Recovery-model fit (the paper's Section IV, Eq. (2) and (4)) against interval tests simulated
+by the model itself, where the true a and b are known (Table II)."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pacinglab.errors import InputError
+from pacinglab.physiology.recovery import (
+    IntervalTestAnalysis,
+    analyse_interval_test,
+    fit_recovery_model,
+)
+
+from conftest import TABLE_II
+from synthetic_intervals import RAMP_UP_FRACTIONS, synthetic_interval_test, true_recovered_j
+
+# Required accuracy of the fit: a within 0.01 and b within 3 W (1-1.5 % of b in Table II).
+A_TOLERANCE = 0.01
+B_TOLERANCE_W = 3.0
+
+# Recovery protocols (power W, duration s) per subject. The paper's 80 W / 2, 6, 15 min plus two
+# powers between 80 W and CP, chosen from Table II so that two or more powers stay unsaturated:
+# a test is saturated when T·(CP − a·P − b) ≥ AWC/2. Subject 9 (AWC 1010 J) refills its 505 J
+# deficit in 23 s at 80 W, so it needs 30-45 s recoveries close to CP, repeated to average out
+# meter rounding, which is the main error left (±0.5 W each second over 300 hard seconds).
+PAPER_DURATIONS_S = (120, 360, 900)
+PROTOCOLS = {
+    subject: [(power_w, s) for power_w, durations_s in plan.items() for s in durations_s]
+    for subject, plan in {
+        6: {80: PAPER_DURATIONS_S, 180: PAPER_DURATIONS_S, 225: PAPER_DURATIONS_S},
+        9: {80: PAPER_DURATIONS_S, 190: (120,), 170: (30, 30), 200: (30, 30), 225: (30, 45)},
+        11: {80: PAPER_DURATIONS_S, 200: PAPER_DURATIONS_S, 300: PAPER_DURATIONS_S},
+        12: {80: PAPER_DURATIONS_S, 120: PAPER_DURATIONS_S, 150: PAPER_DURATIONS_S},
+        14: {80: PAPER_DURATIONS_S, 160: PAPER_DURATIONS_S, 200: PAPER_DURATIONS_S},
+        16: {80: PAPER_DURATIONS_S, 120: (120, 360), 160: PAPER_DURATIONS_S},
+    }.items()
+}
+
+# Second-to-second scatter of the rider's power. Subject 9's CP4 is only AWC/240 = 4.2 W above
+# CP, so a 2 W scatter drops seconds of the CP4 interval below CP, where the model recovers
+# instead of spending; 1 W (a steady ergometer) keeps the interval above CP as the protocol means.
+NOISE_W = {9: 1.0}
+
+
+def _interval_test(subject: int, power_w: float, recovery_s: int, **options):
+    p = TABLE_II[subject]
+    return synthetic_interval_test(
+        p["cp_w"],
+        p["awc_j"],
+        p["alpha_per_s"],
+        p["recovery_a"],
+        p["recovery_b_w"],
+        recovery_power_w=power_w,
+        recovery_s=recovery_s,
+        **options,
+    )
+
+
+def _analyse(subject: int, time_s, power_w, *, with_alpha: bool = True, label: str = ""):
+    p = TABLE_II[subject]
+    return analyse_interval_test(
+        time_s,
+        power_w,
+        cp_w=p["cp_w"],
+        awc_j=p["awc_j"],
+        alpha_per_s=p["alpha_per_s"] if with_alpha else None,
+        label=label,
+    )
+
+
+def _truly_saturated(subject: int, power_w: float, recovery_s: float) -> bool:
+    p = TABLE_II[subject]
+    rate_w = p["cp_w"] - p["recovery_a"] * power_w - p["recovery_b_w"]
+    return recovery_s * rate_w >= p["awc_j"] / 2
+
+
+def _noisy_protocol(subject: int) -> list[IntervalTestAnalysis]:
+    analyses = []
+    for i, (power_w, recovery_s) in enumerate(PROTOCOLS[subject]):
+        time_s, power = _interval_test(
+            subject, power_w, recovery_s, seed=100 * subject + i, noise_w=NOISE_W.get(subject, 2.0)
+        )
+        analyses.append(_analyse(subject, time_s, power, label=f"{power_w} W {recovery_s} s #{i}"))
+    return analyses
+
+
+def _noiseless(subject: int, power_w: float, recovery_s: int, **kw):
+    return _interval_test(
+        subject,
+        power_w,
+        recovery_s,
+        seed=0,
+        noise_w=0.0,
+        all_out_shortfall=0.0,
+        meter_resolution_w=0.0,
+        **kw,
+    )
+
+
+@pytest.mark.parametrize("subject", sorted(TABLE_II))
+def test_fit_recovers_table_ii_from_noisy_tests(subject):
+    """The fit returns Table II's a and b; saturated tests are found and kept out of it."""
+    p = TABLE_II[subject]
+    analyses = _noisy_protocol(subject)
+
+    # Each test is flagged exactly when the model refilled the tank (T·rate ≥ AWC/2). The
+    # protocols keep every unsaturated test well below AWC/2 (99 J for subject 9, whose margin
+    # is 3·1 W·√300 ≈ 52 J; 244 J or more for the others, whose margins are 90-150 J).
+    flagged = [t.saturated for t in analyses]
+    expected = [_truly_saturated(subject, pw, ts) for pw, ts in PROTOCOLS[subject]]
+    assert flagged == expected
+    assert any(expected), "each protocol includes saturated tests that must be excluded"
+
+    fit = fit_recovery_model(analyses)
+    assert len(fit.points) >= 2
+    assert fit.recovery_a == pytest.approx(p["recovery_a"], abs=A_TOLERANCE)
+    assert fit.recovery_b_w == pytest.approx(p["recovery_b_w"], abs=B_TOLERANCE_W)
+    # Only the unsaturated tests went into the points.
+    assert sum(pt.n_tests for pt in fit.points) == flagged.count(False)
+
+    # Fitting the saturated tests as if they were not saturated biases the line: their w_rec is
+    # only the deficit, so their P_adj sits above a·P + b, most at 80 W after 6 or 15 min.
+    naive = fit_recovery_model([dataclasses.replace(t, saturated=False) for t in analyses])
+    a_off = abs(naive.recovery_a - p["recovery_a"])
+    b_off = abs(naive.recovery_b_w - p["recovery_b_w"])
+    assert a_off > A_TOLERANCE or b_off > B_TOLERANCE_W
+
+
+@pytest.mark.parametrize(
+    ("subject", "power_w", "recovery_s"),
+    [(14, 80, 120), (14, 200, 900), (14, 80, 900), (9, 225, 45), (9, 80, 120), (16, 160, 360)],
+)
+def test_noiseless_recovered_energy_is_exact(subject, power_w, recovery_s):
+    """Without noise w_rec = min(AWC/2, T·(CP − a·P − b)) (Eq. (10) with the cap at AWC).
+
+    The phase sums are exact and the residual formula S_N/(e^(alpha·N) − 1) is exact for 1 s
+    means of the exponential decay, so only float rounding remains (relative 1e-6).
+    """
+    p = TABLE_II[subject]
+    time_s, power = _noiseless(subject, power_w, recovery_s)
+    analysis = _analyse(subject, time_s, power)
+    expected_j = true_recovered_j(
+        p["cp_w"],
+        p["awc_j"],
+        p["recovery_a"],
+        p["recovery_b_w"],
+        recovery_power_w=power_w,
+        recovery_s=recovery_s,
+    )
+    assert analysis.recovered_j == pytest.approx(expected_j, rel=1e-6)
+    # Phases as simulated: 600 s warm-up, 120 s CP4, the recovery, a 180 s all-out.
+    assert (analysis.cp4_start_s, analysis.cp4_end_s) == (600.0, 720.0)
+    assert analysis.recovery_s == recovery_s
+    assert analysis.recovery_power_w == pytest.approx(power_w, rel=1e-12)
+    assert (analysis.all_out_start_s, analysis.all_out_end_s) == (
+        720.0 + recovery_s,
+        900.0 + recovery_s,
+    )
+    # CP4 = CP + AWC/240 for 120 s spends exactly AWC/2.
+    assert analysis.deficit_j == pytest.approx(p["awc_j"] / 2, rel=1e-12)
+    assert analysis.saturated == (expected_j == p["awc_j"] / 2)
+    # Eq. (2).
+    assert analysis.adjusted_power_w == pytest.approx(p["cp_w"] - expected_j / recovery_s)
+
+
+def test_noiseless_fit_is_exact_and_groups_close_powers():
+    """Unsaturated noiseless tests lie on P_adj = a·P + b, so least squares returns a and b.
+
+    160 W and 163 W are within 5 W and are averaged as one recovery power (Fig. 6), giving
+    two points; the tests at 80 W for 6 and 15 min refill the tank and are dropped.
+    """
+    p = TABLE_II[14]
+    protocol = [(160, 120), (163, 360), (200, 120), (200, 900), (80, 360), (80, 900)]
+    analyses = [_analyse(14, *_noiseless(14, pw, ts), label=f"{pw} W") for pw, ts in protocol]
+    fit = fit_recovery_model(analyses)
+    assert [t.saturated for t in analyses] == [False, False, False, False, True, True]
+    assert [pt.n_tests for pt in fit.points] == [2, 2]
+    assert fit.points[0].recovery_power_w == pytest.approx(161.5)
+    assert fit.recovery_a == pytest.approx(p["recovery_a"], abs=1e-7)
+    assert fit.recovery_b_w == pytest.approx(p["recovery_b_w"], abs=1e-5)
+    assert fit.rms_residual_w == pytest.approx(0.0, abs=1e-6)
+    assert fit.r_squared is None  # two points always lie on a line
+    assert fit.reason is None
+
+    document = json.loads(json.dumps(fit.to_dict()))
+    assert document["recovery_a"] == fit.recovery_a
+    assert document["recovery_b_w"] == fit.recovery_b_w
+    assert len(document["tests"]) == len(protocol)
+    assert document["tests"][4]["saturated"] is True
+    assert any("refilled the tank" in w for w in document["warnings"])
+
+
+def test_without_alpha_the_residual_is_zero_and_w_rec_a_lower_bound():
+    """Without alpha the tank is taken as empty at the end: w_rec falls short by exactly the
+    energy left, w_start·e^(−alpha·(0.35 + 0.75 + 178)) for the simulated ramp and effort."""
+    subject, power_w, recovery_s = 16, 160, 360
+    p = TABLE_II[subject]
+    time_s, power = _noiseless(subject, power_w, recovery_s)
+    with_alpha = _analyse(subject, time_s, power)
+    without = _analyse(subject, time_s, power, with_alpha=False)
+
+    start_j = p["awc_j"] / 2 + with_alpha.recovered_j
+    effort_s = sum(RAMP_UP_FRACTIONS) + 180 - len(RAMP_UP_FRACTIONS)
+    left_j = start_j * math.exp(-p["alpha_per_s"] * effort_s)
+    assert with_alpha.residual_j == pytest.approx(left_j, rel=1e-9)
+    assert without.residual_j == 0.0
+    assert with_alpha.recovered_j - without.recovered_j == pytest.approx(left_j, rel=1e-9)
+    assert any("lower bound" in w for w in without.warnings)
+
+
+def test_one_recovery_power_left_gives_no_parameters_and_says_why():
+    """Two 80 W tests refill subject 9's 505 J in 23 s; only 200 W is left, and a line needs two."""
+    protocol = [(80, 120), (80, 360), (200, 30), (202, 30)]
+    analyses = [_analyse(9, *_noiseless(9, pw, ts)) for pw, ts in protocol]
+    fit = fit_recovery_model(analyses)
+    assert fit.recovery_a is None and fit.recovery_b_w is None
+    assert fit.reason == (
+        "only one recovery power (201 W) left after dropping 2 saturated tests; a and b need "
+        "tests at two or more recovery powers: add a shorter or harder recovery"
+    )
+    assert fit.to_dict()["reason"] == fit.reason
+
+    all_saturated = fit_recovery_model(analyses[:2])
+    assert all_saturated.recovery_a is None
+    assert all_saturated.reason.startswith("no unsaturated test left after dropping 2 saturated")
+
+
+def test_tests_with_different_cp_are_refused():
+    """One rider, one CP: mixing analyses done with different CP values is a mistake."""
+    time_s, power = _noiseless(14, 160, 120)
+    first = _analyse(14, time_s, power)
+    second = dataclasses.replace(first, cp_w=first.cp_w + 10)
+    with pytest.raises(InputError, match="different CP"):
+        fit_recovery_model([first, second])
+    with pytest.raises(InputError, match="no interval tests"):
+        fit_recovery_model([])
+
+
+def test_no_cp4_interval_is_refused():
+    """A ride entirely below CP has no CP4 interval to start from."""
+    cp_w = TABLE_II[14]["cp_w"]
+    power = np.full(1800, 0.7 * cp_w)
+    with pytest.raises(InputError, match="no effort above CP"):
+        _analyse(14, np.arange(power.size, dtype=float), power)
+
+
+def test_missing_all_out_is_refused():
+    """A record cut off during the recovery has the CP4 interval but no all-out."""
+    time_s, power = _noiseless(14, 160, 300)
+    cut = 600 + 120 + 200
+    with pytest.raises(InputError, match="no all-out"):
+        _analyse(14, time_s[:cut], power[:cut])
+
+
+def test_short_recovery_is_refused():
+    """A 20 s recovery is shorter than the 30 s the analysis needs."""
+    time_s, power = _noiseless(14, 160, 20)
+    with pytest.raises(InputError, match="lasts 20 s"):
+        _analyse(14, time_s, power)
+
+
+def test_recovery_above_cp_is_refused():
+    """A 'recovery' 10 W above CP merges the CP4 interval and the all-out into one effort."""
+    time_s, power = _noiseless(14, TABLE_II[14]["cp_w"] + 10, 300)
+    with pytest.raises(InputError, match="must be ridden below CP"):
+        _analyse(14, time_s, power)
+
+
+def test_recovery_averaging_above_cp_is_refused():
+    """Surges of 20 s (too short for a hard phase) every 31 s average above CP: no recovery."""
+    time_s, power = _noiseless(14, 160, 300)
+    recovery = slice(720 + 15, 720 + 300 - 15)
+    power = power.copy()
+    power[recovery] = np.where(np.arange(270) % 31 < 20, 3.0 * TABLE_II[14]["cp_w"], 200.0)
+    with pytest.raises(InputError, match=r"averages .* not below CP"):
+        _analyse(14, time_s, power)
+
+
+def test_record_not_at_1_hz_is_refused():
+    """Phase sums assume 1 s per sample."""
+    time_s, power = _noiseless(14, 160, 120)
+    with pytest.raises(InputError, match="1 Hz"):
+        _analyse(14, time_s * 2, power)

@@ -1,0 +1,217 @@
+"""The 3-minute all-out test fit, on tests synthesised from the paper's own model (Eq. 3, Eq. 5)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pacinglab.errors import InputError
+from pacinglab.physiology.three_minute_test import ThreeMinuteTestFit, fit_three_minute_test
+
+from conftest import TABLE_II
+from synthetic import (
+    ERGOMETER_NOISE_W,
+    REALISTIC_NOISE_W,
+    TOLERANCE_NOISE_W,
+    synthetic_flat_ride,
+    synthetic_ramp_test,
+    synthetic_step_test,
+    synthetic_three_minute_test,
+    three_minute_test_analytic,
+)
+
+SUBJECTS = sorted(TABLE_II)
+SEEDS = (1, 2, 3)
+
+
+def _fit(subject: int, **options) -> ThreeMinuteTestFit:
+    p = TABLE_II[subject]
+    options.setdefault("seed", 1)
+    return fit_three_minute_test(
+        *synthetic_three_minute_test(p["cp_w"], p["awc_j"], p["alpha_per_s"], **options)
+    )
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("subject", SUBJECTS)
+def test_fit_recovers_table_ii_within_tolerance(subject, seed):
+    # A 3 s ramp-up and the noise of an ergometer in ERG mode, 2 W per second, for every subject
+    # but Sub 9: the standard errors per watt of noise (tests/synthetic.py) then put the
+    # tolerances 1.5 W, 2 % and 5 % at 3 or more standard errors (the tightest: Sub 16's AWC,
+    # 2 % / (2 × 0.32 %) = 3.1 SE). Sub 9's 1010 J tank is resolved to 2 % only at 0.3 W of
+    # noise (2 % / (0.3 × 1.7 %) = 3.9 SE); at more noise one 3MT cannot pin it, whatever the fit.
+    p = TABLE_II[subject]
+    noise_w = TOLERANCE_NOISE_W if subject == 9 else ERGOMETER_NOISE_W
+    fit = _fit(subject, seed=seed, noise_w=noise_w)
+    assert fit.cp_w == pytest.approx(p["cp_w"], abs=1.5)
+    assert fit.awc_j == pytest.approx(p["awc_j"], rel=0.02)
+    assert fit.alpha_per_s == pytest.approx(p["alpha_per_s"], rel=0.05)
+    # the effort starts where the generator put it (after 600 s of warm-up) and lasts 180 s;
+    # the first second at maximum power is the one after the 3 ramp-up seconds
+    assert (fit.effort_start_s, fit.effort_duration_s, fit.alpha_fit_start_s) == (600, 180, 603)
+
+
+@pytest.mark.parametrize("subject", SUBJECTS)
+def test_noiseless_fit_is_exact(subject):
+    # Without noise each second is exactly CP + A·exp(−alpha·k) from the peak on, the model
+    # fitted, and the ramp-up spends exactly what the AWC formula adds back: exact to rounding.
+    p = TABLE_II[subject]
+    fit = _fit(subject, noise_w=0.0)
+    assert fit.cp_w == pytest.approx(p["cp_w"], rel=1e-6)
+    assert fit.awc_j == pytest.approx(p["awc_j"], rel=1e-6)
+    assert fit.alpha_per_s == pytest.approx(p["alpha_per_s"], rel=1e-6)
+    assert fit.r_squared == pytest.approx(1.0, abs=1e-9)
+    assert fit.residual_w < 1e-6
+
+
+def test_naive_values_for_sub_16_are_biased_as_the_analysis_predicts():
+    # Sub 16 (alpha 0.0248 1/s) all-out from second 0: w_k = AWC·q^k, q = exp(−alpha). The
+    # last 30 s average AWC·q^150·(1 − q^30)/30 = 3.9 W above CP, so the paper's CP is that
+    # much too high and its AWC = AWC − AWC·q^180 − 180·3.9 W = 8335 J, 9 % too low.
+    p = TABLE_II[16]
+    predicted = three_minute_test_analytic(p["cp_w"], p["awc_j"], p["alpha_per_s"])
+    assert predicted["naive_cp_bias_w"] == pytest.approx(3.87, abs=0.005)
+    assert predicted["naive_awc_j"] == pytest.approx(8335, abs=1)
+    fit = _fit(16, ramp_s=0)
+    # noise of 0.3 W gives the 30-s mean an SE of 0.055 W and the area an SE of ~10 J
+    assert fit.cp_naive_w - p["cp_w"] == pytest.approx(predicted["naive_cp_bias_w"], abs=0.2)
+    assert fit.awc_naive_j == pytest.approx(predicted["naive_awc_j"], abs=40)
+    assert fit.cp_w == pytest.approx(p["cp_w"], abs=1.5)
+    assert fit.awc_j == pytest.approx(p["awc_j"], rel=0.02)
+    assert fit.alpha_per_s == pytest.approx(p["alpha_per_s"], rel=0.05)
+
+
+def test_naive_values_match_the_papers_method_when_the_tank_empties():
+    # Sub 12 (alpha 0.0458) leaves AWC·q^150 ≈ 6 J at 150 s: the paper's CP is only 0.16 W
+    # high (three_minute_test_analytic), and its AWC and alpha are within 1 % and 2 %.
+    p = TABLE_II[12]
+    predicted = three_minute_test_analytic(p["cp_w"], p["awc_j"], p["alpha_per_s"])
+    fit = _fit(12, ramp_s=0, noise_w=0.0)
+    assert fit.cp_naive_w == pytest.approx(predicted["naive_cp_w"], abs=1e-9)
+    assert fit.awc_naive_j == pytest.approx(predicted["naive_awc_j"], abs=1e-6)
+    assert fit.alpha_naive_per_s == pytest.approx(p["alpha_per_s"], rel=0.02)
+
+
+def test_trimmed_file_gives_the_same_fit_as_the_whole_recording():
+    # The same seconds of effort, with or without warm-up and cool-down around them: the effort
+    # is found in both, so the fit sees identical samples.
+    time_s, power_w = synthetic_three_minute_test(242.0, 7841.0, 0.0441, seed=4)
+    whole = fit_three_minute_test(time_s, power_w)
+    for before_s, after_s in ((0, 0), (5, 5), (60, 20)):
+        piece = power_w[600 - before_s : 780 + after_s]
+        trimmed = fit_three_minute_test(np.arange(piece.size, dtype=float), piece)
+        assert trimmed.effort_start_s == before_s
+        assert trimmed.effort_duration_s == 180
+        for name in ("cp_w", "awc_j", "alpha_per_s", "cp_naive_w", "awc_naive_j"):
+            assert getattr(trimmed, name) == pytest.approx(getattr(whole, name), rel=1e-12)
+
+
+def test_standard_errors_are_honest():
+    # At 5 W of noise, over 30 seeds per subject, |error| < 2 SE should hold 95 % of the time
+    # if the SEs are right; 0.85 allows for the curvature of the fit and the finite sample.
+    inside = {"cp": [], "awc": [], "alpha": []}
+    for subject in SUBJECTS:
+        p = TABLE_II[subject]
+        for seed in range(30):
+            fit = _fit(subject, seed=1000 * subject + seed, noise_w=REALISTIC_NOISE_W)
+            inside["cp"].append(abs(fit.cp_w - p["cp_w"]) < 2 * fit.cp_se_w)
+            inside["awc"].append(abs(fit.awc_j - p["awc_j"]) < 2 * fit.awc_se_j)
+            inside["alpha"].append(abs(fit.alpha_per_s - p["alpha_per_s"]) < 2 * fit.alpha_se_per_s)
+    for name, hits in inside.items():
+        assert np.mean(hits) >= 0.85, name
+
+
+def test_standard_errors_scale_with_noise_as_documented():
+    # tests/synthetic.py documents, per watt of noise, SEs for Sub 9 of 0.12 W (CP), 18 J (AWC)
+    # and 2.2 % (alpha); at 5 W they are five times that, to the precision of the residual.
+    fit = _fit(9, seed=7, noise_w=REALISTIC_NOISE_W)
+    assert fit.cp_se_w == pytest.approx(5 * 0.12, rel=0.2)
+    assert fit.awc_se_j == pytest.approx(5 * 18, rel=0.2)
+    assert fit.alpha_se_per_s / 0.0356 == pytest.approx(5 * 0.022, rel=0.2)
+    assert fit.residual_w == pytest.approx(REALISTIC_NOISE_W, rel=0.15)
+
+
+@pytest.mark.parametrize("subject", [6, 9, 11, 12, 14])
+def test_clean_test_has_no_warnings(subject):
+    # Sub 16 is left out: its slow fade really does leave the tank 4 W above CP at the end.
+    assert _fit(subject).warnings == ()
+
+
+def test_sub_16_warns_that_the_tank_is_not_empty():
+    # With the 3 s ramp-up the tank starts emptying ~2 s later than with ramp_s=0 (3.9 W), so
+    # the last 30 s sit exp(0.0248·2) higher: 4.1 W, the model's own bias of the paper's CP.
+    (warning,) = _fit(16).warnings
+    assert warning.startswith("tank not empty at the end")
+    assert "biased by 4.1 W" in warning
+
+
+def test_paced_start_warns_and_still_fits():
+    # 20 s at CP + half the available excess before going all-out: the peak comes 23 s after
+    # the start. Eq. (3) still holds while pacing, so the fit from the peak is still right.
+    fit = _fit(14, paced_start_s=20)
+    assert fit.alpha_fit_start_s - fit.effort_start_s == 23
+    assert any(w.startswith("paced start: peak power came 23 s") for w in fit.warnings)
+    assert fit.cp_w == pytest.approx(242.0, abs=1.5)
+    assert fit.awc_j == pytest.approx(7841.0, rel=0.02)
+
+
+def test_power_rising_at_the_end_warns():
+    # +1 W per second over the last 30 s: a fitted rise of 29 W less the fade's last 1.6 W
+    # (Sub 14: A·exp(−0.0441·147)·(1 − exp(−0.0441·29))) = 28 W, against a slope SE of
+    # 0.3 W/√(Σt²) = 0.006 W/s.
+    fit = _fit(14, end_rise_w=30.0)
+    assert any(w.startswith("power rising at the end: it climbs 28 W") for w in fit.warnings)
+
+
+def test_short_effort_warns_and_is_fitted_on_what_there_is():
+    # The rider stops after 150 s: w is then AWC·q^147 ≈ 12 J for Sub 14, so the fit still finds
+    # CP and AWC; the warning says the test was short.
+    fit = _fit(14, effort_s=150)
+    assert fit.effort_duration_s == 150
+    assert any(
+        w.startswith("test shorter than 180 s: the effort ended after 150 s") for w in fit.warnings
+    )
+    assert fit.cp_w == pytest.approx(242.0, abs=1.5)
+    assert fit.awc_j == pytest.approx(7841.0, rel=0.02)
+
+
+def test_effort_shorter_than_120_s_is_refused():
+    with pytest.raises(InputError, match=r"has 100 s of all-out effort; .* at least 120 s"):
+        _fit(14, effort_s=100)
+
+
+def test_ramp_test_is_refused():
+    # +1 W per 6 s to 313 W: the hardest 180 s rise by 30 W from its first to its last 30 s
+    with pytest.raises(InputError, match=r"power rises through the hardest 180 s .* ramp or step"):
+        fit_three_minute_test(*synthetic_ramp_test(seed=1))
+
+
+@pytest.mark.parametrize("last_step_s", [180, 100])
+def test_step_test_is_refused(last_step_s):
+    # 3-min steps of 20 W from 130 to 330 W, finishing the last step or giving up after 100 s
+    with pytest.raises(InputError, match="ramp or step test"):
+        fit_three_minute_test(*synthetic_step_test(seed=1, last_step_s=last_step_s))
+
+
+def test_flat_ride_is_refused():
+    with pytest.raises(InputError, match="no all-out effort found"):
+        fit_three_minute_test(*synthetic_flat_ride(seed=1))
+
+
+def test_all_zero_power_is_refused():
+    with pytest.raises(InputError, match="no power above 0 W"):
+        fit_three_minute_test(np.arange(600.0), np.zeros(600))
+
+
+def test_file_shorter_than_120_s_is_refused():
+    with pytest.raises(InputError, match=r"3MT file has 95 s of power; .* at least 120 s"):
+        fit_three_minute_test(np.arange(95.0), np.full(95, 300.0))
+
+
+def test_to_dict_holds_the_fit_and_the_warnings():
+    fit = _fit(16)
+    document = fit.to_dict()
+    assert document["cp_w"] == fit.cp_w and document["awc_j"] == fit.awc_j
+    assert document["alpha_per_s"] == fit.alpha_per_s
+    assert document["warnings"] == list(fit.warnings)
+    assert all(math.isfinite(v) for v in document.values() if isinstance(v, float))
