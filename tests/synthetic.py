@@ -23,11 +23,11 @@ with a 3 s ramp-up (computed from the Jacobian of the fit):
 The AWC error is mostly the CP error times 180 s. Sub 9 (AWC 1010 J, peak only ~36 W above CP)
 sets the limit: its 2 % AWC tolerance (20 J) is 4 standard errors only for noise up to
 ~0.3 W per second, about what rounding to whole watts adds (1/√12 = 0.29 W). So the tolerance
-tests use `TOLERANCE_NOISE_W = 0.3` for Sub 9 and `ERGOMETER_NOISE_W = 2.0` for the others. A real power meter is much
-noisier second to second (an ergometer in ERG mode ~2 W, a road power meter 5–10 W), and then
-one 3MT gives Sub 9's AWC only to ±9 % (1 SE at 5 W) and alpha to ±11 %; the other subjects'
-CP to ±0.6–0.9 W, AWC to ±0.5–1.6 %, alpha to ±0.7–1.9 %. `REALISTIC_NOISE_W = 5.0` is used to
-check that the reported standard errors are honest at such noise.
+tests use `TOLERANCE_NOISE_W = 0.3` for Sub 9 and `ERGOMETER_NOISE_W = 2.0` for the others.
+A real power meter is much noisier second to second (an ergometer in ERG mode ~2 W, a road
+power meter 5–10 W), and then one 3MT gives Sub 9's AWC only to ±9 % (1 SE at 5 W) and alpha
+to ±11 %; the other subjects' CP to ±0.6–0.9 W, AWC to ±0.5–1.6 %, alpha to ±0.7–1.9 %.
+`REALISTIC_NOISE_W = 5.0` checks that the reported standard errors are honest at such noise.
 """
 
 from __future__ import annotations

@@ -54,7 +54,7 @@ def range_text(name: str) -> str:
 
 def range_message(name: str, value: float) -> str:
     """A one-line refusal of `value` for field `name`, with a guess when it is off by 10×."""
-    low, high, unit = RANGES[name]
+    low, high, _ = RANGES[name]
     message = f"{name} = {value:g} is outside {range_text(name)}"
     centre = math.sqrt(low * high) if low > 0 else high / 2
     guesses = [value / f for f in (10.0, 100.0, 1000.0, 0.1, 0.01, 0.001) if value > 0]
