@@ -91,3 +91,27 @@ def true_recovered_j(
 ) -> float:
     """Energy the model recovers in a noiseless test: min(AWC/2, T·(CP − a·P − b)) (Eq. (10))."""
     return min(awc_j / 2.0, recovery_s * (cp_w - recovery_a * recovery_power_w - recovery_b_w))
+
+
+# Recovery protocols (power W, duration s) per subject. The paper's 80 W / 2, 6, 15 min plus two
+# powers between 80 W and CP, chosen from Table II so that two or more powers stay unsaturated:
+# a test is saturated when T·(CP − a·P − b) ≥ AWC/2. Subject 9 (AWC 1010 J) refills its 505 J
+# deficit in 23 s at 80 W, so it needs 30-45 s recoveries close to CP, repeated to average out
+# meter rounding, which is the main error left (±0.5 W each second over 300 hard seconds).
+PAPER_DURATIONS_S = (120, 360, 900)
+PROTOCOLS = {
+    subject: [(power_w, s) for power_w, durations_s in plan.items() for s in durations_s]
+    for subject, plan in {
+        6: {80: PAPER_DURATIONS_S, 180: PAPER_DURATIONS_S, 225: PAPER_DURATIONS_S},
+        9: {80: PAPER_DURATIONS_S, 190: (120,), 170: (30, 30), 200: (30, 30), 225: (30, 45)},
+        11: {80: PAPER_DURATIONS_S, 200: PAPER_DURATIONS_S, 300: PAPER_DURATIONS_S},
+        12: {80: PAPER_DURATIONS_S, 120: PAPER_DURATIONS_S, 150: PAPER_DURATIONS_S},
+        14: {80: PAPER_DURATIONS_S, 160: PAPER_DURATIONS_S, 200: PAPER_DURATIONS_S},
+        16: {80: PAPER_DURATIONS_S, 120: (120, 360), 160: PAPER_DURATIONS_S},
+    }.items()
+}
+
+# Second-to-second scatter of the rider's power. Subject 9's CP4 is only AWC/240 = 4.2 W above
+# CP, so a 2 W scatter drops seconds of the CP4 interval below CP, where the model recovers
+# instead of spending; 1 W (a steady ergometer) keeps the interval above CP as the protocol means.
+NOISE_W = {9: 1.0}

@@ -48,6 +48,7 @@ def test_every_subcommand_help_shows_an_example(capsys, command):
         (["wbal", "ride.fit", "--athlete", "a.json", "--model", "nope"], "invalid choice: 'nope'"),
         (["info", "/no/such/file.fit"], "/no/such/file.fit"),
         (["athlete", "check", "/no/such/athlete.json"], "no such file"),
+        (["fit", "curve", "r.fit", "--durations-s", "3min"], "not a comma-separated list"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys, argv, expected):

@@ -16,34 +16,17 @@ from pacinglab.physiology.recovery import (
 )
 
 from conftest import TABLE_II
-from synthetic_intervals import RAMP_UP_FRACTIONS, synthetic_interval_test, true_recovered_j
+from synthetic_intervals import (
+    NOISE_W,
+    PROTOCOLS,
+    RAMP_UP_FRACTIONS,
+    synthetic_interval_test,
+    true_recovered_j,
+)
 
 # Required accuracy of the fit: a within 0.01 and b within 3 W (1-1.5 % of b in Table II).
 A_TOLERANCE = 0.01
 B_TOLERANCE_W = 3.0
-
-# Recovery protocols (power W, duration s) per subject. The paper's 80 W / 2, 6, 15 min plus two
-# powers between 80 W and CP, chosen from Table II so that two or more powers stay unsaturated:
-# a test is saturated when T·(CP − a·P − b) ≥ AWC/2. Subject 9 (AWC 1010 J) refills its 505 J
-# deficit in 23 s at 80 W, so it needs 30-45 s recoveries close to CP, repeated to average out
-# meter rounding, which is the main error left (±0.5 W each second over 300 hard seconds).
-PAPER_DURATIONS_S = (120, 360, 900)
-PROTOCOLS = {
-    subject: [(power_w, s) for power_w, durations_s in plan.items() for s in durations_s]
-    for subject, plan in {
-        6: {80: PAPER_DURATIONS_S, 180: PAPER_DURATIONS_S, 225: PAPER_DURATIONS_S},
-        9: {80: PAPER_DURATIONS_S, 190: (120,), 170: (30, 30), 200: (30, 30), 225: (30, 45)},
-        11: {80: PAPER_DURATIONS_S, 200: PAPER_DURATIONS_S, 300: PAPER_DURATIONS_S},
-        12: {80: PAPER_DURATIONS_S, 120: PAPER_DURATIONS_S, 150: PAPER_DURATIONS_S},
-        14: {80: PAPER_DURATIONS_S, 160: PAPER_DURATIONS_S, 200: PAPER_DURATIONS_S},
-        16: {80: PAPER_DURATIONS_S, 120: (120, 360), 160: PAPER_DURATIONS_S},
-    }.items()
-}
-
-# Second-to-second scatter of the rider's power. Subject 9's CP4 is only AWC/240 = 4.2 W above
-# CP, so a 2 W scatter drops seconds of the CP4 interval below CP, where the model recovers
-# instead of spending; 1 W (a steady ergometer) keeps the interval above CP as the protocol means.
-NOISE_W = {9: 1.0}
 
 
 def _interval_test(subject: int, power_w: float, recovery_s: int, **options):

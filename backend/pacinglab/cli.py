@@ -96,7 +96,10 @@ def _cmd_fit_3mt(args: argparse.Namespace) -> int:
     from pacinglab.physiology.three_minute_test import fit_three_minute_test
 
     time_s, power_w, repairs = _read_power_1hz(args.file)
-    fit = fit_three_minute_test(time_s, power_w)
+    try:
+        fit = fit_three_minute_test(time_s, power_w)
+    except InputError as error:
+        raise InputError(f"{args.file}: {error}") from None
     document = fit.to_dict()
     document["file_repairs"] = list(repairs)
     if args.update_athlete:
@@ -192,7 +195,7 @@ def _cmd_fit_curve(args: argparse.Namespace) -> int:
     from pacinglab.physiology.power_curve import fit_power_curve
 
     rides = [_read_power_1hz(path)[1] for path in args.files]
-    fit = fit_power_curve(rides)
+    fit = fit_power_curve(rides, durations_s=args.durations_s)
     document = fit.to_dict()
     if args.json:
         _print_json(document)
@@ -371,6 +374,13 @@ def build_parser() -> argparse.ArgumentParser:
         _cmd_fit_curve,
     )
     curve.add_argument("files", nargs="+", metavar="FILE", help="rides with power")
+    curve.add_argument(
+        "--durations-s",
+        type=_durations,
+        metavar="T1,T2,...",
+        help="durations of the maximal efforts to fit, s (default: 1 s to 60 min; each model "
+        "uses those in its range: 2-parameter 120–1200 s, 3-parameter 60–1200 s)",
+    )
     curve.add_argument("--json", action="store_true", help="print JSON")
 
     wbal = _add(
@@ -422,6 +432,18 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("file", metavar="ATHLETE_JSON")
     check.add_argument("--json", action="store_true", help="print JSON")
     return parser
+
+
+def _durations(text: str) -> list[int]:
+    try:
+        values = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a comma-separated list of whole seconds, e.g. 180,300,600,1200"
+        ) from None
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: durations must be whole seconds ≥ 1")
+    return values
 
 
 def _missing_subcommand(parser: argparse.ArgumentParser) -> int:
