@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import difflib
 import json
-import math
 import os
 import tempfile
 from pathlib import Path
@@ -26,43 +25,8 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
 from pacinglab.errors import InputError
-
-# field: (lowest, highest, unit) — ranges wide enough for any adult rider, narrow enough to
-# catch a unit mistake (kJ for J, a CdA typed without its decimal point).
-RANGES: dict[str, tuple[float, float, str]] = {
-    "cp_w": (50.0, 700.0, "W"),
-    "awc_j": (500.0, 60000.0, "J"),
-    "alpha_per_s": (0.001, 0.5, "1/s"),
-    "recovery_a": (0.0, 1.0, ""),
-    "recovery_b_w": (0.0, 700.0, "W"),
-    "mass_kg": (30.0, 150.0, "kg"),
-    "bike_mass_kg": (3.0, 40.0, "kg"),
-    "cda_m2": (0.1, 1.0, "m²"),
-    "crr": (0.001, 0.03, ""),
-    "drivetrain_efficiency": (0.8, 1.0, ""),
-    "air_density_kg_m3": (0.8, 1.4, "kg/m³"),
-}
-
-
-def range_text(name: str) -> str:
-    """The allowed range of `name` as people write it: "0.1–1.0 m²", "50–700 W"."""
-    low, high, unit = RANGES[name]
-    mixed = low.is_integer() != high.is_integer()
-    bounds = [f"{x:.1f}" if mixed and x.is_integer() else f"{x:g}" for x in (low, high)]
-    return f"{bounds[0]}–{bounds[1]}" + (f" {unit}" if unit else "")
-
-
-def range_message(name: str, value: float) -> str:
-    """A one-line refusal of `value` for field `name`, with a guess when it is off by 10×."""
-    low, high, _ = RANGES[name]
-    message = f"{name} = {value:g} is outside {range_text(name)}"
-    centre = math.sqrt(low * high) if low > 0 else high / 2
-    guesses = [value / f for f in (10.0, 100.0, 1000.0, 0.1, 0.01, 0.001) if value > 0]
-    guesses = [g for g in guesses if low <= g <= high]
-    if guesses:
-        best = min(guesses, key=lambda g: abs(math.log(g / centre)))
-        return f"{message}; did you mean {best:g}?"
-    return message
+from pacinglab.physics.parameters import Physiology, Rider
+from pacinglab.ranges import RANGES, range_message
 
 
 class AthleteProfile(BaseModel):
@@ -113,6 +77,33 @@ class AthleteProfile(BaseModel):
                 "could never recover, even at 0 W (Eq. 4; Table II has b ≈ 0.8–0.9·CP)"
             )
         return data
+
+
+def rider_of(profile: AthleteProfile, *, air_density_kg_m3: float | None = None) -> Rider:
+    """The rider and bike of Eq. (9): total mass = rider + bike."""
+    return Rider(
+        mass_kg=profile.mass_kg + profile.bike_mass_kg,
+        cda_m2=profile.cda_m2,
+        crr=profile.crr,
+        drivetrain_efficiency=profile.drivetrain_efficiency,
+        air_density_kg_m3=air_density_kg_m3 or profile.air_density_kg_m3,
+    )
+
+
+def physiology_of(profile: AthleteProfile, *, max_power_w: float | None = None) -> Physiology:
+    """The energy balance and power limit of Eq. (5) and (10)."""
+    return Physiology(
+        cp_w=profile.cp_w,
+        awc_j=profile.awc_j,
+        alpha_per_s=profile.alpha_per_s,
+        recovery_a=profile.recovery_a,
+        recovery_b_w=profile.recovery_b_w,
+        max_power_w=max_power_w,
+    )
+
+
+ATHLETE_NUMBERS: tuple[str, ...] = tuple(k for k in AthleteProfile.model_fields if k != "name")
+"""The numeric keys of the athlete file, each with a range in `pacinglab.ranges.RANGES`."""
 
 
 def parse_athlete(data: Any, *, source: str = "athlete file") -> AthleteProfile:

@@ -124,7 +124,8 @@ def _cmd_fit_3mt(args: argparse.Namespace) -> int:
 
 def _athlete_cp_awc(args: argparse.Namespace) -> tuple[float, float, float | None]:
     """CP, AWC and alpha from the flags, falling back on --athlete."""
-    from pacinglab.athlete import RANGES, load_athlete, range_message
+    from pacinglab.athlete import load_athlete
+    from pacinglab.ranges import check_range
 
     cp_w, awc_j, alpha = args.cp_w, args.awc_j, args.alpha_per_s
     if args.athlete:
@@ -138,8 +139,8 @@ def _athlete_cp_awc(args: argparse.Namespace) -> tuple[float, float, float | Non
             "(from `pacinglab fit 3mt`), or --athlete athlete.json"
         )
     for name, value in (("cp_w", cp_w), ("awc_j", awc_j), ("alpha_per_s", alpha)):
-        if value is not None and not RANGES[name][0] <= value <= RANGES[name][1]:
-            raise InputError(range_message(name, value))
+        if value is not None:
+            check_range(name, value)
     return cp_w, awc_j, alpha
 
 
@@ -258,12 +259,12 @@ def _cmd_wbal(args: argparse.Namespace) -> int:
 
 
 def _cmd_athlete_init(args: argparse.Namespace) -> int:
-    from pacinglab.athlete import RANGES, parse_athlete, save_athlete
+    from pacinglab.athlete import ATHLETE_NUMBERS, parse_athlete, save_athlete
 
     path = Path(args.output)
     if path.exists() and not args.force:
         raise InputError(f"{path} exists; pass --force to overwrite it")
-    values = {k: getattr(args, k) for k in RANGES if getattr(args, k, None) is not None}
+    values = {k: getattr(args, k) for k in ATHLETE_NUMBERS if getattr(args, k) is not None}
     if args.name:
         values["name"] = args.name
     profile = parse_athlete(values, source="athlete")
@@ -417,9 +418,10 @@ def build_parser() -> argparse.ArgumentParser:
     init.add_argument("-o", "--output", default="athlete.json", help="file to write")
     init.add_argument("--force", action="store_true", help="overwrite an existing file")
     init.add_argument("--name", help="athlete's name")
-    from pacinglab.athlete import RANGES, range_text
+    from pacinglab.athlete import ATHLETE_NUMBERS
+    from pacinglab.ranges import range_text
 
-    for key in RANGES:
+    for key in ATHLETE_NUMBERS:
         flag = "--" + key.replace("_", "-")
         init.add_argument(flag, dest=key, type=float, help=range_text(key))
     check = _add(

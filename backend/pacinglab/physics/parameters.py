@@ -1,0 +1,70 @@
+"""The parameters of a ride: the rider and bike, the conditions, the athlete's physiology."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+GRAVITY_M_S2 = 9.80665
+"""Standard gravity (m/s²)."""
+
+TRAINER_RESISTANCE_N = 15.5
+"""The CompuTrainer's calibrated constant resistance in the paper's footnote 2 (N)."""
+
+
+@dataclass(frozen=True)
+class Rider:
+    """Rider and bike as Eq. (9) sees them.
+
+    `mass_kg` is rider + bike (the paper's m_t). The wheels' rotational inertia adds an
+    effective mass I/r² to the inertial term only (not to gravity or rolling resistance):
+    `effective_mass_kg`. `drivetrain_efficiency` turns pedal power into power at the wheel
+    (1.0 in the paper, which equates the two).
+    """
+
+    mass_kg: float
+    cda_m2: float
+    crr: float
+    drivetrain_efficiency: float = 1.0
+    air_density_kg_m3: float = 1.225
+    wheel_inertia_kg_m2: float = 0.0
+    wheel_radius_m: float = 0.335
+
+    @property
+    def effective_mass_kg(self) -> float:
+        """Mass for acceleration: m + I/r² (I is the wheels' total moment of inertia)."""
+        return self.mass_kg + self.wheel_inertia_kg_m2 / self.wheel_radius_m**2
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """What the day adds: wind, and whether the ride is on a trainer.
+
+    Wind blows *from* `wind_from_deg` (meteorological convention, 0 = from the north,
+    clockwise) at `wind_speed_mps`; against a course section heading h the air speed is
+    v + wind_speed·cos(wind_from − h) (a headwind adds). On a trainer (the paper's footnote 2,
+    CompuTrainer) there is no aerodynamic drag and no push downhill: gravity counts only
+    uphill, and a constant `trainer_resistance_n` replaces drag.
+    """
+
+    wind_speed_mps: float = 0.0
+    wind_from_deg: float = 0.0
+    trainer: bool = False
+    trainer_resistance_n: float = TRAINER_RESISTANCE_N
+
+
+@dataclass(frozen=True)
+class Physiology:
+    """The athlete's energy balance and power limit (Eq. 3-5 and 10).
+
+    Above CP the tank w drains at u − CP; below CP it refills at CP − (a·u + b), capped at AWC
+    (Eq. 10). Without a recovery model (a, b None) recovery uses P_adj = P, the classic
+    symmetric balance. The power limit is u ≤ CP + alpha·w (Eq. 5) where alpha is known, and
+    u ≤ `max_power_w` where set.
+    """
+
+    cp_w: float
+    awc_j: float
+    alpha_per_s: float | None = None
+    recovery_a: float | None = None
+    recovery_b_w: float | None = None
+    max_power_w: float | None = None

@@ -1,0 +1,61 @@
+"""Ranges of every number a user gives, with its unit, and the messages that refuse the rest."""
+
+from __future__ import annotations
+
+import math
+
+from pacinglab.errors import InputError
+
+# field: (lowest, highest, unit) — ranges wide enough for any adult rider, narrow enough to
+# catch a unit mistake (kJ for J, a CdA typed without its decimal point).
+RANGES: dict[str, tuple[float, float, str]] = {
+    # the athlete file
+    "cp_w": (50.0, 700.0, "W"),
+    "awc_j": (500.0, 60000.0, "J"),
+    "alpha_per_s": (0.001, 0.5, "1/s"),
+    "recovery_a": (0.0, 1.0, ""),
+    "recovery_b_w": (0.0, 700.0, "W"),
+    "mass_kg": (30.0, 150.0, "kg"),
+    "bike_mass_kg": (3.0, 40.0, "kg"),
+    "cda_m2": (0.1, 1.0, "m²"),
+    "crr": (0.001, 0.03, ""),
+    "drivetrain_efficiency": (0.8, 1.0, ""),
+    "air_density_kg_m3": (0.8, 1.4, "kg/m³"),
+    # a ride's conditions and start state
+    "wind_speed_mps": (0.0, 30.0, "m/s"),
+    "wind_from_deg": (0.0, 360.0, "°"),
+    "temperature_c": (-30.0, 50.0, "°C"),
+    "trainer_resistance_n": (0.0, 200.0, "N"),
+    "wheel_inertia_kg_m2": (0.0, 1.0, "kg·m²"),
+    "v0_mps": (0.1, 30.0, "m/s"),
+    "power_w": (0.0, 2500.0, "W"),
+}
+
+
+def range_text(name: str) -> str:
+    """The allowed range of `name` as people write it: "0.1–1.0 m²", "50–700 W"."""
+    low, high, unit = RANGES[name]
+    mixed = low.is_integer() != high.is_integer()
+    bounds = [f"{x:.1f}" if mixed and x.is_integer() else f"{x:g}" for x in (low, high)]
+    return f"{bounds[0]}–{bounds[1]}" + (f" {unit}" if unit else "")
+
+
+def range_message(name: str, value: float) -> str:
+    """A one-line refusal of `value` for field `name`, with a guess when it is off by 10×."""
+    low, high, _ = RANGES[name]
+    message = f"{name} = {value:g} is outside {range_text(name)}"
+    centre = math.sqrt(low * high) if low > 0 else high / 2
+    guesses = [value / f for f in (10.0, 100.0, 1000.0, 0.1, 0.01, 0.001) if value > 0]
+    guesses = [g for g in guesses if low <= g <= high]
+    if guesses:
+        best = min(guesses, key=lambda g: abs(math.log(g / centre)))
+        return f"{message}; did you mean {best:g}?"
+    return message
+
+
+def check_range(name: str, value: float) -> float:
+    """Return `value` if it lies in the range of `name`; raise InputError saying why not."""
+    low, high, _ = RANGES[name]
+    if not (isinstance(value, int | float) and math.isfinite(value) and low <= value <= high):
+        raise InputError(range_message(name, float(value)))
+    return float(value)
