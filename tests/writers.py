@@ -15,6 +15,7 @@ uint16. A NaN is written as the base type's invalid value (0xFF, 0xFFFF, 0xFFFFF
 from __future__ import annotations
 
 import itertools
+import json
 import struct
 from collections.abc import Sequence
 from datetime import UTC, datetime, timedelta
@@ -283,3 +284,56 @@ def _value(channels: dict[str, Sequence[float]], channel: str, index: int) -> fl
         return None
     value = float(channels[channel][index])
     return value if np.isfinite(value) else None
+
+
+def write_fit_course(path: Path, time_s: Sequence[float], **channels: Sequence[float]) -> Path:
+    """Write a FIT course file: `write_fit` with the file_id type set to 6 (course).
+
+    The file_id type byte sits at offset 30: after the 14-byte header, the 15-byte file_id
+    definition (6 bytes plus 3 fields of 3 bytes) and the data message's 1-byte record header.
+    The file CRC is computed again over the changed content.
+    """
+    write_fit(path, time_s, None, **channels)
+    content = bytearray(path.read_bytes()[:-2])
+    content[30] = 6
+    path.write_bytes(bytes(content) + struct.pack("<H", fit_crc(bytes(content))))
+    return path
+
+
+def write_geojson(
+    path: Path,
+    lines: Sequence[Sequence[Sequence[float]]],
+    *,
+    wrap: str = "collection",
+    multi: bool = True,
+) -> Path:
+    """Write lines of [lon, lat(, ele)] positions as GeoJSON.
+
+    `multi` writes one MultiLineString (else each line is a LineString, one per feature);
+    `wrap` is "collection" (a FeatureCollection), "feature" (one Feature, `multi` or a single
+    line) or "geometry" (the bare geometry).
+    """
+    as_lists = [[[float(v) for v in position] for position in line] for line in lines]
+    if multi:
+        geometries = [{"type": "MultiLineString", "coordinates": as_lists}]
+    else:
+        geometries = [{"type": "LineString", "coordinates": line} for line in as_lists]
+    features = [{"type": "Feature", "properties": {}, "geometry": g} for g in geometries]
+    if wrap == "collection":
+        document: object = {"type": "FeatureCollection", "features": features}
+    elif wrap == "feature":
+        document = features[0]
+    else:
+        document = geometries[0]
+    path.write_text(json.dumps(document))
+    return path
+
+
+def write_course_csv(path: Path, **columns: Sequence[float]) -> Path:
+    """Write a CSV with a header of the column names as given; NaN is an empty cell."""
+    arrays = [np.asarray(values, dtype=float) for values in columns.values()]
+    lines = [",".join(columns)]
+    for row in zip(*arrays, strict=True):
+        lines.append(",".join("" if not np.isfinite(v) else repr(float(v)) for v in row))
+    path.write_text("\n".join(lines) + "\n")
+    return path
