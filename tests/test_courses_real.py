@@ -52,17 +52,21 @@ def test_cote_de_domancy_keeps_its_grade(shared_data):
 
 def test_export_and_import_keep_length_and_climbing(shared_data, tmp_path):
     # A second import smooths the cleaned profile again (σ √2 in all): only crests and dips
-    # lose height, so the climbing stays within 2 %; the 25 m chords shorten the bends by
-    # well under 0.5 %.
-    course = read_course(
-        shared_data / "courses" / "tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin.geojson"
-    )
-    for format in ("gpx", "geojson", "csv"):
-        path = tmp_path / f"course.{format}"
-        write_course(course, path, format)
-        again = read_course(path)
-        assert again.length_m == pytest.approx(course.length_m, rel=0.005), format
-        assert again.climbing_m == pytest.approx(course.climbing_m, rel=0.02), format
+    # lose height, so the climbing stays within 2 %. GPX and GeoJSON carry the imported track
+    # and CSV its own distances, so the length survives to the 1e-7° rounding of the positions
+    # (1 cm per point): 1e-4 relative. Passy–Combloux has the hairpins: chords between evenly
+    # spaced points would shorten it by 1 %.
+    for name in (
+        "tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin",
+        "tdf2023_stage16_ITT_Passy_Combloux",
+    ):
+        course = read_course(shared_data / "courses" / f"{name}.geojson")
+        for format in ("gpx", "geojson", "csv"):
+            path = tmp_path / f"course.{format}"
+            write_course(course, path, format)
+            again = read_course(path)
+            assert again.length_m == pytest.approx(course.length_m, rel=1e-4), format
+            assert again.climbing_m == pytest.approx(course.climbing_m, rel=0.02), format
 
 
 def test_recorded_ride_is_a_course(shared_data):

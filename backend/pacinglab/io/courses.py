@@ -217,13 +217,20 @@ def _course_csv(course: Course) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _track_points(course: Course) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Latitude, longitude and cleaned elevation along the imported track where the course keeps
+    it (it follows the road), else at the course's evenly spaced points."""
+    if course.track_distance_m is None:
+        return course.latitude_deg, course.longitude_deg, course.elevation_m
+    elevation_m = np.interp(course.track_distance_m, course.distance_m, course.elevation_m)
+    return course.track_latitude_deg, course.track_longitude_deg, elevation_m
+
+
 def _course_gpx(course: Course) -> str:
     """A GPX 1.1 file with one track of one segment."""
     points = "".join(
         f'<trkpt lat="{lat:.7f}" lon="{lon:.7f}"><ele>{ele:.2f}</ele></trkpt>'
-        for lat, lon, ele in zip(
-            course.latitude_deg, course.longitude_deg, course.elevation_m, strict=True
-        )
+        for lat, lon, ele in zip(*_track_points(course), strict=True)
     )
     name = _xml_escape(course.name)
     return (
@@ -237,9 +244,7 @@ def _course_geojson(course: Course) -> str:
     """A FeatureCollection of one Feature whose geometry is a LineString of [lon, lat, ele]."""
     coordinates = [
         [round(float(lon), 7), round(float(lat), 7), round(float(ele), 2)]
-        for lat, lon, ele in zip(
-            course.latitude_deg, course.longitude_deg, course.elevation_m, strict=True
-        )
+        for lat, lon, ele in zip(*_track_points(course), strict=True)
     ]
     feature = {
         "type": "Feature",
@@ -521,7 +526,9 @@ def _read_csv(data: bytes, source: str, stem: str, settings: dict) -> Course:
             f"{source} has neither a distance column nor lat and lon columns (columns: {shown}); "
             "add distance_m, or lat and lon"
         )
-    needed = ["latitude", "longitude", "elevation"] if has_positions else ["distance", "elevation"]
+    needed = ["latitude", "longitude", "elevation"] if has_positions else ["elevation"]
+    if "distance" in columns:
+        needed.append("distance")
     values: dict[str, list[float]] = {meaning: [] for meaning in needed}
     row_numbers: list[int] = []
     for row_number, row in enumerate(table[1:], start=1):
@@ -559,6 +566,8 @@ def _read_csv(data: bytes, source: str, stem: str, settings: dict) -> Course:
         elevation_m=np.array(values["elevation"]),
         latitude_deg=np.array(values["latitude"]),
         longitude_deg=np.array(values["longitude"]),
+        distance_m=np.array(values["distance"]) if values.get("distance") else None,
+        distance_is_exact=bool(values.get("distance")),
         name=stem,
         **settings,
     )

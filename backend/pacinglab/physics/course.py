@@ -29,6 +29,9 @@ class Course:
     (n values) overrides the athlete's rolling resistance per section where the surface differs.
     `raw_climbing_m` is the climbing of the elevation as imported, before cleaning, and
     `repairs` says in words what the import changed (duplicate points, backward jumps, ...).
+    `track_*` keep the repaired track as imported (positions at their distances along the
+    course), so that an exported course follows the road rather than chords between the evenly
+    spaced points, which cut corners and shorten a twisting road by up to 1 %.
     """
 
     distance_m: np.ndarray
@@ -40,6 +43,9 @@ class Course:
     name: str = ""
     raw_climbing_m: float = float("nan")
     repairs: tuple[str, ...] = field(default_factory=tuple)
+    track_distance_m: np.ndarray | None = None
+    track_latitude_deg: np.ndarray | None = None
+    track_longitude_deg: np.ndarray | None = None
 
     @property
     def grade(self) -> np.ndarray:
@@ -127,6 +133,7 @@ def course_from_track(
     repairs: tuple[str, ...] = (),
     spacing_m: float = DEFAULT_SPACING_M,
     smoothing_m: float = DEFAULT_SMOOTHING_M,
+    distance_is_exact: bool = False,
 ) -> Course:
     """Build a cleaned `Course` from imported points: positions or distances, and elevations.
 
@@ -146,6 +153,10 @@ def course_from_track(
     then cleaned (`pacinglab.physics.elevation.clean_elevation`); `raw_climbing_m` is the
     climbing of the repaired points before cleaning. Heading and positions are given at the
     course's points, positions interpolated along the track.
+
+    With `distance_is_exact` (a course file that states its own distances next to positions,
+    such as an exported course CSV) the given distances are kept and the positions serve the
+    heading and the track only.
 
     Raises InputError, naming `source`, for fewer than 2 points, no elevation, too many missing
     elevations, or a course shorter than MIN_COURSE_LENGTH_M.
@@ -167,6 +178,8 @@ def course_from_track(
             notes.append(f"dropped {_count(int((~placed).sum()), 'point')} without a position")
             latitude_deg, longitude_deg = latitude_deg[placed], longitude_deg[placed]
             elevation_m = elevation_m[placed]
+            if distance_m is not None:
+                distance_m = np.asarray(distance_m, dtype=float)[placed]
     if not has_positions and distance_m is None:
         raise InputError(
             f"{source} has neither positions nor distances; export the course with its track "
@@ -192,24 +205,28 @@ def course_from_track(
                 f"removed {_count(int(zero_length.sum()), 'zero-length step')} "
                 "(a repeated position with another elevation)"
             )
-        latitude_deg, longitude_deg, elevation_m = (
-            latitude_deg[keep],
-            longitude_deg[keep],
-            elevation_m[keep],
-        )
+        kept = np.flatnonzero(keep)
         backward = 0
         while True:
-            back = backward_points(latitude_deg, longitude_deg)
+            back = backward_points(latitude_deg[kept], longitude_deg[kept])
             if not back.any():
                 break
             backward += int(back.sum())
-            latitude_deg, longitude_deg = latitude_deg[~back], longitude_deg[~back]
-            elevation_m = elevation_m[~back]
+            kept = kept[~back]
+        latitude_deg, longitude_deg, elevation_m = (
+            latitude_deg[kept],
+            longitude_deg[kept],
+            elevation_m[kept],
+        )
         if backward:
             notes.append(f"removed {_count(backward, 'point')} that jumped back along the track")
         _require_points(elevation_m.size, source)
-        _, step_m = geodesic_steps(latitude_deg, longitude_deg)
-        track_m = np.concatenate(([0.0], np.cumsum(step_m)))
+        if distance_is_exact and distance_m is not None:
+            track_m = np.asarray(distance_m, dtype=float)[kept]
+            track_m = track_m - track_m[0]
+        else:
+            _, step_m = geodesic_steps(latitude_deg, longitude_deg)
+            track_m = np.concatenate(([0.0], np.cumsum(step_m)))
     else:
         track_m = np.asarray(distance_m, dtype=float)
         known = np.isfinite(track_m)
@@ -274,6 +291,9 @@ def course_from_track(
         name=name,
         raw_climbing_m=climbing_m(elevation_m),
         repairs=tuple(notes),
+        track_distance_m=track_m if has_positions else None,
+        track_latitude_deg=latitude_deg if has_positions else None,
+        track_longitude_deg=longitude_deg if has_positions else None,
     )
 
 
