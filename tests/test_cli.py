@@ -15,6 +15,10 @@ SUBCOMMANDS = [
     ["fit", "recovery"],
     ["fit", "curve"],
     ["wbal"],
+    ["course", "info"],
+    ["course", "export"],
+    ["simulate"],
+    ["replay"],
     ["athlete", "init"],
     ["athlete", "check"],
 ]

@@ -372,8 +372,8 @@ def _print_simulation(result: Any, course: Any) -> None:
     for violation in result.violations:
         print(
             f"  plan exceeds the power limit from {violation.start_m / 1000:.2f} to "
-            f"{violation.end_m / 1000:.2f} km (asks {violation.requested_w:.0f} W, "
-            f"{violation.available_w:.0f} W available)"
+            f"{violation.end_m / 1000:.2f} km (asks {violation.worst_requested_w:.0f} W, "
+            f"{violation.worst_available_w:.0f} W available)"
         )
 
 

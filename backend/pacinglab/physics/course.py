@@ -327,3 +327,28 @@ def _require_points(count: int, source: str) -> None:
 def _count(number: int, thing: str) -> str:
     """'1 point', '3 points'."""
     return f"{number} {thing}" if number == 1 else f"{number} {thing}s"
+
+
+def course_section(course: Course, start_m: float, end_m: float) -> Course:
+    """The part of `course` from `start_m` to `end_m`, its distance counted from `start_m`.
+
+    Interior points are kept as they are; the two ends are placed on the course's own
+    piecewise-linear profile, so every grade of the section is a grade of the course.
+    """
+    if not 0.0 <= start_m < end_m <= course.distance_m[-1]:
+        raise InputError(
+            f"section {start_m:g}–{end_m:g} m is not within the {course.length_m:.0f} m course"
+        )
+    inside = (course.distance_m > start_m) & (course.distance_m < end_m)
+    distance_m = np.concatenate(([start_m], course.distance_m[inside], [end_m]))
+    elevation_m = np.interp(distance_m, course.distance_m, course.elevation_m)
+    # section i of the new course lies in the course's section containing its midpoint
+    middle_m = 0.5 * (distance_m[:-1] + distance_m[1:])
+    index = np.clip(np.searchsorted(course.distance_m, middle_m) - 1, 0, course.points - 2)
+    return Course(
+        distance_m=distance_m - start_m,
+        elevation_m=elevation_m,
+        heading_deg=None if course.heading_deg is None else course.heading_deg[index],
+        crr=None if course.crr is None else course.crr[index],
+        name=course.name,
+    )

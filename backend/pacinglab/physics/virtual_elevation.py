@@ -9,14 +9,21 @@ so the elevation change the power "explains" is
 
     Δh_virtual = (η·P·dt − ½·m_eff·(v₁² − v₀²)) / (m·g) − Crr·Δs − CdA·ρ·v³·dt / (2·m·g).
 
-Summed along the ride this is the virtual elevation; the CdA and Crr that make it follow the
-recorded elevation best are the estimates. Because Δh_virtual is linear in Crr and CdA, the fit
-is a linear least-squares problem: recorded elevation − Σ(first term) = c_j − Crr·Σ Δs −
-CdA·Σ ρv³dt/(2mg), with one offset c_j per stretch of continuous riding (the sums restart after
-every pause, because a stop loses the kinetic-energy bookkeeping).
+Summed along the ride this is the virtual elevation. On an open road the sum drifts: every
+brake applied on a descent or before a corner takes energy the model does not know of. So the
+fit compares elevation *changes* over windows of WINDOW_S seconds of continuous pedalling
+(power > 0, which leaves out the coasting where braking happens) instead of the whole profile:
+each window gives one equation, linear in Crr and CdA,
 
-Limits, said in the result: wind is taken as calm (a headwind reads as extra CdA), and CdA and Crr
-separate well only when the ride has a range of speeds (Crr scales with distance, CdA with v²).
+    Δh_recorded − Σ (first term) = −Crr·Σ Δs − CdA·Σ ρv³dt/(2mg),
+
+solved by robust least squares (soft-L1 loss: a window with a hidden brake or a gust weighs
+less). When the ride cannot tell CdA and Crr apart (the windows' rolling and aerodynamic sums
+are nearly proportional, Crr lands outside a physical range, or its standard error exceeds
+MAX_CRR_SE), CdA alone is fitted with the rider's
+Crr held, and the result says so: a ride at steady speed on rolling roads rarely separates them.
+
+Wind is taken as calm: a headwind reads as extra CdA.
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from pacinglab.errors import InputError
 from pacinglab.physics.parameters import GRAVITY_M_S2, Rider
@@ -34,8 +42,17 @@ MAX_INTERVAL_S = 2.0
 MIN_SPEED_MPS = 2.0
 """Slower samples (walking, stopping, a GPS stutter) are left out of the fit (m/s)."""
 
-MIN_STRETCH_S = 60.0
-"""Shorter stretches of continuous riding carry too little information for their own offset (s)."""
+WINDOW_S = 60
+"""Length of the windows of continuous pedalling compared (recording intervals)."""
+
+MAX_CONDITION = 1000.0
+"""Beyond this condition number of the (column-scaled) fit, CdA and Crr cannot be separated."""
+
+MAX_CRR_SE = 0.002
+"""A Crr less certain than this (half a typical road Crr) is held, and CdA fitted alone."""
+
+CRR_RANGE = (0.001, 0.015)
+"""Crr of real bicycle tyres on real roads; a fit outside it has not separated CdA and Crr."""
 
 
 @dataclass(frozen=True)
@@ -49,7 +66,8 @@ class VirtualElevationFit:
     correlation: float
     rms_elevation_error_m: float
     samples: int
-    stretches: int
+    windows: int
+    method: str
     warnings: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
@@ -61,7 +79,8 @@ class VirtualElevationFit:
             "correlation": self.correlation,
             "rms_elevation_error_m": self.rms_elevation_error_m,
             "samples": self.samples,
-            "stretches": self.stretches,
+            "windows": self.windows,
+            "method": self.method,
             "warnings": list(self.warnings),
         }
 
@@ -77,8 +96,8 @@ def fit_cda_crr(
 
     Arrays are the recorded samples (same length). Power over the interval from sample k to
     k + 1 is the power recorded at k + 1 (devices record the mean over the past interval).
-    Standard errors come from the least-squares residuals; they take the residuals as
-    independent, which elevation errors are not, so they are a lower bound.
+    `rms_elevation_error_m` is the RMS misfit of the windows' elevation changes. Standard errors
+    come from the Jacobian at the solution and take the windows as independent.
     """
     time_s, power_w, speed_mps, altitude_m = (
         np.asarray(a, dtype=float) for a in (time_s, power_w, speed_mps, altitude_m)
@@ -93,6 +112,7 @@ def fit_cda_crr(
         (dt > 0)
         & (dt <= MAX_INTERVAL_S)
         & np.isfinite(power)
+        & (np.nan_to_num(power) > 0)
         & np.isfinite(v0)
         & np.isfinite(v1)
         & (np.minimum(v0, v1) >= MIN_SPEED_MPS)
@@ -106,72 +126,90 @@ def fit_cda_crr(
     ) / (m * g)
     rolling = v_mean * dt  # distance Δs over the interval
     aero = rider.air_density_kg_m3 * v_mean**3 * dt / (2.0 * m * g)
+    climb = np.diff(altitude_m)
 
-    # stretches of consecutive usable intervals; each gets its own elevation offset
-    rows_y, rows_d, rows_e, labels = [], [], [], []
-    start = 0
-    n = usable.size
-    while start < n:
-        if not usable[start]:
-            start += 1
-            continue
-        end = start
-        while end < n and usable[end]:
-            end += 1
-        if time_s[end] - time_s[start] >= MIN_STRETCH_S:
-            span = slice(start, end)
-            # elevation at the end of each interval relative to the stretch's first sample
-            recorded = altitude_m[start + 1 : end + 1] - altitude_m[start]
-            rows_y.append(recorded - np.cumsum(explained[span]))
-            rows_d.append(-np.cumsum(rolling[span]))
-            rows_e.append(-np.cumsum(aero[span]))
-            labels.append(np.full(end - start, len(labels)))
-        start = end
-    if not rows_y:
+    rows = []
+    index = 0
+    while index + WINDOW_S <= usable.size:
+        window = slice(index, index + WINDOW_S)
+        if usable[window].all():
+            rows.append(
+                (
+                    climb[window].sum() - explained[window].sum(),
+                    rolling[window].sum(),
+                    aero[window].sum(),
+                )
+            )
+            index += WINDOW_S
+        else:
+            index += int(np.argmin(usable[window])) + 1  # past the first unusable interval
+    if len(rows) < 3:
         raise InputError(
-            "the ride has no stretch of a minute or more of continuous riding above "
-            f"{MIN_SPEED_MPS:g} m/s with power, speed and elevation; CdA and Crr cannot be fitted"
+            f"the ride has {len(rows)} windows of {WINDOW_S} s of continuous pedalling above "
+            f"{MIN_SPEED_MPS:g} m/s with power, speed and elevation; CdA and Crr need at least 3"
         )
-    y = np.concatenate(rows_y)
-    design = np.column_stack([np.concatenate(rows_e), np.concatenate(rows_d)])
-    stretch = np.concatenate(labels)
-    # remove each stretch's mean (its free offset c_j) from both sides
-    counts = np.bincount(stretch)
-    y_c = y - (np.bincount(stretch, y) / counts)[stretch]
-    design_c = design - np.column_stack(
-        [(np.bincount(stretch, design[:, j]) / counts)[stretch] for j in range(2)]
-    )
-    (cda, crr), *_ = np.linalg.lstsq(design_c, y_c, rcond=None)
-    residual = y_c - design_c @ np.array([cda, crr])
-    dof = max(y.size - 2 - counts.size, 1)
-    sigma2 = float(residual @ residual) / dof
-    covariance = sigma2 * np.linalg.inv(design_c.T @ design_c)
-    cda_se, crr_se = np.sqrt(np.diag(covariance))
-    correlation = float(covariance[0, 1] / (cda_se * crr_se))
+    table = np.array(rows)
+    y, design = table[:, 0], -table[:, 1:]  # columns: Crr, CdA
     warnings = ["wind is taken as calm: a headwind reads as extra CdA, a tailwind as less"]
+
+    condition = float(np.linalg.cond(design / np.linalg.norm(design, axis=0)))
+    if condition > MAX_CONDITION:  # the two columns are (nearly) proportional
+        crr, cda, crr_se, cda_se, correlation, residual = np.inf, np.nan, np.inf, np.nan, 1.0, y
+    else:
+        crr, cda, crr_se, cda_se, correlation, residual = _robust_fit(design, y)
+    method = "cda-and-crr"
+    if crr_se > MAX_CRR_SE or not CRR_RANGE[0] <= crr <= CRR_RANGE[1]:
+        warnings.append(
+            f"this ride cannot tell CdA from Crr (the joint fit gives Crr {crr:.4f} ± "
+            f"{crr_se:.4f}, correlation {correlation:+.2f}): Crr is held at the rider's "
+            f"{rider.crr:g} and CdA fitted alone; "
+            "for both, ride a loop at two clearly different speeds without braking"
+        )
+        (cda,), (cda_se,), residual = _robust_fit_one(design[:, 1:], y - design[:, 0] * rider.crr)
+        crr, crr_se, correlation, method = rider.crr, 0.0, 0.0, "cda-only"
     if not 0.15 <= cda <= 0.6:
         warnings.append(
             f"fitted CdA {cda:.3f} m² is outside the usual 0.15–0.6 m²: check the rider's mass, "
             "the power meter's calibration and the elevation source"
-        )
-    if not 0.001 <= crr <= 0.015:
-        warnings.append(
-            f"fitted Crr {crr:.4f} is outside the usual 0.001–0.015: CdA and Crr may not "
-            "separate on this ride (too narrow a range of speeds)"
-        )
-    if abs(correlation) > 0.9:
-        warnings.append(
-            f"CdA and Crr are strongly correlated ({correlation:+.2f}): the ride's speeds are too "
-            "uniform to tell them apart; fix one and fit the other, or ride a loop at two speeds"
         )
     return VirtualElevationFit(
         cda_m2=float(cda),
         crr=float(crr),
         cda_se_m2=float(cda_se),
         crr_se=float(crr_se),
-        correlation=correlation,
+        correlation=float(correlation),
         rms_elevation_error_m=float(np.sqrt(np.mean(residual**2))),
-        samples=int(y.size),
-        stretches=int(counts.size),
+        samples=int(len(rows) * WINDOW_S),
+        windows=len(rows),
+        method=method,
         warnings=tuple(warnings),
     )
+
+
+def _robust_fit(design: np.ndarray, y: np.ndarray):
+    """Crr, CdA, their SEs, their correlation and the residuals of a soft-L1 fit."""
+    start, *_ = np.linalg.lstsq(design, y, rcond=None)
+    fit = least_squares(lambda b: design @ b - y, start, loss="soft_l1", f_scale=_scale(y))
+    residual = design @ fit.x - y
+    covariance = _covariance(design, residual)
+    se = np.sqrt(np.diag(covariance))
+    correlation = covariance[0, 1] / (se[0] * se[1]) if np.all(se > 0) else 1.0
+    return fit.x[0], fit.x[1], se[0], se[1], correlation, residual
+
+
+def _robust_fit_one(design: np.ndarray, y: np.ndarray):
+    start, *_ = np.linalg.lstsq(design, y, rcond=None)
+    fit = least_squares(lambda b: design @ b - y, start, loss="soft_l1", f_scale=_scale(y))
+    residual = design @ fit.x - y
+    return fit.x, np.sqrt(np.diag(_covariance(design, residual))), residual
+
+
+def _scale(y: np.ndarray) -> float:
+    """Soft-L1 scale: the residual size beyond which a window counts as an outlier (m)."""
+    spread = 1.4826 * float(np.median(np.abs(y - np.median(y))))
+    return max(spread, 0.1)
+
+
+def _covariance(design: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    dof = max(residual.size - design.shape[1], 1)
+    return float(residual @ residual) / dof * np.linalg.pinv(design.T @ design)

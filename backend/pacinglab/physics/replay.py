@@ -1,0 +1,267 @@
+"""Replay a recorded ride: the rider's own power, on the course of the ride's own positions.
+
+The recorded power becomes a plan in distance (each recording interval a step, the power
+recorded at its end), the accurate simulator rides it from the recorded start speed, and the
+predicted time is compared with the actual moving time. A close match says the athlete's CdA
+and Crr describe the ride; a gap says how far they are off. `fit_cda_crr` first fits both to
+the ride by the virtual-elevation method (`pacinglab.physics.virtual_elevation`), then replays.
+
+What the replay cannot know, and so counts against the prediction: braking (the model rides
+every descent and corner at the speed the power gives), wind (taken as calm), drafting, and
+time stopped (the moving time leaves out intervals without progress).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pacinglab.errors import InputError
+from pacinglab.io.series import ActivitySeries
+from pacinglab.physics.course import Course, course_section, geodesic_steps
+from pacinglab.physics.parameters import Conditions, Physiology, Rider
+from pacinglab.physics.simulate import PowerPlan, simulate
+from pacinglab.physics.virtual_elevation import VirtualElevationFit, fit_cda_crr
+
+PAUSE_S = 5.0
+"""A recording step longer than this (s) is a pause: it counts in neither time nor plan."""
+
+STOP_SPEED_MPS = 1.0
+"""Slower than this (m/s) the rider is stopping or stopped (traffic, a junction)."""
+
+MIN_STRETCH_S = 30.0
+"""Shorter stretches between stops are not compared (s)."""
+
+
+@dataclass(frozen=True)
+class ReplayStretch:
+    """One stretch of riding between stops: where, and how long it took and would take."""
+
+    start_m: float
+    end_m: float
+    actual_s: float
+    predicted_s: float | None  # None: the model stalls in it
+
+
+@dataclass(frozen=True)
+class ReplayReport:
+    """Predicted vs actual time of a recorded ride, stretch by stretch between its stops.
+
+    Each stretch starts from the recorded speed where it starts, because a real stop (a
+    junction, traffic) is something the rider did and the model cannot predict. Stretches in
+    which the model stalls are left out of both totals, and counted.
+    """
+
+    actual_moving_time_s: float
+    actual_elapsed_s: float
+    predicted_time_s: float
+    compared_distance_m: float
+    cda_m2: float
+    crr: float
+    stretches: tuple[ReplayStretch, ...]
+    fit: VirtualElevationFit | None = None
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def difference_s(self) -> float:
+        """Predicted minus actual moving time (s): positive when the model is slower."""
+        return self.predicted_time_s - self.actual_moving_time_s
+
+    @property
+    def stalled(self) -> int:
+        return sum(stretch.predicted_s is None for stretch in self.stretches)
+
+    def to_dict(self) -> dict:
+        return {
+            "actual_moving_time_s": self.actual_moving_time_s,
+            "actual_elapsed_s": self.actual_elapsed_s,
+            "predicted_time_s": self.predicted_time_s,
+            "difference_s": self.difference_s,
+            "difference_pct": 100.0 * self.difference_s / self.actual_moving_time_s,
+            "compared_distance_m": self.compared_distance_m,
+            "cda_m2": self.cda_m2,
+            "crr": self.crr,
+            "stretches": [dataclasses.asdict(stretch) for stretch in self.stretches],
+            "stalled_stretches": self.stalled,
+            "fit": None if self.fit is None else self.fit.to_dict(),
+            "notes": list(self.notes),
+        }
+
+    def summary_lines(self) -> list[str]:
+        lines = []
+        if self.fit is not None:
+            fit = self.fit
+            lines.append(
+                f"fitted ({fit.method}) CdA {fit.cda_m2:.3f} ± {fit.cda_se_m2:.3f} m², Crr "
+                f"{fit.crr:.4f} ± {fit.crr_se:.4f} (virtual elevation: {fit.windows} windows, "
+                f"RMS error {fit.rms_elevation_error_m:.1f} m)"
+            )
+            lines += [f"warning: {w}" for w in fit.warnings]
+        lines.append(f"CdA {self.cda_m2:.3f} m², Crr {self.crr:.4f}")
+        compared = len(self.stretches) - self.stalled
+        lines.append(
+            f"{compared} stretches between stops, {self.compared_distance_m / 1000:.1f} km compared"
+        )
+        lines.append(f"actual moving time  {_clock(self.actual_moving_time_s)}")
+        lines.append(
+            f"predicted time      {_clock(self.predicted_time_s)} ({self.difference_s:+.0f} s, "
+            f"{100 * self.difference_s / self.actual_moving_time_s:+.1f} %)"
+        )
+        lines += [f"note: {n}" for n in self.notes]
+        return lines
+
+
+def replay_ride(
+    series: ActivitySeries,
+    course: Course,
+    rider: Rider,
+    physiology: Physiology,
+    *,
+    conditions: Conditions = Conditions(),
+    fit_cda_crr: bool = False,
+) -> ReplayReport:
+    """Ride the recorded power on the ride's course and compare the times (module docstring)."""
+    if series.power_w is None:
+        raise InputError("the ride has no power, so there is nothing to replay")
+    along_m = _distance_along(series, course.length_m)
+    dt = np.diff(series.time_s)
+    progress = np.diff(along_m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        speed = np.where(dt > 0, progress / dt, 0.0)
+    moving = (dt <= PAUSE_S) & (speed >= STOP_SPEED_MPS)
+    power = np.nan_to_num(series.power_w[1:], nan=0.0)
+
+    fit = None
+    if fit_cda_crr:
+        if series.altitude_m is None:
+            raise InputError("the ride has no elevation channel, so CdA and Crr cannot be fitted")
+        fit = fit_cda_crr_of(series, _speed(series), rider)
+        rider = dataclasses.replace(rider, cda_m2=fit.cda_m2, crr=fit.crr)
+
+    a, b = (
+        (1.0, 0.0)
+        if physiology.recovery_a is None
+        else (
+            physiology.recovery_a,
+            physiology.recovery_b_w,
+        )
+    )
+    stretches, notes = [], []
+    w_j, last_end_s, limited = physiology.awc_j, 0.0, 0
+    for first, last in _runs(moving):
+        if series.time_s[last + 1] - series.time_s[first] < MIN_STRETCH_S:
+            continue
+        start_m, end_m = float(along_m[first]), float(along_m[last + 1])
+        # the tank refills at CP − b while stopped (Eq. 10 at 0 W), up to AWC
+        stop_s = float(series.time_s[first] - last_end_s)
+        w_j = min(physiology.awc_j, w_j + max(physiology.cp_w - b, 0.0) * stop_s * (a > 0))
+        edges = np.append(along_m[first : last + 1], end_m) - start_m
+        plan = PowerPlan(distance_m=edges, power_w=power[first : last + 1])
+        result = simulate(
+            course_section(course, start_m, end_m),
+            rider,
+            physiology,
+            plan,
+            conditions=conditions,
+            v0_mps=max(float(speed[first]), STOP_SPEED_MPS),
+            w0_j=float(np.clip(w_j, 0.0, physiology.awc_j)),
+        )
+        limited += len(result.violations)
+        predicted = None if result.stalled_at_m is not None else float(result.total_time_s)
+        actual = float(series.time_s[last + 1] - series.time_s[first])
+        stretches.append(ReplayStretch(start_m, end_m, actual, predicted))
+        w_j, last_end_s = float(result.w_j[-1]), float(series.time_s[last + 1])
+    compared = [s for s in stretches if s.predicted_s is not None]
+    if not compared:
+        raise InputError(
+            "no stretch of the ride between stops could be replayed: the model stalls in all of "
+            "them; check the athlete's mass and the ride's power"
+        )
+    if len(compared) < len(stretches):
+        notes.append(
+            f"the model stalls in {len(stretches) - len(compared)} of {len(stretches)} stretches "
+            "(the recorded power cannot hold its speed on a climb); they are left out"
+        )
+    if limited:
+        notes.append(
+            f"the recorded power exceeds the athlete's power limit (Eq. 5) in {limited} places: "
+            "the calibration may underrate the athlete"
+        )
+    notes.append("braking and wind are not modelled: descents and corners come out faster")
+    return ReplayReport(
+        actual_moving_time_s=sum(s.actual_s for s in compared),
+        actual_elapsed_s=float(series.duration_s),
+        predicted_time_s=sum(s.predicted_s for s in compared),
+        compared_distance_m=sum(s.end_m - s.start_m for s in compared),
+        cda_m2=rider.cda_m2,
+        crr=rider.crr,
+        stretches=tuple(stretches),
+        fit=fit,
+        notes=tuple(notes),
+    )
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True values."""
+    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
+    changes = np.flatnonzero(np.diff(padded))
+    return [(int(a), int(b) - 1) for a, b in zip(changes[::2], changes[1::2], strict=True)]
+
+
+def fit_cda_crr_of(
+    series: ActivitySeries, speed_mps: np.ndarray, rider: Rider
+) -> VirtualElevationFit:
+    """CdA and Crr of a recorded ride (virtual elevation) from its power, speed and elevation."""
+    return fit_cda_crr(series.time_s, series.power_w, speed_mps, series.altitude_m, rider)
+
+
+def _distance_along(series: ActivitySeries, length_m: float) -> np.ndarray:
+    """Each sample's distance along the course, scaled to the course's length.
+
+    From the positions when the ride has them (the course is drawn from them), else from the
+    device's distance channel. Missing values are carried forward; the result never decreases.
+    """
+    if series.latitude_deg is not None and series.longitude_deg is not None:
+        latitude = _carried(series.latitude_deg)
+        longitude = _carried(series.longitude_deg)
+        _, step_m = geodesic_steps(latitude, longitude)
+        along = np.concatenate(([0.0], np.cumsum(np.nan_to_num(step_m))))
+    elif series.distance_m is not None:
+        along = _carried(series.distance_m)
+        along = np.maximum.accumulate(np.nan_to_num(along - along[np.isfinite(along)][0]))
+    else:
+        raise InputError("the ride has neither positions nor distance, so it cannot be replayed")
+    if along[-1] <= 0:
+        raise InputError("the ride does not move: its distance never grows")
+    return along * (length_m / along[-1])
+
+
+def _speed(series: ActivitySeries) -> np.ndarray:
+    """The speed channel, or speed from the distance channel where there is none."""
+    if series.speed_mps is not None and np.isfinite(series.speed_mps).any():
+        return series.speed_mps
+    if series.distance_m is None:
+        raise InputError(
+            "the ride has no speed or distance channel, so CdA and Crr cannot be fitted"
+        )
+    return np.gradient(_carried(series.distance_m), series.time_s)
+
+
+def _carried(values: np.ndarray) -> np.ndarray:
+    """NaNs replaced by the last value before them (the first value fills a leading gap)."""
+    values = np.asarray(values, dtype=float)
+    known = np.isfinite(values)
+    if not known.any():
+        return values
+    index = np.where(known, np.arange(values.size), 0)
+    np.maximum.accumulate(index, out=index)
+    filled = values[index]
+    filled[: int(np.argmax(known))] = values[known][0]
+    return filled
+
+
+def _clock(seconds: float) -> str:
+    whole = round(seconds)
+    return f"{whole // 3600}:{whole % 3600 // 60:02d}:{whole % 60:02d}"

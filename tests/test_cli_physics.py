@@ -1,0 +1,119 @@
+"""Courses, simulation and replay through the command line."""
+
+import json
+
+import pytest
+
+from pacinglab.cli import main
+from pacinglab.physics.dynamics import steady_speed_mps
+from pacinglab.physics.parameters import Rider
+
+from conftest import TABLE_II
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+@pytest.fixture
+def athlete(tmp_path):
+    path = tmp_path / "athlete.json"
+    path.write_text(json.dumps({**TABLE_II[14], "mass_kg": 62.0}))
+    return path
+
+
+@pytest.fixture
+def climb(tmp_path):
+    """A 4 km road: 1 km flat, 2 km at 5 %, 1 km flat (distance_m,elevation_m CSV)."""
+    path = tmp_path / "climb.csv"
+    rows = ["distance_m,elevation_m"]
+    for d in range(0, 4001, 20):
+        rows.append(f"{d},{100 + 0.05 * min(max(d - 1000, 0), 2000):.3f}")
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_course_info_reports_length_and_climbing(capsys, climb):
+    code, out, _ = run(capsys, "course", "info", climb, "--json")
+    summary = json.loads(out)
+    assert code == 0
+    # the climb is 100 m; smoothing rounds the two kinks but keeps the height between flats
+    assert summary["length_m"] == pytest.approx(4000.0, abs=1e-6)
+    assert summary["climbing_m"] == pytest.approx(100.0, rel=0.01)
+    assert summary["max_grade"] == pytest.approx(0.05, abs=0.002)
+    assert set(summary) >= {"raw_climbing_m", "min_grade", "points", "repairs"}
+
+
+def test_simulate_a_constant_power_on_the_flat_matches_the_cubic(capsys, tmp_path, athlete):
+    # On a flat road started at the steady speed, time = L / v with v the root of
+    # u = m g Crr v + ½ρCdA v³ (Eq. 9): exact up to the integrator's 1e-8 tolerance.
+    flat = tmp_path / "flat.csv"
+    flat.write_text("distance_m,elevation_m\n0,50\n5000,50\n")
+    rider = Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004)
+    v = steady_speed_mps(230.0, 0.0, rider)
+    code, out, err = run(
+        capsys, "simulate", "--course", flat, "--athlete", athlete, "--power", 230,
+        "--v0-mps", v, "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["total_time_s"] == pytest.approx(5000.0 / v, rel=1e-8)
+    assert result["min_w_j"] == pytest.approx(7841.0)  # below CP the tank stays full
+
+
+def test_simulate_a_plan_reports_the_power_limit(capsys, tmp_path, climb, athlete):
+    # 600 W from the start exceeds CP + alpha·AWC = 242 + 0.0441·7841 = 588 W at once, and
+    # the 250 W after it stays above the limit of a tank already overdrawn
+    plan = tmp_path / "plan.csv"
+    plan.write_text("distance_m,power_w\n0,600\n500,250\n")
+    code, out, _ = run(capsys, "simulate", "--course", climb, "--athlete", athlete, "--plan", plan)
+    assert code == 0
+    assert "plan exceeds the power limit from 0.00 to 4.00 km (asks 600 W" in out
+
+
+def test_simulate_refuses_bad_numbers(capsys, climb, athlete):
+    code, _, err = run(
+        capsys, "simulate", "--course", climb, "--athlete", athlete, "--power", 250,
+        "--wind-speed-mps", 300,
+    )  # fmt: skip
+    assert code == 2 and "wind_speed_mps = 300 is outside 0–30 m/s" in err
+    code, _, err = run(capsys, "simulate", "--course", climb, "--athlete", athlete, "--power", -5)
+    assert code == 2 and "power_w = -5 is outside" in err
+
+
+def test_course_export_round_trips(capsys, tmp_path, climb):
+    out_path = tmp_path / "out.csv"
+    code, _, _ = run(capsys, "course", "export", climb, "--format", "csv", "-o", out_path)
+    assert code == 0
+    code, out, _ = run(capsys, "course", "info", out_path, "--json")
+    assert json.loads(out)["length_m"] == pytest.approx(4000.0, abs=0.01)
+    code, _, err = run(capsys, "course", "export", climb, "--format", "gpx", "-o", tmp_path / "x")
+    assert code == 2 and "no positions" in err
+
+
+def test_tdf_courses_info(shared_data, capsys):
+    # the official figures of MANIFEST.md: length within 1 %, cleaned climbing within 10 %
+    official = {
+        "tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin": (25_200, 272),
+        "tdf2023_stage16_ITT_Passy_Combloux": (22_400, 630),
+        "tdf2022_stage20_ITT_Lacapelle-Marival_Rocamadour": (40_700, 415),
+        "tdf2024_stage21_ITT_Monaco_Nice": (35_200, 714),
+    }
+    for name, (length_m, climbing_m) in official.items():
+        _, out, _ = run(capsys, "course", "info", shared_data / "courses" / f"{name}.geojson",
+                           "--json")  # fmt: skip
+        summary = json.loads(out)
+        assert summary["length_m"] == pytest.approx(length_m, rel=0.01), name
+        assert summary["climbing_m"] == pytest.approx(climbing_m, rel=0.10), name
+        assert summary["max_grade"] <= 0.25
+
+
+def test_replay_a_real_ride(shared_data, capsys, athlete):
+    ride = shared_data / "rides" / "Edge810-Vector-2013-08-16-15-35-10.fit"
+    code, out, err = run(capsys, "replay", ride, "--athlete", athlete, "--fit-cda-crr", "--json")
+    assert code == 0, err
+    report = json.loads(out)
+    assert report["fit"]["method"] in {"cda-and-crr", "cda-only"}
+    assert report["predicted_time_s"] > 0 and report["actual_moving_time_s"] > 3600

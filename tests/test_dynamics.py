@@ -1,0 +1,246 @@
+"""Eq. (9) and (10) against closed forms, the ISA table and an independent cubic solver."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pacinglab.errors import InputError
+from pacinglab.physics.course import Course
+from pacinglab.physics.dynamics import (
+    acceleration_mps2,
+    air_density_kg_m3,
+    energy_rate_w,
+    power_limit_w,
+    section_forces,
+    steady_speed_mps,
+    terminal_speed_mps,
+)
+from pacinglab.physics.parameters import (
+    GRAVITY_M_S2,
+    TRAINER_RESISTANCE_N,
+    Conditions,
+    Physiology,
+    Rider,
+)
+
+from conftest import TABLE_II
+
+RIDER = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.004)
+DRAG_KG_M = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2
+
+
+def slope_force_n(grade: float, rider: Rider = RIDER) -> float:
+    theta = math.atan(grade)
+    return rider.mass_kg * GRAVITY_M_S2 * (math.sin(theta) + rider.crr * math.cos(theta))
+
+
+# ---------------------------------------------------------------- air density
+
+
+@pytest.mark.parametrize(
+    ("altitude_m", "table_kg_m3"),
+    # U.S. Standard Atmosphere 1976 table at geometric altitude, densities to 4 digits.
+    [(0.0, 1.2250), (1000.0, 1.1117), (2000.0, 1.0066), (3000.0, 0.9093)],
+)
+def test_air_density_matches_the_isa_table(altitude_m: float, table_kg_m3: float) -> None:
+    # The table is rounded to 4 significant digits: half a unit in the last place is < 5e-5.
+    assert air_density_kg_m3(altitude_m) == pytest.approx(table_kg_m3, abs=5e-5)
+
+
+def test_air_density_at_a_given_temperature_follows_the_ideal_gas_law() -> None:
+    # Same pressure (sea level), 30 °C instead of 15 °C: ρ scales with 288.15 / 303.15.
+    expected = air_density_kg_m3(0.0) * 288.15 / 303.15
+    assert air_density_kg_m3(0.0, temperature_c=30.0) == pytest.approx(expected, rel=1e-14)
+
+
+def test_air_density_refuses_altitudes_outside_the_troposphere() -> None:
+    with pytest.raises(InputError, match="troposphere"):
+        air_density_kg_m3(12000.0)
+
+
+# ---------------------------------------------------------------- Eq. (9)
+
+
+def test_acceleration_is_the_papers_eq_9_with_unit_efficiency_and_no_inertia() -> None:
+    u, v, grade = 300.0, 9.0, 0.03
+    theta = math.atan(grade)
+    m = RIDER.mass_kg
+    paper = (
+        u / (m * v)
+        - GRAVITY_M_S2 * (math.sin(theta) + RIDER.crr * math.cos(theta))
+        - RIDER.cda_m2 * RIDER.air_density_kg_m3 * v**2 / (2 * m)
+    )
+    assert acceleration_mps2(u, v, grade, RIDER) == pytest.approx(paper, rel=1e-14)
+
+
+def test_efficiency_and_wheel_inertia_scale_power_and_mass() -> None:
+    rider = Rider(
+        mass_kg=80.0, cda_m2=0.32, crr=0.004, drivetrain_efficiency=0.97, wheel_inertia_kg_m2=0.14
+    )
+    u, v = 250.0, 10.0
+    net_n = 0.97 * u / v - slope_force_n(0.0, rider) - DRAG_KG_M * v**2
+    expected = net_n / (80.0 + 0.14 / 0.335**2)
+    assert acceleration_mps2(u, v, 0.0, rider) == pytest.approx(expected, rel=1e-14)
+
+
+def test_headwind_equal_to_the_speed_doubles_the_air_speed() -> None:
+    v = 10.0
+    still = acceleration_mps2(0.0, v, 0.0, RIDER)
+    wind = Conditions(wind_speed_mps=v, wind_from_deg=90.0)
+    # Riding east (heading 90°) into a wind from the east: drag ½ρCdA(2v)² = 4× the still drag.
+    headwind = acceleration_mps2(0.0, v, 0.0, RIDER, wind, heading_deg=90.0)
+    assert (still - headwind) * RIDER.mass_kg == pytest.approx(3 * DRAG_KG_M * v**2, rel=1e-13)
+    # Riding west with the same wind behind: air speed 0, no drag at all.
+    tailwind = acceleration_mps2(0.0, v, 0.0, RIDER, wind, heading_deg=270.0)
+    assert tailwind * RIDER.mass_kg == pytest.approx(-slope_force_n(0.0), rel=1e-13)
+    # A crosswind (from the north while riding east) has no component along the road.
+    cross = Conditions(wind_speed_mps=v, wind_from_deg=0.0)
+    assert acceleration_mps2(0.0, v, 0.0, RIDER, cross, heading_deg=90.0) == pytest.approx(
+        still, rel=1e-13
+    )
+
+
+def test_a_tailwind_stronger_than_the_rider_pushes() -> None:
+    v = 5.0
+    wind = Conditions(wind_speed_mps=2 * v, wind_from_deg=180.0)
+    # Heading north, wind from the south at 2v: air speed −v, drag −½ρCdA·v² (a push).
+    a = acceleration_mps2(0.0, v, 0.0, RIDER, wind, heading_deg=0.0)
+    assert a * RIDER.mass_kg == pytest.approx(DRAG_KG_M * v**2 - slope_force_n(0.0), rel=1e-13)
+
+
+def test_trainer_has_no_drag_no_downhill_push_and_the_calibrated_resistance() -> None:
+    trainer = Conditions(trainer=True)
+    v, u = 8.0, 200.0
+    # Downhill −5 %: gravity is dropped, rolling resistance stays, 15.5 N is added (footnote 2).
+    theta = math.atan(-0.05)
+    rolling_n = RIDER.mass_kg * GRAVITY_M_S2 * RIDER.crr * math.cos(theta)
+    expected = (u / v - rolling_n - TRAINER_RESISTANCE_N) / RIDER.mass_kg
+    assert acceleration_mps2(u, v, -0.05, RIDER, trainer) == pytest.approx(expected, rel=1e-14)
+
+
+# ---------------------------------------------------------------- steady and terminal speed
+
+
+@pytest.mark.parametrize("grade", [-0.08, -0.02, 0.0, 0.01, 0.05, 0.12, 0.25])
+@pytest.mark.parametrize("power_w", [20.0, 150.0, 300.0, 600.0])
+def test_steady_speed_is_the_positive_root_of_the_cubic(grade: float, power_w: float) -> None:
+    # η·u = F·v + ½ρCdA·v³: numpy's companion-matrix roots are accurate to ~1e-14 relative.
+    roots = np.roots([DRAG_KG_M, 0.0, slope_force_n(grade), -power_w])
+    positive = roots[(np.abs(roots.imag) < 1e-9) & (roots.real > 0)].real
+    assert positive.size == 1
+    assert steady_speed_mps(power_w, grade, RIDER) == pytest.approx(positive[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("wind_from_deg", [0.0, 45.0, 180.0, 300.0])
+def test_steady_speed_in_wind_balances_the_forces(wind_from_deg: float) -> None:
+    wind = Conditions(wind_speed_mps=6.0, wind_from_deg=wind_from_deg)
+    v = steady_speed_mps(250.0, 0.01, RIDER, wind, heading_deg=20.0)
+    # dv/dt = 0 at the root: |a| is round-off, ~1e-15 of the force terms (~30 N / 80 kg).
+    assert abs(acceleration_mps2(250.0, v, 0.01, RIDER, wind, heading_deg=20.0)) < 1e-12
+
+
+def test_a_headwind_slows_and_a_tailwind_speeds_the_steady_rider() -> None:
+    still = steady_speed_mps(250.0, 0.0, RIDER)
+    head = steady_speed_mps(250.0, 0.0, RIDER, Conditions(5.0, 0.0), heading_deg=0.0)
+    tail = steady_speed_mps(250.0, 0.0, RIDER, Conditions(5.0, 180.0), heading_deg=0.0)
+    assert head < still < tail
+
+
+def test_wind_is_left_out_without_a_heading() -> None:
+    windy = Conditions(wind_speed_mps=8.0)
+    assert steady_speed_mps(250.0, 0.0, RIDER, windy) == steady_speed_mps(250.0, 0.0, RIDER)
+
+
+def test_trainer_steady_speed_is_power_over_the_constant_resistance() -> None:
+    trainer = Conditions(trainer=True)
+    rider = Rider(mass_kg=75.0, cda_m2=0.3, crr=0.005, drivetrain_efficiency=0.97)
+    for grade in (-0.06, 0.0, 0.04):
+        theta = math.atan(grade)
+        force = (
+            75.0 * GRAVITY_M_S2 * (max(math.sin(theta), 0.0) + 0.005 * math.cos(theta))
+            + TRAINER_RESISTANCE_N
+        )
+        # No drag, so the balance is linear in v: η·u / F, exact up to round-off.
+        assert steady_speed_mps(200.0, grade, rider, trainer) == pytest.approx(
+            0.97 * 200.0 / force, rel=1e-15
+        )
+
+
+def test_terminal_speed_downhill_is_the_drag_balance() -> None:
+    grade = -0.06
+    expected = math.sqrt(-slope_force_n(grade) / DRAG_KG_M)
+    assert terminal_speed_mps(grade, RIDER) == pytest.approx(expected, rel=1e-15)
+    # Uphill or on a trainer, nothing keeps a coasting rider going.
+    assert terminal_speed_mps(0.03, RIDER) == 0.0
+    assert terminal_speed_mps(grade, RIDER, Conditions(trainer=True)) == 0.0
+
+
+def test_terminal_speed_in_a_tailwind_exceeds_the_wind() -> None:
+    # Flat, tailwind 12 m/s: air speed −√(F/½ρCdA), so v = 12 − √(F/½ρCdA).
+    wind = Conditions(wind_speed_mps=12.0, wind_from_deg=180.0)
+    expected = 12.0 - math.sqrt(slope_force_n(0.0) / DRAG_KG_M)
+    assert terminal_speed_mps(0.0, RIDER, wind, heading_deg=0.0) == pytest.approx(
+        expected, rel=1e-14
+    )
+
+
+def test_section_forces_use_the_course_rolling_resistance_and_heading() -> None:
+    course = Course(
+        distance_m=np.array([0.0, 100.0, 300.0]),
+        elevation_m=np.array([0.0, 2.0, 2.0]),
+        heading_deg=np.array([0.0, 180.0]),
+        crr=np.array([0.004, 0.012]),
+    )
+    forces = section_forces(course, RIDER, Conditions(wind_speed_mps=3.0, wind_from_deg=0.0))
+    theta = math.atan(0.02)
+    expected_0 = RIDER.mass_kg * GRAVITY_M_S2 * (math.sin(theta) + 0.004 * math.cos(theta))
+    assert forces.resistance_n == pytest.approx([expected_0, RIDER.mass_kg * GRAVITY_M_S2 * 0.012])
+    assert forces.headwind_mps == pytest.approx([3.0, -3.0])
+    assert not forces.wind_ignored
+    bare = Course(distance_m=course.distance_m, elevation_m=course.elevation_m)
+    assert section_forces(bare, RIDER, Conditions(wind_speed_mps=3.0)).wind_ignored
+
+
+def test_bad_rider_numbers_are_refused() -> None:
+    with pytest.raises(InputError, match="mass"):
+        steady_speed_mps(200.0, 0.0, Rider(mass_kg=0.0, cda_m2=0.3, crr=0.004))
+    with pytest.raises(InputError, match="efficiency"):
+        steady_speed_mps(
+            200.0, 0.0, Rider(mass_kg=80.0, cda_m2=0.3, crr=0.004, drivetrain_efficiency=1.2)
+        )
+    with pytest.raises(InputError, match="power"):
+        steady_speed_mps(-1.0, 0.0, RIDER)
+
+
+# ---------------------------------------------------------------- Eq. (10) and Eq. (5)
+
+SUB_6 = Physiology(**TABLE_II[6])
+
+
+def test_energy_rate_above_cp_is_the_excess_power() -> None:
+    assert energy_rate_w(400.0, 5000.0, SUB_6) == pytest.approx(-(400.0 - 269.0), abs=1e-12)
+    assert energy_rate_w(269.0, 5000.0, SUB_6) == 0.0
+
+
+def test_energy_rate_below_cp_uses_the_adjusted_power() -> None:
+    # Sub 6: CP − (a·u + b) = 269 − (0.1072·100 + 237.5) = 20.78 W at 100 W.
+    assert energy_rate_w(100.0, 5000.0, SUB_6) == pytest.approx(20.78, abs=1e-12)
+    symmetric = Physiology(cp_w=269.0, awc_j=12030.0)
+    assert energy_rate_w(100.0, 5000.0, symmetric) == pytest.approx(169.0, abs=1e-12)
+
+
+def test_a_full_tank_does_not_refill_but_still_drains() -> None:
+    assert energy_rate_w(100.0, SUB_6.awc_j, SUB_6) == 0.0
+    assert energy_rate_w(300.0, SUB_6.awc_j, SUB_6) == pytest.approx(-31.0, abs=1e-12)
+
+
+def test_power_limit_is_cp_plus_alpha_w_and_the_peak() -> None:
+    # Eq. (5), Sub 6: 269 + 0.037·12030 = 714.11 W with a full tank.
+    assert power_limit_w(12030.0, SUB_6) == pytest.approx(714.11, abs=1e-9)
+    capped = Physiology(**TABLE_II[6], max_power_w=650.0)
+    assert power_limit_w(12030.0, capped) == 650.0
+    assert power_limit_w(0.0, capped) == 269.0
+    assert power_limit_w(100.0, Physiology(cp_w=269.0, awc_j=12030.0)) == math.inf

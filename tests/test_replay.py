@@ -1,0 +1,113 @@
+"""Replaying recorded rides: the rider's own power on the ride's own course."""
+
+import numpy as np
+import pytest
+
+from pacinglab.io import read_activity
+from pacinglab.io.series import ActivitySeries
+from pacinglab.physics.course import course_from_track
+from pacinglab.physics.parameters import Physiology, Rider
+from pacinglab.physics.replay import replay_ride
+
+from conftest import TABLE_II
+from synthetic_rides import simulated_ride
+
+RIDER = Rider(mass_kg=78.0, cda_m2=0.30, crr=0.005)
+PHYSIOLOGY = Physiology(**{k: TABLE_II[14][k] for k in ("cp_w", "awc_j", "alpha_per_s")})
+METRES_PER_DEGREE = 111_319.490793  # along the equator of WGS84: 2π·6378137 m / 360
+SMOOTHING_M = 5.0  # the recorded elevation is exact: keep the course's hills at full height
+
+
+def recorded(time_s, power_w, speed_mps, altitude_m, distance_m) -> ActivitySeries:
+    """The simulated ride as a device records it, eastwards along the equator."""
+    return ActivitySeries(
+        time_s=time_s,
+        power_w=power_w,
+        source_format="fit",
+        speed_mps=speed_mps,
+        distance_m=distance_m,
+        latitude_deg=np.zeros_like(distance_m),
+        longitude_deg=distance_m / METRES_PER_DEGREE,
+        altitude_m=altitude_m,
+    )
+
+
+def test_replay_of_a_ride_recorded_from_the_model_predicts_its_time():
+    # The ride was produced by Eq. (9) with these very CdA and Crr, so the replay must find its
+    # time again. What separates them: the course is the recorded elevation sampled every 25 m
+    # (the 1.1 km wave's grade within 0.1 % between samples), and each second's power becomes a
+    # step in distance. Together that is under 0.2 % of the time.
+    ride = recorded(*simulated_ride(RIDER, duration_s=1800))
+    course = course_from_track(
+        elevation_m=ride.altitude_m,
+        latitude_deg=ride.latitude_deg,
+        longitude_deg=ride.longitude_deg,
+        smoothing_m=SMOOTHING_M,
+    )
+    report = replay_ride(ride, course, RIDER, PHYSIOLOGY)
+    assert report.actual_moving_time_s == 1800.0
+    assert report.predicted_time_s == pytest.approx(1800.0, rel=0.002)
+    assert len(report.stretches) == 1 and report.stalled == 0
+
+
+def test_fitted_cda_and_crr_are_those_of_the_ride():
+    # Replaying with a wrong CdA (0.40) after fitting must use the ride's own (0.30, 0.005).
+    ride = recorded(*simulated_ride(RIDER, duration_s=1800, seed=3))
+    course = course_from_track(
+        elevation_m=ride.altitude_m,
+        latitude_deg=ride.latitude_deg,
+        longitude_deg=ride.longitude_deg,
+        smoothing_m=SMOOTHING_M,
+    )
+    wrong = Rider(mass_kg=78.0, cda_m2=0.40, crr=0.004)
+    unfitted = replay_ride(ride, course, wrong, PHYSIOLOGY)
+    fitted = replay_ride(ride, course, wrong, PHYSIOLOGY, fit_cda_crr=True)
+    assert fitted.cda_m2 == pytest.approx(0.30, rel=0.01)
+    assert abs(fitted.difference_s) < 0.002 * 1800 < abs(unfitted.difference_s)
+
+
+def test_a_stop_splits_the_ride_and_is_not_counted():
+    time_s, power_w, speed_mps, altitude_m, distance_m = simulated_ride(RIDER, duration_s=1200)
+    # the rider stands 3 minutes at a junction after 10 minutes: the samples keep coming, the
+    # distance does not grow, and the ride goes on from where it stopped
+    stop = np.arange(601.0, 781.0)
+    later = time_s > 600
+    ride = recorded(
+        np.concatenate([time_s[~later], stop, time_s[later] + 180.0]),
+        np.concatenate([power_w[~later], np.zeros(stop.size), power_w[later]]),
+        np.concatenate([speed_mps[~later], np.zeros(stop.size), speed_mps[later]]),
+        np.concatenate(
+            [altitude_m[~later], np.full(stop.size, altitude_m[600]), altitude_m[later]]
+        ),
+        np.concatenate(
+            [distance_m[~later], np.full(stop.size, distance_m[600]), distance_m[later]]
+        ),
+    )
+    course = course_from_track(
+        elevation_m=ride.altitude_m,
+        latitude_deg=ride.latitude_deg,
+        longitude_deg=ride.longitude_deg,
+        smoothing_m=SMOOTHING_M,
+    )
+    report = replay_ride(ride, course, RIDER, PHYSIOLOGY)
+    # the two stretches between the stop's edges; the stop itself is neither ridden nor timed
+    assert len(report.stretches) == 2
+    assert report.actual_moving_time_s == pytest.approx(1200.0, abs=2.0)
+    assert report.predicted_time_s == pytest.approx(report.actual_moving_time_s, rel=0.002)
+
+
+def test_the_ardennes_ride_replays(shared_data):
+    # A real hilly ride (57.6 km, 139 min): the replay runs end to end between its stops; its
+    # prediction error depends on braking, wind and the athlete's real mass, which the file does
+    # not hold, so it is reported, not asserted tight. A model off by more than 25 % would point
+    # at a broken replay rather than at CdA.
+    path = shared_data / "rides" / "sweatpy-ardennes-4078723797.fit"
+    series = read_activity(path)
+    from pacinglab.io.courses import read_course
+
+    course = read_course(path)
+    report = replay_ride(series, course, Rider(mass_kg=78.0, cda_m2=0.32, crr=0.004), PHYSIOLOGY,
+                         fit_cda_crr=True)  # fmt: skip
+    assert report.compared_distance_m > 0.9 * course.length_m
+    assert abs(report.difference_s) < 0.25 * report.actual_moving_time_s
+    assert report.fit is not None and 0.15 < report.cda_m2 < 0.7
