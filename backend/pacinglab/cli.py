@@ -402,6 +402,79 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from pacinglab.io.courses import read_course
+    from pacinglab.ranges import check_range
+    from pacinglab.solver.solve import solve
+
+    course = read_course(args.course)
+    rider, physiology, conditions = _ride_setup(args, course)
+    check_range("v0_mps", args.v0_mps)
+    grid = {
+        name: getattr(args, name)
+        for name in ("step_m", "v_nodes", "w_nodes", "u_nodes")
+        if getattr(args, name) is not None
+    }
+    solution = solve(
+        course,
+        rider,
+        physiology,
+        conditions=conditions,
+        preset=args.preset,
+        v0_mps=args.v0_mps,
+        w0_j=args.w0_j,
+        from_distance_m=args.from_distance_m,
+        **grid,
+    )
+    document = solution.to_dict()
+    if args.output:
+        _write_json_atomically(Path(args.output), document)
+    if args.json:
+        _print_json(document)
+        return EXIT_OK
+    print(f"optimal pacing on {args.course} ({args.preset} grid, solved in "
+          f"{solution.solve_time_s:.2f} s)")  # fmt: skip
+    print(f"{'km':>6} {'time':>9} {'avg W':>6} {'km/h':>6} {'W bal J':>8}  modes")
+    edges = solution.distance_m
+    marks = [*np.arange(np.ceil(edges[0] / 1000 + 1e-9) * 1000, edges[-1], 1000.0), edges[-1]]
+    start = 0
+    for mark in marks:
+        end = int(np.searchsorted(edges, mark - 1e-6))
+        end = max(end, start + 1)
+        steps = slice(start, end)
+        lengths = np.diff(edges[start : end + 1])
+        seconds = np.diff(solution.time_s[start : end + 1])
+        mean_power = float(np.sum(solution.power_w[steps] * seconds) / max(seconds.sum(), 1e-9))
+        modes = sorted(set(solution.mode[steps]), key=solution.mode[steps].index)
+        speed = 3.6 * lengths.sum() / max(seconds.sum(), 1e-9)
+        print(
+            f"{edges[end] / 1000:6.1f} {_clock(solution.time_s[end]):>9} {mean_power:6.0f} "
+            f"{speed:6.1f} {solution.w_j[end]:8.0f}  {','.join(modes)}"
+        )
+        start = end
+    print(f"finish {_clock(solution.total_time_s)} ({solution.total_time_s:.1f} s)")
+    for note in solution.notes:
+        print(f"  note: {note}")
+    if args.output:
+        print(f"wrote {args.output}")
+    return EXIT_OK
+
+
+def _write_json_atomically(path: Path, document: Any) -> None:
+    import tempfile
+
+    text = json.dumps(_jsonable(document), allow_nan=False) + "\n"
+    directory = path.parent if str(path.parent) else Path(".")
+    handle, temporary = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
 def _cmd_athlete_init(args: argparse.Namespace) -> int:
     from pacinglab.athlete import ATHLETE_NUMBERS, parse_athlete, save_athlete
 
@@ -608,6 +681,38 @@ def build_parser() -> argparse.ArgumentParser:
         "--fit-cda-crr", action="store_true", help="fit CdA and Crr to the ride, then replay"
     )
     replay.add_argument("--json", action="store_true", help="print JSON")
+
+    solve_parser = _add(
+        commands,
+        "solve",
+        "The minimum-time pacing plan (Eq. 11-12) by dynamic programming over speed and W' "
+        "balance; re-plan from a mid-course state with --from-distance-m, --v0-mps, --w0-j.",
+        "pacinglab solve --course stage.gpx --athlete athlete.json --preset default -o plan.json",
+        _cmd_solve,
+    )
+    solve_parser.add_argument("--course", required=True, metavar="COURSE")
+    _add_ride_options(solve_parser)
+    solve_parser.add_argument(
+        "--preset",
+        default="default",
+        choices=["paper", "default", "fine"],
+        help="grid: paper (the paper's 32×100×298, 100 m), default, fine",
+    )
+    solve_parser.add_argument(
+        "--v0-mps", type=float, default=1.0, help="speed at the start, m/s (default 1)"
+    )
+    solve_parser.add_argument("--w0-j", type=float, help="W' balance at the start, J (default AWC)")
+    solve_parser.add_argument(
+        "--from-distance-m", type=float, default=0.0, help="re-plan from this distance, m"
+    )
+    solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
+    solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")
+    solve_parser.add_argument("--w-nodes", type=int, help="W' balance nodes (overrides preset)")
+    solve_parser.add_argument("--u-nodes", type=int, help="power nodes (overrides preset)")
+    solve_parser.add_argument("--json", action="store_true", help="print the solution JSON")
+    solve_parser.add_argument(
+        "-o", "--output", metavar="RESULT_JSON", help="write the solution JSON (versioned format)"
+    )
 
     athlete = commands.add_parser(
         "athlete", help="Create or check an athlete.json.", description="Manage athlete files."
