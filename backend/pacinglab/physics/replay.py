@@ -125,7 +125,7 @@ def replay_ride(
     """Ride the recorded power on the ride's course and compare the times (module docstring)."""
     if series.power_w is None:
         raise InputError("the ride has no power, so there is nothing to replay")
-    along_m = _distance_along(series, course.length_m)
+    along_m = distance_along(series, course.length_m)
     dt = np.diff(series.time_s)
     progress = np.diff(along_m)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -217,7 +217,7 @@ def fit_cda_crr_of(
     return fit_cda_crr(series.time_s, series.power_w, speed_mps, series.altitude_m, rider)
 
 
-def _distance_along(series: ActivitySeries, length_m: float) -> np.ndarray:
+def distance_along(series: ActivitySeries, length_m: float) -> np.ndarray:
     """Each sample's distance along the course, scaled to the course's length.
 
     From the positions when the ride has them (the course is drawn from them), else from the

@@ -1,0 +1,247 @@
+"""Comparing two rides of one course: time lost per kilometre, and why."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pacinglab.errors import InputError
+from pacinglab.io.series import ActivitySeries
+from pacinglab.physics.course import Course
+from pacinglab.physics.dynamics import steady_speed_mps
+from pacinglab.physics.parameters import Physiology, Rider
+from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
+from pacinglab.solver.baselines import best_constant_power
+from pacinglab.solver.compare import RideTrace, compare_rides
+from pacinglab.solver.result import PacingSolution
+
+from conftest import TABLE_II
+
+RIDER = Rider(mass_kg=70.0, cda_m2=0.28, crr=0.004)
+SUB_14 = Physiology(**TABLE_II[14])
+METRES_PER_DEGREE = 111_319.490793  # along the equator of WGS84: 2π·6378137 m / 360
+
+
+def profile_course(edges_m: list[float], grades: list[float], spacing_m: float = 20.0) -> Course:
+    """Straight pieces of constant grade between `edges_m`."""
+    distance = np.arange(0.0, edges_m[-1] + spacing_m / 2, spacing_m)
+    grade = np.array(grades)[np.clip(np.searchsorted(edges_m, distance[1:]) - 1, 0, None)]
+    elevation = np.concatenate(([0.0], np.cumsum(grade * np.diff(distance))))
+    return Course(distance_m=distance, elevation_m=elevation)
+
+
+# 2 km flat, 1 km at 6 %, 1 km flat
+CLIMB = profile_course([0.0, 2000.0, 3000.0, 4000.0], [0.0, 0.06, 0.0])
+# rolling, Greenville-like: flat, 4 % up, 4 % down, flat, 5 % up to 5.5 km, flat to the finish
+ROLLING = profile_course(
+    [0.0, 1000.0, 2000.0, 3000.0, 4500.0, 5500.0, 6000.0], [0.0, 0.04, -0.04, 0.0, 0.05, 0.0]
+)
+
+
+def ride(course: Course, power_w: float) -> RideTrace:
+    return RideTrace.from_simulation(
+        simulate(course, RIDER, SUB_14, constant_power_plan(course, power_w))
+    )
+
+
+def recorded(result, *, pause_at_s: float | None = None, pause_s: float = 0.0):
+    """The simulated ride as a 1 Hz recorder sees it, eastwards along the equator, with a last
+    sample at the finish. With `pause_at_s` (a whole second) the rider stands still there for
+    `pause_s` with the recorder paused: its next sample is `pause_s` later at the same place."""
+    time_s = np.unique(
+        np.append(np.arange(0.0, np.floor(result.total_time_s) + 1.0), result.total_time_s)
+    )
+    stamps = time_s.copy()
+    if pause_at_s is not None:
+        at = int(np.searchsorted(time_s, pause_at_s))
+        time_s = np.insert(time_s, at + 1, time_s[at])
+        stamps = np.insert(stamps, at + 1, stamps[at])
+        stamps[at + 1 :] += pause_s
+    distance_m = np.interp(time_s, result.time_s, result.distance_m)
+    power_w = np.interp(distance_m, result.distance_m[1:], result.power_w)
+    return ActivitySeries(
+        time_s=stamps,
+        power_w=power_w,
+        source_format="fit",
+        latitude_deg=np.zeros_like(distance_m),
+        longitude_deg=distance_m / METRES_PER_DEGREE,
+    )
+
+
+def test_time_lost_per_km_adds_up_and_the_weaker_rider_loses_most_on_the_climb():
+    strong, weak = ride(CLIMB, 300.0), ride(CLIMB, 250.0)
+    comparison = compare_rides(strong, weak, labels=("300 W ride", "250 W ride"), course=CLIMB)
+    lost_s = comparison.time_lost_per_km_s
+    # the kilometres are differences of one time gap sampled at the marks: they telescope
+    assert lost_s.sum() == pytest.approx(comparison.time_difference_s, abs=1e-9)
+    assert comparison.time_difference_s == pytest.approx(weak.total_time_s - strong.total_time_s)
+    # Km 2 is ridden at the steady flat speeds (the start from 1 m/s has settled within 1e-3
+    # after 1 km: the speed relaxes over about 130 m), so it loses 1000/v(250) − 1000/v(300).
+    flat_s = 1000.0 / steady_speed_mps(250.0, 0.0, RIDER) - 1000.0 / steady_speed_mps(
+        300.0, 0.0, RIDER
+    )
+    assert lost_s[1] == pytest.approx(flat_s, abs=0.02)
+    # On the 6 % climb time goes almost as 1/P, on the flat as P^(−1/3): the climb costs most,
+    # close to the difference of the steady climbing times; the speed each rider carries into
+    # the climb is worth about 5 % of it.
+    climb_s = 1000.0 / steady_speed_mps(250.0, 0.06, RIDER) - 1000.0 / steady_speed_mps(
+        300.0, 0.06, RIDER
+    )
+    assert comparison.most_lost_km == 2
+    assert lost_s[2] == pytest.approx(climb_s, rel=0.08)
+    assert lost_s[2] > 2.0 * lost_s[1]
+    assert comparison.kms[2].terrain == "climb"
+    assert comparison.kms[2].reason.startswith(
+        f"lost {lost_s[2]:.1f} s: rode 50 W below the 300 W ride's power"
+    )
+    assert "on the climb at 2.0 km" in comparison.kms[2].reason
+
+
+def test_the_common_grid_is_aligned_finite_and_json_ready():
+    comparison = compare_rides(ride(CLIMB, 300.0), ride(CLIMB, 250.0), course=CLIMB)
+    grid = comparison.grid
+    # every 100 m from 0 to 4000 m: 41 points, 40 cells
+    np.testing.assert_allclose(grid.distance_m, np.arange(0.0, 4001.0, 100.0))
+    for name in (
+        "elevation_m",
+        "reference_time_s",
+        "other_speed_mps",
+        "reference_w_j",
+        "other_w_j",
+    ):
+        values = getattr(grid, name)
+        assert values.shape == (41,) and np.all(np.isfinite(values))
+    assert grid.reference_power_w.shape == grid.other_power_w.shape == (40,)
+    # constant-power rides: every cell's mean power is the plan's power
+    np.testing.assert_allclose(grid.reference_power_w, 300.0, rtol=1e-12)
+    np.testing.assert_allclose(grid.other_power_w, 250.0, rtol=1e-12)
+    assert grid.elevation_m[-1] == pytest.approx(60.0)  # 1 km at 6 %
+    document = json.loads(json.dumps(comparison.to_dict(), allow_nan=False))
+    assert len(document["kms"]) == 4 and document["most_lost_km"] == 2
+    assert len(document["grid"]["reference_power_w"]) == 40
+
+
+def test_a_solution_compares_like_the_simulation_it_holds():
+    # A PacingSolution is a ride at its 100 m step edges; made from a simulation of a plan on
+    # those edges it must give the simulation's times at every km mark (the marks are edges).
+    edges = np.arange(0.0, 4001.0, 100.0)
+    plan = PowerPlan(edges, 260.0 + 40.0 * np.sin(edges[:-1] / 500.0))
+    result = simulate(CLIMB, RIDER, SUB_14, plan)
+    at_edges = np.searchsorted(result.distance_m, edges)
+    assert np.allclose(result.distance_m[at_edges], edges)
+    solution = PacingSolution(
+        distance_m=edges,
+        power_w=plan.power_w,
+        speed_mps=result.speed_mps[at_edges],
+        w_j=result.w_j[at_edges],
+        time_s=result.time_s[at_edges],
+        mode=("singular",) * plan.power_w.size,
+        total_time_s=result.total_time_s,
+        dp_time_s=result.total_time_s,
+        preset="paper",
+        grid={},
+        start={"distance_m": 0.0, "v_mps": 1.0, "w_j": SUB_14.awc_j},
+        solve_time_s=0.0,
+    )
+    comparison = compare_rides(RideTrace.from_solution(solution), RideTrace.from_simulation(result))
+    np.testing.assert_allclose(comparison.time_lost_per_km_s, 0.0, atol=1e-9)
+    np.testing.assert_allclose(comparison.grid.reference_power_w, plan.power_w, rtol=1e-9)
+
+
+def test_a_recorded_ride_mapped_onto_its_course_gives_back_its_own_times():
+    # 250 W is 8 W above CP: over 11 min the tank loses 8·T ≈ 5.3 kJ, within AWC.
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, 250.0))
+    trace = RideTrace.from_recording(recorded(result), ROLLING, physiology=SUB_14)
+    comparison = compare_rides(RideTrace.from_simulation(result), trace, course=ROLLING)
+    # the last sample is the finish itself, so the totals agree to round-off
+    assert trace.total_time_s == pytest.approx(result.total_time_s, abs=1e-9)
+    # between 1 Hz samples distance is taken linear in time: with accelerations up to 1 m/s²
+    # (leaving the start) a time-at-distance is off by at most about a·Δt²/8 / v ≈ 0.013 s
+    np.testing.assert_allclose(
+        comparison.grid.other_time_s, comparison.grid.reference_time_s, atol=0.02
+    )
+    # Eq. (10) at constant 250 W is exact on any sampling: w = AWC − 8·T at the finish
+    assert trace.w_j[-1] == pytest.approx(SUB_14.awc_j - 8.0 * result.total_time_s, abs=1e-6)
+    np.testing.assert_allclose(comparison.grid.other_power_w, 250.0, rtol=1e-9)
+
+
+def test_a_pause_is_left_out_of_the_time_and_refills_the_tank():
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, 250.0))
+    series = recorded(result, pause_at_s=300.0, pause_s=60.0)
+    trace = RideTrace.from_recording(series, ROLLING, physiology=SUB_14)
+    assert series.duration_s == pytest.approx(result.total_time_s + 60.0)
+    assert trace.total_time_s == pytest.approx(result.total_time_s, abs=1e-9)
+    # the 60 s standing still refill the tank at the 0 W rate of Eq. (10), CP − b =
+    # 242 − 222.5 = 19.5 W; the riding spends 8 W above CP for the rest: AWC − 8·T + 19.5·60
+    expected_j = SUB_14.awc_j - 8.0 * result.total_time_s + 19.5 * 60.0
+    assert trace.w_j[-1] == pytest.approx(expected_j, abs=1e-6)
+    assert any("pause" in note for note in trace.notes)
+
+
+def test_a_ride_that_does_not_cover_the_course_is_refused():
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, 250.0))
+    series = recorded(result)
+    short = np.asarray(series.longitude_deg) * METRES_PER_DEGREE <= 4000.0
+    partial = ActivitySeries(
+        time_s=series.time_s[short],
+        power_w=series.power_w[short],
+        source_format="fit",
+        latitude_deg=series.latitude_deg[short],
+        longitude_deg=series.longitude_deg[short],
+    )
+    with pytest.raises(InputError, match=r"covers 4\.00 km of the 6\.00 km course"):
+        RideTrace.from_recording(partial, ROLLING)
+    # and a simulated ride of a shorter course does not cover the reference's
+    with pytest.raises(InputError, match="compare rides of the same course"):
+        compare_rides(ride(ROLLING, 250.0), ride(CLIMB, 250.0))
+
+
+def test_sub_14_over_pacing_blows_up_on_the_last_climb():
+    # Sub 14 (Table II) on the rolling course. The better plan is her best constant power; the
+    # self-paced ride starts 10 W above it and attacks the last climb 40 W above it. The power
+    # limit of Eq. (5) (enforced, as a body enforces it) holds her at CP + alpha·w once the tank
+    # runs low: she gains early and gives it back, with interest, on the last climb.
+    best = best_constant_power(ROLLING, RIDER, SUB_14)
+    plan = PowerPlan(np.array([0.0, 4500.0, 6000.0]), np.array([10.0, 40.0]) + best.power_w)
+    self_paced = simulate(ROLLING, RIDER, SUB_14, plan, enforce_power_limit=True)
+    assert self_paced.limited  # the limit did cut her power
+    comparison = compare_rides(
+        RideTrace.from_simulation(best.simulation),
+        RideTrace.from_simulation(self_paced),
+        course=ROLLING,
+    )
+    assert comparison.time_difference_s > 1.0
+    lost_s = comparison.time_lost_per_km_s
+    assert lost_s.sum() == pytest.approx(comparison.time_difference_s, abs=1e-9)
+    assert np.all(lost_s[:3] < 0.0)  # the first 3 km, 10 W above, are faster
+    # the last climb (4.5-5.5 km) and the finish loses most, at the power limit near CP
+    assert comparison.most_lost_km in (4, 5)
+    worst = comparison.kms[comparison.most_lost_km]
+    assert "below the optimal's power on the climb" in worst.reason
+    assert "ran out of W'" in comparison.kms[4].reason
+    assert "less W' for the climb at 4.5 km" in comparison.kms[1].reason
+    # the constant plan's power does not vary at all; hers does (the paper: 7.2 W more SD)
+    assert comparison.power_sd_w[0] == pytest.approx(0.0, abs=1e-9)
+    assert comparison.power_sd_w[1] > 5.0
+
+
+def test_a_greenville_like_ride_below_cp_finishes_with_w_prime_unspent():
+    # The paper's Fig. 10: Sub 14 rode below CP in the second half and recovered her W' before
+    # the finish. Here: 20 W above the best constant power for 3 km, then 150 W, where Eq. (10)
+    # refills at CP − (a·150 + b) = 242 − 234.1 = 7.9 W, about 3.5 kJ over the last 3 km (8 min)
+    # while the optimal ends with (P − CP)/alpha ≈ 0.3 kJ.
+    best = best_constant_power(ROLLING, RIDER, SUB_14)
+    plan = PowerPlan(np.array([0.0, 3000.0, 6000.0]), np.array([best.power_w + 20.0, 150.0]))
+    self_paced = simulate(ROLLING, RIDER, SUB_14, plan, enforce_power_limit=True)
+    comparison = compare_rides(
+        RideTrace.from_simulation(best.simulation),
+        RideTrace.from_simulation(self_paced),
+        course=ROLLING,
+    )
+    assert comparison.time_difference_s > 30.0
+    assert comparison.most_lost_km >= 3
+    assert "finished with" in comparison.kms[-1].reason
+    assert "of W' unspent" in comparison.kms[-1].reason
+    assert "below the optimal's power" in comparison.kms[comparison.most_lost_km].reason
