@@ -18,6 +18,8 @@ SUBCOMMANDS = [
     ["course", "info"],
     ["course", "export"],
     ["simulate"],
+    ["solve"],
+    ["compare"],
     ["replay"],
     ["athlete", "init"],
     ["athlete", "check"],

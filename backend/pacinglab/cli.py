@@ -475,6 +475,52 @@ def _write_json_atomically(path: Path, document: Any) -> None:
         raise
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from pacinglab.io import read_activity
+    from pacinglab.io.courses import read_course
+    from pacinglab.solver.baselines import best_constant_power
+    from pacinglab.solver.compare import RideTrace, compare_rides
+    from pacinglab.solver.solve import solve
+
+    course = read_course(args.course)
+    rider, physiology, conditions = _ride_setup(args, course)
+    optimal = solve(course, rider, physiology, conditions=conditions, preset=args.preset)
+    constant = best_constant_power(course, rider, physiology, conditions=conditions)
+    reference = RideTrace.from_solution(optimal)
+    comparisons = {
+        "constant-power": compare_rides(
+            reference,
+            RideTrace.from_simulation(constant.simulation),
+            labels=("optimal", "constant-power"),
+            course=course,
+        )
+    }
+    if args.ride:
+        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
+        comparisons["self-paced"] = compare_rides(
+            reference, recorded, labels=("optimal", "self-paced"), course=course
+        )
+    if args.json:
+        _print_json(
+            {
+                "optimal": optimal.to_dict(),
+                "constant_power": constant.to_dict(),
+                "comparisons": {name: c.to_dict() for name, c in comparisons.items()},
+            }
+        )
+        return EXIT_OK
+    print(f"optimal ({args.preset} grid)   {_clock(optimal.total_time_s)}")
+    print(
+        f"best constant power  {_clock(constant.total_time_s)} at {constant.power_w:.1f} W "
+        f"(+{constant.total_time_s - optimal.total_time_s:.0f} s)"
+    )
+    for name, comparison in comparisons.items():
+        print(f"\n{name} against the optimal:")
+        for line in comparison.summary_lines():
+            print(f"  {line}")
+    return EXIT_OK
+
+
 def _cmd_athlete_init(args: argparse.Namespace) -> int:
     from pacinglab.athlete import ATHLETE_NUMBERS, parse_athlete, save_athlete
 
@@ -713,6 +759,22 @@ def build_parser() -> argparse.ArgumentParser:
     solve_parser.add_argument(
         "-o", "--output", metavar="RESULT_JSON", help="write the solution JSON (versioned format)"
     )
+
+    compare = _add(
+        commands,
+        "compare",
+        "The optimal plan against the best constant power and, with --ride, a self-paced ride on "
+        "the same course: the time lost per km and why (the paper's Fig. 10).",
+        "pacinglab compare --course stage.gpx --athlete athlete.json --ride my-ride.fit",
+        _cmd_compare,
+    )
+    compare.add_argument("--course", required=True, metavar="COURSE")
+    _add_ride_options(compare)
+    compare.add_argument("--ride", metavar="RIDE", help="a recorded ride of the same course")
+    compare.add_argument(
+        "--preset", default="default", choices=["paper", "default", "fine"], help="solver grid"
+    )
+    compare.add_argument("--json", action="store_true", help="print JSON")
 
     athlete = commands.add_parser(
         "athlete", help="Create or check an athlete.json.", description="Manage athlete files."
