@@ -1,0 +1,642 @@
+"""Numba kernels of the minimum-time dynamic programme (the paper's Eq. 35-40).
+
+Distance is the independent variable (Section VII): the course is cut into N steps of about
+Δs, and on step k the pedal power u is constant. The state at edge k is (v, w). The Bellman
+recursion (Eq. 39-40) on the cost J_N = Σ Δt_k (Eq. 38) is
+
+    J_N(v, w) = 0,
+    J_k(v, w) = min over admissible u of  Δt_k(v, u) + J_{k+1}(v_{k+1}(v, u), w_{k+1}(v, w, u)),
+
+where admissible means 0 ≤ u ≤ max_power, w_{k+1} ≥ 0 and, above CP, u ≤ CP + alpha·w_{k+1}
+(Eq. 5 at the step's end: w falls during a step above CP, so the limit is lowest there and a
+constant power that meets it there meets it on the whole step).
+
+Two transition schemes:
+
+* `rk4` (the `default` and `fine` presets): dt/ds = 1/v and dv/ds = f₂/v (Eq. 8-9) integrated
+  with classical Runge–Kutta through every course section the step spans (the grade is the
+  course's own on each piece, never averaged), sub-steps at most `max_substep_m` long and short
+  enough that v changes by at most 20 % per sub-step (the start from 1 m/s) and that
+  |∂(dv/ds)/∂v|·h ≤ 1 (stability near the slow equilibrium on a steep climb). w follows Eq. (10)
+  exactly, w_{k+1} = min(AWC, w + f₃(u)·Δt), because u is constant on the step. J_{k+1} is
+  interpolated bilinearly in (v, w) on a per-step speed grid. The admissible controls at each
+  state are a uniform power grid on [0, u_cap] together with the modes of Eq. (34): u = 0,
+  u = CP, the power that holds the current speed (Eq. 33) and the limit u_max(w) itself; the best
+  of them is then refined by a golden-section search over the neighbouring grid interval.
+* `paper` (the `paper` preset, Section VII verbatim): one explicit Euler step per Δs (Eq. 35-37)
+  on the step's length-weighted force, a fixed grid of speeds and energies, the next state
+  rounded to the nearest node, the limit u ≤ CP + alpha·w checked at the step's start. Because
+  Δt = Δs/v does not depend on u, J_k is non-increasing in w (more energy never shrinks the
+  admissible set, and w_{k+1} and the rounding are monotone in w); so of all powers that land on
+  the same speed node only the one leaving the most energy can be optimal: the lowest of the
+  group, or the lowest at or above CP (where Eq. 10 jumps). The kernel evaluates only those,
+  about 2·n_v of the n_u powers, and returns exactly the brute-force value function.
+
+Infeasible states (the tank empty, the speed below the stall floor, or below a step's speed
+grid) carry the cost `INFEASIBLE_S`, a finite number, so that no NaN can arise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from pacinglab.physics.dynamics import (
+    acceleration_from_forces_mps2,
+    energy_rate_from_power_w,
+    power_available_from_w,
+)
+
+INFEASIBLE_S = 1.0e30
+"""Cost-to-go of a state from which the finish cannot be reached (s)."""
+
+FEASIBLE_BELOW_S = 1.0e29
+"""Costs at or above this are infeasible."""
+
+_GOLDEN = 0.6180339887498949
+_MAX_RELATIVE_SPEED_CHANGE = 0.2
+_MAX_STIFFNESS_STEP = 1.0
+
+
+# ---------------------------------------------------------------- transitions
+
+
+@njit(cache=True)
+def _advance(
+    speed_mps,
+    power_w,
+    step,
+    piece_length_m,
+    piece_resistance_n,
+    piece_drag_kg_m,
+    piece_headwind_mps,
+    piece_count,
+    efficiency,
+    effective_mass_kg,
+    max_substep_m,
+    floor_mps,
+):
+    """RK4 in distance over step `step` at constant power: returns (v at the step's end, Δt).
+
+    v = −1 marks a stall (speed below `floor_mps`)."""
+    v = speed_mps
+    t = 0.0
+    for p in range(piece_count[step]):
+        length = piece_length_m[step, p]
+        resist = piece_resistance_n[step, p]
+        drag = piece_drag_kg_m[step, p]
+        wind = piece_headwind_mps[step, p]
+        done = 0.0
+        while length - done > 1e-9:
+            k1v = (
+                acceleration_from_forces_mps2(
+                    power_w, v, efficiency, effective_mass_kg, resist, drag, wind
+                )
+                / v
+            )
+            h = min(length - done, max_substep_m)
+            if abs(k1v) * h > _MAX_RELATIVE_SPEED_CHANGE * v:
+                h = max(_MAX_RELATIVE_SPEED_CHANGE * v / abs(k1v), 1e-3)
+            # |∂(dv/ds)/∂v|·h ≤ 1 keeps RK4 stable near the slow equilibrium of a climb.
+            stiffness = (
+                abs(-2.0 * efficiency * power_w / (v * v * v) + resist / (v * v) - drag)
+                / effective_mass_kg
+            )
+            if stiffness * h > _MAX_STIFFNESS_STEP:
+                h = max(_MAX_STIFFNESS_STEP / stiffness, 1e-3)
+            h = min(h, length - done)
+            v2 = v + 0.5 * h * k1v
+            if v2 < floor_mps:
+                return -1.0, t
+            k2v = (
+                acceleration_from_forces_mps2(
+                    power_w, v2, efficiency, effective_mass_kg, resist, drag, wind
+                )
+                / v2
+            )
+            v3 = v + 0.5 * h * k2v
+            if v3 < floor_mps:
+                return -1.0, t
+            k3v = (
+                acceleration_from_forces_mps2(
+                    power_w, v3, efficiency, effective_mass_kg, resist, drag, wind
+                )
+                / v3
+            )
+            v4 = v + h * k3v
+            if v4 < floor_mps:
+                return -1.0, t
+            k4v = (
+                acceleration_from_forces_mps2(
+                    power_w, v4, efficiency, effective_mass_kg, resist, drag, wind
+                )
+                / v4
+            )
+            t += h / 6.0 * (1.0 / v + 2.0 / v2 + 2.0 / v3 + 1.0 / v4)
+            v = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+            if v < floor_mps:
+                return -1.0, t
+            done += h
+    return v, t
+
+
+@njit(cache=True)
+def _interpolate(cost_s, speed_mps, w_j, v_low_mps, v_spacing_mps, w_spacing_j):
+    """J at (v, w), bilinear on the grid; infeasible below the speed grid, clamped above it and
+    in w. A cell with an infeasible corner of positive weight is infeasible."""
+    n_v, n_w = cost_s.shape
+    x = (speed_mps - v_low_mps) / v_spacing_mps
+    if x < 0.0:
+        if x < -1e-9:
+            return INFEASIBLE_S
+        x = 0.0
+    x = min(x, n_v - 1.0)
+    y = min(max(w_j / w_spacing_j, 0.0), n_w - 1.0)
+    i = min(int(x), n_v - 2)
+    j = min(int(y), n_w - 2)
+    fx = x - i
+    fy = y - j
+    c00 = cost_s[i, j]
+    c01 = cost_s[i, j + 1]
+    c10 = cost_s[i + 1, j]
+    c11 = cost_s[i + 1, j + 1]
+    if (
+        (c00 >= FEASIBLE_BELOW_S and (1.0 - fx) * (1.0 - fy) > 0.0)
+        or (c01 >= FEASIBLE_BELOW_S and (1.0 - fx) * fy > 0.0)
+        or (c10 >= FEASIBLE_BELOW_S and fx * (1.0 - fy) > 0.0)
+        or (c11 >= FEASIBLE_BELOW_S and fx * fy > 0.0)
+    ):
+        return INFEASIBLE_S
+    return (1.0 - fx) * ((1.0 - fy) * c00 + fy * c01) + fx * ((1.0 - fy) * c10 + fy * c11)
+
+
+@njit(cache=True)
+def _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology):
+    """w at the step's end and whether u is admissible there (Eq. 5 and 10, w ≤ AWC)."""
+    cp_w, awc_j, recovery_a, recovery_b_w, alpha, peak_w = physiology
+    if end_speed_mps < 0.0 or power_w > peak_w * (1.0 + 1e-12):
+        return 0.0, False
+    w_end = w_j + energy_rate_from_power_w(power_w, cp_w, recovery_a, recovery_b_w) * step_time_s
+    w_end = min(w_end, awc_j)
+    if w_end < -1e-9 * max(awc_j, 1.0):
+        return 0.0, False
+    w_end = max(w_end, 0.0)
+    if power_w > cp_w and not math.isnan(alpha):
+        limit = cp_w + alpha * w_end
+        if power_w > limit * (1.0 + 1e-12) + 1e-12:
+            return w_end, False
+    return w_end, True
+
+
+@njit(cache=True)
+def _q_value(power_w, w_j, end_speed_mps, step_time_s, cost_next, grid_next, physiology):
+    """Δt + J_{k+1}(v_{k+1}, w_{k+1}) for a computed transition (INFEASIBLE_S if not admissible)."""
+    w_end, admissible = _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology)
+    if not admissible:
+        return INFEASIBLE_S
+    future = _interpolate(cost_next, end_speed_mps, w_end, grid_next[0], grid_next[1], grid_next[2])
+    if future >= FEASIBLE_BELOW_S:
+        return INFEASIBLE_S
+    return step_time_s + future
+
+
+@njit(cache=True)
+def _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics):
+    """The largest admissible power at (v, w): min(max_power, u) with u = CP + alpha·w_{k+1}
+    (Eq. 5 at the step's end) or, without alpha, the power that empties the tank on the step,
+    u = CP + w/Δt. Solved by fixed-point iteration on Δt(u) (Δt falls slowly with u)."""
+    cp_w, alpha, peak_w = physiology[0], physiology[4], physiology[5]
+    length, resistance, drag, wind, count = pieces
+    efficiency, effective_mass_kg = rider
+    max_substep_m, floor_mps = numerics
+    step_time_s = step_length_m[step] / speed_mps
+    power_w = peak_w
+    for _ in range(6):
+        if math.isnan(alpha):
+            candidate = cp_w + w_j / max(step_time_s, 1e-9)
+        else:
+            candidate = cp_w + alpha * w_j / (1.0 + alpha * step_time_s)
+        candidate = min(candidate, peak_w)
+        if abs(candidate - power_w) <= 1e-10 * max(candidate, 1.0):
+            power_w = candidate
+            break
+        power_w = candidate
+        end_speed, step_time_s = _advance(
+            speed_mps,
+            power_w,
+            step,
+            length,
+            resistance,
+            drag,
+            wind,
+            count,
+            efficiency,
+            effective_mass_kg,
+            max_substep_m,
+            floor_mps,
+        )
+        if end_speed < 0.0:
+            break
+    return power_w * (1.0 - 1e-10)
+
+
+@njit(cache=True)
+def _local_best(
+    speed_mps,
+    w_j,
+    step,
+    table_power_w,
+    table_speed_mps,
+    table_time_s,
+    power_spacing_w,
+    refine_iterations,
+    cost_next,
+    grid_next,
+    step_length_m,
+    pieces,
+    rider,
+    physiology,
+    numerics,
+):
+    """min over u of Δt + J_{k+1} at one state (Eq. 39): the tabled powers (transitions shared by
+    every w at this speed), the limit u_max(w), then golden-section refinement around the best.
+    Returns (u, J_k(v, w), Δt, v_{k+1})."""
+    length, resistance, drag, wind, count = pieces
+    efficiency, effective_mass_kg = rider
+    max_substep_m, floor_mps = numerics
+    top_w = _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics)
+    best_q = INFEASIBLE_S
+    best_u = 0.0
+    best_dt = 0.0
+    best_v = -1.0
+    for n in range(table_power_w.size):
+        u = table_power_w[n]
+        if u > top_w:
+            continue
+        q = _q_value(u, w_j, table_speed_mps[n], table_time_s[n], cost_next, grid_next, physiology)
+        if q < best_q:
+            best_q, best_u, best_dt, best_v = q, u, table_time_s[n], table_speed_mps[n]
+    end_speed, step_time = _advance(
+        speed_mps,
+        top_w,
+        step,
+        length,
+        resistance,
+        drag,
+        wind,
+        count,
+        efficiency,
+        effective_mass_kg,
+        max_substep_m,
+        floor_mps,
+    )
+    q = _q_value(top_w, w_j, end_speed, step_time, cost_next, grid_next, physiology)
+    if q < best_q:
+        best_q, best_u, best_dt, best_v = q, top_w, step_time, end_speed
+    if refine_iterations <= 0 or best_q >= FEASIBLE_BELOW_S:
+        return best_u, best_q, best_dt, best_v
+    low = max(best_u - power_spacing_w, 0.0)
+    high = min(best_u + power_spacing_w, top_w)
+    if high - low <= 1e-6:
+        return best_u, best_q, best_dt, best_v
+    points = np.empty(2)
+    values = np.empty(2)
+    points[0] = high - _GOLDEN * (high - low)
+    points[1] = low + _GOLDEN * (high - low)
+    for n in range(2):
+        end_speed, step_time = _advance(
+            speed_mps,
+            points[n],
+            step,
+            length,
+            resistance,
+            drag,
+            wind,
+            count,
+            efficiency,
+            effective_mass_kg,
+            max_substep_m,
+            floor_mps,
+        )
+        values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next, physiology)
+        if values[n] < best_q:
+            best_q, best_u, best_dt, best_v = values[n], points[n], step_time, end_speed
+    for _ in range(refine_iterations):
+        if values[0] <= values[1]:
+            high = points[1]
+            points[1], values[1] = points[0], values[0]
+            points[0] = high - _GOLDEN * (high - low)
+            n = 0
+        else:
+            low = points[0]
+            points[0], values[0] = points[1], values[1]
+            points[1] = low + _GOLDEN * (high - low)
+            n = 1
+        end_speed, step_time = _advance(
+            speed_mps,
+            points[n],
+            step,
+            length,
+            resistance,
+            drag,
+            wind,
+            count,
+            efficiency,
+            effective_mass_kg,
+            max_substep_m,
+            floor_mps,
+        )
+        values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next, physiology)
+        if values[n] < best_q:
+            best_q, best_u, best_dt, best_v = values[n], points[n], step_time, end_speed
+    return best_u, best_q, best_dt, best_v
+
+
+@njit(cache=True)
+def _fill_table(
+    speed_mps,
+    step,
+    power_grid_w,
+    hold_resistance_n,
+    step_drag_kg_m,
+    step_headwind_mps,
+    table_power_w,
+    table_speed_mps,
+    table_time_s,
+    pieces,
+    rider,
+    physiology,
+    numerics,
+):
+    """Transitions at one speed for the power grid, u = CP and the speed-holding power of
+    Eq. (33), u = v·(R + ½ρCdA·v_air·|v_air|)/η with the step's length-weighted resistance."""
+    length, resistance, drag, wind, count = pieces
+    efficiency, effective_mass_kg = rider
+    max_substep_m, floor_mps = numerics
+    n_grid = power_grid_w.size
+    for n in range(n_grid):
+        table_power_w[n] = power_grid_w[n]
+    table_power_w[n_grid] = physiology[0]
+    air = speed_mps + step_headwind_mps[step]
+    hold = (
+        speed_mps * (hold_resistance_n[step] + step_drag_kg_m[step] * air * abs(air)) / efficiency
+    )
+    table_power_w[n_grid + 1] = max(hold, 0.0)
+    for n in range(n_grid + 2):
+        table_speed_mps[n], table_time_s[n] = _advance(
+            speed_mps,
+            table_power_w[n],
+            step,
+            length,
+            resistance,
+            drag,
+            wind,
+            count,
+            efficiency,
+            effective_mass_kg,
+            max_substep_m,
+            floor_mps,
+        )
+
+
+@njit(parallel=True, cache=True)
+def backward_rk4(
+    cost_s,
+    v_low_mps,
+    v_spacing_mps,
+    w_spacing_j,
+    power_grid_w,
+    power_spacing_w,
+    refine_iterations,
+    step_length_m,
+    hold_resistance_n,
+    step_drag_kg_m,
+    step_headwind_mps,
+    pieces,
+    rider,
+    physiology,
+    numerics,
+):
+    """Backward sweep (Eq. 39-40) with RK4 transitions: fills `cost_s` (N + 1, n_v, n_w) with
+    J_k at the nodes v = v_low[k] + i·v_spacing[k], w = j·w_spacing; J_N = 0."""
+    n_edges, n_v, n_w = cost_s.shape
+    cost_s[n_edges - 1, :, :] = 0.0
+    n_table = power_grid_w.size + 2
+    for step in range(n_edges - 2, -1, -1):
+        cost_next = cost_s[step + 1]
+        grid_next = (v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
+        for i in prange(n_v):
+            speed = v_low_mps[step] + i * v_spacing_mps[step]
+            table_power = np.empty(n_table)
+            table_speed = np.empty(n_table)
+            table_time = np.empty(n_table)
+            _fill_table(
+                speed,
+                step,
+                power_grid_w,
+                hold_resistance_n,
+                step_drag_kg_m,
+                step_headwind_mps,
+                table_power,
+                table_speed,
+                table_time,
+                pieces,
+                rider,
+                physiology,
+                numerics,
+            )
+            for j in range(n_w):
+                _, q, _, _ = _local_best(
+                    speed,
+                    j * w_spacing_j,
+                    step,
+                    table_power,
+                    table_speed,
+                    table_time,
+                    power_spacing_w,
+                    refine_iterations,
+                    cost_next,
+                    grid_next,
+                    step_length_m,
+                    pieces,
+                    rider,
+                    physiology,
+                    numerics,
+                )
+                cost_s[step, i, j] = q
+
+
+@njit(cache=True)
+def forward_rk4(
+    speed_mps,
+    w_j,
+    cost_s,
+    v_low_mps,
+    v_spacing_mps,
+    w_spacing_j,
+    power_grid_w,
+    power_spacing_w,
+    refine_iterations,
+    step_length_m,
+    hold_resistance_n,
+    step_drag_kg_m,
+    step_headwind_mps,
+    pieces,
+    rider,
+    physiology,
+    numerics,
+    out_power_w,
+    out_speed_mps,
+    out_w_j,
+    out_time_s,
+    out_cost_s,
+):
+    """Forward sweep: from the exact start state, the control of the local problem (Eq. 39) with
+    the interpolated J_{k+1} at each step, and the states it leads to (RK4, Eq. 10 exact).
+    `out_cost_s[k]` is J_k at the state reached, so out_cost_s[0] is the DP's finish time."""
+    n_steps = out_power_w.size
+    n_table = power_grid_w.size + 2
+    table_power = np.empty(n_table)
+    table_speed = np.empty(n_table)
+    table_time = np.empty(n_table)
+    cp_w, awc_j, recovery_a, recovery_b_w = (
+        physiology[0],
+        physiology[1],
+        physiology[2],
+        physiology[3],
+    )
+    out_speed_mps[0] = speed_mps
+    out_w_j[0] = w_j
+    out_time_s[0] = 0.0
+    out_cost_s[n_steps] = 0.0
+    for step in range(n_steps):
+        speed = out_speed_mps[step]
+        w = out_w_j[step]
+        _fill_table(
+            speed,
+            step,
+            power_grid_w,
+            hold_resistance_n,
+            step_drag_kg_m,
+            step_headwind_mps,
+            table_power,
+            table_speed,
+            table_time,
+            pieces,
+            rider,
+            physiology,
+            numerics,
+        )
+        grid_next = (v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
+        u, q, step_time, end_speed = _local_best(
+            speed,
+            w,
+            step,
+            table_power,
+            table_speed,
+            table_time,
+            power_spacing_w,
+            refine_iterations,
+            cost_s[step + 1],
+            grid_next,
+            step_length_m,
+            pieces,
+            rider,
+            physiology,
+            numerics,
+        )
+        out_cost_s[step] = q
+        if q >= FEASIBLE_BELOW_S:
+            return step
+        out_power_w[step] = u
+        out_speed_mps[step + 1] = end_speed
+        rate = energy_rate_from_power_w(u, cp_w, recovery_a, recovery_b_w)
+        out_w_j[step + 1] = min(max(w + rate * step_time, 0.0), awc_j)
+        out_time_s[step + 1] = out_time_s[step] + step_time
+    return n_steps
+
+
+# ---------------------------------------------------------------- the paper's scheme
+
+
+@njit(parallel=True, cache=True)
+def backward_paper(
+    cost_s,
+    speed_nodes_mps,
+    w_nodes_j,
+    power_nodes_w,
+    step_length_m,
+    step_resistance_n,
+    step_drag_kg_m,
+    step_headwind_mps,
+    rider,
+    physiology,
+):
+    """Backward sweep of Section VII: Euler (Eq. 35-37), nearest node, fixed grids.
+
+    Fills `cost_s` (N + 1, n_v, n_w); the next speed is clamped to the grid (v ≤ 16 m/s in the
+    paper), a step whose Euler speed is ≤ 0 or that empties the tank is excluded, and the limit
+    u ≤ CP + alpha·w is checked at the step's start. Only the powers that can be optimal are
+    evaluated (module docstring); `power_nodes_w` must increase."""
+    n_edges, n_v, n_w = cost_s.shape
+    n_u = power_nodes_w.size
+    efficiency, effective_mass_kg = rider
+    cp_w, awc_j, recovery_a, recovery_b_w, alpha, peak_w = physiology
+    v_low = speed_nodes_mps[0]
+    v_spacing = (speed_nodes_mps[n_v - 1] - v_low) / (n_v - 1)
+    w_spacing = max((w_nodes_j[n_w - 1] - w_nodes_j[0]) / (n_w - 1), 1e-12)
+    cost_s[n_edges - 1, :, :] = 0.0
+    for step in range(n_edges - 2, -1, -1):
+        for i in prange(n_v):
+            speed = speed_nodes_mps[i]
+            step_time = step_length_m[step] / speed
+            next_index = np.empty(n_u, dtype=np.int64)
+            w_change = np.empty(n_u)
+            candidates = np.empty(2 * n_u, dtype=np.int64)
+            n_candidates = 0
+            for n in range(n_u):
+                u = power_nodes_w[n]
+                end_speed = speed + step_time * acceleration_from_forces_mps2(
+                    u,
+                    speed,
+                    efficiency,
+                    effective_mass_kg,
+                    step_resistance_n[step],
+                    step_drag_kg_m[step],
+                    step_headwind_mps[step],
+                )
+                if end_speed <= 0.0:
+                    next_index[n] = -1
+                else:
+                    x = (end_speed - v_low) / v_spacing
+                    next_index[n] = min(max(math.floor(x + 0.5), 0), n_v - 1)
+                w_change[n] = (
+                    energy_rate_from_power_w(u, cp_w, recovery_a, recovery_b_w) * step_time
+                )
+                first_of_group = n == 0 or next_index[n] != next_index[n - 1]
+                first_at_cp = u >= cp_w and (n == 0 or power_nodes_w[n - 1] < cp_w)
+                if next_index[n] >= 0 and (first_of_group or first_at_cp):
+                    candidates[n_candidates] = n
+                    n_candidates += 1
+            for j in range(n_w):
+                w = w_nodes_j[j]
+                limit = power_available_from_w(w, cp_w, alpha, peak_w)
+                best = INFEASIBLE_S
+                for c in range(n_candidates):
+                    n = candidates[c]
+                    if power_nodes_w[n] > limit:
+                        break
+                    w_end = w + w_change[n]
+                    if w_end < 0.0:
+                        continue
+                    w_end = min(w_end, awc_j)
+                    jw = min(math.floor((w_end - w_nodes_j[0]) / w_spacing + 0.5), n_w - 1)
+                    future = cost_s[step + 1, next_index[n], jw]
+                    if future < best:
+                        best = future
+                if best >= FEASIBLE_BELOW_S:
+                    cost_s[step, i, j] = INFEASIBLE_S
+                else:
+                    cost_s[step, i, j] = step_time + best

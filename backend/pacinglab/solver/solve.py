@@ -1,0 +1,658 @@
+"""The minimum-time pacing problem (Eq. 11-12) solved by dynamic programming (Eq. 36-40).
+
+    minimise  t_f = ∫ ds / v   subject to Eq. (8)-(10),  0 ≤ w ≤ AWC,
+              0 ≤ u ≤ u_max(w) = min(CP + alpha·w, max_power)  (Eq. 5), v above the stall floor.
+
+`solve` sweeps backward over N distance steps (Bellman, Eq. 39-40, kernels in
+`pacinglab.solver.dp`), then forward from the exact start state, choosing at each step the
+power that minimises Δt + J_{k+1} with the interpolated cost-to-go, and finally replays the
+chosen plan with the accurate simulator (`pacinglab.physics.simulate.simulate`), whose finish
+time is the one reported (`total_time_s`; the DP's own estimate is `dp_time_s`).
+
+The PMP analysis (Section VI) says the optimal power takes only the values of Eq. (34):
+u_max (the limit), u_{v̇=0} (the singular arc of constant speed, Eq. 33), CP, or 0. Each step
+of the solution is labelled with one of them (`mode`): `max` within 1 % of the limit,
+`coast` below 1 % of CP, `cp` within 1 % of CP, `singular` when the speed changes by less than
+2 % over the step, and otherwise `recover` below CP or, above it, whichever of `max` and
+`singular` (the speed-holding power) is nearer.
+
+Grids (`PRESETS`):
+
+* `paper`: Section VII exactly: Δs = 100 m, 32 speeds 0.1-16 m/s, 100 energies 0-AWC,
+  298 powers 0-594 W, Euler, nearest node. Kept to compare with the paper; v ≤ 16 m/s is what
+  makes it coast on descents. Its forward sweep is the common RK4 one on its value function.
+* `default`: Δs = 100 m, 25 speeds per step on an adaptive band, 33 energies, 33 powers plus the
+  Eq. (34) modes and golden-section refinement, RK4 through every course section.
+* `fine`: Δs = 50 m, 41 speeds, 49 energies, 49 powers, more refinement.
+
+The speed band of each step comes from the grade around it (±500 m): from half the steady
+speed at min(CP, u_cap) on the steepest part to 1.1 × the steady speed at u_cap on the
+fastest part + 1 m/s (u_cap the largest power the athlete can produce), so a 20 % climb at
+2 m/s and a descent at 22 m/s both sit inside it. Below the band a state counts as infeasible;
+above it J is clamped (pessimistic). When the forward path runs within half a node of a band
+edge the band is widened by 50 % there and the problem solved again (at most twice).
+
+Course preprocessing (step edges, the forces on every piece) is cached per course object,
+rider, conditions and step, so a second solve on the same course reuses it, and the kernels
+are compiled once (`cache=True`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+from collections import OrderedDict
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from pacinglab.errors import InputError
+from pacinglab.physics.course import Course
+from pacinglab.physics.dynamics import (
+    STILL_AIR,
+    recovery_coefficients,
+    section_forces,
+    steady_speed_from_forces_mps,
+)
+from pacinglab.physics.parameters import Conditions, Physiology, Rider
+from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, simulate
+from pacinglab.solver.dp import (
+    FEASIBLE_BELOW_S,
+    backward_paper,
+    backward_rk4,
+    forward_rk4,
+)
+from pacinglab.solver.result import PacingSolution
+
+
+@dataclass(frozen=True)
+class SolverGrid:
+    """A DP grid: step length, nodes in v, w and u, and the transition scheme.
+
+    `scheme` is "rk4" (RK4 through the course sections, bilinear cost-to-go) or "paper" (Euler,
+    nearest node, fixed v grid `paper_v_min_mps`-`paper_v_max_mps` and u grid 0-`paper_u_max_w`).
+    `refine_iterations` golden-section steps refine the best tabled power (rk4 only).
+    """
+
+    step_m: float
+    v_nodes: int
+    w_nodes: int
+    u_nodes: int
+    scheme: str = "rk4"
+    refine_iterations: int = 4
+    max_substep_m: float = 25.0
+    paper_v_min_mps: float = 0.1
+    paper_v_max_mps: float = 16.0
+    paper_u_max_w: float = 594.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "step_m": self.step_m,
+            "v_nodes": self.v_nodes,
+            "w_nodes": self.w_nodes,
+            "u_nodes": self.u_nodes,
+            "scheme": self.scheme,
+            "refine_iterations": self.refine_iterations,
+            "max_substep_m": self.max_substep_m,
+        }
+
+
+PRESETS: dict[str, SolverGrid] = {
+    "paper": SolverGrid(100.0, 32, 100, 298, scheme="paper", refine_iterations=0),
+    "default": SolverGrid(100.0, 25, 33, 33, refine_iterations=4),
+    "fine": SolverGrid(50.0, 41, 49, 49, refine_iterations=6),
+}
+
+SPEED_WINDOW_M = 500.0
+"""The speed band at an edge covers the steady speeds within this distance either side."""
+
+LOW_SPEED_FACTOR = 0.5
+HIGH_SPEED_FACTOR = 1.1
+HIGH_SPEED_MARGIN_MPS = 1.0
+BAND_WIDENING = 1.5
+MAX_BAND_WIDENINGS = 2
+EDGE_SNAP_FRACTION = 0.25
+"""A step edge moves to a course point within this fraction of the step length."""
+
+LIMIT_NOTE_W = 1.0
+"""Cuts by the replay's power limit smaller than this are not noted."""
+
+MODE_LIMIT_FRACTION = 0.01
+MODE_CP_FRACTION = 0.01
+MODE_SINGULAR_SPEED_FRACTION = 0.02
+
+
+# ---------------------------------------------------------------- course preparation
+
+
+@dataclass(frozen=True)
+class PreparedCourse:
+    """The course cut into DP steps, with the forces of Eq. (9) on every piece.
+
+    `edges_m` (N + 1) are the step edges on the whole course; `piece_*` (N, K) the pieces of
+    each step between course points (length, resistance, ½ρCdA, headwind) and `piece_count`
+    (N) how many there are; `step_*` (N) their length-weighted means (the paper's single grade
+    per step and the speed-holding power of Eq. 33).
+    """
+
+    edges_m: np.ndarray
+    piece_length_m: np.ndarray
+    piece_resistance_n: np.ndarray
+    piece_drag_kg_m: np.ndarray
+    piece_headwind_mps: np.ndarray
+    piece_count: np.ndarray
+    step_resistance_n: np.ndarray
+    step_drag_kg_m: np.ndarray
+    step_headwind_mps: np.ndarray
+    wind_ignored: bool
+
+
+_PREPARED: OrderedDict[tuple, tuple[weakref.ref, PreparedCourse]] = OrderedDict()
+_PREPARED_LIMIT = 16
+
+
+def prepare(
+    course: Course,
+    rider: Rider,
+    conditions: Conditions = STILL_AIR,
+    step_m: float = 100.0,
+    start_m: float = 0.0,
+) -> PreparedCourse:
+    """Step edges and piece forces of `course` from `start_m`, cached per course object.
+
+    The edges are those of the whole course (about `step_m` apart, each moved onto a course
+    point within a quarter step), so that a re-plan from an edge sees the same steps; a re-plan
+    from between two edges starts a step there and drops the next edge when it is within a
+    quarter step. The key holds the course's identity (a weak reference checks it is still the
+    same object), the rider, the conditions, the step and the start.
+    """
+    key = (id(course), rider, conditions, float(step_m), float(start_m))
+    hit = _PREPARED.get(key)
+    if hit is not None and hit[0]() is course:
+        _PREPARED.move_to_end(key)
+        return hit[1]
+    prepared = _prepare(course, rider, conditions, float(step_m), float(start_m))
+    _PREPARED[key] = (weakref.ref(course), prepared)
+    while len(_PREPARED) > _PREPARED_LIMIT:
+        _PREPARED.popitem(last=False)
+    return prepared
+
+
+def _course_edges(course_m: np.ndarray, step_m: float) -> np.ndarray:
+    start, end = float(course_m[0]), float(course_m[-1])
+    count = max(1, round((end - start) / step_m))
+    targets = np.linspace(start, end, count + 1)
+    nearest = np.clip(np.searchsorted(course_m, targets), 1, course_m.size - 1)
+    left = course_m[nearest - 1]
+    right = course_m[nearest]
+    closest = np.where(targets - left <= right - targets, left, right)
+    snapped = np.where(np.abs(closest - targets) <= EDGE_SNAP_FRACTION * step_m, closest, targets)
+    snapped[0], snapped[-1] = start, end
+    return np.unique(snapped)
+
+
+def _prepare(
+    course: Course, rider: Rider, conditions: Conditions, step_m: float, start_m: float
+) -> PreparedCourse:
+    forces = section_forces(course, rider, conditions)
+    course_m = np.asarray(course.distance_m, dtype=np.float64)
+    edges = _course_edges(course_m, step_m)
+    later = edges[edges > start_m + 1e-9]
+    if later.size > 1 and later[0] - start_m < EDGE_SNAP_FRACTION * step_m:
+        later = later[1:]
+    edges = np.concatenate(([start_m], later))
+    n_steps = edges.size - 1
+    cuts = np.unique(
+        np.concatenate((edges, course_m[(course_m > start_m) & (course_m < edges[-1])]))
+    )
+    middle = 0.5 * (cuts[:-1] + cuts[1:])
+    section = np.clip(np.searchsorted(course_m, middle, side="right") - 1, 0, course_m.size - 2)
+    owner = np.clip(np.searchsorted(edges, middle, side="right") - 1, 0, n_steps - 1)
+    counts = np.bincount(owner, minlength=n_steps).astype(np.int64)
+    width = int(counts.max())
+    first = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    column = np.arange(middle.size) - first[owner]
+    shape = (n_steps, width)
+    length = np.zeros(shape)
+    resistance = np.zeros(shape)
+    drag = np.zeros(shape)
+    wind = np.zeros(shape)
+    length[owner, column] = np.diff(cuts)
+    resistance[owner, column] = forces.resistance_n[section]
+    drag[owner, column] = forces.drag_factor_kg_m[section]
+    wind[owner, column] = forces.headwind_mps[section]
+    step_length = length.sum(axis=1)
+    return PreparedCourse(
+        edges_m=edges,
+        piece_length_m=length,
+        piece_resistance_n=resistance,
+        piece_drag_kg_m=drag,
+        piece_headwind_mps=wind,
+        piece_count=counts,
+        step_resistance_n=(resistance * length).sum(axis=1) / step_length,
+        step_drag_kg_m=(drag * length).sum(axis=1) / step_length,
+        step_headwind_mps=(wind * length).sum(axis=1) / step_length,
+        wind_ignored=forces.wind_ignored,
+    )
+
+
+# ---------------------------------------------------------------- validation
+
+
+def _grid_from_options(
+    preset: str,
+    step_m: float | None,
+    v_nodes: int | None,
+    w_nodes: int | None,
+    u_nodes: int | None,
+) -> SolverGrid:
+    if preset not in PRESETS:
+        raise InputError(f"preset {preset!r} is unknown; choose one of {', '.join(PRESETS)}")
+    grid = PRESETS[preset]
+    if step_m is not None:
+        if not (math.isfinite(step_m) and 1.0 <= step_m <= 5000.0):
+            raise InputError(f"step is {step_m} m; give a DP step between 1 and 5000 m")
+        grid = replace(grid, step_m=float(step_m))
+    for name, value, least in (
+        ("v_nodes", v_nodes, 2),
+        ("w_nodes", w_nodes, 2),
+        ("u_nodes", u_nodes, 2),
+    ):
+        if value is None:
+            continue
+        if isinstance(value, bool) or int(value) != value or not (least <= value <= 2000):
+            raise InputError(
+                f"{name} is {value}; give a whole number of nodes between {least} and 2000"
+            )
+        grid = replace(grid, **{name: int(value)})
+    return grid
+
+
+def _check_physiology(physiology: Physiology) -> None:
+    if not (math.isfinite(physiology.cp_w) and physiology.cp_w > 0):
+        raise InputError(f"CP is {physiology.cp_w} W; give a positive critical power")
+    if not (math.isfinite(physiology.awc_j) and physiology.awc_j >= 0):
+        raise InputError(f"AWC is {physiology.awc_j} J; give an anaerobic capacity ≥ 0 J")
+    if physiology.alpha_per_s is not None and not (
+        math.isfinite(physiology.alpha_per_s) and physiology.alpha_per_s > 0
+    ):
+        raise InputError(f"alpha is {physiology.alpha_per_s} 1/s; give a positive value or none")
+    if physiology.max_power_w is not None and not (
+        math.isfinite(physiology.max_power_w) and physiology.max_power_w > 0
+    ):
+        raise InputError(f"maximum power is {physiology.max_power_w} W; give a positive value")
+
+
+# ---------------------------------------------------------------- the solve
+
+
+def solve(
+    course: Course,
+    rider: Rider,
+    physiology: Physiology,
+    *,
+    conditions: Conditions = STILL_AIR,
+    preset: str = "default",
+    step_m: float | None = None,
+    v_nodes: int | None = None,
+    w_nodes: int | None = None,
+    u_nodes: int | None = None,
+    v0_mps: float = 1.0,
+    w0_j: float | None = None,
+    from_distance_m: float = 0.0,
+    from_speed_mps: float | None = None,
+) -> PacingSolution:
+    """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
+
+    Backward sweep J_N = 0, J_k(v, w) = min_u [Δt_k + J_{k+1}(v_{k+1}, w_{k+1})] (Eq. 38-40)
+    on the grid of `preset` (`PRESETS`; `step_m`, `v_nodes`, `w_nodes`, `u_nodes` override it),
+    forward sweep from (from_distance_m, v, w) with v = `from_speed_mps` (or `v0_mps`) and
+    w = `w0_j` (AWC when None), then an accurate replay of the plan with `simulate`.
+    A re-plan from a mid-course state solves the rest of the course only; its distances count
+    from the course start. Raises InputError for impossible options and for a course the
+    athlete cannot finish (naming where).
+    """
+    started = time.perf_counter()
+    grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
+    _check_physiology(physiology)
+    course_m = np.asarray(course.distance_m, dtype=np.float64)
+    if course_m.ndim != 1 or course_m.size < 2 or np.any(np.diff(course_m) <= 0):
+        raise InputError("a course needs at least two points with increasing distance")
+    end_m = float(course_m[-1])
+    if not (math.isfinite(from_distance_m) and course_m[0] <= from_distance_m < end_m - 1.0):
+        raise InputError(
+            f"re-plan distance {from_distance_m} m is not on the course "
+            f"({course_m[0]:g} to {end_m:g} m, at least 1 m before the finish)"
+        )
+    speed0 = float(v0_mps if from_speed_mps is None else from_speed_mps)
+    if not (math.isfinite(speed0) and speed0 > 0):
+        raise InputError(f"start speed is {speed0} m/s; give a positive speed (e.g. 1 m/s)")
+    if speed0 > 40.0:
+        raise InputError(f"start speed is {speed0} m/s; a bicycle speed is below 40 m/s")
+    w_start = physiology.awc_j if w0_j is None else float(w0_j)
+    if not (math.isfinite(w_start) and 0.0 <= w_start <= physiology.awc_j):
+        raise InputError(
+            f"start energy is {w_start} J; give a value between 0 and AWC ({physiology.awc_j} J)"
+        )
+    prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m))
+    recovery_a, recovery_b = recovery_coefficients(physiology)
+    alpha = math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s)
+    peak = math.inf if physiology.max_power_w is None else float(physiology.max_power_w)
+    physiology_numbers = (
+        float(physiology.cp_w),
+        float(physiology.awc_j),
+        recovery_a,
+        recovery_b,
+        alpha,
+        peak,
+    )
+    rider_numbers = (float(rider.drivetrain_efficiency), float(rider.effective_mass_kg))
+    notes: list[str] = []
+    if prepared.wind_ignored:
+        notes.append("the course has no heading, so the wind was left out")
+
+    if grid.scheme == "paper":
+        bands = _paper_band(prepared, grid)
+        cost = _solve_paper(prepared, grid, rider_numbers, physiology_numbers)
+        path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
+                        physiology_numbers, _paper_powers(grid))  # fmt: skip
+    else:
+        widen = np.ones(prepared.edges_m.size)
+        power_grid = _power_grid(grid, physiology, prepared, rider)
+        for attempt in range(MAX_BAND_WIDENINGS + 1):
+            bands = _speed_band(prepared, grid, rider, physiology, power_grid[-1], speed0, widen)
+            cost = _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers)
+            path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
+                            physiology_numbers, power_grid)  # fmt: skip
+            touching = _touching_band(path, bands, grid)
+            if not touching.any() or attempt == MAX_BAND_WIDENINGS or path[5] < path[0].size:
+                break
+            grow = np.convolve(touching.astype(float), np.ones(2 * 5 + 1), mode="same") > 0
+            widen = np.where(grow, widen * BAND_WIDENING, widen)
+            notes.append(
+                f"the speed band was widened at {int(touching.sum())} step edges where the "
+                "optimal path reached it"
+            )
+
+    power, _, _, _, dp_cost, reached = path
+    if reached < power.size:
+        where_m = _unfinishable_at(prepared, cost, reached)
+        raise InputError(
+            f"the athlete cannot finish this course: near {where_m / 1000:.2f} km the road is too "
+            "steep to climb above the stall speed with the available power "
+            f"(CP {physiology.cp_w:g} W, AWC {physiology.awc_j:g} J)"
+        )
+    plan = PowerPlan(distance_m=prepared.edges_m.copy(), power_w=power.copy())
+    replay = simulate(
+        course,
+        rider,
+        physiology,
+        plan,
+        conditions=conditions,
+        v0_mps=speed0,
+        w0_j=w_start,
+        start_distance_m=float(from_distance_m),
+        enforce_power_limit=True,
+    )
+    if not replay.finished:
+        raise InputError(
+            f"the athlete cannot finish this course: the best plan stalls at "
+            f"{replay.stalled_at_m / 1000:.2f} km"
+        )
+    speed, w, elapsed = _at_edges(replay, prepared.edges_m)
+    cut = [x for x in replay.limited if x.worst_requested_w - x.worst_available_w > LIMIT_NOTE_W]
+    if cut:
+        worst = max(x.worst_requested_w - x.worst_available_w for x in cut)
+        notes.append(
+            f"the replay held the power limit of Eq. (5) on {len(cut)} stretches where the plan "
+            f"asked for up to {worst:.1f} W more"
+        )
+    modes = classify_modes(power, speed, w, physiology)
+    grid_record = grid.to_dict()
+    grid_record["steps"] = int(power.size)
+    grid_record["v_band_mps"] = [
+        float(bands[0].min()),
+        float((bands[0] + bands[1] * (grid.v_nodes - 1)).max()),
+    ]
+    return PacingSolution(
+        distance_m=prepared.edges_m.copy(),
+        power_w=power,
+        speed_mps=speed,
+        w_j=w,
+        time_s=elapsed,
+        mode=modes,
+        total_time_s=float(replay.total_time_s),
+        dp_time_s=float(dp_cost[0]),
+        preset=preset,
+        grid=grid_record,
+        start={"distance_m": float(from_distance_m), "v_mps": speed0, "w_j": w_start},
+        solve_time_s=time.perf_counter() - started,
+        notes=tuple(notes),
+    )
+
+
+def _paper_powers(grid: SolverGrid) -> np.ndarray:
+    return np.linspace(0.0, grid.paper_u_max_w, grid.u_nodes)
+
+
+def _paper_band(prepared: PreparedCourse, grid: SolverGrid) -> tuple[np.ndarray, np.ndarray]:
+    n = prepared.edges_m.size
+    spacing = (grid.paper_v_max_mps - grid.paper_v_min_mps) / (grid.v_nodes - 1)
+    return np.full(n, grid.paper_v_min_mps), np.full(n, spacing)
+
+
+def _solve_paper(prepared, grid, rider_numbers, physiology_numbers) -> np.ndarray:
+    n = prepared.edges_m.size
+    cost = np.empty((n, grid.v_nodes, grid.w_nodes))
+    backward_paper(
+        cost,
+        np.linspace(grid.paper_v_min_mps, grid.paper_v_max_mps, grid.v_nodes),
+        np.linspace(0.0, physiology_numbers[1], grid.w_nodes),
+        _paper_powers(grid),
+        np.diff(prepared.edges_m),
+        prepared.step_resistance_n,
+        prepared.step_drag_kg_m,
+        prepared.step_headwind_mps,
+        rider_numbers,
+        physiology_numbers,
+    )
+    return cost
+
+
+def _power_grid(
+    grid: SolverGrid, physiology: Physiology, prepared: PreparedCourse, rider: Rider
+) -> np.ndarray:
+    """Uniform powers on [0, u_cap]: u_cap = min(max_power, CP + alpha·AWC), or without alpha
+    the power that would empty a full tank on the fastest step."""
+    if physiology.alpha_per_s is not None:
+        cap = physiology.cp_w + physiology.alpha_per_s * physiology.awc_j
+    else:
+        fastest = 25.0 / float(np.min(np.diff(prepared.edges_m)))
+        cap = physiology.cp_w + physiology.awc_j * fastest
+    if physiology.max_power_w is not None:
+        cap = min(cap, physiology.max_power_w)
+    cap = max(cap, physiology.cp_w * 1.05) if physiology.max_power_w is None else cap
+    return np.linspace(0.0, cap, grid.u_nodes)
+
+
+def _speed_band(
+    prepared: PreparedCourse,
+    grid: SolverGrid,
+    rider: Rider,
+    physiology: Physiology,
+    cap_w: float,
+    speed0: float,
+    widen: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-edge speed grids (low, spacing) from the steady speeds within ±SPEED_WINDOW_M."""
+    n_steps = prepared.edges_m.size - 1
+    efficiency = rider.drivetrain_efficiency
+    slow = np.empty(n_steps)
+    fast = np.empty(n_steps)
+    low_power = min(physiology.cp_w, cap_w)
+    for k in range(n_steps):
+        count = prepared.piece_count[k]
+        slow_k, fast_k = math.inf, 0.0
+        for p in range(count):
+            args = (
+                efficiency,
+                prepared.piece_resistance_n[k, p],
+                prepared.piece_drag_kg_m[k, p],
+                prepared.piece_headwind_mps[k, p],
+            )
+            slow_k = min(slow_k, steady_speed_from_forces_mps(low_power, *args))
+            fast_k = max(fast_k, steady_speed_from_forces_mps(cap_w, *args))
+        slow[k], fast[k] = slow_k, min(fast_k, 60.0)
+    middle = 0.5 * (prepared.edges_m[:-1] + prepared.edges_m[1:])
+    low = np.empty(n_steps + 1)
+    high = np.empty(n_steps + 1)
+    for k, edge in enumerate(prepared.edges_m):
+        near = np.abs(middle - edge) <= SPEED_WINDOW_M + 0.5 * grid.step_m
+        near[min(k, n_steps - 1)] = True
+        low[k] = max(STALL_SPEED_MPS, LOW_SPEED_FACTOR * slow[near].min())
+        high[k] = HIGH_SPEED_FACTOR * fast[near].max() + HIGH_SPEED_MARGIN_MPS
+    centre = 0.5 * (low + high)
+    half = 0.5 * (high - low) * widen
+    low = np.maximum(STALL_SPEED_MPS, centre - half)
+    high = centre + half
+    low[0] = min(low[0], speed0)
+    high[0] = max(high[0], speed0)
+    high = np.maximum(high, low + 1.0)
+    return low, (high - low) / (grid.v_nodes - 1)
+
+
+def _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers) -> np.ndarray:
+    n = prepared.edges_m.size
+    cost = np.empty((n, grid.v_nodes, grid.w_nodes))
+    w_spacing = max(physiology_numbers[1] / (grid.w_nodes - 1), 1e-12)
+    backward_rk4(
+        cost,
+        bands[0],
+        bands[1],
+        w_spacing,
+        power_grid,
+        float(power_grid[1] - power_grid[0]),
+        grid.refine_iterations,
+        np.diff(prepared.edges_m),
+        prepared.step_resistance_n,
+        prepared.step_drag_kg_m,
+        prepared.step_headwind_mps,
+        _pieces(prepared),
+        rider_numbers,
+        physiology_numbers,
+        (grid.max_substep_m, STALL_SPEED_MPS),
+    )
+    return cost
+
+
+def _pieces(prepared: PreparedCourse) -> tuple:
+    return (
+        prepared.piece_length_m,
+        prepared.piece_resistance_n,
+        prepared.piece_drag_kg_m,
+        prepared.piece_headwind_mps,
+        prepared.piece_count,
+    )
+
+
+def _forward(
+    prepared, grid, bands, cost, speed0, w_start, rider_numbers, physiology_numbers, powers
+):
+    n_steps = prepared.edges_m.size - 1
+    power = np.zeros(n_steps)
+    speed = np.zeros(n_steps + 1)
+    w = np.zeros(n_steps + 1)
+    elapsed = np.zeros(n_steps + 1)
+    cost_along = np.zeros(n_steps + 1)
+    w_spacing = max(physiology_numbers[1] / (cost.shape[2] - 1), 1e-12)
+    spacing = float(powers[1] - powers[0])
+    refine = grid.refine_iterations if grid.scheme == "rk4" else 0
+    reached = forward_rk4(
+        speed0,
+        w_start,
+        cost,
+        bands[0],
+        bands[1],
+        w_spacing,
+        powers,
+        spacing,
+        refine,
+        np.diff(prepared.edges_m),
+        prepared.step_resistance_n,
+        prepared.step_drag_kg_m,
+        prepared.step_headwind_mps,
+        _pieces(prepared),
+        rider_numbers,
+        physiology_numbers,
+        (grid.max_substep_m, STALL_SPEED_MPS),
+        power,
+        speed,
+        w,
+        elapsed,
+        cost_along,
+    )
+    return power, speed, w, elapsed, cost_along, int(reached)
+
+
+def _touching_band(path, bands, grid: SolverGrid) -> np.ndarray:
+    """Edges (after the start) where the forward path lies within half a node of its band."""
+    speed = path[1]
+    low, spacing = bands
+    high = low + spacing * (grid.v_nodes - 1)
+    touching = (speed < low + 0.5 * spacing) | (speed > high - 0.5 * spacing)
+    touching[0] = False
+    return touching
+
+
+def _unfinishable_at(prepared: PreparedCourse, cost: np.ndarray, reached: int) -> float:
+    """Where the finish becomes unreachable: the last edge at which every state is infeasible,
+    else the steepest piece after the point the forward path reached."""
+    blocked = np.flatnonzero((cost >= FEASIBLE_BELOW_S).all(axis=(1, 2)))
+    step = int(blocked.max()) if blocked.size else reached
+    step = min(step, prepared.piece_count.size - 1)
+    steepest = int(np.argmax(prepared.piece_resistance_n[step, : prepared.piece_count[step]]))
+    return float(prepared.edges_m[step] + prepared.piece_length_m[step, :steepest].sum())
+
+
+def _at_edges(replay, edges_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    at = np.searchsorted(replay.distance_m, edges_m - 1e-6)
+    at = np.clip(at, 0, replay.distance_m.size - 1)
+    return replay.speed_mps[at].copy(), replay.w_j[at].copy(), replay.time_s[at].copy()
+
+
+def classify_modes(
+    power_w: np.ndarray, speed_mps: np.ndarray, w_j: np.ndarray, physiology: Physiology
+) -> tuple[str, ...]:
+    """The Eq. (34) mode of every step (module docstring) from its power and edge states."""
+    cp = physiology.cp_w
+    modes = []
+    for k, u in enumerate(power_w):
+        limit = _limit(min(w_j[k], w_j[k + 1]), physiology)
+        change = abs(speed_mps[k + 1] - speed_mps[k]) / max(
+            0.5 * (speed_mps[k + 1] + speed_mps[k]), 1e-9
+        )
+        if u >= (1.0 - MODE_LIMIT_FRACTION) * limit:
+            modes.append("max")
+        elif u <= MODE_CP_FRACTION * cp:
+            modes.append("coast")
+        elif abs(u - cp) <= MODE_CP_FRACTION * cp:
+            modes.append("cp")
+        elif change <= MODE_SINGULAR_SPEED_FRACTION:
+            modes.append("singular")
+        elif u < cp:
+            modes.append("recover")
+        else:
+            modes.append("max" if limit - u < u - cp else "singular")
+    return tuple(modes)
+
+
+def _limit(w_j: float, physiology: Physiology) -> float:
+    limit = math.inf
+    if physiology.alpha_per_s is not None:
+        limit = physiology.cp_w + physiology.alpha_per_s * w_j
+    if physiology.max_power_w is not None:
+        limit = min(limit, physiology.max_power_w)
+    return limit
