@@ -354,6 +354,59 @@ def _local_best(
     return best_u, best_q, best_dt, best_v
 
 
+STEADY_TOLERANCE = 1e-3
+"""Keep the previous step's power where it costs at most this fraction of the step's time more
+than the best control: the cost-to-go is piecewise bilinear in w, so its argmin jumps between
+grid kinks and an unsmoothed plan zig-zags (e.g. 245/309/242 W on a flat road) for no gain. The
+bound keeps the whole plan within 0.1 % of the DP's own optimum (on a flat road the steady plan
+costs 0.04 %)."""
+
+
+@njit(cache=True)
+def _steadier(
+    previous_w,
+    u,
+    q,
+    step_time,
+    end_speed,
+    speed_mps,
+    w_j,
+    step,
+    cost_next,
+    grid_next,
+    step_length_m,
+    pieces,
+    rider,
+    physiology,
+    numerics,
+):
+    """The previous power instead of (u, q, Δt, v_next) when it is feasible and nearly as good."""
+    length, resistance, drag, wind, count = pieces
+    efficiency, effective_mass_kg = rider
+    max_substep_m, floor_mps = numerics
+    top_w = _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics)
+    if previous_w > top_w or abs(previous_w - u) < 1e-9:
+        return u, q, step_time, end_speed
+    held_speed, held_time = _advance(
+        speed_mps,
+        previous_w,
+        step,
+        length,
+        resistance,
+        drag,
+        wind,
+        count,
+        efficiency,
+        effective_mass_kg,
+        max_substep_m,
+        floor_mps,
+    )
+    held_q = _q_value(previous_w, w_j, held_speed, held_time, cost_next, grid_next, physiology)
+    if held_q <= q + STEADY_TOLERANCE * step_time:
+        return previous_w, held_q, held_time, held_speed
+    return u, q, step_time, end_speed
+
+
 @njit(cache=True)
 def _fill_table(
     speed_mps,
@@ -547,6 +600,11 @@ def forward_rk4(
             physiology,
             numerics,
         )
+        if step > 0 and q < FEASIBLE_BELOW_S:
+            u, q, step_time, end_speed = _steadier(
+                out_power_w[step - 1], u, q, step_time, end_speed, speed, w, step,
+                cost_s[step + 1], grid_next, step_length_m, pieces, rider, physiology, numerics,
+            )  # fmt: skip
         out_cost_s[step] = q
         if q >= FEASIBLE_BELOW_S:
             return step
