@@ -1,0 +1,1 @@
+"""Athletes: a coach's athletes, their profile (athlete.json) and its history."""

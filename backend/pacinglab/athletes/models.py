@@ -1,0 +1,60 @@
+"""ORM models of athletes and of the history of their parameters."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import (
+    JSON,
+    CheckConstraint,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    String,
+)
+from sqlalchemy.orm import Mapped, mapped_column
+
+from pacinglab.db.base import Base, utc_now
+
+PARAMETER_SOURCES = ("manual", "lab_test")
+
+
+class Athlete(Base):
+    """An athlete, owned by a coach and optionally linked to the athlete's own account.
+
+    `profile` is the validated athlete file (`pacinglab.athlete.AthleteProfile.model_dump()`).
+    """
+
+    __tablename__ = "athletes"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    coach_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"), index=True)
+    user_id: Mapped[int | None] = mapped_column(
+        ForeignKey("users.id", ondelete="SET NULL"), unique=True
+    )
+    name: Mapped[str] = mapped_column(String(200))
+    profile: Mapped[dict[str, Any]] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
+    updated_at: Mapped[datetime] = mapped_column(
+        DateTime(timezone=True), default=utc_now, onupdate=utc_now
+    )
+
+
+class ParameterChange(Base):
+    """One value given to one profile key: by hand, or from a lab test (`lab_test_id`)."""
+
+    __tablename__ = "athlete_parameter_history"
+    __table_args__ = (CheckConstraint("source IN ('manual', 'lab_test')", name="source"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    athlete_id: Mapped[int] = mapped_column(
+        ForeignKey("athletes.id", ondelete="CASCADE"), index=True
+    )
+    key: Mapped[str] = mapped_column(String(40))
+    value: Mapped[float | None] = mapped_column(Float)
+    source: Mapped[str] = mapped_column(String(16))
+    lab_test_id: Mapped[int | None] = mapped_column(ForeignKey("lab_tests.id", ondelete="SET NULL"))
+    created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)

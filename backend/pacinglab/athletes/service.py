@@ -1,0 +1,198 @@
+"""Athletes and who may see them.
+
+A coach sees and changes the athletes they own. An athlete user sees only the athlete linked to
+their account, read-only. Someone else's athlete is `NotFound` (its existence is not revealed);
+an action the user's role does not allow on an athlete they can see is `Forbidden`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import Select, select
+from sqlalchemy.orm import Session
+
+from pacinglab.athlete import ATHLETE_NUMBERS, AthleteProfile, parse_athlete
+from pacinglab.athletes.models import Athlete, ParameterChange
+from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
+from pacinglab.errors import InputError
+from pacinglab.services_errors import Conflict, Forbidden, NotFound
+from pacinglab.users import service as users_service
+from pacinglab.users.models import User
+
+
+def visible_athlete_ids(user: User) -> Select[tuple[int]]:
+    """The ids of the athletes `user` may see, as a subquery for other domains' queries."""
+    if user.role == "coach":
+        return select(Athlete.id).where(Athlete.coach_id == user.id)
+    return select(Athlete.id).where(Athlete.user_id == user.id)
+
+
+def require_coach(user: User, action: str) -> None:
+    """Forbidden unless `user` is a coach; `action` names what was refused."""
+    if user.role != "coach":
+        raise Forbidden(f"only a coach can {action}; ask your coach to do it")
+
+
+def get(*, db_session: Session, user: User, athlete_id: int) -> Athlete:
+    """An athlete `user` may see; NotFound otherwise."""
+    athlete = db_session.get(Athlete, athlete_id)
+    visible = athlete is not None and (
+        athlete.coach_id == user.id if user.role == "coach" else athlete.user_id == user.id
+    )
+    if not visible:
+        raise NotFound(f"no athlete {athlete_id} among the athletes you can see")
+    return athlete
+
+
+def get_for_change(*, db_session: Session, user: User, athlete_id: int, action: str) -> Athlete:
+    """An athlete `user` may change: NotFound if they cannot see it, Forbidden if they can
+    see it but are not its coach."""
+    athlete = get(db_session=db_session, user=user, athlete_id=athlete_id)
+    require_coach(user, action)
+    return athlete
+
+
+def profile_of(athlete: Athlete) -> AthleteProfile:
+    """The athlete's stored profile, validated."""
+    return parse_athlete(athlete.profile, source=f"athlete {athlete.id}")
+
+
+def list_athletes(
+    *, db_session: Session, user: User, limit: int = DEFAULT_PAGE_LIMIT, offset: int = 0
+) -> Page[Athlete]:
+    """The athletes `user` may see, by name."""
+    query = (
+        select(Athlete)
+        .where(Athlete.id.in_(visible_athlete_ids(user)))
+        .order_by(Athlete.name, Athlete.id)
+    )
+    return paginate(db_session, query, limit=limit, offset=offset)
+
+
+def create(
+    *,
+    db_session: Session,
+    user: User,
+    name: str,
+    profile: dict[str, Any],
+    athlete_email: str | None = None,
+) -> Athlete:
+    """A new athlete of coach `user`, with a validated profile and its first history entries.
+
+    `athlete_email` links the account of an athlete user (who then sees this athlete).
+    Raises Forbidden for a non-coach, InputError naming the first bad profile field.
+    """
+    require_coach(user, "add athletes")
+    name = name.strip()
+    if not name or len(name) > 200:
+        raise InputError("the athlete needs a name of 1 to 200 characters")
+    validated = parse_athlete({**profile, "name": name}, source="athlete profile")
+    athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
+    db_session.add(athlete)
+    db_session.flush()
+    if athlete_email is not None:
+        link_user(db_session=db_session, user=user, athlete_id=athlete.id, email=athlete_email)
+    _record(db_session, athlete, validated.model_dump(), source="manual", user=user)
+    return athlete
+
+
+def update_profile(
+    *, db_session: Session, user: User, athlete_id: int, changes: dict[str, Any]
+) -> Athlete:
+    """Change profile keys by hand (None clears an optional one) and record the changes."""
+    athlete = get_for_change(
+        db_session=db_session, user=user, athlete_id=athlete_id, action="change a profile"
+    )
+    return set_parameters(db_session=db_session, athlete=athlete, values=changes, user=user)
+
+
+def set_parameters(
+    *,
+    db_session: Session,
+    athlete: Athlete,
+    values: dict[str, Any],
+    user: User | None = None,
+    lab_test_id: int | None = None,
+) -> Athlete:
+    """Merge `values` into the athlete's profile after validating the result, and add a
+    history entry per changed number (source `lab_test` when `lab_test_id` is given)."""
+    merged = {**athlete.profile, **values}
+    if values.get("name"):
+        athlete.name = str(values["name"]).strip()
+    merged["name"] = athlete.name
+    validated = parse_athlete(merged, source="athlete profile").model_dump()
+    changed = {k: v for k, v in validated.items() if athlete.profile.get(k) != v}
+    athlete.profile = validated
+    source = "manual" if lab_test_id is None else "lab_test"
+    _record(db_session, athlete, changed, source=source, user=user, lab_test_id=lab_test_id)
+    db_session.flush()
+    return athlete
+
+
+def link_user(*, db_session: Session, user: User, athlete_id: int, email: str) -> Athlete:
+    """Link the athlete-role account with this email to the athlete, so they see it."""
+    athlete = get_for_change(
+        db_session=db_session, user=user, athlete_id=athlete_id, action="link athlete accounts"
+    )
+    account = users_service.get_by_email(db_session=db_session, email=email)
+    if account is None or account.role != "athlete":
+        raise InputError(
+            f"no athlete account is registered as {email}; ask the athlete to sign up first"
+        )
+    already = db_session.scalars(select(Athlete).where(Athlete.user_id == account.id)).first()
+    if already is not None and already.id != athlete.id:
+        raise Conflict(f"{account.email} is already linked to another athlete")
+    athlete.user_id = account.id
+    db_session.flush()
+    return athlete
+
+
+def delete(*, db_session: Session, user: User, athlete_id: int) -> None:
+    """Delete an athlete with their tests, solves and history."""
+    athlete = get_for_change(
+        db_session=db_session, user=user, athlete_id=athlete_id, action="delete athletes"
+    )
+    db_session.delete(athlete)
+    db_session.flush()
+
+
+def history(
+    *,
+    db_session: Session,
+    user: User,
+    athlete_id: int,
+    key: str | None = None,
+    limit: int = DEFAULT_PAGE_LIMIT,
+    offset: int = 0,
+) -> Page[ParameterChange]:
+    """The athlete's parameter history, newest first, optionally of one key."""
+    get(db_session=db_session, user=user, athlete_id=athlete_id)
+    query = select(ParameterChange).where(ParameterChange.athlete_id == athlete_id)
+    if key is not None:
+        query = query.where(ParameterChange.key == key)
+    query = query.order_by(ParameterChange.id.desc())
+    return paginate(db_session, query, limit=limit, offset=offset)
+
+
+def _record(
+    db_session: Session,
+    athlete: Athlete,
+    values: dict[str, Any],
+    *,
+    source: str,
+    user: User | None,
+    lab_test_id: int | None = None,
+) -> None:
+    for key in ATHLETE_NUMBERS:
+        if key in values:
+            db_session.add(
+                ParameterChange(
+                    athlete_id=athlete.id,
+                    key=key,
+                    value=values[key],
+                    source=source,
+                    lab_test_id=lab_test_id,
+                    created_by_id=user.id if user is not None else None,
+                )
+            )

@@ -1,0 +1,133 @@
+"""Uploaded files, kept as content-addressed blobs: `<blob dir>/<sha256[:2]>/<sha256>`.
+
+Each file is written once, atomically (a temporary file in the same folder, then a rename), with
+its original bytes. The `blobs` table lists the files the database knows; a row that refers to
+an upload refers to its `blobs` row. `BlobStore.stage` writes the file and adds the row in the
+caller's transaction; when that transaction rolls back, the file is removed again unless a
+committed row or another upload in flight uses the same bytes, so the folder and the database
+never disagree.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import tempfile
+import threading
+from collections import Counter
+from datetime import datetime
+from pathlib import Path
+
+from sqlalchemy import BigInteger, DateTime, String, event, select
+from sqlalchemy.orm import Mapped, Session, mapped_column
+
+from pacinglab.db.base import Base, utc_now
+
+logger = logging.getLogger(__name__)
+
+_STAGED = "pacinglab.staged_blobs"
+
+
+class Blob(Base):
+    """One stored file, by the SHA-256 of its bytes."""
+
+    __tablename__ = "blobs"
+
+    sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
+    size_bytes: Mapped[int] = mapped_column(BigInteger)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
+
+
+class BlobStore:
+    """The folder of blobs. Thread-safe; one instance per process and folder."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+        self._lock = threading.Lock()
+        self._in_flight: Counter[str] = Counter()
+
+    def path(self, sha256: str) -> Path:
+        """Where the blob with this digest lives."""
+        if len(sha256) != 64 or any(c not in "0123456789abcdef" for c in sha256):
+            raise ValueError(f"not a SHA-256 hex digest: {sha256!r}")
+        return self.root / sha256[:2] / sha256
+
+    def read(self, sha256: str) -> bytes:
+        """The original bytes of a stored blob."""
+        return self.path(sha256).read_bytes()
+
+    def exists(self, sha256: str) -> bool:
+        return self.path(sha256).is_file()
+
+    def write(self, data: bytes) -> str:
+        """Store `data` atomically (if not already there) and return its SHA-256 hex digest."""
+        sha256 = hashlib.sha256(data).hexdigest()
+        target = self.path(sha256)
+        if target.is_file():
+            return sha256
+        target.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=".upload-", suffix=".tmp")
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                stream.write(data)
+                stream.flush()
+                os.fsync(stream.fileno())
+            os.replace(temporary, target)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
+        return sha256
+
+    def stage(self, db_session: Session, data: bytes) -> str:
+        """Write `data` and add its `blobs` row to the session's transaction.
+
+        Returns the digest to store on the row that refers to the upload. If the transaction
+        rolls back, the file is removed unless a committed row still lists it.
+        """
+        with self._lock:
+            sha256 = self.write(data)
+            self._in_flight[sha256] += 1
+        if db_session.get(Blob, sha256) is None:
+            db_session.add(Blob(sha256=sha256, size_bytes=len(data)))
+        if _STAGED not in db_session.info:
+            db_session.info[_STAGED] = []
+            event.listen(db_session, "after_commit", self._committed)
+            event.listen(db_session, "after_rollback", self._rolled_back)
+        db_session.info[_STAGED].append(sha256)
+        return sha256
+
+    def _release(self, db_session: Session) -> list[str]:
+        staged = db_session.info.get(_STAGED, [])
+        db_session.info[_STAGED] = []
+        with self._lock:
+            for sha256 in staged:
+                self._in_flight[sha256] -= 1
+                if self._in_flight[sha256] <= 0:
+                    del self._in_flight[sha256]
+        return staged
+
+    def _committed(self, db_session: Session) -> None:
+        self._release(db_session)
+
+    def _rolled_back(self, db_session: Session) -> None:
+        staged = self._release(db_session)
+        if not staged:
+            return
+        with db_session.get_bind().connect() as connection:
+            known = set(
+                connection.scalars(select(Blob.sha256).where(Blob.sha256.in_(staged))).all()
+            )
+        with self._lock:
+            for sha256 in set(staged) - known:
+                if self._in_flight[sha256] == 0:
+                    self.path(sha256).unlink(missing_ok=True)
+                    logger.info("removed blob %s of a rolled-back upload", sha256)
+
+    def orphans(self, db_session: Session) -> list[str]:
+        """Digests of files in the folder that no `blobs` row lists (none, if all went well)."""
+        on_disk = {p.name for p in self.root.glob("??/*") if p.is_file() and len(p.name) == 64}
+        if not on_disk:
+            return []
+        known = set(db_session.scalars(select(Blob.sha256)).all())
+        return sorted(on_disk - known - set(self._in_flight))

@@ -1,0 +1,1 @@
+"""Courses: uploaded road profiles, stored cleaned and with the original file."""

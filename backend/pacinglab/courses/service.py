@@ -1,0 +1,153 @@
+"""Course uploads: read and cleaned in the request (about 20 ms), stored with the original file.
+
+A course belongs to the user who uploaded it. A coach's athletes (athlete users) may read
+their coach's courses, since their solves refer to them; only the owner changes or deletes one.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from sqlalchemy import or_, select
+from sqlalchemy.orm import Session
+
+from pacinglab.athletes.models import Athlete
+from pacinglab.blobs import BlobStore
+from pacinglab.courses.models import Course
+from pacinglab.db.base import json_safe
+from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
+from pacinglab.errors import InputError
+from pacinglab.physics.course import Course as RoadCourse
+from pacinglab.physics.course import course_summary
+from pacinglab.services_errors import Forbidden, NotFound
+from pacinglab.users.models import User
+
+_ARRAY_FIELDS = (
+    "distance_m",
+    "elevation_m",
+    "heading_deg",
+    "crr",
+    "latitude_deg",
+    "longitude_deg",
+    "track_distance_m",
+    "track_latitude_deg",
+    "track_longitude_deg",
+)
+
+
+def profile_document(course: RoadCourse) -> dict[str, Any]:
+    """Every field of a `Course`, JSON-ready (arrays as lists, absent ones None)."""
+    document: dict[str, Any] = {
+        name: None if getattr(course, name) is None else getattr(course, name).tolist()
+        for name in _ARRAY_FIELDS
+    }
+    raw = course.raw_climbing_m
+    document["name"] = course.name
+    document["raw_climbing_m"] = float(raw) if np.isfinite(raw) else None
+    document["repairs"] = list(course.repairs)
+    return document
+
+
+def road_course(row: Course) -> RoadCourse:
+    """The `pacinglab.physics.course.Course` a stored course was made from."""
+    profile = row.profile
+    arrays = {
+        name: None if profile.get(name) is None else np.asarray(profile[name], dtype=float)
+        for name in _ARRAY_FIELDS
+    }
+    raw = profile.get("raw_climbing_m")
+    return RoadCourse(
+        **arrays,
+        name=profile.get("name") or row.name,
+        raw_climbing_m=float("nan") if raw is None else float(raw),
+        repairs=tuple(profile.get("repairs") or ()),
+    )
+
+
+def _visible(user: User) -> Any:
+    if user.role == "coach":
+        return Course.owner_id == user.id
+    coaches = select(Athlete.coach_id).where(Athlete.user_id == user.id)
+    return or_(Course.owner_id == user.id, Course.owner_id.in_(coaches))
+
+
+def create(
+    *,
+    db_session: Session,
+    blob_store: BlobStore,
+    user: User,
+    filename: str,
+    data: bytes,
+    name: str | None = None,
+    max_upload_bytes: int | None = None,
+) -> Course:
+    """Read, clean and store a course file (GPX, TCX, FIT, GeoJSON, CSV) of `user`.
+
+    The file is read before anything is written: a bad file raises InputError (naming the
+    file and what is wrong) and leaves no row and no stored file.
+    """
+    from pacinglab.io.courses import read_course_bytes
+
+    if max_upload_bytes is not None and len(data) > max_upload_bytes:
+        raise InputError(
+            f"{filename} has {len(data) / 1e6:.1f} MB; the limit is {max_upload_bytes / 1e6:.0f} MB"
+        )
+    course = read_course_bytes(data, filename)
+    title = (name or course.name or filename).strip()[:200] or "course"
+    sha256 = blob_store.stage(db_session, data)
+    row = Course(
+        owner_id=user.id,
+        name=title,
+        filename=(filename.replace("\\", "/").rsplit("/", 1)[-1] or "course")[-255:],
+        blob_sha256=sha256,
+        length_m=course.length_m,
+        climbing_m=course.climbing_m,
+        summary=json_safe(course_summary(course)),
+        profile=profile_document(course),
+    )
+    db_session.add(row)
+    db_session.flush()
+    return row
+
+
+def get(*, db_session: Session, user: User, course_id: int) -> Course:
+    """A course `user` may see; NotFound otherwise."""
+    row = db_session.scalars(select(Course).where(Course.id == course_id, _visible(user))).first()
+    if row is None:
+        raise NotFound(f"no course {course_id} among the courses you can see")
+    return row
+
+
+def get_own(*, db_session: Session, user: User, course_id: int, action: str) -> Course:
+    """A course `user` owns: NotFound if they cannot see it, Forbidden if it is not theirs."""
+    row = get(db_session=db_session, user=user, course_id=course_id)
+    if row.owner_id != user.id:
+        raise Forbidden(f"only the course's owner can {action}")
+    return row
+
+
+def list_courses(
+    *, db_session: Session, user: User, limit: int = DEFAULT_PAGE_LIMIT, offset: int = 0
+) -> Page[Course]:
+    """The courses `user` may see, newest first."""
+    query = select(Course).where(_visible(user)).order_by(Course.id.desc())
+    return paginate(db_session, query, limit=limit, offset=offset)
+
+
+def rename(*, db_session: Session, user: User, course_id: int, name: str) -> Course:
+    """Give a course a new name."""
+    row = get_own(db_session=db_session, user=user, course_id=course_id, action="rename it")
+    name = name.strip()
+    if not name or len(name) > 200:
+        raise InputError("a course name has 1 to 200 characters")
+    row.name = name
+    db_session.flush()
+    return row
+
+
+def delete(*, db_session: Session, user: User, course_id: int) -> None:
+    """Delete a course and the solves on it."""
+    row = get_own(db_session=db_session, user=user, course_id=course_id, action="delete it")
+    db_session.delete(row)
+    db_session.flush()

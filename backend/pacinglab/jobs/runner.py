@@ -1,0 +1,170 @@
+"""The job functions, by kind. Each takes a row id, opens its own sessions and calls the
+services: claim the queued row (marking it running), compute, store the result or a reason
+the user can read. A job for a row that is not queued does nothing.
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy.orm import Session, sessionmaker
+
+from pacinglab.blobs import BlobStore
+from pacinglab.errors import InputError
+from pacinglab.labtests import service as labtests_service
+from pacinglab.services_errors import NotFound
+from pacinglab.solves import service as solves_service
+
+logger = logging.getLogger(__name__)
+
+PROGRESS_MIN_STEP = 0.02
+PROGRESS_MIN_INTERVAL_S = 0.5
+
+
+@dataclass(frozen=True)
+class JobContext:
+    """What every job needs: sessions of the service's database and the blob folder."""
+
+    session_factory: sessionmaker[Session]
+    blob_store: BlobStore
+
+
+def internal_failure_reason(what: str, error: BaseException) -> str:
+    """The message stored when a job fails for a reason that is not the user's input."""
+    return (
+        f"the {what} stopped on an internal error ({type(error).__name__}); "
+        "try again, and if it fails again report it with the file"
+    )
+
+
+def run_lab_test(context: JobContext, test_id: int) -> str | None:
+    """Analyse one lab test; returns its final status, or None when it was not queued."""
+    with context.session_factory() as db_session:
+        claimed = labtests_service.claim(db_session=db_session, test_id=test_id)
+        db_session.commit()
+    if not claimed:
+        return None
+    try:
+        with context.session_factory() as db_session:
+            result = labtests_service.analyse(
+                db_session=db_session, blob_store=context.blob_store, test_id=test_id
+            )
+    except InputError as error:
+        return _fail_lab_test(context, test_id, str(error))
+    except NotFound:
+        return None
+    except Exception as error:
+        logger.exception("analysis of lab test %d failed", test_id)
+        return _fail_lab_test(context, test_id, internal_failure_reason("analysis", error))
+    with context.session_factory() as db_session:
+        labtests_service.record_result(db_session=db_session, test_id=test_id, result=result)
+        db_session.commit()
+    return "done"
+
+
+def _fail_lab_test(context: JobContext, test_id: int, reason: str) -> str | None:
+    with context.session_factory() as db_session:
+        try:
+            labtests_service.record_failure(db_session=db_session, test_id=test_id, reason=reason)
+        except NotFound:
+            return None
+        db_session.commit()
+    return "failed"
+
+
+def run_solve(context: JobContext, solve_id: int) -> str | None:
+    """Solve one stored pacing problem with `pacinglab.solver.solve.solve`, writing progress
+    to the row; returns the final status, or None when it was not queued."""
+    with context.session_factory() as db_session:
+        claimed = solves_service.claim(db_session=db_session, solve_id=solve_id)
+        db_session.commit()
+    if not claimed:
+        return None
+    try:
+        with context.session_factory() as db_session:
+            course, rider, physiology, conditions, options = solves_service.solve_inputs(
+                db_session=db_session, solve_id=solve_id
+            )
+        try:
+            from pacinglab.solver.solve import solve
+        except ImportError:
+            return _fail_solve(
+                context, solve_id, "this version of PacingLab has no solver installed"
+            )
+        keywords: dict[str, Any] = {
+            "conditions": conditions,
+            "preset": options.preset,
+            "v0_mps": options.v0_mps,
+            "w0_j": options.w0_j,
+            "from_distance_m": options.from_distance_m,
+        }
+        keywords = {k: v for k, v in keywords.items() if v is not None}  # None: solver default
+        parameters = inspect.signature(solve).parameters
+        if "progress" in parameters:
+            keywords["progress"] = _progress_writer(context, solve_id)
+        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
+        if not takes_any:
+            keywords = {k: v for k, v in keywords.items() if k in parameters}
+        solution = solve(course, rider, physiology, **keywords)
+        result = solution.to_dict()
+    except InputError as error:
+        return _fail_solve(context, solve_id, str(error))
+    except NotFound as error:
+        return _fail_solve(context, solve_id, str(error))
+    except Exception as error:
+        logger.exception("solve %d failed", solve_id)
+        return _fail_solve(context, solve_id, internal_failure_reason("solve", error))
+    with context.session_factory() as db_session:
+        try:
+            solves_service.record_result(db_session=db_session, solve_id=solve_id, result=result)
+        except NotFound:
+            return None
+        db_session.commit()
+    return "done"
+
+
+def _fail_solve(context: JobContext, solve_id: int, reason: str) -> str | None:
+    with context.session_factory() as db_session:
+        try:
+            solves_service.record_failure(db_session=db_session, solve_id=solve_id, reason=reason)
+        except NotFound:
+            return None
+        db_session.commit()
+    return "failed"
+
+
+def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], None]:
+    """A callback that writes progress (0–1) to the solve, at most every 2 % or 0.5 s."""
+    last = {"progress": 0.0, "time_s": 0.0}
+
+    def write(progress: float) -> None:
+        now = time.monotonic()
+        step = progress - last["progress"]
+        if step < PROGRESS_MIN_STEP and now - last["time_s"] < PROGRESS_MIN_INTERVAL_S:
+            return
+        last["progress"], last["time_s"] = progress, now
+        with context.session_factory() as db_session:
+            solves_service.set_progress(db_session=db_session, solve_id=solve_id, progress=progress)
+            db_session.commit()
+
+    return write
+
+
+JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
+    labtests_service.JOB_KIND: run_lab_test,
+    solves_service.JOB_KIND: run_solve,
+}
+
+
+def run_job(context: JobContext, kind: str, row_id: int) -> str | None:
+    """Run job `kind` on row `row_id`; ValueError for an unknown kind."""
+    try:
+        function = JOB_FUNCTIONS[kind]
+    except KeyError:
+        raise ValueError(f"unknown job kind {kind!r}; known: {', '.join(JOB_FUNCTIONS)}") from None
+    return function(context, row_id)

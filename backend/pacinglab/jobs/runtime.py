@@ -1,0 +1,82 @@
+"""The service's running parts wired together: engine, sessions, blob folder and job queue.
+
+runtime = start_runtime(settings)            # after `upgrade_database(settings)`
+with runtime.session_factory() as db_session:
+    test = labtests.service.create(db_session=db_session, ...)
+    db_session.commit()                      # the analysis is enqueued here, not before
+runtime.close()
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy import Engine
+from sqlalchemy.orm import Session, sessionmaker
+
+from pacinglab.blobs import BlobStore
+from pacinglab.db.engine import make_engine, make_session_factory
+from pacinglab.db.job_rows import requeue_interrupted
+from pacinglab.jobs.queue import JobQueue, ThreadJobQueue
+from pacinglab.jobs.runner import JobContext, run_job
+from pacinglab.labtests import service as labtests_service
+from pacinglab.labtests.models import LabTest
+from pacinglab.settings import Settings
+from pacinglab.solves import service as solves_service
+from pacinglab.solves.models import Solve
+
+
+@dataclass
+class Runtime:
+    """Engine, session factory, blob folder and job queue of one service process."""
+
+    settings: Settings
+    engine: Engine
+    session_factory: sessionmaker[Session]
+    blob_store: BlobStore
+    job_queue: JobQueue
+
+    @property
+    def job_context(self) -> JobContext:
+        return JobContext(session_factory=self.session_factory, blob_store=self.blob_store)
+
+    def close(self) -> None:
+        """Let running jobs finish, then release the database connections."""
+        if isinstance(self.job_queue, ThreadJobQueue):
+            self.job_queue.shutdown(wait=True)
+        self.engine.dispose()
+
+
+def start_runtime(
+    settings: Settings, *, job_queue: JobQueue | None = None, recover: bool = True
+) -> Runtime:
+    """Connect to the (migrated) database and start the job queue.
+
+    Without `job_queue`, a `ThreadJobQueue` of `settings.workers` threads runs the jobs in
+    this process. With `recover`, jobs left queued or running by a stopped process are
+    enqueued again (an embedded queue is the only worker of its database).
+    """
+    engine = make_engine(settings.url)
+    queue = job_queue or ThreadJobQueue(workers=settings.workers)
+    session_factory = make_session_factory(engine, job_queue=queue)
+    blob_store = BlobStore(settings.blob_dir)
+    runtime = Runtime(settings, engine, session_factory, blob_store, queue)
+    if isinstance(queue, ThreadJobQueue):
+        context = runtime.job_context
+        queue.bind(lambda kind, row_id: run_job(context, kind, row_id))
+    if recover:
+        recover_interrupted(session_factory, queue)
+    return runtime
+
+
+def recover_interrupted(session_factory: sessionmaker[Session], job_queue: JobQueue) -> int:
+    """Queue again the lab tests and solves a stopped worker left running, and enqueue every
+    queued one; returns how many jobs were enqueued."""
+    jobs: list[tuple[str, int]] = []
+    with session_factory() as db_session:
+        for kind, model in ((labtests_service.JOB_KIND, LabTest), (solves_service.JOB_KIND, Solve)):
+            jobs.extend((kind, row_id) for row_id in requeue_interrupted(db_session, model))
+        db_session.commit()
+    for kind, row_id in jobs:
+        job_queue.enqueue(kind, row_id)
+    return len(jobs)

@@ -1,0 +1,324 @@
+"""Lab test uploads, their analysis and applying a fit to the athlete's profile.
+
+Analyses by kind (each reads the file with `pacinglab.io.read_activity_bytes`, then
+`power_1hz`):
+
+- `3mt`: `fit_three_minute_test(...).to_dict()` under `fit`; applying it sets cp_w, awc_j and
+  alpha_per_s.
+- `interval`: `analyse_interval_test` with the athlete's CP, AWC and alpha under `analysis`, and
+  `fit_recovery_model` over all the athlete's interval tests analysed with the same CP and AWC
+  under `recovery_fit`; applying it sets recovery_a and recovery_b_w.
+- `ride`: `summarise_activity` under `summary`, the mean-maximal power curve under
+  `power_curve`, and the W' balance (the paper's model when a and b are known, Skiba's
+  integral model otherwise) under `w_prime_balance`. A ride has nothing to apply.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from pacinglab.athletes import service as athletes_service
+from pacinglab.athletes.models import Athlete
+from pacinglab.blobs import BlobStore
+from pacinglab.db.base import json_safe, utc_now
+from pacinglab.db.engine import defer_job
+from pacinglab.db.job_rows import claim_queued
+from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
+from pacinglab.errors import InputError
+from pacinglab.labtests.models import JOB_STATUSES, LAB_TEST_KINDS, LabTest
+from pacinglab.services_errors import Conflict, NotFound
+from pacinglab.users.models import User
+
+JOB_KIND = "labtest"
+MAX_FILENAME_CHARS = 255
+
+
+def create(
+    *,
+    db_session: Session,
+    blob_store: BlobStore,
+    user: User,
+    athlete_id: int,
+    kind: str,
+    filename: str,
+    data: bytes,
+    max_upload_bytes: int | None = None,
+) -> LabTest:
+    """Store an upload for the athlete and queue its analysis (after the transaction commits).
+
+    Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind,
+    an empty file or one over `max_upload_bytes`.
+    """
+    athletes_service.get_for_change(
+        db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
+    )
+    if kind not in LAB_TEST_KINDS:
+        raise InputError(f"test kind {kind!r} is not one of {', '.join(LAB_TEST_KINDS)}")
+    if not data:
+        raise InputError(f"{filename} is empty; upload the file the head unit or ergometer saved")
+    if max_upload_bytes is not None and len(data) > max_upload_bytes:
+        raise InputError(
+            f"{filename} has {len(data) / 1e6:.1f} MB; the limit is {max_upload_bytes / 1e6:.0f} MB"
+        )
+    name = (filename.replace("\\", "/").rsplit("/", 1)[-1] or "upload")[-MAX_FILENAME_CHARS:]
+    sha256 = blob_store.stage(db_session, data)
+    test = LabTest(
+        athlete_id=athlete_id,
+        kind=kind,
+        filename=name,
+        blob_sha256=sha256,
+        status="queued",
+        warnings=[],
+        created_by_id=user.id,
+    )
+    db_session.add(test)
+    db_session.flush()
+    defer_job(db_session, JOB_KIND, test.id)
+    return test
+
+
+def get(*, db_session: Session, user: User, test_id: int) -> LabTest:
+    """A lab test of an athlete `user` may see; NotFound otherwise."""
+    test = db_session.get(LabTest, test_id)
+    if test is None:
+        raise NotFound(f"no lab test {test_id} among the tests you can see")
+    try:
+        athletes_service.get(db_session=db_session, user=user, athlete_id=test.athlete_id)
+    except NotFound:
+        raise NotFound(f"no lab test {test_id} among the tests you can see") from None
+    return test
+
+
+def list_tests(
+    *,
+    db_session: Session,
+    user: User,
+    athlete_id: int | None = None,
+    kind: str | None = None,
+    status: str | None = None,
+    limit: int = DEFAULT_PAGE_LIMIT,
+    offset: int = 0,
+) -> Page[LabTest]:
+    """The lab tests `user` may see, newest first, optionally of one athlete, kind or status."""
+    query = select(LabTest).where(
+        LabTest.athlete_id.in_(athletes_service.visible_athlete_ids(user))
+    )
+    if athlete_id is not None:
+        query = query.where(LabTest.athlete_id == athlete_id)
+    if kind is not None:
+        if kind not in LAB_TEST_KINDS:
+            raise InputError(f"test kind {kind!r} is not one of {', '.join(LAB_TEST_KINDS)}")
+        query = query.where(LabTest.kind == kind)
+    if status is not None:
+        if status not in JOB_STATUSES:
+            raise InputError(f"status {status!r} is not one of {', '.join(JOB_STATUSES)}")
+        query = query.where(LabTest.status == status)
+    query = query.order_by(LabTest.id.desc())
+    return paginate(db_session, query, limit=limit, offset=offset)
+
+
+def retry(*, db_session: Session, user: User, test_id: int) -> LabTest:
+    """Queue a failed test again (say, after correcting the athlete's CP for an interval test)."""
+    test = get(db_session=db_session, user=user, test_id=test_id)
+    athletes_service.require_coach(user, "re-run lab tests")
+    if test.status != "failed":
+        raise Conflict(f"lab test {test_id} is {test.status}; only a failed test is re-run")
+    test.status, test.error, test.result, test.warnings = "queued", None, None, []
+    db_session.flush()
+    defer_job(db_session, JOB_KIND, test.id)
+    return test
+
+
+def delete(*, db_session: Session, user: User, test_id: int) -> None:
+    """Delete a lab test (its stored file stays while another row uses it)."""
+    test = get(db_session=db_session, user=user, test_id=test_id)
+    athletes_service.require_coach(user, "delete lab tests")
+    db_session.delete(test)
+    db_session.flush()
+
+
+def claim(*, db_session: Session, test_id: int) -> bool:
+    """Mark a queued test running; False when it is not queued (done, failed, or taken)."""
+    return claim_queued(db_session, LabTest, test_id)
+
+
+def analyse(*, db_session: Session, blob_store: BlobStore, test_id: int) -> dict[str, Any]:
+    """The analysis document of a test (module docstring), JSON-ready. Raises InputError with
+    a message for the user when the file cannot be read or analysed."""
+    from pacinglab.io import power_1hz, read_activity_bytes
+
+    test = db_session.get(LabTest, test_id)
+    if test is None:
+        raise NotFound(f"no lab test {test_id}")
+    athlete = db_session.get(Athlete, test.athlete_id)
+    assert athlete is not None
+    series = read_activity_bytes(blob_store.read(test.blob_sha256), test.filename)
+    time_s, power_w = power_1hz(series)
+    document: dict[str, Any] = {"kind": test.kind, "file_repairs": list(series.repairs)}
+    if test.kind == "3mt":
+        document.update(_analyse_three_minute_test(time_s, power_w, test.filename))
+    elif test.kind == "interval":
+        document.update(_analyse_interval(db_session, athlete, test, time_s, power_w))
+    else:
+        document.update(_analyse_ride(athlete, series, power_w))
+    return json_safe(document)
+
+
+def record_result(*, db_session: Session, test_id: int, result: dict[str, Any]) -> LabTest:
+    """Store a finished analysis: status done, the result and its warnings."""
+    test = db_session.get(LabTest, test_id)
+    if test is None:
+        raise NotFound(f"no lab test {test_id}")
+    test.status, test.result, test.error = "done", result, None
+    test.warnings = list(result.get("warnings", []))
+    test.finished_at = utc_now()
+    db_session.flush()
+    return test
+
+
+def record_failure(*, db_session: Session, test_id: int, reason: str) -> LabTest:
+    """Store a failed analysis with the reason to show the user."""
+    test = db_session.get(LabTest, test_id)
+    if test is None:
+        raise NotFound(f"no lab test {test_id}")
+    test.status, test.error, test.result = "failed", reason, None
+    test.finished_at = utc_now()
+    db_session.flush()
+    return test
+
+
+def apply_test(*, db_session: Session, test_id: int, user: User | None = None) -> Athlete:
+    """Write a done test's fitted parameters into its athlete's profile and history.
+
+    With `user`, they must be the athlete's coach (NotFound / Forbidden otherwise); without,
+    the caller is trusted. Conflict when the test is not done; InputError when it has nothing
+    to apply (a ride, or too few interval tests for a recovery fit) or the values do not fit
+    the rest of the profile.
+    """
+    if user is not None:
+        test = get(db_session=db_session, user=user, test_id=test_id)
+        athletes_service.require_coach(user, "apply lab tests")
+    else:
+        test = db_session.get(LabTest, test_id)
+        if test is None:
+            raise NotFound(f"no lab test {test_id}")
+    if test.status != "done" or test.result is None:
+        raise Conflict(f"lab test {test_id} is {test.status}; only a done test can be applied")
+    values = fitted_parameters(test)
+    athlete = db_session.get(Athlete, test.athlete_id)
+    assert athlete is not None
+    athletes_service.set_parameters(
+        db_session=db_session, athlete=athlete, values=values, user=user, lab_test_id=test.id
+    )
+    test.applied_at = utc_now()
+    db_session.flush()
+    return athlete
+
+
+def fitted_parameters(test: LabTest) -> dict[str, float]:
+    """The profile values a done test gives; InputError when it gives none."""
+    result = test.result or {}
+    if test.kind == "3mt":
+        fit = result["fit"]
+        return {"cp_w": fit["cp_w"], "awc_j": fit["awc_j"], "alpha_per_s": fit["alpha_per_s"]}
+    if test.kind == "interval":
+        recovery = result.get("recovery_fit") or {}
+        if recovery.get("recovery_a") is None or recovery.get("recovery_b_w") is None:
+            reason = recovery.get("reason") or "the recovery fit found no line"
+            raise InputError(f"lab test {test.id} has no recovery model to apply: {reason}")
+        return {"recovery_a": recovery["recovery_a"], "recovery_b_w": recovery["recovery_b_w"]}
+    raise InputError(
+        f"lab test {test.id} is a ride: it has a summary and a W' balance but no parameters "
+        "to apply; upload a 3MT or interval tests to calibrate the athlete"
+    )
+
+
+def _analyse_three_minute_test(
+    time_s: np.ndarray, power_w: np.ndarray, filename: str
+) -> dict[str, Any]:
+    from pacinglab.physiology.three_minute_test import fit_three_minute_test
+
+    try:
+        fit = fit_three_minute_test(time_s, power_w)
+    except InputError as error:
+        raise InputError(f"{filename}: {error}") from None
+    return {"fit": fit.to_dict(), "warnings": list(fit.warnings)}
+
+
+def _analyse_interval(
+    db_session: Session, athlete: Athlete, test: LabTest, time_s: np.ndarray, power_w: np.ndarray
+) -> dict[str, Any]:
+    from pacinglab.physiology.recovery import (
+        IntervalTestAnalysis,
+        analyse_interval_test,
+        fit_recovery_model,
+    )
+
+    profile = athletes_service.profile_of(athlete)
+    try:
+        analysis = analyse_interval_test(
+            time_s,
+            power_w,
+            cp_w=profile.cp_w,
+            awc_j=profile.awc_j,
+            alpha_per_s=profile.alpha_per_s,
+            label=test.filename,
+        )
+    except InputError as error:
+        raise InputError(f"{test.filename}: {error}") from None
+    earlier = db_session.scalars(
+        select(LabTest).where(
+            LabTest.athlete_id == athlete.id,
+            LabTest.kind == "interval",
+            LabTest.status == "done",
+            LabTest.id != test.id,
+        )
+    )
+    analyses = [analysis]
+    for other in earlier:
+        stored = dict((other.result or {}).get("analysis") or {})
+        if not stored or stored.get("cp_w") is None or stored.get("awc_j") is None:
+            continue
+        same_athlete_state = round(stored["cp_w"], 1) == round(profile.cp_w, 1) and round(
+            stored["awc_j"]
+        ) == round(profile.awc_j)
+        if same_athlete_state:
+            stored["warnings"] = tuple(stored.get("warnings") or ())
+            analyses.append(IntervalTestAnalysis(**stored))
+    recovery = fit_recovery_model(analyses)
+    return {
+        "analysis": analysis.to_dict(),
+        "recovery_fit": recovery.to_dict(),
+        "warnings": list(dict.fromkeys([*analysis.warnings, *recovery.warnings])),
+    }
+
+
+def _analyse_ride(athlete: Athlete, series: Any, power_w: np.ndarray) -> dict[str, Any]:
+    from pacinglab.io import summarise_activity
+    from pacinglab.physiology.power_curve import DEFAULT_DURATIONS_S, mean_maximal_power
+    from pacinglab.physiology.wbal import w_prime_balance
+
+    profile = athletes_service.profile_of(athlete)
+    durations_s = [int(d) for d in DEFAULT_DURATIONS_S]
+    with_recovery = profile.recovery_a is not None and profile.recovery_b_w is not None
+    balance = w_prime_balance(
+        power_w,
+        cp_w=profile.cp_w,
+        awc_j=profile.awc_j,
+        model="paper" if with_recovery else "skiba-integral",
+        recovery_a=profile.recovery_a,
+        recovery_b_w=profile.recovery_b_w,
+    )
+    return {
+        "summary": summarise_activity(series).to_dict(),
+        "power_curve": {
+            "durations_s": durations_s,
+            "mmp_w": mean_maximal_power(power_w, durations_s).tolist(),
+        },
+        "w_prime_balance": balance.to_dict(),
+        "warnings": [],
+    }

@@ -1,0 +1,25 @@
+"""Errors of the service layer, each with a message a person can act on.
+
+The HTTP layer maps them to status codes: `NotFound` 404, `Forbidden` 403, `Conflict` 409,
+`AuthenticationFailed` 401; bad input is `pacinglab.errors.InputError` (400/422).
+"""
+
+
+class ServiceError(Exception):
+    """Base of the service errors; `str(error)` is the message for the user."""
+
+
+class NotFound(ServiceError):
+    """The resource does not exist, or the user may not know that it exists."""
+
+
+class Forbidden(ServiceError):
+    """The user can see the resource but their role does not allow this action."""
+
+
+class Conflict(ServiceError):
+    """The action clashes with the current state (an email already registered, a test not done)."""
+
+
+class AuthenticationFailed(ServiceError):
+    """Wrong email or password, or an unknown or revoked API token."""

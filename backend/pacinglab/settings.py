@@ -1,0 +1,77 @@
+"""The web service's settings, read from `PACINGLAB_*` environment variables.
+
+- `PACINGLAB_ENV`: `development` (default) or `production`.
+- `PACINGLAB_DATA_DIR`: where the database file and the uploaded files live (default `./data`).
+- `PACINGLAB_DATABASE_URL`: a SQLAlchemy URL; default `sqlite:///<data dir>/pacinglab.db`.
+  PostgreSQL: `postgresql+psycopg://user:password@host/database`.
+- `PACINGLAB_SECRET_KEY`: signs browser sessions; in production it must be at least 32
+  characters and not a published default.
+- `PACINGLAB_MAX_UPLOAD_BYTES`: the largest accepted upload (default 20 MB).
+- `PACINGLAB_WORKERS`: threads of the embedded job queue (default 2).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, model_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+DEVELOPMENT_SECRET_KEY = "pacinglab-development-secret-key-do-not-use-in-production"
+"""The secret used in development when none is set; refused in production."""
+
+MIN_SECRET_KEY_CHARS = 32
+KNOWN_WEAK_SECRETS = frozenset(
+    {
+        DEVELOPMENT_SECRET_KEY,
+        "changethis",
+        "change-me",
+        "changeme",
+        "secret",
+        "secret-key",
+        "development",
+        "pacinglab",
+    }
+)
+
+
+class Settings(BaseSettings):
+    """Everything the service reads from its environment, validated once at start-up."""
+
+    model_config = SettingsConfigDict(env_prefix="PACINGLAB_", extra="ignore")
+
+    env: Literal["development", "production"] = "development"
+    data_dir: Path = Path("./data")
+    database_url: str | None = None
+    secret_key: str = DEVELOPMENT_SECRET_KEY
+    max_upload_bytes: int = Field(default=20_000_000, gt=0)
+    workers: int = Field(default=2, ge=1, le=64)
+
+    @model_validator(mode="after")
+    def _check(self) -> Settings:
+        if self.database_url is None:
+            self.database_url = f"sqlite:///{self.data_dir / 'pacinglab.db'}"
+        if self.env != "development":
+            if self.secret_key in KNOWN_WEAK_SECRETS:
+                raise ValueError(
+                    "PACINGLAB_SECRET_KEY is a published default; outside development set it to a "
+                    "random value: `python -c 'import secrets; print(secrets.token_urlsafe(48))'`"
+                )
+            if len(self.secret_key) < MIN_SECRET_KEY_CHARS:
+                raise ValueError(
+                    f"PACINGLAB_SECRET_KEY has {len(self.secret_key)} characters; outside "
+                    f"development it needs at least {MIN_SECRET_KEY_CHARS} random characters"
+                )
+        return self
+
+    @property
+    def blob_dir(self) -> Path:
+        """Where uploaded files are kept, by content: `<data dir>/blobs`."""
+        return self.data_dir / "blobs"
+
+    @property
+    def url(self) -> str:
+        """The database URL (always set after validation)."""
+        assert self.database_url is not None
+        return self.database_url

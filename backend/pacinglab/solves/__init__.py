@@ -1,0 +1,1 @@
+"""Solves: optimal pacing of an athlete on a course, computed by the job queue."""

@@ -1,0 +1,227 @@
+"""Pacing solves: asked for by a coach, computed by a job, read by the coach and the athlete."""
+
+from __future__ import annotations
+
+import uuid
+from collections.abc import Sequence
+from typing import Any
+
+from pydantic import ValidationError
+from sqlalchemy import select, update
+from sqlalchemy.orm import Session
+
+from pacinglab.athlete import parse_athlete, physiology_of, rider_of
+from pacinglab.athletes import service as athletes_service
+from pacinglab.courses import service as courses_service
+from pacinglab.courses.models import Course
+from pacinglab.db.base import json_safe, utc_now
+from pacinglab.db.engine import defer_job
+from pacinglab.db.job_rows import claim_queued
+from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
+from pacinglab.errors import InputError
+from pacinglab.labtests.models import JOB_STATUSES
+from pacinglab.physics.parameters import Conditions, Physiology, Rider
+from pacinglab.services_errors import NotFound
+from pacinglab.solves.models import Solve
+from pacinglab.solves.schemas import SolveOptions
+from pacinglab.users.models import User
+
+JOB_KIND = "solve"
+MAX_BATCH_SOLVES = 100
+
+
+def validate_options(options: dict[str, Any] | None) -> SolveOptions:
+    """Solve options, validated; InputError naming the first bad field."""
+    try:
+        return SolveOptions.model_validate(options or {})
+    except ValidationError as error:
+        first = error.errors()[0]
+        field = ".".join(str(part) for part in first["loc"]) or "options"
+        raise InputError(f"solve option {field}: {first['msg']}") from None
+
+
+def create(
+    *,
+    db_session: Session,
+    user: User,
+    athlete_id: int,
+    course_id: int,
+    options: dict[str, Any] | None = None,
+    batch_id: str | None = None,
+) -> Solve:
+    """Queue a solve of the athlete on the course (enqueued once the transaction commits).
+
+    Only the athlete's coach asks for solves (Forbidden otherwise); the course must be one they
+    can see. InputError for bad options or a start beyond the course's end.
+    """
+    athlete = athletes_service.get_for_change(
+        db_session=db_session, user=user, athlete_id=athlete_id, action="ask for solves"
+    )
+    course = courses_service.get(db_session=db_session, user=user, course_id=course_id)
+    validated = validate_options(options)
+    if validated.from_distance_m >= course.length_m:
+        raise InputError(
+            f"from_distance_m = {validated.from_distance_m:g} m is beyond the end of course "
+            f"{course.name!r} ({course.length_m:.0f} m)"
+        )
+    athletes_service.profile_of(athlete)
+    row = Solve(
+        athlete_id=athlete.id,
+        course_id=course.id,
+        batch_id=batch_id,
+        options=validated.model_dump(),
+        athlete_profile=dict(athlete.profile),
+        status="queued",
+        progress=0.0,
+        created_by_id=user.id,
+    )
+    db_session.add(row)
+    db_session.flush()
+    defer_job(db_session, JOB_KIND, row.id)
+    return row
+
+
+def create_batch(
+    *,
+    db_session: Session,
+    user: User,
+    pairs: Sequence[tuple[int, int]],
+    options: dict[str, Any] | None = None,
+) -> list[Solve]:
+    """Queue one solve per (athlete_id, course_id) pair, all with the same options and one
+    `batch_id`. Nothing is queued if any pair is refused (the caller rolls back)."""
+    if not pairs:
+        raise InputError("a batch needs at least one (athlete, course) pair")
+    if len(pairs) > MAX_BATCH_SOLVES:
+        raise InputError(f"a batch has at most {MAX_BATCH_SOLVES} solves; got {len(pairs)}")
+    batch_id = uuid.uuid4().hex
+    return [
+        create(
+            db_session=db_session,
+            user=user,
+            athlete_id=athlete_id,
+            course_id=course_id,
+            options=options,
+            batch_id=batch_id,
+        )
+        for athlete_id, course_id in pairs
+    ]
+
+
+def get(*, db_session: Session, user: User, solve_id: int) -> Solve:
+    """A solve of an athlete `user` may see; NotFound otherwise."""
+    row = db_session.scalars(
+        select(Solve).where(
+            Solve.id == solve_id, Solve.athlete_id.in_(athletes_service.visible_athlete_ids(user))
+        )
+    ).first()
+    if row is None:
+        raise NotFound(f"no solve {solve_id} among the solves you can see")
+    return row
+
+
+def list_solves(
+    *,
+    db_session: Session,
+    user: User,
+    athlete_id: int | None = None,
+    course_id: int | None = None,
+    batch_id: str | None = None,
+    status: str | None = None,
+    limit: int = DEFAULT_PAGE_LIMIT,
+    offset: int = 0,
+) -> Page[Solve]:
+    """The solves `user` may see, newest first, optionally of one athlete, course, batch or
+    status."""
+    query = select(Solve).where(Solve.athlete_id.in_(athletes_service.visible_athlete_ids(user)))
+    if athlete_id is not None:
+        query = query.where(Solve.athlete_id == athlete_id)
+    if course_id is not None:
+        query = query.where(Solve.course_id == course_id)
+    if batch_id is not None:
+        query = query.where(Solve.batch_id == batch_id)
+    if status is not None:
+        if status not in JOB_STATUSES:
+            raise InputError(f"status {status!r} is not one of {', '.join(JOB_STATUSES)}")
+        query = query.where(Solve.status == status)
+    return paginate(db_session, query.order_by(Solve.id.desc()), limit=limit, offset=offset)
+
+
+def delete(*, db_session: Session, user: User, solve_id: int) -> None:
+    """Delete a solve (the athlete's coach only)."""
+    row = get(db_session=db_session, user=user, solve_id=solve_id)
+    athletes_service.require_coach(user, "delete solves")
+    db_session.delete(row)
+    db_session.flush()
+
+
+def claim(*, db_session: Session, solve_id: int) -> bool:
+    """Mark a queued solve running with progress 0; False when it is not queued."""
+    claimed = claim_queued(db_session, Solve, solve_id)
+    if claimed:
+        db_session.execute(
+            update(Solve)
+            .where(Solve.id == solve_id)
+            .values(progress=0.0)
+            .execution_options(synchronize_session=False)
+        )
+    return claimed
+
+
+def solve_inputs(
+    *, db_session: Session, solve_id: int
+) -> tuple[Any, Rider, Physiology, Conditions, SolveOptions]:
+    """What the solver needs for a stored solve: the course (rebuilt from the stored profile),
+    rider and physiology (from the profile snapshot), conditions and options."""
+    row = db_session.get(Solve, solve_id)
+    if row is None:
+        raise NotFound(f"no solve {solve_id}")
+    course_row = db_session.get(Course, row.course_id)
+    if course_row is None:
+        raise NotFound(f"solve {solve_id}: its course was deleted")
+    profile = parse_athlete(row.athlete_profile, source=f"athlete profile of solve {solve_id}")
+    options = SolveOptions.model_validate(row.options)
+    conditions = Conditions(
+        wind_speed_mps=options.wind_speed_mps,
+        wind_from_deg=options.wind_from_deg,
+        trainer=options.trainer,
+    )
+    return (
+        courses_service.road_course(course_row),
+        rider_of(profile),
+        physiology_of(profile),
+        conditions,
+        options,
+    )
+
+
+def set_progress(*, db_session: Session, solve_id: int, progress: float) -> None:
+    """Write the progress (clipped to 0–1) of a running solve."""
+    db_session.execute(
+        update(Solve)
+        .where(Solve.id == solve_id, Solve.status == "running")
+        .values(progress=min(max(float(progress), 0.0), 1.0))
+        .execution_options(synchronize_session=False)
+    )
+
+
+def record_result(*, db_session: Session, solve_id: int, result: dict[str, Any]) -> Solve:
+    """Store a finished solve: status done, progress 1, the solution document."""
+    row = db_session.get(Solve, solve_id)
+    if row is None:
+        raise NotFound(f"no solve {solve_id}")
+    row.status, row.progress, row.result, row.error = "done", 1.0, json_safe(result), None
+    row.finished_at = utc_now()
+    db_session.flush()
+    return row
+
+
+def record_failure(*, db_session: Session, solve_id: int, reason: str) -> Solve:
+    """Store a failed solve with the reason to show the user."""
+    row = db_session.get(Solve, solve_id)
+    if row is None:
+        raise NotFound(f"no solve {solve_id}")
+    row.status, row.error, row.result = "failed", reason, None
+    row.finished_at = utc_now()
+    db_session.flush()
+    return row

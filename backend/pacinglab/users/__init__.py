@@ -1,0 +1,1 @@
+"""Users (coaches and athletes), their passwords and their API tokens."""

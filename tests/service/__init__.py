@@ -1,0 +1,1 @@
+"""Tests of the storage, job and service layers."""

@@ -1,0 +1,253 @@
+"""Courses (import, storage, round trip) and solves (queue, progress, result) through the
+services."""
+
+from __future__ import annotations
+
+import sys
+import types
+
+import numpy as np
+import pytest
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from pacinglab.athletes import service as athletes_service
+from pacinglab.blobs import Blob
+from pacinglab.courses import service as courses_service
+from pacinglab.courses.models import Course
+from pacinglab.errors import InputError
+from pacinglab.io.courses import read_course_bytes
+from pacinglab.jobs.runner import run_job
+from pacinglab.jobs.runtime import Runtime
+from pacinglab.seed import DEMO_ATHLETE_NAME, SUBJECT_14_PROFILE, demo_course_csv, seed_demo
+from pacinglab.services_errors import Forbidden, NotFound
+from pacinglab.solver.result import PacingSolution
+from pacinglab.solves import service as solves_service
+from pacinglab.solves.models import Solve
+from pacinglab.users.models import User
+from service.service_setup import SUBJECT_14, make_user, wait_for_jobs
+
+TINY_COURSE_M = 2_000.0
+
+
+def tiny_course_csv() -> bytes:
+    """A 2 km course with one 10 m hill (steps of 20 m)."""
+    distance_m = np.arange(0.0, TINY_COURSE_M + 1.0, 20.0)
+    elevation_m = 100.0 + 10.0 * np.sin(np.pi * distance_m / TINY_COURSE_M)
+    rows = [f"{d:.1f},{e:.3f}" for d, e in zip(distance_m, elevation_m, strict=True)]
+    return ("distance_m,elevation_m\n" + "\n".join(rows) + "\n").encode()
+
+
+def add_course(runtime: Runtime, db_session: Session, user: User, data: bytes) -> Course:
+    row = courses_service.create(
+        db_session=db_session,
+        blob_store=runtime.blob_store,
+        user=user,
+        filename="course.csv",
+        data=data,
+    )
+    db_session.commit()
+    return row
+
+
+def test_course_upload_stores_summary_profile_and_original(
+    runtime: Runtime, db_session: Session, coach: User
+) -> None:
+    data = demo_course_csv()
+    row = add_course(runtime, db_session, coach, data)
+    expected = read_course_bytes(data, "course.csv")
+    assert row.length_m == pytest.approx(20_000.0)  # the CSV's own distances are kept
+    assert row.summary["length_m"] == pytest.approx(expected.length_m)
+    assert row.summary["climbing_m"] == pytest.approx(expected.climbing_m)
+    assert runtime.blob_store.read(row.blob_sha256) == data
+
+    db_session.expire_all()
+    stored = courses_service.road_course(db_session.get(Course, row.id))
+    np.testing.assert_array_equal(stored.distance_m, expected.distance_m)
+    np.testing.assert_array_equal(stored.elevation_m, expected.elevation_m)
+    assert stored.heading_deg is None and stored.latitude_deg is None
+    assert stored.repairs == expected.repairs
+
+
+def test_bad_course_file_writes_nothing(runtime: Runtime, db_session: Session, coach: User) -> None:
+    with pytest.raises(InputError, match=r"course\.csv"):
+        add_course(runtime, db_session, coach, b"distance_m,elevation_m\n0,1\n")
+    db_session.rollback()
+    assert db_session.scalars(select(Course)).all() == []
+    assert db_session.scalars(select(Blob)).all() == []
+    assert not any(runtime.blob_store.root.glob("??/*"))
+
+
+def test_courses_are_private_to_their_owner(
+    runtime: Runtime, db_session: Session, coach: User, other_coach: User
+) -> None:
+    row = add_course(runtime, db_session, coach, tiny_course_csv())
+    with pytest.raises(NotFound):
+        courses_service.get(db_session=db_session, user=other_coach, course_id=row.id)
+    assert courses_service.list_courses(db_session=db_session, user=other_coach).total == 0
+    rider = make_user(db_session, "rider@example.org", role="athlete")
+    athletes_service.create(
+        db_session=db_session, user=coach, name="R", profile=SUBJECT_14, athlete_email=rider.email
+    )
+    db_session.commit()
+    assert courses_service.get(db_session=db_session, user=rider, course_id=row.id).id == row.id
+    with pytest.raises(Forbidden):
+        courses_service.delete(db_session=db_session, user=rider, course_id=row.id)
+
+
+def test_solves_are_enqueued_after_commit_and_only_then(recorded_runtime) -> None:
+    runtime, queue = recorded_runtime
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athletes = [
+            athletes_service.create(
+                db_session=db_session, user=coach, name=f"A{i}", profile=SUBJECT_14
+            )
+            for i in range(2)
+        ]
+        course = add_course(runtime, db_session, coach, tiny_course_csv())
+        pairs = [(a.id, course.id) for a in athletes]
+        rows = solves_service.create_batch(
+            db_session=db_session, user=coach, pairs=pairs, options={"preset": "paper"}
+        )
+        assert queue.jobs == []  # not before the commit
+        db_session.rollback()
+        assert queue.jobs == [] and db_session.scalars(select(Solve)).all() == []
+
+        rows = solves_service.create_batch(db_session=db_session, user=coach, pairs=pairs)
+        db_session.commit()
+        assert queue.jobs == [("solve", r.id) for r in rows]
+        assert len({r.batch_id for r in rows}) == 1
+        listed = solves_service.list_solves(
+            db_session=db_session, user=coach, batch_id=rows[0].batch_id, athlete_id=athletes[0].id
+        )
+        assert [s.id for s in listed.items] == [rows[0].id]
+
+
+def test_solve_options_are_validated(runtime: Runtime, db_session: Session, coach: User) -> None:
+    athlete = athletes_service.create(
+        db_session=db_session, user=coach, name="A", profile=SUBJECT_14
+    )
+    course = add_course(runtime, db_session, coach, tiny_course_csv())
+    for options, message in (
+        ({"preset": "huge"}, "preset"),
+        ({"v0_mps": -1}, "v0_mps"),
+        ({"speed": 3}, "speed"),
+        ({"from_distance_m": 5_000.0}, "beyond the end"),
+    ):
+        with pytest.raises(InputError, match=message):
+            solves_service.create(
+                db_session=db_session,
+                user=coach,
+                athlete_id=athlete.id,
+                course_id=course.id,
+                options=options,
+            )
+
+
+def test_solve_job_writes_progress_and_result(
+    recorded_runtime, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The job's wiring, with a stand-in solver that reports progress and returns a known
+    solution: the row ends done, progress 1, with the solution document."""
+    runtime, _ = recorded_runtime
+    seen: dict = {}
+
+    def solve(course, rider, physiology, *, conditions, preset, from_distance_m, progress):
+        seen.update(length_m=course.length_m, cp_w=physiology.cp_w, preset=preset)
+        with runtime.session_factory() as db_session:
+            seen["status_while_running"] = db_session.get(Solve, seen["id"]).status
+        progress(0.5)
+        with runtime.session_factory() as db_session:
+            seen["progress_midway"] = db_session.get(Solve, seen["id"]).progress
+        n = 3
+        return PacingSolution(
+            distance_m=np.linspace(0, course.length_m, n + 1),
+            power_w=np.full(n, 250.0),
+            speed_mps=np.full(n + 1, 10.0),
+            w_j=np.linspace(physiology.awc_j, 0, n + 1),
+            time_s=np.linspace(0, 200, n + 1),
+            mode=("cp",) * n,
+            total_time_s=200.0,
+            dp_time_s=199.0,
+            preset=preset,
+            grid={},
+            start={"distance_m": 0.0, "v_mps": 1.0, "w_j": physiology.awc_j},
+            solve_time_s=0.01,
+        )
+
+    module = types.ModuleType("pacinglab.solver.solve")
+    module.solve = solve
+    monkeypatch.setitem(sys.modules, "pacinglab.solver.solve", module)
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athlete = athletes_service.create(
+            db_session=db_session, user=coach, name="A", profile=SUBJECT_14
+        )
+        course = add_course(runtime, db_session, coach, tiny_course_csv())
+        row = solves_service.create(
+            db_session=db_session, user=coach, athlete_id=athlete.id, course_id=course.id
+        )
+        db_session.commit()
+    seen["id"] = row.id
+    assert run_job(runtime.job_context, "solve", row.id) == "done"
+    assert seen["status_while_running"] == "running" and seen["progress_midway"] == 0.5
+    assert (seen["length_m"], seen["cp_w"], seen["preset"]) == (TINY_COURSE_M, 242.0, "default")
+    with runtime.session_factory() as db_session:
+        done = db_session.get(Solve, row.id)
+        assert (done.status, done.progress) == ("done", 1.0)
+        assert done.result["format"] == "pacinglab.solution"
+        assert done.result["total_time_s"] == 200.0
+    assert run_job(runtime.job_context, "solve", row.id) is None
+
+
+def test_real_solve_on_a_tiny_course(runtime: Runtime, db_session: Session, coach: User) -> None:
+    try:
+        import pacinglab.solver.solve  # noqa: F401
+    except ImportError:
+        pytest.skip("pacinglab.solver.solve is not importable yet")
+    athlete = athletes_service.create(
+        db_session=db_session, user=coach, name="Sub 14", profile=SUBJECT_14
+    )
+    course = add_course(runtime, db_session, coach, tiny_course_csv())
+    row = solves_service.create(
+        db_session=db_session,
+        user=coach,
+        athlete_id=athlete.id,
+        course_id=course.id,
+        options={"preset": "default"},
+    )
+    db_session.commit()
+    wait_for_jobs(runtime)
+    db_session.expire_all()
+    done = db_session.get(Solve, row.id)
+    assert done.status == "done", done.error
+    assert done.progress == 1.0
+    # 2 km at a CP of 242 W and AWC of 7.8 kJ: between 150 s (48 km/h) and 300 s (24 km/h)
+    assert 150.0 < done.result["total_time_s"] < 300.0
+    assert done.result["distance_m"][-1] == pytest.approx(TINY_COURSE_M)
+    rider = make_user(db_session, "rider@example.org", role="athlete")
+    with pytest.raises(NotFound):
+        solves_service.get(db_session=db_session, user=rider, solve_id=row.id)
+
+
+def test_seed_is_idempotent(runtime: Runtime, db_session: Session) -> None:
+    printed: list[str] = []
+    first = seed_demo(db_session=db_session, blob_store=runtime.blob_store, echo=printed.append)
+    db_session.commit()
+    assert first.password is not None and first.password in printed[0]
+    second = seed_demo(db_session=db_session, blob_store=runtime.blob_store, echo=printed.append)
+    db_session.commit()
+    assert second.password is None
+    assert (second.athlete_id, second.course_id) == (first.athlete_id, first.course_id)
+    assert len(db_session.scalars(select(Course)).all()) == 1
+    athlete = athletes_service.get(
+        db_session=db_session,
+        user=db_session.get(User, first.coach_id),
+        athlete_id=first.athlete_id,
+    )
+    assert athlete.name == DEMO_ATHLETE_NAME
+    assert {k: athlete.profile[k] for k in SUBJECT_14_PROFILE} == SUBJECT_14_PROFILE
+    course = db_session.get(Course, first.course_id)
+    assert course.length_m == pytest.approx(20_000.0)
+    assert 50.0 < course.climbing_m < 1_000.0

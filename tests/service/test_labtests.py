@@ -1,0 +1,363 @@
+"""Lab test uploads through the services and the thread job queue."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from sqlalchemy import select, update
+from sqlalchemy.orm import Session
+
+from pacinglab.athletes import service as athletes_service
+from pacinglab.athletes.models import Athlete, ParameterChange
+from pacinglab.blobs import Blob
+from pacinglab.errors import InputError
+from pacinglab.jobs.runner import run_job
+from pacinglab.jobs.runtime import Runtime, recover_interrupted
+from pacinglab.labtests import service as labtests_service
+from pacinglab.labtests.models import LabTest
+from pacinglab.services_errors import Conflict, Forbidden, NotFound
+from pacinglab.users.models import User
+from service.service_setup import SUBJECT_14, make_user, wait_for_jobs
+
+from synthetic import synthetic_three_minute_test
+from synthetic_intervals import synthetic_interval_test
+from writers import write_csv, write_fit
+
+# Table II, subject 14: the truth the synthetic 3MT is generated from.
+CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441
+CP_TOLERANCE_W = 1.5  # the fit's CP SE is 0.11 W per W of noise (tests/synthetic.py)
+
+
+def three_minute_test_bytes(tmp_path: Path, *, seed: int = 14, fit_file: bool = False) -> bytes:
+    time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=seed)
+    if fit_file:
+        return write_fit(tmp_path / f"3mt-{seed}.fit", time_s, power_w).read_bytes()
+    return write_csv(tmp_path / f"3mt-{seed}.csv", time_s, power_w).read_bytes()
+
+
+def new_athlete(db_session: Session, coach: User, name: str = "Sub 14", **profile) -> Athlete:
+    athlete = athletes_service.create(
+        db_session=db_session, user=coach, name=name, profile={**SUBJECT_14, **profile}
+    )
+    db_session.commit()
+    return athlete
+
+
+def upload(
+    runtime: Runtime,
+    db_session: Session,
+    coach: User,
+    athlete: Athlete,
+    data: bytes,
+    *,
+    kind: str = "3mt",
+    filename: str = "3mt.csv",
+) -> LabTest:
+    test = labtests_service.create(
+        db_session=db_session,
+        blob_store=runtime.blob_store,
+        user=coach,
+        athlete_id=athlete.id,
+        kind=kind,
+        filename=filename,
+        data=data,
+        max_upload_bytes=runtime.settings.max_upload_bytes,
+    )
+    db_session.commit()
+    return test
+
+
+def reload(db_session: Session, test_id: int) -> LabTest:
+    db_session.expire_all()
+    test = db_session.get(LabTest, test_id)
+    assert test is not None
+    return test
+
+
+def test_three_minute_test_is_fitted_and_applied(
+    runtime: Runtime, db_session: Session, coach: User, tmp_path: Path
+) -> None:
+    athlete = new_athlete(db_session, coach, cp_w=250.0, awc_j=9000.0, alpha_per_s=None)
+    test = upload(
+        runtime,
+        db_session,
+        coach,
+        athlete,
+        three_minute_test_bytes(tmp_path, fit_file=True),
+        filename="3mt.fit",
+    )
+    wait_for_jobs(runtime)
+
+    test = reload(db_session, test.id)
+    assert test.status == "done", test.error
+    fit = test.result["fit"]
+    assert abs(fit["cp_w"] - CP_W) < CP_TOLERANCE_W
+    assert abs(fit["awc_j"] - AWC_J) / AWC_J < 0.02
+    assert test.started_at is not None and test.finished_at is not None
+    assert runtime.blob_store.read(test.blob_sha256)[:1] != b""
+
+    athlete = labtests_service.apply_test(db_session=db_session, test_id=test.id, user=coach)
+    db_session.commit()
+    assert athlete.profile["cp_w"] == fit["cp_w"]
+    assert athlete.profile["alpha_per_s"] == fit["alpha_per_s"]
+    from_test = db_session.scalars(
+        select(ParameterChange).where(ParameterChange.lab_test_id == test.id)
+    ).all()
+    assert {(c.key, c.value, c.source) for c in from_test} == {
+        ("cp_w", fit["cp_w"], "lab_test"),
+        ("awc_j", fit["awc_j"], "lab_test"),
+        ("alpha_per_s", fit["alpha_per_s"], "lab_test"),
+    }
+    assert reload(db_session, test.id).applied_at is not None
+
+
+def test_garbage_upload_fails_with_a_readable_reason(
+    runtime: Runtime, db_session: Session, coach: User
+) -> None:
+    athlete = new_athlete(db_session, coach)
+    test = upload(runtime, db_session, coach, athlete, b"this is not a ride\n", filename="ride.fit")
+    wait_for_jobs(runtime)
+    test = reload(db_session, test.id)
+    assert test.status == "failed"
+    assert "ride.fit" in test.error and "internal error" not in test.error
+    with pytest.raises(Conflict, match="only a done test"):
+        labtests_service.apply_test(db_session=db_session, test_id=test.id, user=coach)
+
+
+def test_rolled_back_upload_leaves_no_blob_and_enqueues_nothing(
+    recorded_runtime, tmp_path: Path
+) -> None:
+    runtime, queue = recorded_runtime
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athlete = new_athlete(db_session, coach)
+        test = labtests_service.create(
+            db_session=db_session,
+            blob_store=runtime.blob_store,
+            user=coach,
+            athlete_id=athlete.id,
+            kind="3mt",
+            filename="3mt.csv",
+            data=three_minute_test_bytes(tmp_path),
+        )
+        assert runtime.blob_store.exists(test.blob_sha256)
+        db_session.rollback()
+        assert not runtime.blob_store.exists(test.blob_sha256)
+        assert queue.jobs == []
+        assert db_session.scalars(select(LabTest)).all() == []
+        assert runtime.blob_store.orphans(db_session) == []
+
+
+def test_rollback_keeps_a_blob_a_committed_row_uses(recorded_runtime, tmp_path: Path) -> None:
+    runtime, queue = recorded_runtime
+    data = three_minute_test_bytes(tmp_path)
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athlete = new_athlete(db_session, coach)
+        kept = upload(runtime, db_session, coach, athlete, data)
+        assert queue.jobs == [("labtest", kept.id)]  # enqueued once the commit succeeded
+        labtests_service.create(
+            db_session=db_session,
+            blob_store=runtime.blob_store,
+            user=coach,
+            athlete_id=athlete.id,
+            kind="3mt",
+            filename="again.csv",
+            data=data,
+        )
+        db_session.rollback()
+        assert runtime.blob_store.read(kept.blob_sha256) == data
+        assert queue.jobs == [("labtest", kept.id)]
+        assert [b.sha256 for b in db_session.scalars(select(Blob))] == [kept.blob_sha256]
+
+
+def test_failed_commit_removes_the_blob(recorded_runtime, tmp_path: Path) -> None:
+    """A transaction that fails at commit (here: a row breaking a constraint) rolls back the
+    upload with it."""
+    runtime, queue = recorded_runtime
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athlete = new_athlete(db_session, coach)
+        test = labtests_service.create(
+            db_session=db_session,
+            blob_store=runtime.blob_store,
+            user=coach,
+            athlete_id=athlete.id,
+            kind="3mt",
+            filename="3mt.csv",
+            data=three_minute_test_bytes(tmp_path),
+        )
+        db_session.add(User(email="coach@example.org", password_hash="x", role="coach"))
+        with pytest.raises(Exception, match=r"(?i)unique"):
+            db_session.commit()
+        assert not runtime.blob_store.exists(test.blob_sha256)
+        assert queue.jobs == []
+
+
+def test_job_is_idempotent_and_an_interrupted_one_reruns(recorded_runtime, tmp_path: Path) -> None:
+    runtime, queue = recorded_runtime
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athlete = new_athlete(db_session, coach)
+        test = upload(runtime, db_session, coach, athlete, three_minute_test_bytes(tmp_path))
+    context = runtime.job_context
+    assert run_job(context, "labtest", test.id) == "done"
+    with runtime.session_factory() as db_session:
+        first = reload(db_session, test.id)
+        finished_at, result = first.finished_at, first.result
+    assert run_job(context, "labtest", test.id) is None  # already done: nothing happens
+    with runtime.session_factory() as db_session:
+        again = reload(db_session, test.id)
+        assert (again.finished_at, again.result) == (finished_at, result)
+        # a worker that stopped mid-job leaves the row running; start-up queues it again
+        db_session.execute(update(LabTest).values(status="running", result=None))
+        db_session.commit()
+    assert run_job(context, "labtest", test.id) is None
+    queue.jobs.clear()
+    assert recover_interrupted(runtime.session_factory, queue) == 1
+    assert queue.jobs == [("labtest", test.id)]
+    assert run_job(context, "labtest", test.id) == "done"
+    with runtime.session_factory() as db_session:
+        assert reload(db_session, test.id).result["fit"] == result["fit"]
+
+
+def test_tests_are_private_to_the_athletes_coach(
+    runtime: Runtime, db_session: Session, coach: User, other_coach: User, tmp_path: Path
+) -> None:
+    athlete = new_athlete(db_session, coach)
+    test = upload(runtime, db_session, coach, athlete, three_minute_test_bytes(tmp_path))
+    wait_for_jobs(runtime)
+    with pytest.raises(NotFound):
+        labtests_service.get(db_session=db_session, user=other_coach, test_id=test.id)
+    with pytest.raises(NotFound):
+        labtests_service.apply_test(db_session=db_session, test_id=test.id, user=other_coach)
+    with pytest.raises(NotFound):
+        labtests_service.create(
+            db_session=db_session,
+            blob_store=runtime.blob_store,
+            user=other_coach,
+            athlete_id=athlete.id,
+            kind="3mt",
+            filename="x.csv",
+            data=b"x",
+        )
+    listed = labtests_service.list_tests(
+        db_session=db_session, user=other_coach, athlete_id=athlete.id
+    )
+    assert listed.total == 0
+
+    rider = make_user(db_session, "rider@example.org", role="athlete")
+    athletes_service.link_user(
+        db_session=db_session, user=coach, athlete_id=athlete.id, email=rider.email
+    )
+    db_session.commit()
+    seen = labtests_service.get(db_session=db_session, user=rider, test_id=test.id)
+    assert seen.id == test.id
+    with pytest.raises(Forbidden):
+        labtests_service.apply_test(db_session=db_session, test_id=test.id, user=rider)
+
+
+def test_listing_filters_by_athlete_and_pages(recorded_runtime, tmp_path: Path) -> None:
+    runtime, _ = recorded_runtime
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        first = new_athlete(db_session, coach, name="First")
+        second = new_athlete(db_session, coach, name="Second")
+        ids = [
+            upload(
+                runtime, db_session, coach, athlete, f"file {i}".encode(), filename=f"{i}.csv"
+            ).id
+            for i, athlete in enumerate([first, second, first, first, second])
+        ]
+        page = labtests_service.list_tests(
+            db_session=db_session, user=coach, athlete_id=first.id, limit=2
+        )
+        assert page.total == 3
+        assert [t.id for t in page.items] == [ids[3], ids[2]]  # newest first
+        rest = labtests_service.list_tests(
+            db_session=db_session, user=coach, athlete_id=first.id, limit=2, offset=2
+        )
+        assert [t.id for t in rest.items] == [ids[0]]
+        assert labtests_service.list_tests(db_session=db_session, user=coach).total == 5
+
+
+def test_upload_limits(runtime: Runtime, db_session: Session, coach: User) -> None:
+    athlete = new_athlete(db_session, coach)
+    for kind, data, message in (
+        ("3mt", b"", "empty"),
+        ("vo2max", b"x", "not one of"),
+        ("ride", b"x" * 101, "limit"),
+    ):
+        with pytest.raises(InputError, match=message):
+            labtests_service.create(
+                db_session=db_session,
+                blob_store=runtime.blob_store,
+                user=coach,
+                athlete_id=athlete.id,
+                kind=kind,
+                filename="f.csv",
+                data=data,
+                max_upload_bytes=100,
+            )
+
+
+def test_interval_tests_give_a_recovery_fit_to_apply(
+    runtime: Runtime, db_session: Session, coach: User, tmp_path: Path
+) -> None:
+    """Two interval tests at different recovery powers define the line P_adj = a·P + b of
+    Eq. (4); the synthetic tests follow Table II's a = 0.0772, b = 222.5 W."""
+    athlete = new_athlete(db_session, coach, recovery_a=None, recovery_b_w=None)
+    tests = []
+    for i, (power_w, recovery_s) in enumerate(((0.0, 120), (150.0, 240))):
+        time_s, power = synthetic_interval_test(
+            CP_W,
+            AWC_J,
+            ALPHA_PER_S,
+            0.0772,
+            222.5,
+            recovery_power_w=power_w,
+            recovery_s=recovery_s,
+            seed=i,
+        )
+        data = write_csv(tmp_path / f"interval-{i}.csv", time_s, power).read_bytes()
+        tests.append(
+            upload(runtime, db_session, coach, athlete, data, kind="interval", filename=f"i{i}.csv")
+        )
+        wait_for_jobs(runtime)
+    first, second = (reload(db_session, t.id) for t in tests)
+    assert first.status == second.status == "done", (first.error, second.error)
+    with pytest.raises(InputError, match="no recovery model"):
+        labtests_service.apply_test(db_session=db_session, test_id=first.id, user=coach)
+    fit = second.result["recovery_fit"]
+    assert len(fit["tests"]) == 2
+    athlete = labtests_service.apply_test(db_session=db_session, test_id=second.id, user=coach)
+    db_session.commit()
+    assert athlete.profile["recovery_a"] == pytest.approx(0.0772, abs=0.05)
+    assert athlete.profile["recovery_b_w"] == pytest.approx(222.5, abs=10.0)
+
+
+def test_ride_has_a_summary_and_nothing_to_apply(
+    runtime: Runtime, db_session: Session, coach: User, tmp_path: Path
+) -> None:
+    athlete = new_athlete(db_session, coach)
+    time_s = list(range(1200))
+    power_w = [200.0 if t < 600 else 300.0 for t in time_s]  # 10 min at 200 W, 10 min at 300 W
+    data = write_csv(tmp_path / "ride.csv", time_s, power_w).read_bytes()
+    test = upload(runtime, db_session, coach, athlete, data, kind="ride", filename="ride.csv")
+    wait_for_jobs(runtime)
+    test = reload(db_session, test.id)
+    assert test.status == "done", test.error
+    assert test.result["summary"]["mean_power_elapsed_w"] == pytest.approx(250.0)
+    curve = dict(
+        zip(
+            test.result["power_curve"]["durations_s"],
+            test.result["power_curve"]["mmp_w"],
+            strict=True,
+        )
+    )
+    assert curve[600] == pytest.approx(300.0)  # the best 10 minutes are the second half
+    # 600 s at 58 W above CP spend 34.8 kJ, far beyond the 7841 J of AWC: the balance goes negative
+    assert test.result["w_prime_balance"]["min_w_j"] < 0
+    with pytest.raises(InputError, match="no parameters"):
+        labtests_service.apply_test(db_session=db_session, test_id=test.id, user=coach)

@@ -1,0 +1,76 @@
+"""Settings refuse unsafe secrets outside development; the migrations build the models' schema."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from pydantic import ValidationError
+from sqlalchemy import inspect
+
+from pacinglab.db import make_engine, upgrade_database
+from pacinglab.db.migrate import alembic_config
+from pacinglab.db.registry import load_models
+from pacinglab.settings import DEVELOPMENT_SECRET_KEY, Settings
+
+
+def test_default_database_is_sqlite_in_the_data_folder(tmp_path: Path) -> None:
+    settings = Settings(data_dir=tmp_path)
+    assert settings.url == f"sqlite:///{tmp_path / 'pacinglab.db'}"
+    assert settings.max_upload_bytes == 20_000_000
+    assert settings.blob_dir == tmp_path / "blobs"
+
+
+@pytest.mark.parametrize(
+    ("secret", "reason"),
+    [(DEVELOPMENT_SECRET_KEY, "published default"), ("short-but-not-default", "characters")],
+)
+def test_production_refuses_a_weak_secret(secret: str, reason: str) -> None:
+    with pytest.raises(ValidationError, match=reason):
+        Settings(env="production", secret_key=secret)
+
+
+def test_production_accepts_a_long_random_secret() -> None:
+    assert Settings(env="production", secret_key="x7" * 20).env == "production"
+
+
+def test_settings_read_the_environment(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.setenv("PACINGLAB_DATA_DIR", str(tmp_path))
+    monkeypatch.setenv("PACINGLAB_WORKERS", "3")
+    monkeypatch.setenv("PACINGLAB_MAX_UPLOAD_BYTES", "1000")
+    settings = Settings()
+    assert (settings.data_dir, settings.workers, settings.max_upload_bytes) == (tmp_path, 3, 1000)
+
+
+def test_migrations_give_exactly_the_models_schema(settings: Settings) -> None:
+    """`upgrade head` on an empty database, then autogenerate finds nothing to change."""
+    upgrade_database(settings)
+    upgrade_database(settings)  # a second run leaves an up-to-date database alone
+    engine = make_engine(settings.url)
+    metadata = load_models()
+    with engine.connect() as connection:
+        context = MigrationContext.configure(connection, opts={"compare_type": True})
+        assert compare_metadata(context, metadata) == []
+        tables = set(inspect(connection).get_table_names())
+    engine.dispose()
+    assert tables == set(metadata.tables) | {"alembic_version"}
+
+
+def test_downgrade_removes_every_table(settings: Settings) -> None:
+    upgrade_database(settings)
+    command.downgrade(alembic_config(settings.url), "base")
+    engine = make_engine(settings.url)
+    with engine.connect() as connection:
+        assert set(inspect(connection).get_table_names()) == {"alembic_version"}
+    engine.dispose()
+
+
+def test_sqlite_connections_use_wal_and_foreign_keys(tmp_path: Path) -> None:
+    engine = make_engine(f"sqlite:///{tmp_path / 'nested' / 'pacinglab.db'}")
+    with engine.connect() as connection:
+        assert connection.exec_driver_sql("PRAGMA journal_mode").scalar() == "wal"
+        assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar() == 1
+    engine.dispose()
