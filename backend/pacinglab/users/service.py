@@ -122,13 +122,26 @@ def revoke_token(*, db_session: Session, user: User, token_id: int) -> ApiToken:
     return row
 
 
+TOKEN_USE_RESOLUTION_S = 60.0
+"""How finely a token's last use is recorded (s)."""
+
+
 def authenticate_token(*, db_session: Session, token: str) -> User:
     """The user of a valid, unrevoked API token (and record its use); AuthenticationFailed
-    otherwise."""
+    otherwise.
+
+    `last_used_at` is written at most once every TOKEN_USE_RESOLUTION_S: writing it on every
+    request would make each read a write, and SQLite serialises writers, so 50 concurrent
+    readers would queue behind one another (p99 above a second where reads alone take ms)."""
     row = db_session.scalars(
         select(ApiToken).where(ApiToken.token_hash == hash_token(token.strip()))
     ).first()
     if row is None or row.revoked:
         raise AuthenticationFailed("unknown or revoked API token; create a new one")
-    row.last_used_at = utc_now()
+    now = utc_now()
+    last = row.last_used_at
+    if last is not None and last.tzinfo is None:
+        last = last.replace(tzinfo=now.tzinfo)
+    if last is None or (now - last).total_seconds() >= TOKEN_USE_RESOLUTION_S:
+        row.last_used_at = now
     return row.user

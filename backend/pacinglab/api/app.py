@@ -1,0 +1,125 @@
+"""The web application: `create_app(settings)` gives the FastAPI app that `uvicorn` serves.
+
+On start (the lifespan) it brings the database to the newest migration and starts the job
+runtime (engine, sessions, blob folder, job queue); on stop it lets running jobs finish and
+releases the database. It serves the API under `/api/v1`, its OpenAPI UI at `/docs`,
+`/healthz`, a short page at `/` and, when the folder exists, the dashboard's files from
+`frontend/` at `/static`.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI
+from fastapi.responses import HTMLResponse
+from fastapi.staticfiles import StaticFiles
+from starlette.concurrency import run_in_threadpool
+
+from pacinglab import __version__
+from pacinglab.api.openapi import install_openapi
+from pacinglab.api.problems import error_responses, install_problem_handlers
+from pacinglab.api.routes import API_PREFIX, api_router
+from pacinglab.api.schemas import ApiIndex, Health
+from pacinglab.api.uploads import BodyLimitMiddleware
+from pacinglab.db import upgrade_database
+from pacinglab.jobs.queue import JobQueue
+from pacinglab.jobs.runtime import start_runtime
+from pacinglab.settings import Settings
+
+FRONTEND_DIR = Path(__file__).resolve().parents[3] / "frontend"
+TITLE = "PacingLab API"
+DESCRIPTION = """Optimal time-trial pacing from experimentally calibrated models of fatigue and
+recovery: athletes and their profiles, lab tests fitted in the background, courses, and optimal
+pacing solves computed by the job queue.
+
+Sign in with `POST /api/v1/auth/login` (a session cookie; send `X-CSRF-Token` on writes) or
+send an API token as `Authorization: Bearer <token>`. Errors are RFC 9457 problem documents."""
+
+
+def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None = None) -> FastAPI:
+    """The PacingLab web application for `settings` (read from the environment when None).
+
+    `job_queue` replaces the embedded thread queue (`settings.workers` threads), say with a
+    queue that only records jobs; the runtime is `app.state.runtime` while the app runs.
+    """
+    settings = settings or Settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        await run_in_threadpool(upgrade_database, settings)
+        runtime = await run_in_threadpool(start_runtime, settings, job_queue=job_queue)
+        app.state.runtime = runtime
+        try:
+            yield
+        finally:
+            app.state.runtime = None
+            await run_in_threadpool(runtime.close)
+
+    app = FastAPI(
+        title=TITLE,
+        version=__version__,
+        description=DESCRIPTION,
+        lifespan=lifespan,
+        docs_url="/docs",
+        redoc_url=None,
+    )
+    app.state.settings = settings
+    app.state.runtime = None
+    install_problem_handlers(app)
+    app.add_middleware(BodyLimitMiddleware, max_upload_bytes=settings.max_upload_bytes)
+    app.include_router(api_router)
+
+    @app.get(
+        "/healthz",
+        response_model=Health,
+        tags=["service"],
+        summary="Health check",
+        responses=error_responses(500),
+    )
+    async def healthz() -> Health:
+        """The service answers."""
+        return Health()
+
+    @app.get(
+        API_PREFIX,
+        response_model=ApiIndex,
+        tags=["service"],
+        summary="What the API offers",
+        responses=error_responses(500),
+    )
+    def api_index() -> ApiIndex:
+        """The API's name and version, and where its documentation is."""
+        return ApiIndex(name=TITLE, version=__version__, docs="/docs", openapi="/openapi.json")
+
+    @app.get("/", response_class=HTMLResponse, include_in_schema=False)
+    def index() -> str:
+        return _index_page(frontend=FRONTEND_DIR.is_dir())
+
+    if FRONTEND_DIR.is_dir():
+        app.mount("/static", StaticFiles(directory=FRONTEND_DIR, html=True), name="static")
+    install_openapi(app)
+    return app
+
+
+def _index_page(*, frontend: bool) -> str:
+    version = html.escape(__version__)
+    dashboard = '<li><a href="/static/">the dashboard\'s files</a></li>' if frontend else ""
+    return f"""<!doctype html>
+<html lang="en">
+<head><meta charset="utf-8"><title>{TITLE} {version}</title></head>
+<body>
+<h1>{TITLE} {version}</h1>
+<p>PacingLab's web service runs here: optimal time-trial pacing for calibrated athletes.</p>
+<ul>
+<li><a href="/docs">/docs</a>: the OpenAPI documentation, to try every route</li>
+<li><a href="{API_PREFIX}">{API_PREFIX}</a>: the API (JSON; sign in first)</li>
+<li><a href="/healthz">/healthz</a>: health check</li>
+{dashboard}
+</ul>
+</body>
+</html>
+"""

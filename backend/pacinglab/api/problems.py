@@ -1,0 +1,208 @@
+"""Errors as RFC 9457 problem documents (`application/problem+json`).
+
+Every 4xx and 5xx answer of the service is a problem document: `type` (a URI naming the kind
+of problem, `about:blank` when the status says it all), `title` (the status in words, the same
+for every problem of a type), `status`, `detail` (what went wrong this time, in words a person
+can act on) and, for request validation, `errors` (one entry per bad field).
+
+Service errors map to statuses here, in one place: `InputError` 422, `NotFound` 404,
+`Forbidden` 403, `Conflict` 409, `AuthenticationFailed` 401 (with `WWW-Authenticate: Bearer`).
+Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
+"""
+
+from __future__ import annotations
+
+import logging
+from http import HTTPStatus
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel, Field
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from pacinglab.errors import InputError
+from pacinglab.services_errors import AuthenticationFailed, Conflict, Forbidden, NotFound
+
+logger = logging.getLogger(__name__)
+
+PROBLEM_MEDIA_TYPE = "application/problem+json"
+PROBLEM_TYPE_PREFIX = "urn:pacinglab:problem:"
+BEARER_CHALLENGE = {"WWW-Authenticate": "Bearer"}
+
+
+class ValidationIssue(BaseModel):
+    """One field of a request that failed validation."""
+
+    loc: list[str | int] = Field(description="Where the field is: body, query, path, and keys.")
+    msg: str = Field(description="What is wrong with it.")
+    type: str = Field(description="The kind of validation error (pydantic's error type).")
+
+
+class Problem(BaseModel):
+    """An RFC 9457 problem document."""
+
+    type: str = Field(
+        default="about:blank",
+        description="A URI naming the kind of problem; `about:blank` when the status says it all.",
+        examples=["urn:pacinglab:problem:not-found"],
+    )
+    title: str = Field(description="The status in words.", examples=["Not Found"])
+    status: int = Field(description="The HTTP status code.", examples=[404])
+    detail: str | None = Field(
+        default=None,
+        description="What went wrong with this request, and what to do about it.",
+        examples=["no athlete 7 among the athletes you can see"],
+    )
+    errors: list[ValidationIssue] | None = Field(
+        default=None, description="For request validation (422): one entry per bad field."
+    )
+
+
+class ProblemError(StarletteHTTPException):
+    """Raise to answer with a problem document of `status`; `slug` names its type.
+
+    An HTTP exception, so that it passes unchanged through the framework's body reading.
+    """
+
+    def __init__(
+        self,
+        status: int,
+        detail: str,
+        *,
+        slug: str | None = None,
+        headers: dict[str, str] | None = None,
+    ) -> None:
+        super().__init__(status, detail, headers)
+        self.slug = slug
+
+
+def problem_response(
+    status: int,
+    detail: str | None,
+    *,
+    slug: str | None = None,
+    headers: dict[str, str] | None = None,
+    errors: list[dict[str, Any]] | None = None,
+) -> JSONResponse:
+    """A problem document response."""
+    document = Problem(
+        type=PROBLEM_TYPE_PREFIX + slug if slug else "about:blank",
+        title=_title(status),
+        status=status,
+        detail=detail,
+        errors=[ValidationIssue(**error) for error in errors] if errors is not None else None,
+    )
+    return JSONResponse(
+        document.model_dump(exclude_none=True),
+        status_code=status,
+        headers=headers,
+        media_type=PROBLEM_MEDIA_TYPE,
+    )
+
+
+def _title(status: int) -> str:
+    try:
+        return HTTPStatus(status).phrase
+    except ValueError:
+        return "Error"
+
+
+_DESCRIPTIONS = {
+    400: "Bad Request: the request could not be read.",
+    401: "Unauthorized: no valid credentials (a session cookie or `Authorization: Bearer`).",
+    403: "Forbidden: your role does not allow this, or a cookie write lacks `X-CSRF-Token`.",
+    404: "Not Found: no such resource among those you can see.",
+    405: "Method Not Allowed.",
+    409: "Conflict: the resource is not in a state that allows this.",
+    413: "Content Too Large: the upload is over the size limit.",
+    422: "Unprocessable Content: the input is invalid; `detail` and `errors` say why.",
+    500: "Internal Server Error.",
+}
+
+
+def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI `responses` entries of these error statuses, each a problem document."""
+    return {
+        status: {
+            "description": _DESCRIPTIONS.get(status, _title(status)),
+            "content": {PROBLEM_MEDIA_TYPE: {"schema": {"$ref": "#/components/schemas/Problem"}}},
+        }
+        for status in statuses
+    }
+
+
+def _issue(error: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "loc": [part if isinstance(part, int) else str(part) for part in error.get("loc", ())],
+        "msg": str(error.get("msg", "")),
+        "type": str(error.get("type", "")),
+    }
+
+
+def _validation_detail(issues: list[dict[str, Any]]) -> str:
+    if not issues:
+        return "the request is invalid"
+    first = issues[0]
+    where = ".".join(str(part) for part in first["loc"]) or "request"
+    more = f" (and {len(issues) - 1} more)" if len(issues) > 1 else ""
+    return f"{where}: {first['msg']}{more}"
+
+
+async def _http_exception(request: Request, error: Exception) -> JSONResponse:
+    assert isinstance(error, StarletteHTTPException)
+    detail = error.detail if isinstance(error.detail, str) else str(error.detail)
+    if error.status_code == 404 and detail == "Not Found":
+        detail = f"no route {request.url.path}; the API is under /api/v1 (see /docs)"
+    elif error.status_code == 405 and detail == "Method Not Allowed":
+        detail = f"{request.method} is not allowed on {request.url.path}"
+    headers = dict(error.headers) if error.headers else None
+    return problem_response(error.status_code, detail, headers=headers)
+
+
+async def _validation_error(_request: Request, error: Exception) -> JSONResponse:
+    assert isinstance(error, RequestValidationError)
+    issues = [_issue(e) for e in error.errors()]
+    return problem_response(422, _validation_detail(issues), slug="validation-error", errors=issues)
+
+
+async def _problem(_request: Request, error: Exception) -> JSONResponse:
+    assert isinstance(error, ProblemError)
+    headers = dict(error.headers) if error.headers else None
+    return problem_response(error.status_code, error.detail, slug=error.slug, headers=headers)
+
+
+_SERVICE_ERRORS: tuple[tuple[type[Exception], int, str, dict[str, str] | None], ...] = (
+    (InputError, 422, "invalid-input", None),
+    (NotFound, 404, "not-found", None),
+    (Forbidden, 403, "forbidden", None),
+    (Conflict, 409, "conflict", None),
+    (AuthenticationFailed, 401, "unauthenticated", BEARER_CHALLENGE),
+)
+
+
+def _service_error_handler(status: int, slug: str, headers: dict[str, str] | None):
+    async def handle(_request: Request, error: Exception) -> JSONResponse:
+        return problem_response(status, str(error), slug=slug, headers=headers)
+
+    return handle
+
+
+async def _unhandled(request: Request, error: Exception) -> JSONResponse:
+    logger.error("unhandled error on %s %s", request.method, request.url.path, exc_info=error)
+    return problem_response(
+        500,
+        "the service hit an internal error; try again, and report it if it persists",
+        slug="internal-error",
+    )
+
+
+def install_problem_handlers(app: FastAPI) -> None:
+    """Answer every error of `app` with a problem document."""
+    app.add_exception_handler(StarletteHTTPException, _http_exception)
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(ProblemError, _problem)
+    for error_class, status, slug, headers in _SERVICE_ERRORS:
+        app.add_exception_handler(error_class, _service_error_handler(status, slug, headers))
+    app.add_exception_handler(Exception, _unhandled)

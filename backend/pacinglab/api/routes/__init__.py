@@ -1,0 +1,14 @@
+"""The routers of the HTTP API, one per resource, gathered under `/api/v1`."""
+
+from fastapi import APIRouter
+
+from pacinglab.api.etag import ETagRoute
+from pacinglab.api.routes import athletes, auth, courses, labtests, solves, tokens, users
+
+API_PREFIX = "/api/v1"
+
+api_router = APIRouter(prefix=API_PREFIX, route_class=ETagRoute)
+for module in (auth, users, tokens, athletes, labtests, courses, solves):
+    api_router.include_router(module.router)
+
+__all__ = ["API_PREFIX", "api_router"]

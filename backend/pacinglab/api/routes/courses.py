@@ -1,0 +1,100 @@
+"""Courses: uploaded road profiles, read and cleaned on arrival."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, File, Form, UploadFile, status
+
+from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep, SettingsDep
+from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
+from pacinglab.api.pagination import Page, PageDep, page_of
+from pacinglab.api.problems import error_responses
+from pacinglab.api.schemas import CourseDetailRead
+from pacinglab.api.uploads import read_upload
+from pacinglab.courses import service as courses_service
+from pacinglab.courses.models import Course
+from pacinglab.courses.schemas import CourseRead
+
+router = APIRouter(
+    prefix="/courses",
+    tags=["courses"],
+    route_class=ETagRoute,
+    responses=error_responses(401, 500),
+)
+
+
+@router.post(
+    "",
+    response_model=CourseRead,
+    status_code=status.HTTP_201_CREATED,
+    responses=error_responses(403, 413, 422),
+    summary="Upload a course",
+)
+def upload_course(
+    file: Annotated[UploadFile, File(description="GPX, TCX, FIT, GeoJSON or CSV course.")],
+    user: CurrentUser,
+    db_session: SessionDep,
+    blob_store: BlobStoreDep,
+    settings: SettingsDep,
+    name: Annotated[str | None, Form(max_length=200, description="Defaults to the file's.")] = None,
+) -> CourseRead:
+    """Read, clean and store a course; the answer carries its summary (length, climbing,
+    grades). A file that is not a readable course is refused (422) and nothing is stored."""
+    data = read_upload(file, settings.max_upload_bytes)
+    row = courses_service.create(
+        db_session=db_session,
+        blob_store=blob_store,
+        user=user,
+        filename=file.filename or "course",
+        data=data,
+        name=name,
+        max_upload_bytes=settings.max_upload_bytes,
+    )
+    return CourseRead.model_validate(row)
+
+
+@router.get(
+    "",
+    response_model=Page[CourseRead],
+    responses={**NOT_MODIFIED, **error_responses(422)},
+    summary="List courses",
+)
+def list_courses(user: CurrentUser, db_session: SessionDep, page: PageDep) -> Page[CourseRead]:
+    """The courses you can see, newest first: your own, and for an athlete user their
+    coach's."""
+    rows = courses_service.list_courses(
+        db_session=db_session, user=user, limit=page.limit, offset=page.offset
+    )
+    return page_of(rows, CourseRead.model_validate)
+
+
+@router.get(
+    "/{course_id}",
+    response_model=CourseDetailRead,
+    responses={**NOT_MODIFIED, **error_responses(404, 422)},
+    summary="Read a course and its profile",
+)
+def read_course(course_id: int, user: CurrentUser, db_session: SessionDep) -> CourseDetailRead:
+    """A course with its cleaned profile (distance and elevation of each point) and summary."""
+    row = courses_service.get(db_session=db_session, user=user, course_id=course_id)
+    return course_detail(row)
+
+
+def course_detail(row: Course) -> CourseDetailRead:
+    """The detail document of a stored course."""
+    profile, summary = row.profile, row.summary
+    return CourseDetailRead.model_validate(
+        {
+            **CourseRead.model_validate(row).model_dump(),
+            "distance_m": profile["distance_m"],
+            "elevation_m": profile["elevation_m"],
+            "latitude_deg": profile.get("latitude_deg"),
+            "longitude_deg": profile.get("longitude_deg"),
+            "raw_climbing_m": summary.get("raw_climbing_m"),
+            "max_grade": summary["max_grade"],
+            "min_grade": summary["min_grade"],
+            "points": summary["points"],
+            "repairs": summary.get("repairs") or [],
+        }
+    )

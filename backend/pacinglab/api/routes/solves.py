@@ -1,0 +1,208 @@
+"""Solves: optimal pacing of an athlete on a course, queued here and computed by the job
+queue; their plans and a comparison with a recorded ride."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Query, Response, status
+
+from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep
+from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
+from pacinglab.api.pagination import Page, PageDep, page_of
+from pacinglab.api.problems import ProblemError, error_responses
+from pacinglab.api.schemas import (
+    PlanRead,
+    PlanStep,
+    RideComparisonRead,
+    SolveBatchCreate,
+    SolveBatchRead,
+    SolveCreate,
+    SolveSummary,
+)
+from pacinglab.labtests.schemas import JobStatus
+from pacinglab.solves import service as solves_service
+from pacinglab.solves.comparison import compare_with_ride
+from pacinglab.solves.exports import PLAN_COLUMNS, plan_csv, plan_steps
+from pacinglab.solves.schemas import SolveRead
+
+router = APIRouter(
+    prefix="/solves",
+    tags=["solves"],
+    route_class=ETagRoute,
+    responses=error_responses(401, 500),
+)
+
+CSV_MEDIA_TYPE = "text/csv"
+PLAN_DESCRIPTION = f"""The plan of a done solve, one row per step of the solution: the step's
+start distance (from the course start), the power held over the step, and the speed, elapsed
+time and W' balance at the step's start, and the control's mode. `format=csv` gives a CSV
+file with the header exactly `{",".join(PLAN_COLUMNS)}` (itself a plan file for
+`pacinglab simulate --plan`); `format=json` the same rows as JSON. Both come as an attachment.
+409 while the solve is not done."""
+
+
+@router.post(
+    "",
+    response_model=SolveRead,
+    status_code=status.HTTP_202_ACCEPTED,
+    responses=error_responses(403, 404, 422),
+    summary="Ask for a solve",
+)
+def create_solve(body: SolveCreate, user: CurrentUser, db_session: SessionDep) -> SolveRead:
+    """Queue the optimal pacing of one of your athletes on a course you can see (coaches
+    only); poll `GET /solves/{id}` for `status` and `progress`."""
+    row = solves_service.create(
+        db_session=db_session,
+        user=user,
+        athlete_id=body.athlete_id,
+        course_id=body.course_id,
+        options=body.options.model_dump(),
+    )
+    return SolveRead.model_validate(row)
+
+
+@router.post(
+    "/batch",
+    response_model=SolveBatchRead,
+    status_code=status.HTTP_202_ACCEPTED,
+    responses=error_responses(403, 404, 422),
+    summary="Ask for a batch of solves",
+)
+def create_batch(
+    body: SolveBatchCreate, user: CurrentUser, db_session: SessionDep
+) -> SolveBatchRead:
+    """Queue one solve per (athlete, course) pair, all with the same options and one
+    `batch_id` (list them with `GET /solves?batch_id=`). If any pair is refused, none is
+    queued."""
+    rows = solves_service.create_batch(
+        db_session=db_session,
+        user=user,
+        pairs=[(pair.athlete_id, pair.course_id) for pair in body.pairs],
+        options=body.options.model_dump(),
+    )
+    return SolveBatchRead(
+        batch_id=rows[0].batch_id or "",
+        solves=[SolveSummary.model_validate(row) for row in rows],
+    )
+
+
+@router.get(
+    "",
+    response_model=Page[SolveSummary],
+    responses={**NOT_MODIFIED, **error_responses(422)},
+    summary="List solves",
+)
+def list_solves(
+    user: CurrentUser,
+    db_session: SessionDep,
+    page: PageDep,
+    athlete_id: Annotated[int | None, Query(description="Only this athlete's solves.")] = None,
+    course_id: Annotated[int | None, Query(description="Only solves on this course.")] = None,
+    batch_id: Annotated[str | None, Query(description="Only the solves of one batch.")] = None,
+    status_: Annotated[
+        JobStatus | None, Query(alias="status", description="Only solves in this state.")
+    ] = None,
+) -> Page[SolveSummary]:
+    """The solves of the athletes you can see, newest first, without their solutions."""
+    rows = solves_service.list_solves(
+        db_session=db_session,
+        user=user,
+        athlete_id=athlete_id,
+        course_id=course_id,
+        batch_id=batch_id,
+        status=status_,
+        limit=page.limit,
+        offset=page.offset,
+    )
+    return page_of(rows, SolveSummary.model_validate)
+
+
+@router.get(
+    "/{solve_id}",
+    response_model=SolveRead,
+    responses={**NOT_MODIFIED, **error_responses(404, 422)},
+    summary="Read a solve",
+)
+def read_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> SolveRead:
+    """A solve: `status` (queued, running, done, failed), `progress` from 0 to 1, `error` when
+    it failed, and once done `result`, the solution document (`pacinglab.solution` v1:
+    total_time_s and the arrays distance_m, power_w, speed_mps, w_j, time_s, mode)."""
+    return SolveRead.model_validate(
+        solves_service.get(db_session=db_session, user=user, solve_id=solve_id)
+    )
+
+
+@router.get(
+    "/{solve_id}/plan",
+    response_model=PlanRead,
+    responses={
+        **NOT_MODIFIED,
+        200: {
+            "description": "The plan, as JSON or as CSV.",
+            "content": {CSV_MEDIA_TYPE: {"schema": {"type": "string"}}},
+        },
+        **error_responses(404, 409, 422),
+    },
+    summary="Download a solve's plan",
+    description=PLAN_DESCRIPTION,
+)
+def read_plan(
+    solve_id: int,
+    user: CurrentUser,
+    db_session: SessionDep,
+    format_: Annotated[
+        Literal["csv", "json"], Query(alias="format", description="csv or json.")
+    ] = "csv",
+) -> Response:
+    row = solves_service.get(db_session=db_session, user=user, solve_id=solve_id)
+    if row.status != "done" or row.result is None:
+        raise ProblemError(
+            409,
+            f"solve {solve_id} is {row.status}; its plan exists once it is done",
+            slug="conflict",
+        )
+    steps = plan_steps(row.result)
+    disposition = f'attachment; filename="solve-{solve_id}-plan.{format_}"'
+    if format_ == "csv":
+        return Response(
+            plan_csv(steps),
+            media_type=CSV_MEDIA_TYPE,
+            headers={"Content-Disposition": disposition},
+        )
+    plan = PlanRead(
+        solve_id=row.id,
+        total_time_s=row.result["total_time_s"],
+        steps=[PlanStep(**step) for step in steps],
+    )
+    return Response(
+        plan.model_dump_json(),
+        media_type="application/json",
+        headers={"Content-Disposition": disposition},
+    )
+
+
+@router.get(
+    "/{solve_id}/compare",
+    response_model=RideComparisonRead,
+    responses={**NOT_MODIFIED, **error_responses(404, 409, 422)},
+    summary="Compare a recorded ride with the plan",
+)
+def compare_ride(
+    solve_id: int,
+    ride_test_id: Annotated[int, Query(description="A `ride` lab test of the solve's athlete.")],
+    user: CurrentUser,
+    db_session: SessionDep,
+    blob_store: BlobStoreDep,
+) -> RideComparisonRead:
+    """How a recorded ride (a `ride` lab test) fared against the optimal plan on the solve's
+    course: total time lost, time lost per kilometre with the reason, both rides on a 100 m
+    grid. 409 while the solve is not done; 422 when the test is not a ride of this course."""
+    document = compare_with_ride(
+        db_session=db_session,
+        blob_store=blob_store,
+        user=user,
+        solve_id=solve_id,
+        ride_test_id=ride_test_id,
+    )
+    return RideComparisonRead.model_validate(document)

@@ -1,0 +1,75 @@
+"""A recorded ride against the optimal plan of a solve on the same course.
+
+The plan is the solve's stored solution; the ride is a `ride` lab test of the solve's athlete,
+read again from its stored file and mapped onto the solve's course by distance
+(`RideTrace.from_recording`), its W' balance from the athlete's physiology as the solve had it.
+`compare_rides` gives the time lost per kilometre and its reasons.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+from sqlalchemy.orm import Session
+
+from pacinglab.athlete import parse_athlete, physiology_of
+from pacinglab.blobs import BlobStore
+from pacinglab.courses import service as courses_service
+from pacinglab.errors import InputError
+from pacinglab.labtests import service as labtests_service
+from pacinglab.services_errors import Conflict
+from pacinglab.solves import service as solves_service
+from pacinglab.users.models import User
+
+LABELS = ("optimal", "self-paced")
+
+
+def compare_with_ride(
+    *, db_session: Session, blob_store: BlobStore, user: User, solve_id: int, ride_test_id: int
+) -> dict[str, Any]:
+    """The comparison document (`RideComparison.to_dict()`) of a ride against a done solve.
+
+    NotFound when `user` cannot see the solve or the test; Conflict when the solve is not done;
+    InputError when the test is not a ride of the solve's athlete, its file has no power, or
+    the ride does not cover the solve's course.
+    """
+    from pacinglab.io import read_activity_bytes
+    from pacinglab.solver.compare import RideTrace, compare_rides
+
+    solve = solves_service.get(db_session=db_session, user=user, solve_id=solve_id)
+    test = labtests_service.get(db_session=db_session, user=user, test_id=ride_test_id)
+    if solve.status != "done" or solve.result is None:
+        raise Conflict(f"solve {solve_id} is {solve.status}; compare a ride once it is done")
+    if test.kind != "ride":
+        raise InputError(
+            f"lab test {ride_test_id} is a {test.kind} test; compare a test uploaded as a ride"
+        )
+    if test.athlete_id != solve.athlete_id:
+        raise InputError(
+            f"lab test {ride_test_id} is a ride of another athlete than solve {solve_id}'s"
+        )
+    course_row = courses_service.get(db_session=db_session, user=user, course_id=solve.course_id)
+    course = courses_service.road_course(course_row)
+    profile = parse_athlete(solve.athlete_profile, source=f"athlete profile of solve {solve_id}")
+    result = solve.result
+    solution = SimpleNamespace(
+        **{
+            name: np.asarray(result[name], dtype=np.float64)
+            for name in ("distance_m", "time_s", "power_w", "speed_mps", "w_j")
+        },
+        notes=tuple(result.get("notes") or ()),
+    )
+    series = read_activity_bytes(blob_store.read(test.blob_sha256), test.filename)
+    try:
+        recorded = RideTrace.from_recording(series, course, physiology=physiology_of(profile))
+    except InputError as error:
+        raise InputError(
+            f"lab test {ride_test_id} ({test.filename}) is not a ride of course "
+            f"{course_row.name!r}: {error}"
+        ) from None
+    comparison = compare_rides(
+        RideTrace.from_solution(solution), recorded, labels=LABELS, course=course
+    )
+    return comparison.to_dict()

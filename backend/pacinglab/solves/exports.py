@@ -1,0 +1,60 @@
+"""A done solve's plan, one row per step: where the step starts, its power, and the speed,
+elapsed time and W' balance at its start, and the mode of the optimal control."""
+
+from __future__ import annotations
+
+import csv
+import io
+from typing import Any
+
+from pacinglab.errors import InputError
+
+PLAN_COLUMNS = ("distance_m", "power_w", "speed_mps", "time_s", "w_j", "mode")
+
+
+def plan_steps(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """The steps of a solution document (`PacingSolution.to_dict()`): N rows for N steps,
+    row i from edge i (the step's start) and power and mode of step i."""
+    try:
+        power_w = result["power_w"]
+        columns = [result[name] for name in ("distance_m", "speed_mps", "time_s", "w_j")]
+        modes = result["mode"]
+    except (KeyError, TypeError):
+        raise InputError(
+            "the stored solution has no per-step arrays; run the solve again"
+        ) from None
+    return [
+        {
+            "distance_m": columns[0][i],
+            "power_w": power_w[i],
+            "speed_mps": columns[1][i],
+            "time_s": columns[2][i],
+            "w_j": columns[3][i],
+            "mode": modes[i],
+        }
+        for i in range(len(power_w))
+    ]
+
+
+def plan_csv(steps: list[dict[str, Any]]) -> str:
+    """The steps as CSV with the header `distance_m,power_w,speed_mps,time_s,w_j,mode`."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(PLAN_COLUMNS)
+    for step in steps:
+        writer.writerow(
+            [
+                _cell(step["distance_m"], 1),
+                _cell(step["power_w"], 1),
+                _cell(step["speed_mps"], 3),
+                _cell(step["time_s"], 2),
+                _cell(step["w_j"], 1),
+                step["mode"],
+            ]
+        )
+    return buffer.getvalue()
+
+
+def _cell(value: float | None, decimals: int) -> str:
+    """A number with `decimals` decimals; an empty cell for a value the solution lacks."""
+    return "" if value is None else f"{value:.{decimals}f}"

@@ -1,0 +1,90 @@
+"""People, files and waiting shared by the HTTP tests."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pacinglab.jobs.runtime import Runtime
+from pacinglab.users import service as users_service
+from service.service_setup import PASSWORD, SUBJECT_14, make_user
+
+from synthetic import synthetic_three_minute_test
+from writers import write_csv, write_fit
+
+JOB_TIMEOUT_S = 60.0
+POLL_S = 0.05
+COURSE_M = 2_000.0
+COURSE_STEP_M = 20.0
+
+# Table II, subject 14: the truth the synthetic 3MT is generated from.
+CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441
+
+__all__ = ["PASSWORD", "SUBJECT_14"]
+
+
+@dataclass(frozen=True)
+class Person:
+    """A user of the tests, with an API token of theirs."""
+
+    user_id: int
+    email: str
+    role: str
+    token: str
+    token_id: int
+
+    @property
+    def headers(self) -> dict[str, str]:
+        """The headers that authenticate a request as this person."""
+        return {"Authorization": f"Bearer {self.token}"}
+
+
+def make_person(runtime: Runtime, email: str, role: str = "coach") -> Person:
+    """A committed user with the test password and an API token."""
+    with runtime.session_factory() as db_session:
+        user = make_user(db_session, email, role=role)
+        row, token = users_service.create_token(db_session=db_session, user=user, name="tests")
+        db_session.commit()
+        return Person(user.id, user.email, role, token, row.id)
+
+
+def three_minute_test_fit(tmp_path: Path, *, seed: int = 14) -> bytes:
+    """A FIT file of a synthetic 3-minute all-out test of subject 14 (tests/synthetic.py)."""
+    time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=seed)
+    return write_fit(tmp_path / f"3mt-{seed}.fit", time_s, power_w).read_bytes()
+
+
+def course_csv(length_m: float = COURSE_M) -> bytes:
+    """A course of `length_m` with one 10 m hill, as `distance_m,elevation_m` CSV (20 m steps)."""
+    distance_m = np.arange(0.0, length_m + 1.0, COURSE_STEP_M)
+    elevation_m = 100.0 + 10.0 * np.sin(np.pi * distance_m / length_m)
+    rows = [f"{d:.1f},{e:.3f}" for d, e in zip(distance_m, elevation_m, strict=True)]
+    return ("distance_m,elevation_m\n" + "\n".join(rows) + "\n").encode()
+
+
+def ride_csv(tmp_path: Path, length_m: float = COURSE_M, *, power_w: float = 250.0) -> bytes:
+    """A recorded ride at 10 m/s and constant power over `length_m`, with a distance channel."""
+    time_s = np.arange(0.0, length_m / 10.0 + 1.0)
+    distance_m = np.minimum(10.0 * time_s, length_m)
+    name = f"ride-{length_m:.0f}.csv"
+    power = np.full(time_s.size, power_w)
+    return write_csv(tmp_path / name, time_s, power, distance_m=distance_m).read_bytes()
+
+
+def wait_until(
+    client: Any, url: str, headers: dict[str, str], *, done: tuple[str, ...] = ("done", "failed")
+) -> dict[str, Any]:
+    """Poll `url` until its `status` is one of `done`; the last document."""
+    deadline = time.monotonic() + JOB_TIMEOUT_S
+    while True:
+        answer = client.get(url, headers=headers)
+        assert answer.status_code == 200, answer.text
+        document = answer.json()
+        if document["status"] in done:
+            return document
+        assert time.monotonic() < deadline, f"{url} is still {document['status']}"
+        time.sleep(POLL_S)

@@ -1,0 +1,101 @@
+"""Signing in: the session cookie and its CSRF token (double-submit), API tokens, sign-out."""
+
+from __future__ import annotations
+
+from pacinglab.api import create_app
+from pacinglab.api.sessions import CSRF_COOKIE, SESSION_COOKIE
+from pacinglab.jobs.runtime import Runtime
+from pacinglab.settings import Settings
+
+from .api_setup import PASSWORD, SUBJECT_14, make_person
+from .conftest import TestClient
+
+API = "/api/v1"
+NEW_ATHLETE = {"name": "Sub 14", "profile": SUBJECT_14}
+
+
+def set_cookies(response) -> dict[str, str]:
+    """The Set-Cookie headers of a response, by cookie name."""
+    return {header.split("=", 1)[0]: header for header in response.headers.get_list("set-cookie")}
+
+
+def test_login_sets_the_session_and_csrf_cookies(client, runtime: Runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    answer = client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
+    assert answer.status_code == 200, answer.text
+    body = answer.json()
+    assert body["user"] == {**body["user"], "id": coach.user_id, "role": "coach"}
+    cookies = set_cookies(answer)
+    session, csrf = cookies[SESSION_COOKIE].lower(), cookies[CSRF_COOKIE].lower()
+    assert "httponly" in session and "samesite=lax" in session
+    assert "httponly" not in csrf and "samesite=lax" in csrf
+    assert "secure" not in session  # development serves plain HTTP
+    assert client.cookies[CSRF_COOKIE] == body["csrf_token"]
+
+    # reads need no CSRF header
+    assert client.get(f"{API}/users/me").json()["email"] == coach.email
+    # a write with the cookie but without the header is refused; with the header it passes
+    refused = client.post(f"{API}/athletes", json=NEW_ATHLETE)
+    assert refused.status_code == 403
+    assert refused.json()["type"] == "urn:pacinglab:problem:csrf"
+    wrong = client.post(f"{API}/athletes", json=NEW_ATHLETE, headers={"X-CSRF-Token": "forged"})
+    assert wrong.status_code == 403
+    made = client.post(
+        f"{API}/athletes", json=NEW_ATHLETE, headers={"X-CSRF-Token": body["csrf_token"]}
+    )
+    assert made.status_code == 201, made.text
+
+    # a planted CSRF cookie equal to a forged header does not match the signed session
+    client.cookies.set(CSRF_COOKIE, "planted")
+    planted = client.post(f"{API}/athletes", json=NEW_ATHLETE, headers={"X-CSRF-Token": "planted"})
+    assert planted.status_code == 403
+    client.cookies.set(CSRF_COOKIE, body["csrf_token"])
+
+    # sign-out drops the cookies; the session no longer works
+    out = client.post(f"{API}/auth/logout", headers={"X-CSRF-Token": body["csrf_token"]})
+    assert out.status_code == 204
+    assert SESSION_COOKIE not in client.cookies
+    assert client.get(f"{API}/users/me").status_code == 401
+
+
+def test_wrong_password_and_tampered_session_are_401(client, runtime: Runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    wrong = client.post(f"{API}/auth/login", json={"email": coach.email, "password": "nope"})
+    assert wrong.status_code == 401
+    assert wrong.json()["detail"] == "wrong email or password"
+    assert SESSION_COOKIE not in client.cookies
+    client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
+    payload, signature = client.cookies[SESSION_COOKIE].split(".")
+    client.cookies.set(SESSION_COOKIE, f"{payload}.{signature[:-2]}xx")
+    answer = client.get(f"{API}/users/me")
+    assert answer.status_code == 401
+    assert answer.headers["www-authenticate"] == "Bearer"
+
+
+def test_cookies_are_secure_outside_development(settings: Settings) -> None:
+    production = settings.model_copy(update={"env": "production", "secret_key": "k" * 48})
+    with TestClient(create_app(production), base_url="https://testserver") as client:
+        coach = make_person(client.app.state.runtime, "coach@example.org")
+        answer = client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
+        assert answer.status_code == 200
+        for header in set_cookies(answer).values():
+            assert "secure" in header.lower()
+
+
+def test_api_tokens_need_no_csrf_and_stop_working_when_revoked(client, runtime: Runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    made = client.post(f"{API}/tokens", json={"name": "laptop"}, headers=coach.headers)
+    assert made.status_code == 201, made.text
+    token = made.json()
+    assert token["token"].startswith("plt_") and token["name"] == "laptop"
+    bearer = {"Authorization": f"Bearer {token['token']}"}
+    # a write with a bearer token and no CSRF header
+    assert client.post(f"{API}/athletes", json=NEW_ATHLETE, headers=bearer).status_code == 201
+    listed = client.get(f"{API}/tokens", headers=bearer).json()
+    assert [t["name"] for t in listed] == ["laptop", "tests"]
+    assert all("token" not in t for t in listed)  # shown once, never again
+    assert client.delete(f"{API}/tokens/{token['id']}", headers=coach.headers).status_code == 204
+    revoked = client.get(f"{API}/users/me", headers=bearer)
+    assert revoked.status_code == 401
+    assert "revoked" in revoked.json()["detail"]
+    assert client.get(f"{API}/users/me", headers=coach.headers).status_code == 200

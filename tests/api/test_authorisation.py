@@ -1,0 +1,193 @@
+"""Who may do what: every route of the API for four callers.
+
+The callers: the coach who owns the athlete, course, tests and solve ("owner"); another coach
+("other"); the athlete's own account, linked to the athlete ("athlete"); and no credentials
+("nobody"). Someone else's resource does not exist for a caller (404), no credentials is 401,
+an action the caller's role does not allow on a resource they can see is 403. Signing in
+(`POST /auth/login`) takes no credentials and is tested with the sessions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pacinglab.jobs.runtime import Runtime
+
+from .api_setup import (
+    SUBJECT_14,
+    Person,
+    course_csv,
+    make_person,
+    ride_csv,
+    three_minute_test_fit,
+    wait_until,
+)
+
+API = "/api/v1"
+CALLERS = ("nobody", "other", "athlete", "owner")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One route, how to call it, and the status each caller gets (in CALLERS order)."""
+
+    method: str
+    route: str
+    path: str
+    expected: tuple[int, int, int, int]
+    json: Any = None
+    files: dict[str, Any] | None = None
+    data: dict[str, str] | None = None
+
+
+def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
+    """The owner's athlete (linked to the athlete's account), course, 3MT, ride and solve,
+    all done."""
+    owner = make_person(runtime, "owner@example.org")
+    other = make_person(runtime, "other@example.org")
+    athlete = make_person(runtime, "rider@example.org", role="athlete")
+    headers = owner.headers
+    athlete_row = client.post(
+        f"{API}/athletes",
+        json={"name": "Sub 14", "profile": SUBJECT_14, "athlete_email": athlete.email},
+        headers=headers,
+    ).json()
+    course = client.post(
+        f"{API}/courses", files={"file": ("c.csv", course_csv())}, headers=headers
+    ).json()
+    tests = {}
+    for kind, name, data in (
+        ("3mt", "3mt.fit", three_minute_test_fit(tmp_path)),
+        ("ride", "ride.csv", ride_csv(tmp_path)),
+    ):
+        answer = client.post(
+            f"{API}/athletes/{athlete_row['id']}/tests",
+            files={"file": (name, data)},
+            data={"kind": kind},
+            headers=headers,
+        )
+        tests[kind] = wait_until(client, f"{API}/tests/{answer.json()['id']}", headers)
+    solve = client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete_row["id"], "course_id": course["id"]},
+        headers=headers,
+    ).json()
+    assert wait_until(client, f"{API}/solves/{solve['id']}", headers)["status"] == "done"
+    return {
+        "people": {"nobody": None, "other": other, "athlete": athlete, "owner": owner},
+        "athlete": athlete_row["id"],
+        "course": course["id"],
+        "test": tests["3mt"]["id"],
+        "ride": tests["ride"]["id"],
+        "solve": solve["id"],
+        "token": owner.token_id,
+    }
+
+
+def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
+    """Every route; those that change or remove the owner's things come last."""
+    a, c, s = world["athlete"], world["course"], world["solve"]
+    t, r = world["test"], world["ride"]
+    pair = {"athlete_id": a, "course_id": c}
+    new_athlete = {"name": "New", "profile": SUBJECT_14}
+    return [
+        Case("GET", "/users/me", "/users/me", (401, 200, 200, 200)),
+        Case("POST", "/tokens", "/tokens", (401, 201, 201, 201), json={"name": "x"}),
+        Case("GET", "/tokens", "/tokens", (401, 200, 200, 200)),
+        Case("GET", "/athletes", "/athletes", (401, 200, 200, 200)),
+        Case("POST", "/athletes", "/athletes", (401, 201, 403, 201), json=new_athlete),
+        Case("GET", "/athletes/{athlete_id}", f"/athletes/{a}", (401, 404, 200, 200)),
+        Case(
+            "PATCH",
+            "/athletes/{athlete_id}",
+            f"/athletes/{a}",
+            (401, 404, 403, 200),
+            json={"mass_kg": 61.0},
+        ),
+        Case(
+            "GET",
+            "/athletes/{athlete_id}/history",
+            f"/athletes/{a}/history",
+            (401, 404, 200, 200),
+        ),
+        Case(
+            "POST",
+            "/athletes/{athlete_id}/tests",
+            f"/athletes/{a}/tests",
+            (401, 404, 403, 202),
+            files={"file": ("3mt.fit", three_minute_test_fit(tmp_path, seed=3))},
+            data={"kind": "3mt"},
+        ),
+        Case("GET", "/tests", "/tests", (401, 200, 200, 200)),
+        Case("GET", "/tests/{test_id}", f"/tests/{t}", (401, 404, 200, 200)),
+        Case("POST", "/tests/{test_id}/apply", f"/tests/{t}/apply", (401, 404, 403, 200)),
+        Case(
+            "POST",
+            "/courses",
+            "/courses",
+            (401, 201, 201, 201),
+            files={"file": ("c.csv", course_csv(1_000.0))},
+        ),
+        Case("GET", "/courses", "/courses", (401, 200, 200, 200)),
+        Case("GET", "/courses/{course_id}", f"/courses/{c}", (401, 404, 200, 200)),
+        Case("POST", "/solves", "/solves", (401, 404, 403, 202), json=pair),
+        Case(
+            "POST",
+            "/solves/batch",
+            "/solves/batch",
+            (401, 404, 403, 202),
+            json={"pairs": [pair], "options": {"preset": "default"}},
+        ),
+        Case("GET", "/solves", "/solves", (401, 200, 200, 200)),
+        Case("GET", "/solves/{solve_id}", f"/solves/{s}", (401, 404, 200, 200)),
+        Case("GET", "/solves/{solve_id}/plan", f"/solves/{s}/plan", (401, 404, 200, 200)),
+        Case(
+            "GET",
+            "/solves/{solve_id}/compare",
+            f"/solves/{s}/compare?ride_test_id={r}",
+            (401, 404, 200, 200),
+        ),
+        Case("POST", "/auth/logout", "/auth/logout", (401, 204, 204, 204)),
+        Case("DELETE", "/athletes/{athlete_id}", f"/athletes/{a}", (401, 404, 403, 204)),
+        # the owner revokes the token the owner's calls use: the very last call
+        Case("DELETE", "/tokens/{token_id}", f"/tokens/{world['token']}", (401, 404, 404, 204)),
+    ]
+
+
+def call(client, case: Case, person: Person | None) -> int:
+    """The status of `case` called by `person` (None: no credentials)."""
+    headers = {} if person is None else person.headers
+    answer = client.request(
+        case.method,
+        API + case.path,
+        json=case.json,
+        files=case.files,
+        data=case.data,
+        headers=headers,
+    )
+    if answer.status_code >= 400:
+        assert answer.headers["content-type"] == "application/problem+json", answer.text
+    return answer.status_code
+
+
+def test_every_route_for_every_caller(client, runtime: Runtime, tmp_path: Path) -> None:
+    world = make_world(client, runtime, tmp_path)
+    table = cases(world, tmp_path)
+    paths = client.get("/openapi.json").json()["paths"]
+    api_routes = {
+        (method.upper(), path.removeprefix(API))
+        for path, operations in paths.items()
+        if path.startswith(f"{API}/") and path != f"{API}/auth/login"
+        for method in operations
+    }
+    assert {(case.method, case.route) for case in table} == api_routes
+    people = world["people"]
+    got = {}
+    for case in table:
+        got[(case.method, case.route)] = tuple(
+            call(client, case, people[caller]) for caller in CALLERS
+        )
+    expected = {(case.method, case.route): case.expected for case in table}
+    assert got == expected
