@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint format bench clean
+.PHONY: install run test lint format bench bench-api clean
 
 install: $(STAMP)
 
@@ -15,16 +15,21 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
+# The web service on the embedded SQLite database in ./data (PACINGLAB_DATA_DIR): migrate,
+# add the demo coach, athlete and course (the coach's password is printed on the first run),
+# then serve http://$(HOST):$(PORT) until Ctrl-C.
+HOST ?= 127.0.0.1
+PORT ?= 8000
+
 run: install
+	$(BIN)/pacinglab db upgrade
+	$(BIN)/pacinglab seed
 	@echo ""
-	@echo "$$($(BIN)/pacinglab --version) is installed in $(VENV)."
-	@echo "Try it:"
-	@echo "  $(BIN)/pacinglab --help"
-	@echo "  $(BIN)/pacinglab info RIDE.fit"
-	@echo "  $(BIN)/pacinglab fit 3mt THREE_MINUTE_TEST.fit --json"
-	@echo "  $(BIN)/pacinglab fit recovery INTERVAL1.fit INTERVAL2.fit --cp-w 242 --awc-j 7841"
-	@echo "  $(BIN)/pacinglab wbal RIDE.fit --athlete athlete.json --model paper"
-	@echo "  $(BIN)/pacinglab fit curve RIDE1.fit RIDE2.fit"
+	@echo "Open http://$(HOST):$(PORT) and sign in as the demo coach above; the API is described at"
+	@echo "http://$(HOST):$(PORT)/docs. A token for scripts and curl:"
+	@echo "  $(BIN)/pacinglab tokens create --email coach@demo.pacinglab.org"
+	@echo ""
+	$(BIN)/pacinglab serve --host $(HOST) --port $(PORT)
 
 lint: install
 	$(BIN)/ruff check backend tests benchmarks
@@ -39,6 +44,9 @@ test: lint
 
 bench: install
 	$(BIN)/python benchmarks/bench_readers.py
+
+bench-api: install
+	$(BIN)/python benchmarks/bench_api.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -23,6 +23,11 @@ SUBCOMMANDS = [
     ["replay"],
     ["athlete", "init"],
     ["athlete", "check"],
+    ["serve"],
+    ["users", "create"],
+    ["tokens", "create"],
+    ["db", "upgrade"],
+    ["seed"],
 ]
 
 

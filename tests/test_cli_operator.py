@@ -1,0 +1,284 @@
+"""Operating the web service from the command line: accounts, tokens, migrations, demo data,
+and `serve`. Each test has a fresh SQLite database in its own PACINGLAB_DATA_DIR."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from pacinglab.athletes.models import Athlete
+from pacinglab.cli import main
+from pacinglab.courses.models import Course
+from pacinglab.db import make_engine
+from pacinglab.seed import DEMO_COACH_EMAIL, SUBJECT_14_PROFILE
+from pacinglab.settings import Settings
+from pacinglab.users import service as users_service
+from pacinglab.users.models import User
+
+PASSWORD = "correct horse battery staple"
+SERVER_START_TIMEOUT_S = 60.0
+
+
+@pytest.fixture
+def data_dir(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
+    """An empty data folder that every command in the test uses (SQLite inside it)."""
+    folder = tmp_path / "data"
+    monkeypatch.setenv("PACINGLAB_DATA_DIR", str(folder))
+    for name in ("PACINGLAB_DATABASE_URL", "PACINGLAB_ENV", "PACINGLAB_SECRET_KEY"):
+        monkeypatch.delenv(name, raising=False)
+    return folder
+
+
+@pytest.fixture
+def db_session(data_dir: Path) -> Iterator[Session]:
+    """A session of the test's database, opened after the commands have made it."""
+    engine = make_engine(Settings().url)
+    with Session(engine) as session:
+        yield session
+    engine.dispose()
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    try:
+        code = main(list(argv))
+    except SystemExit as exit_:  # argparse exits for usage errors
+        code = exit_.code
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def create_coach(capsys: pytest.CaptureFixture[str], email: str = "coach@example.org") -> str:
+    """Migrate the test's database and add a coach; what `users create` printed."""
+    assert run(capsys, "db", "upgrade")[0] == 0
+    code, out, err = run(
+        capsys, "users", "create", "--email", email, "--role", "coach", "--password", PASSWORD
+    )
+    assert (code, err) == (0, ""), err
+    return out
+
+
+def test_users_create_then_tokens_create_gives_a_token_that_authenticates(
+    capsys: pytest.CaptureFixture[str], data_dir: Path
+) -> None:
+    out = create_coach(capsys, "Coach@Example.org")
+    # the address is stored in lower case; the first user of a new database has id 1
+    assert out.strip() == "created coach coach@example.org with id 1"
+
+    code, out, err = run(capsys, "tokens", "create", "--email", "coach@example.org", "--name", "ci")
+    assert code == 0
+    token = out.splitlines()[-1]
+    assert out == token + "\n"  # nothing after the token, so `$(pacinglab tokens create ...)`
+    assert token.startswith(users_service.TOKEN_PREFIX)
+    assert "shown once" in err
+
+    engine = make_engine(Settings().url)
+    with Session(engine) as db_session:
+        user = users_service.authenticate_token(db_session=db_session, token=token)
+        assert (user.id, user.email, user.role) == (1, "coach@example.org", "coach")
+        assert (
+            users_service.authenticate(
+                db_session=db_session, email="coach@example.org", password=PASSWORD
+            ).id
+            == user.id
+        )
+        (row,) = users_service.list_tokens(db_session=db_session, user=user)
+        assert row.name == "ci"
+    engine.dispose()
+
+
+def test_db_upgrade_twice_reports_the_head_revision(
+    capsys: pytest.CaptureFixture[str], data_dir: Path
+) -> None:
+    code, out, _ = run(capsys, "db", "upgrade")
+    assert code == 0
+    assert out.strip().endswith("upgraded from revision none to 0001 (head)")
+    assert (data_dir / "pacinglab.db").is_file()
+    code, out, _ = run(capsys, "db", "upgrade")
+    assert code == 0
+    assert out.strip().endswith("is already at revision 0001 (head)")
+
+
+def test_seed_twice_makes_the_demo_once(
+    capsys: pytest.CaptureFixture[str], data_dir: Path, db_session: Session
+) -> None:
+    code, first, _ = run(capsys, "seed")
+    assert code == 0
+    match = re.search(rf"demo coach: {re.escape(DEMO_COACH_EMAIL)}  password: (\S+)", first)
+    assert match, first
+    password = match.group(1)
+    assert "demo athlete: Subject 14 (Table II)" in first
+    assert "demo course: Demo rolling 20 km" in first
+
+    code, second, _ = run(capsys, "seed")
+    assert code == 0
+    assert "already exists; its password is unchanged" in second
+    assert password not in second
+    assert first.splitlines()[-1] == second.splitlines()[-1]  # the same ids
+
+    counts = [db_session.scalar(select(func.count()).select_from(m)) for m in (User, Athlete)]
+    assert counts == [1, 1]
+    assert db_session.scalar(select(func.count()).select_from(Course)) == 1
+    athlete = db_session.scalars(select(Athlete)).one()
+    assert {k: athlete.profile[k] for k in SUBJECT_14_PROFILE} == SUBJECT_14_PROFILE
+    course = db_session.scalars(select(Course)).one()
+    assert course.length_m == pytest.approx(20_000.0)
+    coach = users_service.authenticate(
+        db_session=db_session, email=DEMO_COACH_EMAIL, password=password
+    )
+    assert coach.role == "coach"
+
+
+def test_seed_reset_password_prints_a_new_one_that_works(
+    capsys: pytest.CaptureFixture[str], data_dir: Path, db_session: Session
+) -> None:
+    assert run(capsys, "seed")[0] == 0
+    code, out, _ = run(capsys, "seed", "--reset-password")
+    assert code == 0
+    match = re.search(r"new password: (\S+)", out)
+    assert match and "unchanged" not in out
+    users_service.authenticate(
+        db_session=db_session, email=DEMO_COACH_EMAIL, password=match.group(1)
+    )
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (
+            ["users", "create", "--email", "coach@example.org", "--role", "coach",
+             "--password", PASSWORD],
+            "coach@example.org is already registered",
+        ),
+        (["tokens", "create", "--email", "nobody@example.org"], "no user nobody@example.org"),
+        (
+            ["users", "create", "--email", "new@example.org", "--role", "coach",
+             "--password", "short"],
+            "the password has 5 characters; choose at least 10",
+        ),
+        (
+            ["users", "create", "--email", "new@example.org", "--role", "admin",
+             "--password", PASSWORD],
+            "invalid choice: 'admin'",
+        ),
+        (
+            ["users", "create", "--email", "not-an-address", "--role", "coach",
+             "--password", PASSWORD],
+            "is not an address like name@example.org",
+        ),
+        (["serve", "--port", "70000"], "--port 70000 is not a TCP port"),
+    ],
+)  # fmt: skip
+def test_bad_input_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], data_dir: Path, argv: list[str], expected: str
+) -> None:
+    create_coach(capsys)
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert expected in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+
+
+def test_accounts_are_not_made_in_a_database_that_does_not_exist(
+    capsys: pytest.CaptureFixture[str], data_dir: Path
+) -> None:
+    """Run outside the service's folder, `users create` says so instead of making a new
+    database there; `tokens create` likewise."""
+    for argv in (
+        ["users", "create", "--email", "a@example.org", "--role", "coach", "--password", PASSWORD],
+        ["tokens", "create", "--email", "a@example.org"],
+    ):
+        code, _, err = run(capsys, *argv)
+        assert code == 2
+        assert "there is no database at sqlite:///" in err
+        assert len(err.strip().splitlines()) == 1
+    assert not (data_dir / "pacinglab.db").exists()
+
+
+@pytest.mark.parametrize("argv", [["serve"], ["seed"], ["db", "upgrade"]], ids=" ".join)
+def test_a_published_secret_is_refused_in_production(
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    data_dir: Path,
+    argv: list[str],
+) -> None:
+    monkeypatch.setenv("PACINGLAB_ENV", "production")
+    monkeypatch.setenv("PACINGLAB_SECRET_KEY", "changeme")
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert "PACINGLAB_SECRET_KEY is a published default" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not data_dir.exists()  # refused before anything was written
+
+
+def test_serve_on_a_taken_port_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], data_dir: Path
+) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        code, _, err = run(capsys, "serve", "--port", str(port))
+    assert code == 2
+    assert f"port {port} on 127.0.0.1 is already in use" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_serve_migrates_and_answers_until_interrupted(tmp_path: Path, data_dir: Path) -> None:
+    """The real server in a child process on a free port: /healthz answers, Ctrl-C stops it."""
+    pytest.importorskip("pacinglab.api.app")
+    log = tmp_path / "serve.log"
+    with log.open("w") as stream:
+        server = subprocess.Popen(
+            [sys.executable, "-m", "pacinglab.cli", "serve", "--port", "0"],
+            stdout=stream,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, "PACINGLAB_DATA_DIR": str(data_dir)},
+        )
+    try:
+        url = _wait_for_url(log, server)
+        response = _wait_for_health(url)
+        assert response.status_code == 200
+        assert (data_dir / "pacinglab.db").is_file()  # migrated before serving
+    finally:
+        server.send_signal(signal.SIGINT)
+        try:
+            code = server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            raise
+    assert code == 0, log.read_text()
+
+
+def _wait_for_url(log: Path, server: subprocess.Popen[bytes]) -> str:
+    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
+    while time.monotonic() < deadline:
+        match = re.search(r"serving (http://\S+)", log.read_text())
+        if match:
+            return match.group(1)
+        assert server.poll() is None, log.read_text()
+        time.sleep(0.05)
+    raise AssertionError(f"the server printed no address in {SERVER_START_TIMEOUT_S} s")
+
+
+def _wait_for_health(url: str) -> httpx.Response:
+    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
+    while True:
+        try:
+            return httpx.get(f"{url}/healthz", timeout=5)
+        except httpx.TransportError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.05)
