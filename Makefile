@@ -44,6 +44,10 @@ test: lint
 
 bench: install
 	$(BIN)/python benchmarks/bench_readers.py
+	$(BIN)/python benchmarks/bench_course_import.py
+	$(BIN)/python benchmarks/bench_simulate.py
+	$(BIN)/python benchmarks/bench_solver.py
+	$(BIN)/python benchmarks/calibration_accuracy.py
 
 bench-api: install
 	$(BIN)/python benchmarks/bench_api.py
