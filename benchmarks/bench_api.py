@@ -9,7 +9,11 @@ in a child process on a temporary, seeded data folder. Measured:
     the service's overhead is the wall time minus the solver's own `solve_time_s` (target: at
     most 0.3 s);
 (c) GET /athletes/{id} from 50 concurrent clients, 2,000 requests, p50 and p99 latency (target:
-    p99 at most 25 ms), beside GET /healthz under the same load as the baseline.
+    p99 at most 25 ms), beside GET /healthz under the same load as the baseline. Two loads:
+    closed (each client sends its next request as soon as the last is answered: the server's
+    saturation, where latency is clients / throughput whatever the code does) and paced (each
+    client sends PACED_RATE_HZ requests a second, like a dashboard polling: the latency a user
+    sees while the server has capacity to spare).
 
 Polling runs every 5 ms, so (a) and (b) read up to 5 ms late. The load generator is one
 asyncio process: 50 httpx AsyncClients of one keep-alive connection each, sharing the 2,000
@@ -65,6 +69,8 @@ JOB_TIMEOUT_S = 120.0
 REQUEST_TIMEOUT_S = 10.0
 WARMUP_TIMEOUT_S = 20.0
 LOAD_TIMEOUT_S = 60.0
+PACED_RATE_HZ = 2.0
+PACED_SECONDS = 10.0
 SERVER_START_TIMEOUT_S = 60.0
 
 
@@ -246,6 +252,42 @@ async def _load(base_url: str, token: str, path: str, total: int, timeout_s: flo
     return load
 
 
+async def _paced_load(base_url: str, token: str, path: str) -> Load:
+    """CLIENTS clients, each sending a GET of `path` every 1/PACED_RATE_HZ s for PACED_SECONDS
+    (open loop: a slow answer does not delay the next request's schedule)."""
+    load = Load()
+    headers = {"Authorization": f"Bearer {token}"}
+    period_s = 1.0 / PACED_RATE_HZ
+
+    async def one_client(offset_s: float) -> None:
+        async with httpx.AsyncClient(
+            base_url=base_url, headers=headers, timeout=REQUEST_TIMEOUT_S
+        ) as client:
+            start = time.perf_counter() + offset_s
+            for k in range(int(PACED_SECONDS * PACED_RATE_HZ)):
+                delay = start + k * period_s - time.perf_counter()
+                if delay > 0:
+                    await asyncio.sleep(delay)
+                sent = time.perf_counter()
+                try:
+                    response = await client.get(path)
+                except httpx.TransportError as error:
+                    load.failures[type(error).__name__] += 1
+                    continue
+                if response.status_code == 200:
+                    load.latencies_ms.append(1000 * (time.perf_counter() - sent))
+                else:
+                    load.failures[f"HTTP {response.status_code}"] += 1
+
+    started = time.perf_counter()
+    offsets = [period_s * i / CLIENTS for i in range(CLIENTS)]  # spread evenly, not in bursts
+    await asyncio.wait_for(
+        asyncio.gather(*(one_client(o) for o in offsets)), PACED_SECONDS + LOAD_TIMEOUT_S
+    )
+    load.seconds = time.perf_counter() - started
+    return load
+
+
 def bench_load(base_url: str, token: str, athlete_id: int) -> None:
     print(f"(c) GET latency, {CLIENTS} concurrent clients, {REQUESTS} requests each route")
     p99_ms = {}
@@ -269,6 +311,17 @@ def bench_load(base_url: str, token: str, athlete_id: int) -> None:
     if len(p99_ms) == 2:
         ratio = p99_ms["/athletes/{id}"] / p99_ms["/healthz"]
         print(f"    /athletes/{{id}} p99 over /healthz p99: {ratio:.2f}x")
+    offered = CLIENTS * PACED_RATE_HZ
+    print(f"    paced: {CLIENTS} clients × {PACED_RATE_HZ:g} requests/s ({offered:.0f}/s offered)")
+    for label, path in routes:
+        load = asyncio.run(_paced_load(base_url, token, path))
+        target = f"target p99 <= {P99_TARGET_MS:.0f} ms" if label != "/healthz" else "baseline"
+        if load.latencies_ms:
+            p50, p99 = np.percentile(load.latencies_ms, [50, 99])
+            print(f"    {label:<15} p50 {p50:6.1f} ms  p99 {p99:6.1f} ms   {target}")
+        if load.failures:
+            failed = ", ".join(f"{count} {kind}" for kind, count in load.failures.most_common())
+            print(f"    {'':<15} failed: {failed}")
 
 
 def main() -> None:
