@@ -4,6 +4,8 @@ from pathlib import Path
 
 import pytest
 
+from pacinglab.cli import main
+
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
 # Table II of the paper: CP (W), AWC (J), a, b (W), alpha (1/s) for the six subjects.
@@ -23,3 +25,18 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"real data folder {SHARED_DATA} is absent (it sits beside the project)")
     return SHARED_DATA
+
+
+@pytest.fixture
+def cli(capsys):
+    """Run `pacinglab` in-process: cli(*argv) -> (exit code, stdout, stderr)."""
+
+    def run(*argv):
+        try:
+            code = main([str(a) for a in argv])
+        except SystemExit as exit_:  # argparse exits for --help, --version and usage errors
+            code = exit_.code
+        captured = capsys.readouterr()
+        return code, captured.out, captured.err
+
+    return run

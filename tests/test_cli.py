@@ -7,7 +7,6 @@ import sys
 import pytest
 
 from pacinglab import __version__
-from pacinglab.cli import main
 
 SUBCOMMANDS = [
     ["info"],
@@ -31,23 +30,14 @@ SUBCOMMANDS = [
 ]
 
 
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exit_:  # argparse exits for --help, --version and usage errors
-        code = exit_.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
-
-
-def test_version(capsys):
-    code, out, _ = run(capsys, "--version")
+def test_version(cli):
+    code, out, _ = cli("--version")
     assert (code, out.strip()) == (0, f"pacinglab {__version__}")
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS, ids=" ".join)
-def test_every_subcommand_help_shows_an_example(capsys, command):
-    code, out, _ = run(capsys, *command, "--help")
+def test_every_subcommand_help_shows_an_example(cli, command):
+    code, out, _ = cli(*command, "--help")
     assert code == 0
     assert f"example:\n  pacinglab {' '.join(command)} " in out
 
@@ -62,33 +52,31 @@ def test_every_subcommand_help_shows_an_example(capsys, command):
         (["fit", "curve", "r.fit", "--durations-s", "3min"], "not a comma-separated list"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(capsys, argv, expected):
-    code, _, err = run(capsys, *argv)
+def test_bad_input_exits_2_with_one_line(cli, argv, expected):
+    code, _, err = cli(*argv)
     assert code == 2
     assert expected in err
     assert len(err.strip().splitlines()) == 1
     assert "Traceback" not in err
 
 
-def test_athlete_init_then_check_round_trips(capsys, tmp_path):
+def test_athlete_init_then_check_round_trips(cli, tmp_path):
     path = tmp_path / "athlete.json"
-    code, _, err = run(
-        capsys, "athlete", "init", "-o", str(path), "--cp-w", "242", "--awc-j", "7841"
-    )
+    code, _, err = cli("athlete", "init", "-o", str(path), "--cp-w", "242", "--awc-j", "7841")
     assert (code, err) == (0, "")
-    code, out, _ = run(capsys, "athlete", "check", str(path), "--json")
+    code, out, _ = cli("athlete", "check", str(path), "--json")
     assert code == 0
     document = json.loads(out)
     assert (document["cp_w"], document["awc_j"], document["mass_kg"]) == (242, 7841, 70)
     # a second init refuses to overwrite what the user has
-    code, _, err = run(capsys, "athlete", "init", "-o", str(path), "--cp-w", "250", "--awc-j", "1")
+    code, _, err = cli("athlete", "init", "-o", str(path), "--cp-w", "250", "--awc-j", "1")
     assert code == 2 and "exists" in err
 
 
-def test_athlete_init_refuses_a_unit_mistake(capsys, tmp_path):
+def test_athlete_init_refuses_a_unit_mistake(cli, tmp_path):
     path = tmp_path / "athlete.json"
-    code, _, err = run(
-        capsys, "athlete", "init", "-o", str(path), "--cp-w", "242", "--awc-j", "7841",
+    code, _, err = cli(
+        "athlete", "init", "-o", str(path), "--cp-w", "242", "--awc-j", "7841",
         "--cda-m2", "3.2",
     )  # fmt: skip
     assert code == 2

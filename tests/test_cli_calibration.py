@@ -10,7 +10,6 @@ import json
 import numpy as np
 import pytest
 
-from pacinglab.cli import main
 from pacinglab.io import read_activity
 
 from conftest import TABLE_II
@@ -26,23 +25,15 @@ from writers import write_csv, write_fit, write_tcx
 WRITERS = {"csv": write_csv, "fit": write_fit, "tcx": write_tcx}
 
 
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
-
-
-def run_json(capsys, *argv):
-    code, out, err = run(capsys, *argv, "--json")
+def run_json(cli, *argv):
+    code, out, err = cli(*argv, "--json")
     assert code == 0, err
     return json.loads(out)
 
 
 @pytest.mark.parametrize("file_format", sorted(WRITERS))
 @pytest.mark.parametrize("subject", sorted(TABLE_II))
-def test_fit_3mt_meets_the_tolerances_from_every_file_format(
-    tmp_path, capsys, subject, file_format
-):
+def test_fit_3mt_meets_the_tolerances_from_every_file_format(tmp_path, cli, subject, file_format):
     # The tolerances of the calibration: CP within 1.5 W, AWC within 2 %, alpha within 5 %.
     # FIT and TCX store whole watts, which adds 1/√12 = 0.29 W of rounding noise to the
     # generator's own; the tolerances stay ≥ 2.7 standard errors (tests/synthetic.py).
@@ -52,7 +43,7 @@ def test_fit_3mt_meets_the_tolerances_from_every_file_format(
         p["cp_w"], p["awc_j"], p["alpha_per_s"], seed=subject, noise_w=noise_w
     )
     path = WRITERS[file_format](tmp_path / f"3mt.{file_format}", time_s, power_w)
-    fit = run_json(capsys, "fit", "3mt", path)
+    fit = run_json(cli, "fit", "3mt", path)
     assert fit["cp_w"] == pytest.approx(p["cp_w"], abs=1.5)
     assert fit["awc_j"] == pytest.approx(p["awc_j"], rel=0.02)
     assert fit["alpha_per_s"] == pytest.approx(p["alpha_per_s"], rel=0.05)
@@ -60,14 +51,14 @@ def test_fit_3mt_meets_the_tolerances_from_every_file_format(
     assert {"r_squared", "residual_w", "cp_naive_w", "awc_naive_j"} <= fit.keys()
 
 
-def test_fit_3mt_writes_the_athlete_file(tmp_path, capsys):
+def test_fit_3mt_writes_the_athlete_file(tmp_path, cli):
     p = TABLE_II[14]
     time_s, power_w = synthetic_three_minute_test(
         p["cp_w"], p["awc_j"], p["alpha_per_s"], seed=3, noise_w=ERGOMETER_NOISE_W
     )
     path = write_fit(tmp_path / "3mt.fit", time_s, power_w)
     athlete = tmp_path / "athlete.json"
-    code, out, _ = run(capsys, "fit", "3mt", path, "--update-athlete", athlete)
+    code, out, _ = cli("fit", "3mt", path, "--update-athlete", athlete)
     assert code == 0 and "CP" in out
     written = json.loads(athlete.read_text())
     assert written["cp_w"] == pytest.approx(242, abs=1.5)
@@ -75,7 +66,7 @@ def test_fit_3mt_writes_the_athlete_file(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("subject", sorted(TABLE_II))
-def test_fit_recovery_meets_the_tolerances_through_files(tmp_path, capsys, subject):
+def test_fit_recovery_meets_the_tolerances_through_files(tmp_path, cli, subject):
     # a within 0.01 and b within 3 W; the protocols (tests/synthetic_intervals.py) include tests
     # whose recovery refills the tank, which the fit must leave out. Files alternate between the
     # three formats so that every reader carries interval tests.
@@ -97,7 +88,7 @@ def test_fit_recovery_meets_the_tolerances_through_files(tmp_path, capsys, subje
         file_format = formats[i % 3]
         paths.append(WRITERS[file_format](tmp_path / f"t{i}.{file_format}", time_s, power_w))
     fit = run_json(
-        capsys, "fit", "recovery", *paths, "--cp-w", p["cp_w"], "--awc-j", p["awc_j"],
+        cli, "fit", "recovery", *paths, "--cp-w", p["cp_w"], "--awc-j", p["awc_j"],
         "--alpha-per-s", p["alpha_per_s"],
     )  # fmt: skip
     assert fit["recovery_a"] == pytest.approx(p["recovery_a"], abs=0.01)
@@ -108,7 +99,7 @@ def test_fit_recovery_meets_the_tolerances_through_files(tmp_path, capsys, subje
     assert any("left out" in w or "saturat" in w for w in fit["warnings"])
 
 
-def test_fit_recovery_with_one_recovery_power_exits_2_with_the_reason(tmp_path, capsys):
+def test_fit_recovery_with_one_recovery_power_exits_2_with_the_reason(tmp_path, cli):
     p = TABLE_II[14]
     paths = []
     for i, recovery_s in enumerate((120, 180)):
@@ -117,55 +108,53 @@ def test_fit_recovery_with_one_recovery_power_exits_2_with_the_reason(tmp_path, 
             recovery_power_w=160, recovery_s=recovery_s, seed=i,
         )  # fmt: skip
         paths.append(write_csv(tmp_path / f"t{i}.csv", time_s, power_w))
-    code, out, err = run(
-        capsys, "fit", "recovery", *paths, "--cp-w", 242, "--awc-j", 7841, "--json"
-    )
+    code, out, err = cli("fit", "recovery", *paths, "--cp-w", 242, "--awc-j", 7841, "--json")
     assert code == 2
     assert json.loads(out)["recovery_a"] is None  # the per-test details are still printed
     assert "two or more recovery powers" in err and len(err.strip().splitlines()) == 1
 
 
-def test_fit_recovery_without_cp_says_where_to_get_it(tmp_path, capsys):
+def test_fit_recovery_without_cp_says_where_to_get_it(tmp_path, cli):
     path = write_csv(tmp_path / "t.csv", np.arange(600.0), np.full(600, 100.0))
-    code, _, err = run(capsys, "fit", "recovery", path)
+    code, _, err = cli("fit", "recovery", path)
     assert code == 2 and "--cp-w and --awc-j" in err
 
 
-def test_fit_curve_recovers_cp_and_w_prime_from_rides(tmp_path, capsys):
+def test_fit_curve_recovers_cp_and_w_prime_from_rides(tmp_path, cli):
     # Rides holding maximal efforts P = CP + W'/t (Eq. 1) at 2-20 min: the 2-parameter fit is
     # exact up to the FIT file's whole-watt rounding (≤ 0.5 W on each effort's power).
     rides = synthetic_power_curve_rides(300.0, 20000.0, (120, 300, 600, 1200))
     paths = [write_fit(tmp_path / f"r{i}.fit", np.arange(r.size, dtype=float), r)
              for i, r in enumerate(rides)]  # fmt: skip
-    fit = run_json(capsys, "fit", "curve", *paths, "--durations-s", "120,300,600,1200")
+    fit = run_json(cli, "fit", "curve", *paths, "--durations-s", "120,300,600,1200")
     two = fit["two_parameter"]
     assert two["cp_w"] == pytest.approx(300.0, abs=1.0)
     assert two["w_prime_j"] == pytest.approx(20000.0, rel=0.02)
 
 
-def test_wbal_runs_every_model_on_a_ride(tmp_path, capsys):
+def test_wbal_runs_every_model_on_a_ride(tmp_path, cli):
     # 10 min at CP + 5 W spends 3000 J in every model that spends linearly above CP (Eq. 3)
     time_s = np.arange(900.0)
     power_w = np.where(time_s < 600, 247.0, 100.0)
     ride = write_csv(tmp_path / "ride.csv", time_s, power_w)
     athlete = tmp_path / "athlete.json"
     athlete.write_text(json.dumps({k: TABLE_II[14][k] for k in TABLE_II[14]}))
-    document = run_json(capsys, "wbal", ride, "--athlete", athlete, "--model", "all")
+    document = run_json(cli, "wbal", ride, "--athlete", athlete, "--model", "all")
     assert set(document["models"]) == {"paper", "skiba-integral", "skiba-differential", "bartram"}
     paper = document["models"]["paper"]
     assert paper["min_w_j"] == pytest.approx(7841 - 3000, abs=1e-6)
     assert paper["min_time_s"] == 600
-    single = run_json(capsys, "wbal", ride, "--athlete", athlete, "--model", "paper")
+    single = run_json(cli, "wbal", ride, "--athlete", athlete, "--model", "paper")
     assert single["w_j"] == paper["w_j"] and len(single["time_s"]) == 901
 
 
-def test_wbal_paper_model_without_recovery_parameters_says_what_to_run(tmp_path, capsys):
+def test_wbal_paper_model_without_recovery_parameters_says_what_to_run(tmp_path, cli):
     ride = write_csv(tmp_path / "ride.csv", np.arange(60.0), np.full(60, 250.0))
     athlete = tmp_path / "athlete.json"
     athlete.write_text(json.dumps({"cp_w": 242, "awc_j": 7841}))
-    code, _, err = run(capsys, "wbal", ride, "--athlete", athlete, "--model", "paper")
+    code, _, err = cli("wbal", ride, "--athlete", athlete, "--model", "paper")
     assert code == 2 and "pacinglab fit recovery" in err
-    document = run_json(capsys, "wbal", ride, "--athlete", athlete)  # all: paper is skipped
+    document = run_json(cli, "wbal", ride, "--athlete", athlete)  # all: paper is skipped
     assert "paper" in document["skipped"] and "skiba-integral" in document["models"]
 
 
@@ -173,30 +162,30 @@ def test_wbal_paper_model_without_recovery_parameters_says_what_to_run(tmp_path,
 
 
 @pytest.mark.parametrize("name", ["bsx-ramp-test-fitcsv.csv", "peripedal-step-test.csv"])
-def test_real_ramp_and_step_tests_are_refused_as_3mt(shared_data, capsys, name):
-    code, _, err = run(capsys, "fit", "3mt", shared_data / "tests" / name)
+def test_real_ramp_and_step_tests_are_refused_as_3mt(shared_data, cli, name):
+    code, _, err = cli("fit", "3mt", shared_data / "tests" / name)
     assert code == 2
     assert "not a 3-minute all-out test" in err and name in err
     assert len(err.strip().splitlines()) == 1
 
 
-def test_info_reads_or_refuses_every_real_file(shared_data, capsys):
+def test_info_reads_or_refuses_every_real_file(shared_data, cli):
     files = sorted((shared_data / "rides").iterdir()) + sorted((shared_data / "tests").iterdir())
     assert len(files) == 10  # MANIFEST.md lists 8 rides and 2 tests
     for path in files:
-        code, out, err = run(capsys, "info", path, "--json")
+        code, out, err = cli("info", path, "--json")
         assert code == 0, f"{path.name}: {err}"
         summary = json.loads(out)
         assert summary["duration_s"] > 1000 and summary["max_power_w"] < 3000, path.name
 
 
-def test_wbal_on_a_real_hilly_ride(shared_data, tmp_path, capsys):
+def test_wbal_on_a_real_hilly_ride(shared_data, tmp_path, cli):
     # The Ardennes ride (139 min, mean 219 W) with Sub 14's calibration: every model starts
     # from a full tank and the paper's model never exceeds AWC (it is capped there, Eq. 10).
     athlete = tmp_path / "athlete.json"
     athlete.write_text(json.dumps(TABLE_II[14]))
     ride = shared_data / "rides" / "sweatpy-ardennes-4078723797.fit"
-    document = run_json(capsys, "wbal", ride, "--athlete", athlete)
+    document = run_json(cli, "wbal", ride, "--athlete", athlete)
     for name, result in document["models"].items():
         assert result["w_j"][0] == 7841, name
         assert max(result["w_j"]) <= 7841 + 1e-9, name

@@ -4,17 +4,10 @@ import json
 
 import pytest
 
-from pacinglab.cli import main
 from pacinglab.physics.dynamics import steady_speed_mps
 from pacinglab.physics.parameters import Rider
 
 from conftest import TABLE_II
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture
@@ -35,8 +28,8 @@ def climb(tmp_path):
     return path
 
 
-def test_course_info_reports_length_and_climbing(capsys, climb):
-    code, out, _ = run(capsys, "course", "info", climb, "--json")
+def test_course_info_reports_length_and_climbing(cli, climb):
+    code, out, _ = cli("course", "info", climb, "--json")
     summary = json.loads(out)
     assert code == 0
     # the climb is 100 m; smoothing rounds the two kinks but keeps the height between flats
@@ -46,15 +39,15 @@ def test_course_info_reports_length_and_climbing(capsys, climb):
     assert set(summary) >= {"raw_climbing_m", "min_grade", "points", "repairs"}
 
 
-def test_simulate_a_constant_power_on_the_flat_matches_the_cubic(capsys, tmp_path, athlete):
+def test_simulate_a_constant_power_on_the_flat_matches_the_cubic(cli, tmp_path, athlete):
     # On a flat road started at the steady speed, time = L / v with v the root of
     # u = m g Crr v + ½ρCdA v³ (Eq. 9): exact up to the integrator's 1e-8 tolerance.
     flat = tmp_path / "flat.csv"
     flat.write_text("distance_m,elevation_m\n0,50\n5000,50\n")
     rider = Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004)
     v = steady_speed_mps(230.0, 0.0, rider)
-    code, out, err = run(
-        capsys, "simulate", "--course", flat, "--athlete", athlete, "--power", 230,
+    code, out, err = cli(
+        "simulate", "--course", flat, "--athlete", athlete, "--power", 230,
         "--v0-mps", v, "--json",
     )  # fmt: skip
     assert code == 0, err
@@ -63,37 +56,37 @@ def test_simulate_a_constant_power_on_the_flat_matches_the_cubic(capsys, tmp_pat
     assert result["min_w_j"] == pytest.approx(7841.0)  # below CP the tank stays full
 
 
-def test_simulate_a_plan_reports_the_power_limit(capsys, tmp_path, climb, athlete):
+def test_simulate_a_plan_reports_the_power_limit(cli, tmp_path, climb, athlete):
     # 600 W from the start exceeds CP + alpha·AWC = 242 + 0.0441·7841 = 588 W at once, and
     # the 250 W after it stays above the limit of a tank already overdrawn
     plan = tmp_path / "plan.csv"
     plan.write_text("distance_m,power_w\n0,600\n500,250\n")
-    code, out, _ = run(capsys, "simulate", "--course", climb, "--athlete", athlete, "--plan", plan)
+    code, out, _ = cli("simulate", "--course", climb, "--athlete", athlete, "--plan", plan)
     assert code == 0
     assert "plan exceeds the power limit from 0.00 to 4.00 km (asks 600 W" in out
 
 
-def test_simulate_refuses_bad_numbers(capsys, climb, athlete):
-    code, _, err = run(
-        capsys, "simulate", "--course", climb, "--athlete", athlete, "--power", 250,
+def test_simulate_refuses_bad_numbers(cli, climb, athlete):
+    code, _, err = cli(
+        "simulate", "--course", climb, "--athlete", athlete, "--power", 250,
         "--wind-speed-mps", 300,
     )  # fmt: skip
     assert code == 2 and "wind_speed_mps = 300 is outside 0–30 m/s" in err
-    code, _, err = run(capsys, "simulate", "--course", climb, "--athlete", athlete, "--power", -5)
+    code, _, err = cli("simulate", "--course", climb, "--athlete", athlete, "--power", -5)
     assert code == 2 and "power_w = -5 is outside" in err
 
 
-def test_course_export_round_trips(capsys, tmp_path, climb):
+def test_course_export_round_trips(cli, tmp_path, climb):
     out_path = tmp_path / "out.csv"
-    code, _, _ = run(capsys, "course", "export", climb, "--format", "csv", "-o", out_path)
+    code, _, _ = cli("course", "export", climb, "--format", "csv", "-o", out_path)
     assert code == 0
-    code, out, _ = run(capsys, "course", "info", out_path, "--json")
+    code, out, _ = cli("course", "info", out_path, "--json")
     assert json.loads(out)["length_m"] == pytest.approx(4000.0, abs=0.01)
-    code, _, err = run(capsys, "course", "export", climb, "--format", "gpx", "-o", tmp_path / "x")
+    code, _, err = cli("course", "export", climb, "--format", "gpx", "-o", tmp_path / "x")
     assert code == 2 and "no positions" in err
 
 
-def test_tdf_courses_info(shared_data, capsys):
+def test_tdf_courses_info(shared_data, cli):
     # the official figures of MANIFEST.md: length within 1 %, cleaned climbing within 10 %
     official = {
         "tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin": (25_200, 272),
@@ -102,7 +95,7 @@ def test_tdf_courses_info(shared_data, capsys):
         "tdf2024_stage21_ITT_Monaco_Nice": (35_200, 714),
     }
     for name, (length_m, climbing_m) in official.items():
-        _, out, _ = run(capsys, "course", "info", shared_data / "courses" / f"{name}.geojson",
+        _, out, _ = cli("course", "info", shared_data / "courses" / f"{name}.geojson",
                            "--json")  # fmt: skip
         summary = json.loads(out)
         assert summary["length_m"] == pytest.approx(length_m, rel=0.01), name
@@ -110,9 +103,9 @@ def test_tdf_courses_info(shared_data, capsys):
         assert summary["max_grade"] <= 0.25
 
 
-def test_replay_a_real_ride(shared_data, capsys, athlete):
+def test_replay_a_real_ride(shared_data, cli, athlete):
     ride = shared_data / "rides" / "Edge810-Vector-2013-08-16-15-35-10.fit"
-    code, out, err = run(capsys, "replay", ride, "--athlete", athlete, "--fit-cda-crr", "--json")
+    code, out, err = cli("replay", ride, "--athlete", athlete, "--fit-cda-crr", "--json")
     assert code == 0, err
     report = json.loads(out)
     assert report["fit"]["method"] in {"cda-and-crr", "cda-only"}

@@ -5,16 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from pacinglab.cli import main
-
 from conftest import TABLE_II
 from writers import write_gpx
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture
@@ -34,9 +26,9 @@ def course(tmp_path):
     return path
 
 
-def test_solve_writes_the_versioned_solution(capsys, tmp_path, course, athlete):
+def test_solve_writes_the_versioned_solution(cli, tmp_path, course, athlete):
     out_path = tmp_path / "result.json"
-    code, out, err = run(capsys, "solve", "--course", course, "--athlete", athlete, "-o", out_path)
+    code, out, err = cli("solve", "--course", course, "--athlete", athlete, "-o", out_path)
     assert code == 0, err
     assert "finish" in out and f"wrote {out_path}" in out
     document = json.loads(out_path.read_text())
@@ -50,9 +42,9 @@ def test_solve_writes_the_versioned_solution(capsys, tmp_path, course, athlete):
     assert document["time_s"][-1] == pytest.approx(document["total_time_s"], rel=1e-3)
 
 
-def test_replan_from_mid_course_covers_the_rest(capsys, course, athlete):
-    code, out, err = run(
-        capsys, "solve", "--course", course, "--athlete", athlete, "--from-distance-m", 1500,
+def test_replan_from_mid_course_covers_the_rest(cli, course, athlete):
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--from-distance-m", 1500,
         "--v0-mps", 8, "--w0-j", 3000, "--json",
     )  # fmt: skip
     assert code == 0, err
@@ -71,26 +63,26 @@ def test_replan_from_mid_course_covers_the_rest(capsys, course, athlete):
         (["--v-nodes", "1"], "node"),
     ],
 )
-def test_impossible_options_exit_2(capsys, course, athlete, extra, expected):
-    code, _, err = run(capsys, "solve", "--course", course, "--athlete", athlete, *extra)
+def test_impossible_options_exit_2(cli, course, athlete, extra, expected):
+    code, _, err = cli("solve", "--course", course, "--athlete", athlete, *extra)
     assert code == 2
     assert expected in err, err
     assert len(err.strip().splitlines()) == 1
 
 
-def test_an_unfinishable_wall_names_where(capsys, tmp_path):
+def test_an_unfinishable_wall_names_where(cli, tmp_path):
     # The import clips the wall to 25 %; a 190 kg rider and bike with a CP of 50 W and a
     # 500 J tank climbs it at CP at 50 / (190 g (0.25 + 0.004)) = 0.11 m/s: no finish.
     wall = tmp_path / "wall.csv"
     wall.write_text("distance_m,elevation_m\n0,0\n1000,0\n1200,100\n2000,100\n")
     weak = tmp_path / "weak.json"
     weak.write_text(json.dumps({"cp_w": 50, "awc_j": 500, "mass_kg": 150, "bike_mass_kg": 40}))
-    code, _, err = run(capsys, "solve", "--course", wall, "--athlete", weak)
+    code, _, err = cli("solve", "--course", wall, "--athlete", weak)
     assert code == 2
     assert "km" in err and "Traceback" not in err
 
 
-def test_compare_against_a_recorded_ride(capsys, tmp_path, athlete):
+def test_compare_against_a_recorded_ride(cli, tmp_path, athlete):
     # A ride recorded at a steady 200 W along the equator (positions every 10 m for 3 km) is
     # its own course; the optimal plan must beat both it and the best constant power.
     distance_m = np.arange(0.0, 3001.0, 10.0)
@@ -103,8 +95,8 @@ def test_compare_against_a_recorded_ride(capsys, tmp_path, athlete):
         longitude_deg=distance_m / 111_319.490793,
         altitude_m=np.full(distance_m.size, 50.0),
     )
-    code, out, err = run(
-        capsys, "compare", "--course", ride, "--athlete", athlete, "--ride", ride, "--json"
+    code, out, err = cli(
+        "compare", "--course", ride, "--athlete", athlete, "--ride", ride, "--json"
     )
     assert code == 0, err
     document = json.loads(out)

@@ -8,14 +8,10 @@ is skipped, with the reason, when that server cannot be reached.
 
 from __future__ import annotations
 
-import os
-import uuid
 from collections.abc import Iterator
-from functools import cache
 from pathlib import Path
 
 import pytest
-from sqlalchemy import create_engine, text
 from sqlalchemy.orm import Session
 
 from pacinglab.blobs import BlobStore
@@ -26,44 +22,9 @@ from pacinglab.settings import Settings
 from pacinglab.users.models import User
 from service.service_setup import make_user
 
-POSTGRES_URL = os.environ.get(
-    "PACINGLAB_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/test"
-)
+from databases import database_url
 
-
-@cache
-def _postgres_unreachable() -> str | None:
-    """Why PostgreSQL cannot be used, or None when it can."""
-    try:
-        engine = create_engine(POSTGRES_URL, connect_args={"connect_timeout": 3})
-        with engine.connect() as connection:
-            connection.execute(text("SELECT 1"))
-        engine.dispose()
-    except Exception as error:
-        return f"PostgreSQL at {POSTGRES_URL} is not reachable ({type(error).__name__})"
-    return None
-
-
-@pytest.fixture(params=["sqlite", "postgresql"])
-def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
-    """The URL of an empty database of its own: a SQLite file, or a PostgreSQL schema."""
-    if request.param == "sqlite":
-        yield f"sqlite:///{tmp_path / 'pacinglab.db'}"
-        return
-    reason = _postgres_unreachable()
-    if reason is not None:
-        pytest.skip(reason)
-    schema = f"test_{uuid.uuid4().hex[:16]}"
-    admin = create_engine(POSTGRES_URL)
-    with admin.begin() as connection:
-        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
-    separator = "&" if "?" in POSTGRES_URL else "?"
-    try:
-        yield f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}"
-    finally:
-        with admin.begin() as connection:
-            connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))
-        admin.dispose()
+__all__ = ["database_url"]  # the shared fixture, re-exported for this folder's tests
 
 
 @pytest.fixture
