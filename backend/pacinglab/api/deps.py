@@ -52,7 +52,7 @@ session_scheme = APIKeyCookie(
 )
 
 
-def get_runtime(request: Request) -> Runtime:
+async def get_runtime(request: Request) -> Runtime:
     """The runtime the application started in its lifespan."""
     runtime = getattr(request.app.state, "runtime", None)
     if runtime is None:
@@ -63,12 +63,12 @@ def get_runtime(request: Request) -> Runtime:
 RuntimeDep = Annotated[Runtime, Depends(get_runtime)]
 
 
-def get_settings(runtime: RuntimeDep) -> Settings:
+async def get_settings(runtime: RuntimeDep) -> Settings:
     """The settings the application runs with."""
     return runtime.settings
 
 
-def get_blob_store(runtime: RuntimeDep) -> BlobStore:
+async def get_blob_store(runtime: RuntimeDep) -> BlobStore:
     """The folder of uploaded files."""
     return runtime.blob_store
 
