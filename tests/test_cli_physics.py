@@ -110,3 +110,24 @@ def test_replay_a_real_ride(shared_data, cli, athlete):
     report = json.loads(out)
     assert report["fit"]["method"] in {"cda-and-crr", "cda-only"}
     assert report["predicted_time_s"] > 0 and report["actual_moving_time_s"] > 3600
+
+
+def test_wheel_inertia_slows_a_standing_start_by_its_kinetic_energy(cli, tmp_path, athlete):
+    # Spinning the wheels up costs ½·(I/r²)·v² more than the bare mass does; paid out of the
+    # rider's power P, that is at most ½·(I/r²)·v²/P seconds over the ride (less, since part of
+    # it is paid back as the wheels carry speed over the ground).
+    flat = tmp_path / "flat.csv"
+    flat.write_text("distance_m,elevation_m\n0,50\n5000,50\n")
+    times, speeds = [], []
+    for inertia in (0.0, 0.14):
+        code, out, err = cli(
+            "simulate", "--course", flat, "--athlete", athlete, "--power", 230,
+            "--wheel-inertia-kg-m2", inertia, "--json",
+        )  # fmt: skip
+        assert code == 0, err
+        result = json.loads(out)
+        times.append(result["total_time_s"])
+        speeds.append(result["speed_mps"][-1])
+    extra_mass_kg = 0.14 / 0.335**2
+    bound_s = 0.5 * extra_mass_kg * speeds[1] ** 2 / 230.0
+    assert 0.0 < times[1] - times[0] < bound_s

@@ -7,6 +7,7 @@ Exit codes: 0 ok, 2 bad input (one line on stderr saying what is wrong and what 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -321,6 +322,9 @@ def _ride_setup(args: argparse.Namespace, course: Any) -> tuple[Any, Any, Any]:
         trainer_resistance_n=args.trainer_resistance_n,
     )
     rider = rider_of(profile, air_density_kg_m3=density)
+    if args.wheel_inertia_kg_m2:
+        inertia = check_range("wheel_inertia_kg_m2", args.wheel_inertia_kg_m2)
+        rider = dataclasses.replace(rider, wheel_inertia_kg_m2=inertia)
     return rider, physiology_of(profile, max_power_w=args.max_power_w), conditions
 
 
@@ -1182,6 +1186,13 @@ def _add_ride_options(parser: argparse.ArgumentParser) -> None:
         help="air temperature, °C: air density from it and the course's altitude",
     )
     parser.add_argument("--max-power-w", type=float, help="absolute power cap, W")
+    parser.add_argument(
+        "--wheel-inertia-kg-m2",
+        type=float,
+        default=0.0,
+        help="both wheels' moment of inertia, kg·m² (adds I/r² to the mass that accelerates; "
+        "about 0.14 for road wheels)",
+    )
     parser.add_argument(
         "--trainer", action="store_true", help="on a trainer: no drag, no push downhill"
     )
