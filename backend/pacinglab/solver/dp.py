@@ -143,6 +143,29 @@ def _advance(
 
 
 @njit(cache=True)
+def _advance_packed(speed_mps, power_w, step, pieces, rider, numerics):
+    """`_advance` over one step, given the step's pieces, the rider and the numerics as the
+    tuples the kernels carry."""
+    length, resistance, drag, wind, count = pieces
+    efficiency, effective_mass_kg = rider
+    max_substep_m, floor_mps = numerics
+    return _advance(
+        speed_mps,
+        power_w,
+        step,
+        length,
+        resistance,
+        drag,
+        wind,
+        count,
+        efficiency,
+        effective_mass_kg,
+        max_substep_m,
+        floor_mps,
+    )
+
+
+@njit(cache=True)
 def _interpolate(cost_s, speed_mps, w_j, v_low_mps, v_spacing_mps, w_spacing_j):
     """J at (v, w), bilinear on the grid; infeasible below the speed grid, clamped above it and
     in w. A cell with an infeasible corner of positive weight is infeasible."""
@@ -208,9 +231,6 @@ def _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, n
     (Eq. 5 at the step's end) or, without alpha, the power that empties the tank on the step,
     u = CP + w/Δt. Solved by fixed-point iteration on Δt(u) (Δt falls slowly with u)."""
     cp_w, alpha, peak_w = physiology[0], physiology[4], physiology[5]
-    length, resistance, drag, wind, count = pieces
-    efficiency, effective_mass_kg = rider
-    max_substep_m, floor_mps = numerics
     step_time_s = step_length_m[step] / speed_mps
     power_w = peak_w
     for _ in range(6):
@@ -223,20 +243,7 @@ def _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, n
             power_w = candidate
             break
         power_w = candidate
-        end_speed, step_time_s = _advance(
-            speed_mps,
-            power_w,
-            step,
-            length,
-            resistance,
-            drag,
-            wind,
-            count,
-            efficiency,
-            effective_mass_kg,
-            max_substep_m,
-            floor_mps,
-        )
+        end_speed, step_time_s = _advance_packed(speed_mps, power_w, step, pieces, rider, numerics)
         if end_speed < 0.0:
             break
     return power_w * (1.0 - 1e-10)
@@ -263,9 +270,6 @@ def _local_best(
     """min over u of Δt + J_{k+1} at one state (Eq. 39): the tabled powers (transitions shared by
     every w at this speed), the limit u_max(w), then golden-section refinement around the best.
     Returns (u, J_k(v, w), Δt, v_{k+1})."""
-    length, resistance, drag, wind, count = pieces
-    efficiency, effective_mass_kg = rider
-    max_substep_m, floor_mps = numerics
     top_w = _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics)
     best_q = INFEASIBLE_S
     best_u = 0.0
@@ -278,20 +282,7 @@ def _local_best(
         q = _q_value(u, w_j, table_speed_mps[n], table_time_s[n], cost_next, grid_next, physiology)
         if q < best_q:
             best_q, best_u, best_dt, best_v = q, u, table_time_s[n], table_speed_mps[n]
-    end_speed, step_time = _advance(
-        speed_mps,
-        top_w,
-        step,
-        length,
-        resistance,
-        drag,
-        wind,
-        count,
-        efficiency,
-        effective_mass_kg,
-        max_substep_m,
-        floor_mps,
-    )
+    end_speed, step_time = _advance_packed(speed_mps, top_w, step, pieces, rider, numerics)
     q = _q_value(top_w, w_j, end_speed, step_time, cost_next, grid_next, physiology)
     if q < best_q:
         best_q, best_u, best_dt, best_v = q, top_w, step_time, end_speed
@@ -306,20 +297,7 @@ def _local_best(
     points[0] = high - _GOLDEN * (high - low)
     points[1] = low + _GOLDEN * (high - low)
     for n in range(2):
-        end_speed, step_time = _advance(
-            speed_mps,
-            points[n],
-            step,
-            length,
-            resistance,
-            drag,
-            wind,
-            count,
-            efficiency,
-            effective_mass_kg,
-            max_substep_m,
-            floor_mps,
-        )
+        end_speed, step_time = _advance_packed(speed_mps, points[n], step, pieces, rider, numerics)
         values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next, physiology)
         if values[n] < best_q:
             best_q, best_u, best_dt, best_v = values[n], points[n], step_time, end_speed
@@ -334,20 +312,7 @@ def _local_best(
             points[0], values[0] = points[1], values[1]
             points[1] = low + _GOLDEN * (high - low)
             n = 1
-        end_speed, step_time = _advance(
-            speed_mps,
-            points[n],
-            step,
-            length,
-            resistance,
-            drag,
-            wind,
-            count,
-            efficiency,
-            effective_mass_kg,
-            max_substep_m,
-            floor_mps,
-        )
+        end_speed, step_time = _advance_packed(speed_mps, points[n], step, pieces, rider, numerics)
         values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next, physiology)
         if values[n] < best_q:
             best_q, best_u, best_dt, best_v = values[n], points[n], step_time, end_speed
@@ -381,26 +346,10 @@ def _steadier(
     numerics,
 ):
     """The previous power instead of (u, q, Δt, v_next) when it is feasible and nearly as good."""
-    length, resistance, drag, wind, count = pieces
-    efficiency, effective_mass_kg = rider
-    max_substep_m, floor_mps = numerics
     top_w = _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics)
     if previous_w > top_w or abs(previous_w - u) < 1e-9:
         return u, q, step_time, end_speed
-    held_speed, held_time = _advance(
-        speed_mps,
-        previous_w,
-        step,
-        length,
-        resistance,
-        drag,
-        wind,
-        count,
-        efficiency,
-        effective_mass_kg,
-        max_substep_m,
-        floor_mps,
-    )
+    held_speed, held_time = _advance_packed(speed_mps, previous_w, step, pieces, rider, numerics)
     held_q = _q_value(previous_w, w_j, held_speed, held_time, cost_next, grid_next, physiology)
     if held_q <= q + STEADY_TOLERANCE * step_time:
         return previous_w, held_q, held_time, held_speed
@@ -425,9 +374,7 @@ def _fill_table(
 ):
     """Transitions at one speed for the power grid, u = CP and the speed-holding power of
     Eq. (33), u = v·(R + ½ρCdA·v_air·|v_air|)/η with the step's length-weighted resistance."""
-    length, resistance, drag, wind, count = pieces
-    efficiency, effective_mass_kg = rider
-    max_substep_m, floor_mps = numerics
+    efficiency = rider[0]
     n_grid = power_grid_w.size
     for n in range(n_grid):
         table_power_w[n] = power_grid_w[n]
@@ -438,19 +385,8 @@ def _fill_table(
     )
     table_power_w[n_grid + 1] = max(hold, 0.0)
     for n in range(n_grid + 2):
-        table_speed_mps[n], table_time_s[n] = _advance(
-            speed_mps,
-            table_power_w[n],
-            step,
-            length,
-            resistance,
-            drag,
-            wind,
-            count,
-            efficiency,
-            effective_mass_kg,
-            max_substep_m,
-            floor_mps,
+        table_speed_mps[n], table_time_s[n] = _advance_packed(
+            speed_mps, table_power_w[n], step, pieces, rider, numerics
         )
 
 
