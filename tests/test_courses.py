@@ -400,7 +400,7 @@ def test_failed_write_leaves_the_old_file(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("pacinglab.io.courses.os.replace", broken)
+    monkeypatch.setattr("pacinglab.text.os.replace", broken)
     with pytest.raises(OSError, match="disk full"):
         write_course(course, path)
     assert path.read_text() == "old\n"

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import difflib
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +25,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 from pacinglab.errors import InputError
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.ranges import RANGES, range_message
+from pacinglab.text import write_atomically
 
 
 class AthleteProfile(BaseModel):
@@ -137,17 +136,7 @@ def load_athlete(path: str | Path) -> AthleteProfile:
 
 def save_athlete(profile: AthleteProfile, path: str | Path) -> None:
     """Write the athlete file atomically: a crash never leaves a half-written file."""
-    path = Path(path)
-    text = json.dumps(profile.model_dump(), indent=2) + "\n"
-    directory = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    write_atomically(path, json.dumps(profile.model_dump(), indent=2) + "\n")
 
 
 def update_athlete(path: str | Path, **values: float | None) -> AthleteProfile:

@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import os
-import tempfile
 import threading
 from collections import Counter
 from datetime import datetime
@@ -23,6 +21,7 @@ from sqlalchemy import BigInteger, DateTime, String, event, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from pacinglab.db.base import Base, utc_now
+from pacinglab.text import write_atomically
 
 logger = logging.getLogger(__name__)
 
@@ -67,16 +66,7 @@ class BlobStore:
         if target.is_file():
             return sha256
         target.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=".upload-", suffix=".tmp")
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                stream.write(data)
-                stream.flush()
-                os.fsync(stream.fileno())
-            os.replace(temporary, target)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
+        write_atomically(target, data)
         return sha256
 
     def stage(self, db_session: Session, data: bytes) -> str:

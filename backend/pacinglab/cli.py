@@ -24,6 +24,7 @@ import numpy as np
 from pacinglab import __version__
 from pacinglab.errors import InputError
 from pacinglab.services_errors import ServiceError
+from pacinglab.text import clock_text, write_atomically
 
 if TYPE_CHECKING:
     from sqlalchemy.orm import Session, sessionmaker
@@ -374,10 +375,10 @@ def _print_simulation(result: Any, course: Any) -> None:
         i = int(np.searchsorted(result.distance_m, mark))
         i = min(i, len(result.distance_m) - 1)
         print(
-            f"{result.distance_m[i] / 1000:6.1f} {_clock(result.time_s[i]):>9} "
+            f"{result.distance_m[i] / 1000:6.1f} {clock_text(result.time_s[i]):>9} "
             f"{3.6 * result.speed_mps[i]:11.1f} {result.w_j[i]:9.0f}"
         )
-    print(f"finish {_clock(result.total_time_s)}; lowest W' balance {result.min_w_j:.0f} J")
+    print(f"finish {clock_text(result.total_time_s)}; lowest W' balance {result.min_w_j:.0f} J")
     if result.stalled_at_m is not None:
         print(
             f"  the rider stalls at {result.stalled_at_m / 1000:.2f} km: the power cannot climb it"
@@ -388,11 +389,6 @@ def _print_simulation(result: Any, course: Any) -> None:
             f"{violation.end_m / 1000:.2f} km (asks {violation.worst_requested_w:.0f} W, "
             f"{violation.worst_available_w:.0f} W available)"
         )
-
-
-def _clock(seconds: float) -> str:
-    whole = round(seconds)
-    return f"{whole // 3600}:{whole % 3600 // 60:02d}:{whole % 60:02d}"
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
@@ -441,7 +437,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     )
     document = solution.to_dict()
     if args.output:
-        _write_json_atomically(Path(args.output), document)
+        write_atomically(args.output, json.dumps(_jsonable(document), allow_nan=False) + "\n")
     if args.json:
         _print_json(document)
         return EXIT_OK
@@ -461,31 +457,16 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         modes = sorted(set(solution.mode[steps]), key=solution.mode[steps].index)
         speed = 3.6 * lengths.sum() / max(seconds.sum(), 1e-9)
         print(
-            f"{edges[end] / 1000:6.1f} {_clock(solution.time_s[end]):>9} {mean_power:6.0f} "
+            f"{edges[end] / 1000:6.1f} {clock_text(solution.time_s[end]):>9} {mean_power:6.0f} "
             f"{speed:6.1f} {solution.w_j[end]:8.0f}  {','.join(modes)}"
         )
         start = end
-    print(f"finish {_clock(solution.total_time_s)} ({solution.total_time_s:.1f} s)")
+    print(f"finish {clock_text(solution.total_time_s)} ({solution.total_time_s:.1f} s)")
     for note in solution.notes:
         print(f"  note: {note}")
     if args.output:
         print(f"wrote {args.output}")
     return EXIT_OK
-
-
-def _write_json_atomically(path: Path, document: Any) -> None:
-    import tempfile
-
-    text = json.dumps(_jsonable(document), allow_nan=False) + "\n"
-    directory = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -522,9 +503,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             }
         )
         return EXIT_OK
-    print(f"optimal ({args.preset} grid)   {_clock(optimal.total_time_s)}")
+    print(f"optimal ({args.preset} grid)   {clock_text(optimal.total_time_s)}")
     print(
-        f"best constant power  {_clock(constant.total_time_s)} at {constant.power_w:.1f} W "
+        f"best constant power  {clock_text(constant.total_time_s)} at {constant.power_w:.1f} W "
         f"(+{constant.total_time_s - optimal.total_time_s:.0f} s)"
     )
     for name, comparison in comparisons.items():

@@ -39,6 +39,7 @@ from pacinglab.io.fit import looks_like_fit, read_fit
 from pacinglab.io.gpx import read_gpx
 from pacinglab.io.series import ActivitySeries
 from pacinglab.io.tcx import local_name, read_tcx
+from pacinglab.text import count_text
 
 POWER_CAP_W = 3000.0
 SPIKE_MARGIN_W = 1000.0
@@ -164,9 +165,9 @@ def repair_series(series: ActivitySeries) -> ActivitySeries:
     duplicates = int(np.count_nonzero(time_s == latest_before))
     backwards = int(np.count_nonzero(time_s < latest_before))
     if duplicates:
-        notes.append(f"dropped {_count(duplicates, 'record')} with a duplicate timestamp")
+        notes.append(f"dropped {count_text(duplicates, 'record')} with a duplicate timestamp")
     if backwards:
-        notes.append(f"dropped {_count(backwards, 'record')} whose time went backwards")
+        notes.append(f"dropped {count_text(backwards, 'record')} whose time went backwards")
     if not keep.all():
         time_s = time_s[keep]
         channels = {channel: values[keep] for channel, values in channels.items()}
@@ -190,19 +191,20 @@ def repair_power(power_w: np.ndarray) -> tuple[np.ndarray, list[str]]:
     notes = []
     negative = power_w < 0
     if negative.any():
-        notes.append(f"set {_count(int(negative.sum()), 'negative power sample')} to missing")
+        notes.append(f"set {count_text(int(negative.sum()), 'negative power sample')} to missing")
         power_w[negative] = np.nan
     impossible = power_w > POWER_CAP_W
     if impossible.any():
         notes.append(
-            f"dropped {_count(int(impossible.sum()), 'power sample')} above {POWER_CAP_W:.0f} W "
+            f"dropped {count_text(int(impossible.sum()), 'power sample')} "
+            f"above {POWER_CAP_W:.0f} W "
             f"(up to {np.nanmax(power_w[impossible]):.0f} W), which no rider can produce"
         )
         power_w[impossible] = np.nan
     spikes = isolated_spikes(power_w)
     if spikes.any():
         notes.append(
-            f"dropped {_count(int(spikes.sum()), 'isolated power spike')} (up to "
+            f"dropped {count_text(int(spikes.sum()), 'isolated power spike')} (up to "
             f"{np.nanmax(power_w[spikes]):.0f} W) standing more than {SPIKE_MARGIN_W:.0f} W "
             f"above the median of the {SPIKE_WINDOW} samples around them"
         )
@@ -248,11 +250,6 @@ def _pause_notes(time_s: np.ndarray) -> list[str]:
         f"found {pauses.size} pauses longer than {PAUSE_MIN_S:.0f} s "
         f"({format_duration(pauses.sum())} in total, longest {format_duration(pauses.max())})"
     ]
-
-
-def _count(number: int, thing: str) -> str:
-    """'1 record', '3 records'."""
-    return f"{number} {thing}" if number == 1 else f"{number} {thing}s"
 
 
 def _sniff(data: bytes) -> str | None:

@@ -26,9 +26,7 @@ import csv
 import io
 import itertools
 import json
-import os
 import re
-import tempfile
 from pathlib import Path, PurePath
 from typing import IO, Literal
 
@@ -38,6 +36,7 @@ from pacinglab.errors import InputError
 from pacinglab.io.activity import read_activity_bytes
 from pacinglab.physics.course import WGS84, Course, course_from_track
 from pacinglab.physics.elevation import DEFAULT_SMOOTHING_M, DEFAULT_SPACING_M
+from pacinglab.text import write_atomically
 
 CourseFormat = Literal["csv", "gpx", "geojson"]
 
@@ -184,25 +183,11 @@ def write_course(
         )
     text = {"csv": _course_csv, "gpx": _course_gpx, "geojson": _course_geojson}[format](course)
     if isinstance(path_or_stream, str | Path):
-        _write_atomically(Path(path_or_stream), text)
+        write_atomically(path_or_stream, text)
     elif isinstance(path_or_stream, io.TextIOBase):
         path_or_stream.write(text)
     else:
         path_or_stream.write(text.encode("utf-8"))  # type: ignore[arg-type]
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    """Write `text` to a temporary file beside `path`, then rename it to `path`."""
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def _course_csv(course: Course) -> str:

@@ -16,6 +16,7 @@ from pacinglab.physics.elevation import (
     clean_elevation,
     climbing_m,
 )
+from pacinglab.text import count_text
 
 
 @dataclass(frozen=True)
@@ -175,7 +176,7 @@ def course_from_track(
         placed = np.isfinite(latitude_deg) & np.isfinite(longitude_deg)
         has_positions = bool(placed.any())
         if has_positions and not placed.all():
-            notes.append(f"dropped {_count(int((~placed).sum()), 'point')} without a position")
+            notes.append(f"dropped {count_text(int((~placed).sum()), 'point')} without a position")
             latitude_deg, longitude_deg = latitude_deg[placed], longitude_deg[placed]
             elevation_m = elevation_m[placed]
             if distance_m is not None:
@@ -199,10 +200,10 @@ def course_from_track(
         zero_length = (step_m < MIN_STEP_M) & ~duplicate
         keep = np.concatenate(([True], ~(duplicate | zero_length)))
         if duplicate.any():
-            notes.append(f"removed {_count(int(duplicate.sum()), 'duplicate point')}")
+            notes.append(f"removed {count_text(int(duplicate.sum()), 'duplicate point')}")
         if zero_length.any():
             notes.append(
-                f"removed {_count(int(zero_length.sum()), 'zero-length step')} "
+                f"removed {count_text(int(zero_length.sum()), 'zero-length step')} "
                 "(a repeated position with another elevation)"
             )
         kept = np.flatnonzero(keep)
@@ -219,7 +220,9 @@ def course_from_track(
             elevation_m[kept],
         )
         if backward:
-            notes.append(f"removed {_count(backward, 'point')} that jumped back along the track")
+            notes.append(
+                f"removed {count_text(backward, 'point')} that jumped back along the track"
+            )
         _require_points(elevation_m.size, source)
         if distance_is_exact and distance_m is not None:
             track_m = np.asarray(distance_m, dtype=float)[kept]
@@ -231,14 +234,14 @@ def course_from_track(
         track_m = np.asarray(distance_m, dtype=float)
         known = np.isfinite(track_m)
         if not known.all():
-            notes.append(f"dropped {_count(int((~known).sum()), 'point')} without a distance")
+            notes.append(f"dropped {count_text(int((~known).sum()), 'point')} without a distance")
             track_m, elevation_m = track_m[known], elevation_m[known]
         _require_points(track_m.size, source)
         latest_before = np.concatenate(([-np.inf], np.maximum.accumulate(track_m)[:-1]))
         keep = track_m > latest_before
         if not keep.all():
             notes.append(
-                f"removed {_count(int((~keep).sum()), 'point')} whose distance did not increase"
+                f"removed {count_text(int((~keep).sum()), 'point')} whose distance did not increase"
             )
             track_m, elevation_m = track_m[keep], elevation_m[keep]
         _require_points(track_m.size, source)
@@ -263,14 +266,14 @@ def course_from_track(
         elevation_m = elevation_m.copy()
         elevation_m[missing] = np.interp(track_m[missing], track_m[~missing], elevation_m[~missing])
         notes.append(
-            f"interpolated the elevation of {_count(int(missing.sum()), 'point')} "
+            f"interpolated the elevation of {count_text(int(missing.sum()), 'point')} "
             f"of {missing.size} that had none"
         )
 
     profile = clean_elevation(track_m, elevation_m, spacing_m=spacing_m, smoothing_m=smoothing_m)
     if profile.clipped_sections:
         notes.append(
-            f"clipped {_count(profile.clipped_sections, 'section')} steeper than "
+            f"clipped {count_text(profile.clipped_sections, 'section')} steeper than "
             f"{MAX_GRADE:.0%} to ±{MAX_GRADE:.0%}"
         )
 
@@ -319,14 +322,9 @@ def _require_points(count: int, source: str) -> None:
     """Refuse a track of fewer than two points."""
     if count < 2:
         raise InputError(
-            f"{source} has {_count(count, 'usable point')}; a course needs a track of at least "
+            f"{source} has {count_text(count, 'usable point')}; a course needs a track of at least "
             "two points: export the whole route"
         )
-
-
-def _count(number: int, thing: str) -> str:
-    """'1 point', '3 points'."""
-    return f"{number} {thing}" if number == 1 else f"{number} {thing}s"
 
 
 def course_section(course: Course, start_m: float, end_m: float) -> Course:

@@ -37,6 +37,7 @@ from pacinglab.physics.dynamics import recovery_coefficients
 from pacinglab.physics.parameters import Physiology
 from pacinglab.physics.replay import PAUSE_S, distance_along
 from pacinglab.physics.simulate import SimulationResult
+from pacinglab.text import clock_text
 
 KM_M = 1000.0
 """The splits of the comparison (m)."""
@@ -330,7 +331,8 @@ class RideComparison:
         """The comparison in a few lines of text."""
         reference, other = self.labels
         lines = [
-            f"{reference} {_clock(self.reference_time_s)}, {other} {_clock(self.other_time_s)}: "
+            f"{reference} {clock_text(self.reference_time_s)}, "
+            f"{other} {clock_text(self.other_time_s)}: "
             f"{other} {'loses' if self.time_difference_s >= 0 else 'gains'} "
             f"{abs(self.time_difference_s):.1f} s"
         ]
@@ -759,8 +761,3 @@ def _number(value: float | None) -> float | None:
 
 def _numbers(values: np.ndarray | None) -> list[float | None] | None:
     return None if values is None else [_number(value) for value in values.tolist()]
-
-
-def _clock(seconds: float) -> str:
-    whole = round(seconds)
-    return f"{whole // 3600}:{whole % 3600 // 60:02d}:{whole % 60:02d}"
