@@ -59,3 +59,12 @@ def test_conditions_reach_the_dp(course, still, name, conditions, rider, slower,
         assert solution.total_time_s > still.total_time_s * 1.01, name
     elif slower is False:
         assert solution.total_time_s < still.total_time_s * 0.99, name
+
+
+def test_progress_is_reported_in_order_up_to_one(course):
+    # The web service writes these fractions to the solve's row: after the course preparation
+    # (0.05), after the DP sweeps (0.9 at most) and once the plan is replayed (1.0).
+    reported: list[float] = []
+    solve(course, RIDER, SUB_14, progress=reported.append)
+    assert reported[0] == 0.05 and reported[-1] == 1.0
+    assert reported == sorted(reported) and all(0.0 < f <= 1.0 for f in reported)

@@ -202,10 +202,6 @@ def test_solve_job_writes_progress_and_result(
 
 
 def test_real_solve_on_a_tiny_course(runtime: Runtime, db_session: Session, coach: User) -> None:
-    try:
-        import pacinglab.solver.solve  # noqa: F401
-    except ImportError:
-        pytest.skip("pacinglab.solver.solve is not importable yet")
     athlete = athletes_service.create(
         db_session=db_session, user=coach, name="Sub 14", profile=SUBJECT_14
     )

@@ -12,6 +12,7 @@ from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
 from pacinglab.db.base import utc_now
+from pacinglab.services_errors import NotFound
 
 
 def claim_queued(db_session: Session, model: Any, row_id: int) -> bool:
@@ -39,3 +40,15 @@ def requeue_interrupted(db_session: Session, model: Any) -> list[int]:
     return list(
         db_session.scalars(select(model.id).where(model.status == "queued").order_by(model.id))
     )
+
+
+def record_failure(db_session: Session, model: Any, row_id: int, reason: str, what: str) -> Any:
+    """Mark row `row_id` failed with `reason` (shown to the user); NotFound naming `what` when
+    the row is gone (deleted while its job ran)."""
+    row = db_session.get(model, row_id)
+    if row is None:
+        raise NotFound(f"no {what} {row_id}")
+    row.status, row.error, row.result = "failed", reason, None
+    row.finished_at = utc_now()
+    db_session.flush()
+    return row

@@ -5,7 +5,6 @@ the user can read. A job for a row that is not queued does nothing.
 
 from __future__ import annotations
 
-import inspect
 import logging
 import time
 from collections.abc import Callable
@@ -15,10 +14,13 @@ from typing import Any
 from sqlalchemy.orm import Session, sessionmaker
 
 from pacinglab.blobs import BlobStore
+from pacinglab.db import job_rows
 from pacinglab.errors import InputError
 from pacinglab.labtests import service as labtests_service
+from pacinglab.labtests.models import LabTest
 from pacinglab.services_errors import NotFound
 from pacinglab.solves import service as solves_service
+from pacinglab.solves.models import Solve
 
 logger = logging.getLogger(__name__)
 
@@ -55,22 +57,25 @@ def run_lab_test(context: JobContext, test_id: int) -> str | None:
                 db_session=db_session, blob_store=context.blob_store, test_id=test_id
             )
     except InputError as error:
-        return _fail_lab_test(context, test_id, str(error))
+        return _fail(context, LabTest, test_id, str(error), "lab test")
     except NotFound:
         return None
     except Exception as error:
         logger.exception("analysis of lab test %d failed", test_id)
-        return _fail_lab_test(context, test_id, internal_failure_reason("analysis", error))
+        return _fail(
+            context, LabTest, test_id, internal_failure_reason("analysis", error), "lab test"
+        )
     with context.session_factory() as db_session:
         labtests_service.record_result(db_session=db_session, test_id=test_id, result=result)
         db_session.commit()
     return "done"
 
 
-def _fail_lab_test(context: JobContext, test_id: int, reason: str) -> str | None:
+def _fail(context: JobContext, model: Any, row_id: int, reason: str, what: str) -> str | None:
+    """Record the failure on the row and return "failed"; None when the row is gone."""
     with context.session_factory() as db_session:
         try:
-            labtests_service.record_failure(db_session=db_session, test_id=test_id, reason=reason)
+            job_rows.record_failure(db_session, model, row_id, reason, what)
         except NotFound:
             return None
         db_session.commit()
@@ -90,35 +95,31 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
             course, rider, physiology, conditions, options = solves_service.solve_inputs(
                 db_session=db_session, solve_id=solve_id
             )
-        try:
-            from pacinglab.solver.solve import solve
-        except ImportError:
-            return _fail_solve(
-                context, solve_id, "this version of PacingLab has no solver installed"
-            )
+        from pacinglab.solver.solve import solve  # Numba kernels: loaded with the first solve
+
         keywords: dict[str, Any] = {
-            "conditions": conditions,
             "preset": options.preset,
             "v0_mps": options.v0_mps,
             "w0_j": options.w0_j,
             "from_distance_m": options.from_distance_m,
         }
         keywords = {k: v for k, v in keywords.items() if v is not None}  # None: solver default
-        parameters = inspect.signature(solve).parameters
-        if "progress" in parameters:
-            keywords["progress"] = _progress_writer(context, solve_id)
-        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
-        if not takes_any:
-            keywords = {k: v for k, v in keywords.items() if k in parameters}
-        solution = solve(course, rider, physiology, **keywords)
+        solution = solve(
+            course,
+            rider,
+            physiology,
+            conditions=conditions,
+            progress=_progress_writer(context, solve_id),
+            **keywords,
+        )
         result = solution.to_dict()
     except InputError as error:
-        return _fail_solve(context, solve_id, str(error))
+        return _fail(context, Solve, solve_id, str(error), "solve")
     except NotFound as error:
-        return _fail_solve(context, solve_id, str(error))
+        return _fail(context, Solve, solve_id, str(error), "solve")
     except Exception as error:
         logger.exception("solve %d failed", solve_id)
-        return _fail_solve(context, solve_id, internal_failure_reason("solve", error))
+        return _fail(context, Solve, solve_id, internal_failure_reason("solve", error), "solve")
     with context.session_factory() as db_session:
         try:
             solves_service.record_result(db_session=db_session, solve_id=solve_id, result=result)
@@ -126,16 +127,6 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
             return None
         db_session.commit()
     return "done"
-
-
-def _fail_solve(context: JobContext, solve_id: int, reason: str) -> str | None:
-    with context.session_factory() as db_session:
-        try:
-            solves_service.record_failure(db_session=db_session, solve_id=solve_id, reason=reason)
-        except NotFound:
-            return None
-        db_session.commit()
-    return "failed"
 
 
 def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], None]:

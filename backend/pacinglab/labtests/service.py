@@ -180,17 +180,6 @@ def record_result(*, db_session: Session, test_id: int, result: dict[str, Any]) 
     return test
 
 
-def record_failure(*, db_session: Session, test_id: int, reason: str) -> LabTest:
-    """Store a failed analysis with the reason to show the user."""
-    test = db_session.get(LabTest, test_id)
-    if test is None:
-        raise NotFound(f"no lab test {test_id}")
-    test.status, test.error, test.result = "failed", reason, None
-    test.finished_at = utc_now()
-    db_session.flush()
-    return test
-
-
 def apply_test(*, db_session: Session, test_id: int, user: User | None = None) -> Athlete:
     """Write a done test's fitted parameters into its athlete's profile and history.
 

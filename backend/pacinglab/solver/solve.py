@@ -43,6 +43,7 @@ import math
 import time
 import weakref
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -112,6 +113,11 @@ SPEED_WINDOW_M = 500.0
 LOW_SPEED_FACTOR = 0.5
 HIGH_SPEED_FACTOR = 1.1
 HIGH_SPEED_MARGIN_MPS = 1.0
+PROGRESS_PREPARED = 0.05
+PROGRESS_SWEPT = 0.9
+"""Progress reported to `solve(progress=...)`: after the course preparation, and after the DP
+sweeps (each widening of the speed band takes its share); 1.0 once the plan is replayed."""
+
 BAND_WIDENING = 1.5
 MAX_BAND_WIDENINGS = 2
 EDGE_SNAP_FRACTION = 0.25
@@ -304,6 +310,7 @@ def solve(
     w0_j: float | None = None,
     from_distance_m: float = 0.0,
     from_speed_mps: float | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> PacingSolution:
     """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
 
@@ -337,7 +344,9 @@ def solve(
         raise InputError(
             f"start energy is {w_start} J; give a value between 0 and AWC ({physiology.awc_j} J)"
         )
+    report = progress or (lambda _fraction: None)
     prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m))
+    report(PROGRESS_PREPARED)
     recovery_a, recovery_b = recovery_coefficients(physiology)
     alpha = math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s)
     peak = math.inf if physiology.max_power_w is None else float(physiology.max_power_w)
@@ -359,6 +368,7 @@ def solve(
         cost = _solve_paper(prepared, grid, rider_numbers, physiology_numbers)
         path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
                         physiology_numbers, _paper_powers(grid))  # fmt: skip
+        report(PROGRESS_SWEPT)
     else:
         widen = np.ones(prepared.edges_m.size)
         power_grid = _power_grid(grid, physiology, prepared, rider)
@@ -367,6 +377,8 @@ def solve(
             cost = _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers)
             path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
                             physiology_numbers, power_grid)  # fmt: skip
+            report(PROGRESS_PREPARED + (PROGRESS_SWEPT - PROGRESS_PREPARED) * (attempt + 1)
+                   / (MAX_BAND_WIDENINGS + 1))  # fmt: skip
             touching = _touching_band(path, bands, grid)
             if not touching.any() or attempt == MAX_BAND_WIDENINGS or path[5] < path[0].size:
                 break
@@ -417,6 +429,7 @@ def solve(
         float(bands[0].min()),
         float((bands[0] + bands[1] * (grid.v_nodes - 1)).max()),
     ]
+    report(1.0)
     return PacingSolution(
         distance_m=prepared.edges_m.copy(),
         power_w=power,

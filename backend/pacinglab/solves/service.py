@@ -214,14 +214,3 @@ def record_result(*, db_session: Session, solve_id: int, result: dict[str, Any])
     row.finished_at = utc_now()
     db_session.flush()
     return row
-
-
-def record_failure(*, db_session: Session, solve_id: int, reason: str) -> Solve:
-    """Store a failed solve with the reason to show the user."""
-    row = db_session.get(Solve, solve_id)
-    if row is None:
-        raise NotFound(f"no solve {solve_id}")
-    row.status, row.error, row.result = "failed", reason, None
-    row.finished_at = utc_now()
-    db_session.flush()
-    return row
