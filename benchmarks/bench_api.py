@@ -215,6 +215,20 @@ def bench_solve(client: httpx.Client, athlete_id: int, course_id: int) -> None:
     )
 
 
+async def _timed_get(client: httpx.AsyncClient, path: str, load: Load) -> None:
+    """One GET: its latency into `load` when it answers 200, else its failure by kind."""
+    started = time.perf_counter()
+    try:
+        response = await client.get(path)
+    except httpx.TransportError as error:
+        load.failures[type(error).__name__] += 1
+        return
+    if response.status_code == 200:
+        load.latencies_ms.append(1000 * (time.perf_counter() - started))
+    else:
+        load.failures[f"HTTP {response.status_code}"] += 1
+
+
 async def _load(base_url: str, token: str, path: str, total: int, timeout_s: float) -> Load:
     """`total` GETs of `path` shared among CLIENTS concurrent clients, each with its own
     connection; each request gets at most REQUEST_TIMEOUT_S, all of them `timeout_s`."""
@@ -232,16 +246,7 @@ async def _load(base_url: str, token: str, path: str, total: int, timeout_s: flo
         ) as client:
             while remaining > 0:
                 remaining -= 1
-                started = time.perf_counter()
-                try:
-                    response = await client.get(path)
-                except httpx.TransportError as error:
-                    load.failures[type(error).__name__] += 1
-                    continue
-                if response.status_code == 200:
-                    load.latencies_ms.append(1000 * (time.perf_counter() - started))
-                else:
-                    load.failures[f"HTTP {response.status_code}"] += 1
+                await _timed_get(client, path, load)
 
     started = time.perf_counter()
     try:
@@ -268,16 +273,7 @@ async def _paced_load(base_url: str, token: str, path: str) -> Load:
                 delay = start + k * period_s - time.perf_counter()
                 if delay > 0:
                     await asyncio.sleep(delay)
-                sent = time.perf_counter()
-                try:
-                    response = await client.get(path)
-                except httpx.TransportError as error:
-                    load.failures[type(error).__name__] += 1
-                    continue
-                if response.status_code == 200:
-                    load.latencies_ms.append(1000 * (time.perf_counter() - sent))
-                else:
-                    load.failures[f"HTTP {response.status_code}"] += 1
+                await _timed_get(client, path, load)
 
     started = time.perf_counter()
     offsets = [period_s * i / CLIENTS for i in range(CLIENTS)]  # spread evenly, not in bursts

@@ -19,7 +19,6 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from pacinglab.athletes.models import Athlete
-from pacinglab.cli import main
 from pacinglab.courses.models import Course
 from pacinglab.db import make_engine
 from pacinglab.seed import DEMO_COACH_EMAIL, SUBJECT_14_PROFILE
@@ -50,33 +49,24 @@ def db_session(data_dir: Path) -> Iterator[Session]:
     engine.dispose()
 
 
-def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as exit_:  # argparse exits for usage errors
-        code = exit_.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
-
-
-def create_coach(capsys: pytest.CaptureFixture[str], email: str = "coach@example.org") -> str:
+def create_coach(cli, email: str = "coach@example.org") -> str:
     """Migrate the test's database and add a coach; what `users create` printed."""
-    assert run(capsys, "db", "upgrade")[0] == 0
-    code, out, err = run(
-        capsys, "users", "create", "--email", email, "--role", "coach", "--password", PASSWORD
+    assert cli("db", "upgrade")[0] == 0
+    code, out, err = cli(
+        "users", "create", "--email", email, "--role", "coach", "--password", PASSWORD
     )
     assert (code, err) == (0, ""), err
     return out
 
 
 def test_users_create_then_tokens_create_gives_a_token_that_authenticates(
-    capsys: pytest.CaptureFixture[str], data_dir: Path
+    cli, data_dir: Path
 ) -> None:
-    out = create_coach(capsys, "Coach@Example.org")
+    out = create_coach(cli, "Coach@Example.org")
     # the address is stored in lower case; the first user of a new database has id 1
     assert out.strip() == "created coach coach@example.org with id 1"
 
-    code, out, err = run(capsys, "tokens", "create", "--email", "coach@example.org", "--name", "ci")
+    code, out, err = cli("tokens", "create", "--email", "coach@example.org", "--name", "ci")
     assert code == 0
     token = out.splitlines()[-1]
     assert out == token + "\n"  # nothing after the token, so `$(pacinglab tokens create ...)`
@@ -98,22 +88,18 @@ def test_users_create_then_tokens_create_gives_a_token_that_authenticates(
     engine.dispose()
 
 
-def test_db_upgrade_twice_reports_the_head_revision(
-    capsys: pytest.CaptureFixture[str], data_dir: Path
-) -> None:
-    code, out, _ = run(capsys, "db", "upgrade")
+def test_db_upgrade_twice_reports_the_head_revision(cli, data_dir: Path) -> None:
+    code, out, _ = cli("db", "upgrade")
     assert code == 0
     assert out.strip().endswith("upgraded from revision none to 0001 (head)")
     assert (data_dir / "pacinglab.db").is_file()
-    code, out, _ = run(capsys, "db", "upgrade")
+    code, out, _ = cli("db", "upgrade")
     assert code == 0
     assert out.strip().endswith("is already at revision 0001 (head)")
 
 
-def test_seed_twice_makes_the_demo_once(
-    capsys: pytest.CaptureFixture[str], data_dir: Path, db_session: Session
-) -> None:
-    code, first, _ = run(capsys, "seed")
+def test_seed_twice_makes_the_demo_once(cli, data_dir: Path, db_session: Session) -> None:
+    code, first, _ = cli("seed")
     assert code == 0
     match = re.search(rf"demo coach: {re.escape(DEMO_COACH_EMAIL)}  password: (\S+)", first)
     assert match, first
@@ -121,7 +107,7 @@ def test_seed_twice_makes_the_demo_once(
     assert "demo athlete: Subject 14 (Table II)" in first
     assert "demo course: Demo rolling 20 km" in first
 
-    code, second, _ = run(capsys, "seed")
+    code, second, _ = cli("seed")
     assert code == 0
     assert "already exists; its password is unchanged" in second
     assert password not in second
@@ -141,10 +127,10 @@ def test_seed_twice_makes_the_demo_once(
 
 
 def test_seed_reset_password_prints_a_new_one_that_works(
-    capsys: pytest.CaptureFixture[str], data_dir: Path, db_session: Session
+    cli, data_dir: Path, db_session: Session
 ) -> None:
-    assert run(capsys, "seed")[0] == 0
-    code, out, _ = run(capsys, "seed", "--reset-password")
+    assert cli("seed")[0] == 0
+    code, out, _ = cli("seed", "--reset-password")
     assert code == 0
     match = re.search(r"new password: (\S+)", out)
     assert match and "unchanged" not in out
@@ -181,26 +167,24 @@ def test_seed_reset_password_prints_a_new_one_that_works(
     ],
 )  # fmt: skip
 def test_bad_input_exits_2_with_one_line(
-    capsys: pytest.CaptureFixture[str], data_dir: Path, argv: list[str], expected: str
+    cli, data_dir: Path, argv: list[str], expected: str
 ) -> None:
-    create_coach(capsys)
-    code, _, err = run(capsys, *argv)
+    create_coach(cli)
+    code, _, err = cli(*argv)
     assert code == 2
     assert expected in err
     assert len(err.strip().splitlines()) == 1
     assert "Traceback" not in err
 
 
-def test_accounts_are_not_made_in_a_database_that_does_not_exist(
-    capsys: pytest.CaptureFixture[str], data_dir: Path
-) -> None:
+def test_accounts_are_not_made_in_a_database_that_does_not_exist(cli, data_dir: Path) -> None:
     """Run outside the service's folder, `users create` says so instead of making a new
     database there; `tokens create` likewise."""
     for argv in (
         ["users", "create", "--email", "a@example.org", "--role", "coach", "--password", PASSWORD],
         ["tokens", "create", "--email", "a@example.org"],
     ):
-        code, _, err = run(capsys, *argv)
+        code, _, err = cli(*argv)
         assert code == 2
         assert "there is no database at sqlite:///" in err
         assert len(err.strip().splitlines()) == 1
@@ -209,28 +193,26 @@ def test_accounts_are_not_made_in_a_database_that_does_not_exist(
 
 @pytest.mark.parametrize("argv", [["serve"], ["seed"], ["db", "upgrade"]], ids=" ".join)
 def test_a_published_secret_is_refused_in_production(
-    capsys: pytest.CaptureFixture[str],
+    cli,
     monkeypatch: pytest.MonkeyPatch,
     data_dir: Path,
     argv: list[str],
 ) -> None:
     monkeypatch.setenv("PACINGLAB_ENV", "production")
     monkeypatch.setenv("PACINGLAB_SECRET_KEY", "changeme")
-    code, _, err = run(capsys, *argv)
+    code, _, err = cli(*argv)
     assert code == 2
     assert "PACINGLAB_SECRET_KEY is a published default" in err
     assert len(err.strip().splitlines()) == 1
     assert not data_dir.exists()  # refused before anything was written
 
 
-def test_serve_on_a_taken_port_exits_2_with_one_line(
-    capsys: pytest.CaptureFixture[str], data_dir: Path
-) -> None:
+def test_serve_on_a_taken_port_exits_2_with_one_line(cli, data_dir: Path) -> None:
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        code, _, err = run(capsys, "serve", "--port", str(port))
+        code, _, err = cli("serve", "--port", str(port))
     assert code == 2
     assert f"port {port} on 127.0.0.1 is already in use" in err
     assert len(err.strip().splitlines()) == 1

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pacinglab.physics.course import Course
-from pacinglab.physics.dynamics import steady_speed_mps
+from pacinglab.physics.dynamics import energy_rate_w, steady_speed_mps
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.solver.solve import solve
 
@@ -53,10 +53,14 @@ def test_the_optimum_never_stops_or_coasts_on_the_climbs(leysin_like, solutions)
 
 
 def test_a_second_stopped_is_worth_less_than_a_tenth_of_a_second():
-    # Eq. (10) at 0 W refills CP − b; spent at a climbing power P ≥ CP it saves at most 1/P
-    # seconds per joule (on a gravity-bound climb time ∝ 1/P), hence (CP − b)/CP per second.
-    refill_w = SUB_14.cp_w - SUB_14.recovery_b_w
+    # The model's refill at 0 W (Eq. 10: CP − b = 19.5 J/s for Sub 14, with the tank half
+    # empty so the cap does not apply), spent at a climbing power P ≥ CP, saves at most 1/P
+    # seconds per joule (on a gravity-bound climb time ∝ 1/P): (CP − b)/CP per second stopped.
+    refill_w = energy_rate_w(0.0, SUB_14.awc_j / 2, SUB_14)
+    assert refill_w == pytest.approx(SUB_14.cp_w - SUB_14.recovery_b_w)
     assert refill_w / SUB_14.cp_w == pytest.approx(0.0806, abs=1e-4)
+    # and a full tank does not refill at all: stopping with W' unspent buys nothing
+    assert energy_rate_w(0.0, SUB_14.awc_j, SUB_14) == 0.0
 
 
 def test_the_papers_grid_misjudges_slow_climbs(solutions):

@@ -20,10 +20,12 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.io.series import ActivitySeries
+from pacinglab.physics import virtual_elevation
 from pacinglab.physics.course import Course, course_section, geodesic_steps
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, simulate
-from pacinglab.physics.virtual_elevation import VirtualElevationFit, fit_cda_crr
+from pacinglab.physics.virtual_elevation import VirtualElevationFit
+from pacinglab.text import clock_text
 
 PAUSE_S = 5.0
 """A recording step longer than this (s) is a pause: it counts in neither time nor plan."""
@@ -104,9 +106,9 @@ class ReplayReport:
         lines.append(
             f"{compared} stretches between stops, {self.compared_distance_m / 1000:.1f} km compared"
         )
-        lines.append(f"actual moving time  {_clock(self.actual_moving_time_s)}")
+        lines.append(f"actual moving time  {clock_text(self.actual_moving_time_s)}")
         lines.append(
-            f"predicted time      {_clock(self.predicted_time_s)} ({self.difference_s:+.0f} s, "
+            f"predicted time      {clock_text(self.predicted_time_s)} ({self.difference_s:+.0f} s, "
             f"{100 * self.difference_s / self.actual_moving_time_s:+.1f} %)"
         )
         lines += [f"note: {n}" for n in self.notes]
@@ -137,7 +139,9 @@ def replay_ride(
     if fit_cda_crr:
         if series.altitude_m is None:
             raise InputError("the ride has no elevation channel, so CdA and Crr cannot be fitted")
-        fit = fit_cda_crr_of(series, _speed(series), rider)
+        fit = virtual_elevation.fit_cda_crr(
+            series.time_s, series.power_w, _speed(series), series.altitude_m, rider
+        )
         rider = dataclasses.replace(rider, cda_m2=fit.cda_m2, crr=fit.crr)
 
     a, b = (
@@ -210,13 +214,6 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(changes[::2], changes[1::2], strict=True)]
 
 
-def fit_cda_crr_of(
-    series: ActivitySeries, speed_mps: np.ndarray, rider: Rider
-) -> VirtualElevationFit:
-    """CdA and Crr of a recorded ride (virtual elevation) from its power, speed and elevation."""
-    return fit_cda_crr(series.time_s, series.power_w, speed_mps, series.altitude_m, rider)
-
-
 def distance_along(series: ActivitySeries, length_m: float) -> np.ndarray:
     """Each sample's distance along the course, scaled to the course's length.
 
@@ -260,8 +257,3 @@ def _carried(values: np.ndarray) -> np.ndarray:
     filled = values[index]
     filled[: int(np.argmax(known))] = values[known][0]
     return filled
-
-
-def _clock(seconds: float) -> str:
-    whole = round(seconds)
-    return f"{whole // 3600}:{whole % 3600 // 60:02d}:{whole % 60:02d}"

@@ -156,7 +156,10 @@ def fit_cda_crr(
     if condition > MAX_CONDITION:  # the two columns are (nearly) proportional
         crr, cda, crr_se, cda_se, correlation, residual = np.inf, np.nan, np.inf, np.nan, 1.0, y
     else:
-        crr, cda, crr_se, cda_se, correlation, residual = _robust_fit(design, y)
+        (crr, cda), covariance, residual = _robust_fit(design, y)
+        crr_se, cda_se = np.sqrt(np.diag(covariance))
+        both = crr_se > 0 and cda_se > 0
+        correlation = covariance[0, 1] / (crr_se * cda_se) if both else 1.0
     method = "cda-and-crr"
     if crr_se > MAX_CRR_SE or not CRR_RANGE[0] <= crr <= CRR_RANGE[1]:
         warnings.append(
@@ -165,7 +168,8 @@ def fit_cda_crr(
             f"{rider.crr:g} and CdA fitted alone; "
             "for both, ride a loop at two clearly different speeds without braking"
         )
-        (cda,), (cda_se,), residual = _robust_fit_one(design[:, 1:], y - design[:, 0] * rider.crr)
+        (cda,), covariance, residual = _robust_fit(design[:, 1:], y - design[:, 0] * rider.crr)
+        cda_se = float(np.sqrt(covariance[0, 0]))
         crr, crr_se, correlation, method = rider.crr, 0.0, 0.0, "cda-only"
     if not 0.15 <= cda <= 0.6:
         warnings.append(
@@ -186,22 +190,13 @@ def fit_cda_crr(
     )
 
 
-def _robust_fit(design: np.ndarray, y: np.ndarray):
-    """Crr, CdA, their SEs, their correlation and the residuals of a soft-L1 fit."""
+def _robust_fit(design: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Coefficients, their covariance and the residuals of a soft-L1 fit of design · b ≈ y,
+    started from ordinary least squares."""
     start, *_ = np.linalg.lstsq(design, y, rcond=None)
     fit = least_squares(lambda b: design @ b - y, start, loss="soft_l1", f_scale=_scale(y))
     residual = design @ fit.x - y
-    covariance = _covariance(design, residual)
-    se = np.sqrt(np.diag(covariance))
-    correlation = covariance[0, 1] / (se[0] * se[1]) if np.all(se > 0) else 1.0
-    return fit.x[0], fit.x[1], se[0], se[1], correlation, residual
-
-
-def _robust_fit_one(design: np.ndarray, y: np.ndarray):
-    start, *_ = np.linalg.lstsq(design, y, rcond=None)
-    fit = least_squares(lambda b: design @ b - y, start, loss="soft_l1", f_scale=_scale(y))
-    residual = design @ fit.x - y
-    return fit.x, np.sqrt(np.diag(_covariance(design, residual))), residual
+    return fit.x, _covariance(design, residual), residual
 
 
 def _scale(y: np.ndarray) -> float:
