@@ -8,6 +8,8 @@
   characters and not a published default.
 - `PACINGLAB_MAX_UPLOAD_BYTES`: the largest accepted upload (default 20 MB).
 - `PACINGLAB_WORKERS`: threads of the embedded job queue (default 2).
+- `PACINGLAB_READ_CACHE`: answer repeated GETs from memory while the database is unchanged
+  (default true; SQLite only, see `pacinglab.api.read_cache`).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ class Settings(BaseSettings):
     secret_key: str = DEVELOPMENT_SECRET_KEY
     max_upload_bytes: int = Field(default=20_000_000, gt=0)
     workers: int = Field(default=2, ge=1, le=64)
+    read_cache: bool = True
 
     @model_validator(mode="after")
     def _check(self) -> Settings:

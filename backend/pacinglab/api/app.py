@@ -4,7 +4,8 @@ On start (the lifespan) it brings the database to the newest migration and start
 runtime (engine, sessions, blob folder, job queue); on stop it lets running jobs finish and
 releases the database. It serves the API under `/api/v1`, its OpenAPI UI at `/docs`,
 `/healthz`, a short page at `/` and, when the folder exists, the dashboard's files from
-`frontend/` at `/static`.
+`frontend/` at `/static`. Repeated GETs are answered from memory while the database is
+unchanged (`pacinglab.api.read_cache`; `app.state.read_cache`, None when turned off).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from starlette.concurrency import run_in_threadpool
 from pacinglab import __version__
 from pacinglab.api.openapi import install_openapi
 from pacinglab.api.problems import error_responses, install_problem_handlers
+from pacinglab.api.read_cache import ReadCache, ReadCacheMiddleware
 from pacinglab.api.routes import API_PREFIX, api_router
 from pacinglab.api.schemas import ApiIndex, Health
 from pacinglab.api.uploads import BodyLimitMiddleware
@@ -71,6 +73,10 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
     app.state.runtime = None
     install_problem_handlers(app)
     app.add_middleware(BodyLimitMiddleware, max_upload_bytes=settings.max_upload_bytes)
+    app.state.read_cache = None
+    if settings.read_cache:
+        app.state.read_cache = ReadCache()
+        app.add_middleware(ReadCacheMiddleware, cache=app.state.read_cache)
     app.include_router(api_router)
 
     @app.get(

@@ -21,6 +21,11 @@ from sqlalchemy.orm import Session, sessionmaker
 logger = logging.getLogger(__name__)
 
 SQLITE_BUSY_TIMEOUT_S = 30.0
+SQLITE_POOL_SIZE = 20
+"""SQLite connections kept open (and as many more allowed). Opening one means the file, its
+WAL index, the PRAGMAs and the schema parsed again on its first statement; with the default
+pool (5) below the sessions the API lets in at once (10) plus the job threads and the change
+watch, the overflow connections were opened and closed on every request."""
 _PENDING_JOBS = "pacinglab.pending_jobs"
 _JOB_QUEUE = "pacinglab.job_queue"
 
@@ -43,6 +48,9 @@ def make_engine(url: str, **engine_options: Any) -> Engine:
     connect_args = engine_options.pop("connect_args", {})
     connect_args.setdefault("timeout", SQLITE_BUSY_TIMEOUT_S)
     connect_args.setdefault("check_same_thread", False)
+    if parsed.database and parsed.database != ":memory:" and "poolclass" not in engine_options:
+        engine_options.setdefault("pool_size", SQLITE_POOL_SIZE)
+        engine_options.setdefault("max_overflow", SQLITE_POOL_SIZE)
     engine = create_engine(url, connect_args=connect_args, **engine_options)
 
     @event.listens_for(engine, "connect")

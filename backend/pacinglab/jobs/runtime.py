@@ -9,12 +9,13 @@ runtime.close()
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
 from pacinglab.blobs import BlobStore
+from pacinglab.db.changes import SQLiteChangeWatch, change_watch
 from pacinglab.db.engine import make_engine, make_session_factory
 from pacinglab.db.job_rows import requeue_interrupted
 from pacinglab.jobs.queue import JobQueue, ThreadJobQueue
@@ -28,13 +29,15 @@ from pacinglab.solves.models import Solve
 
 @dataclass
 class Runtime:
-    """Engine, session factory, blob folder and job queue of one service process."""
+    """Engine, session factory, blob folder and job queue of one service process, and the
+    watch of the database's commits where it has one (SQLite: `pacinglab.db.changes`)."""
 
     settings: Settings
     engine: Engine
     session_factory: sessionmaker[Session]
     blob_store: BlobStore
     job_queue: JobQueue
+    change_watch: SQLiteChangeWatch | None = field(default=None)
 
     @property
     def job_context(self) -> JobContext:
@@ -44,6 +47,8 @@ class Runtime:
         """Let running jobs finish, then release the database connections."""
         if isinstance(self.job_queue, ThreadJobQueue):
             self.job_queue.shutdown(wait=True)
+        if self.change_watch is not None:
+            self.change_watch.close()
         self.engine.dispose()
 
 
@@ -60,7 +65,7 @@ def start_runtime(
     queue = job_queue or ThreadJobQueue(workers=settings.workers)
     session_factory = make_session_factory(engine, job_queue=queue)
     blob_store = BlobStore(settings.blob_dir)
-    runtime = Runtime(settings, engine, session_factory, blob_store, queue)
+    runtime = Runtime(settings, engine, session_factory, blob_store, queue, change_watch(engine))
     if isinstance(queue, ThreadJobQueue):
         context = runtime.job_context
         queue.bind(lambda kind, row_id: run_job(context, kind, row_id))
