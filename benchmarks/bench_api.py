@@ -8,18 +8,20 @@ in a child process on a temporary, seeded data folder. Measured:
 (b) a `default` solve of the demo 20 km course: POST /solves, then GET /solves/{id} until done;
     the service's overhead is the wall time minus the solver's own `solve_time_s` (target: at
     most 0.3 s);
-(c) GET /athletes/{id} from 50 concurrent clients, 2,000 requests, p50 and p99 latency (target:
-    p99 at most 25 ms), beside GET /healthz under the same load as the baseline. Two loads:
-    closed (each client sends its next request as soon as the last is answered: the server's
-    saturation, where latency is clients / throughput whatever the code does) and paced (each
-    client sends PACED_RATE_HZ requests a second, like a dashboard polling: the latency a user
-    sees while the server has capacity to spare).
+(c) GET /athletes/{id} from 50 concurrent clients, p50 and p99 latency (target: p99 at most
+    25 ms), beside GET /healthz (no database) as the baseline. Two loads: closed (each client
+    sends its next request as soon as the last is answered: the server's saturation, where
+    latency is clients / throughput) and paced (each client sends PACED_RATE_HZ requests a
+    second, like a dashboard polling: the latency a user sees while the server has capacity
+    to spare). Both with repeated answers kept (`pacinglab.api.read_cache`, the default) and
+    on a second server with `PACINGLAB_READ_CACHE=false`, where every answer is computed: what
+    a read costs right after a commit (while a solve writes its progress, say).
 
-Polling runs every 5 ms, so (a) and (b) read up to 5 ms late. The load generator is one
-asyncio process: 50 httpx AsyncClients of one keep-alive connection each, sharing the 2,000
-requests; its own time per request is part of the latencies in (c), so run it on a machine
-with a core to spare for it. Failed requests (an error status, or no answer in 10 s) are
-counted and left out of the percentiles; every phase has a time limit, so a server that stops
+Polling runs every 5 ms, so (a) and (b) read up to 5 ms late. The load generator
+(benchmarks/loadgen.py) runs in a process of its own: 50 keep-alive connections, about 0.2 ms
+of client CPU per request (httpx spends five times that, and on 2 cores it took a core from
+the server it measured). Failed requests (an error status, or no answer in 10 s) are counted
+and left out of the percentiles; every phase has a time limit, so a server that stops
 answering ends the run in minutes.
 
 Run: .venv/bin/python benchmarks/bench_api.py
@@ -27,7 +29,7 @@ Run: .venv/bin/python benchmarks/bench_api.py
 
 from __future__ import annotations
 
-import asyncio
+import json
 import os
 import re
 import signal
@@ -36,8 +38,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections import Counter
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -62,25 +62,16 @@ P99_TARGET_MS = 25.0
 UPLOADS = 5
 SOLVES = 3
 CLIENTS = 50
-REQUESTS = 2_000
-WARMUP_REQUESTS = 200
+REQUESTS = 5_000
+WARMUP_REQUESTS = 500
 POLL_S = 0.005
 JOB_TIMEOUT_S = 120.0
 REQUEST_TIMEOUT_S = 10.0
-WARMUP_TIMEOUT_S = 20.0
-LOAD_TIMEOUT_S = 60.0
-PACED_RATE_HZ = 2.0
+LOAD_TIMEOUT_S = 120.0
+PACED_RATE_HZ = 4.0
 PACED_SECONDS = 10.0
 SERVER_START_TIMEOUT_S = 60.0
-
-
-@dataclass
-class Load:
-    """What one load run got: latencies of the 200 answers, failures by kind, seconds."""
-
-    latencies_ms: list[float] = field(default_factory=list)
-    failures: Counter[str] = field(default_factory=Counter)
-    seconds: float = 0.0
+LOADGEN = Path(__file__).resolve().parent / "loadgen.py"
 
 
 def seed(data_dir: Path) -> tuple[str, int, int]:
@@ -100,10 +91,13 @@ def seed(data_dir: Path) -> tuple[str, int, int]:
     return token, demo.athlete_id, demo.course_id
 
 
-def start_server(data_dir: Path, log: Path) -> tuple[subprocess.Popen[bytes], str]:
+def start_server(
+    data_dir: Path, log: Path, *, read_cache: bool = True
+) -> tuple[subprocess.Popen[bytes], str]:
     """`pacinglab serve` on a free loopback port; the process and its base URL once it answers."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("PACINGLAB_")}
     env["PACINGLAB_DATA_DIR"] = str(data_dir)
+    env["PACINGLAB_READ_CACHE"] = "true" if read_cache else "false"
     with log.open("w") as stream:
         server = subprocess.Popen(
             [sys.executable, "-m", "pacinglab.cli", "serve", "--host", "127.0.0.1", "--port", "0"],
@@ -215,109 +209,54 @@ def bench_solve(client: httpx.Client, athlete_id: int, course_id: int) -> None:
     )
 
 
-async def _timed_get(client: httpx.AsyncClient, path: str, load: Load) -> None:
-    """One GET: its latency into `load` when it answers 200, else its failure by kind."""
-    started = time.perf_counter()
-    try:
-        response = await client.get(path)
-    except httpx.TransportError as error:
-        load.failures[type(error).__name__] += 1
-        return
-    if response.status_code == 200:
-        load.latencies_ms.append(1000 * (time.perf_counter() - started))
+def run_load(base_url: str, token: str, path: str, *options: str) -> dict[str, Any]:
+    """benchmarks/loadgen.py against `path` in a process of its own; its JSON answer."""
+    command = [
+        sys.executable, str(LOADGEN), f"{base_url}{path}", "--clients", str(CLIENTS),
+        "--timeout-s", str(REQUEST_TIMEOUT_S), "--header", f"Authorization: Bearer {token}",
+        *options,
+    ]  # fmt: skip
+    done = subprocess.run(command, capture_output=True, text=True, timeout=LOAD_TIMEOUT_S)
+    if done.returncode != 0:
+        raise SystemExit(f"the load generator failed:\n{done.stderr}")
+    return json.loads(done.stdout)
+
+
+def _report(label: str, load: dict[str, Any], target: str) -> float | None:
+    """Print one load's p50, p99 and rate; its p99 (None when nothing succeeded)."""
+    latencies = load["latencies_ms"]
+    failures = load["failures"]
+    p99 = None
+    if latencies:
+        p50, p99 = np.percentile(latencies, [50, 99])
+        rate = len(latencies) / load["seconds"]
+        print(f"    {label:<34} p50 {p50:6.1f} ms  p99 {p99:6.1f} ms  ({rate:5.0f}/s)   {target}")
     else:
-        load.failures[f"HTTP {response.status_code}"] += 1
+        print(f"    {label:<34} no request succeeded   {target}")
+    if failures:
+        failed = ", ".join(f"{count} {kind}" for kind, count in sorted(failures.items()))
+        print(f"    {'':<34} failed: {failed} (not in the percentiles)")
+    return p99
 
 
-async def _load(base_url: str, token: str, path: str, total: int, timeout_s: float) -> Load:
-    """`total` GETs of `path` shared among CLIENTS concurrent clients, each with its own
-    connection; each request gets at most REQUEST_TIMEOUT_S, all of them `timeout_s`."""
-    load = Load()
-    remaining = total
-    headers = {"Authorization": f"Bearer {token}"}
-
-    async def one_client() -> None:
-        nonlocal remaining
-        async with httpx.AsyncClient(
-            base_url=base_url,
-            headers=headers,
-            limits=httpx.Limits(max_connections=1),
-            timeout=REQUEST_TIMEOUT_S,
-        ) as client:
-            while remaining > 0:
-                remaining -= 1
-                await _timed_get(client, path, load)
-
-    started = time.perf_counter()
-    try:
-        await asyncio.wait_for(asyncio.gather(*(one_client() for _ in range(CLIENTS))), timeout_s)
-    except TimeoutError:
-        load.failures[f"not sent in {timeout_s:.0f} s"] += max(remaining, 0)
-    load.seconds = time.perf_counter() - started
-    return load
-
-
-async def _paced_load(base_url: str, token: str, path: str) -> Load:
-    """CLIENTS clients, each sending a GET of `path` every 1/PACED_RATE_HZ s for PACED_SECONDS
-    (open loop: a slow answer does not delay the next request's schedule)."""
-    load = Load()
-    headers = {"Authorization": f"Bearer {token}"}
-    period_s = 1.0 / PACED_RATE_HZ
-
-    async def one_client(offset_s: float) -> None:
-        async with httpx.AsyncClient(
-            base_url=base_url, headers=headers, timeout=REQUEST_TIMEOUT_S
-        ) as client:
-            start = time.perf_counter() + offset_s
-            for k in range(int(PACED_SECONDS * PACED_RATE_HZ)):
-                delay = start + k * period_s - time.perf_counter()
-                if delay > 0:
-                    await asyncio.sleep(delay)
-                await _timed_get(client, path, load)
-
-    started = time.perf_counter()
-    offsets = [period_s * i / CLIENTS for i in range(CLIENTS)]  # spread evenly, not in bursts
-    await asyncio.wait_for(
-        asyncio.gather(*(one_client(o) for o in offsets)), PACED_SECONDS + LOAD_TIMEOUT_S
-    )
-    load.seconds = time.perf_counter() - started
-    return load
-
-
-def bench_load(base_url: str, token: str, athlete_id: int) -> None:
-    print(f"(c) GET latency, {CLIENTS} concurrent clients, {REQUESTS} requests each route")
-    p99_ms = {}
-    routes = (("/healthz", "/healthz"), ("/athletes/{id}", f"/api/v1/athletes/{athlete_id}"))
-    for label, path in routes:
-        asyncio.run(_load(base_url, token, path, WARMUP_REQUESTS, WARMUP_TIMEOUT_S))
-        load = asyncio.run(_load(base_url, token, path, REQUESTS, LOAD_TIMEOUT_S))
-        target = f"target p99 <= {P99_TARGET_MS:.0f} ms" if label != "/healthz" else "baseline"
-        if not load.latencies_ms:
-            print(f"    {label:<15} no request succeeded   {target}")
-        else:
-            p50, p99 = np.percentile(load.latencies_ms, [50, 99])
-            p99_ms[label] = p99
-            print(
-                f"    {label:<15} p50 {p50:6.1f} ms  p99 {p99:6.1f} ms  "
-                f"({len(load.latencies_ms) / load.seconds:5.0f} answers/s)   {target}"
-            )
-        if load.failures:
-            failed = ", ".join(f"{count} {kind}" for kind, count in load.failures.most_common())
-            print(f"    {'':<15} failed: {failed} (of {REQUESTS}; not in the percentiles)")
-    if len(p99_ms) == 2:
-        ratio = p99_ms["/athletes/{id}"] / p99_ms["/healthz"]
-        print(f"    /athletes/{{id}} p99 over /healthz p99: {ratio:.2f}x")
-    offered = CLIENTS * PACED_RATE_HZ
-    print(f"    paced: {CLIENTS} clients × {PACED_RATE_HZ:g} requests/s ({offered:.0f}/s offered)")
-    for label, path in routes:
-        load = asyncio.run(_paced_load(base_url, token, path))
-        target = f"target p99 <= {P99_TARGET_MS:.0f} ms" if label != "/healthz" else "baseline"
-        if load.latencies_ms:
-            p50, p99 = np.percentile(load.latencies_ms, [50, 99])
-            print(f"    {label:<15} p50 {p50:6.1f} ms  p99 {p99:6.1f} ms   {target}")
-        if load.failures:
-            failed = ", ".join(f"{count} {kind}" for kind, count in load.failures.most_common())
-            print(f"    {'':<15} failed: {failed}")
+def bench_load(base_url: str, token: str, athlete_id: int, *, read_cache: bool) -> dict[str, float]:
+    """Closed and paced loads of GET /healthz and GET /athletes/{id}; their p99 by label."""
+    athlete = f"/api/v1/athletes/{athlete_id}"
+    cache = "answers kept" if read_cache else "read cache off"
+    target = f"target p99 <= {P99_TARGET_MS:.0f} ms"
+    p99: dict[str, float] = {}
+    routes = [(f"/athletes/{{id}} ({cache})", athlete, target)]
+    if read_cache:
+        routes.insert(0, ("/healthz (baseline)", "/healthz", "no database"))
+    for label, path, note in routes:
+        run_load(base_url, token, path, "--requests", str(WARMUP_REQUESTS))
+        closed = run_load(base_url, token, path, "--requests", str(REQUESTS))
+        p99[f"closed {label}"] = _report(f"closed {label}", closed, note) or float("nan")
+        paced = run_load(
+            base_url, token, path, "--rate-hz", str(PACED_RATE_HZ), "--seconds", str(PACED_SECONDS)
+        )
+        p99[f"paced {label}"] = _report(f"paced {label}", paced, note) or float("nan")
+    return p99
 
 
 def main() -> None:
@@ -334,9 +273,22 @@ def main() -> None:
             ) as client:
                 bench_upload(client)
                 bench_solve(client, athlete_id, course_id)
-            bench_load(base_url, token, athlete_id)
+            print(
+                f"(c) GET latency, {CLIENTS} concurrent clients: closed {REQUESTS} requests; "
+                f"paced {PACED_RATE_HZ:g}/s each for {PACED_SECONDS:g} s "
+                f"({CLIENTS * PACED_RATE_HZ:.0f}/s offered)"
+            )
+            p99 = bench_load(base_url, token, athlete_id, read_cache=True)
         finally:
             stop_server(server)
+        server, base_url = start_server(data_dir, Path(folder) / "server.log", read_cache=False)
+        try:
+            p99 |= bench_load(base_url, token, athlete_id, read_cache=False)
+        finally:
+            stop_server(server)
+    for load in ("closed", "paced"):
+        kept, off = (p99[f"{load} /athletes/{{id}} ({c})"] for c in ("answers kept", "read cache off"))  # fmt: skip # noqa: E501
+        print(f"    {load}: p99 read cache off / answers kept: {off / kept:.1f}x")
 
 
 if __name__ == "__main__":

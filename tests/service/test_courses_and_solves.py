@@ -149,7 +149,8 @@ def test_solve_job_writes_progress_and_result(
     recorded_runtime, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The job's wiring, with a stand-in solver that reports progress and returns a known
-    solution: the row ends done, progress 1, with the solution document."""
+    solution: the row ends done, progress 1, with the solution document; progress reported
+    again at once is not written (each write is a commit)."""
     runtime, _ = recorded_runtime
     seen: dict = {}
 
@@ -158,6 +159,7 @@ def test_solve_job_writes_progress_and_result(
         with runtime.session_factory() as db_session:
             seen["status_while_running"] = db_session.get(Solve, seen["id"]).status
         progress(0.5)
+        progress(0.9)  # within PROGRESS_MIN_INTERVAL_S of the last write: not written
         with runtime.session_factory() as db_session:
             seen["progress_midway"] = db_session.get(Solve, seen["id"]).progress
         n = 3

@@ -11,12 +11,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import AsyncIterator
 from typing import Annotated
 
+import anyio
 from fastapi import Depends, Request
 from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from pacinglab.api.problems import BEARER_CHALLENGE, ProblemError
 from pacinglab.api.sessions import (
@@ -29,7 +31,7 @@ from pacinglab.api.sessions import (
     password_fingerprint,
 )
 from pacinglab.blobs import BlobStore
-from pacinglab.db.engine import transaction
+from pacinglab.db.engine import end_transaction
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
@@ -77,10 +79,20 @@ SettingsDep = Annotated[Settings, Depends(get_settings)]
 BlobStoreDep = Annotated[BlobStore, Depends(get_blob_store)]
 
 
-def get_db_session(runtime: RuntimeDep) -> Iterator[Session]:
-    """A session in a transaction that ends with the route (see the module docstring)."""
-    with transaction(runtime.session_factory) as db_session:
+async def get_db_session(runtime: RuntimeDep) -> AsyncIterator[Session]:
+    """A session in a transaction that ends with the route (see the module docstring).
+
+    Made on the event loop (a new session touches no database until its first statement),
+    ended in a worker thread (the commit or rollback does): one thread hop, not two."""
+    db_session = runtime.session_factory()
+    try:
         yield db_session
+    except BaseException:
+        with anyio.CancelScope(shield=True):
+            await run_in_threadpool(end_transaction, db_session, commit=False)
+        raise
+    with anyio.CancelScope(shield=True):
+        await run_in_threadpool(end_transaction, db_session, commit=True)
 
 
 MAX_CONCURRENT_SESSIONS = 10

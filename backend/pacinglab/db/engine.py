@@ -101,14 +101,30 @@ def _drop_pending_jobs(db_session: Session) -> None:
     db_session.info.pop(_PENDING_JOBS, None)
 
 
+def end_transaction(db_session: Session, *, commit: bool) -> None:
+    """Commit (or roll back) the session's transaction and close it; a failed commit is rolled
+    back before the error goes on (how `transaction` ends its block)."""
+    try:
+        if commit:
+            try:
+                db_session.commit()
+            except BaseException:
+                db_session.rollback()
+                raise
+        else:
+            db_session.rollback()
+    finally:
+        db_session.close()
+
+
 @contextmanager
 def transaction(session_factory: sessionmaker[Session]) -> Iterator[Session]:
     """A session whose transaction commits when the block ends normally and rolls back when it
     raises; deferred jobs are enqueued only after the commit succeeds."""
-    with session_factory() as db_session:
-        try:
-            yield db_session
-            db_session.commit()
-        except BaseException:
-            db_session.rollback()
-            raise
+    db_session = session_factory()
+    try:
+        yield db_session
+    except BaseException:
+        end_transaction(db_session, commit=False)
+        raise
+    end_transaction(db_session, commit=True)

@@ -24,8 +24,11 @@ from pacinglab.solves.models import Solve
 
 logger = logging.getLogger(__name__)
 
-PROGRESS_MIN_STEP = 0.02
-PROGRESS_MIN_INTERVAL_S = 0.5
+PROGRESS_MIN_STEP = 0.01
+PROGRESS_MIN_INTERVAL_S = 0.25
+"""A running solve's progress is written when it has moved at least PROGRESS_MIN_STEP and
+PROGRESS_MIN_INTERVAL_S has passed since the last write: at most 4 commits a second, each of
+which empties the API's read cache (`pacinglab.api.read_cache`)."""
 
 
 @dataclass(frozen=True)
@@ -130,13 +133,13 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
 
 
 def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], None]:
-    """A callback that writes progress (0–1) to the solve, at most every 2 % or 0.5 s."""
-    last = {"progress": 0.0, "time_s": 0.0}
+    """A callback that writes progress (0–1) to the solve: moved 1 % and 0.25 s after the last."""
+    last = {"progress": 0.0, "time_s": float("-inf")}
 
     def write(progress: float) -> None:
         now = time.monotonic()
         step = progress - last["progress"]
-        if step < PROGRESS_MIN_STEP and now - last["time_s"] < PROGRESS_MIN_INTERVAL_S:
+        if step < PROGRESS_MIN_STEP or now - last["time_s"] < PROGRESS_MIN_INTERVAL_S:
             return
         last["progress"], last["time_s"] = progress, now
         with context.session_factory() as db_session:

@@ -133,15 +133,18 @@ def authenticate_token(*, db_session: Session, token: str) -> User:
     `last_used_at` is written at most once every TOKEN_USE_RESOLUTION_S: writing it on every
     request would make each read a write, and SQLite serialises writers, so 50 concurrent
     readers would queue behind one another (p99 above a second where reads alone take ms)."""
-    row = db_session.scalars(
-        select(ApiToken).where(ApiToken.token_hash == hash_token(token.strip()))
-    ).first()
-    if row is None or row.revoked:
+    found = db_session.execute(
+        select(ApiToken, User)
+        .join(User, ApiToken.user_id == User.id)
+        .where(ApiToken.token_hash == hash_token(token.strip()))
+    ).first()  # one statement for both: the user's lazy load would be a second
+    if found is None or found[0].revoked:
         raise AuthenticationFailed("unknown or revoked API token; create a new one")
+    row, user = found
     now = utc_now()
     last = row.last_used_at
     if last is not None and last.tzinfo is None:
         last = last.replace(tzinfo=now.tzinfo)
     if last is None or (now - last).total_seconds() >= TOKEN_USE_RESOLUTION_S:
         row.last_used_at = now
-    return row.user
+    return user
