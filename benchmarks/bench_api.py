@@ -63,6 +63,7 @@ UPLOADS = 5
 SOLVES = 3
 CLIENTS = 50
 REQUESTS = 5_000
+CLOSED_REPEATS = 3
 WARMUP_REQUESTS = 500
 POLL_S = 0.005
 JOB_TIMEOUT_S = 120.0
@@ -92,15 +93,17 @@ def seed(data_dir: Path) -> tuple[str, int, int]:
 
 
 def start_server(
-    data_dir: Path, log: Path, *, read_cache: bool = True
+    data_dir: Path, log: Path, *, read_cache: bool = True, access_log: bool = True
 ) -> tuple[subprocess.Popen[bytes], str]:
     """`pacinglab serve` on a free loopback port; the process and its base URL once it answers."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("PACINGLAB_")}
     env["PACINGLAB_DATA_DIR"] = str(data_dir)
     env["PACINGLAB_READ_CACHE"] = "true" if read_cache else "false"
+    command = [sys.executable, "-m", "pacinglab.cli", "serve", "--host", "127.0.0.1"]
+    command += ["--port", "0", *([] if access_log else ["--no-access-log"])]
     with log.open("w") as stream:
         server = subprocess.Popen(
-            [sys.executable, "-m", "pacinglab.cli", "serve", "--host", "127.0.0.1", "--port", "0"],
+            command,
             stdout=stream,
             stderr=subprocess.STDOUT,
             env=env,
@@ -222,48 +225,60 @@ def run_load(base_url: str, token: str, path: str, *options: str) -> dict[str, A
     return json.loads(done.stdout)
 
 
-def _report(label: str, load: dict[str, Any], target: str) -> float | None:
-    """Print one load's p50, p99 and rate; its p99 (None when nothing succeeded)."""
-    latencies = load["latencies_ms"]
-    failures = load["failures"]
-    p99 = None
-    if latencies:
-        p50, p99 = np.percentile(latencies, [50, 99])
-        rate = len(latencies) / load["seconds"]
-        print(f"    {label:<34} p50 {p50:6.1f} ms  p99 {p99:6.1f} ms  ({rate:5.0f}/s)   {target}")
-    else:
-        print(f"    {label:<34} no request succeeded   {target}")
-    if failures:
-        failed = ", ".join(f"{count} {kind}" for kind, count in sorted(failures.items()))
-        print(f"    {'':<34} failed: {failed} (not in the percentiles)")
-    return p99
+def _report(label: str, loads: list[dict[str, Any]], note: str) -> float:
+    """Print the p50, p99 and rate of repeated loads (the median run by p99, and the range of
+    p99 when repeated); that median p99 (NaN when nothing succeeded)."""
+    runs = []
+    for load in loads:
+        if load["latencies_ms"]:
+            p50, p99 = np.percentile(load["latencies_ms"], [50, 99])
+            runs.append((p99, p50, len(load["latencies_ms"]) / load["seconds"]))
+        for kind, count in sorted(load["failures"].items()):
+            print(f"    {label:<46} failed: {count} {kind} (not in the percentiles)")
+    if not runs:
+        print(f"    {label:<46} no request succeeded   {note}")
+        return float("nan")
+    runs.sort()
+    p99, p50, rate = runs[len(runs) // 2]
+    spread = f" ({runs[0][0]:.1f}–{runs[-1][0]:.1f} in {len(runs)} runs)" if len(runs) > 1 else ""
+    print(f"    {label:<46} p50 {p50:6.1f} ms  p99 {p99:6.1f} ms{spread}  ({rate:5.0f}/s)   {note}")
+    return float(p99)
 
 
-def bench_load(base_url: str, token: str, athlete_id: int, *, read_cache: bool) -> dict[str, float]:
-    """Closed and paced loads of GET /healthz and GET /athletes/{id}; their p99 by label."""
-    athlete = f"/api/v1/athletes/{athlete_id}"
-    cache = "answers kept" if read_cache else "read cache off"
+SERVERS = (
+    ("default", {}, CLOSED_REPEATS),
+    ("--no-access-log", {"access_log": False}, CLOSED_REPEATS),
+    ("PACINGLAB_READ_CACHE=false", {"read_cache": False}, 1),
+)
+
+
+def bench_load(
+    base_url: str, token: str, athlete_id: int, server: str, repeats: int
+) -> dict[str, float]:
+    """Closed (`repeats` runs) and paced loads of GET /athletes/{id}, and of /healthz on the
+    default server; their p99 by label."""
     target = f"target p99 <= {P99_TARGET_MS:.0f} ms"
+    routes = [(f"/athletes/{{id}}, {server}", f"/api/v1/athletes/{athlete_id}", target)]
+    if server == "default":
+        routes.insert(0, ("/healthz (baseline, no database)", "/healthz", ""))
     p99: dict[str, float] = {}
-    routes = [(f"/athletes/{{id}} ({cache})", athlete, target)]
-    if read_cache:
-        routes.insert(0, ("/healthz (baseline)", "/healthz", "no database"))
     for label, path, note in routes:
         run_load(base_url, token, path, "--requests", str(WARMUP_REQUESTS))
-        closed = run_load(base_url, token, path, "--requests", str(REQUESTS))
-        p99[f"closed {label}"] = _report(f"closed {label}", closed, note) or float("nan")
+        closed = [run_load(base_url, token, path, "--requests", str(REQUESTS)) for _ in range(repeats)]  # fmt: skip # noqa: E501
+        p99[f"closed {label}"] = _report(f"closed {label}", closed, note)
         paced = run_load(
             base_url, token, path, "--rate-hz", str(PACED_RATE_HZ), "--seconds", str(PACED_SECONDS)
         )
-        p99[f"paced {label}"] = _report(f"paced {label}", paced, note) or float("nan")
+        p99[f"paced {label}"] = _report(f"paced {label}", [paced], note)
     return p99
 
 
 def main() -> None:
     with tempfile.TemporaryDirectory(prefix="pacinglab-bench-") as folder:
         data_dir = Path(folder) / "data"
+        log = Path(folder) / "server.log"
         token, athlete_id, course_id = seed(data_dir)
-        server, base_url = start_server(data_dir, Path(folder) / "server.log")
+        server, base_url = start_server(data_dir, log)
         try:
             print(f"server {base_url} (one uvicorn process), SQLite in a temporary folder")
             with httpx.Client(
@@ -273,22 +288,24 @@ def main() -> None:
             ) as client:
                 bench_upload(client)
                 bench_solve(client, athlete_id, course_id)
-            print(
-                f"(c) GET latency, {CLIENTS} concurrent clients: closed {REQUESTS} requests; "
-                f"paced {PACED_RATE_HZ:g}/s each for {PACED_SECONDS:g} s "
-                f"({CLIENTS * PACED_RATE_HZ:.0f}/s offered)"
-            )
-            p99 = bench_load(base_url, token, athlete_id, read_cache=True)
         finally:
             stop_server(server)
-        server, base_url = start_server(data_dir, Path(folder) / "server.log", read_cache=False)
-        try:
-            p99 |= bench_load(base_url, token, athlete_id, read_cache=False)
-        finally:
-            stop_server(server)
+        print(
+            f"(c) GET latency, {CLIENTS} concurrent clients: closed {REQUESTS} requests "
+            f"(median of {CLOSED_REPEATS} runs); paced {PACED_RATE_HZ:g}/s each for "
+            f"{PACED_SECONDS:g} s ({CLIENTS * PACED_RATE_HZ:.0f}/s offered)"
+        )
+        p99: dict[str, float] = {}
+        for name, options, repeats in SERVERS:
+            server, base_url = start_server(data_dir, log, **options)
+            try:
+                p99 |= bench_load(base_url, token, athlete_id, name, repeats)
+            finally:
+                stop_server(server)
     for load in ("closed", "paced"):
-        kept, off = (p99[f"{load} /athletes/{{id}} ({c})"] for c in ("answers kept", "read cache off"))  # fmt: skip # noqa: E501
-        print(f"    {load}: p99 read cache off / answers kept: {off / kept:.1f}x")
+        kept = p99[f"{load} /athletes/{{id}}, default"]
+        off = p99[f"{load} /athletes/{{id}}, PACINGLAB_READ_CACHE=false"]
+        print(f"    {load}: p99 with the read cache off / default: {off / kept:.1f}x")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,8 @@ import json
 import sys
 import time
 from collections import Counter
+from collections.abc import Callable, Coroutine
+from typing import Any
 from urllib.parse import urlsplit
 
 
@@ -41,17 +43,11 @@ class Connection:
             self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
         assert self.reader is not None
         self.writer.write(self.request)
-        head = await self.reader.readuntil(b"\r\n\r\n")
+        head = (await self.reader.readuntil(b"\r\n\r\n")).lower()
         status = int(head[9:12])
-        length = 0
-        keep_alive = True
-        for line in head.split(b"\r\n")[1:]:
-            name, _, value = line.partition(b":")
-            name = name.strip().lower()
-            if name == b"content-length":
-                length = int(value)
-            elif name == b"connection" and value.strip().lower() == b"close":
-                keep_alive = False
+        at = head.find(b"\r\ncontent-length:")
+        length = 0 if at < 0 else int(head[at + 17 : head.index(b"\r\n", at + 2)])
+        keep_alive = b"\r\nconnection: close\r\n" not in head
         if length:
             await self.reader.readexactly(length)
         if not keep_alive:
@@ -91,7 +87,8 @@ async def run(
 
     async def one(connection: Connection, started: float) -> None:
         try:
-            status = await asyncio.wait_for(connection.get(), timeout_s)
+            async with asyncio.timeout(timeout_s):  # no task of its own, unlike wait_for
+                status = await connection.get()
         except (OSError, asyncio.IncompleteReadError, TimeoutError) as error:
             failures[type(error).__name__] += 1
             connection.close()
@@ -134,6 +131,16 @@ async def run(
     }
 
 
+def _event_loop_runner() -> Callable[[Coroutine[Any, Any, dict[str, object]]], dict[str, object]]:
+    """uvloop's `run` where it is installed (it is with the server: less client CPU per
+    request), asyncio's otherwise."""
+    try:
+        import uvloop
+    except ImportError:
+        return asyncio.run
+    return uvloop.run
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("url")
@@ -144,7 +151,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--timeout-s", type=float, default=10.0, help="per request")
     parser.add_argument("--header", action="append", default=[], help="'Name: value'")
     args = parser.parse_args(argv)
-    result = asyncio.run(
+    result = _event_loop_runner()(
         run(
             args.url,
             args.header,

@@ -218,13 +218,18 @@ def test_serve_on_a_taken_port_exits_2_with_one_line(cli, data_dir: Path) -> Non
     assert len(err.strip().splitlines()) == 1
 
 
-def test_serve_migrates_and_answers_until_interrupted(tmp_path: Path, data_dir: Path) -> None:
-    """The real server in a child process on a free port: /healthz answers, Ctrl-C stops it."""
+@pytest.mark.parametrize("access_log", [True, False], ids=["access-log", "no-access-log"])
+def test_serve_migrates_and_answers_until_interrupted(
+    tmp_path: Path, data_dir: Path, access_log: bool
+) -> None:
+    """The real server in a child process on a free port: /healthz answers, Ctrl-C stops it;
+    a line per request unless --no-access-log."""
     pytest.importorskip("pacinglab.api.app")
     log = tmp_path / "serve.log"
+    quiet = [] if access_log else ["--no-access-log"]
     with log.open("w") as stream:
         server = subprocess.Popen(
-            [sys.executable, "-m", "pacinglab.cli", "serve", "--port", "0"],
+            [sys.executable, "-m", "pacinglab.cli", "serve", "--port", "0", *quiet],
             stdout=stream,
             stderr=subprocess.STDOUT,
             env={**os.environ, "PACINGLAB_DATA_DIR": str(data_dir)},
@@ -242,6 +247,7 @@ def test_serve_migrates_and_answers_until_interrupted(tmp_path: Path, data_dir: 
             server.kill()
             raise
     assert code == 0, log.read_text()
+    assert ('"GET /healthz HTTP/1.1" 200' in log.read_text()) is access_log
 
 
 def _wait_for_url(log: Path, server: subprocess.Popen[bytes]) -> str:

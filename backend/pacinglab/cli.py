@@ -799,7 +799,9 @@ def _cmd_serve(args: argparse.Namespace) -> int:
                 "set PACINGLAB_ENV=production and PACINGLAB_SECRET_KEY"
             )
         sys.stdout.flush()
-        config = uvicorn.Config(app, host=args.host, port=port, log_level=args.log_level)
+        config = uvicorn.Config(
+            app, host=args.host, port=port, log_level=args.log_level, access_log=args.access_log
+        )
         # uvicorn raises Ctrl-C again once it has shut down cleanly: that is a normal stop
         with suppress(KeyboardInterrupt):
             uvicorn.Server(config).run(sockets=[listener])
@@ -1086,6 +1088,14 @@ def build_parser() -> argparse.ArgumentParser:
         default="info",
         choices=["critical", "error", "warning", "info", "debug"],
         help="uvicorn's log level (default info: one line per request)",
+    )
+    serve.add_argument(
+        "--no-access-log",
+        dest="access_log",
+        action="store_false",
+        help="no line per request (errors and start-up are still logged): formatting and "
+        "writing the line is about a third of the server's work on a cached GET; use it "
+        "behind a proxy that keeps its own access log",
     )
 
     users = commands.add_parser(

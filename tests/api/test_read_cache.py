@@ -7,8 +7,10 @@ kept one. On PostgreSQL there is no change watch: nothing is kept, and the answe
 
 from __future__ import annotations
 
+import asyncio
 import warnings
 
+import httpx
 import pytest
 from sqlalchemy import create_engine, text
 
@@ -149,3 +151,35 @@ def test_the_least_recently_used_answer_is_dropped_first() -> None:
     cache.store(("c",), _answer(1), version_after=1)
     assert cache.lookup(("b",), 1) is None
     assert cache.lookup(("a",), 1) is not None and cache.lookup(("c",), 1) is not None
+
+
+def test_concurrent_identical_reads_are_computed_once(settings: Settings) -> None:
+    """Ten clients ask for the same athlete at once: one computes, nine take its answer."""
+    app = create_app(settings)
+
+    async def scenario() -> tuple[list[httpx.Response], int, int]:
+        async with app.router.lifespan_context(app):
+            runtime = app.state.runtime
+            coach = make_person(runtime, "coach@example.org")
+            transport = httpx.ASGITransport(app=app)
+            async with httpx.AsyncClient(transport=transport, base_url="http://test") as client:
+                created = await client.post(
+                    f"{API}/athletes",
+                    headers=coach.headers,
+                    json={"name": "Sub 14", "profile": SUBJECT_14},
+                )
+                url = f"{API}/athletes/{created.json()['id']}"
+                cache: ReadCache = app.state.read_cache
+                stores, hits = cache.stores, cache.hits
+                answers = await asyncio.gather(
+                    *(client.get(url, headers=coach.headers) for _ in range(10))
+                )
+                return answers, cache.stores - stores, cache.hits - hits
+
+    answers, stores, hits = asyncio.run(scenario())
+    assert [a.status_code for a in answers] == [200] * 10
+    assert len({a.content for a in answers}) == 1
+    if _sqlite(settings):
+        assert (stores, hits) == (1, 9)
+    else:
+        assert (stores, hits) == (0, 0)

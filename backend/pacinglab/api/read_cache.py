@@ -19,12 +19,17 @@ while all of these hold:
   and no commit while it was computed.
 
 A request whose `If-None-Match` names the kept answer's `ETag` gets 304, as from the route.
+A request that arrives while the same request is being answered waits for that answer and
+takes it if it could be kept (then nothing was committed since the wait began) rather than
+compute it again: when an answer expires or a commit empties the cache, 50 clients polling
+one resource cost one computation, not 50 (which stalled every other request for ~200 ms).
 `ReadCache` holds the answers (least recently used dropped beyond `max_entries`) and counts
 hits, misses and stores.
 """
 
 from __future__ import annotations
 
+import asyncio
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -100,6 +105,7 @@ class ReadCacheMiddleware:
     def __init__(self, app: ASGIApp, *, cache: ReadCache) -> None:
         self.app = app
         self.cache = cache
+        self._computing: dict[tuple[Any, ...], asyncio.Future[None]] = {}
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if (
@@ -115,11 +121,28 @@ class ReadCacheMiddleware:
             await self.app(scope, receive, send)
             return
         key, if_none_match = _request_key(scope)
-        version = watch.version()
-        answer = self.cache.lookup(key, version)
+        answer = self.cache.lookup(key, watch.version())
+        if answer is None and key in self._computing:
+            # the same request is being answered: wait for it rather than compute it again
+            await asyncio.shield(self._computing[key])
+            answer = self.cache.lookup(key, watch.version())
         if answer is not None:
             await _send_answer(send, answer, if_none_match)
             return
+        done = self._computing.setdefault(key, asyncio.get_running_loop().create_future())
+        try:
+            await self._compute(scope, receive, send, key, watch)
+        finally:
+            if self._computing.get(key) is done:
+                del self._computing[key]
+            if not done.done():
+                done.set_result(None)
+
+    async def _compute(
+        self, scope: Scope, receive: Receive, send: Send, key: tuple[Any, ...], watch: Any
+    ) -> None:
+        """Answer through the app, and keep the answer if it can be kept."""
+        version = watch.version()
         started = time.monotonic()
         head: Message | None = None
         chunks: list[bytes] = []

@@ -9,6 +9,7 @@ runtime.close()
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
 
 from sqlalchemy import Engine
@@ -69,6 +70,9 @@ def start_runtime(
     if isinstance(queue, ThreadJobQueue):
         context = runtime.job_context
         queue.bind(lambda kind, row_id: run_job(context, kind, row_id))
+        # the solver's modules (numpy, Numba and its kernels' dispatchers) take 0.5 s to
+        # import: here, at start, rather than in the first solve a user waits for
+        importlib.import_module("pacinglab.solver.solve")
     if recover:
         recover_interrupted(session_factory, queue)
     return runtime
