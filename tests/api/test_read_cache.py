@@ -183,3 +183,16 @@ def test_concurrent_identical_reads_are_computed_once(settings: Settings) -> Non
         assert (stores, hits) == (1, 9)
     else:
         assert (stores, hits) == (0, 0)
+
+
+def test_the_kept_bodies_stay_within_their_byte_limit() -> None:
+    cache = ReadCache(max_total_bytes=250, max_age_s=1e9)
+    cache.lookup(("a",), 1)
+    for key in ("a", "b", "c"):
+        cache.store((key,), _answer(1, b"x" * 100), version_after=1)
+    assert cache.bytes == 200 and len(cache) == 2
+    assert cache.lookup(("a",), 1) is None  # the oldest went first
+    cache.store(("b",), _answer(1, b"y" * 10), version_after=1)  # replaced, not added
+    assert cache.bytes == 110
+    cache.lookup(("b",), 2)  # a commit: everything goes
+    assert cache.bytes == 0 and len(cache) == 0

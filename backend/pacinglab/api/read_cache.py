@@ -23,8 +23,8 @@ A request that arrives while the same request is being answered waits for that a
 takes it if it could be kept (then nothing was committed since the wait began) rather than
 compute it again: when an answer expires or a commit empties the cache, 50 clients polling
 one resource cost one computation, not 50 (which stalled every other request for ~200 ms).
-`ReadCache` holds the answers (least recently used dropped beyond `max_entries`) and counts
-hits, misses and stores.
+`ReadCache` holds the answers (the least recently used dropped beyond `max_entries` answers or
+`max_total_bytes` of bodies: 16 MB) and counts hits, misses and stores.
 """
 
 from __future__ import annotations
@@ -57,14 +57,26 @@ class ReadCache:
     """Kept answers by request key, with their database version (module docstring)."""
 
     def __init__(
-        self, *, max_entries: int = 1024, max_body_bytes: int = 256_000, max_age_s: float = 5.0
+        self,
+        *,
+        max_entries: int = 1024,
+        max_body_bytes: int = 256_000,
+        max_total_bytes: int = 16_000_000,
+        max_age_s: float = 5.0,
     ) -> None:
         self.max_entries = max_entries
         self.max_body_bytes = max_body_bytes
+        self.max_total_bytes = max_total_bytes
         self.max_age_s = max_age_s
         self._answers: OrderedDict[tuple[Any, ...], _Answer] = OrderedDict()
+        self._bytes = 0
         self._version: int | None = None
         self.hits = self.misses = self.stores = 0
+
+    @property
+    def bytes(self) -> int:
+        """The kept bodies' bytes."""
+        return self._bytes
 
     def __len__(self) -> int:
         return len(self._answers)
@@ -72,11 +84,11 @@ class ReadCache:
     def lookup(self, key: tuple[Any, ...], version: int) -> _Answer | None:
         """The kept answer for `key` at database `version`, if any (and count it)."""
         if version != self._version:
-            self._answers.clear()
+            self.clear()
             self._version = version
         answer = self._answers.get(key)
         if answer is not None and time.monotonic() - answer.stored_at > self.max_age_s:
-            del self._answers[key]
+            self._drop(key)
             answer = None
         if answer is None:
             self.misses += 1
@@ -89,14 +101,20 @@ class ReadCache:
         """Keep `answer` unless the database changed while it was computed."""
         if answer.version != version_after or version_after != self._version:
             return
+        if key in self._answers:
+            self._drop(key)
         self._answers[key] = answer
-        self._answers.move_to_end(key)
-        while len(self._answers) > self.max_entries:
-            self._answers.popitem(last=False)
+        self._bytes += len(answer.body)
+        while len(self._answers) > self.max_entries or self._bytes > self.max_total_bytes:
+            self._drop(next(iter(self._answers)))
         self.stores += 1
 
     def clear(self) -> None:
         self._answers.clear()
+        self._bytes = 0
+
+    def _drop(self, key: tuple[Any, ...]) -> None:
+        self._bytes -= len(self._answers.pop(key).body)
 
 
 class ReadCacheMiddleware:
