@@ -38,6 +38,7 @@ def test_from_a_3mt_to_a_pacing_plan(client, runtime: Runtime, tmp_path: Path) -
     assert created.status_code == 201, created.text
     athlete = created.json()
     assert athlete["profile"]["cp_w"] == 230.0
+    assert created.headers["location"] == f"{API}/athletes/{athlete['id']}"
 
     # the 3MT: accepted at once, fitted in the background
     upload = client.post(
@@ -48,7 +49,8 @@ def test_from_a_3mt_to_a_pacing_plan(client, runtime: Runtime, tmp_path: Path) -
     )
     assert upload.status_code == 202, upload.text
     assert upload.json()["status"] in ("queued", "running", "done")
-    test = wait_until(client, f"{API}/tests/{upload.json()['id']}", headers)
+    assert upload.headers["location"] == f"{API}/tests/{upload.json()['id']}"
+    test = wait_until(client, upload.headers["location"], headers)
     assert test["status"] == "done", test["error"]
     fit = test["fit"]
     assert set(fit) == {"cp_w", "awc_j", "alpha_per_s"}
@@ -80,6 +82,7 @@ def test_from_a_3mt_to_a_pacing_plan(client, runtime: Runtime, tmp_path: Path) -
         headers=headers,
     )
     assert course.status_code == 201, course.text
+    assert course.headers["location"] == f"{API}/courses/{course.json()['id']}"
     assert course.json()["name"] == "Hill 2 km"
     assert course.json()["length_m"] == pytest.approx(2_000.0)
     detail = client.get(f"{API}/courses/{course.json()['id']}", headers=headers).json()
@@ -102,7 +105,8 @@ def test_from_a_3mt_to_a_pacing_plan(client, runtime: Runtime, tmp_path: Path) -
     )
     assert solve.status_code == 202, solve.text
     assert solve.json()["status"] in ("queued", "running", "done")
-    done = wait_until(client, f"{API}/solves/{solve.json()['id']}", headers)
+    assert solve.headers["location"] == f"{API}/solves/{solve.json()['id']}"
+    done = wait_until(client, solve.headers["location"], headers)
     assert done["status"] == "done", done["error"]
     assert done["progress"] == 1.0
     result = done["result"]

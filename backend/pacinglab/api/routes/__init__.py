@@ -3,9 +3,8 @@
 from fastapi import APIRouter
 
 from pacinglab.api.etag import ETagRoute
+from pacinglab.api.links import API_PREFIX
 from pacinglab.api.routes import athletes, auth, courses, labtests, solves, tokens, users
-
-API_PREFIX = "/api/v1"
 
 api_router = APIRouter(prefix=API_PREFIX, route_class=ETagRoute)
 for module in (auth, users, tokens, athletes, labtests, courses, solves):

@@ -8,6 +8,7 @@ from fastapi import APIRouter, Query, Response, status
 
 from pacinglab.api.deps import CurrentUser, SessionDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
+from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import error_responses
 from pacinglab.api.schemas import AthleteProfileChanges
@@ -40,10 +41,12 @@ def list_athletes(user: CurrentUser, db_session: SessionDep, page: PageDep) -> P
     "",
     response_model=AthleteRead,
     status_code=status.HTTP_201_CREATED,
-    responses=error_responses(403, 409, 422),
+    responses={**located(201, "the athlete"), **error_responses(403, 409, 422)},
     summary="Add an athlete",
 )
-def create_athlete(body: AthleteCreate, user: CurrentUser, db_session: SessionDep) -> AthleteRead:
+def create_athlete(
+    body: AthleteCreate, user: CurrentUser, db_session: SessionDep, response: Response
+) -> AthleteRead:
     """A new athlete of yours (coaches only). `profile` holds the athlete.json keys (cp_w and
     awc_j at least); `athlete_email` links an athlete account, who then sees the athlete."""
     athlete = athletes_service.create(
@@ -53,6 +56,7 @@ def create_athlete(body: AthleteCreate, user: CurrentUser, db_session: SessionDe
         profile=body.profile,
         athlete_email=body.athlete_email,
     )
+    set_location(response, f"/athletes/{athlete.id}")
     return AthleteRead.model_validate(athlete)
 
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, UploadFile, status
+from fastapi import APIRouter, File, Form, Response, UploadFile, status
 
 from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep, SettingsDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
+from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import error_responses
 from pacinglab.api.schemas import CourseDetailRead
@@ -28,12 +29,13 @@ router = APIRouter(
     "",
     response_model=CourseRead,
     status_code=status.HTTP_201_CREATED,
-    responses=error_responses(403, 413, 422),
+    responses={**located(201, "the course"), **error_responses(403, 413, 422)},
     summary="Upload a course",
 )
 def upload_course(
     file: Annotated[UploadFile, File(description="GPX, TCX, FIT, GeoJSON or CSV course.")],
     user: CurrentUser,
+    response: Response,
     db_session: SessionDep,
     blob_store: BlobStoreDep,
     settings: SettingsDep,
@@ -51,6 +53,7 @@ def upload_course(
         name=name,
         max_upload_bytes=settings.max_upload_bytes,
     )
+    set_location(response, f"/courses/{row.id}")
     return CourseRead.model_validate(row)
 
 

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, Query, UploadFile, status
+from fastapi import APIRouter, File, Form, Query, Response, UploadFile, status
 
 from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep, SettingsDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
+from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import error_responses
 from pacinglab.api.schemas import LabTestDetail
@@ -48,11 +49,12 @@ def lab_test_detail(test: LabTest) -> LabTestDetail:
     "/athletes/{athlete_id}/tests",
     response_model=LabTestDetail,
     status_code=status.HTTP_202_ACCEPTED,
-    responses=error_responses(403, 404, 413, 422),
+    responses={**located(202, "the test and its fit"), **error_responses(403, 404, 413, 422)},
     summary="Upload a lab test",
 )
 def upload_test(
     athlete_id: int,
+    response: Response,
     file: Annotated[UploadFile, File(description="The recording: FIT, TCX, GPX or CSV.")],
     kind: Annotated[LabTestKind, Form(description="3mt, interval or ride.")],
     user: CurrentUser,
@@ -80,6 +82,7 @@ def upload_test(
         data=data,
         max_upload_bytes=settings.max_upload_bytes,
     )
+    set_location(response, f"/tests/{test.id}")
     return lab_test_detail(test)
 
 

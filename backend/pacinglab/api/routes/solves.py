@@ -9,6 +9,7 @@ from fastapi import APIRouter, Query, Response, status
 
 from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
+from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import ProblemError, error_responses
 from pacinglab.api.schemas import (
@@ -46,10 +47,15 @@ file with the header exactly `{",".join(PLAN_COLUMNS)}` (itself a plan file for
     "",
     response_model=SolveRead,
     status_code=status.HTTP_202_ACCEPTED,
-    responses=error_responses(403, 404, 422),
+    responses={
+        **located(202, "the solve, its progress and result"),
+        **error_responses(403, 404, 422),
+    },
     summary="Ask for a solve",
 )
-def create_solve(body: SolveCreate, user: CurrentUser, db_session: SessionDep) -> SolveRead:
+def create_solve(
+    body: SolveCreate, user: CurrentUser, db_session: SessionDep, response: Response
+) -> SolveRead:
     """Queue the optimal pacing of one of your athletes on a course you can see (coaches
     only); poll `GET /solves/{id}` for `status` and `progress`."""
     row = solves_service.create(
@@ -59,6 +65,7 @@ def create_solve(body: SolveCreate, user: CurrentUser, db_session: SessionDep) -
         course_id=body.course_id,
         options=body.options.model_dump(),
     )
+    set_location(response, f"/solves/{row.id}")
     return SolveRead.model_validate(row)
 
 
