@@ -43,6 +43,7 @@ def _sqlite(settings: Settings) -> bool:
 def test_a_repeated_read_is_a_hit_with_the_same_answer(client, runtime, settings) -> None:
     coach, url = _athlete(client, runtime)
     cache: ReadCache = client.app.state.read_cache
+    cache.max_age_s = 3600.0  # however slow the machine, the second read is within the age
     first = client.get(url, headers=coach.headers)
     hits = cache.hits
     again = client.get(url, headers=coach.headers)
@@ -170,6 +171,7 @@ def test_concurrent_identical_reads_are_computed_once(settings: Settings) -> Non
                 )
                 url = f"{API}/athletes/{created.json()['id']}"
                 cache: ReadCache = app.state.read_cache
+                cache.max_age_s = 3600.0
                 stores, hits = cache.stores, cache.hits
                 answers = await asyncio.gather(
                     *(client.get(url, headers=coach.headers) for _ in range(10))

@@ -17,6 +17,7 @@ from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
 from pacinglab.errors import InputError
 from pacinglab.io.courses import read_course_bytes
+from pacinglab.jobs import runner
 from pacinglab.jobs.runner import run_job
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.seed import DEMO_ATHLETE_NAME, SUBJECT_14_PROFILE, demo_course_csv, seed_demo
@@ -181,6 +182,8 @@ def test_solve_job_writes_progress_and_result(
     module = types.ModuleType("pacinglab.solver.solve")
     module.solve = solve
     monkeypatch.setitem(sys.modules, "pacinglab.solver.solve", module)
+    # an hour between writes: the second report is skipped however slow the first commit was
+    monkeypatch.setattr(runner, "PROGRESS_MIN_INTERVAL_S", 3600.0)
     with runtime.session_factory() as db_session:
         coach = make_user(db_session, "coach@example.org")
         athlete = athletes_service.create(
