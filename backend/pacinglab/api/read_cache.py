@@ -164,10 +164,11 @@ class ReadCacheMiddleware:
         started = time.monotonic()
         head: Message | None = None
         chunks: list[bytes] = []
+        size = 0
         keep = True
 
         async def recording_send(message: Message) -> None:
-            nonlocal head, keep
+            nonlocal head, keep, size
             if message["type"] == "http.response.start":
                 head = message
                 keep = message["status"] == 200 and not any(
@@ -175,7 +176,8 @@ class ReadCacheMiddleware:
                 )
             elif message["type"] == "http.response.body" and keep:
                 chunks.append(message.get("body", b""))
-                if sum(len(chunk) for chunk in chunks) > self.cache.max_body_bytes:
+                size += len(chunks[-1])
+                if size > self.cache.max_body_bytes:
                     keep = False
                     chunks.clear()
             await send(message)
