@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import json
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from pyproj import Geod
 
 from pacinglab.io.courses import read_course
+
+from timing import best_of
 
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 FIRST = "tdf2022_stage20_ITT_Lacapelle-Marival_Rocamadour.geojson"
@@ -38,16 +38,6 @@ def bare_read(path: Path) -> float:
     points = np.concatenate(lines)
     _, _, step_m = GEOD.inv(points[:-1, 0], points[:-1, 1], points[1:, 0], points[1:, 1])
     return float(np.sum(step_m))
-
-
-def best_of(repeats: int, function: Callable[[], object]) -> float:
-    """Shortest wall time of `repeats` calls, in seconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> int:

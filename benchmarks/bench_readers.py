@@ -12,14 +12,14 @@ from __future__ import annotations
 import csv
 import io
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import defusedxml.ElementTree
 import fitdecode
 
 from pacinglab.io import read_activity
+
+from timing import best_of
 
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
@@ -38,16 +38,6 @@ def bare_parse(path: Path) -> int:
     if suffix in (".gpx", ".tcx"):
         return sum(1 for _ in defusedxml.ElementTree.fromstring(data).iter())
     return sum(1 for _ in csv.reader(io.StringIO(data.decode("utf-8-sig"))))
-
-
-def best_of(repeats: int, function: Callable[[], object]) -> float:
-    """Shortest wall time of `repeats` calls, in seconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> int:

@@ -32,6 +32,8 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import GRAVITY_M_S2, Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, simulate
 
+from timing import best_of
+
 RIDER = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.004)
 ATHLETE = Physiology(
     cp_w=269.0, awc_j=12030.0, alpha_per_s=0.037, recovery_a=0.1072, recovery_b_w=237.5
@@ -77,16 +79,6 @@ def baseline(course: Course, plan: PowerPlan) -> float:
         state = solve_ivp(rhs, (left, right), state, method="RK45", rtol=RTOL).y[:, -1]
         state[2] = min(state[2], ATHLETE.awc_j)
     return float(state[0])
-
-
-def best_of(repeats: int, function) -> float:
-    """Shortest wall time of `repeats` calls, in seconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> int:

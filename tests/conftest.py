@@ -1,5 +1,6 @@
 """Shared test fixtures."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -25,6 +26,14 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"real data folder {SHARED_DATA} is absent (it sits beside the project)")
     return SHARED_DATA
+
+
+@pytest.fixture
+def athlete(tmp_path: Path) -> Path:
+    """An athlete.json of Table II subject 14 riding at 62 kg, in tmp_path."""
+    path = tmp_path / "athlete.json"
+    path.write_text(json.dumps({**TABLE_II[14], "mass_kg": 62.0}))
+    return path
 
 
 @pytest.fixture

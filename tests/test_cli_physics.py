@@ -7,15 +7,6 @@ import pytest
 from pacinglab.physics.dynamics import steady_speed_mps
 from pacinglab.physics.parameters import Rider
 
-from conftest import TABLE_II
-
-
-@pytest.fixture
-def athlete(tmp_path):
-    path = tmp_path / "athlete.json"
-    path.write_text(json.dumps({**TABLE_II[14], "mass_kg": 62.0}))
-    return path
-
 
 @pytest.fixture
 def climb(tmp_path):

@@ -5,15 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import TABLE_II
 from writers import write_gpx
-
-
-@pytest.fixture
-def athlete(tmp_path):
-    path = tmp_path / "athlete.json"
-    path.write_text(json.dumps({**TABLE_II[14], "mass_kg": 62.0}))
-    return path
 
 
 @pytest.fixture

@@ -12,6 +12,7 @@ import pytest
 from pacinglab.errors import InputError
 from pacinglab.io import read_activity, read_activity_bytes, summarise_activity
 from pacinglab.io.activity import POWER_CAP_W, SPIKE_MARGIN_W
+from pacinglab.io.courses import read_course
 
 from writers import DEFAULT_START, write_csv, write_fit, write_gpx, write_tcx
 
@@ -524,3 +525,13 @@ def test_summary_of_a_course_without_power_measures_the_track(tmp_path: Path):
     summary = summarise_activity(read_activity(path, require_power=False))
     assert summary.distance_m == pytest.approx(9 * 6_371_000 * np.pi / 180 * 1e-3, rel=1e-9)
     assert summary.mean_power_recorded_w is None and summary.work_kj is None
+
+
+@pytest.mark.parametrize(
+    ("read", "kind"), [(read_activity, "an activity file"), (read_course, "a course file")]
+)
+def test_a_missing_file_or_a_folder_is_named_with_what_to_do(read, kind, tmp_path) -> None:
+    with pytest.raises(InputError, match=r"missing\.fit does not exist; check the file name"):
+        read(tmp_path / "missing.fit")
+    with pytest.raises(InputError, match=f"is a folder, not {kind}; export"):
+        read(tmp_path)

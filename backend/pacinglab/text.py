@@ -1,10 +1,13 @@
-"""Small helpers shared by every layer: numbers in words, and files written whole or not at all."""
+"""Small helpers shared by every layer: numbers in words, files read with an error a person can
+act on, and files written whole or not at all."""
 
 from __future__ import annotations
 
 import os
 import tempfile
 from pathlib import Path
+
+from pacinglab.errors import InputError
 
 
 def count_text(number: int, thing: str) -> str:
@@ -16,6 +19,26 @@ def clock_text(seconds: float) -> str:
     """Seconds as h:mm:ss, rounded to the second: 3725.4 → '1:02:05'."""
     whole = round(seconds)
     return f"{whole // 3600}:{whole % 3600 // 60:02d}:{whole % 60:02d}"
+
+
+def read_input_bytes(path: Path, *, kind: str, hint: str) -> bytes:
+    """The bytes of the file at `path`; an InputError naming the file as given when it is
+    missing, a folder (`kind`: what it should have been, e.g. "course file"; `hint`: what to
+    do) or unreadable."""
+    try:
+        return path.read_bytes()
+    except FileNotFoundError as error:
+        raise InputError(f"{path} does not exist; check the file name and folder") from error
+    except IsADirectoryError as error:
+        raise InputError(f"{path} is a folder, not {_article(kind)} {kind}; {hint}") from error
+    except OSError as error:
+        raise InputError(f"{path} cannot be read ({error.strerror}); check its permissions") from (
+            error
+        )
+
+
+def _article(noun: str) -> str:
+    return "an" if noun[:1] in "aeiou" else "a"
 
 
 def write_atomically(path: str | Path, data: str | bytes) -> None:

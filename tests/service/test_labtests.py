@@ -44,6 +44,29 @@ def new_athlete(db_session: Session, coach: User, name: str = "Sub 14", **profil
     return athlete
 
 
+def stage(
+    runtime: Runtime,
+    db_session: Session,
+    coach: User,
+    athlete: Athlete,
+    data: bytes,
+    *,
+    kind: str = "3mt",
+    filename: str = "3mt.csv",
+) -> LabTest:
+    """A lab test created in the session's transaction, not committed."""
+    return labtests_service.create(
+        db_session=db_session,
+        blob_store=runtime.blob_store,
+        user=coach,
+        athlete_id=athlete.id,
+        kind=kind,
+        filename=filename,
+        data=data,
+        max_upload_bytes=runtime.settings.max_upload_bytes,
+    )
+
+
 def upload(
     runtime: Runtime,
     db_session: Session,
@@ -54,16 +77,8 @@ def upload(
     kind: str = "3mt",
     filename: str = "3mt.csv",
 ) -> LabTest:
-    test = labtests_service.create(
-        db_session=db_session,
-        blob_store=runtime.blob_store,
-        user=coach,
-        athlete_id=athlete.id,
-        kind=kind,
-        filename=filename,
-        data=data,
-        max_upload_bytes=runtime.settings.max_upload_bytes,
-    )
+    """A lab test created and committed."""
+    test = stage(runtime, db_session, coach, athlete, data, kind=kind, filename=filename)
     db_session.commit()
     return test
 
@@ -132,15 +147,7 @@ def test_rolled_back_upload_leaves_no_blob_and_enqueues_nothing(
     with runtime.session_factory() as db_session:
         coach = make_user(db_session, "coach@example.org")
         athlete = new_athlete(db_session, coach)
-        test = labtests_service.create(
-            db_session=db_session,
-            blob_store=runtime.blob_store,
-            user=coach,
-            athlete_id=athlete.id,
-            kind="3mt",
-            filename="3mt.csv",
-            data=three_minute_test_bytes(tmp_path),
-        )
+        test = stage(runtime, db_session, coach, athlete, three_minute_test_bytes(tmp_path))
         assert runtime.blob_store.exists(test.blob_sha256)
         db_session.rollback()
         assert not runtime.blob_store.exists(test.blob_sha256)
@@ -157,15 +164,7 @@ def test_rollback_keeps_a_blob_a_committed_row_uses(recorded_runtime, tmp_path: 
         athlete = new_athlete(db_session, coach)
         kept = upload(runtime, db_session, coach, athlete, data)
         assert queue.jobs == [("labtest", kept.id)]  # enqueued once the commit succeeded
-        labtests_service.create(
-            db_session=db_session,
-            blob_store=runtime.blob_store,
-            user=coach,
-            athlete_id=athlete.id,
-            kind="3mt",
-            filename="again.csv",
-            data=data,
-        )
+        stage(runtime, db_session, coach, athlete, data, filename="again.csv")
         db_session.rollback()
         assert runtime.blob_store.read(kept.blob_sha256) == data
         assert queue.jobs == [("labtest", kept.id)]
@@ -179,15 +178,7 @@ def test_failed_commit_removes_the_blob(recorded_runtime, tmp_path: Path) -> Non
     with runtime.session_factory() as db_session:
         coach = make_user(db_session, "coach@example.org")
         athlete = new_athlete(db_session, coach)
-        test = labtests_service.create(
-            db_session=db_session,
-            blob_store=runtime.blob_store,
-            user=coach,
-            athlete_id=athlete.id,
-            kind="3mt",
-            filename="3mt.csv",
-            data=three_minute_test_bytes(tmp_path),
-        )
+        test = stage(runtime, db_session, coach, athlete, three_minute_test_bytes(tmp_path))
         db_session.add(User(email="coach@example.org", password_hash="x", role="coach"))
         with pytest.raises(Exception, match=r"(?i)unique"):
             db_session.commit()

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from datetime import datetime
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.courses.schemas import CourseRead
-from pacinglab.labtests.schemas import JobStatus, LabTestRead
-from pacinglab.solves.schemas import SolveOptions
+from pacinglab.labtests.schemas import LabTestRead
+from pacinglab.solves.schemas import SolveOptions, SolveSummary
 from pacinglab.users.schemas import UserRead
 
 
@@ -118,24 +117,6 @@ class SolveBatchCreate(BaseModel):
 
     pairs: list[SolvePair] = Field(min_length=1)
     options: SolveOptions = Field(default_factory=SolveOptions)
-
-
-class SolveSummary(BaseModel):
-    """A solve in a list: its state, without the solution's arrays (`GET /solves/{id}`)."""
-
-    model_config = ConfigDict(from_attributes=True)
-
-    id: int
-    athlete_id: int
-    course_id: int
-    batch_id: str | None
-    options: dict[str, Any]
-    status: JobStatus
-    progress: float
-    error: str | None
-    created_at: datetime
-    started_at: datetime | None
-    finished_at: datetime | None
 
 
 class SolveBatchRead(BaseModel):

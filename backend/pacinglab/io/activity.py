@@ -39,7 +39,7 @@ from pacinglab.io.fit import looks_like_fit, read_fit
 from pacinglab.io.gpx import read_gpx
 from pacinglab.io.series import ActivitySeries
 from pacinglab.io.tcx import local_name, read_tcx
-from pacinglab.text import count_text
+from pacinglab.text import count_text, read_input_bytes
 
 POWER_CAP_W = 3000.0
 SPIKE_MARGIN_W = 1000.0
@@ -68,16 +68,7 @@ def read_activity(path: str | Path, *, require_power: bool = True) -> ActivitySe
     Error messages name the file by `path` as given.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError as error:
-        raise InputError(f"{path} does not exist; check the file name and folder") from error
-    except IsADirectoryError as error:
-        raise InputError(f"{path} is a folder, not an activity file; {EXPORT_HINT}") from error
-    except OSError as error:
-        raise InputError(f"{path} cannot be read ({error.strerror}); check its permissions") from (
-            error
-        )
+    data = read_input_bytes(path, kind="activity file", hint=EXPORT_HINT)
     return _read(data, str(path), path.suffix, require_power)
 
 

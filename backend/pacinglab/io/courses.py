@@ -36,7 +36,7 @@ from pacinglab.errors import InputError
 from pacinglab.io.activity import read_activity_bytes
 from pacinglab.physics.course import WGS84, Course, course_from_track
 from pacinglab.physics.elevation import DEFAULT_SMOOTHING_M, DEFAULT_SPACING_M
-from pacinglab.text import write_atomically
+from pacinglab.text import read_input_bytes, write_atomically
 
 CourseFormat = Literal["csv", "gpx", "geojson"]
 
@@ -93,16 +93,7 @@ def read_course(
 ) -> Course:
     """Read a course file from disk; see `read_course_bytes`. Errors name the file as given."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError as error:
-        raise InputError(f"{path} does not exist; check the file name and folder") from error
-    except IsADirectoryError as error:
-        raise InputError(f"{path} is a folder, not a course file; {COURSE_HINT}") from error
-    except OSError as error:
-        raise InputError(f"{path} cannot be read ({error.strerror}); check its permissions") from (
-            error
-        )
+    data = read_input_bytes(path, kind="course file", hint=COURSE_HINT)
     return _read(data, str(path), path.suffix, path.stem, spacing_m, smoothing_m)
 
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+from pacinglab.errors import InputError
 
 GRAVITY_M_S2 = 9.80665
 """Standard gravity (m/s²)."""
@@ -68,3 +71,20 @@ class Physiology:
     recovery_a: float | None = None
     recovery_b_w: float | None = None
     max_power_w: float | None = None
+
+
+def check_physiology(physiology: Physiology) -> None:
+    """Refuse what the balance (Eq. 10) and the limit (Eq. 5) cannot use: a CP that is not
+    positive, a negative AWC, an alpha or maximum power that is not a positive finite number."""
+    if not (math.isfinite(physiology.cp_w) and physiology.cp_w > 0):
+        raise InputError(f"CP is {physiology.cp_w} W; give a positive critical power")
+    if not (math.isfinite(physiology.awc_j) and physiology.awc_j >= 0):
+        raise InputError(f"AWC is {physiology.awc_j} J; give an anaerobic capacity ≥ 0 J")
+    if physiology.alpha_per_s is not None and not (
+        math.isfinite(physiology.alpha_per_s) and physiology.alpha_per_s > 0
+    ):
+        raise InputError(f"alpha is {physiology.alpha_per_s} 1/s; give a positive value or none")
+    if physiology.max_power_w is not None and not (
+        math.isfinite(physiology.max_power_w) and physiology.max_power_w > 0
+    ):
+        raise InputError(f"maximum power is {physiology.max_power_w} W; give a positive value")

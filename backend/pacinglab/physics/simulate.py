@@ -43,7 +43,7 @@ from pacinglab.physics.dynamics import (
     recovery_coefficients,
     section_forces,
 )
-from pacinglab.physics.parameters import Conditions, Physiology, Rider
+from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_physiology
 
 STALL_SPEED_MPS = 0.5
 """Below this speed (1.8 km/h) while slowing, a bicycle cannot be kept upright: a stall."""
@@ -234,7 +234,7 @@ def simulate(
     otherwise the plan is ridden as given and the stretches above the limit are reported.
     """
     forces = section_forces(course, rider, conditions)
-    _check_physiology(physiology)
+    check_physiology(physiology)
     course_distance = np.asarray(course.distance_m, dtype=np.float64)
     if course_distance.ndim != 1 or course_distance.size < 2:
         raise InputError("a course needs at least two points")
@@ -351,19 +351,6 @@ def simulate(
         evaluations=evaluations,
         notes=tuple(notes),
     )
-
-
-def _check_physiology(physiology: Physiology) -> None:
-    if not (math.isfinite(physiology.cp_w) and physiology.cp_w > 0):
-        raise InputError(f"CP is {physiology.cp_w} W; give a positive critical power")
-    if not (math.isfinite(physiology.awc_j) and physiology.awc_j >= 0):
-        raise InputError(f"AWC is {physiology.awc_j} J; give an anaerobic capacity ≥ 0 J")
-    if physiology.alpha_per_s is not None and not (
-        math.isfinite(physiology.alpha_per_s) and physiology.alpha_per_s > 0
-    ):
-        raise InputError(f"alpha is {physiology.alpha_per_s} 1/s; give a positive value or none")
-    if physiology.max_power_w is not None and not (physiology.max_power_w > 0):
-        raise InputError(f"maximum power is {physiology.max_power_w} W; give a positive value")
 
 
 def _breakpoints(

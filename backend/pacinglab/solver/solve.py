@@ -57,7 +57,7 @@ from pacinglab.physics.dynamics import (
     section_forces,
     steady_speed_from_forces_mps,
 )
-from pacinglab.physics.parameters import Conditions, Physiology, Rider
+from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_physiology
 from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, simulate
 from pacinglab.solver.dp import (
     FEASIBLE_BELOW_S,
@@ -277,21 +277,6 @@ def _grid_from_options(
     return grid
 
 
-def _check_physiology(physiology: Physiology) -> None:
-    if not (math.isfinite(physiology.cp_w) and physiology.cp_w > 0):
-        raise InputError(f"CP is {physiology.cp_w} W; give a positive critical power")
-    if not (math.isfinite(physiology.awc_j) and physiology.awc_j >= 0):
-        raise InputError(f"AWC is {physiology.awc_j} J; give an anaerobic capacity ≥ 0 J")
-    if physiology.alpha_per_s is not None and not (
-        math.isfinite(physiology.alpha_per_s) and physiology.alpha_per_s > 0
-    ):
-        raise InputError(f"alpha is {physiology.alpha_per_s} 1/s; give a positive value or none")
-    if physiology.max_power_w is not None and not (
-        math.isfinite(physiology.max_power_w) and physiology.max_power_w > 0
-    ):
-        raise InputError(f"maximum power is {physiology.max_power_w} W; give a positive value")
-
-
 # ---------------------------------------------------------------- the solve
 
 
@@ -324,7 +309,7 @@ def solve(
     """
     started = time.perf_counter()
     grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
-    _check_physiology(physiology)
+    check_physiology(physiology)
     course_m = np.asarray(course.distance_m, dtype=np.float64)
     if course_m.ndim != 1 or course_m.size < 2 or np.any(np.diff(course_m) <= 0):
         raise InputError("a course needs at least two points with increasing distance")

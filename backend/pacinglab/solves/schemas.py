@@ -29,8 +29,8 @@ class SolveOptions(BaseModel):
     trainer: bool = False
 
 
-class SolveRead(BaseModel):
-    """A solve, its state and, once done, its solution."""
+class SolveSummary(BaseModel):
+    """A solve in a list: its state, without the solution's arrays (`GET /solves/{id}`)."""
 
     model_config = ConfigDict(from_attributes=True)
 
@@ -41,8 +41,13 @@ class SolveRead(BaseModel):
     options: dict[str, Any]
     status: JobStatus
     progress: float
-    result: dict[str, Any] | None
     error: str | None
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
+
+
+class SolveRead(SolveSummary):
+    """A solve, its state and, once done, its solution."""
+
+    result: dict[str, Any] | None

@@ -19,13 +19,12 @@ from pacinglab.api.schemas import (
     SolveBatchCreate,
     SolveBatchRead,
     SolveCreate,
-    SolveSummary,
 )
 from pacinglab.labtests.schemas import JobStatus
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.comparison import compare_with_ride
 from pacinglab.solves.exports import PLAN_COLUMNS, plan_csv, plan_steps
-from pacinglab.solves.schemas import SolveRead
+from pacinglab.solves.schemas import SolveRead, SolveSummary
 
 router = APIRouter(
     prefix="/solves",

@@ -1,0 +1,55 @@
+"""What the energy balance and the power limit cannot use is refused, by the simulator and the
+solver alike (one check, `pacinglab.physics.parameters.check_physiology`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pacinglab.errors import InputError
+from pacinglab.physics.course import Course
+from pacinglab.physics.parameters import Physiology, Rider, check_physiology
+from pacinglab.physics.simulate import constant_power_plan, simulate
+from pacinglab.solver.solve import solve
+
+from conftest import TABLE_II
+
+SUB_14 = Physiology(**TABLE_II[14])
+BAD = [
+    ({"cp_w": 0.0}, "CP is 0.0 W"),
+    ({"cp_w": math.nan}, "CP is nan W"),
+    ({"awc_j": -1.0}, "AWC is -1.0 J"),
+    ({"alpha_per_s": -0.01}, "alpha is -0.01 1/s"),
+    ({"alpha_per_s": math.inf}, "alpha is inf 1/s"),
+    ({"max_power_w": 0.0}, "maximum power is 0.0 W"),
+    ({"max_power_w": math.inf}, "maximum power is inf W"),
+]
+
+
+def _with(changes: dict[str, float]) -> Physiology:
+    return Physiology(**{**TABLE_II[14], **changes})
+
+
+@pytest.mark.parametrize(("changes", "message"), BAD)
+def test_unusable_physiology_is_refused(changes, message) -> None:
+    with pytest.raises(InputError, match=message):
+        check_physiology(_with(changes))
+
+
+def test_table_ii_and_no_limits_are_accepted() -> None:
+    check_physiology(SUB_14)
+    check_physiology(_with({"alpha_per_s": None, "max_power_w": None, "awc_j": 0.0}))
+
+
+@pytest.mark.parametrize("run", ["simulate", "solve"])
+def test_the_simulator_and_the_solver_both_check(run: str) -> None:
+    course = Course(distance_m=np.array([0.0, 500.0]), elevation_m=np.array([100.0, 100.0]))
+    rider = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+    physiology = _with({"max_power_w": math.inf})
+    with pytest.raises(InputError, match="maximum power is inf W"):
+        if run == "simulate":
+            simulate(course, rider, physiology, constant_power_plan(course, 250.0))
+        else:
+            solve(course, rider, physiology, preset="paper")
