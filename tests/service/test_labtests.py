@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 from sqlalchemy import select, update
@@ -67,18 +68,9 @@ def stage(
     )
 
 
-def upload(
-    runtime: Runtime,
-    db_session: Session,
-    coach: User,
-    athlete: Athlete,
-    data: bytes,
-    *,
-    kind: str = "3mt",
-    filename: str = "3mt.csv",
-) -> LabTest:
-    """A lab test created and committed."""
-    test = stage(runtime, db_session, coach, athlete, data, kind=kind, filename=filename)
+def upload(runtime: Runtime, db_session: Session, *args: Any, **options: str) -> LabTest:
+    """A lab test created as `stage` makes it (coach, athlete, data), and committed."""
+    test = stage(runtime, db_session, *args, **options)
     db_session.commit()
     return test
 
