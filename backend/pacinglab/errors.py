@@ -5,6 +5,25 @@ says what is wrong and what to do; the CLI prints it on one line and exits 2, th
 answers it with a 4xx problem document.
 """
 
+from __future__ import annotations
+
 
 class InputError(ValueError):
     """Bad user input: the message is shown to the user as it is."""
+
+
+class FieldError(InputError):
+    """Bad value of one named input field.
+
+    `loc` says where the field is in what the user gave: `("options", "w0_j")` for a solve
+    option, the same path the API's problem document reports under `errors[].loc` (after
+    `body`). The message names the field, its value and what it may be.
+    """
+
+    def __init__(self, message: str, *, loc: tuple[str | int, ...]) -> None:
+        super().__init__(message)
+        self.loc = loc
+
+    def within(self, *prefix: str | int, message: str | None = None) -> FieldError:
+        """The same error one level out: `loc` prefixed, the message optionally reworded."""
+        return FieldError(str(self) if message is None else message, loc=(*prefix, *self.loc))

@@ -28,7 +28,14 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "trainer_resistance_n": (0.0, 200.0, "N"),
     "wheel_inertia_kg_m2": (0.0, 1.0, "kg·m²"),
     "v0_mps": (0.1, 30.0, "m/s"),
+    "elapsed_s": (0.0, 86400.0, "s"),
     "power_w": (0.0, 2500.0, "W"),
+    "max_power_w": (50.0, 2500.0, "W"),
+    # a solve's grid (overrides of its preset)
+    "step_m": (1.0, 5000.0, "m"),
+    "v_nodes": (2.0, 2000.0, ""),
+    "w_nodes": (2.0, 2000.0, ""),
+    "u_nodes": (2.0, 2000.0, ""),
 }
 
 

@@ -3,9 +3,6 @@ services."""
 
 from __future__ import annotations
 
-import sys
-import types
-
 import numpy as np
 import pytest
 from sqlalchemy import select
@@ -22,6 +19,7 @@ from pacinglab.jobs.runner import run_job
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.seed import DEMO_ATHLETE_NAME, SUBJECT_14_PROFILE, demo_course_csv, seed_demo
 from pacinglab.services_errors import Forbidden, NotFound
+from pacinglab.solver import solve as solver_solve
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
@@ -155,7 +153,7 @@ def test_solve_job_writes_progress_and_result(
     runtime, _ = recorded_runtime
     seen: dict = {}
 
-    def solve(course, rider, physiology, *, conditions, preset, from_distance_m, progress):
+    def solve(course, rider, physiology, *, conditions, preset, progress, **start):
         seen.update(length_m=course.length_m, cp_w=physiology.cp_w, preset=preset)
         with runtime.session_factory() as db_session:
             seen["status_while_running"] = db_session.get(Solve, seen["id"]).status
@@ -179,9 +177,7 @@ def test_solve_job_writes_progress_and_result(
             solve_time_s=0.01,
         )
 
-    module = types.ModuleType("pacinglab.solver.solve")
-    module.solve = solve
-    monkeypatch.setitem(sys.modules, "pacinglab.solver.solve", module)
+    monkeypatch.setattr(solver_solve, "solve", solve)
     # an hour between writes: the second report is skipped however slow the first commit was
     monkeypatch.setattr(runner, "PROGRESS_MIN_INTERVAL_S", 3600.0)
     with runtime.session_factory() as db_session:

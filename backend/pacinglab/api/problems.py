@@ -7,6 +7,8 @@ can act on) and, for request validation, `errors` (one entry per bad field).
 
 Service errors map to statuses here, in one place: `InputError` 422, `NotFound` 404,
 `Forbidden` 403, `Conflict` 409, `AuthenticationFailed` 401 (with `WWW-Authenticate: Bearer`).
+A `FieldError` (an `InputError` of one field of the request body) also gets its `errors` entry,
+`loc` under `body` (`["body", "options", "w0_j"]`).
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
@@ -22,7 +24,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from pacinglab.errors import InputError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import AuthenticationFailed, Conflict, Forbidden, NotFound
 
 logger = logging.getLogger(__name__)
@@ -184,7 +186,11 @@ _SERVICE_ERRORS: tuple[tuple[type[Exception], int, str, dict[str, str] | None], 
 
 def _service_error_handler(status: int, slug: str, headers: dict[str, str] | None):
     async def handle(_request: Request, error: Exception) -> JSONResponse:
-        return problem_response(status, str(error), slug=slug, headers=headers)
+        errors = None
+        if isinstance(error, FieldError):
+            loc = ["body", *error.loc]
+            errors = [{"loc": loc, "msg": str(error), "type": "value_error"}]
+        return problem_response(status, str(error), slug=slug, headers=headers, errors=errors)
 
     return handle
 

@@ -86,8 +86,8 @@ def _fail(context: JobContext, model: Any, row_id: int, reason: str, what: str) 
 
 
 def run_solve(context: JobContext, solve_id: int) -> str | None:
-    """Solve one stored pacing problem with `pacinglab.solver.solve.solve`, writing progress
-    to the row; returns the final status, or None when it was not queued."""
+    """Solve one stored pacing problem (`solves_service.compute`), writing progress to the
+    row; returns the final status, or None when it was not queued."""
     with context.session_factory() as db_session:
         claimed = solves_service.claim(db_session=db_session, solve_id=solve_id)
         db_session.commit()
@@ -95,27 +95,11 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
         return None
     try:
         with context.session_factory() as db_session:
-            course, rider, physiology, conditions, options = solves_service.solve_inputs(
-                db_session=db_session, solve_id=solve_id
+            result = solves_service.compute(
+                db_session=db_session,
+                solve_id=solve_id,
+                progress=_progress_writer(context, solve_id),
             )
-        from pacinglab.solver.solve import solve  # Numba kernels: loaded with the first solve
-
-        keywords: dict[str, Any] = {
-            "preset": options.preset,
-            "v0_mps": options.v0_mps,
-            "w0_j": options.w0_j,
-            "from_distance_m": options.from_distance_m,
-        }
-        keywords = {k: v for k, v in keywords.items() if v is not None}  # None: solver default
-        solution = solve(
-            course,
-            rider,
-            physiology,
-            conditions=conditions,
-            progress=_progress_writer(context, solve_id),
-            **keywords,
-        )
-        result = solution.to_dict()
     except InputError as error:
         return _fail(context, Solve, solve_id, str(error), "solve")
     except NotFound as error:

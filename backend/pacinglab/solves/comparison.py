@@ -19,7 +19,6 @@ from pacinglab.blobs import BlobStore
 from pacinglab.courses import service as courses_service
 from pacinglab.errors import InputError
 from pacinglab.labtests import service as labtests_service
-from pacinglab.services_errors import Conflict
 from pacinglab.solves import service as solves_service
 from pacinglab.users.models import User
 
@@ -38,10 +37,10 @@ def compare_with_ride(
     from pacinglab.io import read_activity_bytes
     from pacinglab.solver.compare import RideTrace, compare_rides
 
-    solve = solves_service.get(db_session=db_session, user=user, solve_id=solve_id)
+    solve = solves_service.get_done(
+        db_session=db_session, user=user, solve_id=solve_id, then="compare a ride"
+    )
     test = labtests_service.get(db_session=db_session, user=user, test_id=ride_test_id)
-    if solve.status != "done" or solve.result is None:
-        raise Conflict(f"solve {solve_id} is {solve.status}; compare a ride once it is done")
     if test.kind != "ride":
         raise InputError(
             f"lab test {ride_test_id} is a {test.kind} test; compare a test uploaded as a ride"

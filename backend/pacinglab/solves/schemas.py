@@ -3,30 +3,70 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.labtests.schemas import JobStatus
+from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
+from pacinglab.ranges import RANGES, range_text
+
+
+def _ranged(name: str, default: Any, description: str) -> Any:
+    """A field whose range (from `pacinglab.ranges.RANGES`) is documented in the schema and
+    checked by `SolveRequest.validate()`, which names the field, value, range and unit."""
+    low, high, _ = RANGES[name]
+    return Field(
+        default=default,
+        description=f"{description} ({range_text(name)})",
+        json_schema_extra={"minimum": low, "maximum": high},
+    )
 
 
 class SolveOptions(BaseModel):
-    """What to solve besides the athlete and the course.
+    """What to solve besides the athlete and the course: the options of
+    `pacinglab.solver.request.SolveRequest`, with the names of `pacinglab solve`'s flags.
 
-    `preset` sets the grid (paper, default, fine); `v0_mps` and `w0_j` the speed and W' balance
-    at the start (None: the solver's standing start and full tank); `from_distance_m` re-plans
-    from a point of the course; wind and trainer are the day's `Conditions`.
+    The day (`temperature_c`, wind, trainer), the rider on the day (`max_power_w`,
+    `wheel_inertia_kg_m2`), the grid (`preset`: paper, default or fine, the solver's
+    `PRESETS`, and its overrides) and the start (`v0_mps`, `w0_j`, `from_distance_m`,
+    `elapsed_s`). Null means not given: the default. Every value is checked when the solve is
+    asked for: a bad one is answered 422, never a failed job.
     """
 
     model_config = ConfigDict(extra="forbid")
 
-    preset: Literal["paper", "default", "fine"] = "default"
-    v0_mps: float | None = Field(default=None, ge=0.0, le=30.0)
-    w0_j: float | None = Field(default=None, ge=0.0, le=100_000.0)
-    from_distance_m: float = Field(default=0.0, ge=0.0)
-    wind_speed_mps: float = Field(default=0.0, ge=0.0, le=40.0)
-    wind_from_deg: float = Field(default=0.0, ge=0.0, le=360.0)
-    trainer: bool = False
+    temperature_c: float | None = _ranged(
+        "temperature_c", None, "air temperature, °C: air density from it and the course's altitude"
+    )
+    wind_speed_mps: float = _ranged("wind_speed_mps", 0.0, "wind speed, m/s")
+    wind_from_deg: float = _ranged("wind_from_deg", 0.0, "where the wind blows from, ° (0 = N)")
+    max_power_w: float | None = _ranged("max_power_w", None, "absolute power cap, W")
+    wheel_inertia_kg_m2: float = _ranged(
+        "wheel_inertia_kg_m2", 0.0, "both wheels' moment of inertia, kg·m²"
+    )
+    trainer: bool = Field(default=False, description="on a trainer: no drag, no push downhill")
+    trainer_resistance_n: float = _ranged(
+        "trainer_resistance_n", TRAINER_RESISTANCE_N, "the trainer's constant resistance, N"
+    )
+    preset: str = Field(default="default", description="grid: paper, default or fine")
+    step_m: float | None = _ranged("step_m", None, "DP step length, m (overrides the preset)")
+    v_nodes: int | None = _ranged("v_nodes", None, "speed nodes (overrides the preset)")
+    w_nodes: int | None = _ranged("w_nodes", None, "W' balance nodes (overrides the preset)")
+    u_nodes: int | None = _ranged("u_nodes", None, "power nodes (overrides the preset)")
+    v0_mps: float | None = _ranged(
+        "v0_mps", None, "speed at the start, m/s (null: 1 m/s, a rolling start; 0.1 standing)"
+    )
+    w0_j: float | None = Field(
+        default=None,
+        description="W' balance at the start, J, 0 up to the athlete's AWC (null: the AWC)",
+    )
+    from_distance_m: float | None = Field(
+        default=None, description="re-plan from this distance of the course, m (null: 0)"
+    )
+    elapsed_s: float | None = _ranged(
+        "elapsed_s", None, "time already ridden to from_distance_m, s (null: 0)"
+    )
 
 
 class SolveSummary(BaseModel):

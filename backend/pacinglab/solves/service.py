@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import uuid
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from pydantic import ValidationError
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import parse_athlete, physiology_of, rider_of
+from pacinglab.athlete import AthleteProfile, parse_athlete
 from pacinglab.athletes import service as athletes_service
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
@@ -18,10 +18,10 @@ from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
 from pacinglab.db.job_rows import claim_queued
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
-from pacinglab.errors import InputError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.labtests.models import JOB_STATUSES
-from pacinglab.physics.parameters import Conditions, Physiology, Rider
-from pacinglab.services_errors import NotFound
+from pacinglab.services_errors import Conflict, NotFound
+from pacinglab.solver.request import SolveRequest
 from pacinglab.solves.models import Solve
 from pacinglab.solves.schemas import SolveOptions
 from pacinglab.users.models import User
@@ -31,13 +31,32 @@ MAX_BATCH_SOLVES = 100
 
 
 def validate_options(options: dict[str, Any] | None) -> SolveOptions:
-    """Solve options, validated; InputError naming the first bad field."""
+    """Solve options with their types checked; FieldError naming the first bad one (its
+    values are checked against the athlete and the course by `SolveRequest.validate()`)."""
     try:
         return SolveOptions.model_validate(options or {})
     except ValidationError as error:
         first = error.errors()[0]
-        field = ".".join(str(part) for part in first["loc"]) or "options"
-        raise InputError(f"solve option {field}: {first['msg']}") from None
+        loc = tuple(part if isinstance(part, int) else str(part) for part in first["loc"])
+        field = ".".join(str(part) for part in loc) or "options"
+        raise FieldError(f"solve option {field}: {first['msg']}", loc=("options", *loc)) from None
+
+
+def request_for(
+    *, course: Course, profile: AthleteProfile, options: dict[str, Any] | None
+) -> SolveRequest:
+    """The validated solve request of a stored course, an athlete profile and the options;
+    FieldError (loc under `options`) naming the first bad option."""
+    validated = validate_options(options)
+    try:
+        return SolveRequest.from_options(
+            courses_service.road_course(course),
+            profile,
+            validated.model_dump(),
+            course_id=course.id,
+        ).validate()
+    except FieldError as error:
+        raise error.within("options") from None
 
 
 def create(
@@ -52,24 +71,23 @@ def create(
     """Queue a solve of the athlete on the course (enqueued once the transaction commits).
 
     Only the athlete's coach asks for solves (Forbidden otherwise); the course must be one they
-    can see. InputError for bad options or a start beyond the course's end.
+    can see. Everything the solve would refuse is refused now: FieldError for a bad option
+    (`SolveRequest.validate()`: a start speed outside 0.1–30 m/s, a W' balance above the
+    athlete's AWC, a re-plan point beyond the course's end, ...). The options are stored as
+    validated, every option named.
     """
     athlete = athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="ask for solves"
     )
     course = courses_service.get(db_session=db_session, user=user, course_id=course_id)
-    validated = validate_options(options)
-    if validated.from_distance_m >= course.length_m:
-        raise InputError(
-            f"from_distance_m = {validated.from_distance_m:g} m is beyond the end of course "
-            f"{course.name!r} ({course.length_m:.0f} m)"
-        )
-    athletes_service.profile_of(athlete)
+    request = request_for(
+        course=course, profile=athletes_service.profile_of(athlete), options=options
+    )
     row = Solve(
         athlete_id=athlete.id,
         course_id=course.id,
         batch_id=batch_id,
-        options=validated.model_dump(),
+        options=json_safe(request.options()),
         athlete_profile=dict(athlete.profile),
         status="queued",
         progress=0.0,
@@ -95,17 +113,22 @@ def create_batch(
     if len(pairs) > MAX_BATCH_SOLVES:
         raise InputError(f"a batch has at most {MAX_BATCH_SOLVES} solves; got {len(pairs)}")
     batch_id = uuid.uuid4().hex
-    return [
-        create(
-            db_session=db_session,
-            user=user,
-            athlete_id=athlete_id,
-            course_id=course_id,
-            options=options,
-            batch_id=batch_id,
-        )
-        for athlete_id, course_id in pairs
-    ]
+    rows = []
+    for index, (athlete_id, course_id) in enumerate(pairs):
+        try:
+            row = create(
+                db_session=db_session,
+                user=user,
+                athlete_id=athlete_id,
+                course_id=course_id,
+                options=options,
+                batch_id=batch_id,
+            )
+        except FieldError as error:
+            where = f"pairs[{index}] (athlete {athlete_id} on course {course_id})"
+            raise error.within(message=f"{where}: {error}") from None
+        rows.append(row)
+    return rows
 
 
 def get(*, db_session: Session, user: User, solve_id: int) -> Solve:
@@ -147,6 +170,15 @@ def list_solves(
     return paginate(db_session, query.order_by(Solve.id.desc()), limit=limit, offset=offset)
 
 
+def get_done(*, db_session: Session, user: User, solve_id: int, then: str) -> Solve:
+    """A done solve `user` may see (NotFound otherwise); Conflict while it is not done, saying
+    what they can do `then` ("download its plan")."""
+    row = get(db_session=db_session, user=user, solve_id=solve_id)
+    if row.status != "done" or row.result is None:
+        raise Conflict(f"solve {solve_id} is {row.status}; {then} once it is done")
+    return row
+
+
 def delete(*, db_session: Session, user: User, solve_id: int) -> None:
     """Delete a solve (the athlete's coach only)."""
     row = get(db_session=db_session, user=user, solve_id=solve_id)
@@ -168,11 +200,9 @@ def claim(*, db_session: Session, solve_id: int) -> bool:
     return claimed
 
 
-def solve_inputs(
-    *, db_session: Session, solve_id: int
-) -> tuple[Any, Rider, Physiology, Conditions, SolveOptions]:
-    """What the solver needs for a stored solve: the course (rebuilt from the stored profile),
-    rider and physiology (from the profile snapshot), conditions and options."""
+def request_of(*, db_session: Session, solve_id: int) -> SolveRequest:
+    """The request of a stored solve: its course (rebuilt from the stored profile), the athlete
+    profile snapshot taken when it was asked for, and its options."""
     row = db_session.get(Solve, solve_id)
     if row is None:
         raise NotFound(f"no solve {solve_id}")
@@ -180,19 +210,19 @@ def solve_inputs(
     if course_row is None:
         raise NotFound(f"solve {solve_id}: its course was deleted")
     profile = parse_athlete(row.athlete_profile, source=f"athlete profile of solve {solve_id}")
-    options = SolveOptions.model_validate(row.options)
-    conditions = Conditions(
-        wind_speed_mps=options.wind_speed_mps,
-        wind_from_deg=options.wind_from_deg,
-        trainer=options.trainer,
-    )
-    return (
-        courses_service.road_course(course_row),
-        rider_of(profile),
-        physiology_of(profile),
-        conditions,
-        options,
-    )
+    return request_for(course=course_row, profile=profile, options=row.options)
+
+
+def compute(
+    *, db_session: Session, solve_id: int, progress: Callable[[float], None] | None = None
+) -> dict[str, Any]:
+    """The solution document of a stored solve (`PacingSolution.to_dict()`, with its
+    provenance), reporting progress from 0 to 1. The session's read transaction ends before
+    the solve starts, so that a long solve holds no database snapshot. InputError for a course
+    the athlete cannot finish (naming where)."""
+    request = request_of(db_session=db_session, solve_id=solve_id)
+    db_session.rollback()
+    return request.solve(progress).to_dict()
 
 
 def set_progress(*, db_session: Session, solve_id: int, progress: float) -> None:

@@ -11,7 +11,7 @@ from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
-from pacinglab.api.problems import ProblemError, error_responses
+from pacinglab.api.problems import error_responses
 from pacinglab.api.schemas import (
     PlanRead,
     PlanStep,
@@ -161,13 +161,9 @@ def read_plan(
         Literal["csv", "json"], Query(alias="format", description="csv or json.")
     ] = "csv",
 ) -> Response:
-    row = solves_service.get(db_session=db_session, user=user, solve_id=solve_id)
-    if row.status != "done" or row.result is None:
-        raise ProblemError(
-            409,
-            f"solve {solve_id} is {row.status}; its plan exists once it is done",
-            slug="conflict",
-        )
+    row = solves_service.get_done(
+        db_session=db_session, user=user, solve_id=solve_id, then="download its plan"
+    )
     steps = plan_steps(row.result)
     disposition = f'attachment; filename="solve-{solve_id}-plan.{format_}"'
     if format_ == "csv":

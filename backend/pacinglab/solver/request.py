@@ -1,0 +1,271 @@
+"""One solve request for every caller: the course, the athlete, the day's conditions, the grid
+and the start state, validated once.
+
+`pacinglab solve` (its flags) and `POST /api/v1/solves` (its `options`) build the same
+`SolveRequest` with the same names (`OPTION_NAMES`), so the same request means the same
+problem everywhere, and `validate()` refuses a bad one before any work starts, naming the
+field, its value, its range and unit (`pacinglab.ranges.RANGES`, the one table of ranges).
+
+The options, in the user's words:
+
+* the day: `temperature_c` (air density from it and the course's mean altitude, ISA,
+  `air_density_kg_m3`; None: the athlete file's density), `wind_speed_mps`, `wind_from_deg`,
+  `trainer` and `trainer_resistance_n` (`Conditions`);
+* the rider on the day: `max_power_w` (an absolute cap on the power limit of Eq. 5),
+  `wheel_inertia_kg_m2` (I/r² added to the mass that accelerates, Eq. 9);
+* the grid: `preset` (one of the solver's `PRESETS`) and its overrides `step_m`, `v_nodes`,
+  `w_nodes`, `u_nodes`;
+* the start: `v0_mps` (1 m/s, a rolling start, unless given; 0.1 m/s is the paper's standing
+  start), `w0_j` (None: the athlete's AWC, a full tank), `from_distance_m` (a re-plan from that
+  point of the course) and `elapsed_s` (the time already ridden to it, so that a re-plan's clock
+  can read from the course start; the solution itself stays relative to the re-plan's start).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pacinglab.athlete import AthleteProfile, physiology_of, rider_of
+from pacinglab.errors import FieldError
+from pacinglab.physics.course import Course
+from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physiology, Rider
+from pacinglab.ranges import RANGES, range_message, range_text
+from pacinglab.solver.result import PacingSolution
+
+MAX_AVERAGE_SPEED_MPS = RANGES["v0_mps"][1]
+"""A re-plan whose `elapsed_s` means a faster average than this over the distance ridden is a
+unit slip (minutes for seconds)."""
+
+GRID_OPTIONS = ("step_m", "v_nodes", "w_nodes", "u_nodes")
+NODE_OPTIONS = ("v_nodes", "w_nodes", "u_nodes")
+
+
+@dataclass(frozen=True, eq=False)
+class SolveRequest:
+    """What to solve: a course, an athlete (their validated profile) and the options.
+
+    Build it with `from_options` (unknown option names refused) and check it with `validate()`;
+    `rider`, `physiology`, `conditions` and `grid_overrides()` are the solver's inputs.
+    `course_id` names the stored course when there is one (the API's), for the provenance.
+    """
+
+    course: Course
+    athlete: AthleteProfile
+    temperature_c: float | None = None
+    wind_speed_mps: float = 0.0
+    wind_from_deg: float = 0.0
+    max_power_w: float | None = None
+    wheel_inertia_kg_m2: float = 0.0
+    trainer: bool = False
+    trainer_resistance_n: float = TRAINER_RESISTANCE_N
+    preset: str = "default"
+    step_m: float | None = None
+    v_nodes: int | None = None
+    w_nodes: int | None = None
+    u_nodes: int | None = None
+    v0_mps: float = 1.0
+    w0_j: float | None = None
+    from_distance_m: float = 0.0
+    elapsed_s: float = 0.0
+    course_id: int | None = None
+
+    @classmethod
+    def from_options(
+        cls,
+        course: Course,
+        athlete: AthleteProfile,
+        options: Mapping[str, Any] | None = None,
+        *,
+        course_id: int | None = None,
+    ) -> SolveRequest:
+        """The request of `options` (keys of `OPTION_NAMES`; a None value means not given,
+        the default). FieldError for an unknown key, with the closest known one."""
+        given = dict(options or {})
+        for key in given:
+            if key not in OPTION_NAMES:
+                close = difflib.get_close_matches(str(key), OPTION_NAMES, n=1)
+                hint = f"; did you mean {close[0]}?" if close else ""
+                raise FieldError(
+                    f"unknown solve option {key!r}{hint} (known: {', '.join(OPTION_NAMES)})",
+                    loc=(str(key),),
+                )
+        values = {key: value for key, value in given.items() if value is not None}
+        return cls(course=course, athlete=athlete, course_id=course_id, **values)
+
+    # ------------------------------------------------------------ validation
+
+    def validate(self) -> SolveRequest:
+        """This request if the solver can take it; FieldError naming the first bad option,
+        its value and its range with the unit."""
+        from pacinglab.solver.solve import PRESETS  # the Numba kernels load with the solver
+
+        for name in ("wind_speed_mps", "wind_from_deg", "trainer_resistance_n"):
+            _check_number(name, getattr(self, name))
+        for name in ("temperature_c", "max_power_w"):
+            if getattr(self, name) is not None:
+                _check_number(name, getattr(self, name))
+        _check_number("wheel_inertia_kg_m2", self.wheel_inertia_kg_m2)
+        if not isinstance(self.trainer, bool):
+            raise FieldError(f"trainer = {self.trainer!r} is not true or false", loc=("trainer",))
+        if self.preset not in PRESETS:
+            raise FieldError(
+                f"preset = {self.preset!r} is not one of {', '.join(PRESETS)}", loc=("preset",)
+            )
+        if self.step_m is not None:
+            _check_number("step_m", self.step_m)
+        for name in NODE_OPTIONS:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            _check_number(name, value)
+            if value != int(value):
+                raise FieldError(f"{name} = {value:g} is not a whole number of nodes", loc=(name,))
+        _check_number("v0_mps", self.v0_mps, below_hint="; 0.1 m/s is a standing start")
+        self._check_start_energy()
+        self._check_start_point()
+        return self
+
+    def _check_start_energy(self) -> None:
+        if self.w0_j is None:
+            return
+        awc_j = self.athlete.awc_j
+        if not _is_number(self.w0_j) or not 0.0 <= self.w0_j <= awc_j:
+            value = f"{self.w0_j:g} J" if _is_number(self.w0_j) else repr(self.w0_j)
+            raise FieldError(
+                f"w0_j = {value} is outside 0–{awc_j:g} J (0 up to the athlete's AWC, a full "
+                "tank); give the W' balance at the start in joules",
+                loc=("w0_j",),
+            )
+
+    def _check_start_point(self) -> None:
+        start_m = float(self.course.distance_m[0])
+        end_m = float(self.course.distance_m[-1])
+        latest_m = end_m - 1.0
+        value = self.from_distance_m
+        if not _is_number(value) or not start_m <= value < latest_m:
+            shown = f"{value:g} m" if _is_number(value) else repr(value)
+            where = "beyond the end of" if _is_number(value) and value >= latest_m else "not on"
+            raise FieldError(
+                f"from_distance_m = {shown} is {where} the course ({end_m:.0f} m); a re-plan "
+                f"starts at {start_m:g}–{latest_m:.0f} m",
+                loc=("from_distance_m",),
+            )
+        _check_number("elapsed_s", self.elapsed_s)
+        if self.elapsed_s > 0 and value == start_m:
+            raise FieldError(
+                f"elapsed_s = {self.elapsed_s:g} s at the course start; the time already ridden "
+                "goes with a re-plan point (from_distance_m)",
+                loc=("elapsed_s",),
+            )
+        ridden_m = value - start_m
+        if self.elapsed_s > 0 and ridden_m / self.elapsed_s > MAX_AVERAGE_SPEED_MPS:
+            raise FieldError(
+                f"elapsed_s = {self.elapsed_s:g} s for the first {ridden_m:.0f} m is "
+                f"{ridden_m / self.elapsed_s:.0f} m/s on average; give the time already ridden "
+                "in seconds",
+                loc=("elapsed_s",),
+            )
+
+    # ------------------------------------------------------------ the solver's inputs
+
+    @property
+    def rider(self) -> Rider:
+        """The rider and bike of Eq. (9) on the day: the air density from `temperature_c` at
+        the course's mean altitude, the wheels' inertia from `wheel_inertia_kg_m2`."""
+        density = None
+        if self.temperature_c is not None:
+            from pacinglab.physics.dynamics import air_density_kg_m3
+
+            altitude_m = float(np.mean(self.course.elevation_m))
+            density = air_density_kg_m3(altitude_m, self.temperature_c)
+        rider = rider_of(self.athlete, air_density_kg_m3=density)
+        if self.wheel_inertia_kg_m2:
+            rider = dataclasses.replace(rider, wheel_inertia_kg_m2=float(self.wheel_inertia_kg_m2))
+        return rider
+
+    @property
+    def physiology(self) -> Physiology:
+        """The athlete's energy balance and power limit (Eq. 5, 10), capped at `max_power_w`."""
+        return physiology_of(self.athlete, max_power_w=self.max_power_w)
+
+    @property
+    def conditions(self) -> Conditions:
+        """Wind and trainer."""
+        return Conditions(
+            wind_speed_mps=float(self.wind_speed_mps),
+            wind_from_deg=float(self.wind_from_deg),
+            trainer=self.trainer,
+            trainer_resistance_n=float(self.trainer_resistance_n),
+        )
+
+    @property
+    def start_w_j(self) -> float:
+        """The W' balance at the start: `w0_j`, or the athlete's AWC (a full tank)."""
+        return float(self.athlete.awc_j if self.w0_j is None else self.w0_j)
+
+    def grid_overrides(self) -> dict[str, float | int]:
+        """The grid options given, which override the preset's."""
+        given = {name: getattr(self, name) for name in GRID_OPTIONS}
+        return {name: value for name, value in given.items() if value is not None}
+
+    def options(self) -> dict[str, Any]:
+        """The options, every name of `OPTION_NAMES` with its value (None: not given)."""
+        return {name: getattr(self, name) for name in OPTION_NAMES}
+
+    # ------------------------------------------------------------ solving
+
+    def solve(self, progress: Callable[[float], None] | None = None) -> PacingSolution:
+        """Validate and solve (`pacinglab.solver.solve.solve`); the solution's `start` also
+        records `elapsed_s`."""
+        from pacinglab.solver.solve import solve
+
+        self.validate()
+        solution = solve(
+            self.course,
+            self.rider,
+            self.physiology,
+            conditions=self.conditions,
+            preset=self.preset,
+            v0_mps=float(self.v0_mps),
+            w0_j=self.w0_j,
+            from_distance_m=float(self.from_distance_m),
+            progress=progress,
+            **self.grid_overrides(),
+        )
+        return dataclasses.replace(
+            solution,
+            start={**solution.start, "elapsed_s": float(self.elapsed_s)},
+        )
+
+
+OPTION_NAMES: tuple[str, ...] = tuple(
+    f.name
+    for f in dataclasses.fields(SolveRequest)
+    if f.name not in ("course", "athlete", "course_id")
+)
+"""The solve options, the same names as flags of `pacinglab solve` and keys of the API's
+`options`: temperature_c, wind_speed_mps, … , from_distance_m, elapsed_s."""
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_number(name: str, value: Any, *, below_hint: str = "") -> None:
+    """FieldError unless `value` is a finite number inside the range of `name` (`below_hint`
+    added to the message of a value below it)."""
+    if not _is_number(value):
+        raise FieldError(
+            f"{name} = {value!r} is not a number; give {range_text(name)}", loc=(name,)
+        )
+    low, high, _ = RANGES[name]
+    if not low <= value <= high:
+        hint = below_hint if value < low else ""
+        raise FieldError(range_message(name, float(value)) + hint, loc=(name,))

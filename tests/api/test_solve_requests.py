@@ -1,0 +1,120 @@
+"""`POST /solves` and `/solves/batch` refuse at once, with a problem document naming the
+option, whatever the solve job would refuse; nothing is queued."""
+
+from __future__ import annotations
+
+from .api_setup import SUBJECT_14, course_csv, make_person
+from .test_problems import assert_problem
+
+API = "/api/v1"
+AWC_J = SUBJECT_14["awc_j"]  # 7841 J, Table II subject 14
+
+
+def add_athlete(client, person, **profile) -> int:
+    answer = client.post(
+        f"{API}/athletes",
+        json={"name": "Sub 14", "profile": {**SUBJECT_14, **profile}},
+        headers=person.headers,
+    )
+    assert answer.status_code == 201, answer.text
+    return answer.json()["id"]
+
+
+def add_course(client, person) -> int:
+    answer = client.post(
+        f"{API}/courses",
+        files={"file": ("hill.csv", course_csv(), "text/csv")},
+        data={"name": "Hill 2 km"},
+        headers=person.headers,
+    )
+    assert answer.status_code == 201, answer.text
+    return answer.json()["id"]
+
+
+BAD_OPTIONS = [
+    # (options, the field named in errors[].loc, words of the detail)
+    ({"v0_mps": 0}, "v0_mps", "v0_mps = 0 is outside 0.1–30.0 m/s; 0.1 m/s is a standing start"),
+    ({"v0_mps": 1e-320}, "v0_mps", "is outside 0.1–30.0 m/s"),
+    ({"w0_j": AWC_J + 159}, "w0_j", "w0_j = 8000 J is outside 0–7841 J (0 up to the athlete's AWC"),
+    ({"from_distance_m": 2_500}, "from_distance_m", "is beyond the end of the course (2000 m)"),
+    # the API allowed 40 m/s before; the range is the CLI's
+    ({"wind_speed_mps": 35}, "wind_speed_mps", "wind_speed_mps = 35 is outside 0–30 m/s"),
+    ({"temperature_c": 95}, "temperature_c", "temperature_c = 95 is outside -30–50 °C"),
+    ({"max_power_w": 10}, "max_power_w", "max_power_w = 10 is outside 50–2500 W"),
+    ({"wheel_inertia_kg_m2": 14}, "wheel_inertia_kg_m2", "did you mean 0.14?"),
+    ({"preset": "huge"}, "preset", "preset = 'huge' is not one of paper, default, fine"),
+    ({"v_nodes": 1}, "v_nodes", "v_nodes = 1 is outside 2–2000"),
+    ({"from_distance_m": 1_000, "elapsed_s": 10}, "elapsed_s", "is 100 m/s on average"),
+]  # fmt: skip
+
+
+def test_bad_options_are_422_at_request_time(recorded_client) -> None:
+    client, queue = recorded_client
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
+    for options, field, words in BAD_OPTIONS:
+        answer = client.post(
+            f"{API}/solves",
+            json={"athlete_id": athlete_id, "course_id": course_id, "options": options},
+            headers=coach.headers,
+        )
+        document = assert_problem(answer, 422, words)
+        assert document["type"] == "urn:pacinglab:problem:invalid-input", options
+        assert document["errors"] == [
+            {"loc": ["body", "options", field], "msg": document["detail"], "type": "value_error"}
+        ]
+    # types are the schema's: a fraction of a node is refused by field too
+    fraction = client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete_id, "course_id": course_id, "options": {"u_nodes": 2.5}},
+        headers=coach.headers,
+    )
+    assert assert_problem(fraction, 422)["errors"][0]["loc"] == ["body", "options", "u_nodes"]
+    assert queue.jobs == []
+    assert client.get(f"{API}/solves", headers=coach.headers).json()["total"] == 0
+
+
+def test_a_batch_names_the_pair_it_refuses_and_queues_none(recorded_client) -> None:
+    client, queue = recorded_client
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    strong, weak = add_athlete(client, coach), add_athlete(client, coach, awc_j=5_000.0)
+    course_id = add_course(client, coach)
+    pairs = [
+        {"athlete_id": strong, "course_id": course_id},
+        {"athlete_id": weak, "course_id": course_id},
+    ]
+    # 6 kJ is within subject 14's 7841 J but above the second athlete's 5 kJ
+    answer = client.post(
+        f"{API}/solves/batch",
+        json={"pairs": pairs, "options": {"w0_j": 6_000.0}},
+        headers=coach.headers,
+    )
+    document = assert_problem(
+        answer,
+        422,
+        f"pairs[1] (athlete {weak} on course {course_id}): w0_j = 6000 J is outside 0–5000 J",
+    )
+    assert document["errors"][0]["loc"] == ["body", "options", "w0_j"]
+    assert queue.jobs == []
+    assert client.get(f"{API}/solves", headers=coach.headers).json()["total"] == 0
+
+
+def test_a_solve_stores_its_options_as_validated(recorded_client) -> None:
+    client, queue = recorded_client
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
+    options = {
+        "temperature_c": 28.0, "wind_speed_mps": 3.0, "wind_from_deg": 90.0, "max_power_w": 800.0,
+        "wheel_inertia_kg_m2": 0.14, "trainer_resistance_n": 15.5, "preset": "paper",
+        "v0_mps": 0.1, "w0_j": 5_000.0, "from_distance_m": 500.0, "elapsed_s": 60.0,
+    }  # fmt: skip
+    answer = client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete_id, "course_id": course_id, "options": options},
+        headers=coach.headers,
+    )
+    assert answer.status_code == 202, answer.text
+    # every option named, those not given at their defaults
+    defaults = {"trainer": False, "step_m": None, "v_nodes": None, "w_nodes": None, "u_nodes": None}
+    assert answer.json()["options"] == {**options, **defaults}
+    assert queue.jobs == [("solve", answer.json()["id"])]

@@ -1,0 +1,139 @@
+"""The one solve request of the CLI and the API: its option names, what `validate()` refuses
+(naming the field, value, range and unit) and the solver inputs it builds."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pacinglab.athlete import parse_athlete
+from pacinglab.errors import FieldError
+from pacinglab.physics.course import Course
+from pacinglab.physics.dynamics import air_density_kg_m3
+from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
+from pacinglab.solver.request import OPTION_NAMES, SolveRequest
+from pacinglab.solver.solve import PRESETS
+from pacinglab.solves.schemas import SolveOptions
+
+from conftest import TABLE_II
+
+COURSE_M = 2_000.0
+AWC_J = TABLE_II[14]["awc_j"]
+
+
+@pytest.fixture
+def course() -> Course:
+    """2 km at 300 m altitude with one 10 m hill (20 m points)."""
+    distance_m = np.arange(0.0, COURSE_M + 1.0, 20.0)
+    return Course(distance_m, 300.0 + 10.0 * np.sin(np.pi * distance_m / COURSE_M))
+
+
+@pytest.fixture
+def profile():
+    return parse_athlete({**TABLE_II[14], "mass_kg": 62.0})
+
+
+def request_of(course, profile, **options) -> SolveRequest:
+    return SolveRequest.from_options(course, profile, options)
+
+
+def test_the_option_names_are_the_cli_flags_and_the_api_keys() -> None:
+    # the names every caller uses, in this order: `pacinglab solve --temperature-c …` and
+    # POST /solves {"options": {"temperature_c": …}}
+    assert OPTION_NAMES == (
+        "temperature_c", "wind_speed_mps", "wind_from_deg", "max_power_w",
+        "wheel_inertia_kg_m2", "trainer", "trainer_resistance_n", "preset", "step_m",
+        "v_nodes", "w_nodes", "u_nodes", "v0_mps", "w0_j", "from_distance_m", "elapsed_s",
+    )  # fmt: skip
+    assert tuple(SolveOptions.model_fields) == OPTION_NAMES
+
+
+def test_defaults_are_a_rolling_start_with_a_full_tank(course, profile) -> None:
+    request = request_of(course, profile).validate()
+    assert (request.v0_mps, request.start_w_j, request.from_distance_m) == (1.0, AWC_J, 0.0)
+    assert request.preset == "default" and request.grid_overrides() == {}
+    assert request.conditions.trainer_resistance_n == TRAINER_RESISTANCE_N
+    # None means not given, as the API's null and an absent CLI flag
+    assert request_of(course, profile, v0_mps=None, w0_j=None).options() == request.options()
+
+
+def test_the_day_and_the_rider_on_the_day(course, profile) -> None:
+    request = request_of(
+        course, profile, temperature_c=30.0, max_power_w=900.0, wheel_inertia_kg_m2=0.14,
+        wind_speed_mps=4.0, wind_from_deg=270.0, trainer=True, trainer_resistance_n=20.0,
+        v_nodes=31, step_m=50.0,
+    ).validate()  # fmt: skip
+    rider = request.rider
+    # the ISA density at the course's mean altitude and 30 °C, not the file's 1.225 kg/m³
+    expected = air_density_kg_m3(float(np.mean(course.elevation_m)), 30.0)
+    assert rider.air_density_kg_m3 == pytest.approx(expected, rel=1e-12)
+    assert 1.10 < expected < 1.15  # warm air at 300 m is about 8 % lighter than 1.225
+    assert rider.wheel_inertia_kg_m2 == 0.14
+    assert rider.mass_kg == 62.0 + 8.0  # rider + the default bike
+    assert request.physiology.max_power_w == 900.0
+    assert request.physiology.cp_w == TABLE_II[14]["cp_w"]
+    conditions = request.conditions
+    assert (conditions.wind_speed_mps, conditions.wind_from_deg) == (4.0, 270.0)
+    assert (conditions.trainer, conditions.trainer_resistance_n) == (True, 20.0)
+    assert request.grid_overrides() == {"step_m": 50.0, "v_nodes": 31}
+
+
+@pytest.mark.parametrize(
+    ("options", "field", "message"),
+    [
+        ({"v0_mps": 0.0}, "v0_mps", "v0_mps = 0 is outside 0.1–30.0 m/s; 0.1 m/s is a standing"),
+        # a denormal, which `:g` shows as 9.99989e-321
+        ({"v0_mps": 1e-320}, "v0_mps", "is outside 0.1–30.0 m/s; 0.1 m/s is a standing start"),
+        ({"v0_mps": float("nan")}, "v0_mps", "v0_mps = nan is not a number; give 0.1–30.0 m/s"),
+        ({"w0_j": AWC_J + 1}, "w0_j", "w0_j = 7842 J is outside 0–7841 J (0 up to the athlete"),
+        ({"w0_j": -1.0}, "w0_j", "w0_j = -1 J is outside 0–7841 J"),
+        ({"from_distance_m": 5e3}, "from_distance_m", "(2000 m); a re-plan starts at 0–1999 m"),
+        ({"from_distance_m": -5.0}, "from_distance_m", "= -5 m is not on the course"),
+        ({"wind_speed_mps": 40.0}, "wind_speed_mps", "wind_speed_mps = 40 is outside 0–30 m/s"),
+        ({"temperature_c": 80.0}, "temperature_c", "temperature_c = 80 is outside -30–50 °C"),
+        ({"max_power_w": 0.0}, "max_power_w", "max_power_w = 0 is outside 50–2500 W"),
+        ({"wheel_inertia_kg_m2": 14.0}, "wheel_inertia_kg_m2", "did you mean 0.14?"),
+        ({"trainer_resistance_n": -1.0}, "trainer_resistance_n", "outside 0–200 N"),
+        ({"trainer": "yes"}, "trainer", "trainer = 'yes' is not true or false"),
+        ({"preset": "huge"}, "preset", "preset = 'huge' is not one of paper, default, fine"),
+        ({"step_m": 0.5}, "step_m", "step_m = 0.5 is outside 1–5000 m"),
+        ({"v_nodes": 1}, "v_nodes", "v_nodes = 1 is outside 2–2000"),
+        ({"u_nodes": 2.5}, "u_nodes", "u_nodes = 2.5 is not a whole number of nodes"),
+        ({"elapsed_s": -1.0, "from_distance_m": 1e3}, "elapsed_s", "= -1 is outside 0–86400 s"),
+        ({"elapsed_s": 60.0}, "elapsed_s", "elapsed_s = 60 s at the course start"),
+        # 1500 m in 30 s is 50 m/s: minutes typed for seconds
+        ({"elapsed_s": 30.0, "from_distance_m": 1500.0}, "elapsed_s", "is 50 m/s on average"),
+    ],
+)  # fmt: skip
+def test_validate_names_the_field_its_value_and_its_range(
+    course, profile, options, field, message
+) -> None:
+    with pytest.raises(FieldError) as raised:
+        request_of(course, profile, **options).validate()
+    assert raised.value.loc == (field,)
+    assert message in str(raised.value)
+
+
+def test_an_unknown_option_is_refused_with_the_closest_name(course, profile) -> None:
+    with pytest.raises(FieldError, match="unknown solve option 'wind_mps'; did you mean wind_"):
+        request_of(course, profile, wind_mps=3.0)
+
+
+def test_presets_are_the_solvers_table(course, profile) -> None:
+    for preset in PRESETS:
+        assert request_of(course, profile, preset=preset).validate().preset == preset
+
+
+def test_a_replan_records_the_time_already_ridden(course, profile) -> None:
+    request = request_of(
+        course, profile, from_distance_m=1_000.0, elapsed_s=150.0, v0_mps=9.0, w0_j=4_000.0
+    )
+    solution = request.solve()
+    # the solution stays relative to the re-plan's start, which records the time ridden
+    assert solution.start == {"distance_m": 1000.0, "v_mps": 9.0, "w_j": 4000.0, "elapsed_s": 150.0}
+    assert solution.time_s[0] == 0.0 and solution.distance_m[0] == 1000.0
+    # the same request without the time ridden solves the same problem
+    again = dataclasses.replace(request, elapsed_s=0.0).solve()
+    assert again.total_time_s == solution.total_time_s
