@@ -4,16 +4,18 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
 
+import pacinglab
 from pacinglab.athlete import parse_athlete
-from pacinglab.errors import FieldError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import air_density_kg_m3
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
-from pacinglab.solver.request import OPTION_NAMES, SolveRequest
+from pacinglab.solver.request import OPTION_NAMES, SolveRequest, course_fingerprint
 from pacinglab.solver.solve import PRESETS
 from pacinglab.solves.schemas import SolveOptions
 
@@ -137,3 +139,30 @@ def test_a_replan_records_the_time_already_ridden(course, profile) -> None:
     # the same request without the time ridden solves the same problem
     again = dataclasses.replace(request, elapsed_s=0.0).solve()
     assert again.total_time_s == solution.total_time_s
+
+
+def test_a_solution_records_what_it_solved_and_solves_again_from_it(course, profile) -> None:
+    request = request_of(course, profile, temperature_c=25.0, max_power_w=700.0, v0_mps=2.0)
+    document = json.loads(json.dumps(request.solve().to_dict()))
+    provenance = document["provenance"]
+    assert provenance["solver_version"] == pacinglab.__version__
+    assert provenance["athlete"] == profile.model_dump()
+    assert provenance["options"] == request.options()
+    assert provenance["course"] == {
+        "id": None,
+        "name": "",
+        "length_m": COURSE_M,
+        "points": 101,
+        "sha256": course_fingerprint(course),
+    }
+    again = SolveRequest.from_provenance(course, provenance).solve()
+    # the same problem on the same deterministic solver: the same finish to the last bit
+    assert again.total_time_s == document["total_time_s"]
+    assert again.to_dict()["provenance"] == provenance
+
+
+def test_a_recorded_solve_refuses_another_course(course, profile) -> None:
+    provenance = request_of(course, profile).provenance()
+    steeper = Course(course.distance_m, 2.0 * course.elevation_m)
+    with pytest.raises(InputError, match="the course is not the one solved"):
+        SolveRequest.from_provenance(steeper, provenance)

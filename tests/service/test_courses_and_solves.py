@@ -8,6 +8,7 @@ import pytest
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+import pacinglab
 from pacinglab.athletes import service as athletes_service
 from pacinglab.blobs import Blob
 from pacinglab.courses import service as courses_service
@@ -20,6 +21,7 @@ from pacinglab.jobs.runtime import Runtime
 from pacinglab.seed import DEMO_ATHLETE_NAME, SUBJECT_14_PROFILE, demo_course_csv, seed_demo
 from pacinglab.services_errors import Forbidden, NotFound
 from pacinglab.solver import solve as solver_solve
+from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
@@ -226,6 +228,40 @@ def test_real_solve_on_a_tiny_course(runtime: Runtime, db_session: Session, coac
     rider = make_user(db_session, "rider@example.org", role="athlete")
     with pytest.raises(NotFound):
         solves_service.get(db_session=db_session, user=rider, solve_id=row.id)
+
+
+def test_a_stored_solve_solves_again_from_its_provenance(
+    runtime: Runtime, db_session: Session, coach: User
+) -> None:
+    athlete = athletes_service.create(
+        db_session=db_session, user=coach, name="Sub 14", profile=SUBJECT_14
+    )
+    course = add_course(runtime, db_session, coach, tiny_course_csv())
+    options = {"preset": "default", "wind_speed_mps": 3.0, "v0_mps": 0.5, "w0_j": 6_000.0}
+    row = solves_service.create(
+        db_session=db_session, user=coach, athlete_id=athlete.id, course_id=course.id,
+        options=options,
+    )  # fmt: skip
+    db_session.commit()
+    # the athlete's profile changes after the solve was asked for
+    athletes_service.update_profile(
+        db_session=db_session, user=coach, athlete_id=athlete.id, changes={"cp_w": 300.0}
+    )
+    db_session.commit()
+    wait_for_jobs(runtime)
+    db_session.expire_all()
+    done = db_session.get(Solve, row.id)
+    assert done.status == "done", done.error
+    provenance = done.result["provenance"]
+    assert provenance["course"]["id"] == course.id
+    assert provenance["athlete"]["cp_w"] == SUBJECT_14["cp_w"]  # the snapshot, not 300 W
+    assert provenance["options"] == done.options  # as validated: every option named
+    assert {name: done.options[name] for name in options} == options
+    assert provenance["solver_version"] == pacinglab.__version__
+    again = SolveRequest.from_provenance(
+        courses_service.road_course(db_session.get(Course, course.id)), provenance
+    ).solve()
+    assert again.total_time_s == done.result["total_time_s"]
 
 
 def test_seed_is_idempotent(runtime: Runtime, db_session: Session) -> None:

@@ -19,12 +19,17 @@ The options, in the user's words:
   start), `w0_j` (None: the athlete's AWC, a full tank), `from_distance_m` (a re-plan from that
   point of the course) and `elapsed_s` (the time already ridden to it, so that a re-plan's clock
   can read from the course start; the solution itself stays relative to the re-plan's start).
+
+`solve()` returns the `PacingSolution` with its provenance: the course's identity (id, name,
+length and a SHA-256 fingerprint of its profile), the athlete profile, the options as
+validated and the solver's version, so that `SolveRequest.from_provenance` can solve it again.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import hashlib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -32,12 +37,16 @@ from typing import Any
 
 import numpy as np
 
-from pacinglab.athlete import AthleteProfile, physiology_of, rider_of
-from pacinglab.errors import FieldError
+from pacinglab import __version__
+from pacinglab.athlete import AthleteProfile, parse_athlete, physiology_of, rider_of
+from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physiology, Rider
 from pacinglab.ranges import RANGES, range_message, range_text
 from pacinglab.solver.result import PacingSolution
+
+SOLVER_VERSION = __version__
+"""The version recorded in every solution's provenance: the package's."""
 
 MAX_AVERAGE_SPEED_MPS = RANGES["v0_mps"][1]
 """A re-plan whose `elapsed_s` means a faster average than this over the distance ridden is a
@@ -98,6 +107,22 @@ class SolveRequest:
                 )
         values = {key: value for key, value in given.items() if value is not None}
         return cls(course=course, athlete=athlete, course_id=course_id, **values)
+
+    @classmethod
+    def from_provenance(cls, course: Course, provenance: Mapping[str, Any]) -> SolveRequest:
+        """The request a solution records in its `provenance`, on `course`; InputError when
+        `course` is not the course that was solved (its fingerprint differs)."""
+        recorded = provenance["course"]
+        if recorded["sha256"] != course_fingerprint(course):
+            raise InputError(
+                f"the course is not the one solved: its profile's fingerprint differs from "
+                f"{recorded['sha256'][:12]}… ({recorded.get('name') or 'unnamed'}, "
+                f"{recorded['length_m']:.0f} m)"
+            )
+        athlete = parse_athlete(provenance["athlete"], source="the recorded athlete profile")
+        return cls.from_options(
+            course, athlete, provenance["options"], course_id=recorded.get("id")
+        ).validate()
 
     # ------------------------------------------------------------ validation
 
@@ -223,7 +248,7 @@ class SolveRequest:
 
     def solve(self, progress: Callable[[float], None] | None = None) -> PacingSolution:
         """Validate and solve (`pacinglab.solver.solve.solve`); the solution's `start` also
-        records `elapsed_s`."""
+        records `elapsed_s`, and its `provenance` what was solved."""
         from pacinglab.solver.solve import solve
 
         self.validate()
@@ -242,7 +267,23 @@ class SolveRequest:
         return dataclasses.replace(
             solution,
             start={**solution.start, "elapsed_s": float(self.elapsed_s)},
+            provenance=self.provenance(),
         )
+
+    def provenance(self) -> dict[str, Any]:
+        """What this request solves, JSON-ready: enough to solve it again and compare."""
+        return {
+            "solver_version": SOLVER_VERSION,
+            "course": {
+                "id": self.course_id,
+                "name": self.course.name,
+                "length_m": float(self.course.distance_m[-1] - self.course.distance_m[0]),
+                "points": int(np.size(self.course.distance_m)),
+                "sha256": course_fingerprint(self.course),
+            },
+            "athlete": self.athlete.model_dump(),
+            "options": self.options(),
+        }
 
 
 OPTION_NAMES: tuple[str, ...] = tuple(
@@ -252,6 +293,18 @@ OPTION_NAMES: tuple[str, ...] = tuple(
 )
 """The solve options, the same names as flags of `pacinglab solve` and keys of the API's
 `options`: temperature_c, wind_speed_mps, … , from_distance_m, elapsed_s."""
+
+
+def course_fingerprint(course: Course) -> str:
+    """SHA-256 of the course's profile as the solver sees it: distances, elevations and, where
+    the course has them, headings and rolling-resistance coefficients (float64 bytes)."""
+    digest = hashlib.sha256()
+    for name in ("distance_m", "elevation_m", "heading_deg", "crr"):
+        values = getattr(course, name)
+        digest.update(name.encode())
+        if values is not None:
+            digest.update(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return digest.hexdigest()
 
 
 def _is_number(value: Any) -> bool:

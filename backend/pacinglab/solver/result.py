@@ -12,11 +12,17 @@ The JSON document, which the pacing-plan exports read:
       "mode":       [N modes of the optimal control (Eq. 34): max|singular|cp|coast|recover],
       "total_time_s": finish time replayed by the accurate simulator, s,
       "dp_time_s":  the DP's own estimate of it, s,
-      "preset": "paper|default|fine", "grid": {...}, "start": {"distance_m", "v_mps", "w_j"},
-      "solve_time_s": wall time of the solve, s, "notes": [...]
+      "preset": "paper|default|fine", "grid": {...},
+      "start": {"distance_m", "v_mps", "w_j", "elapsed_s"},
+      "solve_time_s": wall time of the solve, s, "notes": [...],
+      "provenance": {"solver_version", "course": {"id", "name", "length_m", "points", "sha256"},
+                     "athlete": {the athlete profile}, "options": {the options as validated}}
     }
 
-`distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300.
+`distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300; `time_s`
+counts from the re-plan's start, and `start.elapsed_s` is the time already ridden to it.
+`provenance` (present when the solve came from a `pacinglab.solver.request.SolveRequest`) says
+what was solved, so that the solve can be run again and compared.
 """
 
 from __future__ import annotations
@@ -52,6 +58,7 @@ class PacingSolution:
     start: dict[str, float]
     solve_time_s: float
     notes: tuple[str, ...] = field(default_factory=tuple)
+    provenance: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The versioned JSON document (module docstring)."""
@@ -71,4 +78,5 @@ class PacingSolution:
             "start": dict(self.start),
             "solve_time_s": self.solve_time_s,
             "notes": list(self.notes),
+            **({"provenance": dict(self.provenance)} if self.provenance else {}),
         }
