@@ -5,6 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from pacinglab.text import clock_text
+
 from writers import write_gpx
 
 
@@ -50,8 +52,11 @@ def test_replan_from_mid_course_covers_the_rest(cli, course, athlete):
     ("extra", "expected"),
     [
         (["--v0-mps", "-1"], "v0_mps = -1 is outside"),
-        (["--w0-j", "90000"], "between 0 and AWC (7841.0 J)"),
-        (["--from-distance-m", "5000"], "not on the course"),
+        (["--w0-j", "90000"], "w0_j = 90000 J is outside 0–7841 J (0 up to the athlete's AWC"),
+        (["--from-distance-m", "5000"], "is beyond the end of the course (3000 m)"),
+        (["--v0-mps", "0"], "v0_mps = 0 is outside 0.1–30.0 m/s; 0.1 m/s is a standing start"),
+        (["--elapsed-s", "60"], "elapsed_s = 60 s at the course start"),
+        (["--preset", "huge"], "preset = 'huge' is not one of paper, default, fine"),
         (["--v-nodes", "1"], "node"),
     ],
 )
@@ -96,3 +101,49 @@ def test_compare_against_a_recorded_ride(cli, tmp_path, athlete):
     assert optimal <= document["constant_power"]["total_time_s"] + 0.5
     self_paced = document["comparisons"]["self-paced"]
     assert self_paced["time_difference_s"] > 0
+
+
+def table_rows(out: str) -> list[list[str]]:
+    """The per-km rows of `pacinglab solve`'s table: km, time, avg W, km/h, W bal J, modes."""
+    lines = out.splitlines()
+    header = next(i for i, line in enumerate(lines) if line.split()[:2] == ["km", "time"])
+    rows = []
+    for line in lines[header + 1 :]:
+        if line.startswith("finish"):
+            return rows
+        rows.append(line.split())
+    raise AssertionError(f"no finish line in {out!r}")
+
+
+def test_a_replan_says_what_it_assumed_and_keeps_the_course_clock(cli, tmp_path, course, athlete):
+    out_path = tmp_path / "replan.json"
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--from-distance-m", 1500,
+        "--elapsed-s", 200, "-o", out_path,
+    )  # fmt: skip
+    assert code == 0, err
+    # neither --v0-mps nor --w0-j given: the start state is said, and that it was assumed
+    assert (
+        "re-plan from 1.50 km after 0:03:20 ridden: 1.0 m/s (assumed; give --v0-mps), "
+        "W' 7841 J (a full tank, assumed; give --w0-j)"
+    ) in out
+    document = json.loads(out_path.read_text())
+    total_s = document["total_time_s"]
+    # the solution stays relative to the re-plan's start, and records the time ridden
+    assert document["start"]["elapsed_s"] == 200.0 and document["time_s"][0] == 0.0
+    rows = table_rows(out)
+    # the table reads course distance and the clock from the course start: the first whole
+    # kilometre after 1.5 km is 2, and the finish is 200 s after the re-plan's own finish
+    assert [row[0] for row in rows] == ["2.0", "3.0"]
+    assert rows[-1][1] == clock_text(200.0 + total_s)
+    assert f"finish {clock_text(200.0 + total_s)} from the course start" in out
+    assert f"({total_s:.1f} s from 1.50 km)" in out
+
+
+def test_a_replan_without_the_time_ridden_says_its_clock_starts_there(cli, course, athlete):
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--from-distance-m", 1500,
+        "--v0-mps", 8, "--w0-j", 3000,
+    )  # fmt: skip
+    assert code == 0, err
+    assert "re-plan from 1.50 km: 8.0 m/s, W' 3000 J; the clock starts there (give " in out

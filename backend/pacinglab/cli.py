@@ -7,7 +7,6 @@ Exit codes: 0 ok, 2 bad input (one line on stderr saying what is wrong and what 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -299,34 +298,20 @@ def _cmd_course_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _ride_request(args: argparse.Namespace, course: Any) -> Any:
+    """The solve request of the athlete file and the ride flags, validated: the flags are the
+    options of `pacinglab.solver.request.SolveRequest`, the same names as the API's."""
+    from pacinglab.athlete import load_athlete
+    from pacinglab.solver.request import OPTION_NAMES, SolveRequest
+
+    options = {name: getattr(args, name) for name in OPTION_NAMES if hasattr(args, name)}
+    return SolveRequest.from_options(course, load_athlete(args.athlete), options).validate()
+
+
 def _ride_setup(args: argparse.Namespace, course: Any) -> tuple[Any, Any, Any]:
     """Rider, physiology and conditions from the athlete file and the ride flags."""
-    from pacinglab.athlete import load_athlete, physiology_of, rider_of
-    from pacinglab.physics.dynamics import air_density_kg_m3
-    from pacinglab.physics.parameters import Conditions
-    from pacinglab.ranges import check_range
-
-    profile = load_athlete(args.athlete)
-    density = None
-    if args.temperature_c is not None:
-        check_range("temperature_c", args.temperature_c)
-        altitude_m = float(np.mean(course.elevation_m))
-        density = air_density_kg_m3(altitude_m, args.temperature_c)
-    if args.max_power_w is not None:
-        check_range("power_w", args.max_power_w)
-    for name in ("wind_speed_mps", "wind_from_deg", "trainer_resistance_n"):
-        check_range(name, getattr(args, name))
-    conditions = Conditions(
-        wind_speed_mps=args.wind_speed_mps,
-        wind_from_deg=args.wind_from_deg,
-        trainer=args.trainer,
-        trainer_resistance_n=args.trainer_resistance_n,
-    )
-    rider = rider_of(profile, air_density_kg_m3=density)
-    if args.wheel_inertia_kg_m2:
-        inertia = check_range("wheel_inertia_kg_m2", args.wheel_inertia_kg_m2)
-        rider = dataclasses.replace(rider, wheel_inertia_kg_m2=inertia)
-    return rider, physiology_of(profile, max_power_w=args.max_power_w), conditions
+    request = _ride_request(args, course)
+    return request.rider, request.physiology, request.conditions
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -336,7 +321,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from pacinglab.ranges import check_range
 
     course = read_course(args.course)
-    rider, physiology, conditions = _ride_setup(args, course)
+    request = _ride_request(args, course)
     if args.plan:
         starts_m, power_w = read_power_plan(args.plan)
         if starts_m[-1] >= course.length_m:
@@ -347,18 +332,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         plan = PowerPlan(distance_m=np.append(starts_m, course.length_m), power_w=power_w)
     else:
         plan = constant_power_plan(course, check_range("power_w", args.power))
-    v0_mps = check_range("v0_mps", args.v0_mps)
-    w0_j = physiology.awc_j if args.w0_j is None else args.w0_j
-    if not 0.0 <= w0_j <= physiology.awc_j:
-        raise InputError(f"w0_j = {w0_j:g} J is outside 0–{physiology.awc_j:g} J (the AWC)")
     result = simulate(
         course,
-        rider,
-        physiology,
+        request.rider,
+        request.physiology,
         plan,
-        conditions=conditions,
-        v0_mps=v0_mps,
-        w0_j=w0_j,
+        conditions=request.conditions,
+        v0_mps=request.v0_mps,
+        w0_j=request.start_w_j,
         enforce_power_limit=args.enforce_power_limit,
     )
     if args.json:
@@ -413,36 +394,22 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     from pacinglab.io.courses import read_course
-    from pacinglab.ranges import check_range
-    from pacinglab.solver.solve import solve
 
     course = read_course(args.course)
-    rider, physiology, conditions = _ride_setup(args, course)
-    check_range("v0_mps", args.v0_mps)
-    grid = {
-        name: getattr(args, name)
-        for name in ("step_m", "v_nodes", "w_nodes", "u_nodes")
-        if getattr(args, name) is not None
-    }
-    solution = solve(
-        course,
-        rider,
-        physiology,
-        conditions=conditions,
-        preset=args.preset,
-        v0_mps=args.v0_mps,
-        w0_j=args.w0_j,
-        from_distance_m=args.from_distance_m,
-        **grid,
-    )
+    request = _ride_request(args, course)
+    solution = request.solve()
     document = solution.to_dict()
     if args.output:
         write_atomically(args.output, json.dumps(_jsonable(document), allow_nan=False) + "\n")
     if args.json:
         _print_json(document)
         return EXIT_OK
-    print(f"optimal pacing on {args.course} ({args.preset} grid, solved in "
+    print(f"optimal pacing on {args.course} ({request.preset} grid, solved in "
           f"{solution.solve_time_s:.2f} s)")  # fmt: skip
+    replan = request.from_distance_m > float(course.distance_m[0])
+    if replan:
+        _print_replan_start(args, request)
+    ridden_s = float(request.elapsed_s)
     print(f"{'km':>6} {'time':>9} {'avg W':>6} {'km/h':>6} {'W bal J':>8}  modes")
     edges = solution.distance_m
     marks = [*np.arange(np.ceil(edges[0] / 1000 + 1e-9) * 1000, edges[-1], 1000.0), edges[-1]]
@@ -457,11 +424,19 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         modes = sorted(set(solution.mode[steps]), key=solution.mode[steps].index)
         speed = 3.6 * lengths.sum() / max(seconds.sum(), 1e-9)
         print(
-            f"{edges[end] / 1000:6.1f} {clock_text(solution.time_s[end]):>9} {mean_power:6.0f} "
-            f"{speed:6.1f} {solution.w_j[end]:8.0f}  {','.join(modes)}"
+            f"{edges[end] / 1000:6.1f} {clock_text(ridden_s + solution.time_s[end]):>9} "
+            f"{mean_power:6.0f} {speed:6.1f} {solution.w_j[end]:8.0f}  {','.join(modes)}"
         )
         start = end
-    print(f"finish {clock_text(solution.total_time_s)} ({solution.total_time_s:.1f} s)")
+    total_s = solution.total_time_s
+    if not replan:
+        print(f"finish {clock_text(total_s)} ({total_s:.1f} s)")
+    elif args.elapsed_s is None:
+        print(f"finish {clock_text(total_s)} after the re-plan point ({total_s:.1f} s from "
+              f"{request.from_distance_m / 1000:.2f} km)")  # fmt: skip
+    else:
+        print(f"finish {clock_text(ridden_s + total_s)} from the course start ({total_s:.1f} s "
+              f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
     for note in solution.notes:
         print(f"  note: {note}")
     if args.output:
@@ -469,16 +444,32 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _print_replan_start(args: argparse.Namespace, request: Any) -> None:
+    """The start state of a re-plan, saying which parts were assumed for want of a flag."""
+    speed = f"{request.v0_mps:.1f} m/s"
+    if args.v0_mps is None:
+        speed += " (assumed; give --v0-mps)"
+    energy = f"W' {request.start_w_j:.0f} J"
+    if args.w0_j is None:
+        energy += " (a full tank, assumed; give --w0-j)"
+    where = f"re-plan from {request.from_distance_m / 1000:.2f} km"
+    if args.elapsed_s is None:
+        print(f"{where}: {speed}, {energy}; the clock starts there (give --elapsed-s for the "
+              "time already ridden)")  # fmt: skip
+    else:
+        print(f"{where} after {clock_text(request.elapsed_s)} ridden: {speed}, {energy}")
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from pacinglab.io import read_activity
     from pacinglab.io.courses import read_course
     from pacinglab.solver.baselines import best_constant_power
     from pacinglab.solver.compare import RideTrace, compare_rides
-    from pacinglab.solver.solve import solve
 
     course = read_course(args.course)
-    rider, physiology, conditions = _ride_setup(args, course)
-    optimal = solve(course, rider, physiology, conditions=conditions, preset=args.preset)
+    request = _ride_request(args, course)
+    rider, physiology, conditions = request.rider, request.physiology, request.conditions
+    optimal = request.solve()
     constant = best_constant_power(course, rider, physiology, conditions=conditions)
     reference = RideTrace.from_solution(optimal)
     comparisons = {
@@ -966,7 +957,9 @@ def build_parser() -> argparse.ArgumentParser:
     source = sim.add_mutually_exclusive_group(required=True)
     source.add_argument("--power", type=float, metavar="W", help="constant pedal power, W")
     source.add_argument("--plan", metavar="PLAN_CSV", help="CSV with distance_m,power_w steps")
-    sim.add_argument("--v0-mps", type=float, default=1.0, help="start speed, m/s (default 1)")
+    sim.add_argument(
+        "--v0-mps", type=float, help="start speed, m/s (default 1, a rolling start; 0.1 standing)"
+    )
     sim.add_argument("--w0-j", type=float, help="start W' balance, J (default: AWC, full)")
     sim.add_argument(
         "--enforce-power-limit",
@@ -1003,15 +996,22 @@ def build_parser() -> argparse.ArgumentParser:
     solve_parser.add_argument(
         "--preset",
         default="default",
-        choices=["paper", "default", "fine"],
         help="grid: paper (the paper's 32×100×298, 100 m), default, fine",
     )
     solve_parser.add_argument(
-        "--v0-mps", type=float, default=1.0, help="speed at the start, m/s (default 1)"
+        "--v0-mps",
+        type=float,
+        help="speed at the start, m/s (default 1, a rolling start; 0.1 a standing start)",
     )
     solve_parser.add_argument("--w0-j", type=float, help="W' balance at the start, J (default AWC)")
     solve_parser.add_argument(
         "--from-distance-m", type=float, default=0.0, help="re-plan from this distance, m"
+    )
+    solve_parser.add_argument(
+        "--elapsed-s",
+        type=float,
+        help="time already ridden to --from-distance-m, s: the table's clock reads from the "
+        "course start",
     )
     solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
     solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")
@@ -1033,9 +1033,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--course", required=True, metavar="COURSE")
     _add_ride_options(compare)
     compare.add_argument("--ride", metavar="RIDE", help="a recorded ride of the same course")
-    compare.add_argument(
-        "--preset", default="default", choices=["paper", "default", "fine"], help="solver grid"
-    )
+    compare.add_argument("--preset", default="default", help="solver grid: paper, default or fine")
     compare.add_argument("--json", action="store_true", help="print JSON")
 
     athlete = commands.add_parser(
