@@ -86,8 +86,7 @@ def test_the_day_and_the_rider_on_the_day(course, profile) -> None:
     ("options", "field", "message"),
     [
         ({"v0_mps": 0.0}, "v0_mps", "v0_mps = 0 is outside 0.1–30.0 m/s; 0.1 m/s is a standing"),
-        # a denormal, which `:g` shows as 9.99989e-321
-        ({"v0_mps": 1e-320}, "v0_mps", "is outside 0.1–30.0 m/s; 0.1 m/s is a standing start"),
+        ({"v0_mps": 1e-320}, "v0_mps", "v0_mps = 1e-320 is outside 0.1–30.0 m/s; 0.1 m/s is"),
         ({"v0_mps": float("nan")}, "v0_mps", "v0_mps = nan is not a number; give 0.1–30.0 m/s"),
         ({"w0_j": AWC_J + 1}, "w0_j", "w0_j = 7842 J is outside 0–7841 J (0 up to the athlete"),
         ({"w0_j": -1.0}, "w0_j", "w0_j = -1 J is outside 0–7841 J"),

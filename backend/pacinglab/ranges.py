@@ -47,10 +47,16 @@ def range_text(name: str) -> str:
     return f"{bounds[0]}–{bounds[1]}" + (f" {unit}" if unit else "")
 
 
+def number_text(value: float) -> str:
+    """`value` as short as it reads back exactly: 0.14, 35, 1e-320 (not 9.99989e-321)."""
+    exact = [text for text in (f"{value:g}", repr(float(value))) if float(text) == value]
+    return min(exact, key=len) if exact else repr(float(value))
+
+
 def range_message(name: str, value: float) -> str:
     """A one-line refusal of `value` for field `name`, with a guess when it is off by 10×."""
     low, high, _ = RANGES[name]
-    message = f"{name} = {value:g} is outside {range_text(name)}"
+    message = f"{name} = {number_text(value)} is outside {range_text(name)}"
     centre = math.sqrt(low * high) if low > 0 else high / 2
     guesses = [value / f for f in (10.0, 100.0, 1000.0, 0.1, 0.01, 0.001) if value > 0]
     guesses = [g for g in guesses if low <= g <= high]

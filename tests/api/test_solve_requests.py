@@ -34,7 +34,7 @@ def add_course(client, person) -> int:
 BAD_OPTIONS = [
     # (options, the field named in errors[].loc, words of the detail)
     ({"v0_mps": 0}, "v0_mps", "v0_mps = 0 is outside 0.1–30.0 m/s; 0.1 m/s is a standing start"),
-    ({"v0_mps": 1e-320}, "v0_mps", "is outside 0.1–30.0 m/s"),
+    ({"v0_mps": 1e-320}, "v0_mps", "v0_mps = 1e-320 is outside 0.1–30.0 m/s"),
     ({"w0_j": AWC_J + 159}, "w0_j", "w0_j = 8000 J is outside 0–7841 J (0 up to the athlete's AWC"),
     ({"from_distance_m": 2_500}, "from_distance_m", "is beyond the end of the course (2000 m)"),
     # the API allowed 40 m/s before; the range is the CLI's
