@@ -1,10 +1,13 @@
 """`pacinglab solve` and `pacinglab compare` end to end."""
 
+import argparse
 import json
 
 import numpy as np
 import pytest
 
+from pacinglab.cli import build_parser
+from pacinglab.solver.request import OPTION_NAMES
 from pacinglab.text import clock_text
 
 from writers import write_gpx
@@ -147,3 +150,12 @@ def test_a_replan_without_the_time_ridden_says_its_clock_starts_there(cli, cours
     )  # fmt: skip
     assert code == 0, err
     assert "re-plan from 1.50 km: 8.0 m/s, W' 3000 J; the clock starts there (give " in out
+
+
+def test_every_solve_flag_that_changes_the_problem_is_an_api_option() -> None:
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    solve_parser = commands.choices["solve"]
+    flags = {action.dest for action in solve_parser._actions if action.option_strings}
+    exempt = {"help", "json", "output", "course", "athlete"}  # output, or the two inputs
+    assert flags - exempt == set(OPTION_NAMES)
