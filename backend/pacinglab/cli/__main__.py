@@ -1,0 +1,7 @@
+"""`python -m pacinglab.cli`."""
+
+import sys
+
+from pacinglab.cli import main
+
+sys.exit(main())

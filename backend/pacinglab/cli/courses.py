@@ -1,0 +1,70 @@
+"""Courses: inspect and export."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from pacinglab.cli.output import EXIT_OK, print_json
+from pacinglab.cli.parser import Parser, add_command, missing_subcommand
+
+
+def _cmd_course_info(args: argparse.Namespace) -> int:
+    from pacinglab.io.courses import read_course
+    from pacinglab.physics.course import course_summary
+
+    summary = course_summary(read_course(args.file))
+    if args.json:
+        print_json(summary)
+        return EXIT_OK
+    print(f"{args.file}")
+    print(f"  length        {summary['length_m'] / 1000:8.2f} km   ({summary['points']} points)")
+    print(
+        f"  climbing      {summary['climbing_m']:8.0f} m    "
+        f"(raw {summary['raw_climbing_m']:.0f} m before cleaning)"
+    )
+    low, high = 100 * summary["min_grade"], 100 * summary["max_grade"]
+    print(f"  grade         {low:+7.1f} % to {high:+.1f} %")
+    for repair in summary["repairs"]:
+        print(f"  repaired: {repair}")
+    return EXIT_OK
+
+
+def _cmd_course_export(args: argparse.Namespace) -> int:
+    from pacinglab.io.courses import read_course, write_course
+
+    course = read_course(args.file)
+    write_course(course, args.output, args.format)
+    print(f"wrote {args.output} ({course.length_m / 1000:.2f} km, {course.points} points)")
+    return EXIT_OK
+
+
+def register(commands: Any) -> None:
+    """Add the courses commands to the `pacinglab` command tree."""
+    course = commands.add_parser(
+        "course", help="Import, inspect and export courses.", description="Courses."
+    )
+    course_commands = course.add_subparsers(
+        dest="course_command", metavar="ACTION", parser_class=Parser
+    )
+    course.set_defaults(handler=lambda _args: missing_subcommand(course))
+    course_info = add_command(
+        course_commands,
+        "info",
+        "Length, climbing (raw and cleaned), grades and repairs of a course "
+        "(GPX, TCX, FIT, GeoJSON, CSV, or a ride).",
+        "pacinglab course info stage.geojson --json",
+        _cmd_course_info,
+    )
+    course_info.add_argument("file", metavar="FILE")
+    course_info.add_argument("--json", action="store_true", help="print JSON")
+    export = add_command(
+        course_commands,
+        "export",
+        "Write the cleaned course as CSV, GPX or GeoJSON.",
+        "pacinglab course export stage.gpx --format csv -o stage.csv",
+        _cmd_course_export,
+    )
+    export.add_argument("file", metavar="FILE")
+    export.add_argument("--format", required=True, choices=["csv", "gpx", "geojson"])
+    export.add_argument("-o", "--output", required=True, metavar="OUT")

@@ -1,0 +1,381 @@
+"""Operating the web service: serve, accounts, tokens, migrations, demo data."""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager, suppress
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from pacinglab import __version__
+from pacinglab.cli.output import EXIT_OK
+from pacinglab.cli.parser import Parser, add_command, missing_subcommand
+from pacinglab.errors import InputError
+
+if TYPE_CHECKING:
+    from sqlalchemy.orm import Session, sessionmaker
+
+    from pacinglab.blobs import BlobStore
+    from pacinglab.settings import Settings
+
+
+def _settings() -> Settings:
+    """The service's settings from the `PACINGLAB_*` environment; InputError when refused."""
+    from pydantic import ValidationError
+
+    from pacinglab.settings import Settings
+
+    try:
+        return Settings()
+    except ValidationError as error:
+        first = error.errors()[0]
+        message = str(first["msg"]).removeprefix("Value error, ")
+        if first["loc"]:
+            message = f"PACINGLAB_{str(first['loc'][0]).upper()}: {message}"
+        raise InputError(message) from None
+
+
+def _shown_url(url: str) -> str:
+    """A database URL with its password hidden, for printing."""
+    from sqlalchemy.engine.url import make_url
+
+    return make_url(url).render_as_string(hide_password=True)
+
+
+def _database_revision(settings: Settings) -> str | None:
+    """The Alembic revision the database is at (None before the first migration)."""
+    from alembic.migration import MigrationContext
+    from sqlalchemy.exc import OperationalError
+
+    from pacinglab.db import make_engine
+
+    engine = make_engine(settings.url)
+    try:
+        with engine.connect() as connection:
+            return MigrationContext.configure(connection).get_current_revision()
+    except OperationalError as error:
+        raise _unreachable(settings, error) from None
+    finally:
+        engine.dispose()
+
+
+def _unreachable(settings: Settings, error: Exception) -> InputError:
+    """The one-line error for a database that cannot be opened."""
+    reason = str(getattr(error, "orig", None) or error).strip().splitlines()[0]
+    return InputError(
+        f"cannot open the database {_shown_url(settings.url)} ({reason}); "
+        "check PACINGLAB_DATABASE_URL or PACINGLAB_DATA_DIR"
+    )
+
+
+def _upgrade(settings: Settings) -> None:
+    """Bring the database to the newest revision; InputError when it cannot be opened."""
+    from sqlalchemy.exc import OperationalError
+
+    from pacinglab.db import upgrade_database
+
+    try:
+        upgrade_database(settings)
+    except OperationalError as error:
+        raise _unreachable(settings, error) from None
+
+
+@contextmanager
+def _database(
+    settings: Settings, *, create: bool = True
+) -> Iterator[tuple[sessionmaker[Session], BlobStore]]:
+    """Sessions and the blob folder of the database of `settings`, migrated to the newest
+    revision first. With `create` False, a SQLite file that does not exist yet is refused
+    (the command was most likely run outside the folder of the service's data)."""
+    from pacinglab.blobs import BlobStore
+    from pacinglab.db import make_engine, make_session_factory
+
+    if not create and not _has_database(settings):
+        raise InputError(
+            f"there is no database at {_shown_url(settings.url)}; run the command in the "
+            "folder where `make run` or `pacinglab db upgrade` made it, set PACINGLAB_DATA_DIR, "
+            "or create it with `pacinglab db upgrade`"
+        )
+    _upgrade(settings)
+    engine = make_engine(settings.url)
+    try:
+        yield make_session_factory(engine), BlobStore(settings.blob_dir)
+    finally:
+        engine.dispose()
+
+
+def _cmd_db_upgrade(args: argparse.Namespace) -> int:
+    from alembic.script import ScriptDirectory
+
+    from pacinglab.db.migrate import alembic_config
+
+    settings = _settings()
+    before = _database_revision(settings) if _has_database(settings) else None
+    _upgrade(settings)
+    after = _database_revision(settings)
+    head = ScriptDirectory.from_config(alembic_config(settings.url)).get_current_head()
+    where = _shown_url(settings.url)
+    marker = " (head)" if after == head else ""
+    if before == after:
+        print(f"{where} is already at revision {after}{marker}")
+    else:
+        print(f"{where} upgraded from revision {before or 'none'} to {after}{marker}")
+    return EXIT_OK
+
+
+def _has_database(settings: Settings) -> bool:
+    """False for a SQLite file that does not exist yet (no revision to report)."""
+    from sqlalchemy.engine.url import make_url
+
+    parsed = make_url(settings.url)
+    if parsed.get_backend_name() != "sqlite" or not parsed.database:
+        return True
+    return parsed.database == ":memory:" or Path(parsed.database).exists()
+
+
+def _cmd_users_create(args: argparse.Namespace) -> int:
+    from pacinglab.db import transaction
+    from pacinglab.users import service as users_service
+
+    settings = _settings()
+    password = args.password if args.password is not None else _ask_password()
+    with (
+        _database(settings, create=False) as (session_factory, _),
+        transaction(session_factory) as db_session,
+    ):
+        user = users_service.create(
+            db_session=db_session, email=args.email, password=password, role=args.role
+        )
+    print(f"created {user.role} {user.email} with id {user.id}")
+    return EXIT_OK
+
+
+def _ask_password() -> str:
+    """A new password typed twice at the terminal (without echo)."""
+    import getpass
+
+    if not sys.stdin.isatty():
+        raise InputError("give --password, or run the command at a terminal to type it")
+    password = getpass.getpass("password: ")
+    if getpass.getpass("again: ") != password:
+        raise InputError("the two passwords differ; run the command again")
+    return password
+
+
+def _cmd_tokens_create(args: argparse.Namespace) -> int:
+    from pacinglab.db import transaction
+    from pacinglab.users import service as users_service
+
+    settings = _settings()
+    with (
+        _database(settings, create=False) as (session_factory, _),
+        transaction(session_factory) as db_session,
+    ):
+        user = users_service.get_by_email(db_session=db_session, email=args.email)
+        if user is None:
+            raise InputError(
+                f"no user {args.email.strip().lower()} in {_shown_url(settings.url)}; create "
+                f"one with `pacinglab users create --email {args.email.strip()} --role coach`"
+            )
+        row, token = users_service.create_token(db_session=db_session, user=user, name=args.name)
+    print(
+        f"API token {row.name!r} (id {row.id}) for {user.email}; it is shown once, keep it secret "
+        "and send it as `Authorization: Bearer TOKEN`:",
+        file=sys.stderr,
+    )
+    print(token)
+    return EXIT_OK
+
+
+def _cmd_seed(args: argparse.Namespace) -> int:
+    import secrets
+
+    from pacinglab.db import transaction
+    from pacinglab.seed import seed_demo
+    from pacinglab.users import service as users_service
+
+    settings = _settings()
+    lines: list[str] = []
+    with (
+        _database(settings) as (session_factory, blob_store),
+        transaction(session_factory) as db_session,
+    ):
+        seeded = seed_demo(db_session=db_session, blob_store=blob_store, echo=lines.append)
+        if args.reset_password and seeded.password is None:
+            password = secrets.token_urlsafe(12)
+            coach = users_service.get(db_session=db_session, user_id=seeded.coach_id)
+            users_service.set_password(db_session=db_session, user=coach, password=password)
+            lines = [line for line in lines if not line.startswith("demo coach:")]
+            lines.insert(0, f"demo coach: {coach.email}  new password: {password}  (shown once)")
+        elif seeded.password is None:
+            lines.append(
+                "  (forgot it? `pacinglab seed --reset-password` sets and prints a new one)"
+            )
+    for line in lines:
+        print(line)
+    print(
+        f"demo data ready: coach id {seeded.coach_id}, athlete id {seeded.athlete_id}, "
+        f"course id {seeded.course_id} in {_shown_url(settings.url)}"
+    )
+    return EXIT_OK
+
+
+def _listening_socket(host: str, port: int) -> socket.socket:
+    """A socket bound to host:port, so that a taken port is reported before anything starts."""
+    import errno
+
+    try:
+        family, kind, protocol, _, address = socket.getaddrinfo(
+            host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+        )[0]
+    except socket.gaierror as error:
+        raise InputError(
+            f"cannot listen on host {host!r} ({error.strerror}); try 127.0.0.1"
+        ) from None
+    listener = socket.socket(family, kind, protocol)
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        listener.bind(address)
+    except OSError as error:
+        listener.close()
+        if error.errno == errno.EADDRINUSE:
+            raise InputError(
+                f"port {port} on {host} is already in use; stop the program using it "
+                f"or pass --port {port + 1}"
+            ) from None
+        raise InputError(f"cannot listen on {host}:{port} ({error.strerror})") from None
+    listener.set_inheritable(True)
+    return listener
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from pacinglab.settings import DEVELOPMENT_SECRET_KEY
+
+    if not 0 <= args.port <= 65535:
+        raise InputError(f"--port {args.port} is not a TCP port (0–65535; 0 picks a free one)")
+    settings = _settings()
+    listener = _listening_socket(args.host, args.port)
+    try:
+        from pacinglab.api.app import create_app
+
+        _upgrade(settings)
+        app = create_app(settings)
+        host, port = listener.getsockname()[:2]
+        url = f"http://{f'[{host}]' if ':' in host else host}:{port}"
+        print(f"PacingLab {__version__} serving {url} (API docs {url}/docs); Ctrl-C stops it")
+        print(f"  database {_shown_url(settings.url)}, uploads in {settings.blob_dir}")
+        if settings.secret_key == DEVELOPMENT_SECRET_KEY and host not in ("127.0.0.1", "::1"):
+            print(
+                "  warning: reachable beyond this machine with the published development secret; "
+                "set PACINGLAB_ENV=production and PACINGLAB_SECRET_KEY"
+            )
+        sys.stdout.flush()
+        config = uvicorn.Config(
+            app, host=args.host, port=port, log_level=args.log_level, access_log=args.access_log
+        )
+        # uvicorn raises Ctrl-C again once it has shut down cleanly: that is a normal stop
+        with suppress(KeyboardInterrupt):
+            uvicorn.Server(config).run(sockets=[listener])
+    finally:
+        listener.close()
+    return EXIT_OK
+
+
+def register(commands: Any) -> None:
+    """Add the operate commands to the `pacinglab` command tree."""
+    serve = add_command(
+        commands,
+        "serve",
+        "Run the web service: migrate the database, then serve the API, the dashboard and "
+        "/docs with uvicorn (settings from PACINGLAB_* variables; see docs/api.md).",
+        "pacinglab serve --host 127.0.0.1 --port 8000",
+        _cmd_serve,
+    )
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (127.0.0.1)")
+    serve.add_argument(
+        "--port", type=int, default=8000, help="TCP port (default 8000; 0 picks a free one)"
+    )
+    serve.add_argument(
+        "--log-level",
+        default="info",
+        choices=["critical", "error", "warning", "info", "debug"],
+        help="uvicorn's log level (default info: one line per request)",
+    )
+    serve.add_argument(
+        "--no-access-log",
+        dest="access_log",
+        action="store_false",
+        help="no line per request (errors and start-up are still logged): formatting and "
+        "writing the line is about a third of the server's work on a cached GET; use it "
+        "behind a proxy that keeps its own access log",
+    )
+
+    users = commands.add_parser(
+        "users", help="Create accounts of the web service.", description="Accounts."
+    )
+    users_commands = users.add_subparsers(
+        dest="users_command", metavar="ACTION", parser_class=Parser
+    )
+    users.set_defaults(handler=lambda _args: missing_subcommand(users))
+    users_create = add_command(
+        users_commands,
+        "create",
+        "Create a coach or athlete account (prints its id and email); without --password it "
+        "is asked for at the terminal.",
+        "pacinglab users create --email coach@example.org --role coach --password 'long secret'",
+        _cmd_users_create,
+    )
+    users_create.add_argument("--email", required=True, help="the sign-in address")
+    users_create.add_argument("--role", required=True, choices=["coach", "athlete"])
+    users_create.add_argument("--password", help="at least 10 characters")
+
+    tokens = commands.add_parser(
+        "tokens", help="Create API tokens.", description="API tokens of the web service."
+    )
+    tokens_commands = tokens.add_subparsers(
+        dest="tokens_command", metavar="ACTION", parser_class=Parser
+    )
+    tokens.set_defaults(handler=lambda _args: missing_subcommand(tokens))
+    tokens_create = add_command(
+        tokens_commands,
+        "create",
+        "Create an API token for a user; the token alone is printed on standard output "
+        "(its last line), for `Authorization: Bearer TOKEN`.",
+        "pacinglab tokens create --email coach@example.org --name laptop",
+        _cmd_tokens_create,
+    )
+    tokens_create.add_argument("--email", required=True, help="the user's sign-in address")
+    tokens_create.add_argument("--name", default="cli", help="what the token is for (cli)")
+
+    db = commands.add_parser(
+        "db", help="Migrate the database.", description="The web service's database."
+    )
+    db_commands = db.add_subparsers(dest="db_command", metavar="ACTION", parser_class=Parser)
+    db.set_defaults(handler=lambda _args: missing_subcommand(db))
+    add_command(
+        db_commands,
+        "upgrade",
+        "Run the Alembic migrations up to the newest revision and print it (safe to repeat; "
+        "the database is PACINGLAB_DATABASE_URL, by default SQLite in PACINGLAB_DATA_DIR).",
+        "pacinglab db upgrade && pacinglab serve",
+        _cmd_db_upgrade,
+    )
+
+    seed = add_command(
+        commands,
+        "seed",
+        "Add the demo coach (its password is printed once), the athlete Table II Sub 14 and a "
+        "rolling 20 km course; a second run changes nothing.",
+        "pacinglab seed && pacinglab serve",
+        _cmd_seed,
+    )
+    seed.add_argument(
+        "--reset-password",
+        action="store_true",
+        help="give the existing demo coach a new password and print it",
+    )

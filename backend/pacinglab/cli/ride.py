@@ -1,0 +1,196 @@
+"""Riding a course: the accurate simulator and the replay of a recorded ride."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from pacinglab.cli.output import EXIT_OK, print_json
+from pacinglab.cli.parser import add_command
+from pacinglab.errors import InputError
+from pacinglab.text import clock_text
+
+
+def ride_setup(args: argparse.Namespace, course: Any) -> tuple[Any, Any, Any]:
+    """Rider, physiology and conditions from the athlete file and the ride flags."""
+    from pacinglab.athlete import load_athlete, physiology_of, rider_of
+    from pacinglab.physics.dynamics import air_density_kg_m3
+    from pacinglab.physics.parameters import Conditions
+    from pacinglab.ranges import check_range
+
+    profile = load_athlete(args.athlete)
+    density = None
+    if args.temperature_c is not None:
+        check_range("temperature_c", args.temperature_c)
+        altitude_m = float(np.mean(course.elevation_m))
+        density = air_density_kg_m3(altitude_m, args.temperature_c)
+    if args.max_power_w is not None:
+        check_range("power_w", args.max_power_w)
+    for name in ("wind_speed_mps", "wind_from_deg", "trainer_resistance_n"):
+        check_range(name, getattr(args, name))
+    conditions = Conditions(
+        wind_speed_mps=args.wind_speed_mps,
+        wind_from_deg=args.wind_from_deg,
+        trainer=args.trainer,
+        trainer_resistance_n=args.trainer_resistance_n,
+    )
+    rider = rider_of(profile, air_density_kg_m3=density)
+    if args.wheel_inertia_kg_m2:
+        inertia = check_range("wheel_inertia_kg_m2", args.wheel_inertia_kg_m2)
+        rider = dataclasses.replace(rider, wheel_inertia_kg_m2=inertia)
+    return rider, physiology_of(profile, max_power_w=args.max_power_w), conditions
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from pacinglab.io.courses import read_course
+    from pacinglab.io.plans import read_power_plan
+    from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
+    from pacinglab.ranges import check_range
+
+    course = read_course(args.course)
+    rider, physiology, conditions = ride_setup(args, course)
+    if args.plan:
+        starts_m, power_w = read_power_plan(args.plan)
+        if starts_m[-1] >= course.length_m:
+            raise InputError(
+                f"{args.plan}: its last step starts at {starts_m[-1]:g} m, beyond the "
+                f"{course.length_m:.0f} m course"
+            )
+        plan = PowerPlan(distance_m=np.append(starts_m, course.length_m), power_w=power_w)
+    else:
+        plan = constant_power_plan(course, check_range("power_w", args.power))
+    v0_mps = check_range("v0_mps", args.v0_mps)
+    w0_j = physiology.awc_j if args.w0_j is None else args.w0_j
+    if not 0.0 <= w0_j <= physiology.awc_j:
+        raise InputError(f"w0_j = {w0_j:g} J is outside 0–{physiology.awc_j:g} J (the AWC)")
+    result = simulate(
+        course,
+        rider,
+        physiology,
+        plan,
+        conditions=conditions,
+        v0_mps=v0_mps,
+        w0_j=w0_j,
+        enforce_power_limit=args.enforce_power_limit,
+    )
+    if args.json:
+        print_json(result.to_dict())
+    else:
+        _print_simulation(result, course)
+    return EXIT_OK
+
+
+def _print_simulation(result: Any, course: Any) -> None:
+    print(f"{'km':>6} {'time':>9} {'speed km/h':>11} {'W bal J':>9}")
+    marks = [*np.arange(1000.0, course.length_m, 1000.0), result.distance_m[-1]]
+    for mark in marks:
+        i = int(np.searchsorted(result.distance_m, mark))
+        i = min(i, len(result.distance_m) - 1)
+        print(
+            f"{result.distance_m[i] / 1000:6.1f} {clock_text(result.time_s[i]):>9} "
+            f"{3.6 * result.speed_mps[i]:11.1f} {result.w_j[i]:9.0f}"
+        )
+    print(f"finish {clock_text(result.total_time_s)}; lowest W' balance {result.min_w_j:.0f} J")
+    if result.stalled_at_m is not None:
+        print(
+            f"  the rider stalls at {result.stalled_at_m / 1000:.2f} km: the power cannot climb it"
+        )
+    for violation in result.violations:
+        print(
+            f"  plan exceeds the power limit from {violation.start_m / 1000:.2f} to "
+            f"{violation.end_m / 1000:.2f} km (asks {violation.worst_requested_w:.0f} W, "
+            f"{violation.worst_available_w:.0f} W available)"
+        )
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from pacinglab.io import read_activity
+    from pacinglab.io.courses import read_course
+    from pacinglab.physics.replay import replay_ride
+
+    series = read_activity(args.file)
+    course = read_course(args.file)
+    rider, physiology, conditions = ride_setup(args, course)
+    report = replay_ride(
+        series, course, rider, physiology, conditions=conditions, fit_cda_crr=args.fit_cda_crr
+    )
+    if args.json:
+        print_json(report.to_dict())
+        return EXIT_OK
+    print(f"replay of {args.file} ({course.length_m / 1000:.1f} km)")
+    for line in report.summary_lines():
+        print(f"  {line}")
+    return EXIT_OK
+
+
+def register(commands: Any) -> None:
+    """Add the ride commands to the `pacinglab` command tree."""
+    sim = add_command(
+        commands,
+        "simulate",
+        "Ride a course at a constant power or a plan with the accurate simulator (Eq. 9-10).",
+        "pacinglab simulate --course stage.gpx --athlete athlete.json --power 250",
+        _cmd_simulate,
+    )
+    sim.add_argument("--course", required=True, metavar="COURSE")
+    add_ride_options(sim)
+    source = sim.add_mutually_exclusive_group(required=True)
+    source.add_argument("--power", type=float, metavar="W", help="constant pedal power, W")
+    source.add_argument("--plan", metavar="PLAN_CSV", help="CSV with distance_m,power_w steps")
+    sim.add_argument("--v0-mps", type=float, default=1.0, help="start speed, m/s (default 1)")
+    sim.add_argument("--w0-j", type=float, help="start W' balance, J (default: AWC, full)")
+    sim.add_argument(
+        "--enforce-power-limit",
+        action="store_true",
+        help="cap the plan at the power limit CP + alpha·w (Eq. 5) instead of reporting it",
+    )
+    sim.add_argument("--json", action="store_true", help="print JSON")
+
+    replay = add_command(
+        commands,
+        "replay",
+        "Replay a recorded ride: its power on its own course, predicted vs actual time; "
+        "--fit-cda-crr fits CdA and Crr from it (virtual elevation).",
+        "pacinglab replay ride.fit --athlete athlete.json --fit-cda-crr",
+        _cmd_replay,
+    )
+    replay.add_argument("file", metavar="RIDE")
+    add_ride_options(replay)
+    replay.add_argument(
+        "--fit-cda-crr", action="store_true", help="fit CdA and Crr to the ride, then replay"
+    )
+    replay.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_ride_options(parser: argparse.ArgumentParser) -> None:
+    """The athlete and the conditions: the options every command that rides a course takes."""
+    parser.add_argument("--athlete", required=True, metavar="ATHLETE_JSON", help="athlete file")
+    parser.add_argument("--wind-speed-mps", type=float, default=0.0, help="wind speed, m/s")
+    parser.add_argument(
+        "--wind-from-deg", type=float, default=0.0, help="where the wind blows from, ° (0 = N)"
+    )
+    parser.add_argument(
+        "--temperature-c",
+        type=float,
+        help="air temperature, °C: air density from it and the course's altitude",
+    )
+    parser.add_argument("--max-power-w", type=float, help="absolute power cap, W")
+    parser.add_argument(
+        "--wheel-inertia-kg-m2",
+        type=float,
+        default=0.0,
+        help="both wheels' moment of inertia, kg·m² (adds I/r² to the mass that accelerates; "
+        "about 0.14 for road wheels)",
+    )
+    parser.add_argument(
+        "--trainer", action="store_true", help="on a trainer: no drag, no push downhill"
+    )
+    parser.add_argument(
+        "--trainer-resistance-n",
+        type=float,
+        default=15.5,
+        help="the trainer's constant resistance, N (default 15.5, the paper's CompuTrainer)",
+    )

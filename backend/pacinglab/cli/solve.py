@@ -1,0 +1,169 @@
+"""The optimal pacing plan and its comparison with other ways to ride."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+import numpy as np
+
+from pacinglab.cli.output import EXIT_OK, jsonable, print_json
+from pacinglab.cli.parser import add_command
+from pacinglab.cli.ride import add_ride_options, ride_setup
+from pacinglab.text import clock_text, write_atomically
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from pacinglab.io.courses import read_course
+    from pacinglab.ranges import check_range
+    from pacinglab.solver.solve import solve
+
+    course = read_course(args.course)
+    rider, physiology, conditions = ride_setup(args, course)
+    check_range("v0_mps", args.v0_mps)
+    grid = {
+        name: getattr(args, name)
+        for name in ("step_m", "v_nodes", "w_nodes", "u_nodes")
+        if getattr(args, name) is not None
+    }
+    solution = solve(
+        course,
+        rider,
+        physiology,
+        conditions=conditions,
+        preset=args.preset,
+        v0_mps=args.v0_mps,
+        w0_j=args.w0_j,
+        from_distance_m=args.from_distance_m,
+        **grid,
+    )
+    document = solution.to_dict()
+    if args.output:
+        write_atomically(args.output, json.dumps(jsonable(document), allow_nan=False) + "\n")
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    print(f"optimal pacing on {args.course} ({args.preset} grid, solved in "
+          f"{solution.solve_time_s:.2f} s)")  # fmt: skip
+    print(f"{'km':>6} {'time':>9} {'avg W':>6} {'km/h':>6} {'W bal J':>8}  modes")
+    edges = solution.distance_m
+    marks = [*np.arange(np.ceil(edges[0] / 1000 + 1e-9) * 1000, edges[-1], 1000.0), edges[-1]]
+    start = 0
+    for mark in marks:
+        end = int(np.searchsorted(edges, mark - 1e-6))
+        end = max(end, start + 1)
+        steps = slice(start, end)
+        lengths = np.diff(edges[start : end + 1])
+        seconds = np.diff(solution.time_s[start : end + 1])
+        mean_power = float(np.sum(solution.power_w[steps] * seconds) / max(seconds.sum(), 1e-9))
+        modes = sorted(set(solution.mode[steps]), key=solution.mode[steps].index)
+        speed = 3.6 * lengths.sum() / max(seconds.sum(), 1e-9)
+        print(
+            f"{edges[end] / 1000:6.1f} {clock_text(solution.time_s[end]):>9} {mean_power:6.0f} "
+            f"{speed:6.1f} {solution.w_j[end]:8.0f}  {','.join(modes)}"
+        )
+        start = end
+    print(f"finish {clock_text(solution.total_time_s)} ({solution.total_time_s:.1f} s)")
+    for note in solution.notes:
+        print(f"  note: {note}")
+    if args.output:
+        print(f"wrote {args.output}")
+    return EXIT_OK
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from pacinglab.io import read_activity
+    from pacinglab.io.courses import read_course
+    from pacinglab.solver.baselines import best_constant_power
+    from pacinglab.solver.compare import RideTrace, compare_rides
+    from pacinglab.solver.solve import solve
+
+    course = read_course(args.course)
+    rider, physiology, conditions = ride_setup(args, course)
+    optimal = solve(course, rider, physiology, conditions=conditions, preset=args.preset)
+    constant = best_constant_power(course, rider, physiology, conditions=conditions)
+    reference = RideTrace.from_solution(optimal)
+    comparisons = {
+        "constant-power": compare_rides(
+            reference,
+            RideTrace.from_simulation(constant.simulation),
+            labels=("optimal", "constant-power"),
+            course=course,
+        )
+    }
+    if args.ride:
+        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
+        comparisons["self-paced"] = compare_rides(
+            reference, recorded, labels=("optimal", "self-paced"), course=course
+        )
+    if args.json:
+        print_json(
+            {
+                "optimal": optimal.to_dict(),
+                "constant_power": constant.to_dict(),
+                "comparisons": {name: c.to_dict() for name, c in comparisons.items()},
+            }
+        )
+        return EXIT_OK
+    print(f"optimal ({args.preset} grid)   {clock_text(optimal.total_time_s)}")
+    print(
+        f"best constant power  {clock_text(constant.total_time_s)} at {constant.power_w:.1f} W "
+        f"(+{constant.total_time_s - optimal.total_time_s:.0f} s)"
+    )
+    for name, comparison in comparisons.items():
+        print(f"\n{name} against the optimal:")
+        for line in comparison.summary_lines():
+            print(f"  {line}")
+    return EXIT_OK
+
+
+def register(commands: Any) -> None:
+    """Add the solve commands to the `pacinglab` command tree."""
+    solve_parser = add_command(
+        commands,
+        "solve",
+        "The minimum-time pacing plan (Eq. 11-12) by dynamic programming over speed and W' "
+        "balance; re-plan from a mid-course state with --from-distance-m, --v0-mps, --w0-j.",
+        "pacinglab solve --course stage.gpx --athlete athlete.json --preset default -o plan.json",
+        _cmd_solve,
+    )
+    solve_parser.add_argument("--course", required=True, metavar="COURSE")
+    add_ride_options(solve_parser)
+    solve_parser.add_argument(
+        "--preset",
+        default="default",
+        choices=["paper", "default", "fine"],
+        help="grid: paper (the paper's 32×100×298, 100 m), default, fine",
+    )
+    solve_parser.add_argument(
+        "--v0-mps", type=float, default=1.0, help="speed at the start, m/s (default 1)"
+    )
+    solve_parser.add_argument("--w0-j", type=float, help="W' balance at the start, J (default AWC)")
+    solve_parser.add_argument(
+        "--from-distance-m", type=float, default=0.0, help="re-plan from this distance, m"
+    )
+    solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
+    solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")
+    solve_parser.add_argument("--w-nodes", type=int, help="W' balance nodes (overrides preset)")
+    solve_parser.add_argument("--u-nodes", type=int, help="power nodes (overrides preset)")
+    solve_parser.add_argument("--json", action="store_true", help="print the solution JSON")
+    solve_parser.add_argument(
+        "-o", "--output", metavar="RESULT_JSON", help="write the solution JSON (versioned format)"
+    )
+
+    compare = add_command(
+        commands,
+        "compare",
+        "The optimal plan against the best constant power and, with --ride, a self-paced ride on "
+        "the same course: the time lost per km and why (the paper's Fig. 10).",
+        "pacinglab compare --course stage.gpx --athlete athlete.json --ride my-ride.fit",
+        _cmd_compare,
+    )
+    compare.add_argument("--course", required=True, metavar="COURSE")
+    add_ride_options(compare)
+    compare.add_argument("--ride", metavar="RIDE", help="a recorded ride of the same course")
+    compare.add_argument(
+        "--preset", default="default", choices=["paper", "default", "fine"], help="solver grid"
+    )
+    compare.add_argument("--json", action="store_true", help="print JSON")
