@@ -5,6 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from pacinglab.text import clock_text
+
 from writers import write_gpx
 
 
@@ -32,6 +34,34 @@ def test_solve_writes_the_versioned_solution(cli, tmp_path, course, athlete):
     assert set(document["mode"]) <= {"max", "singular", "cp", "coast", "recover"}
     assert document["distance_m"][0] == 0.0 and document["distance_m"][-1] == pytest.approx(3000)
     assert document["time_s"][-1] == pytest.approx(document["total_time_s"], rel=1e-3)
+
+
+def test_the_km_table_falls_at_whole_kilometres(cli, tmp_path, athlete):
+    # 4996.5 m in the paper grid's 100 m steps is 50 steps of 99.93 m: the rows must read
+    # 1.0 … 4.0 km (not 1.1 … 4.1, the edges after them) and the finish, at the times the
+    # solution passes those distances, linear in distance between its step edges.
+    path = tmp_path / "odd.csv"
+    rows = ["distance_m,elevation_m"]
+    rows += [
+        f"{0.9993 * d:.2f},{100 + 0.02 * min(max(d - 1000, 0), 2000):.2f}"
+        for d in range(0, 5001, 25)
+    ]
+    path.write_text("\n".join(rows) + "\n")
+    out_path = tmp_path / "result.json"
+    code, out, err = cli(
+        "solve", "--course", path, "--athlete", athlete, "--preset", "paper", "-o", out_path
+    )
+    assert code == 0, err
+    document = json.loads(out_path.read_text())
+    assert np.diff(document["distance_m"]) == pytest.approx(99.93, abs=1e-9)
+    lines = out.splitlines()
+    header = next(i for i, line in enumerate(lines) if line.endswith("modes"))
+    finish = next(i for i, line in enumerate(lines) if line.startswith("finish"))
+    table = [line.split() for line in lines[header + 1 : finish]]
+    assert [row[0] for row in table] == ["1.0", "2.0", "3.0", "4.0", "5.0"]
+    marks_m = [1000.0, 2000.0, 3000.0, 4000.0, 4996.5]
+    expected_s = np.interp(marks_m, document["distance_m"], document["time_s"])
+    assert [row[1] for row in table] == [clock_text(seconds) for seconds in expected_s]
 
 
 def test_replan_from_mid_course_covers_the_rest(cli, course, athlete):

@@ -6,8 +6,6 @@ import argparse
 import json
 from typing import Any
 
-import numpy as np
-
 from pacinglab.cli.output import EXIT_OK, jsonable, print_json
 from pacinglab.cli.parser import add_command
 from pacinglab.cli.ride import add_ride_options, ride_setup
@@ -47,23 +45,12 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     print(f"optimal pacing on {args.course} ({args.preset} grid, solved in "
           f"{solution.solve_time_s:.2f} s)")  # fmt: skip
     print(f"{'km':>6} {'time':>9} {'avg W':>6} {'km/h':>6} {'W bal J':>8}  modes")
-    edges = solution.distance_m
-    marks = [*np.arange(np.ceil(edges[0] / 1000 + 1e-9) * 1000, edges[-1], 1000.0), edges[-1]]
-    start = 0
-    for mark in marks:
-        end = int(np.searchsorted(edges, mark - 1e-6))
-        end = max(end, start + 1)
-        steps = slice(start, end)
-        lengths = np.diff(edges[start : end + 1])
-        seconds = np.diff(solution.time_s[start : end + 1])
-        mean_power = float(np.sum(solution.power_w[steps] * seconds) / max(seconds.sum(), 1e-9))
-        modes = sorted(set(solution.mode[steps]), key=solution.mode[steps].index)
-        speed = 3.6 * lengths.sum() / max(seconds.sum(), 1e-9)
+    for split in solution.km_splits():
         print(
-            f"{edges[end] / 1000:6.1f} {clock_text(solution.time_s[end]):>9} {mean_power:6.0f} "
-            f"{speed:6.1f} {solution.w_j[end]:8.0f}  {','.join(modes)}"
+            f"{split.distance_m / 1000:6.1f} {clock_text(split.time_s):>9} "
+            f"{split.mean_power_w:6.0f} {3.6 * split.mean_speed_mps:6.1f} {split.w_j:8.0f}  "
+            f"{','.join(split.modes)}"
         )
-        start = end
     print(f"finish {clock_text(solution.total_time_s)} ({solution.total_time_s:.1f} s)")
     for note in solution.notes:
         print(f"  note: {note}")

@@ -34,6 +34,22 @@ MODES = ("max", "singular", "cp", "coast", "recover")
 absolute cap) is active; `singular` constant speed (power follows the grade); `cp` riding at CP;
 `coast` zero power; `recover` below CP but above zero, refilling the tank."""
 
+KM_M = 1000.0
+FINISH_TOLERANCE_M = 1e-3
+"""A whole kilometre closer than this to the finish is the finish: no split of a millimetre."""
+
+
+@dataclass(frozen=True)
+class KmSplit:
+    """One row of the per-km table: the state at `distance_m` and the means since the last row."""
+
+    distance_m: float
+    time_s: float
+    w_j: float
+    mean_power_w: float
+    mean_speed_mps: float
+    modes: tuple[str, ...]
+
 
 @dataclass(frozen=True)
 class PacingSolution:
@@ -52,6 +68,42 @@ class PacingSolution:
     start: dict[str, float]
     solve_time_s: float
     notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def km_splits(self) -> list[KmSplit]:
+        """The plan at every whole kilometre after its start, and at the finish.
+
+        The state is known at the step edges; between two edges it is interpolated linearly in
+        distance: the elapsed time, the W' balance and the work done, W = Σ P_i·Δt_i (power is
+        constant on a step). A split's mean power is its work over its time, its mean speed its
+        length over its time, and its modes those of the steps it overlaps, in riding order.
+        """
+        edges_m = self.distance_m
+        seconds = np.diff(self.time_s)
+        work_j = np.concatenate(([0.0], np.cumsum(self.power_w * seconds)))
+        first_m = (np.floor(edges_m[0] / KM_M) + 1.0) * KM_M
+        marks_m = np.arange(first_m, edges_m[-1] - FINISH_TOLERANCE_M, KM_M)
+        marks_m = np.append(marks_m, edges_m[-1])
+        time_s = np.interp(marks_m, edges_m, self.time_s)
+        w_j = np.interp(marks_m, edges_m, self.w_j)
+        done_j = np.interp(marks_m, edges_m, work_j)
+        splits = []
+        from_m, from_s, from_j = float(edges_m[0]), float(self.time_s[0]), 0.0
+        for to_m, to_s, to_w_j, to_j in zip(marks_m, time_s, w_j, done_j, strict=True):
+            steps = np.flatnonzero((edges_m[:-1] < to_m) & (edges_m[1:] > from_m))
+            modes = tuple(dict.fromkeys(self.mode[i] for i in steps))
+            elapsed_s = max(float(to_s) - from_s, 1e-9)
+            splits.append(
+                KmSplit(
+                    distance_m=float(to_m),
+                    time_s=float(to_s),
+                    w_j=float(to_w_j),
+                    mean_power_w=(float(to_j) - from_j) / elapsed_s,
+                    mean_speed_mps=(float(to_m) - from_m) / elapsed_s,
+                    modes=modes,
+                )
+            )
+            from_m, from_s, from_j = float(to_m), float(to_s), float(to_j)
+        return splits
 
     def to_dict(self) -> dict[str, Any]:
         """The versioned JSON document (module docstring)."""
