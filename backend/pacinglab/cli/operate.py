@@ -7,7 +7,6 @@ import socket
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager, suppress
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from pacinglab import __version__
@@ -38,51 +37,6 @@ def _settings() -> Settings:
         raise InputError(message) from None
 
 
-def _shown_url(url: str) -> str:
-    """A database URL with its password hidden, for printing."""
-    from sqlalchemy.engine.url import make_url
-
-    return make_url(url).render_as_string(hide_password=True)
-
-
-def _database_revision(settings: Settings) -> str | None:
-    """The Alembic revision the database is at (None before the first migration)."""
-    from alembic.migration import MigrationContext
-    from sqlalchemy.exc import OperationalError
-
-    from pacinglab.db import make_engine
-
-    engine = make_engine(settings.url)
-    try:
-        with engine.connect() as connection:
-            return MigrationContext.configure(connection).get_current_revision()
-    except OperationalError as error:
-        raise _unreachable(settings, error) from None
-    finally:
-        engine.dispose()
-
-
-def _unreachable(settings: Settings, error: Exception) -> InputError:
-    """The one-line error for a database that cannot be opened."""
-    reason = str(getattr(error, "orig", None) or error).strip().splitlines()[0]
-    return InputError(
-        f"cannot open the database {_shown_url(settings.url)} ({reason}); "
-        "check PACINGLAB_DATABASE_URL or PACINGLAB_DATA_DIR"
-    )
-
-
-def _upgrade(settings: Settings) -> None:
-    """Bring the database to the newest revision; InputError when it cannot be opened."""
-    from sqlalchemy.exc import OperationalError
-
-    from pacinglab.db import upgrade_database
-
-    try:
-        upgrade_database(settings)
-    except OperationalError as error:
-        raise _unreachable(settings, error) from None
-
-
 @contextmanager
 def _database(
     settings: Settings, *, create: bool = True
@@ -92,14 +46,15 @@ def _database(
     (the command was most likely run outside the folder of the service's data)."""
     from pacinglab.blobs import BlobStore
     from pacinglab.db import make_engine, make_session_factory
+    from pacinglab.db.revision import has_database, shown_url, upgrade_to_head
 
-    if not create and not _has_database(settings):
+    if not create and not has_database(settings):
         raise InputError(
-            f"there is no database at {_shown_url(settings.url)}; run the command in the "
+            f"there is no database at {shown_url(settings.url)}; run the command in the "
             "folder where `make run` or `pacinglab db upgrade` made it, set PACINGLAB_DATA_DIR, "
             "or create it with `pacinglab db upgrade`"
         )
-    _upgrade(settings)
+    upgrade_to_head(settings)
     engine = make_engine(settings.url)
     try:
         yield make_session_factory(engine), BlobStore(settings.blob_dir)
@@ -108,32 +63,25 @@ def _database(
 
 
 def _cmd_db_upgrade(args: argparse.Namespace) -> int:
-    from alembic.script import ScriptDirectory
-
-    from pacinglab.db.migrate import alembic_config
+    from pacinglab.db.revision import (
+        current_revision,
+        has_database,
+        head_revision,
+        shown_url,
+        upgrade_to_head,
+    )
 
     settings = _settings()
-    before = _database_revision(settings) if _has_database(settings) else None
-    _upgrade(settings)
-    after = _database_revision(settings)
-    head = ScriptDirectory.from_config(alembic_config(settings.url)).get_current_head()
-    where = _shown_url(settings.url)
-    marker = " (head)" if after == head else ""
+    before = current_revision(settings) if has_database(settings) else None
+    upgrade_to_head(settings)
+    after = current_revision(settings)
+    where = shown_url(settings.url)
+    marker = " (head)" if after == head_revision(settings) else ""
     if before == after:
         print(f"{where} is already at revision {after}{marker}")
     else:
         print(f"{where} upgraded from revision {before or 'none'} to {after}{marker}")
     return EXIT_OK
-
-
-def _has_database(settings: Settings) -> bool:
-    """False for a SQLite file that does not exist yet (no revision to report)."""
-    from sqlalchemy.engine.url import make_url
-
-    parsed = make_url(settings.url)
-    if parsed.get_backend_name() != "sqlite" or not parsed.database:
-        return True
-    return parsed.database == ":memory:" or Path(parsed.database).exists()
 
 
 def _cmd_users_create(args: argparse.Namespace) -> int:
@@ -167,6 +115,7 @@ def _ask_password() -> str:
 
 def _cmd_tokens_create(args: argparse.Namespace) -> int:
     from pacinglab.db import transaction
+    from pacinglab.db.revision import shown_url
     from pacinglab.users import service as users_service
 
     settings = _settings()
@@ -177,7 +126,7 @@ def _cmd_tokens_create(args: argparse.Namespace) -> int:
         user = users_service.get_by_email(db_session=db_session, email=args.email)
         if user is None:
             raise InputError(
-                f"no user {args.email.strip().lower()} in {_shown_url(settings.url)}; create "
+                f"no user {args.email.strip().lower()} in {shown_url(settings.url)}; create "
                 f"one with `pacinglab users create --email {args.email.strip()} --role coach`"
             )
         row, token = users_service.create_token(db_session=db_session, user=user, name=args.name)
@@ -194,6 +143,7 @@ def _cmd_seed(args: argparse.Namespace) -> int:
     import secrets
 
     from pacinglab.db import transaction
+    from pacinglab.db.revision import shown_url
     from pacinglab.seed import seed_demo
     from pacinglab.users import service as users_service
 
@@ -218,7 +168,7 @@ def _cmd_seed(args: argparse.Namespace) -> int:
         print(line)
     print(
         f"demo data ready: coach id {seeded.coach_id}, athlete id {seeded.athlete_id}, "
-        f"course id {seeded.course_id} in {_shown_url(settings.url)}"
+        f"course id {seeded.course_id} in {shown_url(settings.url)}"
     )
     return EXIT_OK
 
@@ -254,6 +204,7 @@ def _listening_socket(host: str, port: int) -> socket.socket:
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
+    from pacinglab.db.revision import shown_url, upgrade_to_head
     from pacinglab.settings import DEVELOPMENT_SECRET_KEY
 
     if not 0 <= args.port <= 65535:
@@ -263,12 +214,12 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     try:
         from pacinglab.api.app import create_app
 
-        _upgrade(settings)
+        upgrade_to_head(settings)
         app = create_app(settings)
         host, port = listener.getsockname()[:2]
         url = f"http://{f'[{host}]' if ':' in host else host}:{port}"
         print(f"PacingLab {__version__} serving {url} (API docs {url}/docs); Ctrl-C stops it")
-        print(f"  database {_shown_url(settings.url)}, uploads in {settings.blob_dir}")
+        print(f"  database {shown_url(settings.url)}, uploads in {settings.blob_dir}")
         if settings.secret_key == DEVELOPMENT_SECRET_KEY and host not in ("127.0.0.1", "::1"):
             print(
                 "  warning: reachable beyond this machine with the published development secret; "
