@@ -16,6 +16,26 @@ class AthleteCreate(BaseModel):
     athlete_email: str | None = None
 
 
+class AthleteProfileChanges(BaseModel):
+    """Profile keys to change (athlete.json keys); `null` clears an optional one. Keys left
+    out keep their value; an unknown key is refused by name."""
+
+    model_config = ConfigDict(extra="allow")
+
+    name: str | None = None
+    cp_w: float | None = None
+    awc_j: float | None = None
+    alpha_per_s: float | None = None
+    recovery_a: float | None = None
+    recovery_b_w: float | None = None
+    mass_kg: float | None = None
+    bike_mass_kg: float | None = None
+    cda_m2: float | None = None
+    crr: float | None = None
+    drivetrain_efficiency: float | None = None
+    air_density_kg_m3: float | None = None
+
+
 class AthleteRead(BaseModel):
     """An athlete with their profile."""
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field
 
 
 class CourseRead(BaseModel):
-    """A course without its profile arrays (see `CourseProfileRead`)."""
+    """A course without its profile arrays (see `CourseDetailRead`)."""
 
     model_config = ConfigDict(from_attributes=True)
 
@@ -24,7 +24,15 @@ class CourseRead(BaseModel):
     created_at: datetime
 
 
-class CourseProfileRead(CourseRead):
-    """A course with its cleaned profile: distance_m, elevation_m, heading_deg, lat/lon."""
+class CourseDetailRead(CourseRead):
+    """A course with its cleaned profile: points along the road and the summary numbers."""
 
-    profile: dict[str, Any]
+    distance_m: list[float] = Field(description="Distance of each point from the start, m.")
+    elevation_m: list[float] = Field(description="Cleaned elevation at each point, m.")
+    latitude_deg: list[float] | None = Field(description="Latitude of each point, when known.")
+    longitude_deg: list[float] | None = Field(description="Longitude of each point, when known.")
+    raw_climbing_m: float | None = Field(description="Climbing of the file before cleaning, m.")
+    max_grade: float = Field(description="Steepest climb, as a fraction (0.05 is 5 %).")
+    min_grade: float = Field(description="Steepest descent, as a (negative) fraction.")
+    points: int = Field(description="Number of points of the cleaned profile.")
+    repairs: list[str] = Field(description="What the cleaning changed, in words.")

@@ -1,18 +1,45 @@
-"""State changes of rows that carry a job status (`queued | running | done | failed`).
+"""Rows that carry a job (lab tests, solves): their shared columns, and their state changes.
 
-The row is the source of truth: a worker claims a queued row by one conditional UPDATE, so two
-workers given the same id cannot both run it, and a job for a finished row does nothing.
+`status` is the job's state and the source of truth: queued → running → done | failed. A worker
+claims a queued row by one conditional UPDATE, so two workers given the same id cannot both run
+it, and a job for a finished row does nothing.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from datetime import datetime
+from typing import Any, Literal, get_args
 
-from sqlalchemy import select, update
-from sqlalchemy.orm import Session
+from sqlalchemy import JSON, CheckConstraint, DateTime, ForeignKey, String, Text, select, update
+from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from pacinglab.db.base import utc_now
 from pacinglab.services_errors import NotFound
+
+JobStatus = Literal["queued", "running", "done", "failed"]
+JOB_STATUSES: tuple[str, ...] = get_args(JobStatus)
+
+
+def job_status_check() -> CheckConstraint:
+    """The constraint that keeps `status` one of JOB_STATUSES (one per table)."""
+    allowed = ", ".join(f"'{status}'" for status in JOB_STATUSES)
+    return CheckConstraint(f"status IN ({allowed})", name="status")
+
+
+class JobRow:
+    """The columns of a row that a job computes: its state, its result document or the reason
+    it failed, who asked for it, and when it was asked for, started and finished.
+
+    Mix into an ORM model and add `job_status_check()` to its `__table_args__`.
+    """
+
+    status: Mapped[str] = mapped_column(String(16), default="queued", index=True)
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSON)
+    error: Mapped[str | None] = mapped_column(Text)
+    created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
+    started_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
+    finished_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
 
 
 def claim_queued(db_session: Session, model: Any, row_id: int) -> bool:

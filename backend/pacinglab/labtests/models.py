@@ -3,29 +3,28 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any
 
-from sqlalchemy import JSON, CheckConstraint, DateTime, ForeignKey, Integer, String, Text
+from sqlalchemy import JSON, CheckConstraint, DateTime, ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base, utc_now
+from pacinglab.db.base import Base
+from pacinglab.db.job_rows import JobRow, job_status_check
 
 LAB_TEST_KINDS = ("3mt", "interval", "ride")
-JOB_STATUSES = ("queued", "running", "done", "failed")
 
 
-class LabTest(Base):
+class LabTest(JobRow, Base):
     """One uploaded file of an athlete and what its analysis found.
 
-    `status` is the job's state and the source of truth: queued → running → done | failed.
-    `result` is the analysis document (see `pacinglab.labtests.service.analyse`), `warnings`
-    its sentences for the user, `error` the reason a failed analysis gives the user.
+    The job's columns are `JobRow`'s: `result` is the analysis document (see
+    `pacinglab.labtests.service.analyse`), `error` the reason a failed analysis gives the user;
+    `warnings` are the analysis's sentences for the user.
     """
 
     __tablename__ = "lab_tests"
     __table_args__ = (
         CheckConstraint("kind IN ('3mt', 'interval', 'ride')", name="kind"),
-        CheckConstraint("status IN ('queued', 'running', 'done', 'failed')", name="status"),
+        job_status_check(),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
@@ -35,12 +34,5 @@ class LabTest(Base):
     kind: Mapped[str] = mapped_column(String(16))
     filename: Mapped[str] = mapped_column(String(255))
     blob_sha256: Mapped[str] = mapped_column(ForeignKey("blobs.sha256"), index=True)
-    status: Mapped[str] = mapped_column(String(16), default="queued", index=True)
-    result: Mapped[dict[str, Any] | None] = mapped_column(JSON)
     warnings: Mapped[list[str]] = mapped_column(JSON, default=list)
-    error: Mapped[str | None] = mapped_column(Text)
-    created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
-    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
-    started_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
-    finished_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
     applied_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))

@@ -5,10 +5,11 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field
+
+from pacinglab.db.job_rows import JobStatus
 
 LabTestKind = Literal["3mt", "interval", "ride"]
-JobStatus = Literal["queued", "running", "done", "failed"]
 
 
 class LabTestRead(BaseModel):
@@ -29,3 +30,19 @@ class LabTestRead(BaseModel):
     started_at: datetime | None
     finished_at: datetime | None
     applied_at: datetime | None
+
+
+class LabTestDetail(LabTestRead):
+    """A lab test with, once done, the values it would write to the profile and how well they
+    fit (the whole analysis stays in `result`)."""
+
+    fit: dict[str, float] | None = Field(
+        default=None,
+        description="The profile values applying the test writes: a 3MT's cp_w, awc_j, "
+        "alpha_per_s; interval tests' recovery_a, recovery_b_w. None for a ride, or before done.",
+    )
+    quality: dict[str, float | None] | None = Field(
+        default=None,
+        description="How well the fit explains the recording: r_squared, and for a 3MT the "
+        "RMS residual (W) and standard errors of cp_w, awc_j, alpha_per_s.",
+    )

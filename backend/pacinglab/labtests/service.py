@@ -26,15 +26,18 @@ from pacinglab.athletes.models import Athlete
 from pacinglab.blobs import BlobStore
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import claim_queued
+from pacinglab.db.job_rows import JOB_STATUSES, claim_queued
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import InputError
-from pacinglab.labtests.models import JOB_STATUSES, LAB_TEST_KINDS, LabTest
+from pacinglab.labtests.formats import check_activity_file
+from pacinglab.labtests.models import LAB_TEST_KINDS, LabTest
+from pacinglab.labtests.schemas import LabTestDetail
 from pacinglab.services_errors import Conflict, NotFound
 from pacinglab.users.models import User
 
 JOB_KIND = "labtest"
 MAX_FILENAME_CHARS = 255
+THREE_MINUTE_TEST_QUALITY = ("r_squared", "residual_w", "cp_se_w", "awc_se_j", "alpha_se_per_s")
 
 
 def create(
@@ -51,7 +54,7 @@ def create(
     """Store an upload for the athlete and queue its analysis (after the transaction commits).
 
     Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind,
-    an empty file or one over `max_upload_bytes`.
+    an empty file or one over `max_upload_bytes`; a file that cannot be read fails in its job.
     """
     athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
@@ -79,6 +82,37 @@ def create(
     db_session.flush()
     defer_job(db_session, JOB_KIND, test.id)
     return test
+
+
+def upload(
+    *,
+    db_session: Session,
+    blob_store: BlobStore,
+    user: User,
+    athlete_id: int,
+    kind: str,
+    filename: str | None,
+    data: bytes,
+    max_upload_bytes: int | None = None,
+) -> LabTest:
+    """`create`, for a file just received: it is read first, so that a file that is not a
+    readable recording with power is refused at once (InputError naming the file and what is
+    wrong) and nothing is stored; only the fit runs in the job."""
+    filename = filename or "upload"
+    athletes_service.get_for_change(
+        db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
+    )
+    check_activity_file(data, filename)
+    return create(
+        db_session=db_session,
+        blob_store=blob_store,
+        user=user,
+        athlete_id=athlete_id,
+        kind=kind,
+        filename=filename,
+        data=data,
+        max_upload_bytes=max_upload_bytes,
+    )
 
 
 def get(*, db_session: Session, user: User, test_id: int) -> LabTest:
@@ -195,7 +229,7 @@ def apply_test(*, db_session: Session, test_id: int, user: User | None = None) -
         test = db_session.get(LabTest, test_id)
         if test is None:
             raise NotFound(f"no lab test {test_id}")
-    if test.status != "done" or test.result is None:
+    if not is_done(test):
         raise Conflict(f"lab test {test_id} is {test.status}; only a done test can be applied")
     values = fitted_parameters(test)
     athlete = db_session.get(Athlete, test.athlete_id)
@@ -206,6 +240,31 @@ def apply_test(*, db_session: Session, test_id: int, user: User | None = None) -
     test.applied_at = utc_now()
     db_session.flush()
     return athlete
+
+
+def is_done(test: LabTest) -> bool:
+    """Whether a test's analysis has finished and its result is stored."""
+    return test.status == "done" and test.result is not None
+
+
+def detail(test: LabTest) -> LabTestDetail:
+    """A lab test with, once done, its fitted values (None when it has nothing to apply) and
+    their quality."""
+    answer = LabTestDetail.model_validate(test)
+    if not is_done(test):
+        return answer
+    result = test.result or {}
+    try:
+        fit = fitted_parameters(test)
+    except InputError:
+        fit = None
+    if test.kind == "3mt":
+        quality = {key: result["fit"].get(key) for key in THREE_MINUTE_TEST_QUALITY}
+    elif test.kind == "interval":
+        quality = {"r_squared": (result.get("recovery_fit") or {}).get("r_squared")}
+    else:
+        quality = None
+    return answer.model_copy(update={"fit": fit, "quality": quality})
 
 
 def fitted_parameters(test: LabTest) -> dict[str, float]:

@@ -16,10 +16,9 @@ from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import claim_queued
+from pacinglab.db.job_rows import JOB_STATUSES, claim_queued
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import InputError
-from pacinglab.labtests.models import JOB_STATUSES
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.services_errors import NotFound
 from pacinglab.solves.models import Solve

@@ -45,3 +45,23 @@ class ApiTokenCreated(ApiTokenRead):
     """A token just made: `token` is shown this once and cannot be recovered."""
 
     token: str
+
+
+class LoginRequest(BaseModel):
+    """Email and password of an account."""
+
+    email: str = Field(min_length=3, max_length=320, examples=["coach@example.org"])
+    password: str = Field(min_length=1, max_length=1024)
+
+
+class LoginResponse(BaseModel):
+    """The signed-in user, and the CSRF token to send as `X-CSRF-Token` on every write."""
+
+    user: UserRead
+    csrf_token: str
+
+
+class TokenCreate(BaseModel):
+    """A name for a new API token, to recognise it in the list later."""
+
+    name: str = Field(min_length=1, max_length=100, examples=["laptop"])

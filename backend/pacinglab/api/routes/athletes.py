@@ -11,9 +11,13 @@ from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import error_responses
-from pacinglab.api.schemas import AthleteProfileChanges
 from pacinglab.athletes import service as athletes_service
-from pacinglab.athletes.schemas import AthleteCreate, AthleteRead, ParameterChangeRead
+from pacinglab.athletes.schemas import (
+    AthleteCreate,
+    AthleteProfileChanges,
+    AthleteRead,
+    ParameterChangeRead,
+)
 
 router = APIRouter(
     prefix="/athletes",

@@ -7,10 +7,9 @@ from fastapi import APIRouter, Response, status
 from pacinglab.api.deps import CurrentUser, SessionDep, SettingsDep
 from pacinglab.api.etag import ETagRoute
 from pacinglab.api.problems import error_responses
-from pacinglab.api.schemas import LoginRequest, LoginResponse
 from pacinglab.api.sessions import clear_session_cookies, issue_session, set_session_cookies
 from pacinglab.users import service as users_service
-from pacinglab.users.schemas import UserRead
+from pacinglab.users.schemas import LoginRequest, LoginResponse, UserRead
 
 router = APIRouter(
     prefix="/auth", tags=["auth"], route_class=ETagRoute, responses=error_responses(500)

@@ -11,11 +11,10 @@ from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import error_responses
-from pacinglab.api.schemas import CourseDetailRead
 from pacinglab.api.uploads import read_upload
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
-from pacinglab.courses.schemas import CourseRead
+from pacinglab.courses.schemas import CourseDetailRead, CourseRead
 
 router = APIRouter(
     prefix="/courses",

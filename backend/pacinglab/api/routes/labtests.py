@@ -12,37 +12,13 @@ from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import error_responses
-from pacinglab.api.schemas import LabTestDetail
 from pacinglab.api.uploads import read_upload
 from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.schemas import AthleteRead
-from pacinglab.errors import InputError
 from pacinglab.labtests import service as labtests_service
-from pacinglab.labtests.formats import check_activity_file
-from pacinglab.labtests.models import LabTest
-from pacinglab.labtests.schemas import JobStatus, LabTestKind, LabTestRead
+from pacinglab.labtests.schemas import JobStatus, LabTestDetail, LabTestKind, LabTestRead
 
 router = APIRouter(tags=["lab tests"], route_class=ETagRoute, responses=error_responses(401, 500))
-
-THREE_MINUTE_TEST_QUALITY = ("r_squared", "residual_w", "cp_se_w", "awc_se_j", "alpha_se_per_s")
-
-
-def lab_test_detail(test: LabTest) -> LabTestDetail:
-    """A lab test with its fitted values and their quality, once done."""
-    detail = LabTestDetail.model_validate(test)
-    if test.status != "done" or test.result is None:
-        return detail
-    try:
-        fit = labtests_service.fitted_parameters(test)
-    except InputError:
-        fit = None
-    if test.kind == "3mt":
-        quality = {k: test.result["fit"].get(k) for k in THREE_MINUTE_TEST_QUALITY}
-    elif test.kind == "interval":
-        quality = {"r_squared": (test.result.get("recovery_fit") or {}).get("r_squared")}
-    else:
-        quality = None
-    return detail.model_copy(update={"fit": fit, "quality": quality})
 
 
 @router.post(
@@ -69,21 +45,19 @@ def upload_test(
     athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
     )
-    filename = file.filename or "upload"
     data = read_upload(file, settings.max_upload_bytes)
-    check_activity_file(data, filename)
-    test = labtests_service.create(
+    test = labtests_service.upload(
         db_session=db_session,
         blob_store=blob_store,
         user=user,
         athlete_id=athlete_id,
         kind=kind,
-        filename=filename,
+        filename=file.filename,
         data=data,
         max_upload_bytes=settings.max_upload_bytes,
     )
     set_location(response, f"/tests/{test.id}")
-    return lab_test_detail(test)
+    return labtests_service.detail(test)
 
 
 @router.get(
@@ -125,7 +99,9 @@ def read_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> LabTes
     """A lab test: `status` (queued, running, done, failed); once done, `fit` (the values
     applying it writes), `quality`, `warnings` and the whole analysis in `result`; a failed
     one says why in `error`."""
-    return lab_test_detail(labtests_service.get(db_session=db_session, user=user, test_id=test_id))
+    return labtests_service.detail(
+        labtests_service.get(db_session=db_session, user=user, test_id=test_id)
+    )
 
 
 @router.post(

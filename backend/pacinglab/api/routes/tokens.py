@@ -7,9 +7,8 @@ from fastapi import APIRouter, Response, status
 from pacinglab.api.deps import CurrentUser, SessionDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.problems import error_responses
-from pacinglab.api.schemas import TokenCreate
 from pacinglab.users import service as users_service
-from pacinglab.users.schemas import ApiTokenCreated, ApiTokenRead
+from pacinglab.users.schemas import ApiTokenCreated, ApiTokenRead, TokenCreate
 
 router = APIRouter(
     prefix="/tokens",
