@@ -1,5 +1,5 @@
 """Pacing solver speed and accuracy: the paper's grid against a plain implementation of it,
-`default` and `fine` against a much finer DP, peak memory of `fine` on 40 km, batch reuse.
+`default` and `fine` against a much finer DP, peak memory of `fine` on 40 km.
 
 Run: .venv/bin/python benchmarks/bench_solver.py
 """
@@ -140,14 +140,6 @@ def main() -> None:
             f"DP-replay {100 * (solution.dp_time_s / solution.total_time_s - 1):+.3f} %"
         )
     print(f"  reference (25 m, 61×81×81 grid) solve {ref_s:.1f} s finish {best:.3f} s")
-    again_s, _ = timed(rolling, preset="default")
-    print(
-        f"  batch: second `default` solve on the same course {again_s:.3f} s "
-        f"(first {results['default'][0]:.3f} s; course preparation cached)"
-    )
-    fresh = rolling_course(25000.0)
-    fresh_s, _ = timed(fresh, preset="default")
-    print(f"  same course as a new object (preparation redone) {fresh_s:.3f} s")
 
     long = hilly_course(40000.0, 3)
     tracemalloc.start()

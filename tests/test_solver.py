@@ -165,11 +165,16 @@ def test_replan_from_a_state_on_the_optimal_path_keeps_the_plan() -> None:
     np.testing.assert_allclose(again.power_w, solution.power_w[k:], atol=15.0)
 
 
-def test_second_solve_reuses_the_course_preparation() -> None:
+def test_a_replan_from_a_step_edge_keeps_the_course_steps() -> None:
+    # prepare's contract: the edges are the whole course's, so a re-plan that starts on one of
+    # them solves the same steps as the whole-course solve from there on, with the same forces
     course = generated_course("rolling")
-    first = prepare(course, RIDER, step_m=100.0)
-    solve(course, RIDER, SUB_14)
-    assert prepare(course, RIDER, step_m=100.0) is first
+    whole = prepare(course, RIDER, step_m=100.0)
+    start = 10
+    replan = prepare(course, RIDER, step_m=100.0, start_m=float(whole.edges_m[start]))
+    np.testing.assert_array_equal(replan.edges_m, whole.edges_m[start:])
+    np.testing.assert_allclose(replan.step_resistance_n, whole.step_resistance_n[start:])
+    np.testing.assert_allclose(replan.step_drag_kg_m, whole.step_drag_kg_m[start:])
 
 
 # ---------------------------------------------------------------- the paper's Fig. 9

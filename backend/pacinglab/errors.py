@@ -8,3 +8,7 @@ answers it with a 4xx problem document.
 
 class InputError(ValueError):
     """Bad user input: the message is shown to the user as it is."""
+
+
+class UploadTooLarge(InputError):
+    """An uploaded file over the size limit (the web service answers it with 413)."""

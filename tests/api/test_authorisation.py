@@ -123,6 +123,8 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
         Case("GET", "/tests", "/tests", (401, 200, 200, 200)),
         Case("GET", "/tests/{test_id}", f"/tests/{t}", (401, 404, 200, 200)),
         Case("POST", "/tests/{test_id}/apply", f"/tests/{t}/apply", (401, 404, 403, 200)),
+        # the test is done: only a failed one is run again
+        Case("POST", "/tests/{test_id}/retry", f"/tests/{t}/retry", (401, 404, 403, 409)),
         Case(
             "POST",
             "/courses",
@@ -132,6 +134,13 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
         ),
         Case("GET", "/courses", "/courses", (401, 200, 200, 200)),
         Case("GET", "/courses/{course_id}", f"/courses/{c}", (401, 404, 200, 200)),
+        Case(
+            "PATCH",
+            "/courses/{course_id}",
+            f"/courses/{c}",
+            (401, 404, 403, 200),
+            json={"name": "Renamed"},
+        ),
         Case("POST", "/solves", "/solves", (401, 404, 403, 202), json=pair),
         Case(
             "POST",
@@ -150,6 +159,10 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             (401, 404, 200, 200),
         ),
         Case("POST", "/auth/logout", "/auth/logout", (401, 204, 204, 204)),
+        Case("DELETE", "/solves/{solve_id}", f"/solves/{s}", (401, 404, 403, 204)),
+        # the batch's solve still uses the course
+        Case("DELETE", "/courses/{course_id}", f"/courses/{c}", (401, 404, 403, 409)),
+        Case("DELETE", "/tests/{test_id}", f"/tests/{t}", (401, 404, 403, 204)),
         Case("DELETE", "/athletes/{athlete_id}", f"/athletes/{a}", (401, 404, 403, 204)),
         # the owner revokes the token the owner's calls use: the very last call
         Case("DELETE", "/tokens/{token_id}", f"/tokens/{world['token']}", (401, 404, 404, 204)),

@@ -5,8 +5,9 @@ of problem, `about:blank` when the status says it all), `title` (the status in w
 for every problem of a type), `status`, `detail` (what went wrong this time, in words a person
 can act on) and, for request validation, `errors` (one entry per bad field).
 
-Service errors map to statuses here, in one place: `InputError` 422, `NotFound` 404,
-`Forbidden` 403, `Conflict` 409, `AuthenticationFailed` 401 (with `WWW-Authenticate: Bearer`).
+Service errors map to statuses here, in one place: `InputError` 422 (its `UploadTooLarge` 413),
+`NotFound` 404, `Forbidden` 403, `Conflict` 409, `AuthenticationFailed` 401 (with
+`WWW-Authenticate: Bearer`).
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
@@ -22,7 +23,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from pacinglab.errors import InputError
+from pacinglab.errors import InputError, UploadTooLarge
 from pacinglab.services_errors import AuthenticationFailed, Conflict, Forbidden, NotFound
 
 logger = logging.getLogger(__name__)
@@ -174,6 +175,7 @@ async def _problem(_request: Request, error: Exception) -> JSONResponse:
 
 
 _SERVICE_ERRORS: tuple[tuple[type[Exception], int, str, dict[str, str] | None], ...] = (
+    (UploadTooLarge, 413, "upload-too-large", None),
     (InputError, 422, "invalid-input", None),
     (NotFound, 404, "not-found", None),
     (Forbidden, 403, "forbidden", None),

@@ -16,6 +16,7 @@ from fastapi import UploadFile
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from pacinglab.api.problems import ProblemError, problem_response
+from pacinglab.uploads import check_upload_size, too_large_message
 
 MULTIPART_OVERHEAD_BYTES = 64 * 1024
 UPLOAD_SLUG = "upload-too-large"
@@ -23,11 +24,7 @@ UPLOAD_SLUG = "upload-too-large"
 
 def too_large(limit_bytes: int, what: str = "the upload") -> ProblemError:
     """The 413 problem for an upload over `limit_bytes`."""
-    return ProblemError(
-        413,
-        f"{what} is over the limit of {limit_bytes / 1e6:g} MB; upload a smaller file",
-        slug=UPLOAD_SLUG,
-    )
+    return ProblemError(413, too_large_message(limit_bytes, what), slug=UPLOAD_SLUG)
 
 
 class BodyLimitMiddleware:
@@ -73,9 +70,8 @@ def _content_length(scope: Scope) -> int | None:
 
 
 def read_upload(file: UploadFile, max_upload_bytes: int) -> bytes:
-    """The uploaded file's bytes; a 413 problem when it has more than `max_upload_bytes`."""
+    """The uploaded file's bytes; UploadTooLarge (413) when it has more than `max_upload_bytes`."""
     file.file.seek(0)
     data = file.file.read(max_upload_bytes + 1)
-    if len(data) > max_upload_bytes:
-        raise too_large(max_upload_bytes, file.filename or "the file")
+    check_upload_size(len(data), max_upload_bytes, file.filename or "the file")
     return data

@@ -24,6 +24,14 @@ class CourseRead(BaseModel):
     created_at: datetime
 
 
+class CourseChanges(BaseModel):
+    """A course's new name."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(min_length=1, max_length=200, examples=["Monaco - Nice, 2024"])
+
+
 class CourseDetailRead(CourseRead):
     """A course with its cleaned profile: points along the road and the summary numbers."""
 

@@ -1,7 +1,8 @@
 """Course uploads: read and cleaned in the request (about 20 ms), stored with the original file.
 
 A course belongs to the user who uploaded it. A coach's athletes (athlete users) may read
-their coach's courses, since their solves refer to them; only the owner changes or deletes one.
+their coach's courses, since their solves refer to them; only the owner renames or deletes one,
+and a course is deleted only once no solve uses it.
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from sqlalchemy import or_, select
+from sqlalchemy import func, or_, select
 from sqlalchemy.orm import Session
 
 from pacinglab.athletes.models import Athlete
@@ -20,7 +21,10 @@ from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course as RoadCourse
 from pacinglab.physics.course import course_summary
-from pacinglab.services_errors import Forbidden, NotFound
+from pacinglab.services_errors import Conflict, Forbidden, NotFound
+from pacinglab.solves.models import Solve
+from pacinglab.text import count_text
+from pacinglab.uploads import check_upload_size, clean_filename
 from pacinglab.users.models import User
 
 _ARRAY_FIELDS = (
@@ -89,17 +93,15 @@ def create(
     """
     from pacinglab.io.courses import read_course_bytes
 
-    if max_upload_bytes is not None and len(data) > max_upload_bytes:
-        raise InputError(
-            f"{filename} has {len(data) / 1e6:.1f} MB; the limit is {max_upload_bytes / 1e6:.0f} MB"
-        )
+    filename = clean_filename(filename, "course")
+    check_upload_size(len(data), max_upload_bytes, filename)
     course = read_course_bytes(data, filename)
     title = (name or course.name or filename).strip()[:200] or "course"
     sha256 = blob_store.stage(db_session, data)
     row = Course(
         owner_id=user.id,
         name=title,
-        filename=(filename.replace("\\", "/").rsplit("/", 1)[-1] or "course")[-255:],
+        filename=filename,
         blob_sha256=sha256,
         length_m=course.length_m,
         climbing_m=course.climbing_m,
@@ -147,7 +149,14 @@ def rename(*, db_session: Session, user: User, course_id: int, name: str) -> Cou
 
 
 def delete(*, db_session: Session, user: User, course_id: int) -> None:
-    """Delete a course and the solves on it."""
+    """Delete a course of `user`'s; Conflict while solves use it (their results refer to it)."""
     row = get_own(db_session=db_session, user=user, course_id=course_id, action="delete it")
+    using = select(func.count(Solve.id)).where(Solve.course_id == course_id)
+    solves = db_session.scalar(using) or 0
+    if solves:
+        raise Conflict(
+            f"course {course_id} is used by {count_text(solves, 'solve')}; delete them first "
+            f"(list them with GET /solves?course_id={course_id})"
+        )
     db_session.delete(row)
     db_session.flush()

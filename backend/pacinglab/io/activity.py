@@ -18,7 +18,7 @@ Repairs, each reported in `ActivitySeries.repairs` with its count:
   (missing samples left out of the median). Within five samples, one or two spike samples cannot
   move the median, while a real effort of three samples or more is the median itself: a 1 Hz
   sprint of 3 s or longer is never touched, however hard.
-- Pauses: gaps of more than `PAUSE_MIN_S` = 5 s between records are counted and reported with
+- Pauses: gaps of more than `PAUSE_S` = 5 s between records are counted and reported with
   their total and longest length; the samples are left as they are.
 """
 
@@ -34,17 +34,17 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from pacinglab.errors import InputError
-from pacinglab.io.csv_reader import decode_text, looks_like_text_table, read_csv
+from pacinglab.io.csv_reader import read_csv
 from pacinglab.io.fit import looks_like_fit, read_fit
 from pacinglab.io.gpx import read_gpx
-from pacinglab.io.series import ActivitySeries
+from pacinglab.io.series import PAUSE_S, ActivitySeries
 from pacinglab.io.tcx import local_name, read_tcx
+from pacinglab.io.text_tables import decode_text, looks_like_text_table
 from pacinglab.text import count_text, read_input_bytes
 
 POWER_CAP_W = 3000.0
 SPIKE_MARGIN_W = 1000.0
 SPIKE_WINDOW = 5
-PAUSE_MIN_S = 5.0
 
 EXPORT_HINT = "export the activity as .fit, .tcx, .gpx or .csv"
 _EXTENSIONS = {".fit": "fit", ".tcx": "tcx", ".gpx": "gpx", ".csv": "csv"}
@@ -230,15 +230,15 @@ def format_duration(seconds: float) -> str:
 
 
 def _pause_notes(time_s: np.ndarray) -> list[str]:
-    """One note on the gaps longer than PAUSE_MIN_S: count, total and longest."""
+    """One note on the gaps longer than PAUSE_S: count, total and longest."""
     steps = np.diff(time_s)
-    pauses = steps[steps > PAUSE_MIN_S]
+    pauses = steps[steps > PAUSE_S]
     if pauses.size == 0:
         return []
     if pauses.size == 1:
-        return [f"found 1 pause longer than {PAUSE_MIN_S:.0f} s ({format_duration(pauses[0])})"]
+        return [f"found 1 pause longer than {PAUSE_S:.0f} s ({format_duration(pauses[0])})"]
     return [
-        f"found {pauses.size} pauses longer than {PAUSE_MIN_S:.0f} s "
+        f"found {pauses.size} pauses longer than {PAUSE_S:.0f} s "
         f"({format_duration(pauses.sum())} in total, longest {format_duration(pauses.max())})"
     ]
 

@@ -26,7 +26,6 @@ import csv
 import io
 import itertools
 import json
-import re
 from pathlib import Path, PurePath
 from typing import IO, Literal
 
@@ -34,6 +33,14 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.io.activity import read_activity_bytes
+from pacinglab.io.text_tables import (
+    FOOT_M,
+    MILE_M,
+    decode_text,
+    field_separator,
+    looks_like_text_table,
+    split_column_name,
+)
 from pacinglab.physics.course import WGS84, Course, course_from_track
 from pacinglab.physics.elevation import DEFAULT_SMOOTHING_M, DEFAULT_SPACING_M
 from pacinglab.text import read_input_bytes, write_atomically
@@ -41,8 +48,6 @@ from pacinglab.text import read_input_bytes, write_atomically
 CourseFormat = Literal["csv", "gpx", "geojson"]
 
 COURSE_HINT = "export the course as .gpx, .tcx, .fit, .geojson or .csv"
-FOOT_M = 0.3048
-MILE_M = 1609.344
 _ACTIVITY_EXTENSIONS = (".gpx", ".tcx", ".fit")
 _GEOJSON_EXTENSIONS = (".geojson", ".json")
 _LINE_TYPES = ("LineString", "MultiLineString")
@@ -82,7 +87,6 @@ _UNIT_FACTORS = {
     "latitude": {"deg": 1.0, "°": 1.0},
     "longitude": {"deg": 1.0, "°": 1.0},
 }
-_UNIT_SUFFIX = re.compile(r"^(.*?)\s*[\(\[]\s*([^\)\]]*)\s*[\)\]]\s*$")
 
 
 def read_course(
@@ -131,7 +135,7 @@ def _read(
         suffix not in (*_ACTIVITY_EXTENSIONS, ".csv") and start[:1] in (b"{", b"[")
     ):
         return _read_geojson(data, source, stem, settings)
-    if suffix == ".csv" or (suffix not in _ACTIVITY_EXTENSIONS and _looks_like_course_table(data)):
+    if suffix == ".csv" or (suffix not in _ACTIVITY_EXTENSIONS and looks_like_text_table(data)):
         return _read_csv(data, source, stem, settings)
     series = read_activity_bytes(data, source, require_power=False)
     return course_from_track(
@@ -237,14 +241,6 @@ def _course_geojson(course: Course) -> str:
 def _xml_escape(text: str) -> str:
     """Text safe inside an XML element."""
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-
-
-def _decode(data: bytes) -> str:
-    """UTF-8 text (a byte-order mark dropped), else Latin-1."""
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        return data.decode("latin-1")
 
 
 def _describe_start(data: bytes) -> str:
@@ -447,30 +443,15 @@ def _greedy_chain(gap_m: np.ndarray, first: int, reverse_first: bool) -> list[tu
     return chain
 
 
-def _looks_like_course_table(data: bytes) -> bool:
-    """True when the first line is text with a comma, semicolon or tab in it."""
-    first = data.lstrip(b"\xef\xbb\xbf \t\r\n").split(b"\n", 1)[0]
-    return (
-        bool(first)
-        and all(byte >= 32 or byte == 9 or byte == 13 for byte in first)
-        and any(separator in first for separator in (b",", b";", b"\t"))
-    )
-
-
 def _csv_column(column: str) -> tuple[str, float] | None:
     """The meaning and unit factor of one header cell, or None when it is not known."""
-    text = column.strip().lower()
-    unit = ""
-    match = _UNIT_SUFFIX.match(text)
-    if match:
-        text, unit = match.group(1), match.group(2).strip()
-    base = re.sub(r"[\s_\-]", "", text)
+    base, unit = split_column_name(column)
     known = _CSV_COLUMNS.get(base)
     if known is None:
         return None
     meaning, factor = known
     if unit:
-        factor = _UNIT_FACTORS[meaning].get(unit.replace(" ", ""), factor)
+        factor = _UNIT_FACTORS[meaning].get(unit, factor)
     return meaning, factor
 
 
@@ -478,11 +459,11 @@ def _read_csv(data: bytes, source: str, stem: str, settings: dict) -> Course:
     """A table of distance/elevation and/or lat/lon/ele rows."""
     if b"\x00" in data[:1024]:
         raise InputError(f"{source} is not a CSV file ({_describe_start(data)}); {COURSE_HINT}")
-    text = _decode(data)
+    text = decode_text(data)
     lines = [line for line in text.splitlines() if line.strip()]
     if not lines:
         raise InputError(f"{source} is empty; {COURSE_HINT}")
-    delimiter = max((",", ";", "\t"), key=lines[0].count)
+    delimiter = field_separator(lines[0])
     table = list(csv.reader(io.StringIO(text), delimiter=delimiter))
     header = table[0]
     columns: dict[str, tuple[int, float]] = {}

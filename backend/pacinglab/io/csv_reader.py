@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import io
-import re
 from datetime import UTC, datetime
 
 import numpy as np
@@ -22,10 +21,10 @@ import numpy as np
 from pacinglab.errors import InputError
 from pacinglab.io.fit import SEMICIRCLE_DEG, fit_start_time
 from pacinglab.io.series import ActivitySeries
+from pacinglab.io.text_tables import MILE_M, field_separator, split_column_name
 
 KPH_TO_MPS = 1000.0 / 3600.0
 MPH_TO_MPS = 0.44704
-MILE_M = 1609.344
 
 # normalised column name -> (channel, factor to SI units)
 _COLUMNS: dict[str, tuple[str, float]] = {}
@@ -83,30 +82,12 @@ _SPEED_UNITS = {
     "mph": MPH_TO_MPS,
 }
 _DISTANCE_UNITS = {"m": 1.0, "km": 1000.0, "mi": MILE_M, "miles": MILE_M}
-_UNIT_SUFFIX = re.compile(r"^(.*?)[\(\[](.*)[\)\]]$")
-
-
-def looks_like_text_table(data: bytes) -> bool:
-    """True when `data` reads as text whose first line has a field separator."""
-    head = data[:4096]
-    if b"\x00" in head:
-        return False
-    first_line = head.split(b"\n", 1)[0]
-    return any(separator in first_line for separator in (b",", b";", b"\t"))
-
-
-def decode_text(data: bytes) -> str:
-    """CSV bytes as text: UTF-8 (with or without a byte-order mark), else Latin-1."""
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        return data.decode("latin-1")
 
 
 def read_csv(text: str, name: str) -> ActivitySeries:
     """Read a CSV activity: a FitCSVTool dump, a PeriPedal export or a plain column table."""
     lines = text.splitlines()
-    dialect_delimiter = _delimiter(lines[0])
+    dialect_delimiter = field_separator(lines[0])
     rows = list(csv.reader(io.StringIO(text), delimiter=dialect_delimiter))
     if not any(any(cell.strip() for cell in row) for row in rows):
         raise InputError(f"{name} is an empty CSV file; export the activity again")
@@ -116,25 +97,9 @@ def read_csv(text: str, name: str) -> ActivitySeries:
     return _read_table(header, rows[1:], name)
 
 
-def _delimiter(first_line: str) -> str:
-    """The separator that occurs most often in the header line."""
-    return max((",", ";", "\t"), key=first_line.count)
-
-
-def _normalise(column: str) -> tuple[str, str]:
-    """('speed', 'km/h') from 'Speed (km/h)': lower case without spaces, underscores, hyphens."""
-    column = column.strip().lower()
-    unit = ""
-    match = _UNIT_SUFFIX.match(column)
-    if match:
-        column, unit = match.group(1), match.group(2)
-    squeeze = re.compile(r"[\s_\-]")
-    return squeeze.sub("", column), squeeze.sub("", unit)
-
-
 def _column_meaning(column: str, peripedal: bool) -> tuple[str, float] | None:
     """The channel and unit factor of one header cell, or None when it is not known."""
-    base, unit = _normalise(column)
+    base, unit = split_column_name(column)
     if peripedal and base == "speed":
         # PeriPedal's Speed is in mph: its Power column equals 5.31 v + 0.0190 v^3 with v in
         # this unit (least-squares fit over the step test, rms error 5 W), which is the Kurt
@@ -155,7 +120,7 @@ def _column_meaning(column: str, peripedal: bool) -> tuple[str, float] | None:
 
 def _read_table(header: list[str], rows: list[list[str]], name: str) -> ActivitySeries:
     """A plain table with a header row."""
-    peripedal = bool(header) and _normalise(header[0])[0] == "mmdd"
+    peripedal = bool(header) and split_column_name(header[0])[0] == "mmdd"
     meaning: dict[str, tuple[int, float]] = {}
     for index, column in enumerate(header):
         found = _column_meaning(column, peripedal)

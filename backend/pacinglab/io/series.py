@@ -7,6 +7,10 @@ from datetime import datetime
 
 import numpy as np
 
+PAUSE_S = 5.0
+"""A recording step longer than this (s) is a pause: the recorder stopped. The readers report
+pauses; the replay and the ride comparison count them in neither time nor plan."""
+
 
 @dataclass(frozen=True)
 class ActivitySeries:

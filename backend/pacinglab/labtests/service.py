@@ -33,10 +33,10 @@ from pacinglab.labtests.formats import check_activity_file
 from pacinglab.labtests.models import LAB_TEST_KINDS, LabTest
 from pacinglab.labtests.schemas import LabTestDetail
 from pacinglab.services_errors import Conflict, NotFound
+from pacinglab.uploads import check_upload_size, clean_filename
 from pacinglab.users.models import User
 
 JOB_KIND = "labtest"
-MAX_FILENAME_CHARS = 255
 THREE_MINUTE_TEST_QUALITY = ("r_squared", "residual_w", "cp_se_w", "awc_se_j", "alpha_se_per_s")
 
 
@@ -53,8 +53,9 @@ def create(
 ) -> LabTest:
     """Store an upload for the athlete and queue its analysis (after the transaction commits).
 
-    Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind,
-    an empty file or one over `max_upload_bytes`; a file that cannot be read fails in its job.
+    Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind
+    or an empty file, UploadTooLarge for one over `max_upload_bytes`; a file that cannot be
+    read fails in its job.
     """
     athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
@@ -63,11 +64,8 @@ def create(
         raise InputError(f"test kind {kind!r} is not one of {', '.join(LAB_TEST_KINDS)}")
     if not data:
         raise InputError(f"{filename} is empty; upload the file the head unit or ergometer saved")
-    if max_upload_bytes is not None and len(data) > max_upload_bytes:
-        raise InputError(
-            f"{filename} has {len(data) / 1e6:.1f} MB; the limit is {max_upload_bytes / 1e6:.0f} MB"
-        )
-    name = (filename.replace("\\", "/").rsplit("/", 1)[-1] or "upload")[-MAX_FILENAME_CHARS:]
+    check_upload_size(len(data), max_upload_bytes, filename)
+    name = clean_filename(filename, "upload")
     sha256 = blob_store.stage(db_session, data)
     test = LabTest(
         athlete_id=athlete_id,
@@ -98,7 +96,7 @@ def upload(
     """`create`, for a file just received: it is read first, so that a file that is not a
     readable recording with power is refused at once (InputError naming the file and what is
     wrong) and nothing is stored; only the fit runs in the job."""
-    filename = filename or "upload"
+    filename = clean_filename(filename, "upload")
     athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
     )

@@ -19,16 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pacinglab.errors import InputError
-from pacinglab.io.series import ActivitySeries
+from pacinglab.io.series import PAUSE_S, ActivitySeries
 from pacinglab.physics import virtual_elevation
 from pacinglab.physics.course import Course, course_section, geodesic_steps
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, simulate
 from pacinglab.physics.virtual_elevation import VirtualElevationFit
 from pacinglab.text import clock_text
-
-PAUSE_S = 5.0
-"""A recording step longer than this (s) is a pause: it counts in neither time nor plan."""
 
 STOP_SPEED_MPS = 1.0
 """Slower than this (m/s) the rider is stopping or stopped (traffic, a junction)."""

@@ -32,17 +32,14 @@ fastest part + 1 m/s (u_cap the largest power the athlete can produce), so a 20 
 above it J is clamped (pessimistic). When the forward path runs within half a node of a band
 edge the band is widened by 50 % there and the problem solved again (at most twice).
 
-Course preprocessing (step edges, the forces on every piece) is cached per course object,
-rider, conditions and step, so a second solve on the same course reuses it, and the kernels
-are compiled once (`cache=True`).
+Course preprocessing (step edges, the forces on every piece) is made for each solve; the
+kernels are compiled once (`cache=True`).
 """
 
 from __future__ import annotations
 
 import math
 import time
-import weakref
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
@@ -156,37 +153,6 @@ class PreparedCourse:
     wind_ignored: bool
 
 
-_PREPARED: OrderedDict[tuple, tuple[weakref.ref, PreparedCourse]] = OrderedDict()
-_PREPARED_LIMIT = 16
-
-
-def prepare(
-    course: Course,
-    rider: Rider,
-    conditions: Conditions = STILL_AIR,
-    step_m: float = 100.0,
-    start_m: float = 0.0,
-) -> PreparedCourse:
-    """Step edges and piece forces of `course` from `start_m`, cached per course object.
-
-    The edges are those of the whole course (about `step_m` apart, each moved onto a course
-    point within a quarter step), so that a re-plan from an edge sees the same steps; a re-plan
-    from between two edges starts a step there and drops the next edge when it is within a
-    quarter step. The key holds the course's identity (a weak reference checks it is still the
-    same object), the rider, the conditions, the step and the start.
-    """
-    key = (id(course), rider, conditions, float(step_m), float(start_m))
-    hit = _PREPARED.get(key)
-    if hit is not None and hit[0]() is course:
-        _PREPARED.move_to_end(key)
-        return hit[1]
-    prepared = _prepare(course, rider, conditions, float(step_m), float(start_m))
-    _PREPARED[key] = (weakref.ref(course), prepared)
-    while len(_PREPARED) > _PREPARED_LIMIT:
-        _PREPARED.popitem(last=False)
-    return prepared
-
-
 def _course_edges(course_m: np.ndarray, step_m: float) -> np.ndarray:
     start, end = float(course_m[0]), float(course_m[-1])
     count = max(1, round((end - start) / step_m))
@@ -200,9 +166,21 @@ def _course_edges(course_m: np.ndarray, step_m: float) -> np.ndarray:
     return np.unique(snapped)
 
 
-def _prepare(
-    course: Course, rider: Rider, conditions: Conditions, step_m: float, start_m: float
+def prepare(
+    course: Course,
+    rider: Rider,
+    conditions: Conditions = STILL_AIR,
+    step_m: float = 100.0,
+    start_m: float = 0.0,
 ) -> PreparedCourse:
+    """Step edges and piece forces of `course` from `start_m`.
+
+    The edges are those of the whole course (about `step_m` apart, each moved onto a course
+    point within a quarter step), so that a re-plan from an edge sees the same steps; a re-plan
+    from between two edges starts a step there and drops the next edge when it is within a
+    quarter step.
+    """
+    step_m, start_m = float(step_m), float(start_m)
     forces = section_forces(course, rider, conditions)
     course_m = np.asarray(course.distance_m, dtype=np.float64)
     edges = _course_edges(course_m, step_m)

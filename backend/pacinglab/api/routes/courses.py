@@ -14,7 +14,7 @@ from pacinglab.api.problems import error_responses
 from pacinglab.api.uploads import read_upload
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
-from pacinglab.courses.schemas import CourseDetailRead, CourseRead
+from pacinglab.courses.schemas import CourseChanges, CourseDetailRead, CourseRead
 
 router = APIRouter(
     prefix="/courses",
@@ -81,6 +81,35 @@ def read_course(course_id: int, user: CurrentUser, db_session: SessionDep) -> Co
     """A course with its cleaned profile (distance and elevation of each point) and summary."""
     row = courses_service.get(db_session=db_session, user=user, course_id=course_id)
     return course_detail(row)
+
+
+@router.patch(
+    "/{course_id}",
+    response_model=CourseRead,
+    responses=error_responses(403, 404, 422),
+    summary="Rename a course",
+)
+def rename_course(
+    course_id: int, body: CourseChanges, user: CurrentUser, db_session: SessionDep
+) -> CourseRead:
+    """Give a course of yours a new name; its profile and solves stay as they are."""
+    row = courses_service.rename(
+        db_session=db_session, user=user, course_id=course_id, name=body.name
+    )
+    return CourseRead.model_validate(row)
+
+
+@router.delete(
+    "/{course_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=error_responses(403, 404, 409, 422),
+    summary="Delete a course",
+)
+def delete_course(course_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+    """Delete a course of yours. 409 while solves use it: delete those first
+    (`GET /solves?course_id=` lists them, `DELETE /solves/{id}` deletes one)."""
+    courses_service.delete(db_session=db_session, user=user, course_id=course_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
 def course_detail(row: Course) -> CourseDetailRead:

@@ -116,3 +116,31 @@ def apply_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> Athle
     recovery_b_w. 409 while the test is not done; 422 for a ride (nothing to apply)."""
     athlete = labtests_service.apply_test(db_session=db_session, test_id=test_id, user=user)
     return AthleteRead.model_validate(athlete)
+
+
+@router.post(
+    "/tests/{test_id}/retry",
+    response_model=LabTestDetail,
+    status_code=status.HTTP_202_ACCEPTED,
+    responses=error_responses(403, 404, 409, 422),
+    summary="Run a failed lab test again",
+)
+def retry_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> LabTestDetail:
+    """Queue a failed test's analysis again (the coach only), say after correcting the
+    athlete's CP for an interval test; poll `GET /tests/{id}` as after the upload. 409 unless
+    the test failed."""
+    test = labtests_service.retry(db_session=db_session, user=user, test_id=test_id)
+    return labtests_service.detail(test)
+
+
+@router.delete(
+    "/tests/{test_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=error_responses(403, 404, 422),
+    summary="Delete a lab test",
+)
+def delete_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+    """Delete a lab test and its analysis (the coach only). Values it wrote to the profile
+    stay, and so does their history entry."""
+    labtests_service.delete(db_session=db_session, user=user, test_id=test_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)

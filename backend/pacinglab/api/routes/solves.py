@@ -212,3 +212,15 @@ def compare_ride(
         ride_test_id=ride_test_id,
     )
     return RideComparisonRead.model_validate(document)
+
+
+@router.delete(
+    "/{solve_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=error_responses(403, 404, 422),
+    summary="Delete a solve",
+)
+def delete_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+    """Delete a solve and its solution (the athlete's coach only)."""
+    solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
