@@ -31,7 +31,7 @@ def test_every_table_ii_subject_is_a_valid_athlete(subject):
         ({"cp_w": -5, "awc_j": 7841}, "cp_w = -5 is outside 50–700 W"),
         ({"cp_w": 242, "awc_j": 7_000_000}, "awc_j = 7e+06 is outside 500–60000 J"),
         ({"cp_w": 242, "awc_j": 7841, "cda_m2": 3.2}, "did you mean 0.32?"),
-        ({"cp_w": 242, "awc_j": 7.841}, "did you mean 7841?"),
+        ({"cp_w": 242, "awc_j": 7.841}, "7.841 kJ = 7841 J?"),
         ({"cp_w": 242}, "awc_j is missing"),
         ({"cp": 242, "awc_j": 7841}, "unknown key 'cp'; did you mean cp_w?"),
         ({"cp_w": "fast", "awc_j": 7841}, "cp_w = 'fast' is not a number"),

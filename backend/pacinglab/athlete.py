@@ -51,10 +51,10 @@ class AthleteProfile(BaseModel):
     def _check(cls, data: Any) -> Any:
         if not isinstance(data, dict):
             raise ValueError("the athlete file must be a JSON object of keys such as cp_w, awc_j")
-        known = set(cls.model_fields)
+        known = list(cls.model_fields)  # in the file's order: name, cp_w, awc_j, ...
         for key in data:
             if key not in known:
-                close = difflib.get_close_matches(str(key), sorted(known), n=1)
+                close = difflib.get_close_matches(str(key), known, n=1)
                 hint = f"; did you mean {close[0]}?" if close else ""
                 raise ValueError(f"unknown key {key!r}{hint} (known keys: {', '.join(known)})")
         for key in ("cp_w", "awc_j"):

@@ -40,10 +40,33 @@ def range_text(name: str) -> str:
     return f"{bounds[0]}–{bounds[1]}" + (f" {unit}" if unit else "")
 
 
+POUND_KG = 0.45359237
+"""One international avoirdupois pound, kg."""
+KPH_MPS = 1.0 / 3.6
+MPH_MPS = 0.44704
+
+# unit of a range -> the units people type instead, and the factor from them to it
+UNIT_SLIPS: dict[str, tuple[tuple[str, float], ...]] = {
+    "J": (("kJ", 1000.0),),
+    "kg": (("lb", POUND_KG),),
+    "m/s": (("km/h", KPH_MPS), ("mph", MPH_MPS)),
+}
+
+
+def _number_text(value: float) -> str:
+    """A converted value as people write it: 20000, 69.9, 22.2."""
+    return f"{value:.0f}" if abs(value) >= 100 else f"{value:.1f}".removesuffix(".0")
+
+
 def range_message(name: str, value: float) -> str:
-    """A one-line refusal of `value` for field `name`, with a guess when it is off by 10×."""
-    low, high, _ = RANGES[name]
+    """A one-line refusal of `value` for field `name`, with a guess at the slip: another unit
+    ("20 kJ = 20000 J?", "154 lb = 69.9 kg?", "80 km/h = 22.2 m/s?") when that puts it in the
+    range, else a decimal point in the wrong place ("did you mean 0.32?")."""
+    low, high, unit = RANGES[name]
     message = f"{name} = {value:g} is outside {range_text(name)}"
+    for typed, factor in UNIT_SLIPS.get(unit, ()):
+        if low <= value * factor <= high:
+            return f"{message}; {value:g} {typed} = {_number_text(value * factor)} {unit}?"
     centre = math.sqrt(low * high) if low > 0 else high / 2
     guesses = [value / f for f in (10.0, 100.0, 1000.0, 0.1, 0.01, 0.001) if value > 0]
     guesses = [g for g in guesses if low <= g <= high]
