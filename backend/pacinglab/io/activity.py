@@ -35,10 +35,11 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from pacinglab.errors import InputError
 from pacinglab.io.csv_reader import read_csv
+from pacinglab.io.file_kinds import describe_start, json_document, json_kind, json_top_level
 from pacinglab.io.fit import looks_like_fit, read_fit
 from pacinglab.io.gpx import read_gpx
 from pacinglab.io.series import PAUSE_S, ActivitySeries
-from pacinglab.io.tcx import local_name, read_tcx
+from pacinglab.io.tcx import NO_TIMESTAMPS_NOTE, local_name, read_tcx
 from pacinglab.io.text_tables import decode_text, looks_like_text_table
 from pacinglab.text import count_text, read_input_bytes
 
@@ -92,6 +93,10 @@ def _read(data: bytes, name: str, suffix: str, require_power: bool) -> ActivityS
     if not data.strip():
         raise InputError(f"{name} is empty ({len(data)} bytes); {EXPORT_HINT}")
     expected = _EXTENSIONS.get(suffix.lower())
+    document = json_document(data) if expected is None else None
+    if document is not None:
+        kind = json_kind(document) or f"a JSON document ({json_top_level(document)})"
+        raise InputError(f"{name} is {kind}, not an activity recording; {EXPORT_HINT}")
     found = _sniff(data)
 
     if expected == "fit" or (expected is None and found == "fit"):
@@ -124,17 +129,13 @@ def _read(data: bytes, name: str, suffix: str, require_power: bool) -> ActivityS
         series = read_csv(decode_text(data), name)
     else:
         raise InputError(
-            f"{name} is not an activity file this program reads ({_describe_start(data)}); "
+            f"{name} is not an activity file this program reads ({describe_start(data)}); "
             f"{EXPORT_HINT}"
         )
 
     series = repair_series(series)
     if require_power and (series.power_w is None or not np.isfinite(series.power_w).any()):
-        what = "no power channel" if series.power_w is None else "a power channel with no values"
-        raise InputError(
-            f"{name} has {what}; this needs a ride recorded with a power meter: "
-            "export it from the device or app that recorded the power"
-        )
+        raise InputError(_no_power_text(name, series))
     return series
 
 
@@ -256,11 +257,41 @@ def _sniff(data: bytes) -> str | None:
 
 
 def _describe_start(data: bytes) -> str:
-    """'it starts with '<?xml'' for text, 'it starts with bytes 8f 3a 11 00' for binary."""
-    text = data.lstrip(b"\xef\xbb\xbf \t\r\n")[:6]
-    if text and all(32 <= byte < 127 for byte in text):
-        return f"it starts with '{text.decode('ascii')}'"
-    return "it starts with bytes " + " ".join(f"{byte:02x}" for byte in data[:4])
+    """'it is a GeoJSON course' for a JSON document PacingLab knows, else how it starts."""
+    kind = json_kind(json_document(data))
+    return f"it is {kind}" if kind is not None else describe_start(data)
+
+
+def _no_power_text(name: str, series: ActivitySeries) -> str:
+    """What a file without power is, and what to give instead."""
+    if series.power_w is not None:
+        what = f"{name} has a power channel with no values"
+    elif NO_TIMESTAMPS_NOTE in series.repairs:
+        has = "positions and elevation" if series.latitude_deg is not None else "points"
+        what = (
+            f"{name} is a course or route ({series.time_s.size} points with {has}, no times "
+            "and no power), not a recorded ride"
+        )
+    else:
+        channels = [
+            label
+            for label, values in (
+                ("heart rate", series.heart_rate_bpm),
+                ("speed", series.speed_mps),
+                ("cadence", series.cadence_rpm),
+                ("positions", series.latitude_deg),
+            )
+            if values is not None
+        ]
+        recorded = f" ({', '.join(channels)})" if channels else ""
+        what = (
+            f"{name} is a ride of {format_duration(series.duration_s)} recorded without a power "
+            f"meter{recorded}: it has no power channel"
+        )
+    return (
+        f"{what}; this needs a ride recorded with a power meter: export it from the device or "
+        "app that recorded the power"
+    )
 
 
 def _parse_xml(data: bytes, name: str) -> Element:

@@ -33,6 +33,7 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.io.activity import read_activity_bytes
+from pacinglab.io.file_kinds import GEOJSON_TYPES, describe_start, json_kind, json_top_level
 from pacinglab.io.text_tables import (
     FOOT_M,
     MILE_M,
@@ -51,16 +52,6 @@ COURSE_HINT = "export the course as .gpx, .tcx, .fit, .geojson or .csv"
 _ACTIVITY_EXTENSIONS = (".gpx", ".tcx", ".fit")
 _GEOJSON_EXTENSIONS = (".geojson", ".json")
 _LINE_TYPES = ("LineString", "MultiLineString")
-_GEOJSON_TYPES = (
-    "FeatureCollection",
-    "Feature",
-    "GeometryCollection",
-    "Point",
-    "MultiPoint",
-    "Polygon",
-    "MultiPolygon",
-    *_LINE_TYPES,
-)
 _MAX_CHAINED_LINES = 200  # beyond this many lines, they are joined in file order
 _MAX_FIRST_LINE_TRIALS = 20  # beyond this many, the chain starts from the file's first line
 
@@ -243,31 +234,29 @@ def _xml_escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
-def _describe_start(data: bytes) -> str:
-    """'it starts with '{"typ'' for text, 'it starts with bytes 8f 3a 11 00' for binary."""
-    text = data.lstrip(b"\xef\xbb\xbf \t\r\n")[:6]
-    if text and all(32 <= byte < 127 for byte in text):
-        return f"it starts with '{text.decode('ascii')}'"
-    return "it starts with bytes " + " ".join(f"{byte:02x}" for byte in data[:4])
-
-
 def _read_geojson(data: bytes, source: str, stem: str, settings: dict) -> Course:
     """The lines of a GeoJSON document joined into one track."""
     try:
         document = json.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError as error:
         raise InputError(
-            f"{source} is not a GeoJSON file ({_describe_start(data)}); {COURSE_HINT}"
+            f"{source} is not a GeoJSON file ({describe_start(data)}); {COURSE_HINT}"
         ) from error
     except json.JSONDecodeError as error:
         raise InputError(
             f"{source} is not complete, valid JSON ({error.msg} at line {error.lineno} column "
             f"{error.colno}); the file is cut off or damaged: export it again"
         ) from error
-    if not isinstance(document, dict) or document.get("type") not in _GEOJSON_TYPES:
-        found = document.get("type") if isinstance(document, dict) else type(document).__name__
+    if not isinstance(document, dict) or document.get("type") not in GEOJSON_TYPES:
+        kind = json_kind(document)
+        if kind is not None:
+            raise InputError(f"{source} is {kind}, not a course; {COURSE_HINT}")
+        if isinstance(document, dict) and "type" in document:
+            found = f"an object of type {document['type']!r}"
+        else:
+            found = json_top_level(document)
         raise InputError(
-            f"{source} is JSON but not GeoJSON (its top level is {found!r}, not a "
+            f"{source} is JSON but not GeoJSON (its top level is {found}, not a "
             "FeatureCollection, Feature or geometry); export the route as GeoJSON"
         )
     name = stem
@@ -458,7 +447,7 @@ def _csv_column(column: str) -> tuple[str, float] | None:
 def _read_csv(data: bytes, source: str, stem: str, settings: dict) -> Course:
     """A table of distance/elevation and/or lat/lon/ele rows."""
     if b"\x00" in data[:1024]:
-        raise InputError(f"{source} is not a CSV file ({_describe_start(data)}); {COURSE_HINT}")
+        raise InputError(f"{source} is not a CSV file ({describe_start(data)}); {COURSE_HINT}")
     text = decode_text(data)
     lines = [line for line in text.splitlines() if line.strip()]
     if not lines:

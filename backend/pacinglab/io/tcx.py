@@ -29,6 +29,9 @@ _CHANNELS = {
 }
 
 
+NO_TIMESTAMPS_NOTE = "the file has no timestamps: time_s counts points, one second apart"
+
+
 def local_name(tag: str) -> str:
     """An XML tag without its '{namespace}' part."""
     return tag.rsplit("}", 1)[-1]
@@ -73,7 +76,7 @@ def series_from_points(
         start_time = times[0]
         time_s = np.array([(moment - start_time).total_seconds() for moment in times])
     else:
-        notes.append("the file has no timestamps: time_s counts points, one second apart")
+        notes.append(NO_TIMESTAMPS_NOTE)
         start_time = None
         time_s = np.arange(len(rows), dtype=float)
     channels: dict[str, np.ndarray | None] = {}
