@@ -20,12 +20,15 @@ import json
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, model_validator
 
 from pacinglab.errors import InputError
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.ranges import RANGES, range_message
 from pacinglab.text import write_atomically
+
+CALIBRATION_HINT = "fit a 3MT with `pacinglab fit 3mt FILE`"
+"""How to get a missing cp_w or awc_j with the command line; the web service gives its own."""
 
 
 class AthleteProfile(BaseModel):
@@ -48,7 +51,7 @@ class AthleteProfile(BaseModel):
 
     @model_validator(mode="before")
     @classmethod
-    def _check(cls, data: Any) -> Any:
+    def _check(cls, data: Any, info: ValidationInfo) -> Any:
         if not isinstance(data, dict):
             raise ValueError("the athlete file must be a JSON object of keys such as cp_w, awc_j")
         known = list(cls.model_fields)  # in the file's order: name, cp_w, awc_j, ...
@@ -59,7 +62,8 @@ class AthleteProfile(BaseModel):
                 raise ValueError(f"unknown key {key!r}{hint} (known keys: {', '.join(known)})")
         for key in ("cp_w", "awc_j"):
             if data.get(key) is None:
-                raise ValueError(f"{key} is missing; fit a 3MT with `pacinglab fit 3mt FILE`")
+                hint = (info.context or {}).get("calibration_hint", CALIBRATION_HINT)
+                raise ValueError(f"{key} is missing; {hint}")
         for key, value in data.items():
             if key == "name" or value is None:
                 continue
@@ -105,10 +109,15 @@ ATHLETE_NUMBERS: tuple[str, ...] = tuple(k for k in AthleteProfile.model_fields 
 """The numeric keys of the athlete file, each with a range in `pacinglab.ranges.RANGES`."""
 
 
-def parse_athlete(data: Any, *, source: str = "athlete file") -> AthleteProfile:
-    """Validate a decoded athlete document; raise InputError naming the first bad field."""
+def parse_athlete(
+    data: Any, *, source: str = "athlete file", calibration_hint: str = CALIBRATION_HINT
+) -> AthleteProfile:
+    """Validate a decoded athlete document; raise InputError naming the first bad field.
+
+    `calibration_hint` says how to get a missing cp_w or awc_j, in the caller's terms.
+    """
     try:
-        return AthleteProfile.model_validate(data)
+        return AthleteProfile.model_validate(data, context={"calibration_hint": calibration_hint})
     except ValidationError as error:
         first = error.errors()[0]
         context = first.get("ctx", {}).get("error")

@@ -17,10 +17,10 @@ from collections import Counter
 from datetime import datetime
 from pathlib import Path
 
-from sqlalchemy import BigInteger, DateTime, String, event, select
+from sqlalchemy import BigInteger, String, event, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
-from pacinglab.db.base import Base, utc_now
+from pacinglab.db.base import Base, UtcDateTime, utc_now
 from pacinglab.text import write_atomically
 
 logger = logging.getLogger(__name__)
@@ -35,7 +35,7 @@ class Blob(Base):
 
     sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
     size_bytes: Mapped[int] = mapped_column(BigInteger)
-    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)
 
 
 class BlobStore:

@@ -20,6 +20,12 @@ from pacinglab.services_errors import Conflict, Forbidden, NotFound
 from pacinglab.users import service as users_service
 from pacinglab.users.models import User
 
+CALIBRATION_HINT = (
+    "give an estimate, then fit it from a 3MT: POST /athletes/{id}/tests with kind 3mt, "
+    "then POST /tests/{id}/apply"
+)
+"""How to get a missing cp_w or awc_j, in the API's actions."""
+
 
 def visible_athlete_ids(user: User) -> Select[tuple[int]]:
     """The ids of the athletes `user` may see, as a subquery for other domains' queries."""
@@ -87,7 +93,9 @@ def create(
     name = name.strip()
     if not name or len(name) > 200:
         raise InputError("the athlete needs a name of 1 to 200 characters")
-    validated = parse_athlete({**profile, "name": name}, source="athlete profile")
+    validated = parse_athlete(
+        {**profile, "name": name}, source="athlete profile", calibration_hint=CALIBRATION_HINT
+    )
     athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
     db_session.add(athlete)
     db_session.flush()
@@ -121,7 +129,9 @@ def set_parameters(
     if values.get("name"):
         athlete.name = str(values["name"]).strip()
     merged["name"] = athlete.name
-    validated = parse_athlete(merged, source="athlete profile").model_dump()
+    validated = parse_athlete(
+        merged, source="athlete profile", calibration_hint=CALIBRATION_HINT
+    ).model_dump()
     changed = {k: v for k, v in validated.items() if athlete.profile.get(k) != v}
     athlete.profile = validated
     source = "manual" if lab_test_id is None else "lab_test"

@@ -1,5 +1,5 @@
 """The declarative base of every ORM model, with constraint names that are the same on every
-database (so that migrations can refer to them), and the timestamp default."""
+database (so that migrations can refer to them), and the timestamp type and default."""
 
 from __future__ import annotations
 
@@ -7,8 +7,10 @@ import math
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import MetaData
+from sqlalchemy import DateTime, MetaData
+from sqlalchemy.engine import Dialect
 from sqlalchemy.orm import DeclarativeBase
+from sqlalchemy.types import TypeDecorator
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -28,6 +30,29 @@ class Base(DeclarativeBase):
 def utc_now() -> datetime:
     """The current time in UTC, timezone-aware."""
     return datetime.now(UTC)
+
+
+class UtcDateTime(TypeDecorator[datetime]):
+    """A moment in time, stored as `DateTime(timezone=True)` and always read back in UTC with
+    its zone, on every database: SQLite keeps no zone (it returns the stored UTC time without
+    one) and PostgreSQL answers in its session's zone. So every timestamp the API answers is
+    RFC 3339 with `Z`, the same after a read as in the answer that made it."""
+
+    impl = DateTime(timezone=True)
+    cache_ok = True
+
+    def process_bind_param(self, value: datetime | None, dialect: Dialect) -> datetime | None:
+        return None if value is None else as_utc(value)
+
+    def process_result_value(self, value: datetime | None, dialect: Dialect) -> datetime | None:
+        return None if value is None else as_utc(value)
+
+
+def as_utc(moment: datetime) -> datetime:
+    """`moment` in UTC; a moment without a zone is taken to be UTC already (how it was stored)."""
+    if moment.tzinfo is None:
+        return moment.replace(tzinfo=UTC)
+    return moment.astimezone(UTC)
 
 
 def json_safe(value: Any) -> Any:

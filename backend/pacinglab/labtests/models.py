@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import JSON, CheckConstraint, DateTime, ForeignKey, Integer, String
+from sqlalchemy import JSON, CheckConstraint, ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base
+from pacinglab.db.base import Base, UtcDateTime
 from pacinglab.db.job_rows import JobRow, job_status_check
 
 LAB_TEST_KINDS = ("3mt", "interval", "ride")
@@ -35,4 +35,4 @@ class LabTest(JobRow, Base):
     filename: Mapped[str] = mapped_column(String(255))
     blob_sha256: Mapped[str] = mapped_column(ForeignKey("blobs.sha256"), index=True)
     warnings: Mapped[list[str]] = mapped_column(JSON, default=list)
-    applied_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
+    applied_at: Mapped[datetime | None] = mapped_column(UtcDateTime)

@@ -35,3 +35,8 @@ class Solve(JobRow, Base):
     options: Mapped[dict[str, Any]] = mapped_column(JSON)
     athlete_profile: Mapped[dict[str, Any]] = mapped_column(JSON)
     progress: Mapped[float] = mapped_column(Float, default=0.0)
+
+    @property
+    def total_time_s(self) -> float | None:
+        """The finish time of a done solve's solution, s; None before it is done."""
+        return None if self.result is None else self.result.get("total_time_s")

@@ -41,6 +41,9 @@ class SolveSummary(BaseModel):
     options: dict[str, Any]
     status: JobStatus
     progress: float
+    total_time_s: float | None = Field(
+        default=None, description="The finish time of the solution once done, s."
+    )
     error: str | None
     created_at: datetime
     started_at: datetime | None

@@ -143,8 +143,6 @@ def authenticate_token(*, db_session: Session, token: str) -> User:
     row, user = found
     now = utc_now()
     last = row.last_used_at
-    if last is not None and last.tzinfo is None:
-        last = last.replace(tzinfo=now.tzinfo)
     if last is None or (now - last).total_seconds() >= TOKEN_USE_RESOLUTION_S:
         row.last_used_at = now
     return user
