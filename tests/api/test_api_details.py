@@ -92,19 +92,25 @@ def test_every_timestamp_has_its_zone_and_reads_back_as_it_was_made(
         assert answers[url]["created_at"] == document["created_at"], url
 
 
-def test_the_solve_list_carries_the_finish_times(client, runtime: Runtime) -> None:
-    coach = make_person(runtime, "coach@example.org")
-    headers = coach.headers
+def ask_for_a_solve(client, headers: dict[str, str]) -> Any:
+    """The answer to a solve of a new athlete on a new course."""
     athlete = client.post(
         f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
     ).json()
     course = client.post(
         f"{API}/courses", files={"file": ("c.csv", course_csv())}, headers=headers
     ).json()
-    solve = client.post(
-        f"{API}/solves", json={"athlete_id": athlete["id"], "course_id": course["id"]},
+    return client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete["id"], "course_id": course["id"]},
         headers=headers,
-    )  # fmt: skip
+    )
+
+
+def test_the_solve_list_carries_the_finish_times(client, runtime: Runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    headers = coach.headers
+    solve = ask_for_a_solve(client, headers)
     read = wait_until(client, solve.headers["location"], headers)
     assert read["status"] == "done", read["error"]
     listed = client.get(f"{API}/solves", headers=headers).json()["items"]
@@ -119,16 +125,7 @@ def test_a_queued_solve_has_no_finish_time_yet(recorded_client) -> None:
     runtime = client.app.state.runtime
     coach = make_person(runtime, "coach@example.org")
     headers = coach.headers
-    athlete = client.post(
-        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
-    ).json()
-    course = client.post(
-        f"{API}/courses", files={"file": ("c.csv", course_csv())}, headers=headers
-    ).json()
-    solve = client.post(
-        f"{API}/solves", json={"athlete_id": athlete["id"], "course_id": course["id"]},
-        headers=headers,
-    )  # fmt: skip
+    solve = ask_for_a_solve(client, headers)
     assert solve.json()["status"] == "queued"
     assert solve.json()["total_time_s"] is None
     listed = client.get(f"{API}/solves", headers=headers).json()["items"]
