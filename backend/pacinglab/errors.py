@@ -27,3 +27,7 @@ class FieldError(InputError):
     def within(self, *prefix: str | int, message: str | None = None) -> FieldError:
         """The same error one level out: `loc` prefixed, the message optionally reworded."""
         return FieldError(str(self) if message is None else message, loc=(*prefix, *self.loc))
+
+
+class UploadTooLarge(InputError):
+    """An uploaded file over the size limit (the web service answers it with 413)."""
