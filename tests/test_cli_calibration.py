@@ -169,8 +169,48 @@ def test_real_ramp_and_step_tests_are_refused_as_3mt(shared_data, cli, name):
     assert len(err.strip().splitlines()) == 1
 
 
+def _real_files(shared_data):
+    return sorted((shared_data / "rides").iterdir()) + sorted((shared_data / "tests").iterdir())
+
+
+def test_no_real_ride_or_exercise_test_is_taken_for_a_3mt(shared_data, cli, tmp_path):
+    # None of them is a 3MT (MANIFEST.md); each is refused on one line and writes nothing
+    athlete = tmp_path / "athlete.json"
+    for path in _real_files(shared_data):
+        code, out, err = cli("fit", "3mt", path, "--update-athlete", athlete)
+        assert code == 2, f"{path.name}: {out}"
+        assert err.startswith(f"pacinglab: {path}: ") and len(err.strip().splitlines()) == 1
+        assert not athlete.exists()
+
+
+@pytest.mark.parametrize(
+    ("name", "reasons"),
+    [
+        # fitted as CP 362.8 W, alpha 0.548 1/s, R² 0.53 before the checks
+        (
+            "sweatpy-ardennes-4078723797.fit",
+            ["residual is 45 W RMS, 12 % of CP", "within 2 s of the peak (alpha 0.548 1/s)",
+             "alpha_per_s = 0.5480 1/s lies outside the athlete range 0.001–0.5 1/s"],
+        ),
+        # fitted as CP 337 W with the paper's area above CP at −1567 J
+        (
+            "Edge810-Vector-2013-08-16-15-35-10.fit",
+            ["paper's area above CP (Fig. 2) is -1567 J", "residual is 53 W RMS, 16 % of CP"],
+        ),
+    ],
+)  # fmt: skip
+def test_real_rides_once_fitted_as_3mt_are_refused_with_the_reasons(
+    shared_data, cli, name, reasons
+):
+    code, _, err = cli("fit", "3mt", shared_data / "rides" / name)
+    assert code == 2
+    assert "this is not a 3-minute all-out test, so nothing was fitted" in err
+    for reason in reasons:
+        assert reason in err
+
+
 def test_info_reads_or_refuses_every_real_file(shared_data, cli):
-    files = sorted((shared_data / "rides").iterdir()) + sorted((shared_data / "tests").iterdir())
+    files = _real_files(shared_data)
     assert len(files) == 10  # MANIFEST.md lists 8 rides and 2 tests
     for path in files:
         code, out, err = cli("info", path, "--json")

@@ -1,12 +1,17 @@
 """The 3-minute all-out test fit, on tests synthesised from the paper's own model (Eq. 3, Eq. 5)."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from pacinglab.errors import InputError
-from pacinglab.physiology.three_minute_test import ThreeMinuteTestFit, fit_three_minute_test
+from pacinglab.physiology.three_minute_test import (
+    ThreeMinuteTestFit,
+    fit_three_minute_test,
+    three_minute_test_refusals,
+)
 
 from conftest import TABLE_II
 from synthetic import (
@@ -215,3 +220,78 @@ def test_to_dict_holds_the_fit_and_the_warnings():
     assert document["alpha_per_s"] == fit.alpha_per_s
     assert document["warnings"] == list(fit.warnings)
     assert all(math.isfinite(v) for v in document.values() if isinstance(v, float))
+
+
+# --- refusing what is not a 3MT (thresholds: docs/calibration.md) ---------------------------
+
+ACCEPTANCE_SEEDS = range(10)
+ROAD_NOISE_W = 2 * REALISTIC_NOISE_W  # the noisiest road power meter (tests/synthetic.py)
+
+
+@pytest.mark.parametrize("subject", SUBJECTS)
+def test_every_generated_table_ii_3mt_is_accepted(subject):
+    # Ten seeds at an ergometer's 2 W, a road meter's 5 W and the noisiest 10 W per second. The
+    # worst of them: residual 5.2 % of CP (limit 8 %), tank left 1.3 % of AWC (limit 20 %),
+    # alpha 0.047 1/s (limit 0.2), the paper's AWC of Sub 9 above 200 J (limit 0).
+    p = TABLE_II[subject]
+    for noise_w in (ERGOMETER_NOISE_W, REALISTIC_NOISE_W, ROAD_NOISE_W):
+        for seed in ACCEPTANCE_SEEDS:
+            fit = _fit(subject, seed=seed, noise_w=noise_w)  # raises when refused
+            assert fit.residual_w / fit.cp_w < 0.055, (noise_w, seed)
+            assert fit.cp_w == pytest.approx(p["cp_w"], abs=5 * fit.cp_se_w), (noise_w, seed)
+
+
+def test_a_3mt_with_faults_a_coach_can_correct_is_still_fitted():
+    # a paced start, a rise at the end and a short test are warned about, not refused
+    for options in ({"paced_start_s": 20}, {"end_rise_w": 30.0}, {"effort_s": 150}):
+        assert _fit(14, noise_w=REALISTIC_NOISE_W, **options).warnings, options
+
+
+def test_power_that_does_not_follow_the_fade_is_refused():
+    # 40 W of scatter per second around Sub 14's fade: a residual of 42 W, 17 % of CP; the
+    # hardest 3 minutes of the real rides in ../shared/data sit at 12-16 %
+    with pytest.raises(InputError, match=r"residual is 4\d W RMS, 1\d % of CP .*within 8 %"):
+        _fit(14, noise_w=40.0)
+
+
+def test_an_effort_that_ends_above_its_plateau_is_refused():
+    # +200 W over the last 30 s: the paper's CP (last-30-s mean) is 104 W above the fade's, so
+    # the area above it, AWC − 180·104 W + the rise's 3.1 kJ, is negative (as for the Edge 810
+    # ride, −1567 J)
+    with pytest.raises(InputError, match=r"paper's area above CP \(Fig. 2\) is -7\d{3} J"):
+        _fit(14, end_rise_w=200.0)
+
+
+def test_a_sprint_followed_by_steady_riding_is_refused():
+    # alpha = 0.3 1/s: the excess falls to 1/e in 3 s (Table II's time constants: 22-40 s)
+    with pytest.raises(InputError, match=r"plateau within 3 s of the peak \(alpha 0.30\d 1/s\)"):
+        fit_three_minute_test(*synthetic_three_minute_test(242.0, 2000.0, 0.3, seed=1))
+
+
+def test_a_fade_that_does_not_reach_its_plateau_is_refused():
+    # alpha = 0.008 1/s leaves exp(−0.008·177) = 24 % of AWC in the tank after the 180 s
+    with pytest.raises(InputError, match=r"leaves 24 % of AWC \(a 3MT leaves under 20 %\)"):
+        fit_three_minute_test(*synthetic_three_minute_test(242.0, 7841.0, 0.008, seed=1))
+
+
+@pytest.mark.parametrize(
+    ("cp_w", "awc_j", "alpha_per_s", "message"),
+    [
+        (40.0, 3000.0, 0.04, r"fitted cp_w = 39.\d W lies outside the athlete range 50–700 W"),
+        (300.0, 70000.0, 0.03, r"fitted awc_j = 7\d{4} J lies outside the athlete range"),
+    ],
+)
+def test_a_fit_outside_the_athlete_ranges_is_refused(cp_w, awc_j, alpha_per_s, message):
+    with pytest.raises(InputError, match=message):
+        fit_three_minute_test(*synthetic_three_minute_test(cp_w, awc_j, alpha_per_s, seed=1))
+
+
+def test_refusals_of_a_stored_fit_name_every_failed_check():
+    # The Ardennes ride's fit before the checks: alpha 0.548 1/s, residual 44.8 W at CP 362.8 W
+    ride = replace(_fit(14), cp_w=362.8, awc_j=1700.0, alpha_per_s=0.548, residual_w=44.8)
+    refusals = three_minute_test_refusals(ride)
+    assert len(refusals) == 3
+    assert "12 % of CP" in refusals[0]
+    assert "within 2 s of the peak" in refusals[1]
+    assert "alpha_per_s = 0.5480 1/s lies outside the athlete range 0.001–0.5 1/s" in refusals[2]
+    assert three_minute_test_refusals(_fit(14)) == ()

@@ -15,8 +15,10 @@ from pacinglab.jobs.runtime import Runtime
 from pacinglab.labtests.models import LabTest
 from pacinglab.settings import Settings
 
-from .api_setup import SUBJECT_14, course_csv, make_person, three_minute_test_fit
+from .api_setup import SUBJECT_14, course_csv, make_person, three_minute_test_fit, wait_until
 from .conftest import MAX_UPLOAD_BYTES, TestClient
+from synthetic import synthetic_three_minute_test
+from writers import write_fit
 
 API = "/api/v1"
 PROBLEM = "application/problem+json"
@@ -129,6 +131,30 @@ def test_a_test_that_is_not_done_is_a_conflict(recorded_client, tmp_path: Path) 
         f"{API}/solves/{solve['id']}/compare?ride_test_id={upload.json()['id']}",
     ):
         assert_problem(client.get(url, headers=coach.headers), 409, "queued")
+
+
+def test_a_file_that_is_not_a_3mt_fails_and_cannot_be_applied(client, tmp_path: Path) -> None:
+    # A sprint that fades with alpha = 0.3 1/s (a 3 s time constant) and then holds 242 W: its
+    # fit lies inside the athlete ranges but is no 3MT, so the test fails and applies nothing.
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    athlete = new_athlete(client, coach)
+    time_s, power_w = synthetic_three_minute_test(242.0, 2000.0, 0.3, seed=1)
+    sprint = write_fit(tmp_path / "sprint.fit", time_s, power_w).read_bytes()
+    upload = client.post(
+        f"{API}/athletes/{athlete['id']}/tests",
+        files={"file": ("sprint.fit", sprint)},
+        data={"kind": "3mt"},
+        headers=coach.headers,
+    )
+    assert upload.status_code == 202, upload.text
+    test = wait_until(client, upload.headers["location"], coach.headers)
+    assert test["status"] == "failed"
+    assert test["error"].startswith("sprint.fit: this is not a 3-minute all-out test")
+    assert "within 3 s of the peak" in test["error"] and test["fit"] is None
+    applied = client.post(f"{API}/tests/{test['id']}/apply", headers=coach.headers)
+    assert_problem(applied, 409, "failed")
+    profile = client.get(f"{API}/athletes/{athlete['id']}", headers=coach.headers).json()
+    assert profile["profile"]["cp_w"] == SUBJECT_14["cp_w"]
 
 
 def test_uploads_over_the_limit_are_413_and_leave_nothing(

@@ -132,6 +132,46 @@ def test_garbage_upload_fails_with_a_readable_reason(
         labtests_service.apply_test(db_session=db_session, test_id=test.id, user=coach)
 
 
+def test_real_ride_given_as_a_3mt_fails_and_leaves_the_athlete_alone(
+    runtime: Runtime, db_session: Session, coach: User, shared_data: Path
+) -> None:
+    # The Edge 810 ride was fitted as CP 337 W with the paper's area above CP at −1567 J, and
+    # applying it overwrote Sub 14's CP of 242 W
+    athlete = new_athlete(db_session, coach)
+    name = "Edge810-Vector-2013-08-16-15-35-10.fit"
+    data = (shared_data / "rides" / name).read_bytes()
+    test = upload(runtime, db_session, coach, athlete, data, filename=name)
+    wait_for_jobs(runtime)
+    test = reload(db_session, test.id)
+    assert test.status == "failed" and test.result is None
+    assert test.error.startswith(f"{name}: this is not a 3-minute all-out test")
+    assert "area above CP (Fig. 2) is -1567 J" in test.error
+    with pytest.raises(Conflict, match="only a done test"):
+        labtests_service.apply_test(db_session=db_session, test_id=test.id, user=coach)
+    db_session.expire_all()
+    assert db_session.get(Athlete, athlete.id).profile["cp_w"] == CP_W
+
+
+def test_a_stored_fit_that_is_not_a_3mt_is_not_applied(
+    runtime: Runtime, db_session: Session, coach: User, tmp_path: Path
+) -> None:
+    # A row stored before the checks with the Ardennes ride's alpha (0.548 1/s): applying it
+    # says why instead of blaming the user ("did you mean 0.0548?")
+    athlete = new_athlete(db_session, coach)
+    test = upload(runtime, db_session, coach, athlete, three_minute_test_bytes(tmp_path))
+    wait_for_jobs(runtime)
+    test = reload(db_session, test.id)
+    assert test.status == "done", test.error
+    test.result = {**test.result, "fit": {**test.result["fit"], "alpha_per_s": 0.548}}
+    db_session.commit()
+    with pytest.raises(InputError) as refused:
+        labtests_service.apply_test(db_session=db_session, test_id=test.id, user=coach)
+    message = str(refused.value)
+    assert message.startswith(f"lab test {test.id} cannot be applied: its file is not a 3-minute")
+    assert "alpha_per_s = 0.5480 1/s lies outside the athlete range" in message
+    assert "did you mean" not in message
+
+
 def test_rolled_back_upload_leaves_no_blob_and_enqueues_nothing(
     recorded_runtime, tmp_path: Path
 ) -> None:

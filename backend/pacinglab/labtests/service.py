@@ -213,6 +213,12 @@ def fitted_parameters(test: LabTest) -> dict[str, float]:
     result = test.result or {}
     if test.kind == "3mt":
         fit = result["fit"]
+        refusals = _three_minute_test_refusals(fit)
+        if refusals:
+            raise InputError(
+                f"lab test {test.id} cannot be applied: its file is not a 3-minute all-out test "
+                f"({'; '.join(refusals)}); upload a 3MT and apply that"
+            )
         return {"cp_w": fit["cp_w"], "awc_j": fit["awc_j"], "alpha_per_s": fit["alpha_per_s"]}
     if test.kind == "interval":
         recovery = result.get("recovery_fit") or {}
@@ -224,6 +230,21 @@ def fitted_parameters(test: LabTest) -> dict[str, float]:
         f"lab test {test.id} is a ride: it has a summary and a W' balance but no parameters "
         "to apply; upload a 3MT or interval tests to calibrate the athlete"
     )
+
+
+def _three_minute_test_refusals(stored_fit: dict[str, Any]) -> tuple[str, ...]:
+    """Why a stored 3MT fit (one analysed before the checks existed, say) is not a 3MT."""
+    from pacinglab.physiology.three_minute_test import (
+        ThreeMinuteTestFit,
+        three_minute_test_refusals,
+    )
+
+    names = [name for name in ThreeMinuteTestFit.__dataclass_fields__ if name != "warnings"]
+    missing = [name for name in names if stored_fit.get(name) is None]
+    if missing:
+        return (f"the stored fit has no {', '.join(missing)}",)
+    fit = ThreeMinuteTestFit(**{name: stored_fit[name] for name in names})
+    return three_minute_test_refusals(fit)
 
 
 def _analyse_three_minute_test(

@@ -53,6 +53,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from pacinglab.errors import InputError
+from pacinglab.ranges import RANGES, range_text
 
 TEST_DURATION_S = 180
 """A 3MT lasts 3 minutes."""
@@ -107,6 +108,20 @@ NAIVE_CP_BIAS_W = 2.0
 RISING_END_T = 3.0
 RISING_END_W = 5.0
 """A slope over the last 30 s with t-statistic above 3 and a rise of at least 5 W."""
+
+MAX_RESIDUAL_FRACTION_OF_CP = 0.08
+"""Fit quality: an RMS residual above 8 % of CP means the power does not follow the fade of
+Eq. (3) + Eq. (5). Generated 3MTs of the Table II subjects stay at or below 2.6 % with 5 W of
+noise per second and 5.2 % with 10 W; the hardest 3 minutes of real rides sit at 12–16 %
+(docs/calibration.md)."""
+
+MAX_FADE_RATE_PER_S = 0.2
+"""A fade faster than 0.2 1/s (time constant under 5 s) is a sprint followed by steady riding,
+not the 3MT's fade; Table II's alphas are 0.025–0.046 1/s (time constants of 22–40 s)."""
+
+MAX_TANK_LEFT_FRACTION = 0.2
+"""A fitted model that leaves more than 20 % of AWC at the end has not reached its plateau
+within the test (Table II's subjects leave at most 1.3 %, Sub 16)."""
 
 
 @dataclass(frozen=True)
@@ -219,8 +234,68 @@ def fit_three_minute_test(time_s: np.ndarray, power_w: np.ndarray) -> ThreeMinut
         peak_power_w=float(np.max(p[effort.onset : effort.end])),
         tank_left_j=tank_left_j,
     )
+    refusals = three_minute_test_refusals(fit)
+    if refusals:
+        raise InputError(
+            "this is not a 3-minute all-out test, so nothing was fitted: "
+            + "; ".join(refusals)
+            + ". A 3MT is one all-out effort of 180 s whose power fades from a sprint to a "
+            "plateau at CP"
+        )
     warnings = _warnings(p, effort, fit, fade)
     return replace(fit, warnings=tuple(warnings))
+
+
+def three_minute_test_refusals(fit: ThreeMinuteTestFit) -> tuple[str, ...]:
+    """Why a fit does not describe a 3MT, one sentence per failed check; empty when it does.
+
+    The checks (thresholds and their reasons in docs/calibration.md):
+
+    - the paper's AWC, the area above the last-30-s mean (Fig. 2), is positive: the effort
+      ends at its lowest power;
+    - the fit is good: RMS residual ≤ `MAX_RESIDUAL_FRACTION_OF_CP` of CP;
+    - the power fades over seconds, not at once: alpha ≤ `MAX_FADE_RATE_PER_S`;
+    - the fade reaches its plateau: the model leaves ≤ `MAX_TANK_LEFT_FRACTION` of AWC;
+    - CP, AWC and alpha lie inside the athlete ranges (`pacinglab.ranges.RANGES`).
+    """
+    reasons = []
+    if fit.awc_naive_j <= 0:
+        reasons.append(
+            f"the paper's area above CP (Fig. 2) is {fit.awc_naive_j:.0f} J, not positive: the "
+            f"last 30 s ({fit.cp_naive_w:.0f} W) are not the plateau the effort fades to"
+        )
+    residual_fraction = fit.residual_w / fit.cp_w if fit.cp_w > 0 else math.inf
+    if residual_fraction > MAX_RESIDUAL_FRACTION_OF_CP:
+        reasons.append(
+            f"the power does not follow the fade of Eq. (5): the fit's residual is "
+            f"{fit.residual_w:.0f} W RMS, {100 * residual_fraction:.0f} % of CP (a 3MT stays "
+            f"within {100 * MAX_RESIDUAL_FRACTION_OF_CP:.0f} %)"
+        )
+    if fit.alpha_per_s > MAX_FADE_RATE_PER_S:
+        reasons.append(
+            f"the power falls to its plateau within {1 / fit.alpha_per_s:.0f} s of the peak "
+            f"(alpha {fit.alpha_per_s:.3f} 1/s): that is a sprint, not the fade of a 3MT, "
+            f"which takes {1 / MAX_FADE_RATE_PER_S:.0f} s or more"
+        )
+    if fit.awc_j > 0 and fit.tank_left_j > MAX_TANK_LEFT_FRACTION * fit.awc_j:
+        reasons.append(
+            f"the power has not reached a plateau by the end: the fitted fade leaves "
+            f"{100 * fit.tank_left_j / fit.awc_j:.0f} % of AWC (a 3MT leaves under "
+            f"{100 * MAX_TANK_LEFT_FRACTION:.0f} %)"
+        )
+    fitted = (
+        ("cp_w", fit.cp_w, ".1f"),
+        ("awc_j", fit.awc_j, ".0f"),
+        ("alpha_per_s", fit.alpha_per_s, ".4f"),
+    )
+    for name, value, spec in fitted:
+        low, high, unit = RANGES[name]
+        if not low <= value <= high:
+            reasons.append(
+                f"the fitted {name} = {value:{spec}} {unit} lies outside the athlete range "
+                f"{range_text(name)}"
+            )
+    return tuple(reasons)
 
 
 def _first_second_at_max(p: np.ndarray, effort: _Effort, fade: _Fade) -> int:

@@ -137,6 +137,8 @@ def read_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> LabTes
 def apply_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> AthleteRead:
     """Write a done test's fitted parameters into its athlete's profile and history (the
     coach only): a 3MT sets cp_w, awc_j and alpha_per_s; interval tests recovery_a and
-    recovery_b_w. 409 while the test is not done; 422 for a ride (nothing to apply)."""
+    recovery_b_w. 409 while the test is not done (a file that is not a 3MT or an interval
+    test fails, with the reason in `error`); 422 for a ride (nothing to apply) or a stored fit
+    that does not describe its test."""
     athlete = labtests_service.apply_test(db_session=db_session, test_id=test_id, user=user)
     return AthleteRead.model_validate(athlete)
