@@ -107,10 +107,14 @@ def test_fit_recovers_table_ii_from_noisy_tests(subject):
 
     # Fitting the saturated tests as if they were not saturated biases the line: their w_rec is
     # only the deficit, so their P_adj sits above a·P + b, most at 80 W after 6 or 15 min.
+    # For subject 9 the bias even tips a below 0, which the fit refuses as no recovery model.
     naive = fit_recovery_model([dataclasses.replace(t, saturated=False) for t in analyses])
-    a_off = abs(naive.recovery_a - p["recovery_a"])
-    b_off = abs(naive.recovery_b_w - p["recovery_b_w"])
-    assert a_off > A_TOLERANCE or b_off > B_TOLERANCE_W
+    if naive.recovery_a is None:
+        assert subject == 9 and "fitted a = -" in naive.reason
+    else:
+        a_off = abs(naive.recovery_a - p["recovery_a"])
+        b_off = abs(naive.recovery_b_w - p["recovery_b_w"])
+        assert a_off > A_TOLERANCE or b_off > B_TOLERANCE_W
 
 
 @pytest.mark.parametrize(
@@ -249,7 +253,7 @@ def test_short_recovery_is_refused():
 def test_recovery_above_cp_is_refused():
     """A 'recovery' 10 W above CP merges the CP4 interval and the all-out into one effort."""
     time_s, power = _noiseless(14, TABLE_II[14]["cp_w"] + 10, 300)
-    with pytest.raises(InputError, match="must be ridden below CP"):
+    with pytest.raises(InputError, match="without a break, where the protocol"):
         _analyse(14, time_s, power)
 
 
@@ -268,3 +272,113 @@ def test_record_not_at_1_hz_is_refused():
     time_s, power = _noiseless(14, 160, 120)
     with pytest.raises(InputError, match="1 Hz"):
         _analyse(14, time_s * 2, power)
+
+
+# --- recognising the Fig. 4 protocol ------------------------------------------------------
+
+
+def test_an_effort_before_the_cp4_interval_is_not_the_protocol():
+    """A 60 s surge at 400 W in the warm-up makes three efforts above CP where Fig. 4 has two."""
+    time_s, power = _noiseless(14, 160, 120)
+    power = power.copy()
+    power[200:260] = 400.0
+    with pytest.raises(
+        InputError, match=r"holds 3 efforts above CP \(242 W\) .* minutes 3, 10, 14"
+    ):
+        _analyse(14, time_s, power)
+
+
+def test_a_long_first_effort_is_not_a_cp4_interval():
+    """A step test's 3-min steps above CP: its first hard phase lasts far longer than 2 min."""
+    time_s, power = _noiseless(14, 160, 600)
+    power = power.copy()
+    power[600:1020] = 260.0  # 7 min at 260 W instead of 2 min at CP4 = 274.7 W, then 3 min rest
+    with pytest.raises(InputError, match=r"first effort above CP \(242 W\) lasts 420 s"):
+        _analyse(14, time_s, power)
+
+
+def test_a_last_effort_that_does_not_fade_is_not_an_all_out():
+    """3 min at a steady 300 W after the recovery: no sprint, no fade towards CP."""
+    time_s, power = _noiseless(14, 160, 120)
+    power = power.copy()
+    power[840:1020] = 300.0
+    with pytest.raises(
+        InputError, match=r"does not fade as an all-out does \(first 30 s 300 W, last 30 s 300 W\)"
+    ):
+        _analyse(14, time_s, power)
+
+
+def test_recovering_more_than_was_spent_is_refused():
+    """Sub 14's test read with AWC 4000 J (true 7841 J): the all-out spends the true tank, so
+    w_rec = 7841 − 4000 + 858 J (2 min at 160 W recover CP − (a·P + b) = 7.15 J each second)
+    = 4699 J, 779 J more than the 120 s · AWC/240 = 3920 J the CP4 interval spent."""
+    p = TABLE_II[14]
+    time_s, power = _noiseless(14, 160, 120)
+    with pytest.raises(InputError, match=r"w_rec = 469\d J, 7\d\d J more than the 392\d J"):
+        analyse_interval_test(time_s, power, cp_w=p["cp_w"], awc_j=4000.0, alpha_per_s=0.0441)
+
+
+def test_a_tank_that_loses_energy_below_cp_is_refused():
+    """Read with AWC 12000 J, the same test 'loses' 12000 − 7841 − 858 = 3301 J while riding
+    160 W, below CP: the paper's protocol assumes recovery there (Section IV)."""
+    p = TABLE_II[14]
+    time_s, power = _noiseless(14, 160, 120)
+    with pytest.raises(
+        InputError, match=r"the tank lost 330\d J during a recovery ridden below CP"
+    ):
+        analyse_interval_test(time_s, power, cp_w=p["cp_w"], awc_j=12000.0, alpha_per_s=0.0441)
+
+
+def test_the_saturation_warning_states_the_comparison_it_makes():
+    """15 min at 80 W refill Sub 14's tank: w_rec equals the deficit up to the noise margin."""
+    time_s, power = _interval_test(14, 80, 900, seed=3)
+    test = _analyse(14, time_s, power, label="t.csv")
+    assert test.saturated
+    assert abs(test.recovered_j - test.deficit_j) <= test.saturation_margin_j
+    (warning,) = test.warnings
+    assert warning.startswith("t.csv: the recovery (900 s at 80 W) refilled the tank: ")
+    assert (
+        f"w_rec = {test.recovered_j:.0f} J matches the {test.deficit_j:.0f} J spent within the "
+        f"{test.saturation_margin_j:.0f} J noise margin" in warning
+    )
+
+
+def test_errors_do_not_name_the_file_themselves():
+    """The caller names the file once (the CLI and the lab-test service prefix it)."""
+    power = np.full(1800, 100.0)
+    with pytest.raises(InputError) as refused:
+        _analyse(14, np.arange(1800.0), power, label="flat.csv")
+    assert str(refused.value).startswith("no effort above CP")
+
+
+@pytest.mark.parametrize(
+    ("p_adj_w", "words"),
+    [
+        # 230 W at 80 W, 220 W at 160 W: a = −10/80, harder riding would recover faster
+        ((230.0, 220.0), "fitted a = -0.125 lies outside 0 to 1"),
+        # 255 W at 80 W, 260 W at 160 W: a = 5/80, b = 250 W ≥ CP, no recovery even at 0 W
+        ((255.0, 260.0), "fitted b = 250.0 W lies outside 0 W to CP (242 W)"),
+    ],
+)
+def test_a_line_that_is_no_recovery_model_is_refused(p_adj_w, words):
+    time_s, power = _noiseless(14, 160, 120)
+    test = _analyse(14, time_s, power)
+    tests = [
+        dataclasses.replace(test, recovery_power_w=p_w, adjusted_power_w=adjusted_w)
+        for p_w, adjusted_w in zip((80.0, 160.0), p_adj_w, strict=True)
+    ]
+    fit = fit_recovery_model(tests)
+    assert fit.recovery_a is None and fit.recovery_b_w is None
+    assert words in fit.reason
+
+
+def test_real_rides_and_exercise_tests_are_not_interval_tests(shared_data):
+    """Read as Sub 14's interval tests, every real file is refused: before, six rides gave
+    w_rec down to −7496 J and a line of a = −1.25."""
+    from pacinglab.io import power_1hz, read_activity
+
+    files = sorted((shared_data / "rides").iterdir()) + sorted((shared_data / "tests").iterdir())
+    for path in files:
+        time_s, power = power_1hz(read_activity(path))
+        with pytest.raises(InputError, match=r"not an interval test|no effort above CP|recovery"):
+            _analyse(14, time_s, power, label=path.name)

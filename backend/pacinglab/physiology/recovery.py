@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from pacinglab.errors import InputError
+from pacinglab.ranges import RANGES
 
 MIN_HARD_PHASE_S = 30
 """A phase above CP counts as the CP4 interval or the all-out only if it lasts this long."""
@@ -46,6 +47,17 @@ SATURATION_FLOOR_FRACTION_OF_AWC = 0.01
 
 SAME_RECOVERY_POWER_W = 5.0
 """Tests whose recovery powers lie within this many watts are averaged as one power (Fig. 6)."""
+
+CP4_INTERVAL_S = (90, 150)
+"""The CP4 interval lasts 2 min (Fig. 4); its edges are found to a few seconds, so 90–150 s."""
+
+ALL_OUT_S = (60, 240)
+"""The final all-out is a 3MT: 180 s, of which the seconds above CP count (a small tank reaches
+CP after about 115 s, Table II's Sub 9); 60–240 s."""
+
+MIN_ALL_OUT_FADE_W = 5.0
+MIN_ALL_OUT_FADE_FRACTION = 0.02
+"""The all-out fades: its first 30 s at least max(5 W, 2 % of the last 30 s) above its last."""
 
 
 @dataclass(frozen=True)
@@ -108,7 +120,8 @@ class RecoveryFit:
     """Eq. (4), P_adj = a·P + b, fitted to interval tests.
 
     `recovery_a` and `recovery_b_w` are None when fewer than two recovery powers are left after
-    dropping saturated tests; `reason` then says what to add. `r_squared` needs three or more
+    dropping saturated tests, or when the line is no recovery model (a outside 0 to 1, b not
+    below CP); `reason` then says what to add or check. `r_squared` needs three or more
     points (two points always lie on a line) and `rms_residual_w` is the root-mean-square
     distance of the points from the line.
     """
@@ -181,42 +194,21 @@ def analyse_interval_test(
     if alpha_per_s is not None and not (math.isfinite(alpha_per_s) and alpha_per_s > 0):
         raise InputError(f"alpha must be a positive rate in 1/s, got {alpha_per_s}")
     name = f"{label}: " if label else ""
-
-    hard = _hard_phases(power, cp_w)
-    if not hard:
-        raise InputError(
-            f"{name}no effort above CP ({cp_w:.0f} W) lasting {MIN_HARD_PHASE_S} s or more: "
-            f"the interval test needs 2 min at CP4 = {cp_w + awc_j / 240:.0f} W after the warm-up"
-        )
-    cp4_start, cp4_end = hard[0]
-    if len(hard) == 1:
-        if cp4_end - cp4_start > 2 * 120 + MIN_RECOVERY_S:
-            raise InputError(
-                f"{name}power stays above CP ({cp_w:.0f} W) for {cp4_end - cp4_start} s without "
-                "a break: the recovery after the CP4 interval must be ridden below CP"
-            )
-        raise InputError(
-            f"{name}no all-out effort above CP ({cp_w:.0f} W) after the CP4 interval that "
-            f"ends at {time[cp4_end - 1] + 1:.0f} s: the record must include the 3-minute all-out"
-        )
-    all_out_start, all_out_end = hard[1]
+    cp4_start, cp4_end, all_out_start, all_out_end = _protocol_phases(time, power, cp_w, awc_j)
     recovery_s = all_out_start - cp4_end
-    if recovery_s < MIN_RECOVERY_S:
-        raise InputError(
-            f"{name}the recovery between the CP4 interval and the all-out lasts {recovery_s} s; "
-            f"the analysis needs at least {MIN_RECOVERY_S} s below CP"
-        )
     recovery_power_w = float(power[cp4_end:all_out_start].mean())
-    if recovery_power_w >= cp_w:
-        raise InputError(
-            f"{name}the recovery averages {recovery_power_w:.0f} W, not below CP ({cp_w:.0f} W): "
-            "recovery must be ridden below CP"
-        )
 
     warnings: list[str] = []
     excess = power - cp_w
     deficit_j = float(excess[cp4_start:cp4_end].sum())
     all_out_j = float(excess[all_out_start:all_out_end].sum())
+    if not 0.0 < deficit_j <= awc_j:
+        raise InputError(
+            f"the CP4 interval ({cp4_end - cp4_start} s at {power[cp4_start:cp4_end].mean():.0f} "
+            f"W) spent {deficit_j:.0f} J above CP, not a part of AWC ({awc_j:.0f} J): the "
+            f"protocol's 2 min at CP4 = {cp_w + awc_j / 240:.0f} W spend half of it; check CP "
+            "and AWC, or that the file is an interval test"
+        )
     if abs(deficit_j - awc_j / 2) > 0.25 * awc_j:
         warnings.append(
             f"{name}the CP4 interval spent {deficit_j:.0f} J above CP, far from the AWC/2 = "
@@ -249,12 +241,28 @@ def analyse_interval_test(
         SATURATION_SIGMAS * scatter_w * math.sqrt(n_hard),
         SATURATION_FLOOR_FRACTION_OF_AWC * awc_j,
     )
+    if recovered_j > deficit_j + margin_j:
+        raise InputError(
+            f"the recovery ({recovery_s} s at {recovery_power_w:.0f} W) would have recovered "
+            f"w_rec = {recovered_j:.0f} J, {recovered_j - deficit_j:.0f} J more than the "
+            f"{deficit_j:.0f} J the CP4 interval spent: the tank never refills beyond AWC, so "
+            "the test spent more above CP than the AWC given allows; check CP and AWC (from the "
+            "3MT), or that the file is an interval test"
+        )
+    if recovered_j < -margin_j:
+        raise InputError(
+            f"the tank lost {-recovered_j:.0f} J during a recovery ridden below CP "
+            f"({recovery_s} s at {recovery_power_w:.0f} W), but the protocol's recovery refills "
+            "it (Section IV): the all-out did not empty what was left; check CP and AWC, or that "
+            "the all-out was ridden all-out"
+        )
     saturated = recovered_j >= deficit_j - margin_j
     if saturated:
         warnings.append(
             f"{name}the recovery ({recovery_s} s at {recovery_power_w:.0f} W) refilled the tank: "
-            f"w_rec = {recovered_j:.0f} J is within {margin_j:.0f} J of the {deficit_j:.0f} J "
-            "spent, so it is only a lower bound and the test is left out of the fit"
+            f"w_rec = {recovered_j:.0f} J matches the {deficit_j:.0f} J spent within the "
+            f"{margin_j:.0f} J noise margin, so it is only a lower bound and the test is left out "
+            "of the fit"
         )
 
     return IntervalTestAnalysis(
@@ -288,7 +296,8 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
     As in the paper (Fig. 6), P_adj is first averaged over the tests at each recovery power
     (powers within `SAME_RECOVERY_POWER_W` are one power), then a and b are the least-squares
     line through those points. Saturated tests only bound P_adj from above and are left out.
-    With fewer than two recovery powers left, a and b are None and `reason` says what to add.
+    With fewer than two recovery powers left, or a line that is no recovery model (a outside 0
+    to 1, b not below CP), a and b are None and `reason` says what to add or check.
     """
     if not analyses:
         raise InputError("no interval tests given: analyse at least two tests first")
@@ -353,12 +362,19 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
     if len(points) >= 3:
         spread = float(np.sum((p_adj_w - p_adj_w.mean()) ** 2))
         r_squared = 1.0 - float(np.sum(residual_w**2)) / spread if spread > 0 else None
-    if not 0.0 <= a < 1.0:
-        warnings.append(
-            f"fitted a = {a:.3f} is outside 0 to 1: recovery would not slow down as power "
-            "rises towards CP; check the tests"
+    refusal = _implausible_line(float(a), float(b_w), cp_w)
+    if refusal is not None:
+        return RecoveryFit(
+            recovery_a=None,
+            recovery_b_w=None,
+            points=points,
+            r_squared=r_squared,
+            rms_residual_w=rms_residual_w,
+            tests=tuple(analyses),
+            warnings=tuple(warnings),
+            reason=refusal,
         )
-    elif a * cp_w + b_w > cp_w:
+    if a * cp_w + b_w > cp_w:
         zero_recovery_w = (cp_w - b_w) / a
         warnings.append(
             f"the fitted model recovers nothing above {zero_recovery_w:.0f} W "
@@ -374,6 +390,104 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
         tests=tuple(analyses),
         warnings=tuple(warnings),
     )
+
+
+def _implausible_line(a: float, b_w: float, cp_w: float) -> str | None:
+    """Why P_adj = a·P + b cannot be an athlete's recovery model, or None when it can.
+
+    Eq. (4) needs 0 ≤ a < 1 (recovery slows as power rises towards CP, and P_adj rises with
+    P), b inside the athlete range, and b < CP (the athlete recovers at 0 W).
+    """
+    points = "the tests' adjusted powers do not lie on a recovery line"
+    if not 0.0 <= a < 1.0:
+        return (
+            f"the fitted a = {a:.3f} lies outside 0 to 1 ({points}: with a below 0 harder "
+            "riding would recover faster); check CP and AWC, and that every file is an "
+            "interval test"
+        )
+    low_w, high_w, _ = RANGES["recovery_b_w"]
+    if not low_w <= b_w <= high_w or b_w >= cp_w:
+        return (
+            f"the fitted b = {b_w:.1f} W lies outside {low_w:.0f} W to CP ({cp_w:.0f} W) "
+            f"({points}); check CP and AWC, and that every file is an interval test"
+        )
+    return None
+
+
+def _protocol_phases(
+    time: np.ndarray, power: np.ndarray, cp_w: float, awc_j: float
+) -> tuple[int, int, int, int]:
+    """Indices (CP4 start, CP4 end, all-out start, all-out end) of the Fig. 4 protocol.
+
+    InputError, saying what the file holds instead, unless it has exactly two hard phases: a
+    CP4 interval of about 2 min, a recovery below CP of `MIN_RECOVERY_S` or more, and an
+    all-out of about 3 min whose power fades.
+    """
+    hard = _hard_phases(power, cp_w)
+    cp4_w = cp_w + awc_j / 240
+    if not hard:
+        raise InputError(
+            f"no effort above CP ({cp_w:.0f} W) lasting {MIN_HARD_PHASE_S} s or more: "
+            f"the interval test needs 2 min at CP4 = {cp4_w:.0f} W after the warm-up"
+        )
+    cp4_start, cp4_end = hard[0]
+    if len(hard) == 1:
+        if cp4_end - cp4_start > 2 * 120 + MIN_RECOVERY_S:
+            raise InputError(
+                f"this is not an interval test: power stays above CP ({cp_w:.0f} W) for "
+                f"{cp4_end - cp4_start} s without a break, where the protocol (Fig. 4) rides "
+                "2 min at CP4 and then recovers below CP before the all-out"
+            )
+        raise InputError(
+            f"no all-out effort above CP ({cp_w:.0f} W) after the CP4 interval that "
+            f"ends at {time[cp4_end - 1] + 1:.0f} s: the record must include the 3-minute all-out"
+        )
+    if len(hard) > 2:
+        starts = ", ".join(f"{time[start] / 60:.0f}" for start, _ in hard[:6])
+        more = ", …" if len(hard) > 6 else ""
+        raise InputError(
+            f"this is not an interval test: it holds {len(hard)} efforts above CP "
+            f"({cp_w:.0f} W) of {MIN_HARD_PHASE_S} s or more (starting at minutes {starts}{more}), "
+            "where the protocol (Fig. 4) has two: 2 min at CP4 and, after a recovery below CP, "
+            "a 3-minute all-out"
+        )
+    low_s, high_s = CP4_INTERVAL_S
+    if not low_s <= cp4_end - cp4_start <= high_s:
+        raise InputError(
+            f"this is not an interval test: its first effort above CP ({cp_w:.0f} W) lasts "
+            f"{cp4_end - cp4_start} s, where the protocol's CP4 interval (Fig. 4) holds "
+            f"{cp4_w:.0f} W for 2 min ({low_s}–{high_s} s accepted)"
+        )
+    all_out_start, all_out_end = hard[1]
+    recovery_s = all_out_start - cp4_end
+    if recovery_s < MIN_RECOVERY_S:
+        raise InputError(
+            f"the recovery between the CP4 interval and the all-out lasts {recovery_s} s; "
+            f"the analysis needs at least {MIN_RECOVERY_S} s below CP"
+        )
+    recovery_power_w = float(power[cp4_end:all_out_start].mean())
+    if recovery_power_w >= cp_w:
+        raise InputError(
+            f"the recovery averages {recovery_power_w:.0f} W, not below CP ({cp_w:.0f} W): "
+            "recovery must be ridden below CP"
+        )
+    all_out_s = all_out_end - all_out_start
+    low_s, high_s = ALL_OUT_S
+    if not low_s <= all_out_s <= high_s:
+        raise InputError(
+            f"this is not an interval test: its last effort above CP ({cp_w:.0f} W) lasts "
+            f"{all_out_s} s, where the protocol ends with a 3-minute all-out (Fig. 4; "
+            f"{low_s}–{high_s} s above CP accepted)"
+        )
+    first_w = float(power[all_out_start : all_out_start + 30].mean())
+    last_w = float(power[all_out_end - 30 : all_out_end].mean())
+    if first_w - last_w < max(MIN_ALL_OUT_FADE_W, MIN_ALL_OUT_FADE_FRACTION * last_w):
+        raise InputError(
+            f"this is not an interval test: its last effort does not fade as an all-out does "
+            f"(first 30 s {first_w:.0f} W, last 30 s {last_w:.0f} W); the protocol (Fig. 4) "
+            "ends with a 3-minute all-out that starts with a sprint and fades towards CP"
+        )
+    return cp4_start, cp4_end, all_out_start, all_out_end
 
 
 def _validated_series(time_s: np.ndarray, power_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
