@@ -114,6 +114,15 @@ def test_fit_recovery_with_one_recovery_power_exits_2_with_the_reason(tmp_path, 
     assert "two or more recovery powers" in err and len(err.strip().splitlines()) == 1
 
 
+def test_fit_recovery_names_a_refused_file_once(tmp_path, cli):
+    path = write_csv(tmp_path / "easy.csv", np.arange(1800.0), np.full(1800, 150.0))
+    code, out, err = cli("fit", "recovery", path, "--cp-w", 242, "--awc-j", 7841)
+    assert code == 2 and out == ""
+    assert err == f"pacinglab: {path}: no effort above CP (242 W) lasting 30 s or more: " + (
+        "the interval test needs 2 min at CP4 = 275 W after the warm-up\n"
+    )
+
+
 def test_fit_recovery_without_cp_says_where_to_get_it(tmp_path, cli):
     path = write_csv(tmp_path / "t.csv", np.arange(600.0), np.full(600, 100.0))
     code, _, err = cli("fit", "recovery", path)
@@ -207,6 +216,31 @@ def test_real_rides_once_fitted_as_3mt_are_refused_with_the_reasons(
     assert "this is not a 3-minute all-out test, so nothing was fitted" in err
     for reason in reasons:
         assert reason in err
+
+
+def test_ordinary_rides_are_not_fitted_as_interval_tests(shared_data, cli, athlete):
+    # Six rides once gave a line (w_rec down to −7496 J); the first is refused with the reason
+    names = [
+        "20130717_143733.fit",
+        "2019-02-17-062644-ELEMNT-297E-195-0.fit",
+        "Edge810-Vector-2013-08-16-15-35-10.fit",
+        "Karoo-Botley_BW_Swanmore_Wickham-2025-05-09-1238.fit",
+        "UrbanBiker2019-04-18_16-12.gpx",
+        "Weather_XDATA_2016_02_06_13_01_22.fit",
+    ]
+    paths = [shared_data / "rides" / name for name in names]
+    code, out, err = cli("fit", "recovery", *paths, "--athlete", athlete)
+    assert code == 2 and out == ""
+    assert err.startswith(f"pacinglab: {paths[0]}: this is not an interval test: it holds 13 ")
+    assert err.count(names[0]) == 1 and len(err.strip().splitlines()) == 1
+
+
+def test_the_step_test_is_not_an_interval_test(shared_data, cli, athlete):
+    # Once reported as "w_rec = 54537 J is within 207 J of the 44422 J spent"
+    path = shared_data / "tests" / "peripedal-step-test.csv"
+    code, _, err = cli("fit", "recovery", path, "--athlete", athlete)
+    assert code == 2
+    assert "this is not an interval test: its first effort above CP (242 W) lasts 900 s" in err
 
 
 def test_info_reads_or_refuses_every_real_file(shared_data, cli):
