@@ -157,6 +157,22 @@ def test_wbal_runs_every_model_on_a_ride(tmp_path, cli):
     assert single["w_j"] == paper["w_j"] and len(single["time_s"]) == 901
 
 
+def test_wbal_warns_when_the_ride_is_far_harder_than_the_profile(tmp_path, cli, athlete):
+    # 10 min at CP + 58 W spend 34.8 kJ above CP, 4.4 times Sub 14's AWC: W' reaches −26959 J
+    ride = write_csv(
+        tmp_path / "ride.csv", np.arange(900.0), np.where(np.arange(900) < 600, 300.0, 0.0)
+    )
+    code, out, _ = cli("wbal", ride, "--athlete", athlete, "--model", "paper")
+    assert code == 0
+    assert "  warning: W' balance (paper model) falls to -26959 J (-344 % of AWC) at 0:10:00" in out
+    document = run_json(cli, "wbal", ride, "--athlete", athlete)
+    # Bartram's time constant for D_CP = 242 W is 2287.2·242^−0.688 = 52.4 s: the balance only
+    # falls to 7841 − 58·52.4·(1 − e^(−600/52.4)) = 4802 J, so that model alone does not warn
+    for name, result in document["models"].items():
+        starts = [w.split(" falls to")[0] for w in result["warnings"]]
+        assert starts == ([] if name == "bartram" else [f"W' balance ({name} model)"]), name
+
+
 def test_wbal_paper_model_without_recovery_parameters_says_what_to_run(tmp_path, cli):
     ride = write_csv(tmp_path / "ride.csv", np.arange(60.0), np.full(60, 250.0))
     athlete = tmp_path / "athlete.json"
@@ -264,6 +280,10 @@ def test_wbal_on_a_real_hilly_ride(shared_data, tmp_path, cli):
         assert result["w_j"][0] == 7841, name
         assert max(result["w_j"]) <= 7841 + 1e-9, name
         assert result["min_w_j"] == min(result["w_j"]), name
+    # Sub 14's profile is far below this rider: the paper's model reaches −284524 J, −3629 %
+    assert document["models"]["paper"]["warnings"][0].startswith(
+        "W' balance (paper model) falls to -284524 J (-3629 % of AWC) at 2:14:48"
+    )
     # one value per second of the 1 Hz grid plus the start (w_j[0] is the full tank)
     last_record_s = int(read_activity(ride).time_s[-1])
     assert len(document["models"]["paper"]["time_s"]) == last_record_s + 2

@@ -224,3 +224,24 @@ def test_unknown_model_and_bad_power_are_refused():
         _balance([100.0, 100.0, 100.0, math.nan], "paper")
     with pytest.raises(InputError, match="non-empty"):
         _balance([], "paper")
+
+
+@pytest.mark.parametrize(("seconds", "warned"), [(43, False), (45, True)])
+def test_a_balance_below_minus_10_percent_of_awc_warns(seconds, warned):
+    # 200 W above CP spends 200 J a second (Eq. 3): 43 s leave 7841 − 8600 = −759 J (−9.7 %
+    # of AWC), 45 s leave −1159 J (−14.8 %), beyond the −10 % a fitted AWC and meter noise
+    # explain. Below 0 from second 40 on, and at 0 W the tank refills at CP − b = 19.5 J/s, so
+    # the 60 s of rest stay below 0 too: 6 + 59 s.
+    power = [CP_W + 200.0] * seconds + [0.0] * 60
+    result = _balance(power, "paper")
+    assert result.min_w_j == pytest.approx(AWC_J - 200.0 * seconds)
+    if not warned:
+        assert result.warnings == () and result.to_dict()["warnings"] == []
+        return
+    (warning,) = result.warnings
+    assert warning == (
+        "W' balance (paper model) falls to -1159 J (-15 % of AWC) at 0:00:45 and is below 0 for "
+        "65 s in all: the ride was harder than the profile (CP 242 W, AWC 7841 J) allows, so the "
+        "profile underrates the rider; refit CP and AWC with a 3MT and a and b with interval tests"
+    )
+    assert result.to_dict()["warnings"] == [warning]

@@ -266,6 +266,7 @@ def _cmd_wbal(args: argparse.Namespace) -> int:
         )
     for name, reason in skipped.items():
         print(f"  {name:<20} skipped: {reason}")
+    _print_warnings([warning for result in results.values() for warning in result.warnings])
     return EXIT_OK
 
 

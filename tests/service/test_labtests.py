@@ -382,5 +382,9 @@ def test_ride_has_a_summary_and_nothing_to_apply(
     assert curve[600] == pytest.approx(300.0)  # the best 10 minutes are the second half
     # 600 s at 58 W above CP spend 34.8 kJ, far beyond the 7841 J of AWC: the balance goes negative
     assert test.result["w_prime_balance"]["min_w_j"] < 0
+    # ... to 7841 − (10 + 600·58) = −26959 J with the paper's model (the first 10 min recover
+    # 242 − (0.0772·200 + 222.5) = 4.06 W at the cap, so only the 600 s at 300 W count)
+    (warning,) = test.warnings
+    assert warning.startswith("W' balance (paper model) falls to -26959 J (-344 % of AWC)")
     with pytest.raises(InputError, match="no parameters"):
         labtests_service.apply_test(db_session=db_session, test_id=test.id, user=coach)

@@ -10,7 +10,8 @@ Analyses by kind (each reads the file with `pacinglab.io.read_activity_bytes`, t
   under `recovery_fit`; applying it sets recovery_a and recovery_b_w.
 - `ride`: `summarise_activity` under `summary`, the mean-maximal power curve under
   `power_curve`, and the W' balance (the paper's model when a and b are known, Skiba's
-  integral model otherwise) under `w_prime_balance`. A ride has nothing to apply.
+  integral model otherwise) under `w_prime_balance`, whose warning (W' below −10 % of AWC:
+  the profile underrates the athlete) is the test's. A ride has nothing to apply.
 """
 
 from __future__ import annotations
@@ -330,5 +331,5 @@ def _analyse_ride(athlete: Athlete, series: Any, power_w: np.ndarray) -> dict[st
             "mmp_w": mean_maximal_power(power_w, durations_s).tolist(),
         },
         "w_prime_balance": balance.to_dict(),
-        "warnings": [],
+        "warnings": list(balance.warnings),
     }

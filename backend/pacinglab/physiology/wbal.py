@@ -20,14 +20,19 @@ showing rather than hiding; `WPrimeBalance.time_below_zero_s` counts those secon
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.signal import lfilter
 
 from pacinglab.errors import InputError
+from pacinglab.text import clock_text
 
 WBAL_MODELS: tuple[str, ...] = ("paper", "skiba-integral", "skiba-differential", "bartram")
+
+OVERDRAWN_FRACTION_OF_AWC = 0.10
+"""A balance below −10 % of AWC is more than the noise of a power meter and a fitted AWC
+explain: the ride was harder than the profile allows, so the profile underrates the athlete."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +42,7 @@ class WPrimeBalance:
     `time_s` holds n + 1 instants 0, 1, ..., n for n seconds of power: `w_j[0]` is the full tank
     (AWC) at the start and `w_j[k + 1]` the balance at the end of second k. `tau_s` is the
     recovery time constant of the integral models (one per ride) and None for the others.
+    `warnings` says when the balance falls below −10 % of AWC (`OVERDRAWN_FRACTION_OF_AWC`).
     """
 
     model: str
@@ -48,6 +54,7 @@ class WPrimeBalance:
     min_time_s: float
     time_below_zero_s: float
     tau_s: float | None = None
+    warnings: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
         """JSON-ready form: arrays as lists, the minimum and when it happens."""
@@ -61,6 +68,7 @@ class WPrimeBalance:
             "min_time_s": self.min_time_s,
             "time_below_zero_s": self.time_below_zero_s,
             "tau_s": self.tau_s,
+            "warnings": list(self.warnings),
         }
 
 
@@ -148,16 +156,30 @@ def w_prime_balance(
     w_j = np.concatenate(([awc_j], w_end))
     time_s = np.arange(w_j.size, dtype=float)
     k_min = int(np.argmin(w_j))
+    min_w_j = float(w_j[k_min])
+    below_zero_s = float(np.count_nonzero(w_end < 0.0))
+    warnings = []
+    if min_w_j < -OVERDRAWN_FRACTION_OF_AWC * awc_j:
+        refit = "CP and AWC with a 3MT" + (
+            " and a and b with interval tests" if model == "paper" else ""
+        )
+        warnings.append(
+            f"W' balance ({model} model) falls to {min_w_j:.0f} J ({100 * min_w_j / awc_j:.0f} % "
+            f"of AWC) at {clock_text(float(time_s[k_min]))} and is below 0 for "
+            f"{below_zero_s:.0f} s in all: the ride was harder than the profile (CP {cp_w:g} W, "
+            f"AWC {awc_j:g} J) allows, so the profile underrates the rider; refit {refit}"
+        )
     return WPrimeBalance(
         model=model,
         cp_w=float(cp_w),
         awc_j=float(awc_j),
         time_s=time_s,
         w_j=w_j,
-        min_w_j=float(w_j[k_min]),
+        min_w_j=min_w_j,
         min_time_s=float(time_s[k_min]),
-        time_below_zero_s=float(np.count_nonzero(w_end < 0.0)),
+        time_below_zero_s=below_zero_s,
         tau_s=tau_s,
+        warnings=tuple(warnings),
     )
 
 
