@@ -277,6 +277,24 @@ def test_record_not_at_1_hz_is_refused():
 # --- recognising the Fig. 4 protocol ------------------------------------------------------
 
 
+@pytest.mark.parametrize("subject", sorted(TABLE_II))
+def test_every_generated_interval_test_is_recognised(subject):
+    """Five seeds of every protocol test pass the protocol checks (docs/calibration.md); the
+    shortest all-out above CP among them is Sub 9's, about 115 s (limit 60 s)."""
+    for seed in range(5):
+        for i, (power_w, recovery_s) in enumerate(PROTOCOLS[subject]):
+            time_s, power = _interval_test(
+                subject,
+                power_w,
+                recovery_s,
+                seed=1000 * seed + i,
+                noise_w=NOISE_W.get(subject, 2.0),
+            )
+            test = _analyse(subject, time_s, power)  # raises when refused
+            assert test.cp4_end_s - test.cp4_start_s == 120, (seed, power_w, recovery_s)
+            assert test.all_out_end_s - test.all_out_start_s >= 110, (seed, power_w, recovery_s)
+
+
 def test_an_effort_before_the_cp4_interval_is_not_the_protocol():
     """A 60 s surge at 400 W in the warm-up makes three efforts above CP where Fig. 4 has two."""
     time_s, power = _noiseless(14, 160, 120)
