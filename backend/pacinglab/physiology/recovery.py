@@ -184,7 +184,11 @@ def analyse_interval_test(
     rounding when the record is almost noiseless. An unsaturated test inside the margin is
     dropped too, which costs data but never biases the fit.
 
-    Raises InputError when the record is not a 1 Hz series or a phase cannot be found.
+    Raises InputError, without naming the file (the caller does), when the record is not a
+    1 Hz series or does not follow the protocol: exactly two hard phases, a CP4 interval of
+    `CP4_INTERVAL_S` spending more than 0 and at most AWC, a recovery below CP, an all-out of
+    `ALL_OUT_S` that fades; and when w_rec exceeds D + margin (the tank never refills beyond
+    AWC) or falls below −margin (the protocol assumes recovery below CP, Section IV).
     """
     time, power = _validated_series(time_s, power_w)
     if not (math.isfinite(cp_w) and cp_w > 0):

@@ -178,7 +178,8 @@ def fit_three_minute_test(time_s: np.ndarray, power_w: np.ndarray) -> ThreeMinut
     `time_s` = 0, 1, 2, ... and `power_w` as from `pacinglab.io.series.power_1hz` (pauses 0 W).
     The recording may hold a warm-up and a cool-down or be trimmed to the effort. Raises
     `InputError` when the file holds no 3MT: too short, no power, a ramp or step test, a ride
-    without an all-out effort, or an effort shorter than 120 s.
+    without an all-out effort, an effort shorter than 120 s, or a fit that does not describe a
+    3MT (`three_minute_test_refusals`, every failed check named).
     """
     time_s, power_w = _validated(time_s, power_w)
     effort = _find_effort(power_w)
