@@ -209,8 +209,8 @@ def analyse_interval_test(
     if not 0.0 < deficit_j <= awc_j:
         raise InputError(
             f"the CP4 interval ({cp4_end - cp4_start} s at {power[cp4_start:cp4_end].mean():.0f} "
-            f"W) spent {deficit_j:.0f} J above CP, not a part of AWC ({awc_j:.0f} J): the "
-            f"protocol's 2 min at CP4 = {cp_w + awc_j / 240:.0f} W spend half of it; check CP "
+            f"W) spent {deficit_j:.0f} J above CP, outside 0 to AWC ({awc_j:.0f} J): the "
+            f"protocol's 2 min at CP4 = {cp_w + awc_j / 240:.0f} W spend half of AWC; check CP "
             "and AWC, or that the file is an interval test"
         )
     if abs(deficit_j - awc_j / 2) > 0.25 * awc_j:
