@@ -114,6 +114,15 @@ def test_fit_recovery_with_one_recovery_power_exits_2_with_the_reason(tmp_path, 
     assert "two or more recovery powers" in err and len(err.strip().splitlines()) == 1
 
 
+def test_fit_recovery_names_a_refused_file_once(tmp_path, cli):
+    path = write_csv(tmp_path / "easy.csv", np.arange(1800.0), np.full(1800, 150.0))
+    code, out, err = cli("fit", "recovery", path, "--cp-w", 242, "--awc-j", 7841)
+    assert code == 2 and out == ""
+    assert err == f"pacinglab: {path}: no effort above CP (242 W) lasting 30 s or more: " + (
+        "the interval test needs 2 min at CP4 = 275 W after the warm-up\n"
+    )
+
+
 def test_fit_recovery_without_cp_says_where_to_get_it(tmp_path, cli):
     path = write_csv(tmp_path / "t.csv", np.arange(600.0), np.full(600, 100.0))
     code, _, err = cli("fit", "recovery", path)
@@ -148,6 +157,22 @@ def test_wbal_runs_every_model_on_a_ride(tmp_path, cli):
     assert single["w_j"] == paper["w_j"] and len(single["time_s"]) == 901
 
 
+def test_wbal_warns_when_the_ride_is_far_harder_than_the_profile(tmp_path, cli, athlete):
+    # 10 min at CP + 58 W spend 34.8 kJ above CP, 4.4 times Sub 14's AWC: W' reaches −26959 J
+    ride = write_csv(
+        tmp_path / "ride.csv", np.arange(900.0), np.where(np.arange(900) < 600, 300.0, 0.0)
+    )
+    code, out, _ = cli("wbal", ride, "--athlete", athlete, "--model", "paper")
+    assert code == 0
+    assert "  warning: W' balance (paper model) falls to -26959 J (-344 % of AWC) at 0:10:00" in out
+    document = run_json(cli, "wbal", ride, "--athlete", athlete)
+    # Bartram's time constant for D_CP = 242 W is 2287.2·242^−0.688 = 52.4 s: the balance only
+    # falls to 7841 − 58·52.4·(1 − e^(−600/52.4)) = 4802 J, so that model alone does not warn
+    for name, result in document["models"].items():
+        starts = [w.split(" falls to")[0] for w in result["warnings"]]
+        assert starts == ([] if name == "bartram" else [f"W' balance ({name} model)"]), name
+
+
 def test_wbal_paper_model_without_recovery_parameters_says_what_to_run(tmp_path, cli):
     ride = write_csv(tmp_path / "ride.csv", np.arange(60.0), np.full(60, 250.0))
     athlete = tmp_path / "athlete.json"
@@ -169,8 +194,73 @@ def test_real_ramp_and_step_tests_are_refused_as_3mt(shared_data, cli, name):
     assert len(err.strip().splitlines()) == 1
 
 
+def _real_files(shared_data):
+    return sorted((shared_data / "rides").iterdir()) + sorted((shared_data / "tests").iterdir())
+
+
+def test_no_real_ride_or_exercise_test_is_taken_for_a_3mt(shared_data, cli, tmp_path):
+    # None of them is a 3MT (MANIFEST.md); each is refused on one line and writes nothing
+    athlete = tmp_path / "athlete.json"
+    for path in _real_files(shared_data):
+        code, out, err = cli("fit", "3mt", path, "--update-athlete", athlete)
+        assert code == 2, f"{path.name}: {out}"
+        assert err.startswith(f"pacinglab: {path}: ") and len(err.strip().splitlines()) == 1
+        assert not athlete.exists()
+
+
+@pytest.mark.parametrize(
+    ("name", "reasons"),
+    [
+        # fitted as CP 362.8 W, alpha 0.548 1/s, R² 0.53 before the checks
+        (
+            "sweatpy-ardennes-4078723797.fit",
+            ["residual is 45 W RMS, 12 % of CP", "within 2 s of the peak (alpha 0.548 1/s)",
+             "alpha_per_s = 0.5480 1/s lies outside the athlete range 0.001–0.5 1/s"],
+        ),
+        # fitted as CP 337 W with the paper's area above CP at −1567 J
+        (
+            "Edge810-Vector-2013-08-16-15-35-10.fit",
+            ["paper's area above CP (Fig. 2) is -1567 J", "residual is 53 W RMS, 16 % of CP"],
+        ),
+    ],
+)  # fmt: skip
+def test_real_rides_once_fitted_as_3mt_are_refused_with_the_reasons(
+    shared_data, cli, name, reasons
+):
+    code, _, err = cli("fit", "3mt", shared_data / "rides" / name)
+    assert code == 2
+    assert "this is not a 3-minute all-out test, so nothing was fitted" in err
+    for reason in reasons:
+        assert reason in err
+
+
+def test_ordinary_rides_are_not_fitted_as_interval_tests(shared_data, cli, athlete):
+    # Six rides once gave a line (w_rec down to −7496 J); the first is refused with the reason
+    names = [
+        "20130717_143733.fit",
+        "2019-02-17-062644-ELEMNT-297E-195-0.fit",
+        "Edge810-Vector-2013-08-16-15-35-10.fit",
+        "Karoo-Botley_BW_Swanmore_Wickham-2025-05-09-1238.fit",
+        "UrbanBiker2019-04-18_16-12.gpx",
+        "Weather_XDATA_2016_02_06_13_01_22.fit",
+    ]
+    paths = [shared_data / "rides" / name for name in names]
+    code, out, err = cli("fit", "recovery", *paths, "--athlete", athlete)
+    assert code == 2 and out == ""
+    assert err.startswith(f"pacinglab: {paths[0]}: this is not an interval test: it holds 13 ")
+    assert err.count(names[0]) == 1 and len(err.strip().splitlines()) == 1
+
+
+def test_the_step_test_is_not_an_interval_test(shared_data, cli, athlete):
+    # Once reported as "w_rec = 54537 J is within 207 J of the 44422 J spent"
+    path = shared_data / "tests" / "peripedal-step-test.csv"
+    code, _, err = cli("fit", "recovery", path, "--athlete", athlete)
+    assert code == 2
+    assert "this is not an interval test: its first effort above CP (242 W) lasts 900 s" in err
+
+
 def test_info_reads_or_refuses_every_real_file(shared_data, cli):
-    files = sorted((shared_data / "rides").iterdir()) + sorted((shared_data / "tests").iterdir())
+    files = _real_files(shared_data)
     assert len(files) == 10  # MANIFEST.md lists 8 rides and 2 tests
     for path in files:
         code, out, err = cli("info", path, "--json")
@@ -190,6 +280,10 @@ def test_wbal_on_a_real_hilly_ride(shared_data, tmp_path, cli):
         assert result["w_j"][0] == 7841, name
         assert max(result["w_j"]) <= 7841 + 1e-9, name
         assert result["min_w_j"] == min(result["w_j"]), name
+    # Sub 14's profile is far below this rider: the paper's model reaches −284524 J, −3629 %
+    assert document["models"]["paper"]["warnings"][0].startswith(
+        "W' balance (paper model) falls to -284524 J (-3629 % of AWC) at 2:14:48"
+    )
     # one value per second of the 1 Hz grid plus the start (w_j[0] is the full tank)
     last_record_s = int(read_activity(ride).time_s[-1])
     assert len(document["models"]["paper"]["time_s"]) == last_record_s + 2

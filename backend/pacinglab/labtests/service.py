@@ -10,7 +10,8 @@ Analyses by kind (each reads the file with `pacinglab.io.read_activity_bytes`, t
   under `recovery_fit`; applying it sets recovery_a and recovery_b_w.
 - `ride`: `summarise_activity` under `summary`, the mean-maximal power curve under
   `power_curve`, and the W' balance (the paper's model when a and b are known, Skiba's
-  integral model otherwise) under `w_prime_balance`. A ride has nothing to apply.
+  integral model otherwise) under `w_prime_balance`, whose warning (W' below −10 % of AWC:
+  the profile underrates the athlete) is the test's. A ride has nothing to apply.
 """
 
 from __future__ import annotations
@@ -270,6 +271,12 @@ def fitted_parameters(test: LabTest) -> dict[str, float]:
     result = test.result or {}
     if test.kind == "3mt":
         fit = result["fit"]
+        refusals = _three_minute_test_refusals(fit)
+        if refusals:
+            raise InputError(
+                f"lab test {test.id} cannot be applied: its file is not a 3-minute all-out test "
+                f"({'; '.join(refusals)}); upload a 3MT and apply that"
+            )
         return {"cp_w": fit["cp_w"], "awc_j": fit["awc_j"], "alpha_per_s": fit["alpha_per_s"]}
     if test.kind == "interval":
         recovery = result.get("recovery_fit") or {}
@@ -281,6 +288,21 @@ def fitted_parameters(test: LabTest) -> dict[str, float]:
         f"lab test {test.id} is a ride: it has a summary and a W' balance but no parameters "
         "to apply; upload a 3MT or interval tests to calibrate the athlete"
     )
+
+
+def _three_minute_test_refusals(stored_fit: dict[str, Any]) -> tuple[str, ...]:
+    """Why a stored 3MT fit (one analysed before the checks existed, say) is not a 3MT."""
+    from pacinglab.physiology.three_minute_test import (
+        ThreeMinuteTestFit,
+        three_minute_test_refusals,
+    )
+
+    names = [name for name in ThreeMinuteTestFit.__dataclass_fields__ if name != "warnings"]
+    missing = [name for name in names if stored_fit.get(name) is None]
+    if missing:
+        return (f"the stored fit has no {', '.join(missing)}",)
+    fit = ThreeMinuteTestFit(**{name: stored_fit[name] for name in names})
+    return three_minute_test_refusals(fit)
 
 
 def _analyse_three_minute_test(
@@ -366,5 +388,5 @@ def _analyse_ride(athlete: Athlete, series: Any, power_w: np.ndarray) -> dict[st
             "mmp_w": mean_maximal_power(power_w, durations_s).tolist(),
         },
         "w_prime_balance": balance.to_dict(),
-        "warnings": [],
+        "warnings": list(balance.warnings),
     }
