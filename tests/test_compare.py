@@ -7,6 +7,8 @@ import json
 import numpy as np
 import pytest
 
+from pacinglab.analysis.compare import compare_rides
+from pacinglab.analysis.traces import RideTrace
 from pacinglab.errors import InputError
 from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import Course
@@ -14,7 +16,6 @@ from pacinglab.physics.dynamics import steady_speed_mps
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
 from pacinglab.solver.baselines import best_constant_power
-from pacinglab.solver.compare import RideTrace, compare_rides
 from pacinglab.solver.result import PacingSolution
 
 from conftest import TABLE_II

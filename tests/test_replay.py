@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from pacinglab.analysis.replay import replay_ride
 from pacinglab.io import read_activity
 from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import course_from_track
 from pacinglab.physics.parameters import Physiology, Rider
-from pacinglab.physics.replay import replay_ride
 
 from conftest import TABLE_II
 from synthetic_rides import simulated_ride

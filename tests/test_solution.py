@@ -1,10 +1,13 @@
-"""`PacingSolution.km_splits`: the per-km table of a plan."""
+"""`PacingSolution`: the per-km table of a plan, and its JSON document read back."""
 
 import dataclasses
+import json
+import re
 
 import numpy as np
 import pytest
 
+from pacinglab.errors import InputError
 from pacinglab.solver.result import PacingSolution
 
 STEP_M = 99.93  # the DP's step on a 2997.9 m course split into 30 equal steps
@@ -85,3 +88,35 @@ def test_a_course_of_whole_kilometres_has_no_empty_last_split():
     splits = short.km_splits()
     assert [s.distance_m for s in splits] == [1000.000001]
     assert splits[0].time_s == pytest.approx(99.0, abs=1e-9)
+
+
+def test_a_stored_solution_reads_back_as_it_was_written():
+    plan = dataclasses.replace(
+        solution(start_m=1499.0),
+        grid={"step_m": STEP_M, "v_nodes": 25},
+        notes=("a note",),
+    )
+    # through JSON text, as the solve's stored result is
+    document = json.loads(json.dumps(plan.to_dict()))
+    again = PacingSolution.from_dict(document)
+    assert again.to_dict() == plan.to_dict()
+    # the arrays come back as float arrays of the same values (the km splits read them)
+    assert again.distance_m.dtype == np.float64
+    assert again.km_splits() == plan.km_splits()
+    assert again.mode == plan.mode and again.notes == ("a note",)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"format": "pacinglab.athlete"}, "format 'pacinglab.athlete' version 1; expected"),
+        ({"version": 2}, "format 'pacinglab.solution' version 2; expected"),
+        ({"time_s": None}, "the solution lacks time_s"),
+    ],
+)
+def test_a_document_of_another_kind_is_refused_by_name(change, message):
+    document = solution().to_dict()
+    document.update(change)
+    document = {key: value for key, value in document.items() if value is not None}
+    with pytest.raises(InputError, match=re.escape(message)):
+        PacingSolution.from_dict(document)

@@ -107,9 +107,9 @@ def _print_simulation(result: Any, course: Any) -> None:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from pacinglab.analysis.replay import replay_ride
     from pacinglab.io import read_activity
     from pacinglab.io.courses import read_course
-    from pacinglab.physics.replay import replay_ride
 
     series = read_activity(args.file)
     course = read_course(args.file)

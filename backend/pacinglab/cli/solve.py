@@ -60,10 +60,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from pacinglab.analysis.compare import compare_rides
+    from pacinglab.analysis.traces import RideTrace
     from pacinglab.io import read_activity
     from pacinglab.io.courses import read_course
     from pacinglab.solver.baselines import best_constant_power
-    from pacinglab.solver.compare import RideTrace, compare_rides
     from pacinglab.solver.solve import solve
 
     course = read_course(args.course)

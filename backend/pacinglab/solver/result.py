@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from pacinglab.errors import InputError
+
 FORMAT_NAME = "pacinglab.solution"
 FORMAT_VERSION = 1
 
@@ -124,3 +126,56 @@ class PacingSolution:
             "solve_time_s": self.solve_time_s,
             "notes": list(self.notes),
         }
+
+    @classmethod
+    def from_dict(cls, document: dict[str, Any], *, source: str = "the solution") -> PacingSolution:
+        """The solution of a versioned JSON document (module docstring), as `to_dict` writes it.
+
+        Refuses a document of another format or version, or one without a field, naming what
+        is wrong; `source` names the document in the message.
+        """
+        if not isinstance(document, dict):
+            raise InputError(
+                f"{source} is not a {FORMAT_NAME} document: its top level is "
+                f"{type(document).__name__}, not an object"
+            )
+        kind = (document.get("format"), document.get("version"))
+        if kind != (FORMAT_NAME, FORMAT_VERSION):
+            raise InputError(
+                f"{source} is format {kind[0]!r} version {kind[1]!r}; "
+                f"expected {FORMAT_NAME!r} version {FORMAT_VERSION}"
+            )
+        missing = [name for name in _DOCUMENT_FIELDS if name not in document]
+        if missing:
+            raise InputError(f"{source} lacks {', '.join(missing)}")
+        return cls(
+            distance_m=np.asarray(document["distance_m"], dtype=np.float64),
+            power_w=np.asarray(document["power_w"], dtype=np.float64),
+            speed_mps=np.asarray(document["speed_mps"], dtype=np.float64),
+            w_j=np.asarray(document["w_j"], dtype=np.float64),
+            time_s=np.asarray(document["time_s"], dtype=np.float64),
+            mode=tuple(document["mode"]),
+            total_time_s=float(document["total_time_s"]),
+            dp_time_s=float(document["dp_time_s"]),
+            preset=str(document["preset"]),
+            grid=dict(document["grid"]),
+            start=dict(document["start"]),
+            solve_time_s=float(document["solve_time_s"]),
+            notes=tuple(document.get("notes") or ()),
+        )
+
+
+_DOCUMENT_FIELDS = (
+    "distance_m",
+    "power_w",
+    "speed_mps",
+    "w_j",
+    "time_s",
+    "mode",
+    "total_time_s",
+    "dp_time_s",
+    "preset",
+    "grid",
+    "start",
+    "solve_time_s",
+)

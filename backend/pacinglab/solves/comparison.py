@@ -8,10 +8,8 @@ read again from its stored file and mapped onto the solve's course by distance
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 from typing import Any
 
-import numpy as np
 from sqlalchemy.orm import Session
 
 from pacinglab.athlete import parse_athlete, physiology_of
@@ -35,8 +33,10 @@ def compare_with_ride(
     InputError when the test is not a ride of the solve's athlete, its file has no power, or
     the ride does not cover the solve's course.
     """
+    from pacinglab.analysis.compare import compare_rides
+    from pacinglab.analysis.traces import RideTrace
     from pacinglab.io import read_activity_bytes
-    from pacinglab.solver.compare import RideTrace, compare_rides
+    from pacinglab.solver.result import PacingSolution
 
     solve = solves_service.get(db_session=db_session, user=user, solve_id=solve_id)
     test = labtests_service.get(db_session=db_session, user=user, test_id=ride_test_id)
@@ -53,14 +53,7 @@ def compare_with_ride(
     course_row = courses_service.get(db_session=db_session, user=user, course_id=solve.course_id)
     course = courses_service.road_course(course_row)
     profile = parse_athlete(solve.athlete_profile, source=f"athlete profile of solve {solve_id}")
-    result = solve.result
-    solution = SimpleNamespace(
-        **{
-            name: np.asarray(result[name], dtype=np.float64)
-            for name in ("distance_m", "time_s", "power_w", "speed_mps", "w_j")
-        },
-        notes=tuple(result.get("notes") or ()),
-    )
+    solution = PacingSolution.from_dict(solve.result, source=f"the result of solve {solve_id}")
     series = read_activity_bytes(blob_store.read(test.blob_sha256), test.filename)
     try:
         recorded = RideTrace.from_recording(series, course, physiology=physiology_of(profile))

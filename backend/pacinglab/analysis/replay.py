@@ -18,17 +18,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pacinglab.analysis.recording import PAUSE_S, carried_forward, distance_along
 from pacinglab.errors import InputError
 from pacinglab.io.series import ActivitySeries
 from pacinglab.physics import virtual_elevation
-from pacinglab.physics.course import Course, course_section, geodesic_steps
+from pacinglab.physics.course import Course, course_section
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, simulate
 from pacinglab.physics.virtual_elevation import VirtualElevationFit
 from pacinglab.text import clock_text
-
-PAUSE_S = 5.0
-"""A recording step longer than this (s) is a pause: it counts in neither time nor plan."""
 
 STOP_SPEED_MPS = 1.0
 """Slower than this (m/s) the rider is stopping or stopped (traffic, a junction)."""
@@ -214,27 +212,6 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(changes[::2], changes[1::2], strict=True)]
 
 
-def distance_along(series: ActivitySeries, length_m: float) -> np.ndarray:
-    """Each sample's distance along the course, scaled to the course's length.
-
-    From the positions when the ride has them (the course is drawn from them), else from the
-    device's distance channel. Missing values are carried forward; the result never decreases.
-    """
-    if series.latitude_deg is not None and series.longitude_deg is not None:
-        latitude = _carried(series.latitude_deg)
-        longitude = _carried(series.longitude_deg)
-        _, step_m = geodesic_steps(latitude, longitude)
-        along = np.concatenate(([0.0], np.cumsum(np.nan_to_num(step_m))))
-    elif series.distance_m is not None:
-        along = _carried(series.distance_m)
-        along = np.maximum.accumulate(np.nan_to_num(along - along[np.isfinite(along)][0]))
-    else:
-        raise InputError("the ride has neither positions nor distance, so it cannot be replayed")
-    if along[-1] <= 0:
-        raise InputError("the ride does not move: its distance never grows")
-    return along * (length_m / along[-1])
-
-
 def _speed(series: ActivitySeries) -> np.ndarray:
     """The speed channel, or speed from the distance channel where there is none."""
     if series.speed_mps is not None and np.isfinite(series.speed_mps).any():
@@ -243,17 +220,4 @@ def _speed(series: ActivitySeries) -> np.ndarray:
         raise InputError(
             "the ride has no speed or distance channel, so CdA and Crr cannot be fitted"
         )
-    return np.gradient(_carried(series.distance_m), series.time_s)
-
-
-def _carried(values: np.ndarray) -> np.ndarray:
-    """NaNs replaced by the last value before them (the first value fills a leading gap)."""
-    values = np.asarray(values, dtype=float)
-    known = np.isfinite(values)
-    if not known.any():
-        return values
-    index = np.where(known, np.arange(values.size), 0)
-    np.maximum.accumulate(index, out=index)
-    filled = values[index]
-    filled[: int(np.argmax(known))] = values[known][0]
-    return filled
+    return np.gradient(carried_forward(series.distance_m), series.time_s)
