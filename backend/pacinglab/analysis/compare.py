@@ -120,6 +120,8 @@ class RideComparison:
     range (positive: the other ride is slower); the kilometres' `time_lost_s` add up to it.
     `most_lost_km` indexes `kms`. `power_sd_w` is the time-weighted standard deviation of each
     ride's 100 m mean powers (the paper: 7.2 W lower for the optimum than for Sub 14's ride).
+    `notes` say what was done to the rides' data, `warnings` what could not be checked (a ride
+    without positions matched to the course by its length only), each led by the ride's label.
     """
 
     labels: tuple[str, str]
@@ -133,6 +135,7 @@ class RideComparison:
     power_sd_w: tuple[float | None, float | None]
     grid: ComparisonGrid
     notes: tuple[str, ...] = field(default_factory=tuple)
+    warnings: tuple[str, ...] = field(default_factory=tuple)
 
     @property
     def time_lost_per_km_s(self) -> np.ndarray:
@@ -148,6 +151,7 @@ class RideComparison:
             f"{other} {'loses' if self.time_difference_s >= 0 else 'gains'} "
             f"{abs(self.time_difference_s):.1f} s"
         ]
+        lines += [f"warning: {warning}" for warning in self.warnings]
         for number, km in enumerate(self.kms, start=1):
             mark = " (most lost)" if number - 1 == self.most_lost_km else ""
             lines.append(f"km {number}{mark}: {km.reason}")
@@ -168,6 +172,7 @@ class RideComparison:
             "power_sd_w": [_number(value) for value in self.power_sd_w],
             "grid": self.grid.to_dict(),
             "notes": list(self.notes),
+            "warnings": list(self.warnings),
         }
 
 
@@ -270,11 +275,9 @@ def compare_rides(
             )
         )
 
-    notes = [
-        f"{label}: {note}"
-        for label, trace in zip(label_pair, (reference, other), strict=True)
-        for note in trace.notes
-    ]
+    traces = tuple(zip(label_pair, (reference, other), strict=True))
+    notes = [f"{label}: {note}" for label, trace in traces for note in trace.notes]
+    warnings = [f"{label}: {warning}" for label, trace in traces for warning in trace.warnings]
     return RideComparison(
         labels=label_pair,
         start_m=start_m,
@@ -298,6 +301,7 @@ def compare_rides(
             other_w_j=other_at.w_j,
         ),
         notes=tuple(notes),
+        warnings=tuple(warnings),
     )
 
 

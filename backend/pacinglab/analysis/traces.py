@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pacinglab.analysis.recording import PAUSE_S, distance_along
+from pacinglab.analysis.recording import OFFSET_QUANTILE, PAUSE_S, course_offset, distance_along
 from pacinglab.errors import InputError
 from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import Course, geodesic_steps
@@ -20,6 +20,12 @@ COVERAGE_TOLERANCE = 0.03
 """A recorded ride whose own length differs from the course's by more than this fraction is
 not a ride of the whole course (a GPS track of the same road measures within about 1 %)."""
 
+OFF_COURSE_M = 100.0
+"""A recorded ride with positions, on a course with positions, follows the course when 95 %
+of its positions (`recording.OFFSET_QUANTILE`) lie within this distance of the course line (m):
+a GPS fix is within about 10 m of the road, and a course drawn on a map within a road's width
+of the road ridden; a parallel road, a detour or another place lies farther."""
+
 
 @dataclass(frozen=True)
 class RideTrace:
@@ -28,7 +34,8 @@ class RideTrace:
     `distance_m` (strictly increasing, from the course start) and `time_s` (elapsed, never
     decreasing) at the points; `speed_mps` and `w_j` (W' balance, Eq. 10) at the points and
     `power_w` (mean pedal power over each interval) where known, else None. `source` says where
-    the trace came from (simulation, solution or recording).
+    the trace came from (simulation, solution or recording). `notes` say what was done to the
+    data, `warnings` what could not be checked.
     """
 
     distance_m: np.ndarray
@@ -38,6 +45,7 @@ class RideTrace:
     w_j: np.ndarray | None = None
     source: str = ""
     notes: tuple[str, ...] = field(default_factory=tuple)
+    warnings: tuple[str, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
         distance = np.asarray(self.distance_m, dtype=np.float64)
@@ -115,17 +123,21 @@ class RideTrace:
 
         Each sample's distance along the course comes from its positions (or the device's
         distance channel without them), scaled to the course length, as in the replay of a
-        recorded ride (`pacinglab.analysis.replay`). A ride whose own length differs from the
-        course's by more than `COVERAGE_TOLERANCE` is refused: it does not cover the course (or
-        covers more, with a warm-up). Elapsed time leaves out pauses, recording steps longer
-        than `PAUSE_S` (5 s, the recorder stopped); a stop with the recorder running counts,
-        as it does in a race. The clock starts when the rider leaves the start and stops on
-        arrival. Power over each recording step is the power recorded at its end (missing
-        samples 0 W). With `physiology`, the W' balance follows the paper's Eq. (10) exactly
-        for that piecewise-constant power, from `w0_j` (AWC when None), capped at AWC and not
-        clipped at 0 (a negative balance means the ride held more than the model allows); a
-        pause refills it at the 0 W rate, CP − b.
+        recorded ride (`pacinglab.analysis.replay`). Where both the ride and the course have
+        positions, a ride that does not follow the course (5 % of its positions farther than
+        `OFF_COURSE_M` from the course line, `recording.course_offset`) is refused; without
+        positions only the length can be matched, and `warnings` says so. A ride whose own
+        length differs from the course's by more than `COVERAGE_TOLERANCE` is refused: it does
+        not cover the course (or covers more, with a warm-up). Elapsed time leaves out pauses,
+        recording steps longer than `PAUSE_S` (5 s, the recorder stopped); a stop with the
+        recorder running counts, as it does in a race. The clock starts when the rider leaves
+        the start and stops on arrival. Power over each recording step is the power recorded
+        at its end (missing samples 0 W). With `physiology`, the W' balance follows the paper's
+        Eq. (10) exactly for that piecewise-constant power, from `w0_j` (AWC when None), capped
+        at AWC and not clipped at 0 (a negative balance means the ride held more than the
+        model allows); a pause refills it at the 0 W rate, CP − b.
         """
+        warnings = _check_follows(series, course)
         _check_coverage(series, course)
         start_m = float(course.distance_m[0])
         along_m = start_m + distance_along(series, course.length_m)
@@ -175,6 +187,7 @@ class RideTrace:
             w_j=None if w_j is None else w_j[index],
             source="recording",
             notes=tuple(notes),
+            warnings=warnings,
         )
 
 
@@ -229,6 +242,45 @@ def mean_power_w(ride: GridRide, cells: np.ndarray) -> float | None:
 
 def _interpolated(values: np.ndarray | None, trace: RideTrace, distance_m: np.ndarray):
     return None if values is None else np.interp(distance_m, trace.distance_m, values)
+
+
+def _check_follows(series: ActivitySeries, course: Course) -> tuple[str, ...]:
+    """Refuse a ride whose positions do not follow the course's (`OFF_COURSE_M`); without
+    positions on either, the warning that only the length was matched."""
+    offset = course_offset(series, course)
+    if offset is None:
+        missing = [
+            what
+            for what, latitude, longitude in (
+                ("the ride", series.latitude_deg, series.longitude_deg),
+                ("the course", course.latitude_deg, course.longitude_deg),
+            )
+            if latitude is None or longitude is None or not np.isfinite(latitude).any()
+        ]
+        return (
+            f"{' and '.join(missing)} {'have' if len(missing) > 1 else 'has'} no positions: only "
+            "the ride's length was matched to the course's, not its road; make sure it is a "
+            "ride of this course",
+        )
+    if offset.within_m > OFF_COURSE_M:
+        share = 100.0 * OFFSET_QUANTILE
+        raise InputError(
+            f"the ride does not follow the course: its positions lie up to "
+            f"{_distance_text(offset.max_m)} from the course line, {100.0 - share:.0f} % of "
+            f"them more than {_distance_text(offset.within_m)} (a ride of the course keeps "
+            f"{share:.0f} % within {OFF_COURSE_M:.0f} m); compare a ride of this course, or "
+            "import the ride as a course and compare on that"
+        )
+    return ()
+
+
+def _distance_text(distance_m: float) -> str:
+    """'38 m' below 1 km, else '50.0 km' (one decimal) or '4,012 km' (whole, from 1,000 km)."""
+    if distance_m < 1000.0:
+        return f"{distance_m:.0f} m"
+    if distance_m < 1_000_000.0:
+        return f"{distance_m / 1000:.1f} km"
+    return f"{distance_m / 1000:,.0f} km"
 
 
 def _check_coverage(series: ActivitySeries, course: Course) -> None:

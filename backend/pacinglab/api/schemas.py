@@ -163,3 +163,4 @@ class RideComparisonRead(BaseModel):
     power_sd_w: list[float | None]
     grid: dict[str, Any]
     notes: list[str]
+    warnings: list[str]

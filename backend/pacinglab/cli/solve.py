@@ -69,6 +69,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     course = read_course(args.course)
     rider, physiology, conditions = ride_setup(args, course)
+    recorded = None
+    if args.ride:
+        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
     optimal = solve(course, rider, physiology, conditions=conditions, preset=args.preset)
     constant = best_constant_power(course, rider, physiology, conditions=conditions)
     reference = RideTrace.from_solution(optimal)
@@ -80,8 +83,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             course=course,
         )
     }
-    if args.ride:
-        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
+    if recorded is not None:
         comparisons["self-paced"] = compare_rides(
             reference, recorded, labels=("optimal", "self-paced"), course=course
         )
