@@ -11,6 +11,7 @@ import numpy as np
 from pacinglab.cli.output import EXIT_OK, print_json
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
+from pacinglab.physics.splits import at_whole_km
 from pacinglab.text import clock_text
 
 
@@ -79,19 +80,21 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result.to_dict())
     else:
-        _print_simulation(result, course)
+        _print_simulation(result)
     return EXIT_OK
 
 
-def _print_simulation(result: Any, course: Any) -> None:
+def _print_simulation(result: Any) -> None:
+    """The ride at every whole kilometre and at its end (the finish, or where it stalled),
+    interpolated in distance between the simulation's breakpoints."""
     print(f"{'km':>6} {'time':>9} {'speed km/h':>11} {'W bal J':>9}")
-    marks = [*np.arange(1000.0, course.length_m, 1000.0), result.distance_m[-1]]
-    for mark in marks:
-        i = int(np.searchsorted(result.distance_m, mark))
-        i = min(i, len(result.distance_m) - 1)
+    marks_m, at = at_whole_km(
+        result.distance_m, time_s=result.time_s, speed_mps=result.speed_mps, w_j=result.w_j
+    )
+    for i, mark_m in enumerate(marks_m):
         print(
-            f"{result.distance_m[i] / 1000:6.1f} {clock_text(result.time_s[i]):>9} "
-            f"{3.6 * result.speed_mps[i]:11.1f} {result.w_j[i]:9.0f}"
+            f"{mark_m / 1000:6.1f} {clock_text(at['time_s'][i]):>9} "
+            f"{3.6 * at['speed_mps'][i]:11.1f} {at['w_j'][i]:9.0f}"
         )
     print(f"finish {clock_text(result.total_time_s)}; lowest W' balance {result.min_w_j:.0f} J")
     if result.stalled_at_m is not None:

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from pacinglab.errors import InputError
+from pacinglab.physics.splits import at_whole_km
 
 FORMAT_NAME = "pacinglab.solution"
 FORMAT_VERSION = 1
@@ -35,10 +36,6 @@ MODES = ("max", "singular", "cp", "coast", "recover")
 """Modes of the optimal control (the paper's Eq. 34): `max` the power limit CP + alpha·w (or the
 absolute cap) is active; `singular` constant speed (power follows the grade); `cp` riding at CP;
 `coast` zero power; `recover` below CP but above zero, refilling the tank."""
-
-KM_M = 1000.0
-FINISH_TOLERANCE_M = 1e-3
-"""A whole kilometre closer than this to the finish is the finish: no split of a millimetre."""
 
 
 @dataclass(frozen=True)
@@ -82,15 +79,11 @@ class PacingSolution:
         edges_m = self.distance_m
         seconds = np.diff(self.time_s)
         work_j = np.concatenate(([0.0], np.cumsum(self.power_w * seconds)))
-        first_m = (np.floor(edges_m[0] / KM_M) + 1.0) * KM_M
-        marks_m = np.arange(first_m, edges_m[-1] - FINISH_TOLERANCE_M, KM_M)
-        marks_m = np.append(marks_m, edges_m[-1])
-        time_s = np.interp(marks_m, edges_m, self.time_s)
-        w_j = np.interp(marks_m, edges_m, self.w_j)
-        done_j = np.interp(marks_m, edges_m, work_j)
+        marks_m, at = at_whole_km(edges_m, time_s=self.time_s, w_j=self.w_j, work_j=work_j)
         splits = []
         from_m, from_s, from_j = float(edges_m[0]), float(self.time_s[0]), 0.0
-        for to_m, to_s, to_w_j, to_j in zip(marks_m, time_s, w_j, done_j, strict=True):
+        rows = zip(marks_m, at["time_s"], at["w_j"], at["work_j"], strict=True)
+        for to_m, to_s, to_w_j, to_j in rows:
             steps = np.flatnonzero((edges_m[:-1] < to_m) & (edges_m[1:] > from_m))
             modes = tuple(dict.fromkeys(self.mode[i] for i in steps))
             elapsed_s = max(float(to_s) - from_s, 1e-9)
