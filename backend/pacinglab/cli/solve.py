@@ -70,14 +70,18 @@ def _print_replan_start(args: argparse.Namespace, request: Any) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from pacinglab.analysis.compare import compare_rides
+    from pacinglab.analysis.traces import RideTrace
     from pacinglab.io import read_activity
     from pacinglab.io.courses import read_course
     from pacinglab.solver.baselines import best_constant_power
-    from pacinglab.solver.compare import RideTrace, compare_rides
 
     course = read_course(args.course)
     request = ride_request(args, course)
     rider, physiology, conditions = request.rider, request.physiology, request.conditions
+    recorded = None
+    if args.ride:
+        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
     optimal = request.solve()
     constant = best_constant_power(course, rider, physiology, conditions=conditions)
     reference = RideTrace.from_solution(optimal)
@@ -89,8 +93,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             course=course,
         )
     }
-    if args.ride:
-        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
+    if recorded is not None:
         comparisons["self-paced"] = compare_rides(
             reference, recorded, labels=("optimal", "self-paced"), course=course
         )

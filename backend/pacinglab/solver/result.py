@@ -32,6 +32,9 @@ from typing import Any
 
 import numpy as np
 
+from pacinglab.errors import InputError
+from pacinglab.physics.splits import at_whole_km
+
 FORMAT_NAME = "pacinglab.solution"
 FORMAT_VERSION = 1
 
@@ -39,10 +42,6 @@ MODES = ("max", "singular", "cp", "coast", "recover")
 """Modes of the optimal control (the paper's Eq. 34): `max` the power limit CP + alpha·w (or the
 absolute cap) is active; `singular` constant speed (power follows the grade); `cp` riding at CP;
 `coast` zero power; `recover` below CP but above zero, refilling the tank."""
-
-KM_M = 1000.0
-FINISH_TOLERANCE_M = 1e-3
-"""A whole kilometre closer than this to the finish is the finish: no split of a millimetre."""
 
 
 @dataclass(frozen=True)
@@ -87,15 +86,11 @@ class PacingSolution:
         edges_m = self.distance_m
         seconds = np.diff(self.time_s)
         work_j = np.concatenate(([0.0], np.cumsum(self.power_w * seconds)))
-        first_m = (np.floor(edges_m[0] / KM_M) + 1.0) * KM_M
-        marks_m = np.arange(first_m, edges_m[-1] - FINISH_TOLERANCE_M, KM_M)
-        marks_m = np.append(marks_m, edges_m[-1])
-        time_s = np.interp(marks_m, edges_m, self.time_s)
-        w_j = np.interp(marks_m, edges_m, self.w_j)
-        done_j = np.interp(marks_m, edges_m, work_j)
+        marks_m, at = at_whole_km(edges_m, time_s=self.time_s, w_j=self.w_j, work_j=work_j)
         splits = []
         from_m, from_s, from_j = float(edges_m[0]), float(self.time_s[0]), 0.0
-        for to_m, to_s, to_w_j, to_j in zip(marks_m, time_s, w_j, done_j, strict=True):
+        rows = zip(marks_m, at["time_s"], at["w_j"], at["work_j"], strict=True)
+        for to_m, to_s, to_w_j, to_j in rows:
             steps = np.flatnonzero((edges_m[:-1] < to_m) & (edges_m[1:] > from_m))
             modes = tuple(dict.fromkeys(self.mode[i] for i in steps))
             elapsed_s = max(float(to_s) - from_s, 1e-9)
@@ -132,3 +127,56 @@ class PacingSolution:
             "notes": list(self.notes),
             **({"provenance": dict(self.provenance)} if self.provenance else {}),
         }
+
+    @classmethod
+    def from_dict(cls, document: dict[str, Any], *, source: str = "the solution") -> PacingSolution:
+        """The solution of a versioned JSON document (module docstring), as `to_dict` writes it.
+
+        Refuses a document of another format or version, or one without a field, naming what
+        is wrong; `source` names the document in the message.
+        """
+        if not isinstance(document, dict):
+            raise InputError(
+                f"{source} is not a {FORMAT_NAME} document: its top level is "
+                f"{type(document).__name__}, not an object"
+            )
+        kind = (document.get("format"), document.get("version"))
+        if kind != (FORMAT_NAME, FORMAT_VERSION):
+            raise InputError(
+                f"{source} is format {kind[0]!r} version {kind[1]!r}; "
+                f"expected {FORMAT_NAME!r} version {FORMAT_VERSION}"
+            )
+        missing = [name for name in _DOCUMENT_FIELDS if name not in document]
+        if missing:
+            raise InputError(f"{source} lacks {', '.join(missing)}")
+        return cls(
+            distance_m=np.asarray(document["distance_m"], dtype=np.float64),
+            power_w=np.asarray(document["power_w"], dtype=np.float64),
+            speed_mps=np.asarray(document["speed_mps"], dtype=np.float64),
+            w_j=np.asarray(document["w_j"], dtype=np.float64),
+            time_s=np.asarray(document["time_s"], dtype=np.float64),
+            mode=tuple(document["mode"]),
+            total_time_s=float(document["total_time_s"]),
+            dp_time_s=float(document["dp_time_s"]),
+            preset=str(document["preset"]),
+            grid=dict(document["grid"]),
+            start=dict(document["start"]),
+            solve_time_s=float(document["solve_time_s"]),
+            notes=tuple(document.get("notes") or ()),
+        )
+
+
+_DOCUMENT_FIELDS = (
+    "distance_m",
+    "power_w",
+    "speed_mps",
+    "w_j",
+    "time_s",
+    "mode",
+    "total_time_s",
+    "dp_time_s",
+    "preset",
+    "grid",
+    "start",
+    "solve_time_s",
+)
