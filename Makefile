@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint format bench bench-api clean
+.PHONY: install run test lint format browser bench bench-api clean
 
 install: $(STAMP)
 
@@ -39,7 +39,14 @@ format: install
 	$(BIN)/ruff format backend tests benchmarks
 	$(BIN)/ruff check --fix backend tests benchmarks
 
-test: lint
+# Debian's Chromium for the browser tests (tests/browser), installed where it is missing; as
+# root with apt-get only: elsewhere the browser tests skip and say why.
+browser:
+	@command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null \
+	  && apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } \
+	  || echo "no Chromium could be installed: the browser tests will skip"
+
+test: lint browser
 	$(BIN)/python -m pytest -q
 
 bench: install

@@ -2,27 +2,28 @@
 
 On start (the lifespan) it brings the database to the newest migration and starts the job
 runtime (engine, sessions, blob folder, job queue); on stop it lets running jobs finish and
-releases the database. It serves the API under `/api/v1`, its OpenAPI UI at `/docs`,
-`/healthz`, a short page at `/` and, when the folder exists, the dashboard's files from
-`frontend/` at `/static`. Repeated GETs are answered from memory while the database is
-unchanged (`pacinglab.api.read_cache`; `app.state.read_cache`, None when turned off).
+releases the database. It serves the API under `/api/v1`, its documentation at `/docs`
+(Swagger UI) and `/redoc`, `/healthz`, and the dashboard: its page at `/` and its other
+bookmarkable paths, its files from `frontend/` at `/static` (`pacinglab.api.pages`), every
+answer with the dashboard's Content-Security-Policy. Repeated GETs are answered from
+memory while the database is unchanged (`pacinglab.api.read_cache`; `app.state.read_cache`,
+None when turned off).
 """
 
 from __future__ import annotations
 
 import gc
-import html
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
 
 from fastapi import FastAPI
-from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
 from pacinglab import __version__
 from pacinglab.api.openapi import install_openapi
+from pacinglab.api.pages import ContentSecurityPolicyMiddleware, install_pages
 from pacinglab.api.problems import error_responses, install_problem_handlers
 from pacinglab.api.read_cache import ReadCache, ReadCacheMiddleware
 from pacinglab.api.routes import API_PREFIX, api_router
@@ -68,7 +69,7 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
         version=__version__,
         description=DESCRIPTION,
         lifespan=lifespan,
-        docs_url="/docs",
+        docs_url=None,
         redoc_url=None,
     )
     app.state.settings = settings
@@ -103,12 +104,9 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
         """The API's name and version, and where its documentation is."""
         return ApiIndex(name=TITLE, version=__version__, docs="/docs", openapi="/openapi.json")
 
-    @app.get("/", response_class=HTMLResponse, include_in_schema=False)
-    def index() -> str:
-        return _index_page(frontend=FRONTEND_DIR.is_dir())
-
-    if FRONTEND_DIR.is_dir():
-        app.mount("/static", StaticFiles(directory=FRONTEND_DIR, html=True), name="static")
+    install_pages(app, frontend_dir=FRONTEND_DIR, title=TITLE)
+    app.mount("/static", StaticFiles(directory=FRONTEND_DIR), name="static")
+    app.add_middleware(ContentSecurityPolicyMiddleware)
     install_openapi(app)
     return app
 
@@ -120,23 +118,3 @@ def _freeze_startup_objects() -> None:
     clients all wait through (it set the p99). Requests' own objects are collected as before."""
     gc.collect()
     gc.freeze()
-
-
-def _index_page(*, frontend: bool) -> str:
-    version = html.escape(__version__)
-    dashboard = '<li><a href="/static/">the dashboard\'s files</a></li>' if frontend else ""
-    return f"""<!doctype html>
-<html lang="en">
-<head><meta charset="utf-8"><title>{TITLE} {version}</title></head>
-<body>
-<h1>{TITLE} {version}</h1>
-<p>PacingLab's web service runs here: optimal time-trial pacing for calibrated athletes.</p>
-<ul>
-<li><a href="/docs">/docs</a>: the OpenAPI documentation, to try every route</li>
-<li><a href="{API_PREFIX}">{API_PREFIX}</a>: the API (JSON; sign in first)</li>
-<li><a href="/healthz">/healthz</a>: health check</li>
-{dashboard}
-</ul>
-</body>
-</html>
-"""

@@ -1,0 +1,150 @@
+import { all, api } from "../api.js";
+import { h, link, loading, show, table } from "../dom.js";
+import { button, field, fileField, numberOrText, onSubmit, select } from "../forms.js";
+import { when, withUnit } from "../format.js";
+import { PROFILE_KEYS, SOURCE_TEXT } from "../profile.js";
+import { empty, statusTag } from "./parts.js";
+
+export const TEST_KINDS = [
+  ["3mt", "3MT (3-minute all-out test)"],
+  ["interval", "Interval test"],
+  ["ride", "Ride"],
+];
+
+// An athlete: the profile with units and where each value came from, editing it (their
+// coach), their lab tests and uploading more.
+export async function athletePage({ user, id }) {
+  show("Athlete", h("h1", null, "Athlete"), loading("the athlete"));
+  const athlete = await api(`/athletes/${id}`);
+  const [history, tests] = await Promise.all([
+    all(`/athletes/${id}/history`),
+    all(`/tests?athlete_id=${id}`),
+  ]);
+  const canEdit = user.role === "coach" && athlete.coach_id === user.id;
+  const redraw = () => athletePage({ user, id });
+  show(
+    athlete.name,
+    h("p", { class: "breadcrumbs" }, link("/", "Home"), " › ", athlete.name),
+    h("h1", null, athlete.name),
+    h(
+      "section",
+      { class: "section", "aria-labelledby": "profile-heading" },
+      h("h2", { id: "profile-heading" }, "Profile"),
+      profileTable(athlete.profile, history),
+      canEdit ? editForm(athlete, redraw) : null,
+    ),
+    h(
+      "section",
+      { class: "section", "aria-labelledby": "tests-heading" },
+      h("h2", { id: "tests-heading" }, "Lab tests"),
+      testsTable(tests),
+      canEdit ? testUploadForm(athlete, redraw) : null,
+    ),
+  );
+}
+
+function profileTable(profile, history) {
+  const latest = new Map();
+  for (const change of history) if (!latest.has(change.key)) latest.set(change.key, change);
+  return table(
+    null,
+    ["Value", "", "Where it came from"],
+    PROFILE_KEYS.map(({ key, label, unit, digits }) => {
+      const change = latest.get(key);
+      return [
+        label,
+        h("span", { class: "number" }, withUnit(profile[key], unit, digits)),
+        change ? origin(change) : "the default",
+      ];
+    }),
+  );
+}
+
+function origin(change) {
+  const source = SOURCE_TEXT[change.source] || change.source;
+  const test = change.lab_test_id
+    ? [" ", link(`/tests/${change.lab_test_id}`, `test ${change.lab_test_id}`)]
+    : [];
+  return h("span", null, source, test, `, ${when(change.created_at)}`);
+}
+
+function editForm(athlete, changed) {
+  const form = h(
+    "form",
+    { class: "form" },
+    h("h3", null, "Edit the profile"),
+    h("p", { class: "hint" }, "Empty an optional value to go back to its default."),
+    h(
+      "div",
+      { class: "form-row" },
+      PROFILE_KEYS.map(({ key, label, unit }) =>
+        field({
+          name: key,
+          label: unit ? `${label} (${unit})` : label,
+          value: athlete.profile[key],
+          inputmode: "decimal",
+          width: "short",
+        }),
+      ),
+    ),
+    button("Save profile"),
+  );
+  onSubmit(form, async (data) => {
+    const changes = {};
+    for (const { key } of PROFILE_KEYS) {
+      const value = numberOrText(data.get(key));
+      const before = athlete.profile[key] ?? undefined;
+      if (value === before) continue;
+      changes[key] = value === undefined ? null : value;
+    }
+    if (Object.keys(changes).length === 0) return;
+    await api(`/athletes/${athlete.id}`, { method: "PATCH", json: changes });
+    await changed();
+  });
+  return form;
+}
+
+function testsTable(tests) {
+  if (tests.length === 0) {
+    return empty("No lab tests yet: upload a 3MT recording below to fit CP, AWC and alpha.");
+  }
+  return table(
+    null,
+    ["Test", "Kind", "File", "Status", "Uploaded"],
+    tests.map((test) => [
+      link(`/tests/${test.id}`, `Test ${test.id}`),
+      (TEST_KINDS.find(([kind]) => kind === test.kind) || [null, test.kind])[1],
+      test.filename,
+      statusTag(test.status),
+      when(test.created_at),
+    ]),
+  );
+}
+
+function testUploadForm(athlete, uploaded) {
+  const form = h(
+    "form",
+    { class: "form" },
+    h("h3", null, "Upload tests"),
+    fileField({
+      name: "file",
+      label: "Recordings",
+      hint: "FIT, TCX, GPX or CSV with power; choose several at once if you like",
+      multiple: true,
+    }),
+    select({ name: "kind", label: "Test kind", options: TEST_KINDS, value: "3mt" }),
+    button("Upload"),
+  );
+  onSubmit(form, async (data) => {
+    const files = data.getAll("file").filter((file) => file && file.name);
+    // With no file chosen the API's answer says so, next to the file input.
+    for (const file of files.length ? files : [null]) {
+      const body = new FormData();
+      if (file) body.append("file", file);
+      body.append("kind", data.get("kind"));
+      await api(`/athletes/${athlete.id}/tests`, { method: "POST", form: body });
+    }
+    await uploaded();
+  });
+  return form;
+}

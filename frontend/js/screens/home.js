@@ -1,0 +1,82 @@
+import { all, api } from "../api.js";
+import { h, loading, show } from "../dom.js";
+import { button, field, numberOrText, onSubmit } from "../forms.js";
+import { athletesTable, courseUploadForm, coursesTable, solvesTable } from "./parts.js";
+
+const RECENT_SOLVES = 10;
+
+// The coach's home: athletes (and adding one), courses (and uploading one), recent solves.
+export async function home({ user }) {
+  const isCoach = user.role === "coach";
+  show("Home", h("h1", null, "Home"), loading("your athletes, courses and solves"));
+  const [athletes, courses, solves] = await Promise.all([
+    all("/athletes"),
+    all("/courses"),
+    api(`/solves?limit=${RECENT_SOLVES}`),
+  ]);
+  const redraw = () => home({ user });
+  show(
+    "Home",
+    h("h1", null, "Home"),
+    h(
+      "section",
+      { class: "section", "aria-labelledby": "athletes-heading" },
+      h("h2", { id: "athletes-heading" }, isCoach ? "Your athletes" : "Your profile"),
+      athletesTable(athletes),
+      isCoach ? addAthleteForm(redraw) : null,
+    ),
+    h(
+      "section",
+      { class: "section", "aria-labelledby": "courses-heading" },
+      h("h2", { id: "courses-heading" }, "Courses"),
+      coursesTable(courses, { canUpload: isCoach }),
+      isCoach ? courseUploadForm(redraw) : null,
+    ),
+    h(
+      "section",
+      { class: "section", "aria-labelledby": "solves-heading" },
+      h("h2", { id: "solves-heading" }, "Recent solves"),
+      solvesTable(solves.items, athletes, courses),
+    ),
+  );
+}
+
+const OPTIONAL = ["alpha_per_s", "mass_kg"];
+
+function addAthleteForm(added) {
+  const form = h(
+    "form",
+    { class: "form" },
+    h("h3", null, "Add an athlete"),
+    field({ name: "name", label: "Name", autocomplete: "off" }),
+    h(
+      "div",
+      { class: "form-row" },
+      field({ name: "cp_w", label: "CP (W)", hint: "Critical power", inputmode: "decimal", width: "short" }),
+      field({ name: "awc_j", label: "AWC (J)", hint: "Anaerobic work capacity", inputmode: "decimal", width: "short" }),
+      field({ name: "alpha_per_s", label: "Alpha (1/s)", hint: "Optional", inputmode: "decimal", width: "short" }),
+      field({ name: "mass_kg", label: "Mass (kg)", hint: "Optional; 70 kg if empty", inputmode: "decimal", width: "short" }),
+    ),
+    field({
+      name: "athlete_email",
+      label: "Athlete's email (optional)",
+      hint: "An athlete account with this email then sees this athlete",
+      type: "email",
+    }),
+    button("Add athlete"),
+  );
+  onSubmit(form, async (data) => {
+    const profile = { cp_w: numberOrText(data.get("cp_w")), awc_j: numberOrText(data.get("awc_j")) };
+    for (const key of OPTIONAL) {
+      const value = numberOrText(data.get(key));
+      if (value !== undefined) profile[key] = value;
+    }
+    const email = String(data.get("athlete_email") || "").trim();
+    const athlete = await api("/athletes", {
+      method: "POST",
+      json: { name: data.get("name"), profile, ...(email ? { athlete_email: email } : {}) },
+    });
+    window.location.assign(`/athletes/${athlete.id}`);
+  });
+  return form;
+}

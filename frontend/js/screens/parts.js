@@ -1,0 +1,92 @@
+// Pieces that more than one screen shows: lists of athletes, courses and solves, and the
+// course upload form.
+
+import { api } from "../api.js";
+import { h, link, table } from "../dom.js";
+import { button, field, fileField, onSubmit } from "../forms.js";
+import { STATUS_TEXT, number, when, withUnit } from "../format.js";
+
+export function empty(text) {
+  return h("p", { class: "empty" }, text);
+}
+
+export function statusTag(status) {
+  return h("span", { class: `tag tag-${status}` }, STATUS_TEXT[status] || status);
+}
+
+export function athletesTable(athletes) {
+  if (athletes.length === 0) return empty("No athletes yet: add one with the form below.");
+  return table(
+    null,
+    ["Name", "CP", "AWC", "Mass"],
+    athletes.map((athlete) => [
+      link(`/athletes/${athlete.id}`, athlete.name),
+      withUnit(athlete.profile.cp_w, "W"),
+      withUnit(athlete.profile.awc_j / 1000, "kJ", 1),
+      withUnit(athlete.profile.mass_kg, "kg", 1),
+    ]),
+  );
+}
+
+export function coursesTable(courses, { canUpload }) {
+  if (courses.length === 0) {
+    return empty(
+      canUpload
+        ? "No courses yet: upload a GPX, TCX, FIT, GeoJSON or CSV file below."
+        : "Your coach has not uploaded a course yet.",
+    );
+  }
+  return table(
+    null,
+    ["Course", "Length", "Climbing", "Added"],
+    courses.map((course) => [
+      link(`/courses/${course.id}`, course.name),
+      withUnit(course.length_m / 1000, "km", 1),
+      withUnit(course.climbing_m, "m"),
+      when(course.created_at),
+    ]),
+  );
+}
+
+export function solvesTable(solves, athletes, courses) {
+  if (solves.length === 0) return empty("No solves yet: start one from New solve.");
+  const athleteName = new Map(athletes.map((a) => [a.id, a.name]));
+  const courseName = new Map(courses.map((c) => [c.id, c.name]));
+  return table(
+    null,
+    ["Solve", "Athlete", "Course", "Status", "Asked"],
+    solves.map((solve) => [
+      link(`/solves/${solve.id}`, `Solve ${solve.id}`),
+      athleteName.get(solve.athlete_id) || `athlete ${solve.athlete_id}`,
+      courseName.get(solve.course_id) || `course ${solve.course_id}`,
+      solve.status === "running"
+        ? h("span", null, statusTag(solve.status), ` ${number(solve.progress * 100)} %`)
+        : statusTag(solve.status),
+      when(solve.created_at),
+    ]),
+  );
+}
+
+// Upload a course file; `uploaded(course)` is called with the new course.
+export function courseUploadForm(uploaded) {
+  const form = h(
+    "form",
+    { class: "form" },
+    h("h3", null, "Upload a course"),
+    fileField({
+      name: "file",
+      label: "Course file",
+      hint: "GPX, TCX, FIT, GeoJSON, or CSV with distance_m,elevation_m",
+    }),
+    field({ name: "name", label: "Name (optional)", hint: "Taken from the file when empty" }),
+    button("Upload course"),
+  );
+  onSubmit(form, async (data) => {
+    const body = new FormData();
+    const file = data.get("file");
+    if (file && file.name) body.append("file", file);
+    if (String(data.get("name") || "").trim()) body.append("name", data.get("name"));
+    uploaded(await api("/courses", { method: "POST", form: body }));
+  });
+  return form;
+}

@@ -1,0 +1,145 @@
+"""The dashboard in a real browser against a real server (fixtures in conftest.py).
+
+Each test's page fails it on a request off the machine or a console error (the `page`
+fixture), so every test below also checks that.
+"""
+
+from __future__ import annotations
+
+import re
+
+import httpx
+import pytest
+
+from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DASHBOARD_PATHS
+
+from .conftest import PHONE, Site, screenshot, sign_in
+
+
+def test_a_wrong_password_shows_the_problem_then_signing_in_shows_home(page, site: Site):
+    page.goto("/")
+    page.get_by_role("button", name="Sign in").wait_for()
+    assert page.title() == "Sign in · PacingLab"
+    screenshot(page, "sign-in")
+    page.get_by_label("Email").fill(site.coach_email)
+    page.get_by_label("Password").fill("not the password at all")
+    page.get_by_role("button", name="Sign in").click()
+    summary = page.locator(".error-summary")
+    summary.wait_for()
+    # The API's 401 detail, shown where the action was.
+    assert "email or password" in summary.inner_text()
+    page.get_by_label("Password").fill(site.coach_password)
+    page.get_by_role("button", name="Sign in").click()
+    page.get_by_role("heading", name="Your athletes").wait_for()
+    assert page.get_by_role("link", name="Subject 14 (Table II)").is_visible()
+    assert page.get_by_role("link", name="Demo rolling 20 km").is_visible()
+    assert page.get_by_text(site.coach_email).is_visible()
+    screenshot(page, "home")
+    page.get_by_role("button", name="Sign out").click()
+    page.get_by_role("button", name="Sign in").wait_for()
+
+
+def test_adding_an_athlete_shows_each_refusal_next_to_its_field(page, site: Site):
+    sign_in(page, site)
+    form = page.locator("form", has=page.get_by_role("button", name="Add athlete"))
+    # An empty name: request validation, errors[].loc = ["body", "name"].
+    form.get_by_label("CP (W)").fill("300")
+    form.get_by_label("AWC (J)").fill("15000")
+    form.get_by_role("button", name="Add athlete").click()
+    name_group = form.locator("[data-field=name]")
+    name_group.locator(".error-message").wait_for()
+    assert "at least 1 character" in name_group.locator(".error-message").inner_text()
+    assert "There is a problem" in page.locator(".error-summary").inner_text()
+    # CP in kW by mistake: a profile problem with only a detail, which names cp_w. 0.3 W is
+    # outside 50–700 W (backend/pacinglab/ranges.py).
+    form.get_by_label("Name").fill("Rider in the browser")
+    form.get_by_label("CP (W)").fill("0.3")
+    form.get_by_role("button", name="Add athlete").click()
+    cp_error = form.locator("[data-field=cp_w] .error-message")
+    cp_error.wait_for()
+    assert "cp_w = 0.3 is outside 50–700 W" in cp_error.inner_text()
+    assert name_group.locator(".error-message").is_hidden()
+    assert page.locator(".error-summary").count() == 1
+    screenshot(page, "home-add-athlete-error")
+    form.get_by_label("CP (W)").fill("300")
+    form.get_by_role("button", name="Add athlete").click()
+    page.get_by_role("heading", name="Rider in the browser").wait_for()
+    assert re.search(r"/athletes/\d+$", page.url)
+    profile = page.locator("section", has=page.get_by_role("heading", name="Profile", exact=True))
+    cp_row = profile.locator("tr", has_text="Critical power (CP)")
+    assert "300 W" in cp_row.inner_text()
+    assert "15,000 J" in profile.locator("tr", has_text="AWC").inner_text()
+    # 70 kg is the profile's default mass (backend/pacinglab/athlete.py).
+    assert "70.0 kg" in profile.locator("tr", has_text="Rider mass").inner_text()
+
+
+def test_the_athlete_page_shows_the_profile_and_saves_an_edit(page, site: Site):
+    sign_in(page, site)
+    page.get_by_role("link", name="Subject 14 (Table II)").click()
+    page.get_by_role("heading", name="Profile", exact=True).wait_for()
+    profile = page.locator("section", has=page.get_by_role("heading", name="Profile", exact=True))
+    # Table II of the paper, subject 14: CP 242 W, AWC 7841 J, alpha 0.0441 1/s.
+    assert "242 W" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
+    assert "7,841 J" in profile.locator("tr", has_text="AWC").inner_text()
+    assert "0.0441 1/s" in profile.locator("tr", has_text="alpha").first.inner_text()
+    assert "entered by hand" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
+    assert page.get_by_label("Test kind").input_value() == "3mt"
+    assert page.get_by_role("button", name="Upload").is_visible()
+    screenshot(page, "athlete")
+    page.get_by_label("Rider mass (kg)").fill("64")
+    page.get_by_role("button", name="Save profile").click()
+    page.locator("tr", has_text="Rider mass").filter(has_text="64.0 kg").wait_for()
+
+
+def test_another_coachs_athlete_and_an_unknown_path_show_not_found(page, site: Site):
+    sign_in(page, site)
+    page.goto(f"/athletes/{site.other_athlete_id}")
+    page.get_by_role("heading", name="Page not found").wait_for()
+    assert f"no athlete {site.other_athlete_id}" in page.locator("main").inner_text()
+    screenshot(page, "not-found")
+    response = page.goto("/no/such/page")
+    assert response.status == 404
+    page.get_by_role("heading", name="Page not found").wait_for()
+
+
+def test_nothing_scrolls_sideways_at_375_px(page, site: Site):
+    sign_in(page, site)
+    page.set_viewport_size(PHONE)
+    for path in (
+        "/",
+        f"/athletes/{site.athlete_id}",
+        "/courses",
+        f"/courses/{site.course_id}",
+        "/solves/new",
+        "/account",
+        "/nowhere",
+    ):
+        page.goto(path)
+        page.locator("main h1").first.wait_for()
+        page.wait_for_load_state("networkidle")
+        width = page.evaluate("document.documentElement.scrollWidth")
+        assert width <= PHONE["width"], f"{path} is {width} px wide at {PHONE['width']} px"
+
+
+def test_the_api_documentation_draws_from_local_files(page, site: Site):
+    page.goto("/docs")
+    page.get_by_text("PacingLab API").first.wait_for()
+    page.locator(".opblock").first.wait_for()
+    page.goto("/redoc")
+    page.get_by_role("heading", name=re.compile("PacingLab API")).first.wait_for()
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        p.replace("{athlete_id:int}", "1")
+        .replace("{test_id:int}", "1")
+        .replace("{course_id:int}", "1")
+        .replace("{solve_id:int}", "1")
+        for p in DASHBOARD_PATHS
+    ]
+    + ["/docs", "/redoc", "/healthz", "/api/v1", "/static/css/app.css", "/nowhere"],
+)
+def test_every_answer_carries_the_content_security_policy(site: Site, path: str):
+    answer = httpx.get(site.base_url + path)
+    assert answer.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
