@@ -53,3 +53,12 @@ export function table(caption, headings, rows) {
     ),
   );
 }
+
+// A table of names and values, one row each: [["Length", "20 km"], ...].
+export function keyValues(rows) {
+  return h(
+    "table",
+    { class: "key-values" },
+    h("tbody", null, rows.map(([name, value]) => h("tr", null, h("th", { scope: "row" }, name), h("td", null, value)))),
+  );
+}

@@ -83,7 +83,9 @@ export function problemsOf(error, form) {
   if (problems.length === 0) {
     const pattern = new RegExp(`\\b(${names.join("|")})\\b`);
     const match = names.length ? error.detail.match(pattern) : null;
-    problems.push({ field: match ? match[1] : null, message: error.detail });
+    // "athlete profile: cp_w = 0.3 is outside 50–700 W" reads from the field's name on.
+    const message = match ? error.detail.slice(match.index) : error.detail;
+    problems.push({ field: match ? match[1] : null, message });
   }
   return problems;
 }

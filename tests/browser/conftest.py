@@ -58,6 +58,8 @@ class Site:
     athlete_id: int
     course_id: int
     other_athlete_id: int
+    token: str
+    solve_id: int = 0
 
 
 def _chromium() -> str:
@@ -100,6 +102,8 @@ def _seed(data_dir: Path) -> Site:
                 name="Another coach's athlete",
                 profile={"cp_w": 280.0, "awc_j": 20000.0},
             )
+            coach = users_service.get(db_session=db_session, user_id=demo.coach_id)
+            _, token = users_service.create_token(db_session=db_session, user=coach, name="tests")
     finally:
         engine.dispose()
     assert demo.password is not None, lines
@@ -110,6 +114,7 @@ def _seed(data_dir: Path) -> Site:
         athlete_id=demo.athlete_id,
         course_id=demo.course_id,
         other_athlete_id=theirs.id,
+        token=token,
     )
 
 
@@ -127,7 +132,15 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Site]:
         server = subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
     try:
         base_url = _wait_for_server(server, log)
-        yield replace(seeded, base_url=base_url)
+        # A solve of the demo athlete on the demo course, queued now so that it is done by
+        # the time a test opens it.
+        queued = httpx.post(
+            f"{base_url}/api/v1/solves",
+            json={"athlete_id": seeded.athlete_id, "course_id": seeded.course_id},
+            headers={"Authorization": f"Bearer {seeded.token}"},
+        )
+        assert queued.status_code == 202, queued.text
+        yield replace(seeded, base_url=base_url, solve_id=queued.json()["id"])
     finally:
         server.send_signal(signal.SIGINT)
         try:
@@ -197,13 +210,28 @@ def page(browser, site: Site, guards: Guards):
     assert guards.requests, "no request went through the guard"
 
 
-def sign_in(page, site: Site) -> None:
-    """Sign in as the demo coach through the form, and wait for the home page."""
-    page.goto("/")
-    page.get_by_label("Email").fill(site.coach_email)
-    page.get_by_label("Password").fill(site.coach_password)
-    page.get_by_role("button", name="Sign in").click()
-    page.get_by_role("heading", name="Your athletes").wait_for()
+@pytest.fixture(scope="session")
+def coach_cookies(site: Site) -> list[dict[str, str]]:
+    """The demo coach's session and CSRF cookies, from one sign-in through the API."""
+    answer = httpx.post(
+        f"{site.base_url}/api/v1/auth/login",
+        json={"email": site.coach_email, "password": site.coach_password},
+    )
+    assert answer.status_code == 200, answer.text
+    return [{"name": k, "value": v, "url": site.base_url} for k, v in answer.cookies.items()]
+
+
+@pytest.fixture
+def coach_page(page, coach_cookies: list[dict[str, str]]):
+    """`page`, signed in as the demo coach (the sign-in form has a test of its own)."""
+    page.context.add_cookies(coach_cookies)
+    return page
+
+
+def wait_until_drawn(page) -> None:
+    """Wait until the screen has drawn: a heading, and nothing left loading."""
+    page.locator("main h1").first.wait_for()
+    page.locator("main .loading").wait_for(state="detached")
 
 
 def screenshot(page, name: str) -> None:
@@ -213,6 +241,6 @@ def screenshot(page, name: str) -> None:
     SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
     for size in (DESKTOP, PHONE):
         page.set_viewport_size(size)
-        page.wait_for_timeout(150)
+        page.wait_for_timeout(300)  # the charts' ResizeObserver redraws
         page.screenshot(path=SCREENSHOT_DIR / f"{name}-{size['width']}.png", full_page=True)
     page.set_viewport_size(DESKTOP)

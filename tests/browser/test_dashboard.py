@@ -13,7 +13,7 @@ import pytest
 
 from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DASHBOARD_PATHS
 
-from .conftest import PHONE, Site, screenshot, sign_in
+from .conftest import PHONE, Site, screenshot, wait_until_drawn
 
 
 def test_a_wrong_password_shows_the_problem_then_signing_in_shows_home(page, site: Site):
@@ -39,8 +39,10 @@ def test_a_wrong_password_shows_the_problem_then_signing_in_shows_home(page, sit
     page.get_by_role("button", name="Sign in").wait_for()
 
 
-def test_adding_an_athlete_shows_each_refusal_next_to_its_field(page, site: Site):
-    sign_in(page, site)
+def test_adding_an_athlete_shows_each_refusal_next_to_its_field(coach_page, site: Site):
+    page = coach_page
+    page.goto("/")
+    wait_until_drawn(page)
     form = page.locator("form", has=page.get_by_role("button", name="Add athlete"))
     # An empty name: request validation, errors[].loc = ["body", "name"].
     form.get_by_label("CP (W)").fill("300")
@@ -73,8 +75,10 @@ def test_adding_an_athlete_shows_each_refusal_next_to_its_field(page, site: Site
     assert "70.0 kg" in profile.locator("tr", has_text="Rider mass").inner_text()
 
 
-def test_the_athlete_page_shows_the_profile_and_saves_an_edit(page, site: Site):
-    sign_in(page, site)
+def test_the_athlete_page_shows_the_profile_and_saves_an_edit(coach_page, site: Site):
+    page = coach_page
+    page.goto("/")
+    wait_until_drawn(page)
     page.get_by_role("link", name="Subject 14 (Table II)").click()
     page.get_by_role("heading", name="Profile", exact=True).wait_for()
     profile = page.locator("section", has=page.get_by_role("heading", name="Profile", exact=True))
@@ -86,13 +90,55 @@ def test_the_athlete_page_shows_the_profile_and_saves_an_edit(page, site: Site):
     assert page.get_by_label("Test kind").input_value() == "3mt"
     assert page.get_by_role("button", name="Upload").is_visible()
     screenshot(page, "athlete")
+    page.get_by_text("Edit the profile").click()
     page.get_by_label("Rider mass (kg)").fill("64")
     page.get_by_role("button", name="Save profile").click()
     page.locator("tr", has_text="Rider mass").filter(has_text="64.0 kg").wait_for()
 
 
-def test_another_coachs_athlete_and_an_unknown_path_show_not_found(page, site: Site):
-    sign_in(page, site)
+def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
+    page = coach_page
+    page.goto("/")
+    wait_until_drawn(page)
+    page.get_by_role("link", name="Demo rolling 20 km").click()
+    page.get_by_role("heading", name="Elevation").wait_for()
+    page.locator(".chart-elevation .main-svg").first.wait_for()
+    facts = page.locator(".facts").inner_text()
+    # The demo course (backend/pacinglab/seed.py): 20 km of sine hills, 516 m of climbing.
+    assert "20.00 km" in facts
+    assert "516 m" in facts
+    course = httpx.get(
+        f"{site.base_url}/api/v1/courses/{site.course_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    drawn = page.evaluate("document.querySelector('.chart-elevation').data.map(t => t.x.length)")
+    assert drawn == [course["points"], course["points"]]  # the area and the grade colours
+    screenshot(page, "course")
+
+
+def test_a_done_solve_draws_four_charts_and_its_finish_time(coach_page, site: Site):
+    page = coach_page
+    page.goto(f"/solves/{site.solve_id}")
+    finish = page.locator(".finish-time")
+    finish.wait_for(timeout=60_000)
+    solve = httpx.get(
+        f"{site.base_url}/api/v1/solves/{site.solve_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    minutes, seconds = divmod(round(solve["result"]["total_time_s"]), 60)
+    assert finish.inner_text() == f"{minutes}:{seconds:02d}"
+    page.locator(".chart-stack .main-svg").first.wait_for()
+    traces = page.evaluate(
+        "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.x.length])"
+    )
+    by_axis = {axis: length for axis, _, length in traces if axis in ("y", "y2", "y3", "y4")}
+    steps = len(solve["result"]["power_w"])
+    assert by_axis == {"y": 801, "y2": steps + 1, "y3": steps + 1, "y4": steps + 1}
+    screenshot(page, "solve")
+
+
+def test_another_coachs_athlete_and_an_unknown_path_show_not_found(coach_page, site: Site):
+    page = coach_page
     page.goto(f"/athletes/{site.other_athlete_id}")
     page.get_by_role("heading", name="Page not found").wait_for()
     assert f"no athlete {site.other_athlete_id}" in page.locator("main").inner_text()
@@ -102,8 +148,8 @@ def test_another_coachs_athlete_and_an_unknown_path_show_not_found(page, site: S
     page.get_by_role("heading", name="Page not found").wait_for()
 
 
-def test_nothing_scrolls_sideways_at_375_px(page, site: Site):
-    sign_in(page, site)
+def test_nothing_scrolls_sideways_at_375_px(coach_page, site: Site):
+    page = coach_page
     page.set_viewport_size(PHONE)
     for path in (
         "/",
@@ -115,8 +161,7 @@ def test_nothing_scrolls_sideways_at_375_px(page, site: Site):
         "/nowhere",
     ):
         page.goto(path)
-        page.locator("main h1").first.wait_for()
-        page.wait_for_load_state("networkidle")
+        wait_until_drawn(page)
         width = page.evaluate("document.documentElement.scrollWidth")
         assert width <= PHONE["width"], f"{path} is {width} px wide at {PHONE['width']} px"
 

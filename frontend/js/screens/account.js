@@ -1,11 +1,11 @@
-import { h, show, table } from "../dom.js";
+import { h, keyValues, show } from "../dom.js";
 import { when } from "../format.js";
 
 export async function accountPage({ user }) {
   show(
     "Account",
     h("h1", null, "Account"),
-    table(null, ["", ""], [
+    keyValues([
       ["Email", user.email],
       ["Role", user.role],
       ["Since", when(user.created_at)],

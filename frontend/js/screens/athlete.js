@@ -1,9 +1,9 @@
 import { all, api } from "../api.js";
 import { h, link, loading, show, table } from "../dom.js";
 import { button, field, fileField, numberOrText, onSubmit, select } from "../forms.js";
-import { when, withUnit } from "../format.js";
+import { when } from "../format.js";
 import { PROFILE_KEYS, SOURCE_TEXT } from "../profile.js";
-import { empty, statusTag } from "./parts.js";
+import { empty, quantity, statusTag } from "./parts.js";
 
 export const TEST_KINDS = [
   ["3mt", "3MT (3-minute all-out test)"],
@@ -48,12 +48,12 @@ function profileTable(profile, history) {
   for (const change of history) if (!latest.has(change.key)) latest.set(change.key, change);
   return table(
     null,
-    ["Value", "", "Where it came from"],
+    ["", "Value", "Where it came from"],
     PROFILE_KEYS.map(({ key, label, unit, digits }) => {
       const change = latest.get(key);
       return [
         label,
-        h("span", { class: "number" }, withUnit(profile[key], unit, digits)),
+        quantity(profile[key], unit, digits),
         change ? origin(change) : "the default",
       ];
     }),
@@ -72,7 +72,6 @@ function editForm(athlete, changed) {
   const form = h(
     "form",
     { class: "form" },
-    h("h3", null, "Edit the profile"),
     h("p", { class: "hint" }, "Empty an optional value to go back to its default."),
     h(
       "div",
@@ -101,7 +100,7 @@ function editForm(athlete, changed) {
     await api(`/athletes/${athlete.id}`, { method: "PATCH", json: changes });
     await changed();
   });
-  return form;
+  return h("details", { class: "details" }, h("summary", null, "Edit the profile"), form);
 }
 
 function testsTable(tests) {

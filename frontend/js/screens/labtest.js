@@ -1,5 +1,5 @@
 import { api } from "../api.js";
-import { h, link, loading, show, table } from "../dom.js";
+import { h, keyValues, link, loading, show } from "../dom.js";
 import { when } from "../format.js";
 import { statusTag } from "./parts.js";
 import { TEST_KINDS } from "./athlete.js";
@@ -13,7 +13,7 @@ export async function testPage({ id }) {
     `Test ${id}`,
     h("p", { class: "breadcrumbs" }, link("/", "Home"), " › ", link(`/athletes/${athlete.id}`, athlete.name), ` › Test ${id}`),
     h("h1", null, `${kind}: ${test.filename}`),
-    table(null, ["", ""], [
+    keyValues([
       ["Status", statusTag(test.status)],
       ["Uploaded", when(test.created_at)],
       ["Finished", when(test.finished_at)],

@@ -10,6 +10,11 @@ export function empty(text) {
   return h("p", { class: "empty" }, text);
 }
 
+// A number with its unit that never breaks between the two.
+export function quantity(value, unit, digits = 0) {
+  return h("span", { class: "number" }, withUnit(value, unit, digits));
+}
+
 export function statusTag(status) {
   return h("span", { class: `tag tag-${status}` }, STATUS_TEXT[status] || status);
 }
@@ -21,9 +26,9 @@ export function athletesTable(athletes) {
     ["Name", "CP", "AWC", "Mass"],
     athletes.map((athlete) => [
       link(`/athletes/${athlete.id}`, athlete.name),
-      withUnit(athlete.profile.cp_w, "W"),
-      withUnit(athlete.profile.awc_j / 1000, "kJ", 1),
-      withUnit(athlete.profile.mass_kg, "kg", 1),
+      quantity(athlete.profile.cp_w, "W"),
+      quantity(athlete.profile.awc_j / 1000, "kJ", 1),
+      quantity(athlete.profile.mass_kg, "kg", 1),
     ]),
   );
 }
@@ -41,8 +46,8 @@ export function coursesTable(courses, { canUpload }) {
     ["Course", "Length", "Climbing", "Added"],
     courses.map((course) => [
       link(`/courses/${course.id}`, course.name),
-      withUnit(course.length_m / 1000, "km", 1),
-      withUnit(course.climbing_m, "m"),
+      quantity(course.length_m / 1000, "km", 1),
+      quantity(course.climbing_m, "m"),
       when(course.created_at),
     ]),
   );
@@ -54,15 +59,14 @@ export function solvesTable(solves, athletes, courses) {
   const courseName = new Map(courses.map((c) => [c.id, c.name]));
   return table(
     null,
-    ["Solve", "Athlete", "Course", "Status", "Asked"],
+    ["Solve", "Athlete", "Course", "Status"],
     solves.map((solve) => [
-      link(`/solves/${solve.id}`, `Solve ${solve.id}`),
+      h("span", null, link(`/solves/${solve.id}`, `Solve ${solve.id}`), h("br"), h("small", { class: "hint" }, when(solve.created_at))),
       athleteName.get(solve.athlete_id) || `athlete ${solve.athlete_id}`,
       courseName.get(solve.course_id) || `course ${solve.course_id}`,
       solve.status === "running"
         ? h("span", null, statusTag(solve.status), ` ${number(solve.progress * 100)} %`)
         : statusTag(solve.status),
-      when(solve.created_at),
     ]),
   );
 }

@@ -26,8 +26,11 @@ export function signIn(then) {
     h(
       "p",
       { class: "hint" },
-      "On a new server, `make run` prints the demo coach's email and password once; ",
-      "`pacinglab seed --reset-password` makes a new one.",
+      "On a new server, ",
+      h("code", null, "make run"),
+      " prints the demo coach's email and password once; ",
+      h("code", null, "pacinglab seed --reset-password"),
+      " makes a new one.",
     ),
   );
   form.querySelector("input").focus();
