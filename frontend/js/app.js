@@ -35,20 +35,15 @@ async function signOut() {
   window.location.assign("/");
 }
 
-export async function start() {
-  document.getElementById("sign-out").addEventListener("click", signOut);
+async function start() {
   let user;
   try {
     user = await api("/users/me");
   } catch (error) {
     if (!(error instanceof ApiError)) throw error;
-    if (error.status !== 401) {
-      header(null);
-      problemPage(error);
-      return;
-    }
     header(null);
-    signIn(start);
+    if (error.status === 401) signIn(start);
+    else problemPage(error);
     return;
   }
   header(user);
@@ -65,9 +60,14 @@ export async function start() {
   } catch (error) {
     if (!(error instanceof ApiError)) throw error;
     if (error.status === 404) notFound(error.detail);
-    else problemPage(error);
+    else if (error.status === 401) {
+      // The session ended (signed out elsewhere, expired): sign in again, then go on here.
+      header(null);
+      signIn(start);
+    } else problemPage(error);
   }
 }
 
+document.getElementById("sign-out").addEventListener("click", signOut);
 show("Loading");
 start();

@@ -8,6 +8,13 @@ export function number(value, digits = 0) {
   });
 }
 
+// A small uncertainty to two significant digits: 0.054 W, 0.00031 1/s.
+export function significant(value, unit) {
+  if (value === null || value === undefined) return "–";
+  const rounded = Number(Number(value).toPrecision(2));
+  return unit ? `${rounded} ${unit}` : String(rounded);
+}
+
 export function withUnit(value, unit, digits = 0) {
   if (value === null || value === undefined) return "–";
   return unit ? `${number(value, digits)} ${unit}` : number(value, digits);

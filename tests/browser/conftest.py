@@ -38,6 +38,7 @@ from pacinglab.users import service as users_service
 SERVER_START_TIMEOUT_S = 60.0
 OTHER_COACH_EMAIL = "other.coach@example.org"
 OTHER_PASSWORD = "another long passphrase"
+RIDER_EMAIL = "rider@example.org"
 SCREENSHOT_DIR = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
 DESKTOP = {"width": 1440, "height": 900}
 PHONE = {"width": 375, "height": 740}
@@ -96,11 +97,15 @@ def _seed(data_dir: Path) -> Site:
             other = users_service.create(
                 db_session=db_session, email=OTHER_COACH_EMAIL, password=OTHER_PASSWORD
             )
+            users_service.create(
+                db_session=db_session, email=RIDER_EMAIL, password=OTHER_PASSWORD, role="athlete"
+            )
             theirs = athletes_service.create(
                 db_session=db_session,
                 user=other,
                 name="Another coach's athlete",
                 profile={"cp_w": 280.0, "awc_j": 20000.0},
+                athlete_email=RIDER_EMAIL,
             )
             coach = users_service.get(db_session=db_session, user_id=demo.coach_id)
             _, token = users_service.create_token(db_session=db_session, user=coach, name="tests")
@@ -210,15 +215,19 @@ def page(browser, site: Site, guards: Guards):
     assert guards.requests, "no request went through the guard"
 
 
-@pytest.fixture(scope="session")
-def coach_cookies(site: Site) -> list[dict[str, str]]:
-    """The demo coach's session and CSRF cookies, from one sign-in through the API."""
+def session_cookies(site: Site, email: str, password: str) -> list[dict[str, str]]:
+    """The session and CSRF cookies of one sign-in through the API."""
     answer = httpx.post(
-        f"{site.base_url}/api/v1/auth/login",
-        json={"email": site.coach_email, "password": site.coach_password},
+        f"{site.base_url}/api/v1/auth/login", json={"email": email, "password": password}
     )
     assert answer.status_code == 200, answer.text
     return [{"name": k, "value": v, "url": site.base_url} for k, v in answer.cookies.items()]
+
+
+@pytest.fixture(scope="session")
+def coach_cookies(site: Site) -> list[dict[str, str]]:
+    """The demo coach's session cookies."""
+    return session_cookies(site, site.coach_email, site.coach_password)
 
 
 @pytest.fixture

@@ -13,7 +13,20 @@ import pytest
 
 from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DASHBOARD_PATHS
 
-from .conftest import PHONE, Site, screenshot, wait_until_drawn
+from .conftest import (
+    OTHER_PASSWORD,
+    PHONE,
+    RIDER_EMAIL,
+    Site,
+    screenshot,
+    session_cookies,
+    wait_until_drawn,
+)
+from synthetic import synthetic_three_minute_test
+from writers import write_csv
+
+# Table II of the paper, subject 14: the truth the uploaded 3MT is generated from.
+CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441
 
 
 def test_a_wrong_password_shows_the_problem_then_signing_in_shows_home(page, site: Site):
@@ -96,6 +109,66 @@ def test_the_athlete_page_shows_the_profile_and_saves_an_edit(coach_page, site: 
     page.locator("tr", has_text="Rider mass").filter(has_text="64.0 kg").wait_for()
 
 
+def test_an_uploaded_3mt_shows_its_fitted_cp_and_applies_to_the_profile(
+    coach_page, site: Site, tmp_path
+):
+    page = coach_page
+    time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=11)
+    recording = write_csv(tmp_path / "3mt.csv", time_s, power_w)
+    page.goto(f"/athletes/{site.athlete_id}")
+    wait_until_drawn(page)
+    page.get_by_label("Recordings").set_input_files(recording)
+    page.get_by_role("button", name="Upload").click()
+    page.get_by_role("heading", name="Fitted values").wait_for()
+    test_id = int(page.url.rsplit("/", 1)[1])
+    test = httpx.get(
+        f"{site.base_url}/api/v1/tests/{test_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    fitted = page.locator(".fitted").inner_text()
+    assert f"{test['fit']['cp_w']:.0f} W" in fitted
+    assert f"{test['fit']['awc_j'] / 1000:.1f} kJ" in fitted
+    # docs/calibration.md: on synthetic 3MTs of subject 14 the fit's CP is off by 0.54 W on
+    # average; 2 W leaves room for this one seed.
+    assert abs(test["fit"]["cp_w"] - CP_W) < 2.0
+    screenshot(page, "test")
+    page.get_by_role("button", name="Apply to profile").click()
+    page.get_by_text("Applied to the profile").wait_for()
+    page.get_by_role("link", name=re.compile("profile$")).click()
+    cp_row = page.locator("tr", has_text="Critical power (CP)")
+    cp_row.wait_for()
+    assert f"{test['fit']['cp_w']:.0f} W" in cp_row.inner_text()
+    assert f"lab test test {test_id}" in cp_row.inner_text()
+
+
+def test_recordings_dropped_on_the_upload_form_become_one_test_each(
+    coach_page, site: Site, tmp_path
+):
+    page = coach_page
+    recordings = {}
+    for seed in (21, 22):
+        time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=seed)
+        written = write_csv(tmp_path / f"{seed}.csv", time_s, power_w)
+        recordings[f"dropped-{seed}.csv"] = written.read_text()
+    page.goto(f"/athletes/{site.athlete_id}")
+    wait_until_drawn(page)
+    dropped = page.evaluate_handle(
+        """files => {
+            const transfer = new DataTransfer();
+            for (const [name, text] of Object.entries(files)) {
+                transfer.items.add(new File([text], name, { type: "text/csv" }));
+            }
+            return transfer;
+        }""",
+        recordings,
+    )
+    page.locator(".drop-zone").dispatch_event("drop", {"dataTransfer": dropped})
+    page.get_by_role("button", name="Upload").click()
+    tests = page.locator("section", has=page.get_by_role("heading", name="Lab tests"))
+    for name in recordings:
+        tests.locator("tr", has_text=name).wait_for()
+
+
 def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
     page = coach_page
     page.goto("/")
@@ -145,6 +218,22 @@ def test_another_coachs_athlete_and_an_unknown_path_show_not_found(coach_page, s
     screenshot(page, "not-found")
     response = page.goto("/no/such/page")
     assert response.status == 404
+    page.get_by_role("heading", name="Page not found").wait_for()
+
+
+def test_an_athlete_user_sees_their_own_athlete_and_not_found_for_another(page, site: Site):
+    page.context.add_cookies(session_cookies(site, RIDER_EMAIL, OTHER_PASSWORD))
+    page.goto("/")
+    wait_until_drawn(page)
+    assert page.get_by_role("heading", name="Your profile").is_visible()
+    assert page.get_by_role("link", name="Another coach's athlete").is_visible()
+    assert page.get_by_role("button", name="Add athlete").count() == 0
+    assert page.get_by_role("button", name="Upload course").count() == 0
+    page.get_by_role("link", name="Another coach's athlete").click()
+    page.get_by_role("heading", name="Profile", exact=True).wait_for()
+    assert page.get_by_role("button", name="Upload").count() == 0
+    assert page.get_by_text("Edit the profile").count() == 0
+    page.goto(f"/athletes/{site.athlete_id}")
     page.get_by_role("heading", name="Page not found").wait_for()
 
 

@@ -125,25 +125,47 @@ function testUploadForm(athlete, uploaded) {
     "form",
     { class: "form" },
     h("h3", null, "Upload tests"),
-    fileField({
-      name: "file",
-      label: "Recordings",
-      hint: "FIT, TCX, GPX or CSV with power; choose several at once if you like",
-      multiple: true,
-    }),
+    dropZone(
+      fileField({
+        name: "file",
+        label: "Recordings",
+        hint: "FIT, TCX, GPX or CSV with power; choose several at once, or drop them here",
+        multiple: true,
+      }),
+    ),
     select({ name: "kind", label: "Test kind", options: TEST_KINDS, value: "3mt" }),
     button("Upload"),
   );
   onSubmit(form, async (data) => {
     const files = data.getAll("file").filter((file) => file && file.name);
     // With no file chosen the API's answer says so, next to the file input.
+    const made = [];
     for (const file of files.length ? files : [null]) {
       const body = new FormData();
       if (file) body.append("file", file);
       body.append("kind", data.get("kind"));
-      await api(`/athletes/${athlete.id}/tests`, { method: "POST", form: body });
+      made.push(await api(`/athletes/${athlete.id}/tests`, { method: "POST", form: body }));
     }
-    await uploaded();
+    // One test: follow its fit; several: the list shows each one's status.
+    if (made.length === 1) window.location.assign(`/tests/${made[0].id}`);
+    else await uploaded();
   });
   return form;
+}
+
+// Files dropped on the group go into its file input, as if chosen there.
+function dropZone(group) {
+  const input = group.querySelector("input[type=file]");
+  group.classList.add("drop-zone");
+  group.addEventListener("dragover", (event) => {
+    event.preventDefault();
+    group.classList.add("drop-zone-active");
+  });
+  group.addEventListener("dragleave", () => group.classList.remove("drop-zone-active"));
+  group.addEventListener("drop", (event) => {
+    event.preventDefault();
+    group.classList.remove("drop-zone-active");
+    input.files = event.dataTransfer.files;
+  });
+  return group;
 }
