@@ -69,7 +69,25 @@ export function elevationRange(elevationM) {
   return [low - margin, high + margin];
 }
 
-export function elevationTraces(distanceM, elevationM, { xaxis = "x", yaxis = "y", showscale = true } = {}) {
+// The grade scale, under the chart: as wide as a phone allows.
+const GRADE_COLORBAR = {
+  title: { text: "Grade (%)", side: "top" },
+  orientation: "h",
+  thickness: 10,
+  len: 0.9,
+  x: 0.5,
+  xanchor: "center",
+  y: -0.3,
+  yanchor: "top",
+  tickangle: 0,
+  dtick: 5,
+};
+
+export function elevationTraces(
+  distanceM,
+  elevationM,
+  { xaxis = "x", yaxis = "y", showscale = true } = {},
+) {
   const km = distanceM.map((d) => d / 1000);
   return [
     {
@@ -100,7 +118,7 @@ export function elevationTraces(distanceM, elevationM, { xaxis = "x", yaxis = "y
         cmin: -GRADE_LIMIT_PERCENT,
         cmax: GRADE_LIMIT_PERCENT,
         showscale,
-        colorbar: showscale ? { title: { text: "Grade %" }, thickness: 12, len: 0.9 } : undefined,
+        colorbar: showscale ? GRADE_COLORBAR : undefined,
       },
       name: "Grade",
       hovertemplate: "%{marker.color:.1f} %<extra>Grade</extra>",

@@ -44,7 +44,8 @@ export async function coursePage({ id }) {
     ]),
   );
   await draw(chart, elevationTraces(course.distance_m, course.elevation_m), {
-    height: 320,
+    height: 380,
+    margin: { l: 60, r: 20, t: 10, b: 110 },
     xaxis: { title: { text: "Distance (km)" }, zeroline: false },
     yaxis: { title: { text: "Elevation (m)" }, zeroline: false, range: elevationRange(course.elevation_m) },
   });
