@@ -169,6 +169,30 @@ def test_recordings_dropped_on_the_upload_form_become_one_test_each(
         tests.locator("tr", has_text=name).wait_for()
 
 
+def test_an_uploaded_course_opens_on_its_profile(coach_page, site: Site, tmp_path):
+    page = coach_page
+    # 6 km climbing 120 m at 2 % and back down: 120 m of climbing, a 2 % steepest grade.
+    course = tmp_path / "out-and-back.csv"
+    course.write_text("distance_m,elevation_m\n0,100\n3000,160\n6000,220\n9000,160\n12000,100\n")
+    page.goto("/courses")
+    wait_until_drawn(page)
+    page.get_by_label("Course file").set_input_files(course)
+    page.get_by_label("Name (optional)").fill("Out and back")
+    page.get_by_role("button", name="Upload course").click()
+    page.get_by_role("heading", name="Out and back").wait_for()
+    page.locator(".chart-elevation .main-svg").first.wait_for()
+    course_id = int(page.url.rsplit("/", 1)[1])
+    stored = httpx.get(
+        f"{site.base_url}/api/v1/courses/{course_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    facts = page.locator(".facts").inner_text()
+    assert "12.00 km" in facts
+    assert f"{stored['climbing_m']:.0f} m" in facts
+    # The default 50 m smoothing rounds the two summits off: a metre or two of the 120 m.
+    assert 117.0 < stored["climbing_m"] <= 120.0
+
+
 def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
     page = coach_page
     page.goto("/")
