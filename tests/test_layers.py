@@ -13,7 +13,7 @@ import pytest
 import pacinglab
 
 PACKAGE_DIR = Path(pacinglab.__file__).parent
-CORE = ("physiology", "physics", "solver", "io", "analysis")
+CORE = ("physiology", "physics", "solver", "io", "analysis", "plans")
 """The core packages, each below the ones after it may use (the README's layout)."""
 
 WEB_AND_DATABASE = ("fastapi", "starlette", "sqlalchemy", "alembic", "pydantic")
