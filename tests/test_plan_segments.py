@@ -148,12 +148,17 @@ def test_targets_never_ask_more_than_the_limit_on_the_solutions_balance(solved):
 def test_climb_cues_name_the_power_and_the_top(solved):
     course, solution = solved["steep"]
     plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
-    climbs = [s for s in plan.segments if s.kind == "climb"]
-    assert climbs
-    first = climbs[0]
-    assert (
-        first.cue == f"seated, hold {first.power_w:.0f} W to the top, km {first.end_m / 1000:.1f}"
-    )
+    # The course climbs 8 % from 0 to 1 km, 3 to 4 km, …: a segment ending at a top says so,
+    # one followed by more of the climb says where it ends.
+    tops = [s for s in plan.segments if s.kind == "climb" and s.end_m % 3000.0 == 1000.0]
+    assert tops
+    for segment in tops:
+        km = segment.end_m / 1000
+        assert segment.cue == f"seated, hold {segment.power_w:.0f} W to the top, km {km:.1f}"
+    for segment, following in itertools.pairwise(plan.segments):
+        if segment.kind == following.kind == "climb" and segment.end_m % 3000.0 < 1000.0:
+            km = segment.end_m / 1000
+            assert segment.cue == f"climb at {segment.power_w:.0f} W to km {km:.1f}"
 
 
 @pytest.mark.parametrize("count", [0, -3, 2.5, True])

@@ -1,9 +1,10 @@
 """Pacing plans as CSV: power at the pedals as a function of distance.
 
-A plan file has a header with a distance column (`distance_m`, or `distance_km`) and a power
-column (`power_w`, `power` or `watts`); other columns are ignored, so the per-step CSV of a solve
-is itself a plan. Each row starts a step at its distance; the power holds until the next row's
-distance, and the last row's power to the finish.
+A plan file has a header with a distance column (`distance_m`, `start_m`, or `distance_km`) and
+a power column (`power_w`, `power` or `watts`); other columns are ignored, so the per-step CSV of
+a solve, and the segment CSV of a pacing plan (`start_m`), are themselves plans. Each row starts
+a step at its distance; the power holds until the next row's distance, and the last row's power
+to the finish.
 """
 
 from __future__ import annotations
@@ -18,7 +19,13 @@ import numpy as np
 from pacinglab.errors import InputError
 from pacinglab.ranges import range_message
 
-DISTANCE_COLUMNS = {"distance_m": 1.0, "distance": 1.0, "distance_km": 1000.0, "km": 1000.0}
+DISTANCE_COLUMNS = {
+    "distance_m": 1.0,
+    "start_m": 1.0,
+    "distance": 1.0,
+    "distance_km": 1000.0,
+    "km": 1000.0,
+}
 POWER_COLUMNS = ("power_w", "power", "watts")
 
 

@@ -82,6 +82,9 @@ SEGMENT_COLUMNS = (
 CLIMB_GRADE = 0.025
 """A segment steeper than this on average is a climb in its cue."""
 
+TOP_GRADE = 0.005
+"""A climb ends "to the top" when the next segment rises less than this, or none follows."""
+
 DESCENT_GRADE = -0.02
 """A segment falling more than this on average is a descent in its cue."""
 
@@ -326,7 +329,13 @@ def segment_solution(
                 power_high_w=max(target, min(target + spread, float(limits[j]) - LIMIT_MARGIN_W)),
                 speed_mps=float(cut_m[j + 1] - cut_m[j]) / seconds,
                 end_time_s=float(time_at_m[j + 1]),
-                cue=cue_text(kind, target, float(cut_m[j + 1]), seconds),
+                cue=cue_text(
+                    kind,
+                    target,
+                    float(cut_m[j + 1]),
+                    seconds,
+                    to_top=j + 1 == grades.size or not grades[j + 1] > TOP_GRADE,
+                ),
                 kind=kind,
             )
         )
@@ -340,13 +349,17 @@ def segment_solution(
     )
 
 
-def cue_text(kind: str, power_w: float, end_m: float, seconds: float) -> str:
-    """What to tell the rider for a segment, e.g. "seated, hold 265 W to the top, km 7.4"."""
+def cue_text(
+    kind: str, power_w: float, end_m: float, seconds: float, *, to_top: bool = True
+) -> str:
+    """What to tell the rider for a segment, e.g. "seated, hold 265 W to the top, km 7.4";
+    a climb that goes on after the segment (`to_top` False) says "climb at 265 W to km 7.4"."""
     watts = f"{power_w:.0f} W"
     km = f"km {end_m / 1000:.1f}"
+    climb = f"seated, hold {watts} to the top, {km}" if to_top else f"climb at {watts} to {km}"
     return {
         "start": f"start hard: {watts} for {seconds:.0f} s, to {km}",
-        "climb": f"seated, hold {watts} to the top, {km}",
+        "climb": climb,
         "descent": f"descend at {watts}, tuck, to {km}",
         "push": f"push {watts} to {km}",
         "steady": f"steady {watts} to {km}",

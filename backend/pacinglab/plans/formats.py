@@ -1,0 +1,183 @@
+"""A segmented plan in the files riders load: segment tables, trainer workouts, a GPX route.
+
+* `segments_csv` / `segments_json`: one row per segment, columns `SEGMENT_COLUMNS`
+  (`start_m,end_m,power_w,power_low_w,power_high_w,speed_mps,end_time_s,cue`). The CSV is
+  itself a power plan (`pacinglab.io.plans` reads `start_m` and `power_w`).
+* `erg_text`: the ERG format of CompuTrainer, TrainerRoad and GoldenCheetah: a
+  `[COURSE HEADER]` (with `MINUTES WATTS`), a `[COURSE DATA]` block of (minutes, watts) rows, two
+  per segment, at its predicted start and end time, so the trainer holds the target in between,
+  and the cues in `[COURSE TEXT]` (seconds, text, seconds shown).
+* `mrc_text`: the same in percent of FTP (`MINUTES PERCENT`); the header states `FTP`.
+* `zwo_text`: a Zwift workout, one `SteadyState` per segment (Duration in s, Power as a
+  fraction of FTP) with its cue as a `textevent`.
+* `gpx_text`: the course as a GPX 1.1 track and one waypoint per segment start with its cue.
+
+The trainer formats run on time, so they use the segments' predicted times; the powers of ZWO
+and MRC are fractions of the device's FTP, written with FTP = CP, which every file's
+description says. XML is built with `xml.etree.ElementTree`, CSV with `csv`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from pacinglab.errors import InputError
+from pacinglab.physics.course import Course
+from pacinglab.plans.segments import SEGMENT_COLUMNS, SegmentPlan
+
+GPX_NAMESPACE = "http://www.topografix.com/GPX/1/1"
+
+_DECIMALS = {
+    "start_m": 1,
+    "end_m": 1,
+    "power_w": 1,
+    "power_low_w": 1,
+    "power_high_w": 1,
+    "speed_mps": 3,
+    "end_time_s": 1,
+}
+
+
+def ftp_statement(plan: SegmentPlan) -> str:
+    """What every trainer file says about the FTP its powers refer to."""
+    return (
+        f"FTP = CP = {plan.critical_power_w:.0f} W: set your device's FTP to your critical "
+        "power so that the percentages are the planned watts"
+    )
+
+
+def description(plan: SegmentPlan) -> str:
+    """One line describing the plan, for the trainer files' descriptions."""
+    name = plan.name or "pacing plan"
+    return (
+        f"{name}: {len(plan.segments)} segments, {plan.end_m / 1000:.1f} km in "
+        f"{plan.total_time_s / 60:.1f} min predicted. {ftp_statement(plan)}."
+    )
+
+
+def segments_csv(plan: SegmentPlan) -> str:
+    """The segment table as CSV with the header `start_m,end_m,…,cue`."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(SEGMENT_COLUMNS)
+    for segment in plan.segments:
+        row = segment.to_dict()
+        writer.writerow(
+            [f"{row[name]:.{_DECIMALS[name]}f}" for name in SEGMENT_COLUMNS[:-1]] + [row["cue"]]
+        )
+    return buffer.getvalue()
+
+
+def segments_json(plan: SegmentPlan) -> str:
+    """The plan as JSON: `SegmentPlan.to_dict()` with the FTP statement."""
+    return json.dumps({**plan.to_dict(), "ftp": ftp_statement(plan)}, indent=2) + "\n"
+
+
+def _times_min(plan: SegmentPlan) -> np.ndarray:
+    """Predicted start time of every segment and the finish, minutes from the plan's start."""
+    ends_s = [segment.end_time_s for segment in plan.segments]
+    return np.array([0.0, *ends_s]) / 60.0
+
+
+def _trainer_file(plan: SegmentPlan, units: str, values: list[float], spec: str) -> str:
+    times = _times_min(plan)
+    lines = [
+        "[COURSE HEADER]",
+        "VERSION = 2",
+        "UNITS = ENGLISH",
+        f"DESCRIPTION = {description(plan)}",
+        f"FILE NAME = {plan.name or 'pacing plan'}",
+        f"FTP = {plan.critical_power_w:.0f}",
+        f"MINUTES {units}",
+        "[END COURSE HEADER]",
+        "[COURSE DATA]",
+    ]
+    for j, value in enumerate(values):
+        lines.append(f"{times[j]:.4f}\t{value:{spec}}")
+        lines.append(f"{times[j + 1]:.4f}\t{value:{spec}}")
+    lines += ["[END COURSE DATA]", "[COURSE TEXT]"]
+    for j, segment in enumerate(plan.segments):
+        shown_s = min(10.0, 60.0 * (times[j + 1] - times[j]))
+        lines.append(f"{60.0 * times[j]:.0f}\t{segment.cue}\t{shown_s:.0f}")
+    lines.append("[END COURSE TEXT]")
+    return "\n".join(lines) + "\n"
+
+
+def erg_text(plan: SegmentPlan) -> str:
+    """The ERG file (module docstring): minutes and watts."""
+    return _trainer_file(plan, "WATTS", [s.power_w for s in plan.segments], ".1f")
+
+
+def mrc_text(plan: SegmentPlan) -> str:
+    """The MRC file (module docstring): minutes and percent of FTP = CP."""
+    percent = [100.0 * s.power_w / plan.critical_power_w for s in plan.segments]
+    return _trainer_file(plan, "PERCENT", percent, ".2f")
+
+
+def zwo_text(plan: SegmentPlan) -> str:
+    """The Zwift workout (module docstring); durations are whole seconds, rounded on the
+    running clock so that they add up to the predicted time."""
+    root = ET.Element("workout_file")
+    ET.SubElement(root, "author").text = "PacingLab"
+    ET.SubElement(root, "name").text = plan.name or "pacing plan"
+    ET.SubElement(root, "description").text = description(plan)
+    ET.SubElement(root, "sportType").text = "bike"
+    workout = ET.SubElement(root, "workout")
+    clock_s = np.round(_times_min(plan) * 60.0)
+    for j, segment in enumerate(plan.segments):
+        step = ET.SubElement(
+            workout,
+            "SteadyState",
+            Duration=f"{max(1.0, clock_s[j + 1] - clock_s[j]):.0f}",
+            Power=f"{segment.power_w / plan.critical_power_w:.4f}",
+        )
+        ET.SubElement(step, "textevent", timeoffset="0", message=segment.cue)
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def gpx_text(plan: SegmentPlan, course: Course) -> str:
+    """The course as a GPX track with a waypoint at every segment start (module docstring)."""
+    if course.latitude_deg is None or course.longitude_deg is None:
+        raise InputError(
+            f"course '{course.name}' has no positions (it came from distances and elevations), "
+            "so the plan cannot be written as GPX; choose another format"
+        )
+    if course.track_distance_m is not None:
+        track_m = course.track_distance_m
+        latitude, longitude = course.track_latitude_deg, course.track_longitude_deg
+    else:
+        track_m, latitude, longitude = course.distance_m, course.latitude_deg, course.longitude_deg
+    elevation = np.interp(track_m, course.distance_m, course.elevation_m)
+    ET.register_namespace("", GPX_NAMESPACE)
+    tag = f"{{{GPX_NAMESPACE}}}"
+    root = ET.Element(f"{tag}gpx", version="1.1", creator="PacingLab")
+    metadata = ET.SubElement(root, f"{tag}metadata")
+    ET.SubElement(metadata, f"{tag}name").text = plan.name or course.name or "pacing plan"
+    ET.SubElement(metadata, f"{tag}desc").text = description(plan)
+    for segment in plan.segments:
+        at_m = segment.start_m
+        point = ET.SubElement(
+            root,
+            f"{tag}wpt",
+            lat=f"{np.interp(at_m, track_m, latitude):.7f}",
+            lon=f"{np.interp(at_m, track_m, longitude):.7f}",
+        )
+        ET.SubElement(
+            point, f"{tag}ele"
+        ).text = f"{np.interp(at_m, course.distance_m, course.elevation_m):.2f}"
+        ET.SubElement(point, f"{tag}name").text = f"km {at_m / 1000:.1f}: {segment.power_w:.0f} W"
+        ET.SubElement(point, f"{tag}desc").text = segment.cue
+        ET.SubElement(point, f"{tag}type").text = segment.kind
+    track = ET.SubElement(root, f"{tag}trk")
+    ET.SubElement(track, f"{tag}name").text = course.name or "course"
+    points = ET.SubElement(track, f"{tag}trkseg")
+    for lat, lon, ele in zip(latitude, longitude, elevation, strict=True):
+        point = ET.SubElement(points, f"{tag}trkpt", lat=f"{lat:.7f}", lon=f"{lon:.7f}")
+        ET.SubElement(point, f"{tag}ele").text = f"{ele:.2f}"
+    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"

@@ -1,0 +1,178 @@
+"""Plan files written and read back by independent readers: CSV and JSON by the standard
+library and the project's plan reader, ERG and MRC by a small reader below, ZWO and GPX by an
+XML parser; the numbers must be the plan's to the files' rounding."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from pacinglab.errors import InputError
+from pacinglab.io.plans import parse_power_plan
+from pacinglab.physics.parameters import Physiology
+from pacinglab.plans import PlanRide, segment_solution
+from pacinglab.plans.formats import (
+    erg_text,
+    gpx_text,
+    mrc_text,
+    segments_csv,
+    segments_json,
+    zwo_text,
+)
+from pacinglab.plans.segments import SEGMENT_COLUMNS
+from pacinglab.solver.solve import solve
+
+from conftest import TABLE_II
+from plan_courses import PLAN_RIDER, plan_course
+
+SUB_14 = Physiology(**TABLE_II[14])
+METRES_PER_DEGREE = 111195.0
+"""One degree of latitude on a sphere of 6371 km, m: the test course runs due north."""
+
+
+@pytest.fixture(scope="module")
+def course():
+    flat = plan_course("rolling", 6000.0)
+    latitude = 45.0 + flat.distance_m / METRES_PER_DEGREE
+    return dataclasses.replace(
+        flat, latitude_deg=latitude, longitude_deg=np.full(latitude.size, 7.0)
+    )
+
+
+@pytest.fixture(scope="module")
+def plan(course):
+    solution = solve(course, PLAN_RIDER, SUB_14)
+    return segment_solution(
+        solution, SUB_14, ride=PlanRide(course, PLAN_RIDER), name="rolling 6 km"
+    )
+
+
+def read_trainer_file(text: str) -> dict:
+    """A small ERG/MRC reader: header keys, the units line and the (minutes, value) rows."""
+    header, rows, texts, block = {}, [], [], None
+    for line in text.splitlines():
+        if line.startswith("[") and line.endswith("]"):
+            block = None if line.startswith("[END") else line
+            continue
+        if block == "[COURSE HEADER]":
+            if "=" in line:
+                key, value = line.split("=", 1)
+                header[key.strip()] = value.strip()
+            else:
+                header["units"] = line.split()
+        elif block == "[COURSE DATA]":
+            minutes, value = line.split("\t")
+            rows.append((float(minutes), float(value)))
+        elif block == "[COURSE TEXT]":
+            at_s, message, shown_s = line.split("\t")
+            texts.append((float(at_s), message, float(shown_s)))
+    return {"header": header, "rows": np.array(rows), "texts": texts}
+
+
+def expected_steps(plan):
+    """(start min, end min, watts) of every segment from the plan's predicted times."""
+    ends = np.array([s.end_time_s for s in plan.segments]) / 60.0
+    starts = np.r_[0.0, ends[:-1]]
+    return starts, ends, np.array([s.power_w for s in plan.segments])
+
+
+def test_segment_csv_reads_back_with_every_column(plan):
+    text = segments_csv(plan)
+    assert text.splitlines()[0] == (
+        "start_m,end_m,power_w,power_low_w,power_high_w,speed_mps,end_time_s,cue"
+    )
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert len(rows) == len(plan.segments)
+    for row, segment in zip(rows, plan.segments, strict=True):
+        for name in SEGMENT_COLUMNS[:-1]:
+            # written with 1 decimal (3 for the speed): within half the last digit
+            tolerance = 5e-4 if name == "speed_mps" else 0.05
+            assert float(row[name]) == pytest.approx(getattr(segment, name), abs=tolerance)
+        assert row["cue"] == segment.cue
+    # The project's plan reader takes it as a power plan: start_m and power_w.
+    start_m, power_w = parse_power_plan(text)
+    np.testing.assert_allclose(start_m, [s.start_m for s in plan.segments], atol=0.05)
+    np.testing.assert_allclose(power_w, [s.power_w for s in plan.segments], atol=0.05)
+
+
+def test_segment_json_holds_the_rows_and_the_ftp(plan):
+    document = json.loads(segments_json(plan))
+    assert [list(row) for row in document["segments"]] == [list(SEGMENT_COLUMNS)] * len(
+        plan.segments
+    )
+    assert document["segments"][3]["power_w"] == plan.segments[3].power_w
+    assert document["critical_power_w"] == 242.0
+    assert "FTP = CP = 242 W" in document["ftp"]
+    assert document["cost"]["cost_s"] == plan.cost.cost_s
+
+
+def test_erg_holds_each_target_from_its_predicted_start_to_its_end(plan):
+    read = read_trainer_file(erg_text(plan))
+    assert read["header"]["units"] == ["MINUTES", "WATTS"]
+    assert read["header"]["FTP"] == "242"
+    assert "FTP = CP = 242 W" in read["header"]["DESCRIPTION"]
+    starts, ends, watts = expected_steps(plan)
+    rows = read["rows"]
+    assert rows.shape == (2 * len(plan.segments), 2)
+    np.testing.assert_allclose(rows[0::2, 0], starts, atol=5e-5)  # 4 decimals of a minute
+    np.testing.assert_allclose(rows[1::2, 0], ends, atol=5e-5)
+    np.testing.assert_allclose(rows[0::2, 1], watts, atol=0.05)
+    np.testing.assert_allclose(rows[1::2, 1], watts, atol=0.05)
+    assert [message for _, message, _ in read["texts"]] == [s.cue for s in plan.segments]
+    np.testing.assert_allclose([at for at, _, _ in read["texts"]], 60 * starts, atol=0.5)
+
+
+def test_mrc_is_percent_of_the_ftp_it_states(plan):
+    read = read_trainer_file(mrc_text(plan))
+    assert read["header"]["units"] == ["MINUTES", "PERCENT"]
+    ftp_w = float(read["header"]["FTP"])
+    assert ftp_w == plan.critical_power_w == 242.0
+    _, ends, watts = expected_steps(plan)
+    rows = read["rows"]
+    np.testing.assert_allclose(rows[1::2, 0], ends, atol=5e-5)
+    # 2 decimals of a percent of 242 W: within 0.005 % × 2.42 W = 0.0121 W
+    np.testing.assert_allclose(rows[0::2, 1] * ftp_w / 100.0, watts, atol=0.0122)
+
+
+def test_zwo_parses_as_xml_with_fractions_of_ftp_and_the_cues(plan):
+    root = ET.fromstring(zwo_text(plan))
+    assert root.tag == "workout_file"
+    assert "FTP = CP = 242 W" in root.findtext("description")
+    steps = root.find("workout").findall("SteadyState")
+    assert len(steps) == len(plan.segments)
+    _, ends, watts = expected_steps(plan)
+    np.testing.assert_allclose(
+        [float(s.get("Power")) * 242.0 for s in steps], watts, atol=0.5e-4 * 242.0
+    )
+    durations = np.array([float(s.get("Duration")) for s in steps])
+    # whole seconds on the running clock: the total is the predicted time to 0.5 s
+    assert durations.sum() == pytest.approx(plan.total_time_s, abs=0.5)
+    np.testing.assert_allclose(np.cumsum(durations), 60 * ends, atol=0.5 + 1e-9)
+    assert [s.find("textevent").get("message") for s in steps] == [s.cue for s in plan.segments]
+
+
+def test_gpx_parses_with_the_track_and_a_waypoint_per_segment(plan, course):
+    root = ET.fromstring(gpx_text(plan, course))
+    ns = {"g": "http://www.topografix.com/GPX/1/1"}
+    assert root.tag == "{http://www.topografix.com/GPX/1/1}gpx"
+    points = root.findall("g:trk/g:trkseg/g:trkpt", ns)
+    assert len(points) == course.points
+    assert float(points[-1].get("lat")) == pytest.approx(45.0 + 6000.0 / METRES_PER_DEGREE)
+    waypoints = root.findall("g:wpt", ns)
+    assert [w.findtext("g:desc", namespaces=ns) for w in waypoints] == [
+        s.cue for s in plan.segments
+    ]
+    # the course runs due north, so a waypoint's latitude gives back its distance (1e-7° ≈ 1 cm)
+    at_m = [(float(w.get("lat")) - 45.0) * METRES_PER_DEGREE for w in waypoints]
+    np.testing.assert_allclose(at_m, [s.start_m for s in plan.segments], atol=0.02)
+
+
+def test_gpx_needs_a_course_with_positions(plan):
+    with pytest.raises(InputError, match="has no positions"):
+        gpx_text(plan, plan_course("flat", 6000.0))
