@@ -18,6 +18,7 @@ SUBCOMMANDS = [
     ["course", "export"],
     ["simulate"],
     ["solve"],
+    ["plan"],
     ["compare"],
     ["replay"],
     ["athlete", "init"],

@@ -1,0 +1,170 @@
+"""`pacinglab plan`: a solve's result as a plan an athlete can ride, in the file a device takes."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from pacinglab.cli.output import EXIT_OK, jsonable
+from pacinglab.cli.parser import add_command
+from pacinglab.errors import InputError
+from pacinglab.text import clock_text, read_input_bytes, write_atomically
+
+SEGMENT_FORMATS = ("zwo", "erg", "mrc", "gpx", "segments-csv", "segments-json")
+STEP_FORMATS = ("csv", "json")
+"""The solution's own steps, as `GET /api/v1/solves/{id}/plan?format=csv|json` gives them."""
+
+FORMATS = SEGMENT_FORMATS + STEP_FORMATS
+
+SOLVE_HINT = "give the result.json that `pacinglab solve … -o result.json` (or --json) writes"
+
+
+def read_solution_document(path: Path) -> dict[str, Any]:
+    """The JSON document of a solve's result at `path`; InputError saying what the file is
+    when it is something else (a course, an athlete file, not JSON at all)."""
+    from pacinglab.io.file_kinds import describe_start, json_document, json_kind
+    from pacinglab.solver.result import FORMAT_NAME
+
+    data = read_input_bytes(path, kind="result file", hint=SOLVE_HINT)
+    document = json_document(data)
+    if document is None:
+        raise InputError(f"{path} is not a JSON solution ({describe_start(data)}); {SOLVE_HINT}")
+    if not isinstance(document, dict) or document.get("format") != FORMAT_NAME:
+        kind = json_kind(document) or "a JSON document of another kind"
+        raise InputError(f"{path} is {kind}, not a solve's result; {SOLVE_HINT}")
+    return document
+
+
+def _physiology_and_ride(args: argparse.Namespace, document: dict[str, Any]) -> tuple[Any, Any]:
+    """The athlete's physiology (the solve's recorded athlete, or --athlete) and, with --course,
+    what the simulator needs to ride the plan."""
+    from pacinglab.athlete import load_athlete, physiology_of, rider_of
+    from pacinglab.io.courses import read_course
+    from pacinglab.plans import PlanRide
+    from pacinglab.solver.request import SolveRequest
+
+    provenance = document.get("provenance")
+    course = read_course(args.course) if args.course else None
+    if provenance and course is not None and not args.athlete:
+        request = SolveRequest.from_provenance(course, provenance)
+        return request.physiology, PlanRide(course, request.rider, request.conditions)
+    if args.athlete:
+        athlete = load_athlete(args.athlete)
+    elif provenance:
+        from pacinglab.athlete import parse_athlete
+
+        athlete = parse_athlete(provenance["athlete"], source="the solve's recorded athlete")
+    else:
+        raise InputError(
+            f"{args.solve} does not record the athlete it was solved for; give --athlete "
+            "ATHLETE_JSON (the athlete file of the solve)"
+        )
+    cap_w = ((provenance or {}).get("options") or {}).get("max_power_w")
+    physiology = physiology_of(athlete, max_power_w=cap_w)
+    ride = None if course is None else PlanRide(course, rider_of(athlete))
+    return physiology, ride
+
+
+def _step_file(fmt: str, document: dict[str, Any]) -> str:
+    from pacinglab.solves.exports import plan_csv, plan_steps
+
+    steps = plan_steps(document)
+    if fmt == "csv":
+        return plan_csv(steps)
+    record = {"total_time_s": document["total_time_s"], "steps": steps}
+    return json.dumps(jsonable(record), indent=2, allow_nan=False) + "\n"
+
+
+def _segment_file(fmt: str, plan: Any, ride: Any) -> str:
+    from pacinglab.plans import formats
+
+    if fmt == "gpx":
+        return formats.gpx_text(plan, ride.course)
+    writer = {
+        "zwo": formats.zwo_text,
+        "erg": formats.erg_text,
+        "mrc": formats.mrc_text,
+        "segments-csv": formats.segments_csv,
+        "segments-json": formats.segments_json,
+    }[fmt]
+    return writer(plan)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from pacinglab.plans import segment_solution
+    from pacinglab.solver.result import PacingSolution
+
+    if args.segments is not None and args.segments < 1:
+        raise InputError(
+            f"--segments is {args.segments}; give a whole number of segments ≥ 1 "
+            "(or leave it out for about one per 0.6 km)"
+        )
+    if args.format in STEP_FORMATS and args.segments is not None:
+        raise InputError(
+            f"--format {args.format} writes the solution's own steps, which --segments does not "
+            "change; choose segments-csv or segments-json for a segment table"
+        )
+    if args.format == "gpx" and not args.course:
+        raise InputError("--format gpx draws the route: give --course COURSE (the solved course)")
+    document = read_solution_document(Path(args.solve))
+    solution = PacingSolution.from_dict(document, source=str(args.solve))
+    if args.format in STEP_FORMATS:
+        write_atomically(args.output, _step_file(args.format, document))
+        print(f"wrote {args.output}: {solution.power_w.size} steps ({args.format})")
+        return EXIT_OK
+    physiology, ride = _physiology_and_ride(args, document)
+    course_name = ((document.get("provenance") or {}).get("course") or {}).get("name") or ""
+    plan = segment_solution(solution, physiology, segments=args.segments, ride=ride,
+                            name=course_name)  # fmt: skip
+    write_atomically(args.output, _segment_file(args.format, plan, ride))
+    print(
+        f"wrote {args.output}: {len(plan.segments)} segments ({args.format}), predicted "
+        f"{clock_text(plan.total_time_s)}"
+    )
+    if plan.cost is not None:
+        cost = plan.cost
+        print(
+            f"ridden in the simulator: {clock_text(cost.total_time_s)}, {cost.cost_s:+.1f} s "
+            f"({cost.cost_percent:+.2f} %) against the full solution; lowest W' "
+            f"{cost.min_w_j:.0f} J"
+        )
+    else:
+        print("  note: give --course COURSE to ride the plan in the simulator and see its cost")
+    if args.format in ("zwo", "mrc"):
+        print(f"  note: powers are fractions of FTP = CP = {plan.critical_power_w:.0f} W")
+    for note in plan.notes:
+        print(f"  note: {note}")
+    return EXIT_OK
+
+
+def register(commands: Any) -> None:
+    """Add `pacinglab plan` to the command tree."""
+    parser = add_command(
+        commands,
+        "plan",
+        "A solve's result as a plan to ride: at most N segments (about one per 0.6 km by "
+        "default) chosen to lose the least time, each with a target, a range and a cue, written "
+        "for a trainer (zwo, erg, mrc), a route (gpx) or as a table (segments-csv, "
+        "segments-json); csv and json are the solution's own steps.",
+        "pacinglab plan --solve result.json --segments 20 --format zwo -o plan.zwo",
+        _cmd_plan,
+    )
+    parser.add_argument(
+        "--solve", required=True, metavar="RESULT_JSON", help="the result of `pacinglab solve -o`"
+    )
+    parser.add_argument("--segments", type=int, metavar="N", help="at most this many segments")
+    parser.add_argument("--format", required=True, choices=FORMATS, help="the file to write")
+    parser.add_argument("-o", "--output", required=True, metavar="OUT", help="where to write it")
+    parser.add_argument(
+        "--course",
+        metavar="COURSE",
+        help="the solved course: ride the plan in the simulator for its times and cost, and "
+        "draw the route (needed for gpx)",
+    )
+    parser.add_argument(
+        "--athlete",
+        metavar="ATHLETE_JSON",
+        help="the athlete file, when the result does not record the athlete",
+    )

@@ -1,0 +1,76 @@
+"""Pacing plans: the time to build every format for a 40 km plan, and what segmenting costs.
+
+The 40 km course is the tests' rolling kind (`tests/plan_courses.py`) running due north, so that
+it has positions for GPX; Table II subject 14 at 70 kg. "build" is the segmentation with the
+simulator rides (breakpoint programme, feasibility passes, W' top-up) and then each file.
+The cost table rides each plan in the accurate simulator against the full solution on the four
+20 km course kinds, at the default count (one segment per 0.6 km) and half of it.
+
+Run: PYTHONPATH=backend .venv/bin/python benchmarks/bench_plans.py [repeats]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pacinglab.physics.parameters import Physiology
+from pacinglab.plans import PlanRide, default_segment_count, formats, segment_solution
+from pacinglab.solver.solve import solve
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from plan_courses import KINDS, PLAN_RIDER, plan_course
+from timing import best_of
+
+SUB_14 = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=222.5,
+                    alpha_per_s=0.0441)  # fmt: skip
+METRES_PER_DEGREE = 111195.0
+
+
+def build_all(solution, course) -> dict[str, str]:
+    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
+    return {
+        "segments-csv": formats.segments_csv(plan),
+        "segments-json": formats.segments_json(plan),
+        "erg": formats.erg_text(plan),
+        "mrc": formats.mrc_text(plan),
+        "zwo": formats.zwo_text(plan),
+        "gpx": formats.gpx_text(plan, course),
+    }
+
+
+def main() -> None:
+    repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 5
+    rolling = plan_course("rolling", 40000.0)
+    latitude = 45.0 + rolling.distance_m / METRES_PER_DEGREE
+    course = dataclasses.replace(
+        rolling, latitude_deg=latitude, longitude_deg=np.full(latitude.size, 7.0)
+    )
+    solution = solve(course, PLAN_RIDER, SUB_14)
+    build_all(solution, course)
+    seconds = best_of(repeats, lambda: build_all(solution, course))
+    files = build_all(solution, course)
+    print(f"40 km rolling plan, {default_segment_count(40000.0)} segments at most, "
+          f"{solution.power_w.size} steps: all six formats in {1000 * seconds:.0f} ms "
+          f"(best of {repeats})")  # fmt: skip
+    print("  " + ", ".join(f"{name} {len(text) / 1024:.0f} KiB" for name, text in files.items()))
+    print()
+    print(f"{'course':<14} {'N':>3} {'used':>4} {'cost s':>7} {'cost %':>7} {'W′ min J':>9}")
+    for kind in KINDS:
+        course = plan_course(kind, 20000.0)
+        solution = solve(course, PLAN_RIDER, SUB_14)
+        default = default_segment_count(20000.0)
+        for count in (default, default // 2):
+            plan = segment_solution(solution, SUB_14, segments=count,
+                                    ride=PlanRide(course, PLAN_RIDER))  # fmt: skip
+            cost = plan.cost
+            print(f"{course.name:<14} {count:>3} {len(plan.segments):>4} {cost.cost_s:>7.2f} "
+                  f"{cost.cost_percent:>7.3f} {cost.min_w_j:>9.0f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

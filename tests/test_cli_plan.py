@@ -1,0 +1,147 @@
+"""`pacinglab plan`: a solve's result written as a plan, and the mistakes it refuses."""
+
+from __future__ import annotations
+
+import csv
+import json
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from pacinglab.cli import main
+from pacinglab.io.courses import write_course
+
+from conftest import TABLE_II
+from course_rides import write_course as write_winding_course
+from plan_courses import plan_course
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """A 5 km rolling course, subject 14's athlete file and its solve's result.json."""
+    folder = tmp_path_factory.mktemp("plan")
+    course = folder / "rolling.csv"
+    write_course(plan_course("rolling", 5000.0), course)
+    athlete = folder / "athlete.json"
+    athlete.write_text(json.dumps({**TABLE_II[14], "mass_kg": 62.0}))
+    result = folder / "result.json"
+    assert (
+        main(["solve", "--course", str(course), "--athlete", str(athlete), "-o", str(result)]) == 0
+    )
+    return {"course": course, "athlete": athlete, "result": result, "folder": folder}
+
+
+def test_a_zwift_workout_of_the_default_count(cli, solved, tmp_path):
+    out = tmp_path / "plan.zwo"
+    code, stdout, err = cli("plan", "--solve", solved["result"], "--format", "zwo", "-o", out)
+    assert code == 0, err
+    steps = ET.parse(out).getroot().find("workout").findall("SteadyState")
+    # 5 km: about one segment per 0.6 km, 8; fewer when merging more costs nothing
+    assert 2 <= len(steps) <= 8
+    assert f"wrote {out}: {len(steps)} segments (zwo)" in stdout
+    assert "FTP = CP = 242 W" in stdout
+    assert "give --course COURSE" in stdout
+
+
+def test_with_the_course_the_plan_is_ridden_and_its_cost_printed(cli, solved, tmp_path):
+    out = tmp_path / "plan.csv"
+    code, stdout, err = cli(
+        "plan", "--solve", solved["result"], "--segments", "4", "--format", "segments-csv",
+        "-o", out, "--course", solved["course"],
+    )  # fmt: skip
+    assert code == 0, err
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) <= 4
+    assert float(rows[-1]["end_m"]) == 5000.0
+    assert "ridden in the simulator:" in stdout and "against the full solution" in stdout
+
+
+def test_the_step_formats_are_the_solutions_steps(cli, solved, tmp_path):
+    result = json.loads(solved["result"].read_text())
+    out = tmp_path / "steps.csv"
+    code, _, err = cli("plan", "--solve", solved["result"], "--format", "csv", "-o", out)
+    assert code == 0, err
+    lines = out.read_text().splitlines()
+    assert lines[0] == "distance_m,power_w,speed_mps,time_s,w_j,mode"
+    assert len(lines) - 1 == len(result["power_w"])
+    out = tmp_path / "steps.json"
+    assert cli("plan", "--solve", solved["result"], "--format", "json", "-o", out)[0] == 0
+    document = json.loads(out.read_text())
+    assert document["total_time_s"] == result["total_time_s"]
+    assert [step["power_w"] for step in document["steps"]] == result["power_w"]
+
+
+def test_gpx_of_a_course_with_positions(cli, solved, tmp_path):
+    course = write_winding_course(tmp_path / "winding.geojson")
+    result = tmp_path / "winding.json"
+    code, _, err = cli("solve", "--course", course, "--athlete", solved["athlete"], "-o", result)
+    assert code == 0, err
+    out = tmp_path / "plan.gpx"
+    code, _, err = cli("plan", "--solve", result, "--format", "gpx", "-o", out, "--course", course)
+    assert code == 0, err
+    root = ET.parse(out).getroot()
+    ns = {"g": "http://www.topografix.com/GPX/1/1"}
+    assert root.findall("g:wpt", ns) and root.findall("g:trk/g:trkseg/g:trkpt", ns)
+
+
+@pytest.mark.parametrize(
+    ("extra", "expected"),
+    [
+        (["--segments", "0"], "--segments is 0; give a whole number of segments ≥ 1"),
+        (["--format", "gpx"], "--format gpx draws the route: give --course COURSE"),
+        (["--format", "csv", "--segments", "5"], "which --segments does not change"),
+    ],
+)
+def test_impossible_requests_exit_2(cli, solved, tmp_path, extra, expected):
+    argv = ["plan", "--solve", solved["result"], "-o", tmp_path / "out", *extra]
+    if "--format" not in extra:
+        argv += ["--format", "zwo"]
+    code, _, err = cli(*argv)
+    assert code == 2
+    assert expected in err
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "expected"),
+    [
+        ("course.csv", "distance_m,elevation_m\n0,0\n100,1\n", "is not a JSON solution (it starts"),
+        ("athlete.json", None, "is an athlete file (cp_w, awc_j, …), not a solve's result"),
+        ("route.geojson", '{"type": "FeatureCollection", "features": []}', "is a GeoJSON course"),
+        ("missing.json", "", "does not exist"),
+    ],
+)
+def test_a_file_that_is_not_a_result_is_refused_saying_what_it_is(
+    cli, solved, tmp_path, name, content, expected
+):
+    path = solved["athlete"] if content is None else tmp_path / name
+    if content:
+        path.write_text(content)
+    code, _, err = cli("plan", "--solve", path, "--format", "zwo", "-o", tmp_path / "out.zwo")
+    assert code == 2
+    assert expected in err
+    assert "pacinglab solve" in err or "does not exist" in err
+
+
+def test_another_course_than_the_one_solved_is_refused(cli, solved, tmp_path):
+    other = tmp_path / "flat.csv"
+    write_course(plan_course("flat", 5000.0), other)
+    code, _, err = cli(
+        "plan", "--solve", solved["result"], "--format", "erg", "-o", tmp_path / "p.erg",
+        "--course", other,
+    )  # fmt: skip
+    assert code == 2
+    assert "the course is not the one solved" in err
+
+
+def test_a_result_without_its_athlete_needs_the_athlete_file(cli, solved, tmp_path):
+    document = json.loads(solved["result"].read_text())
+    del document["provenance"]
+    bare = tmp_path / "bare.json"
+    bare.write_text(json.dumps(document))
+    argv = ["plan", "--solve", bare, "--format", "mrc", "-o", tmp_path / "p.mrc"]
+    code, _, err = cli(*argv)
+    assert code == 2
+    assert "does not record the athlete it was solved for; give --athlete" in err
+    code, _, err = cli(*argv, "--athlete", solved["athlete"])
+    assert code == 0, err
+    assert "FTP = 242" in (tmp_path / "p.mrc").read_text()
