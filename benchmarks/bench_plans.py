@@ -2,7 +2,8 @@
 
 The 40 km course is the tests' rolling kind (`tests/plan_courses.py`) running due north, so that
 it has positions for GPX; Table II subject 14 at 70 kg. "build" is the segmentation with the
-simulator rides (breakpoint programme, feasibility passes, W' top-up) and then each file.
+simulator rides (breakpoint programme, feasibility passes, W' top-up) and then each file; the
+FIT workout is then decoded by Garmin's SDK.
 The cost table rides each plan in the accurate simulator against the full solution on the four
 20 km course kinds, at the default count (one segment per 0.6 km) and half of it.
 
@@ -16,9 +17,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from garmin_fit_sdk import Decoder, Stream
 
 from pacinglab.physics.parameters import Physiology
 from pacinglab.plans import PlanRide, default_segment_count, formats, segment_solution
+from pacinglab.plans.fit import fit_workout_bytes
 from pacinglab.solver.solve import solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -31,7 +34,7 @@ SUB_14 = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=22
 METRES_PER_DEGREE = 111195.0
 
 
-def build_all(solution, course) -> dict[str, str]:
+def build_all(solution, course) -> dict[str, str | bytes]:
     plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
     return {
         "segments-csv": formats.segments_csv(plan),
@@ -40,6 +43,7 @@ def build_all(solution, course) -> dict[str, str]:
         "mrc": formats.mrc_text(plan),
         "zwo": formats.zwo_text(plan),
         "gpx": formats.gpx_text(plan, course),
+        "fit": fit_workout_bytes(plan),
     }
 
 
@@ -55,9 +59,19 @@ def main() -> None:
     seconds = best_of(repeats, lambda: build_all(solution, course))
     files = build_all(solution, course)
     print(f"40 km rolling plan, {default_segment_count(40000.0)} segments at most, "
-          f"{solution.power_w.size} steps: all six formats in {1000 * seconds:.0f} ms "
+          f"{solution.power_w.size} steps: all seven formats in {1000 * seconds:.0f} ms "
           f"(best of {repeats})")  # fmt: skip
     print("  " + ", ".join(f"{name} {len(text) / 1024:.0f} KiB" for name, text in files.items()))
+    decoder = Decoder(Stream.from_byte_array(bytearray(files["fit"])))
+    messages, errors = decoder.read()
+    print(f"FIT decoded by Garmin's SDK: {len(errors)} errors, "
+          f"{len(messages['workout_step_mesgs'])} steps; the first three:")  # fmt: skip
+    for step in messages["workout_step_mesgs"][:3]:
+        print(f"  {step['wkt_step_name']:<22} {step['duration_type']} "
+              f"{step['duration_distance']:.2f} m, {step['target_type']} "
+              f"{step['custom_target_power_low'] - 1000}-"
+              f"{step['custom_target_power_high'] - 1000} W (watts + 1000: "
+              f"{step['custom_target_power_low']}-{step['custom_target_power_high']})")  # fmt: skip
     print()
     print(f"{'course':<14} {'N':>3} {'used':>4} {'cost s':>7} {'cost %':>7} {'W′ min J':>9}")
     for kind in KINDS:

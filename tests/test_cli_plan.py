@@ -43,6 +43,18 @@ def test_a_zwift_workout_of_the_default_count(cli, solved, tmp_path):
     assert "give --course COURSE" in stdout
 
 
+def test_a_fit_workout_decodes_with_garmins_sdk(cli, solved, tmp_path):
+    from garmin_fit_sdk import Decoder, Stream
+
+    out = tmp_path / "plan.fit"
+    code, _, err = cli("plan", "--solve", solved["result"], "--format", "fit", "-o", out)
+    assert code == 0, err
+    messages, errors = Decoder(Stream.from_file(str(out))).read()
+    assert errors == []
+    steps = messages["workout_step_mesgs"]
+    assert sum(step["duration_distance"] for step in steps) == pytest.approx(5000.0, abs=0.05)
+
+
 def test_with_the_course_the_plan_is_ridden_and_its_cost_printed(cli, solved, tmp_path):
     out = tmp_path / "plan.csv"
     code, stdout, err = cli(

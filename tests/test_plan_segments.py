@@ -102,7 +102,7 @@ def test_segmented_plan_costs_little_and_stays_within_the_limit(solved, kind, sh
     assert plan.cost.cost_percent <= limit_percent
     # Ridden again, independently, exactly at the targets: never over the limit, W' ≥ 0.
     ridden = simulate(course, PLAN_RIDER, SUB_14, plan.power_plan(), v0_mps=1.0)
-    assert ridden.finished and not ridden.violations
+    assert ridden.finished and not ridden.violations and not ridden.limited
     assert ridden.min_w_j >= 0.0
     assert ridden.total_time_s == pytest.approx(plan.cost.total_time_s, rel=1e-9)
     assert plan.cost.cost_s == pytest.approx(ridden.total_time_s - solution.total_time_s)

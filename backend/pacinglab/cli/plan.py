@@ -12,7 +12,7 @@ from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
 from pacinglab.text import clock_text, read_input_bytes, write_atomically
 
-SEGMENT_FORMATS = ("zwo", "erg", "mrc", "gpx", "segments-csv", "segments-json")
+SEGMENT_FORMATS = ("fit", "zwo", "erg", "mrc", "gpx", "segments-csv", "segments-json")
 STEP_FORMATS = ("csv", "json")
 """The solution's own steps, as `GET /api/v1/solves/{id}/plan?format=csv|json` gives them."""
 
@@ -77,9 +77,13 @@ def _step_file(fmt: str, document: dict[str, Any]) -> str:
     return json.dumps(jsonable(record), indent=2, allow_nan=False) + "\n"
 
 
-def _segment_file(fmt: str, plan: Any, ride: Any) -> str:
+def _segment_file(fmt: str, plan: Any, ride: Any) -> str | bytes:
     from pacinglab.plans import formats
 
+    if fmt == "fit":
+        from pacinglab.plans.fit import fit_workout_bytes
+
+        return fit_workout_bytes(plan)
     if fmt == "gpx":
         return formats.gpx_text(plan, ride.course)
     writer = {
@@ -146,8 +150,8 @@ def register(commands: Any) -> None:
         "plan",
         "A solve's result as a plan to ride: at most N segments (about one per 0.6 km by "
         "default) chosen to lose the least time, each with a target, a range and a cue, written "
-        "for a trainer (zwo, erg, mrc), a route (gpx) or as a table (segments-csv, "
-        "segments-json); csv and json are the solution's own steps.",
+        "as a head unit's workout (fit), for a trainer (zwo, erg, mrc), a route (gpx) or as a "
+        "table (segments-csv, segments-json); csv and json are the solution's own steps.",
         "pacinglab plan --solve result.json --segments 20 --format zwo -o plan.zwo",
         _cmd_plan,
     )
