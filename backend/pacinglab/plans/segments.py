@@ -63,7 +63,7 @@ RANGE_MIN_W = 5.0
 MAX_TOP_UP_W = 40.0
 """The most the targets are raised to spend the W' a segmented plan leaves unspent."""
 
-TOP_UP_RESOLUTION_W = 0.1
+TOP_UP_RESOLUTION_W = 0.05
 
 MAX_FEASIBILITY_PASSES = 12
 """Rides of the plan in the simulator to bring every target within the limit."""
@@ -418,6 +418,25 @@ def _feasible_powers(
     cut_m: np.ndarray,
     power_w: np.ndarray,
 ) -> tuple[np.ndarray, SimulationResult]:
+    """The targets brought within the limit (`_within_limit`), then raised by the top-up δ
+    that rides fastest (`_spend_what_is_left`)."""
+    power, result = _within_limit(solution, physiology, ride, cut_m, power_w)
+    power, result = _spend_what_is_left(solution, physiology, ride, cut_m, power, result)
+    if not result.finished:
+        raise InputError(
+            f"the segmented plan stalls at {result.stalled_at_m / 1000:.2f} km; "
+            "ask for more segments"
+        )
+    return power, result
+
+
+def _within_limit(
+    solution: PacingSolution,
+    physiology: Physiology,
+    ride: PlanRide,
+    cut_m: np.ndarray,
+    power_w: np.ndarray,
+) -> tuple[np.ndarray, SimulationResult]:
     """Lower each segment the simulated ride takes over the limit to the limit there, less the
     margin, until none does (at most `MAX_FEASIBILITY_PASSES` rides)."""
     power = power_w.copy()
@@ -431,12 +450,6 @@ def _feasible_powers(
             for j in range(max(first, 0), min(last, power.size - 1) + 1):
                 power[j] = max(0.0, min(power[j], stretch.worst_available_w - LIMIT_MARGIN_W))
         result = _ride(solution, physiology, ride, _power_plan(cut_m, power))
-    power, result = _spend_what_is_left(solution, physiology, ride, cut_m, power, result)
-    if not result.finished:
-        raise InputError(
-            f"the segmented plan stalls at {result.stalled_at_m / 1000:.2f} km; "
-            "ask for more segments"
-        )
     return power, result
 
 
@@ -448,26 +461,38 @@ def _spend_what_is_left(
     power_w: np.ndarray,
     result: SimulationResult,
 ) -> tuple[np.ndarray, SimulationResult]:
-    """Raise every pedalled segment by the largest δ (to 0.1 W, bisection) that keeps the ride
-    within the limit: the W' a constant target leaves unspent is spent evenly.
+    """Raise every pedalled segment by the δ ∈ [0, `MAX_TOP_UP_W`] whose plan, brought within
+    the limit again (`_within_limit`), finishes first (golden-section search to
+    `TOP_UP_RESOLUTION_W`): the W' that constant targets leave unspent is spent evenly.
 
     Lowering targets to the limit, and riding constant power where the solution varied it,
-    leaves W' in the tank at the finish; δ ≤ `MAX_TOP_UP_W` gives it back.
+    leaves W' in the tank at the finish.
     """
     pedalled = power_w >= 0.05 * physiology.cp_w
     if not pedalled.any() or result.violations or not result.finished:
         return power_w, result
-    best_power, best_result = power_w, result
+    tried: dict[float, tuple[np.ndarray, SimulationResult]] = {0.0: (power_w, result)}
+
+    def finish_s(delta_w: float) -> float:
+        if delta_w not in tried:
+            raised = np.where(pedalled, power_w + delta_w, power_w)
+            tried[delta_w] = _within_limit(solution, physiology, ride, cut_m, raised)
+        _, ridden = tried[delta_w]
+        feasible = ridden.finished and not ridden.violations
+        return ridden.total_time_s if feasible else math.inf
+
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
     low, high = 0.0, MAX_TOP_UP_W
+    left, right = high - ratio * (high - low), low + ratio * (high - low)
     while high - low > TOP_UP_RESOLUTION_W:
-        middle = 0.5 * (low + high)
-        trial = np.where(pedalled, power_w + middle, power_w)
-        ridden = _ride(solution, physiology, ride, _power_plan(cut_m, trial))
-        if ridden.finished and not ridden.violations:
-            low, best_power, best_result = middle, trial, ridden
+        if finish_s(left) <= finish_s(right):
+            high, right = right, left
+            left = high - ratio * (high - low)
         else:
-            high = middle
-    return best_power, best_result
+            low, left = left, right
+            right = low + ratio * (high - low)
+    best = min(tried, key=finish_s)
+    return tried[best]
 
 
 def _grades(course: Course | None, cut_m: np.ndarray) -> np.ndarray:
