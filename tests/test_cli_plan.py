@@ -157,3 +157,15 @@ def test_a_result_without_its_athlete_needs_the_athlete_file(cli, solved, tmp_pa
     code, _, err = cli(*argv, "--athlete", solved["athlete"])
     assert code == 0, err
     assert "FTP = 242" in (tmp_path / "p.mrc").read_text()
+
+
+def test_the_json_that_solve_prints_is_a_result_too(cli, solved, tmp_path):
+    code, printed, err = cli("solve", "--course", solved["course"], "--athlete", solved["athlete"],
+                             "--json")  # fmt: skip
+    assert code == 0, err
+    result = tmp_path / "printed.json"
+    result.write_text(printed)
+    out = tmp_path / "plan.erg"
+    code, _, err = cli("plan", "--solve", result, "--format", "erg", "-o", out)
+    assert code == 0, err
+    assert "MINUTES WATTS" in out.read_text()

@@ -166,3 +166,16 @@ def test_a_count_below_one_is_refused(solved, count):
     _, solution = solved["flat"]
     with pytest.raises(InputError, match="whole number ≥ 1"):
         segment_solution(solution, SUB_14, segments=count)
+
+
+def test_a_replan_from_mid_course_is_segmented_from_its_start(solved):
+    # From 5 km at 10 m/s with 4000 J left: the plan covers 5-20 km, its clock starts there.
+    course, _ = solved["rolling"]
+    solution = solve(course, PLAN_RIDER, SUB_14, from_distance_m=5000.0, from_speed_mps=10.0,
+                     w0_j=4000.0)  # fmt: skip
+    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
+    assert plan.start_m == 5000.0 and plan.end_m == LENGTH_M
+    assert len(plan.segments) <= default_segment_count(15000.0) == 25
+    assert plan.total_time_s == pytest.approx(plan.cost.total_time_s)
+    assert plan.cost.cost_percent <= 0.2
+    assert plan.cost.min_w_j >= 0.0 and not plan.cost.over_limit
