@@ -13,6 +13,7 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet --require-hashes -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pacinglab.solver.warmup
 	touch $(STAMP)
 
 # The web service on the embedded SQLite database in ./data (PACINGLAB_DATA_DIR): migrate,

@@ -52,9 +52,44 @@ def test_simulate_a_plan_reports_the_power_limit(cli, tmp_path, climb, athlete):
     # the 250 W after it stays above the limit of a tank already overdrawn
     plan = tmp_path / "plan.csv"
     plan.write_text("distance_m,power_w\n0,600\n500,250\n")
-    code, out, _ = cli("simulate", "--course", climb, "--athlete", athlete, "--plan", plan)
+    code, out, _ = cli(
+        "simulate", "--course", climb, "--athlete", athlete, "--plan", plan, "--ignore-power-limit"
+    )
     assert code == 0
     assert "plan exceeds the power limit from 0.00 to 4.00 km (asks 600 W" in out
+
+
+def test_simulate_holds_the_power_limit_by_default(cli, tmp_path, climb, athlete):
+    # The same plan ridden by a rider who cannot push past the limit: held at 588 W and less
+    # over the first 500 m (the tank drains as w·e^(−alpha·t) there), then at CP + alpha·w
+    # wherever 250 W is more than the tank allows (below w = 8 W / 0.0441 = 181 J); W' never
+    # falls below 0, and the finish is slower than the ride that ignores the limit.
+    plan = tmp_path / "plan.csv"
+    plan.write_text("distance_m,power_w\n0,600\n500,250\n")
+    ride = ("simulate", "--course", climb, "--athlete", athlete, "--plan", plan, "--json")
+    code, out, _ = cli(*ride)
+    assert code == 0
+    held = json.loads(out)
+    assert held["enforce_power_limit"] is True
+    assert held["min_w_j"] >= 0.0
+    assert held["limited"] == held["violations"] and len(held["limited"]) == 2
+    first, second = held["limited"]
+    assert (first["start_m"], first["end_m"]) == (0.0, 500.0)
+    assert first["worst_requested_w"] == 600.0
+    assert 242.0 < first["worst_available_w"] < 242.0 + 0.0441 * 7841.0
+    assert second["worst_requested_w"] == 250.0 and second["end_m"] == pytest.approx(4000.0)
+    assert max(held["power_w"]) <= 242.0 + 0.0441 * 7841.0
+    code, out, _ = cli(*ride, "--enforce-power-limit")
+    assert code == 0 and json.loads(out)["total_time_s"] == held["total_time_s"]
+    code, out, _ = cli(*ride, "--ignore-power-limit")
+    ignored = json.loads(out)
+    assert ignored["limited"] == [] and ignored["violations"]
+    assert ignored["min_w_j"] < 0.0
+    assert ignored["total_time_s"] < held["total_time_s"]
+    code, out, _ = cli(*ride[:-1])
+    assert "asks 250 W, 242 W available; the ride holds the limit there" in out
+    code, _, err = cli(*ride, "--ignore-power-limit", "--enforce-power-limit")
+    assert code == 2 and "not allowed with argument" in err
 
 
 def test_simulate_refuses_bad_numbers(cli, climb, athlete):

@@ -54,7 +54,14 @@ def test_steady_start_stays_steady_and_time_is_length_over_speed(
 ) -> None:
     course = straight_course(5000.0, grade, 51)
     v = steady_speed_mps(power_w, grade, RIDER)
-    result = simulate(course, RIDER, SYMMETRIC, constant_power_plan(course, power_w), v0_mps=v)
+    result = simulate(
+        course,
+        RIDER,
+        SYMMETRIC,
+        constant_power_plan(course, power_w),
+        v0_mps=v,
+        enforce_power_limit=False,
+    )
     # dv/ds = 0 exactly at the root, so every stage sees the same state: only round-off in the
     # root (~1e-16) and in summing ~50 interval times remains; 1e-12 and 1e-9 leave margin.
     assert np.max(np.abs(result.speed_mps / v - 1.0)) < 1e-12
@@ -284,7 +291,9 @@ def test_matches_a_tight_reference_integration(physiology: Physiology, enforce: 
 
 def test_a_tighter_tolerance_converges_to_the_reference() -> None:
     course, plan = hilly_course(), varying_plan()
-    result = simulate(course, RIDER, SYMMETRIC, plan, v0_mps=1.0, rtol=1e-11)
+    result = simulate(
+        course, RIDER, SYMMETRIC, plan, v0_mps=1.0, rtol=1e-11, enforce_power_limit=False
+    )
     _, time, speed, _ = reference_ride(course, plan, SYMMETRIC, v0_mps=1.0, enforce=False)
     # Three orders tighter than the default: measured 4e-14 in time and 2e-12 in speed.
     assert result.total_time_s == pytest.approx(time[-1], rel=1e-10)
@@ -299,7 +308,7 @@ def test_violation_starts_where_eq_5_falls_below_the_plan() -> None:
     course = straight_course(8000.0, grade, 81)
     v = steady_speed_mps(power, grade, RIDER)
     plan = constant_power_plan(course, power)
-    result = simulate(course, RIDER, SUB_6, plan, v0_mps=v)
+    result = simulate(course, RIDER, SUB_6, plan, v0_mps=v, enforce_power_limit=False)
     # At constant speed w = AWC − (u − CP)·t meets w* = (u − CP)/alpha at
     # t* = (AWC − w*)/(u − CP): Sub 6, 350 W → w* = 2189.2 J, t* = 121.5 s.
     w_limit = (power - 269.0) / 0.037
@@ -322,7 +331,8 @@ def test_enforced_limit_holds_cp_plus_alpha_w_and_w_decays_exponentially() -> No
     result = simulate(
         course, RIDER, SUB_6, constant_power_plan(course, power), v0_mps=v, enforce_power_limit=True
     )
-    assert not result.violations
+    # held at the limit, and the plan's ask beyond it still reported, over the same stretch
+    assert result.violations == result.limited
     w_limit = (power - 269.0) / 0.037
     t_limit = (SUB_6.awc_j - w_limit) / (power - 269.0)
     (stretch,) = result.limited
@@ -354,12 +364,13 @@ def test_plan_above_the_peak_power_is_reported() -> None:
     course = straight_course(1000.0, 0.0, 11)
     capped = Physiology(cp_w=269.0, awc_j=12030.0, max_power_w=700.0)
     plan = PowerPlan(distance_m=np.array([0.0, 150.0, 1000.0]), power_w=np.array([800.0, 250.0]))
-    result = simulate(course, RIDER, capped, plan, v0_mps=5.0)
+    result = simulate(course, RIDER, capped, plan, v0_mps=5.0, enforce_power_limit=False)
     (stretch,) = result.violations
     assert (stretch.start_m, stretch.end_m) == (0.0, 150.0)
     assert (stretch.worst_requested_w, stretch.worst_available_w) == (800.0, 700.0)
-    limited = simulate(course, RIDER, capped, plan, v0_mps=5.0, enforce_power_limit=True)
-    assert not limited.violations
+    assert not result.limited
+    limited = simulate(course, RIDER, capped, plan, v0_mps=5.0)
+    assert limited.violations == limited.limited == (stretch,)
     assert limited.power_w[0] == 700.0
 
 

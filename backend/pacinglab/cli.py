@@ -383,11 +383,12 @@ def _print_simulation(result: Any, course: Any) -> None:
         print(
             f"  the rider stalls at {result.stalled_at_m / 1000:.2f} km: the power cannot climb it"
         )
+    held = "; the ride holds the limit there" if result.enforce_power_limit else ""
     for violation in result.violations:
         print(
             f"  plan exceeds the power limit from {violation.start_m / 1000:.2f} to "
             f"{violation.end_m / 1000:.2f} km (asks {violation.worst_requested_w:.0f} W, "
-            f"{violation.worst_available_w:.0f} W available)"
+            f"{violation.worst_available_w:.0f} W available{held})"
         )
 
 
@@ -441,8 +442,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(document)
         return EXIT_OK
+    compiled = (
+        f"; kernels compiled in {solution.compile_s:.2f} s" if solution.compile_s >= 0.01 else ""
+    )
     print(f"optimal pacing on {args.course} ({args.preset} grid, solved in "
-          f"{solution.solve_time_s:.2f} s)")  # fmt: skip
+          f"{solution.solve_time_s:.2f} s{compiled})")  # fmt: skip
     print(f"{'km':>6} {'time':>9} {'avg W':>6} {'km/h':>6} {'W bal J':>8}  modes")
     edges = solution.distance_m
     marks = [*np.arange(np.ceil(edges[0] / 1000 + 1e-9) * 1000, edges[-1], 1000.0), edges[-1]]
@@ -968,10 +972,20 @@ def build_parser() -> argparse.ArgumentParser:
     source.add_argument("--plan", metavar="PLAN_CSV", help="CSV with distance_m,power_w steps")
     sim.add_argument("--v0-mps", type=float, default=1.0, help="start speed, m/s (default 1)")
     sim.add_argument("--w0-j", type=float, help="start W' balance, J (default: AWC, full)")
-    sim.add_argument(
+    limit = sim.add_mutually_exclusive_group()
+    limit.add_argument(
         "--enforce-power-limit",
+        dest="enforce_power_limit",
         action="store_true",
-        help="cap the plan at the power limit CP + alpha·w (Eq. 5) instead of reporting it",
+        default=True,
+        help="hold the ride at the power limit CP + alpha·w (Eq. 5) where the plan asks for "
+        "more (the default)",
+    )
+    limit.add_argument(
+        "--ignore-power-limit",
+        dest="enforce_power_limit",
+        action="store_false",
+        help="ride the plan as given, even beyond the power limit and below W' = 0",
     )
     sim.add_argument("--json", action="store_true", help="print JSON")
 

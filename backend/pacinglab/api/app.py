@@ -6,12 +6,15 @@ releases the database. It serves the API under `/api/v1`, its OpenAPI UI at `/do
 `/healthz`, a short page at `/` and, when the folder exists, the dashboard's files from
 `frontend/` at `/static`. Repeated GETs are answered from memory while the database is
 unchanged (`pacinglab.api.read_cache`; `app.state.read_cache`, None when turned off).
+A background thread compiles the solver's kernels as it starts, so that the first solve does
+not wait for them (`pacinglab.solver.warmup`).
 """
 
 from __future__ import annotations
 
 import gc
 import html
+import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -32,6 +35,7 @@ from pacinglab.db import upgrade_database
 from pacinglab.jobs.queue import JobQueue
 from pacinglab.jobs.runtime import start_runtime
 from pacinglab.settings import Settings
+from pacinglab.solver.warmup import ensure_kernels_compiled
 
 FRONTEND_DIR = Path(__file__).resolve().parents[3] / "frontend"
 TITLE = "PacingLab API"
@@ -56,6 +60,7 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
         await run_in_threadpool(upgrade_database, settings)
         runtime = await run_in_threadpool(start_runtime, settings, job_queue=job_queue)
         app.state.runtime = runtime
+        threading.Thread(target=ensure_kernels_compiled, name="kernel-warm-up", daemon=True).start()
         _freeze_startup_objects()
         try:
             yield

@@ -171,6 +171,7 @@ def replay_ride(
             conditions=conditions,
             v0_mps=max(float(speed[first]), STOP_SPEED_MPS),
             w0_j=float(np.clip(w_j, 0.0, physiology.awc_j)),
+            enforce_power_limit=False,
         )
         limited += len(result.violations)
         predicted = None if result.stalled_at_m is not None else float(result.total_time_s)

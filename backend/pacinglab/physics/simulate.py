@@ -16,10 +16,13 @@ time: w = w₀ + f₃·t, and on recovery w = min(AWC, w₀ + f₃·t), which en
 constraint w ≤ AWC exactly (at the cap dw/ds = 0). The energy balance is therefore not
 integrated numerically at all. The power limit u ≤ CP + alpha·w (Eq. 5) is met where w falls to
 w* = (P − CP)/alpha; that instant is located exactly on the time state (Newton on the step
-length). With `enforce_power_limit` the rider then holds the limit, u = CP + alpha·w, so
-dw/dt = −alpha·w and w = w*·exp(−alpha·(t − t*)), again exact; without alpha the only limits
-are `max_power_w` and an empty tank (u ≤ CP once w = 0). Without `enforce_power_limit` the plan
-is ridden as given and every stretch where it asks for more than the limit is reported.
+length). A rider cannot push past the limit, so by default (`enforce_power_limit`) the rider
+then holds it, u = CP + alpha·w, so dw/dt = −alpha·w and w = w*·exp(−alpha·(t − t*)), again
+exact; without alpha the only limits are `max_power_w` and an empty tank (u ≤ CP once w = 0).
+Every stretch where the plan asks for more than the limit is reported (`violations`), and with
+the limit held it is also where the ride was cut to it (`limited`). With
+`enforce_power_limit=False` the plan is ridden as given, W' may fall below 0, and only the
+violations are reported.
 
 A rider whose speed falls below `stall_speed_mps` while slowing down has stalled (a climb the
 power cannot hold, or coasting to a stop): the simulation stops there, located to round-off,
@@ -156,8 +159,10 @@ class SimulationResult:
     interval (the plan, or less where `enforce_power_limit` held the rider at the limit) and
     `planned_power_w` the plan there. After a stall the arrays end at the stall point,
     `stalled_at_m` says where and `total_time_s` is ∞ (the finish was never reached).
-    `violations` lists the stretches where the plan exceeds the power limit (only when the plan
-    is ridden as given); `limited` those where `enforce_power_limit` cut it. `wind_ignored` is
+    `violations` lists the stretches where the plan asks for more than the power limit;
+    `limited` those where the ride was held at the limit instead (the same stretches when
+    `enforce_power_limit`, none when the plan is ridden as given): each says what the plan asked
+    and what was available at its worst point. `wind_ignored` is
     True when there was wind but the course has no heading. `steps`, `rejected_steps` and
     `evaluations` count the integrator's work.
     """
@@ -221,7 +226,7 @@ def simulate(
     v0_mps: float = 1.0,
     w0_j: float | None = None,
     start_distance_m: float = 0.0,
-    enforce_power_limit: bool = False,
+    enforce_power_limit: bool = True,
     rtol: float = 1e-8,
     stall_speed_mps: float = STALL_SPEED_MPS,
 ) -> SimulationResult:
@@ -230,8 +235,9 @@ def simulate(
     Integrates dt/ds = 1/v and dv/ds = f₂/v (Eq. 8-9 in the distance domain) with adaptive
     Dormand–Prince 5(4) steps at relative tolerance `rtol`, breaking at every course point and
     plan edge; w follows Eq. (10) exactly (see the module docstring). With
-    `enforce_power_limit` the pedal power is min(plan, CP + alpha·w, max_power) (Eq. 5);
-    otherwise the plan is ridden as given and the stretches above the limit are reported.
+    `enforce_power_limit` (the default) the pedal power is min(plan, CP + alpha·w, max_power)
+    (Eq. 5); with False the plan is ridden as given. Either way the stretches where the plan
+    asks for more than the limit are reported.
     """
     forces = section_forces(course, rider, conditions)
     check_physiology(physiology)
@@ -341,7 +347,7 @@ def simulate(
         total_time_s=math.inf if stalled else float(out_time[points - 1]),
         min_w_j=float(w_reached[lowest]),
         min_w_at_m=float(out_distance[lowest]),
-        violations=() if enforce_power_limit else found,
+        violations=found,
         limited=found if enforce_power_limit else (),
         stalled_at_m=float(out_distance[points - 1]) if stalled else None,
         wind_ignored=forces.wind_ignored,

@@ -39,6 +39,7 @@ grid) carry the cost `INFEASIBLE_S`, a finite number, so that no NaN can arise.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -55,9 +56,37 @@ INFEASIBLE_S = 1.0e30
 FEASIBLE_BELOW_S = 1.0e29
 """Costs at or above this are infeasible."""
 
+LIMIT_MARGIN_W = 0.5
+"""The plan stays this far below the power limit of Eq. (5) at each step's end, so that the
+plan as written (powers rounded down, distances to 0.1 m) and ridden by the simulator never
+asks for more than the limit: 0.5 W is about 11 J of W' at alpha = 0.044 1/s and costs the
+finish time well under 0.01 s."""
+
+RESERVE_J = 10.0
+"""A step that spends W' ends with at least this much left (Eq. 10 and w ≥ 0 with a margin):
+without alpha the tank is the only limit, and the written plan must not empty it."""
+
+
+class PhysiologyNumbers(NamedTuple):
+    """The athlete as the kernels read it: Eq. (5) and (10), NaN alpha and ∞ maximum power
+    when unknown, and the planning margins (`LIMIT_MARGIN_W`, `RESERVE_J`; 0 for none)."""
+
+    cp_w: float
+    awc_j: float
+    recovery_a: float
+    recovery_b_w: float
+    alpha_per_s: float
+    max_power_w: float
+    limit_margin_w: float
+    reserve_j: float
+
+
 _GOLDEN = 0.6180339887498949
 _MAX_RELATIVE_SPEED_CHANGE = 0.2
 _MAX_STIFFNESS_STEP = 1.0
+_MIN_SUBSTEP_M = 1e-7
+"""The shortest RK4 sub-step: from a standing start at 0.1 m/s at 2 kW the 20 % rule asks for
+about 7e-6 m; the sub-steps then grow geometrically with the speed."""
 
 
 # ---------------------------------------------------------------- transitions
@@ -80,7 +109,8 @@ def _advance(
 ):
     """RK4 in distance over step `step` at constant power: returns (v at the step's end, Δt).
 
-    v = −1 marks a stall (speed below `floor_mps`)."""
+    v = −1 marks a stall: the speed below `floor_mps` while slowing down (the simulator's
+    rule), so a standing start below the floor that accelerates is ridden, not refused."""
     v = speed_mps
     t = 0.0
     for p in range(piece_count[step]):
@@ -96,19 +126,21 @@ def _advance(
                 )
                 / v
             )
+            if v < floor_mps and k1v < 0.0:
+                return -1.0, t
             h = min(length - done, max_substep_m)
             if abs(k1v) * h > _MAX_RELATIVE_SPEED_CHANGE * v:
-                h = max(_MAX_RELATIVE_SPEED_CHANGE * v / abs(k1v), 1e-3)
+                h = max(_MAX_RELATIVE_SPEED_CHANGE * v / abs(k1v), _MIN_SUBSTEP_M)
             # |∂(dv/ds)/∂v|·h ≤ 1 keeps RK4 stable near the slow equilibrium of a climb.
             stiffness = (
                 abs(-2.0 * efficiency * power_w / (v * v * v) + resist / (v * v) - drag)
                 / effective_mass_kg
             )
             if stiffness * h > _MAX_STIFFNESS_STEP:
-                h = max(_MAX_STIFFNESS_STEP / stiffness, 1e-3)
+                h = max(_MAX_STIFFNESS_STEP / stiffness, _MIN_SUBSTEP_M)
             h = min(h, length - done)
             v2 = v + 0.5 * h * k1v
-            if v2 < floor_mps:
+            if v2 <= 0.0:
                 return -1.0, t
             k2v = (
                 acceleration_from_forces_mps2(
@@ -117,7 +149,7 @@ def _advance(
                 / v2
             )
             v3 = v + 0.5 * h * k2v
-            if v3 < floor_mps:
+            if v3 <= 0.0:
                 return -1.0, t
             k3v = (
                 acceleration_from_forces_mps2(
@@ -126,7 +158,7 @@ def _advance(
                 / v3
             )
             v4 = v + h * k3v
-            if v4 < floor_mps:
+            if v4 <= 0.0:
                 return -1.0, t
             k4v = (
                 acceleration_from_forces_mps2(
@@ -136,7 +168,7 @@ def _advance(
             )
             t += h / 6.0 * (1.0 / v + 2.0 / v2 + 2.0 / v3 + 1.0 / v4)
             v = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-            if v < floor_mps:
+            if v <= 0.0:
                 return -1.0, t
             done += h
     return v, t
@@ -197,17 +229,21 @@ def _interpolate(cost_s, speed_mps, w_j, v_low_mps, v_spacing_mps, w_spacing_j):
 
 @njit(cache=True)
 def _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology):
-    """w at the step's end and whether u is admissible there (Eq. 5 and 10, w ≤ AWC)."""
-    cp_w, awc_j, recovery_a, recovery_b_w, alpha, peak_w = physiology
-    if end_speed_mps < 0.0 or power_w > peak_w * (1.0 + 1e-12):
+    """w at the step's end and whether u is admissible there: u ≤ max power, Eq. (10) with
+    w ≤ AWC, a step that spends W' ending with at least `reserve_j`, and above CP
+    u ≤ CP + alpha·w_end − `limit_margin_w` (Eq. 5 with the planning margin)."""
+    p = physiology
+    if end_speed_mps < 0.0 or power_w > p.max_power_w * (1.0 + 1e-12):
         return 0.0, False
-    w_end = w_j + energy_rate_from_power_w(power_w, cp_w, recovery_a, recovery_b_w) * step_time_s
-    w_end = min(w_end, awc_j)
-    if w_end < -1e-9 * max(awc_j, 1.0):
+    rate = energy_rate_from_power_w(power_w, p.cp_w, p.recovery_a, p.recovery_b_w)
+    w_end = min(w_j + rate * step_time_s, p.awc_j)
+    if w_end < -1e-9 * max(p.awc_j, 1.0):
         return 0.0, False
     w_end = max(w_end, 0.0)
-    if power_w > cp_w and not math.isnan(alpha):
-        limit = cp_w + alpha * w_end
+    if rate < 0.0 and w_end < p.reserve_j:
+        return w_end, False
+    if power_w > p.cp_w and not math.isnan(p.alpha_per_s):
+        limit = p.cp_w + p.alpha_per_s * w_end - p.limit_margin_w
         if power_w > limit * (1.0 + 1e-12) + 1e-12:
             return w_end, False
     return w_end, True
@@ -227,18 +263,21 @@ def _q_value(power_w, w_j, end_speed_mps, step_time_s, cost_next, grid_next, phy
 
 @njit(cache=True)
 def _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics):
-    """The largest admissible power at (v, w): min(max_power, u) with u = CP + alpha·w_{k+1}
-    (Eq. 5 at the step's end) or, without alpha, the power that empties the tank on the step,
-    u = CP + w/Δt. Solved by fixed-point iteration on Δt(u) (Δt falls slowly with u)."""
-    cp_w, alpha, peak_w = physiology[0], physiology[4], physiology[5]
+    """The largest admissible power at (v, w): min(max_power, u) with u the limit of Eq. (5) at
+    the step's end less the margin m, u = CP + alpha·w_{k+1} − m with w_{k+1} = w − (u − CP)·Δt,
+    so u = CP + (alpha·w − m)/(1 + alpha·Δt); without alpha the power that leaves the reserve r,
+    u = CP + (w − r)/Δt; never below CP. Solved by fixed-point iteration on Δt(u) (Δt falls
+    slowly with u)."""
+    p = physiology
+    cp_w, alpha, peak_w = p.cp_w, p.alpha_per_s, p.max_power_w
     step_time_s = step_length_m[step] / speed_mps
     power_w = peak_w
     for _ in range(6):
         if math.isnan(alpha):
-            candidate = cp_w + w_j / max(step_time_s, 1e-9)
+            candidate = cp_w + (w_j - p.reserve_j) / max(step_time_s, 1e-9)
         else:
-            candidate = cp_w + alpha * w_j / (1.0 + alpha * step_time_s)
-        candidate = min(candidate, peak_w)
+            candidate = cp_w + (alpha * w_j - p.limit_margin_w) / (1.0 + alpha * step_time_s)
+        candidate = min(max(candidate, cp_w), peak_w)
         if abs(candidate - power_w) <= 1e-10 * max(candidate, 1.0):
             power_w = candidate
             break
@@ -378,7 +417,7 @@ def _fill_table(
     n_grid = power_grid_w.size
     for n in range(n_grid):
         table_power_w[n] = power_grid_w[n]
-    table_power_w[n_grid] = physiology[0]
+    table_power_w[n_grid] = physiology.cp_w
     air = speed_mps + step_headwind_mps[step]
     hold = (
         speed_mps * (hold_resistance_n[step] + step_drag_kg_m[step] * air * abs(air)) / efficiency
@@ -490,12 +529,8 @@ def forward_rk4(
     table_power = np.empty(n_table)
     table_speed = np.empty(n_table)
     table_time = np.empty(n_table)
-    cp_w, awc_j, recovery_a, recovery_b_w = (
-        physiology[0],
-        physiology[1],
-        physiology[2],
-        physiology[3],
-    )
+    cp_w, awc_j = physiology.cp_w, physiology.awc_j
+    recovery_a, recovery_b_w = physiology.recovery_a, physiology.recovery_b_w
     out_speed_mps[0] = speed_mps
     out_w_j[0] = w_j
     out_time_s[0] = 0.0
@@ -577,7 +612,9 @@ def backward_paper(
     n_edges, n_v, n_w = cost_s.shape
     n_u = power_nodes_w.size
     efficiency, effective_mass_kg = rider
-    cp_w, awc_j, recovery_a, recovery_b_w, alpha, peak_w = physiology
+    cp_w, awc_j = physiology.cp_w, physiology.awc_j
+    recovery_a, recovery_b_w = physiology.recovery_a, physiology.recovery_b_w
+    alpha, peak_w = physiology.alpha_per_s, physiology.max_power_w
     v_low = speed_nodes_mps[0]
     v_spacing = (speed_nodes_mps[n_v - 1] - v_low) / (n_v - 1)
     w_spacing = max((w_nodes_j[n_w - 1] - w_nodes_j[0]) / (n_w - 1), 1e-12)

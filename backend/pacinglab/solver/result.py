@@ -13,7 +13,9 @@ The JSON document, which the pacing-plan exports read:
       "total_time_s": finish time replayed by the accurate simulator, s,
       "dp_time_s":  the DP's own estimate of it, s,
       "preset": "paper|default|fine", "grid": {...}, "start": {"distance_m", "v_mps", "w_j"},
-      "solve_time_s": wall time of the solve, s, "notes": [...]
+      "solve_time_s": wall time of the solve, s,
+      "compile_s": time spent before it compiling or loading the Numba kernels (0 once the
+                   process has them; `pacinglab.solver.warmup`), s, "notes": [...]
     }
 
 `distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300.
@@ -52,6 +54,7 @@ class PacingSolution:
     start: dict[str, float]
     solve_time_s: float
     notes: tuple[str, ...] = field(default_factory=tuple)
+    compile_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The versioned JSON document (module docstring)."""
@@ -70,5 +73,6 @@ class PacingSolution:
             "grid": dict(self.grid),
             "start": dict(self.start),
             "solve_time_s": self.solve_time_s,
+            "compile_s": self.compile_s,
             "notes": list(self.notes),
         }

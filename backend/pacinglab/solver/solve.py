@@ -34,7 +34,8 @@ edge the band is widened by 50 % there and the problem solved again (at most twi
 
 Course preprocessing (step edges, the forces on every piece) is cached per course object,
 rider, conditions and step, so a second solve on the same course reuses it, and the kernels
-are compiled once (`cache=True`).
+are compiled once (`cache=True`; `pacinglab.solver.warmup` fills the cache at install and
+reports the compile time apart from the solve time).
 """
 
 from __future__ import annotations
@@ -61,11 +62,15 @@ from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_ph
 from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, simulate
 from pacinglab.solver.dp import (
     FEASIBLE_BELOW_S,
+    LIMIT_MARGIN_W,
+    RESERVE_J,
+    PhysiologyNumbers,
     backward_paper,
     backward_rk4,
     forward_rk4,
 )
 from pacinglab.solver.result import PacingSolution
+from pacinglab.solver.warmup import ensure_kernels_compiled
 
 
 @dataclass(frozen=True)
@@ -305,8 +310,10 @@ def solve(
     w = `w0_j` (AWC when None), then an accurate replay of the plan with `simulate`.
     A re-plan from a mid-course state solves the rest of the course only; its distances count
     from the course start. Raises InputError for impossible options and for a course the
-    athlete cannot finish (naming where).
+    athlete cannot finish (naming where). The first solve of a process first compiles the
+    kernels (`ensure_kernels_compiled`): `compile_s`, not counted in `solve_time_s`.
     """
+    compile_s = ensure_kernels_compiled()
     started = time.perf_counter()
     grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
     check_physiology(physiology)
@@ -335,13 +342,15 @@ def solve(
     recovery_a, recovery_b = recovery_coefficients(physiology)
     alpha = math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s)
     peak = math.inf if physiology.max_power_w is None else float(physiology.max_power_w)
-    physiology_numbers = (
+    physiology_numbers = PhysiologyNumbers(
         float(physiology.cp_w),
         float(physiology.awc_j),
         recovery_a,
         recovery_b,
         alpha,
         peak,
+        LIMIT_MARGIN_W,
+        min(RESERVE_J, float(physiology.awc_j)),
     )
     rider_numbers = (float(rider.drivetrain_efficiency), float(rider.effective_mass_kg))
     notes: list[str] = []
@@ -429,6 +438,7 @@ def solve(
         start={"distance_m": float(from_distance_m), "v_mps": speed0, "w_j": w_start},
         solve_time_s=time.perf_counter() - started,
         notes=tuple(notes),
+        compile_s=compile_s,
     )
 
 
@@ -448,7 +458,7 @@ def _solve_paper(prepared, grid, rider_numbers, physiology_numbers) -> np.ndarra
     backward_paper(
         cost,
         np.linspace(grid.paper_v_min_mps, grid.paper_v_max_mps, grid.v_nodes),
-        np.linspace(0.0, physiology_numbers[1], grid.w_nodes),
+        np.linspace(0.0, physiology_numbers.awc_j, grid.w_nodes),
         _paper_powers(grid),
         np.diff(prepared.edges_m),
         prepared.step_resistance_n,
@@ -525,7 +535,7 @@ def _speed_band(
 def _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers) -> np.ndarray:
     n = prepared.edges_m.size
     cost = np.empty((n, grid.v_nodes, grid.w_nodes))
-    w_spacing = max(physiology_numbers[1] / (grid.w_nodes - 1), 1e-12)
+    w_spacing = max(physiology_numbers.awc_j / (grid.w_nodes - 1), 1e-12)
     backward_rk4(
         cost,
         bands[0],
@@ -565,7 +575,7 @@ def _forward(
     w = np.zeros(n_steps + 1)
     elapsed = np.zeros(n_steps + 1)
     cost_along = np.zeros(n_steps + 1)
-    w_spacing = max(physiology_numbers[1] / (cost.shape[2] - 1), 1e-12)
+    w_spacing = max(physiology_numbers.awc_j / (cost.shape[2] - 1), 1e-12)
     spacing = float(powers[1] - powers[0])
     refine = grid.refine_iterations if grid.scheme == "rk4" else 0
     reached = forward_rk4(

@@ -1,10 +1,15 @@
 """A done solve's plan, one row per step: where the step starts, its power, and the speed,
-elapsed time and W' balance at its start, and the mode of the optimal control."""
+elapsed time and W' balance at its start, and the mode of the optimal control.
+
+The CSV writes powers rounded down to 0.1 W, toward feasibility: a lower power never asks for
+more than the limit of Eq. (5), and the solver plans 0.5 W below it, so the written plan ridden
+by `pacinglab simulate --plan` stays within the limit with W' ≥ 0."""
 
 from __future__ import annotations
 
 import csv
 import io
+import math
 from typing import Any
 
 from pacinglab.errors import InputError
@@ -45,7 +50,7 @@ def plan_csv(steps: list[dict[str, Any]]) -> str:
         writer.writerow(
             [
                 _cell(step["distance_m"], 1),
-                _cell(step["power_w"], 1),
+                _cell_down(step["power_w"], 1),
                 _cell(step["speed_mps"], 3),
                 _cell(step["time_s"], 2),
                 _cell(step["w_j"], 1),
@@ -53,6 +58,14 @@ def plan_csv(steps: list[dict[str, Any]]) -> str:
             ]
         )
     return buffer.getvalue()
+
+
+def _cell_down(value: float | None, decimals: int) -> str:
+    """A number rounded down to `decimals` decimals; an empty cell for a missing value."""
+    if value is None:
+        return ""
+    scale = 10.0**decimals
+    return f"{math.floor(value * scale) / scale:.{decimals}f}"
 
 
 def _cell(value: float | None, decimals: int) -> str:

@@ -21,7 +21,7 @@ class SolveOptions(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     preset: Literal["paper", "default", "fine"] = "default"
-    v0_mps: float | None = Field(default=None, ge=0.0, le=30.0)
+    v0_mps: float | None = Field(default=None, ge=0.1, le=30.0)
     w0_j: float | None = Field(default=None, ge=0.0, le=100_000.0)
     from_distance_m: float = Field(default=0.0, ge=0.0)
     wind_speed_mps: float = Field(default=0.0, ge=0.0, le=40.0)
