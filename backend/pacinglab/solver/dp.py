@@ -9,7 +9,9 @@ recursion (Eq. 39-40) on the cost J_N = Σ Δt_k (Eq. 38) is
 
 where admissible means 0 ≤ u ≤ max_power, w_{k+1} ≥ 0 and, above CP, u ≤ CP + alpha·w_{k+1}
 (Eq. 5 at the step's end: w falls during a step above CP, so the limit is lowest there and a
-constant power that meets it there meets it on the whole step).
+constant power that meets it there meets it on the whole step). The rk4 kernels plan with a
+margin, u ≤ CP + alpha·w_{k+1} − `LIMIT_MARGIN_W` and w_{k+1} ≥ `RESERVE_J` after a step that
+spends W', so that the plan as written and ridden by the simulator never reaches the limit.
 
 Two transition schemes:
 
@@ -59,8 +61,8 @@ FEASIBLE_BELOW_S = 1.0e29
 LIMIT_MARGIN_W = 0.5
 """The plan stays this far below the power limit of Eq. (5) at each step's end, so that the
 plan as written (powers rounded down, distances to 0.1 m) and ridden by the simulator never
-asks for more than the limit: 0.5 W is about 11 J of W' at alpha = 0.044 1/s and costs the
-finish time well under 0.01 s."""
+asks for more than the limit: 0.5 W is about 11 J of W' at alpha = 0.044 1/s and costs about
+0.01 % of the finish time."""
 
 RESERVE_J = 10.0
 """A step that spends W' ends with at least this much left (Eq. 10 and w ≥ 0 with a margin):
