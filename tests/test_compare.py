@@ -41,8 +41,11 @@ ROLLING = profile_course(
 
 
 def ride(course: Course, power_w: float) -> RideTrace:
+    """A constant power ridden as given, past the power limit where it asks for more: the
+    expected gaps below are those of two steady powers."""
+    plan = constant_power_plan(course, power_w)
     return RideTrace.from_simulation(
-        simulate(course, RIDER, SUB_14, constant_power_plan(course, power_w))
+        simulate(course, RIDER, SUB_14, plan, enforce_power_limit=False)
     )
 
 

@@ -31,6 +31,7 @@ def stated_accuracy(length_m: float) -> float:
     """The `default` preset's accuracy as docs/solver.md states it (a fraction of the time)."""
     return 2e-3 if length_m >= SHORT_COURSE_M else 6e-3
 
+
 RIDER = Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 

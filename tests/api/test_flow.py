@@ -126,7 +126,8 @@ def test_from_a_3mt_to_a_pacing_plan(client, runtime: Runtime, tmp_path: Path) -
     # row i: the start of step i, its power, the state at its start
     assert float(rows[0]["distance_m"]) == pytest.approx(result["distance_m"][0], abs=0.05)
     assert float(rows[-1]["distance_m"]) == pytest.approx(result["distance_m"][-2], abs=0.05)
-    assert float(rows[1]["power_w"]) == pytest.approx(result["power_w"][1], abs=0.05)
+    # powers rounded down to 0.1 W, toward feasibility (docs/solver.md)
+    assert result["power_w"][1] - 0.1 < float(rows[1]["power_w"]) <= result["power_w"][1]
     assert float(rows[-1]["time_s"]) == pytest.approx(result["time_s"][-2], abs=0.005)
     assert [r["mode"] for r in rows] == result["mode"]
     as_json = client.get(f"{API}/solves/{done['id']}/plan?format=json", headers=headers).json()
