@@ -10,7 +10,8 @@ Analyses by kind (each reads the file with `pacinglab.io.read_activity_bytes`, t
   under `recovery_fit`; applying it sets recovery_a and recovery_b_w.
 - `ride`: `summarise_activity` under `summary`, the mean-maximal power curve under
   `power_curve`, and the W' balance (the paper's model when a and b are known, Skiba's
-  integral model otherwise) under `w_prime_balance`. A ride has nothing to apply.
+  integral model otherwise) under `w_prime_balance`, whose warning (W' below −10 % of AWC:
+  the profile underrates the athlete) is the test's. A ride has nothing to apply.
 """
 
 from __future__ import annotations
@@ -26,15 +27,18 @@ from pacinglab.athletes.models import Athlete
 from pacinglab.blobs import BlobStore
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import claim_queued
+from pacinglab.db.job_rows import JOB_STATUSES, claim_queued
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import InputError
-from pacinglab.labtests.models import JOB_STATUSES, LAB_TEST_KINDS, LabTest
+from pacinglab.labtests.formats import check_activity_file
+from pacinglab.labtests.models import LAB_TEST_KINDS, LabTest
+from pacinglab.labtests.schemas import LabTestDetail
 from pacinglab.services_errors import Conflict, NotFound
+from pacinglab.uploads import check_upload_size, clean_filename
 from pacinglab.users.models import User
 
 JOB_KIND = "labtest"
-MAX_FILENAME_CHARS = 255
+THREE_MINUTE_TEST_QUALITY = ("r_squared", "residual_w", "cp_se_w", "awc_se_j", "alpha_se_per_s")
 
 
 def create(
@@ -50,8 +54,9 @@ def create(
 ) -> LabTest:
     """Store an upload for the athlete and queue its analysis (after the transaction commits).
 
-    Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind,
-    an empty file or one over `max_upload_bytes`.
+    Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind
+    or an empty file, UploadTooLarge for one over `max_upload_bytes`; a file that cannot be
+    read fails in its job.
     """
     athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
@@ -60,11 +65,8 @@ def create(
         raise InputError(f"test kind {kind!r} is not one of {', '.join(LAB_TEST_KINDS)}")
     if not data:
         raise InputError(f"{filename} is empty; upload the file the head unit or ergometer saved")
-    if max_upload_bytes is not None and len(data) > max_upload_bytes:
-        raise InputError(
-            f"{filename} has {len(data) / 1e6:.1f} MB; the limit is {max_upload_bytes / 1e6:.0f} MB"
-        )
-    name = (filename.replace("\\", "/").rsplit("/", 1)[-1] or "upload")[-MAX_FILENAME_CHARS:]
+    check_upload_size(len(data), max_upload_bytes, filename)
+    name = clean_filename(filename, "upload")
     sha256 = blob_store.stage(db_session, data)
     test = LabTest(
         athlete_id=athlete_id,
@@ -79,6 +81,37 @@ def create(
     db_session.flush()
     defer_job(db_session, JOB_KIND, test.id)
     return test
+
+
+def upload(
+    *,
+    db_session: Session,
+    blob_store: BlobStore,
+    user: User,
+    athlete_id: int,
+    kind: str,
+    filename: str | None,
+    data: bytes,
+    max_upload_bytes: int | None = None,
+) -> LabTest:
+    """`create`, for a file just received: it is read first, so that a file that is not a
+    readable recording with power is refused at once (InputError naming the file and what is
+    wrong) and nothing is stored; only the fit runs in the job."""
+    filename = clean_filename(filename, "upload")
+    athletes_service.get_for_change(
+        db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
+    )
+    check_activity_file(data, filename)
+    return create(
+        db_session=db_session,
+        blob_store=blob_store,
+        user=user,
+        athlete_id=athlete_id,
+        kind=kind,
+        filename=filename,
+        data=data,
+        max_upload_bytes=max_upload_bytes,
+    )
 
 
 def get(*, db_session: Session, user: User, test_id: int) -> LabTest:
@@ -195,7 +228,7 @@ def apply_test(*, db_session: Session, test_id: int, user: User | None = None) -
         test = db_session.get(LabTest, test_id)
         if test is None:
             raise NotFound(f"no lab test {test_id}")
-    if test.status != "done" or test.result is None:
+    if not is_done(test):
         raise Conflict(f"lab test {test_id} is {test.status}; only a done test can be applied")
     values = fitted_parameters(test)
     athlete = db_session.get(Athlete, test.athlete_id)
@@ -208,11 +241,42 @@ def apply_test(*, db_session: Session, test_id: int, user: User | None = None) -
     return athlete
 
 
+def is_done(test: LabTest) -> bool:
+    """Whether a test's analysis has finished and its result is stored."""
+    return test.status == "done" and test.result is not None
+
+
+def detail(test: LabTest) -> LabTestDetail:
+    """A lab test with, once done, its fitted values (None when it has nothing to apply) and
+    their quality."""
+    answer = LabTestDetail.model_validate(test)
+    if not is_done(test):
+        return answer
+    result = test.result or {}
+    try:
+        fit = fitted_parameters(test)
+    except InputError:
+        fit = None
+    if test.kind == "3mt":
+        quality = {key: result["fit"].get(key) for key in THREE_MINUTE_TEST_QUALITY}
+    elif test.kind == "interval":
+        quality = {"r_squared": (result.get("recovery_fit") or {}).get("r_squared")}
+    else:
+        quality = None
+    return answer.model_copy(update={"fit": fit, "quality": quality})
+
+
 def fitted_parameters(test: LabTest) -> dict[str, float]:
     """The profile values a done test gives; InputError when it gives none."""
     result = test.result or {}
     if test.kind == "3mt":
         fit = result["fit"]
+        refusals = _three_minute_test_refusals(fit)
+        if refusals:
+            raise InputError(
+                f"lab test {test.id} cannot be applied: its file is not a 3-minute all-out test "
+                f"({'; '.join(refusals)}); upload a 3MT and apply that"
+            )
         return {"cp_w": fit["cp_w"], "awc_j": fit["awc_j"], "alpha_per_s": fit["alpha_per_s"]}
     if test.kind == "interval":
         recovery = result.get("recovery_fit") or {}
@@ -224,6 +288,21 @@ def fitted_parameters(test: LabTest) -> dict[str, float]:
         f"lab test {test.id} is a ride: it has a summary and a W' balance but no parameters "
         "to apply; upload a 3MT or interval tests to calibrate the athlete"
     )
+
+
+def _three_minute_test_refusals(stored_fit: dict[str, Any]) -> tuple[str, ...]:
+    """Why a stored 3MT fit (one analysed before the checks existed, say) is not a 3MT."""
+    from pacinglab.physiology.three_minute_test import (
+        ThreeMinuteTestFit,
+        three_minute_test_refusals,
+    )
+
+    names = [name for name in ThreeMinuteTestFit.__dataclass_fields__ if name != "warnings"]
+    missing = [name for name in names if stored_fit.get(name) is None]
+    if missing:
+        return (f"the stored fit has no {', '.join(missing)}",)
+    fit = ThreeMinuteTestFit(**{name: stored_fit[name] for name in names})
+    return three_minute_test_refusals(fit)
 
 
 def _analyse_three_minute_test(
@@ -309,5 +388,5 @@ def _analyse_ride(athlete: Athlete, series: Any, power_w: np.ndarray) -> dict[st
             "mmp_w": mean_maximal_power(power_w, durations_s).tolist(),
         },
         "w_prime_balance": balance.to_dict(),
-        "warnings": [],
+        "warnings": list(balance.warnings),
     }

@@ -12,13 +12,19 @@ The JSON document, which the pacing-plan exports read:
       "mode":       [N modes of the optimal control (Eq. 34): max|singular|cp|coast|recover],
       "total_time_s": finish time replayed by the accurate simulator, s,
       "dp_time_s":  the DP's own estimate of it, s,
-      "preset": "paper|default|fine", "grid": {...}, "start": {"distance_m", "v_mps", "w_j"},
+      "preset": "paper|default|fine", "grid": {...},
+      "start": {"distance_m", "v_mps", "w_j", "elapsed_s"},
       "solve_time_s": wall time of the solve, s,
       "compile_s": time spent before it compiling or loading the Numba kernels (0 once the
-                   process has them; `pacinglab.solver.warmup`), s, "notes": [...]
+                   process has them; `pacinglab.solver.warmup`), s, "notes": [...],
+      "provenance": {"solver_version", "course": {"id", "name", "length_m", "points", "sha256"},
+                     "athlete": {the athlete profile}, "options": {the options as validated}}
     }
 
-`distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300.
+`distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300; `time_s`
+counts from the re-plan's start, and `start.elapsed_s` is the time already ridden to it.
+`provenance` (present when the solve came from a `pacinglab.solver.request.SolveRequest`) says
+what was solved, so that the solve can be run again and compared.
 """
 
 from __future__ import annotations
@@ -28,6 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from pacinglab.errors import InputError
+from pacinglab.physics.splits import at_whole_km
+
 FORMAT_NAME = "pacinglab.solution"
 FORMAT_VERSION = 1
 
@@ -35,6 +44,18 @@ MODES = ("max", "singular", "cp", "coast", "recover")
 """Modes of the optimal control (the paper's Eq. 34): `max` the power limit CP + alpha·w (or the
 absolute cap) is active; `singular` constant speed (power follows the grade); `cp` riding at CP;
 `coast` zero power; `recover` below CP but above zero, refilling the tank."""
+
+
+@dataclass(frozen=True)
+class KmSplit:
+    """One row of the per-km table: the state at `distance_m` and the means since the last row."""
+
+    distance_m: float
+    time_s: float
+    w_j: float
+    mean_power_w: float
+    mean_speed_mps: float
+    modes: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -55,6 +76,39 @@ class PacingSolution:
     solve_time_s: float
     notes: tuple[str, ...] = field(default_factory=tuple)
     compile_s: float = 0.0
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def km_splits(self) -> list[KmSplit]:
+        """The plan at every whole kilometre after its start, and at the finish.
+
+        The state is known at the step edges; between two edges it is interpolated linearly in
+        distance: the elapsed time, the W' balance and the work done, W = Σ P_i·Δt_i (power is
+        constant on a step). A split's mean power is its work over its time, its mean speed its
+        length over its time, and its modes those of the steps it overlaps, in riding order.
+        """
+        edges_m = self.distance_m
+        seconds = np.diff(self.time_s)
+        work_j = np.concatenate(([0.0], np.cumsum(self.power_w * seconds)))
+        marks_m, at = at_whole_km(edges_m, time_s=self.time_s, w_j=self.w_j, work_j=work_j)
+        splits = []
+        from_m, from_s, from_j = float(edges_m[0]), float(self.time_s[0]), 0.0
+        rows = zip(marks_m, at["time_s"], at["w_j"], at["work_j"], strict=True)
+        for to_m, to_s, to_w_j, to_j in rows:
+            steps = np.flatnonzero((edges_m[:-1] < to_m) & (edges_m[1:] > from_m))
+            modes = tuple(dict.fromkeys(self.mode[i] for i in steps))
+            elapsed_s = max(float(to_s) - from_s, 1e-9)
+            splits.append(
+                KmSplit(
+                    distance_m=float(to_m),
+                    time_s=float(to_s),
+                    w_j=float(to_w_j),
+                    mean_power_w=(float(to_j) - from_j) / elapsed_s,
+                    mean_speed_mps=(float(to_m) - from_m) / elapsed_s,
+                    modes=modes,
+                )
+            )
+            from_m, from_s, from_j = float(to_m), float(to_s), float(to_j)
+        return splits
 
     def to_dict(self) -> dict[str, Any]:
         """The versioned JSON document (module docstring)."""
@@ -75,4 +129,59 @@ class PacingSolution:
             "solve_time_s": self.solve_time_s,
             "compile_s": self.compile_s,
             "notes": list(self.notes),
+            **({"provenance": dict(self.provenance)} if self.provenance else {}),
         }
+
+    @classmethod
+    def from_dict(cls, document: dict[str, Any], *, source: str = "the solution") -> PacingSolution:
+        """The solution of a versioned JSON document (module docstring), as `to_dict` writes it.
+
+        Refuses a document of another format or version, or one without a field, naming what
+        is wrong; `source` names the document in the message.
+        """
+        if not isinstance(document, dict):
+            raise InputError(
+                f"{source} is not a {FORMAT_NAME} document: its top level is "
+                f"{type(document).__name__}, not an object"
+            )
+        kind = (document.get("format"), document.get("version"))
+        if kind != (FORMAT_NAME, FORMAT_VERSION):
+            raise InputError(
+                f"{source} is format {kind[0]!r} version {kind[1]!r}; "
+                f"expected {FORMAT_NAME!r} version {FORMAT_VERSION}"
+            )
+        missing = [name for name in _DOCUMENT_FIELDS if name not in document]
+        if missing:
+            raise InputError(f"{source} lacks {', '.join(missing)}")
+        return cls(
+            distance_m=np.asarray(document["distance_m"], dtype=np.float64),
+            power_w=np.asarray(document["power_w"], dtype=np.float64),
+            speed_mps=np.asarray(document["speed_mps"], dtype=np.float64),
+            w_j=np.asarray(document["w_j"], dtype=np.float64),
+            time_s=np.asarray(document["time_s"], dtype=np.float64),
+            mode=tuple(document["mode"]),
+            total_time_s=float(document["total_time_s"]),
+            dp_time_s=float(document["dp_time_s"]),
+            preset=str(document["preset"]),
+            grid=dict(document["grid"]),
+            start=dict(document["start"]),
+            solve_time_s=float(document["solve_time_s"]),
+            notes=tuple(document.get("notes") or ()),
+            compile_s=float(document.get("compile_s") or 0.0),
+        )
+
+
+_DOCUMENT_FIELDS = (
+    "distance_m",
+    "power_w",
+    "speed_mps",
+    "w_j",
+    "time_s",
+    "mode",
+    "total_time_s",
+    "dp_time_s",
+    "preset",
+    "grid",
+    "start",
+    "solve_time_s",
+)

@@ -8,10 +8,8 @@ read again from its stored file and mapped onto the solve's course by distance
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 from typing import Any
 
-import numpy as np
 from sqlalchemy.orm import Session
 
 from pacinglab.athlete import parse_athlete, physiology_of
@@ -19,7 +17,6 @@ from pacinglab.blobs import BlobStore
 from pacinglab.courses import service as courses_service
 from pacinglab.errors import InputError
 from pacinglab.labtests import service as labtests_service
-from pacinglab.services_errors import Conflict
 from pacinglab.solves import service as solves_service
 from pacinglab.users.models import User
 
@@ -35,13 +32,15 @@ def compare_with_ride(
     InputError when the test is not a ride of the solve's athlete, its file has no power, or
     the ride does not cover the solve's course.
     """
+    from pacinglab.analysis.compare import compare_rides
+    from pacinglab.analysis.traces import RideTrace
     from pacinglab.io import read_activity_bytes
-    from pacinglab.solver.compare import RideTrace, compare_rides
+    from pacinglab.solver.result import PacingSolution
 
-    solve = solves_service.get(db_session=db_session, user=user, solve_id=solve_id)
+    solve = solves_service.get_done(
+        db_session=db_session, user=user, solve_id=solve_id, then="compare a ride"
+    )
     test = labtests_service.get(db_session=db_session, user=user, test_id=ride_test_id)
-    if solve.status != "done" or solve.result is None:
-        raise Conflict(f"solve {solve_id} is {solve.status}; compare a ride once it is done")
     if test.kind != "ride":
         raise InputError(
             f"lab test {ride_test_id} is a {test.kind} test; compare a test uploaded as a ride"
@@ -53,14 +52,7 @@ def compare_with_ride(
     course_row = courses_service.get(db_session=db_session, user=user, course_id=solve.course_id)
     course = courses_service.road_course(course_row)
     profile = parse_athlete(solve.athlete_profile, source=f"athlete profile of solve {solve_id}")
-    result = solve.result
-    solution = SimpleNamespace(
-        **{
-            name: np.asarray(result[name], dtype=np.float64)
-            for name in ("distance_m", "time_s", "power_w", "speed_mps", "w_j")
-        },
-        notes=tuple(result.get("notes") or ()),
-    )
+    solution = PacingSolution.from_dict(solve.result, source=f"the result of solve {solve_id}")
     series = read_activity_bytes(blob_store.read(test.blob_sha256), test.filename)
     try:
         recorded = RideTrace.from_recording(series, course, physiology=physiology_of(profile))

@@ -1,0 +1,177 @@
+"""The optimal pacing plan and its comparison with other ways to ride."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from pacinglab.cli.output import EXIT_OK, jsonable, print_json
+from pacinglab.cli.parser import add_command
+from pacinglab.cli.ride import add_ride_options, ride_request
+from pacinglab.text import clock_text, write_atomically
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from pacinglab.io.courses import read_course
+
+    course = read_course(args.course)
+    request = ride_request(args, course)
+    solution = request.solve()
+    document = solution.to_dict()
+    if args.output:
+        write_atomically(args.output, json.dumps(jsonable(document), allow_nan=False) + "\n")
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    compiled = (
+        f"; kernels compiled in {solution.compile_s:.2f} s" if solution.compile_s >= 0.01 else ""
+    )
+    print(f"optimal pacing on {args.course} ({request.preset} grid, solved in "
+          f"{solution.solve_time_s:.2f} s{compiled})")  # fmt: skip
+    replan = request.from_distance_m > float(course.distance_m[0])
+    if replan:
+        _print_replan_start(args, request)
+    ridden_s = float(request.elapsed_s)
+    print(f"{'km':>6} {'time':>9} {'avg W':>6} {'km/h':>6} {'W bal J':>8}  modes")
+    for split in solution.km_splits():
+        print(
+            f"{split.distance_m / 1000:6.1f} {clock_text(ridden_s + split.time_s):>9} "
+            f"{split.mean_power_w:6.0f} {3.6 * split.mean_speed_mps:6.1f} {split.w_j:8.0f}  "
+            f"{','.join(split.modes)}"
+        )
+    total_s = solution.total_time_s
+    if not replan:
+        print(f"finish {clock_text(total_s)} ({total_s:.1f} s)")
+    elif args.elapsed_s is None:
+        print(f"finish {clock_text(total_s)} after the re-plan point ({total_s:.1f} s from "
+              f"{request.from_distance_m / 1000:.2f} km)")  # fmt: skip
+    else:
+        print(f"finish {clock_text(ridden_s + total_s)} from the course start ({total_s:.1f} s "
+              f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
+    for note in solution.notes:
+        print(f"  note: {note}")
+    if args.output:
+        print(f"wrote {args.output}")
+    return EXIT_OK
+
+
+def _print_replan_start(args: argparse.Namespace, request: Any) -> None:
+    """The start state of a re-plan, saying which parts were assumed for want of a flag."""
+    speed = f"{request.v0_mps:.1f} m/s"
+    if args.v0_mps is None:
+        speed += " (assumed; give --v0-mps)"
+    energy = f"W' {request.start_w_j:.0f} J"
+    if args.w0_j is None:
+        energy += " (a full tank, assumed; give --w0-j)"
+    where = f"re-plan from {request.from_distance_m / 1000:.2f} km"
+    if args.elapsed_s is None:
+        print(f"{where}: {speed}, {energy}; the clock starts there (give --elapsed-s for the "
+              "time already ridden)")  # fmt: skip
+    else:
+        print(f"{where} after {clock_text(request.elapsed_s)} ridden: {speed}, {energy}")
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from pacinglab.analysis.compare import compare_rides
+    from pacinglab.analysis.traces import RideTrace
+    from pacinglab.io import read_activity
+    from pacinglab.io.courses import read_course
+    from pacinglab.solver.baselines import best_constant_power
+
+    course = read_course(args.course)
+    request = ride_request(args, course)
+    rider, physiology, conditions = request.rider, request.physiology, request.conditions
+    recorded = None
+    if args.ride:
+        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
+    optimal = request.solve()
+    constant = best_constant_power(course, rider, physiology, conditions=conditions)
+    reference = RideTrace.from_solution(optimal)
+    comparisons = {
+        "constant-power": compare_rides(
+            reference,
+            RideTrace.from_simulation(constant.simulation),
+            labels=("optimal", "constant-power"),
+            course=course,
+        )
+    }
+    if recorded is not None:
+        comparisons["self-paced"] = compare_rides(
+            reference, recorded, labels=("optimal", "self-paced"), course=course
+        )
+    if args.json:
+        print_json(
+            {
+                "optimal": optimal.to_dict(),
+                "constant_power": constant.to_dict(),
+                "comparisons": {name: c.to_dict() for name, c in comparisons.items()},
+            }
+        )
+        return EXIT_OK
+    print(f"optimal ({args.preset} grid)   {clock_text(optimal.total_time_s)}")
+    print(
+        f"best constant power  {clock_text(constant.total_time_s)} at {constant.power_w:.1f} W "
+        f"(+{constant.total_time_s - optimal.total_time_s:.0f} s)"
+    )
+    for name, comparison in comparisons.items():
+        print(f"\n{name} against the optimal:")
+        for line in comparison.summary_lines():
+            print(f"  {line}")
+    return EXIT_OK
+
+
+def register(commands: Any) -> None:
+    """Add the solve commands to the `pacinglab` command tree."""
+    solve_parser = add_command(
+        commands,
+        "solve",
+        "The minimum-time pacing plan (Eq. 11-12) by dynamic programming over speed and W' "
+        "balance; re-plan from a mid-course state with --from-distance-m, --v0-mps, --w0-j.",
+        "pacinglab solve --course stage.gpx --athlete athlete.json --preset default -o plan.json",
+        _cmd_solve,
+    )
+    solve_parser.add_argument("--course", required=True, metavar="COURSE")
+    add_ride_options(solve_parser)
+    solve_parser.add_argument(
+        "--preset",
+        default="default",
+        help="grid: paper (the paper's 32×100×298, 100 m), default, fine",
+    )
+    solve_parser.add_argument(
+        "--v0-mps",
+        type=float,
+        help="speed at the start, m/s (default 1, a rolling start; 0.1 a standing start)",
+    )
+    solve_parser.add_argument("--w0-j", type=float, help="W' balance at the start, J (default AWC)")
+    solve_parser.add_argument(
+        "--from-distance-m", type=float, default=0.0, help="re-plan from this distance, m"
+    )
+    solve_parser.add_argument(
+        "--elapsed-s",
+        type=float,
+        help="time already ridden to --from-distance-m, s: the table's clock reads from the "
+        "course start",
+    )
+    solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
+    solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")
+    solve_parser.add_argument("--w-nodes", type=int, help="W' balance nodes (overrides preset)")
+    solve_parser.add_argument("--u-nodes", type=int, help="power nodes (overrides preset)")
+    solve_parser.add_argument("--json", action="store_true", help="print the solution JSON")
+    solve_parser.add_argument(
+        "-o", "--output", metavar="RESULT_JSON", help="write the solution JSON (versioned format)"
+    )
+
+    compare = add_command(
+        commands,
+        "compare",
+        "The optimal plan against the best constant power and, with --ride, a self-paced ride on "
+        "the same course: the time lost per km and why (the paper's Fig. 10).",
+        "pacinglab compare --course stage.gpx --athlete athlete.json --ride my-ride.fit",
+        _cmd_compare,
+    )
+    compare.add_argument("--course", required=True, metavar="COURSE")
+    add_ride_options(compare)
+    compare.add_argument("--ride", metavar="RIDE", help="a recorded ride of the same course")
+    compare.add_argument("--preset", default="default", help="solver grid: paper, default or fine")
+    compare.add_argument("--json", action="store_true", help="print JSON")
