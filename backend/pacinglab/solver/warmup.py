@@ -56,7 +56,9 @@ def _solve_a_small_course() -> None:
 def main() -> int:
     """Compile the kernels and say how long it took."""
     seconds = ensure_kernels_compiled()
-    print(f"solver and simulator kernels ready in {seconds:.1f} s (Numba's on-disk cache)")
+    print(
+        f"solver and simulator kernels ready in {seconds:.1f} s (compiled once into Numba's cache)"
+    )
     return 0
 
 
