@@ -23,15 +23,9 @@ TDF_COURSES = (
 
 
 @pytest.fixture
-def settings(database_url: str, tmp_path: Path) -> Settings:
+def settings(settings: Settings) -> Settings:
     """The tests' service with room for the Tour de France courses (up to about 2 MB)."""
-    return Settings(
-        env="development",
-        database_url=database_url,
-        data_dir=tmp_path / "data",
-        workers=2,
-        max_upload_bytes=10_000_000,
-    )
+    return settings.model_copy(update={"max_upload_bytes": 10_000_000})
 
 
 def _athlete(client, headers) -> int:
