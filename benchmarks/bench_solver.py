@@ -19,7 +19,12 @@ from numba import njit, prange
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
 
 from pacinglab.physics.course import Course
-from pacinglab.physics.dynamics import acceleration_from_forces_mps2, recovery_coefficients
+from pacinglab.physics.dynamics import (
+    acceleration_from_forces_mps2,
+    physiology_numbers,
+    recovery_coefficients,
+    rider_numbers,
+)
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.solver.solve import prepare, solve
 
@@ -110,9 +115,8 @@ def main() -> None:
 
     prepared = prepare(hilly, RIDER, step_m=100.0)
     paper_cost = solve_module._solve_paper(
-        prepared, solve_module.PRESETS["paper"], (1.0, RIDER.mass_kg),
-        (SUB_14.cp_w, SUB_14.awc_j, *recovery_coefficients(SUB_14), SUB_14.alpha_per_s, math.inf),
-    )  # fmt: skip
+        prepared, solve_module.PRESETS["paper"], rider_numbers(RIDER), physiology_numbers(SUB_14)
+    )
     same = np.max(np.abs(np.minimum(paper_cost, 1e6) - np.minimum(plain_cost, 1e6)))
     print(f"  plain paper DP (32×100×298, Euler, nearest): {plain_s:.3f} s")
     print(

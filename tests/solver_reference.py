@@ -26,12 +26,12 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import (
     STILL_AIR,
     acceleration_from_forces_mps2,
-    energy_rate_from_power_w,
     recovery_coefficients,
     section_forces,
 )
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, simulate
+from pacinglab.physiology.energy import energy_rate_from_power_w
 
 STALL_MPS = 0.5
 SUBSTEP_M = 5.0

@@ -13,7 +13,9 @@ from pacinglab.physics.dynamics import (
     acceleration_mps2,
     air_density_kg_m3,
     energy_rate_w,
+    physiology_numbers,
     power_limit_w,
+    rider_numbers,
     section_forces,
     steady_speed_mps,
     terminal_speed_mps,
@@ -25,6 +27,7 @@ from pacinglab.physics.parameters import (
     Physiology,
     Rider,
 )
+from pacinglab.physiology.energy import energy_rates_from_power_w
 
 from conftest import TABLE_II
 
@@ -244,3 +247,16 @@ def test_power_limit_is_cp_plus_alpha_w_and_the_peak() -> None:
     assert power_limit_w(12030.0, capped) == 650.0
     assert power_limit_w(0.0, capped) == 269.0
     assert power_limit_w(100.0, Physiology(cp_w=269.0, awc_j=12030.0)) == math.inf
+
+
+def test_one_energy_balance_for_arrays_and_the_kernels_named_numbers():
+    # Eq. (10) for Table II subject 14 (CP 242 W, a 0.0772, b 222.5 W): 300 W spends 58 J/s;
+    # 100 W recovers 242 − (7.72 + 222.5) = 11.78 J/s; at CP the rate is 0.
+    rates = energy_rates_from_power_w(np.array([300.0, 100.0, 242.0]), 242.0, 0.0772, 222.5)
+    np.testing.assert_allclose(rates, [-58.0, 11.78, 0.0], atol=1e-12)
+    numbers = physiology_numbers(Physiology(cp_w=242.0, awc_j=7841.0))
+    assert math.isnan(numbers.alpha_per_s) and numbers.max_power_w == math.inf
+    assert (numbers.recovery_a, numbers.recovery_b_w) == (1.0, 0.0)
+    assert (numbers.limit_margin_w, numbers.reserve_j) == (0.0, 0.0)
+    bike = rider_numbers(Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004, drivetrain_efficiency=0.97))
+    assert bike.efficiency == 0.97 and bike.effective_mass_kg == 78.0

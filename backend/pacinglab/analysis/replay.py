@@ -23,9 +23,11 @@ from pacinglab.errors import InputError
 from pacinglab.io.series import PAUSE_S, ActivitySeries
 from pacinglab.physics import virtual_elevation
 from pacinglab.physics.course import Course, course_section
+from pacinglab.physics.dynamics import recovery_coefficients
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, simulate
 from pacinglab.physics.virtual_elevation import VirtualElevationFit
+from pacinglab.physiology.energy import energy_rate_from_power_w
 from pacinglab.text import clock_text
 
 STOP_SPEED_MPS = 1.0
@@ -142,14 +144,8 @@ def replay_ride(
         )
         rider = dataclasses.replace(rider, cda_m2=fit.cda_m2, crr=fit.crr)
 
-    a, b = (
-        (1.0, 0.0)
-        if physiology.recovery_a is None
-        else (
-            physiology.recovery_a,
-            physiology.recovery_b_w,
-        )
-    )
+    a, b = recovery_coefficients(physiology)
+    refill_w = max(energy_rate_from_power_w(0.0, physiology.cp_w, a, b), 0.0) * (a > 0)
     stretches, notes = [], []
     w_j, last_end_s, limited = physiology.awc_j, 0.0, 0
     for first, last in _runs(moving):
@@ -158,7 +154,7 @@ def replay_ride(
         start_m, end_m = float(along_m[first]), float(along_m[last + 1])
         # the tank refills at CP − b while stopped (Eq. 10 at 0 W), up to AWC
         stop_s = float(series.time_s[first] - last_end_s)
-        w_j = min(physiology.awc_j, w_j + max(physiology.cp_w - b, 0.0) * stop_s * (a > 0))
+        w_j = min(physiology.awc_j, w_j + refill_w * stop_s)
         edges = np.append(along_m[first : last + 1], end_m) - start_m
         plan = PowerPlan(distance_m=edges, power_w=power[first : last + 1])
         result = simulate(

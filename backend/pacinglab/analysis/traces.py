@@ -14,6 +14,7 @@ from pacinglab.physics.course import Course, geodesic_steps
 from pacinglab.physics.dynamics import recovery_coefficients
 from pacinglab.physics.parameters import Physiology
 from pacinglab.physics.simulate import SimulationResult
+from pacinglab.physiology.energy import energy_rates_from_power_w
 from pacinglab.solver.result import PacingSolution
 
 COVERAGE_TOLERANCE = 0.03
@@ -321,7 +322,7 @@ def _paper_balance(
     """
     a, b_w = recovery_coefficients(physiology)
     cp_w, awc_j = physiology.cp_w, physiology.awc_j
-    rate = np.where(power_w >= cp_w, cp_w - power_w, cp_w - (a * power_w + b_w))
+    rate = energy_rates_from_power_w(np.ascontiguousarray(power_w, dtype=np.float64), cp_w, a, b_w)
     w = awc_j if w0_j is None else float(w0_j)
     out = [w]
     for change_j in (rate * step_s).tolist():

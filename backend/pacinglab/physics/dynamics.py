@@ -24,13 +24,18 @@ u ≤ CP + alpha·w (Eq. 5) where alpha is known, and u ≤ max_power_w where se
 
 The functions whose names end in `_from_forces_...` or that take plain numbers are scalar Numba
 kernels that other kernels (the forward simulator, the dynamic programme) call directly; they
-are also callable from Python. The others take the frozen parameter dataclasses.
+are also callable from Python. The others take the frozen parameter dataclasses. The kernels
+read the athlete and the rider as named tuples (`PhysiologyNumbers`, `RiderNumbers`, made by
+`physiology_numbers` and `rider_numbers`), never by index. Eq. (5) is `power_available_from_w`
+and Eq. (10) `energy_rate_from_power_w`, both in `pacinglab.physiology.energy`: every caller
+uses these two.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -38,6 +43,7 @@ from numba import njit
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import GRAVITY_M_S2, Conditions, Physiology, Rider
+from pacinglab.physiology.energy import energy_rate_capped_w, power_available_from_w
 
 # International Standard Atmosphere, troposphere (ISO 2533:1975; U.S. Standard Atmosphere 1976).
 ISA_SEA_LEVEL_PRESSURE_PA = 101325.0
@@ -67,6 +73,50 @@ class SectionForces:
     drag_factor_kg_m: np.ndarray
     headwind_mps: np.ndarray
     wind_ignored: bool
+
+
+class PhysiologyNumbers(NamedTuple):
+    """The athlete as the kernels read it: Eq. (5) and (10) with NaN alpha and ∞ maximum power
+    when unknown, (a, b) = (1, 0) without a recovery model, and the planning margins of the
+    solver (`limit_margin_w` below the limit, `reserve_j` left in the tank; 0 for none)."""
+
+    cp_w: float
+    awc_j: float
+    recovery_a: float
+    recovery_b_w: float
+    alpha_per_s: float
+    max_power_w: float
+    limit_margin_w: float = 0.0
+    reserve_j: float = 0.0
+
+
+class RiderNumbers(NamedTuple):
+    """The rider and bike as the kernels read them: η and m_eff of Eq. (9)."""
+
+    efficiency: float
+    effective_mass_kg: float
+
+
+def physiology_numbers(
+    physiology: Physiology, *, limit_margin_w: float = 0.0, reserve_j: float = 0.0
+) -> PhysiologyNumbers:
+    """`physiology` as the kernels read it (see `PhysiologyNumbers`)."""
+    recovery_a, recovery_b_w = recovery_coefficients(physiology)
+    return PhysiologyNumbers(
+        cp_w=float(physiology.cp_w),
+        awc_j=float(physiology.awc_j),
+        recovery_a=recovery_a,
+        recovery_b_w=recovery_b_w,
+        alpha_per_s=math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s),
+        max_power_w=math.inf if physiology.max_power_w is None else float(physiology.max_power_w),
+        limit_margin_w=float(limit_margin_w),
+        reserve_j=float(reserve_j),
+    )
+
+
+def rider_numbers(rider: Rider) -> RiderNumbers:
+    """`rider` as the kernels read it (see `RiderNumbers`)."""
+    return RiderNumbers(float(rider.drivetrain_efficiency), float(rider.effective_mass_kg))
 
 
 # ---------------------------------------------------------------- scalar Numba kernels
@@ -167,45 +217,6 @@ def steady_speed_from_forces_mps(
             return v_new
         v = v_new
     return v
-
-
-@njit(cache=True)
-def energy_rate_from_power_w(
-    power_w: float, cp_w: float, recovery_a: float, recovery_b_w: float
-) -> float:
-    """Eq. (10), uncapped: dw/dt = −(u − CP) for u ≥ CP, CP − (a·u + b) below CP.
-
-    Pass a = 1, b = 0 for the symmetric balance CP − u.
-    """
-    if power_w >= cp_w:
-        return cp_w - power_w
-    return cp_w - (recovery_a * power_w + recovery_b_w)
-
-
-@njit(cache=True)
-def energy_rate_capped_w(
-    power_w: float,
-    w_j: float,
-    cp_w: float,
-    awc_j: float,
-    recovery_a: float,
-    recovery_b_w: float,
-) -> float:
-    """Eq. (10) with the state constraint w ≤ AWC: a full tank does not refill (rate 0)."""
-    rate = energy_rate_from_power_w(power_w, cp_w, recovery_a, recovery_b_w)
-    if rate > 0.0 and w_j >= awc_j:
-        return 0.0
-    return rate
-
-
-@njit(cache=True)
-def power_available_from_w(
-    w_j: float, cp_w: float, alpha_per_s: float, max_power_w: float
-) -> float:
-    """Eq. (5) and the peak: min(CP + alpha·w, max_power). Pass NaN alpha and ∞ max when unknown."""
-    if math.isnan(alpha_per_s):
-        return max_power_w
-    return min(cp_w + alpha_per_s * w_j, max_power_w)
 
 
 # ---------------------------------------------------------------- Python wrappers
@@ -371,9 +382,10 @@ def power_limit_w(w_j: float, physiology: Physiology) -> float:
 
     ∞ when neither alpha nor a maximum power is known.
     """
-    alpha = math.nan if physiology.alpha_per_s is None else physiology.alpha_per_s
-    peak = math.inf if physiology.max_power_w is None else physiology.max_power_w
-    return float(power_available_from_w(float(w_j), physiology.cp_w, alpha, peak))
+    numbers = physiology_numbers(physiology)
+    return float(
+        power_available_from_w(float(w_j), numbers.cp_w, numbers.alpha_per_s, numbers.max_power_w)
+    )
 
 
 def recovery_coefficients(physiology: Physiology) -> tuple[float, float]:

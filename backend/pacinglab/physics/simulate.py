@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -42,11 +43,12 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import (
     STILL_AIR,
     acceleration_from_forces_mps2,
-    energy_rate_from_power_w,
-    recovery_coefficients,
+    physiology_numbers,
+    rider_numbers,
     section_forces,
 )
 from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_physiology
+from pacinglab.physiology.energy import energy_rate_from_power_w, power_available_from_w
 
 STALL_SPEED_MPS = 0.5
 """Below this speed (1.8 km/h) while slowing, a bicycle cannot be kept upright: a stall."""
@@ -279,44 +281,34 @@ def simulate(
     planned = np.ascontiguousarray(plan.power_w[step])
     m = middle.size
 
-    recovery_a, recovery_b = recovery_coefficients(physiology)
-    alpha = math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s)
-    peak = math.inf if physiology.max_power_w is None else float(physiology.max_power_w)
-
-    out_distance = np.empty(m + 1)
-    out_time = np.empty(m + 1)
-    out_speed = np.empty(m + 1)
-    out_w = np.empty(m + 1)
-    out_power = np.empty(m)
-    stretches = np.empty((m, 5))
-    counters = np.zeros(6, dtype=np.int64)
+    sections = RideSections(
+        breakpoints_m=breakpoints,
+        planned_w=planned,
+        resistance_n=np.ascontiguousarray(forces.resistance_n[section]),
+        drag_kg_m=np.ascontiguousarray(forces.drag_factor_kg_m[section]),
+        headwind_mps=np.ascontiguousarray(forces.headwind_mps[section]),
+    )
+    out = RideBuffers(
+        distance_m=np.empty(m + 1),
+        time_s=np.empty(m + 1),
+        speed_mps=np.empty(m + 1),
+        w_j=np.empty(m + 1),
+        power_w=np.empty(m),
+        stretches=np.empty((m, 5)),
+        counters=np.zeros(6, dtype=np.int64),
+    )
     _ride(
-        breakpoints,
-        planned,
-        np.ascontiguousarray(forces.resistance_n[section]),
-        np.ascontiguousarray(forces.drag_factor_kg_m[section]),
-        np.ascontiguousarray(forces.headwind_mps[section]),
-        float(rider.drivetrain_efficiency),
-        float(rider.effective_mass_kg),
-        float(physiology.cp_w),
-        float(physiology.awc_j),
-        recovery_a,
-        recovery_b,
-        alpha,
-        peak,
+        sections,
+        rider_numbers(rider),
+        physiology_numbers(physiology),
         bool(enforce_power_limit),
         float(v0_mps),
         w0,
         float(rtol),
         float(stall_speed_mps),
-        out_distance,
-        out_time,
-        out_speed,
-        out_w,
-        out_power,
-        stretches,
-        counters,
+        out,
     )
+    out_distance, out_time, out_speed, out_w, out_power, stretches, counters = out
     steps, rejected, evaluations, status, points, stretch_count = (int(c) for c in counters)
     if status == _STATUS_FAILED:
         raise RuntimeError(
@@ -385,7 +377,8 @@ def _derivatives(t, v, params):
         params
     )
     if limited:
-        power_w = cp_w + alpha * w_switch * math.exp(-alpha * (t - t_switch))
+        w_j = w_switch * math.exp(-alpha * (t - t_switch))
+        power_w = power_available_from_w(w_j, cp_w, alpha, math.inf)
     inverse_v = 1.0 / v
     acceleration = acceleration_from_forces_mps2(power_w, v, efficiency, mass, resist, drag, wind)
     return inverse_v, acceleration * inverse_v
@@ -461,43 +454,58 @@ def _land(h, t1, v1, k7t, k7v, t0, v0, k1t, k1v, params, rtol, atol, on_time, ta
 
 @njit(cache=True)
 def _available_w(w_j, in_limit, cp_w, alpha, peak_w):
-    """min(CP + alpha·w, peak); without alpha CP once the tank is empty, else the peak."""
+    """Eq. (5), min(CP + alpha·w, peak); without alpha CP once the tank is empty, else the
+    peak."""
     if not math.isnan(alpha):
-        return min(cp_w + alpha * w_j, peak_w)
+        return power_available_from_w(w_j, cp_w, alpha, peak_w)
     if in_limit:
         return min(cp_w, peak_w)
     return peak_w
 
 
+class RideSections(NamedTuple):
+    """The m intervals between breakpoints (m + 1 of them), with the plan's power and the
+    forces of Eq. (9) on each."""
+
+    breakpoints_m: np.ndarray
+    planned_w: np.ndarray
+    resistance_n: np.ndarray
+    drag_kg_m: np.ndarray
+    headwind_mps: np.ndarray
+
+
+class RideBuffers(NamedTuple):
+    """What `_ride` writes: the state at each breakpoint, the mean power of each interval,
+    the power-limit stretches (start, end, requested, available, worst at; m) and the counters
+    (steps, rejected, evaluations, status, points, stretches)."""
+
+    distance_m: np.ndarray
+    time_s: np.ndarray
+    speed_mps: np.ndarray
+    w_j: np.ndarray
+    power_w: np.ndarray
+    stretches: np.ndarray
+    counters: np.ndarray
+
+
 @njit(cache=True)
-def _ride(
-    breakpoints,
-    planned_w,
-    resistance_n,
-    drag_factor,
-    headwind,
-    efficiency,
-    effective_mass_kg,
-    cp_w,
-    awc_j,
-    recovery_a,
-    recovery_b,
-    alpha,
-    peak_w,
-    enforce,
-    v0,
-    w0,
-    rtol,
-    stall_speed,
-    out_distance,
-    out_time,
-    out_speed,
-    out_w,
-    out_power,
-    stretches,
-    counters,
-):
-    """Ride every interval between breakpoints; see the module docstring for the method."""
+def _ride(sections, rider, physiology, enforce, v0, w0, rtol, stall_speed, out):
+    """Ride every interval between breakpoints; see the module docstring for the method.
+
+    `sections` (`RideSections`), `rider` (`RiderNumbers`), `physiology`
+    (`PhysiologyNumbers`); the results go into `out` (`RideBuffers`)."""
+    breakpoints, planned_w = sections.breakpoints_m, sections.planned_w
+    resistance_n, drag_factor, headwind = (
+        sections.resistance_n,
+        sections.drag_kg_m,
+        sections.headwind_mps,
+    )
+    efficiency, effective_mass_kg = rider.efficiency, rider.effective_mass_kg
+    cp_w, awc_j = physiology.cp_w, physiology.awc_j
+    recovery_a, recovery_b = physiology.recovery_a, physiology.recovery_b_w
+    alpha, peak_w = physiology.alpha_per_s, physiology.max_power_w
+    out_distance, out_time, out_speed, out_w = out.distance_m, out.time_s, out.speed_mps, out.w_j
+    out_power, stretches, counters = out.power_w, out.stretches, out.counters
     segments = planned_w.size
     has_alpha = not math.isnan(alpha)
     atol = 1e-3 * rtol

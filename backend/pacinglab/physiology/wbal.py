@@ -26,6 +26,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from pacinglab.errors import InputError
+from pacinglab.physiology.energy import energy_rates_from_power_w
 from pacinglab.text import clock_text
 
 WBAL_MODELS: tuple[str, ...] = ("paper", "skiba-integral", "skiba-differential", "bartram")
@@ -200,7 +201,8 @@ def _paper_balance(
     power: np.ndarray, cp_w: float, awc_j: float, a: float, b_w: float
 ) -> np.ndarray:
     """Eq. (10): linear in each second, so one Euler step per second is exact; cap at AWC."""
-    rate = np.where(power >= cp_w, cp_w - power, cp_w - (a * power + b_w)).tolist()
+    rate = energy_rates_from_power_w(np.ascontiguousarray(power, dtype=np.float64), cp_w, a, b_w)
+    rate = rate.tolist()
     out = np.empty(power.size)
     w = awc_j
     for k, dw in enumerate(rate):

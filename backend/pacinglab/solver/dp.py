@@ -47,10 +47,21 @@ import numpy as np
 from numba import njit, prange
 
 from pacinglab.physics.dynamics import (
+    PhysiologyNumbers,
+    RiderNumbers,
     acceleration_from_forces_mps2,
-    energy_rate_from_power_w,
-    power_available_from_w,
 )
+from pacinglab.physiology.energy import energy_rate_from_power_w, power_available_from_w
+
+__all__ = [
+    "CoursePieces",
+    "Numerics",
+    "PhysiologyNumbers",
+    "RiderNumbers",
+    "backward_paper",
+    "backward_rk4",
+    "forward_rk4",
+]
 
 INFEASIBLE_S = 1.0e30
 """Cost-to-go of a state from which the finish cannot be reached (s)."""
@@ -69,18 +80,30 @@ RESERVE_J = 10.0
 without alpha the tank is the only limit, and the written plan must not empty it."""
 
 
-class PhysiologyNumbers(NamedTuple):
-    """The athlete as the kernels read it: Eq. (5) and (10), NaN alpha and ∞ maximum power
-    when unknown, and the planning margins (`LIMIT_MARGIN_W`, `RESERVE_J`; 0 for none)."""
+class CoursePieces(NamedTuple):
+    """The course pieces of every step (`PreparedCourse`): (N, K) lengths, resistances, ½ρCdA
+    and headwinds, and how many of the K columns each step uses."""
 
-    cp_w: float
-    awc_j: float
-    recovery_a: float
-    recovery_b_w: float
-    alpha_per_s: float
-    max_power_w: float
-    limit_margin_w: float
-    reserve_j: float
+    length_m: np.ndarray
+    resistance_n: np.ndarray
+    drag_kg_m: np.ndarray
+    headwind_mps: np.ndarray
+    count: np.ndarray
+
+
+class SpeedGrid(NamedTuple):
+    """The (v, w) nodes of one step edge: v = v_low + i·v_spacing, w = j·w_spacing."""
+
+    v_low_mps: float
+    v_spacing_mps: float
+    w_spacing_j: float
+
+
+class Numerics(NamedTuple):
+    """The RK4 transition's longest sub-step and the stall floor of the speed."""
+
+    max_substep_m: float
+    floor_mps: float
 
 
 _GOLDEN = 0.6180339887498949
@@ -178,24 +201,21 @@ def _advance(
 
 @njit(cache=True)
 def _advance_packed(speed_mps, power_w, step, pieces, rider, numerics):
-    """`_advance` over one step, given the step's pieces, the rider and the numerics as the
-    tuples the kernels carry."""
-    length, resistance, drag, wind, count = pieces
-    efficiency, effective_mass_kg = rider
-    max_substep_m, floor_mps = numerics
+    """`_advance` over one step, given the step's pieces (`CoursePieces`), the rider
+    (`RiderNumbers`) and the numerics (`Numerics`) as the tuples the kernels carry."""
     return _advance(
         speed_mps,
         power_w,
         step,
-        length,
-        resistance,
-        drag,
-        wind,
-        count,
-        efficiency,
-        effective_mass_kg,
-        max_substep_m,
-        floor_mps,
+        pieces.length_m,
+        pieces.resistance_n,
+        pieces.drag_kg_m,
+        pieces.headwind_mps,
+        pieces.count,
+        rider.efficiency,
+        rider.effective_mass_kg,
+        numerics.max_substep_m,
+        numerics.floor_mps,
     )
 
 
@@ -245,7 +265,7 @@ def _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology):
     if rate < 0.0 and w_end < p.reserve_j:
         return w_end, False
     if power_w > p.cp_w and not math.isnan(p.alpha_per_s):
-        limit = p.cp_w + p.alpha_per_s * w_end - p.limit_margin_w
+        limit = power_available_from_w(w_end, p.cp_w, p.alpha_per_s, math.inf) - p.limit_margin_w
         if power_w > limit * (1.0 + 1e-12) + 1e-12:
             return w_end, False
     return w_end, True
@@ -257,7 +277,14 @@ def _q_value(power_w, w_j, end_speed_mps, step_time_s, cost_next, grid_next, phy
     w_end, admissible = _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology)
     if not admissible:
         return INFEASIBLE_S
-    future = _interpolate(cost_next, end_speed_mps, w_end, grid_next[0], grid_next[1], grid_next[2])
+    future = _interpolate(
+        cost_next,
+        end_speed_mps,
+        w_end,
+        grid_next.v_low_mps,
+        grid_next.v_spacing_mps,
+        grid_next.w_spacing_j,
+    )
     if future >= FEASIBLE_BELOW_S:
         return INFEASIBLE_S
     return step_time_s + future
@@ -415,7 +442,7 @@ def _fill_table(
 ):
     """Transitions at one speed for the power grid, u = CP and the speed-holding power of
     Eq. (33), u = v·(R + ½ρCdA·v_air·|v_air|)/η with the step's length-weighted resistance."""
-    efficiency = rider[0]
+    efficiency = rider.efficiency
     n_grid = power_grid_w.size
     for n in range(n_grid):
         table_power_w[n] = power_grid_w[n]
@@ -456,7 +483,7 @@ def backward_rk4(
     n_table = power_grid_w.size + 2
     for step in range(n_edges - 2, -1, -1):
         cost_next = cost_s[step + 1]
-        grid_next = (v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
+        grid_next = SpeedGrid(v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
         for i in prange(n_v):
             speed = v_low_mps[step] + i * v_spacing_mps[step]
             table_power = np.empty(n_table)
@@ -555,7 +582,7 @@ def forward_rk4(
             physiology,
             numerics,
         )
-        grid_next = (v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
+        grid_next = SpeedGrid(v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
         u, q, step_time, end_speed = _local_best(
             speed,
             w,
@@ -613,7 +640,7 @@ def backward_paper(
     evaluated (module docstring); `power_nodes_w` must increase."""
     n_edges, n_v, n_w = cost_s.shape
     n_u = power_nodes_w.size
-    efficiency, effective_mass_kg = rider
+    efficiency, effective_mass_kg = rider.efficiency, rider.effective_mass_kg
     cp_w, awc_j = physiology.cp_w, physiology.awc_j
     recovery_a, recovery_b_w = physiology.recovery_a, physiology.recovery_b_w
     alpha, peak_w = physiology.alpha_per_s, physiology.max_power_w

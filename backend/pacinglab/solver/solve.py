@@ -43,7 +43,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -51,7 +51,9 @@ from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import (
     STILL_AIR,
-    recovery_coefficients,
+    physiology_numbers,
+    power_limit_w,
+    rider_numbers,
     section_forces,
     steady_speed_from_forces_mps,
 )
@@ -61,7 +63,8 @@ from pacinglab.solver.dp import (
     FEASIBLE_BELOW_S,
     LIMIT_MARGIN_W,
     RESERVE_J,
-    PhysiologyNumbers,
+    CoursePieces,
+    Numerics,
     backward_paper,
     backward_rk4,
     forward_rk4,
@@ -317,42 +320,35 @@ def solve(
     report = progress or (lambda _fraction: None)
     prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m))
     report(PROGRESS_PREPARED)
-    recovery_a, recovery_b = recovery_coefficients(physiology)
-    alpha = math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s)
-    peak = math.inf if physiology.max_power_w is None else float(physiology.max_power_w)
-    physiology_numbers = PhysiologyNumbers(
-        float(physiology.cp_w),
-        float(physiology.awc_j),
-        recovery_a,
-        recovery_b,
-        alpha,
-        peak,
-        LIMIT_MARGIN_W,
-        min(RESERVE_J, float(physiology.awc_j)),
+    athlete_numbers = physiology_numbers(
+        physiology,
+        limit_margin_w=LIMIT_MARGIN_W,
+        reserve_j=min(RESERVE_J, float(physiology.awc_j)),
     )
-    rider_numbers = (float(rider.drivetrain_efficiency), float(rider.effective_mass_kg))
+    bike_numbers = rider_numbers(rider)
     notes: list[str] = []
     if prepared.wind_ignored:
         notes.append("the course has no heading, so the wind was left out")
 
     if grid.scheme == "paper":
         bands = _paper_band(prepared, grid)
-        cost = _solve_paper(prepared, grid, rider_numbers, physiology_numbers)
-        path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
-                        physiology_numbers, _paper_powers(grid))  # fmt: skip
+        cost = _solve_paper(prepared, grid, bike_numbers, athlete_numbers)
+        path = _forward(prepared, grid, bands, cost, speed0, w_start, bike_numbers,
+                        athlete_numbers, _paper_powers(grid))  # fmt: skip
         report(PROGRESS_SWEPT)
     else:
         widen = np.ones(prepared.edges_m.size)
         power_grid = _power_grid(grid, physiology, prepared, rider)
         for attempt in range(MAX_BAND_WIDENINGS + 1):
             bands = _speed_band(prepared, grid, rider, physiology, power_grid[-1], speed0, widen)
-            cost = _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers)
-            path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
-                            physiology_numbers, power_grid)  # fmt: skip
+            cost = _solve_rk4(prepared, grid, bands, power_grid, bike_numbers, athlete_numbers)
+            path = _forward(prepared, grid, bands, cost, speed0, w_start, bike_numbers,
+                            athlete_numbers, power_grid)  # fmt: skip
             report(PROGRESS_PREPARED + (PROGRESS_SWEPT - PROGRESS_PREPARED) * (attempt + 1)
                    / (MAX_BAND_WIDENINGS + 1))  # fmt: skip
             touching = _touching_band(path, bands, grid)
-            if not touching.any() or attempt == MAX_BAND_WIDENINGS or path[5] < path[0].size:
+            stopped = path.reached < path.power_w.size
+            if not touching.any() or attempt == MAX_BAND_WIDENINGS or stopped:
                 break
             grow = np.convolve(touching.astype(float), np.ones(2 * 5 + 1), mode="same") > 0
             widen = np.where(grow, widen * BAND_WIDENING, widen)
@@ -361,7 +357,7 @@ def solve(
                 "optimal path reached it"
             )
 
-    power, _, _, _, dp_cost, reached = path
+    power, dp_cost, reached = path.power_w, path.cost_s, path.reached
     if reached < power.size:
         where_m = _unfinishable_at(prepared, cost, reached)
         raise InputError(
@@ -454,12 +450,12 @@ def _power_grid(
     """Uniform powers on [0, u_cap]: u_cap = min(max_power, CP + alpha·AWC), or without alpha
     the power that would empty a full tank on the fastest step."""
     if physiology.alpha_per_s is not None:
-        cap = physiology.cp_w + physiology.alpha_per_s * physiology.awc_j
+        cap = power_limit_w(physiology.awc_j, physiology)
     else:
         fastest = 25.0 / float(np.min(np.diff(prepared.edges_m)))
         cap = physiology.cp_w + physiology.awc_j * fastest
-    if physiology.max_power_w is not None:
-        cap = min(cap, physiology.max_power_w)
+        if physiology.max_power_w is not None:
+            cap = min(cap, physiology.max_power_w)
     cap = max(cap, physiology.cp_w * 1.05) if physiology.max_power_w is None else cap
     return np.linspace(0.0, cap, grid.u_nodes)
 
@@ -529,24 +525,37 @@ def _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numb
         _pieces(prepared),
         rider_numbers,
         physiology_numbers,
-        (grid.max_substep_m, STALL_SPEED_MPS),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS),
     )
     return cost
 
 
-def _pieces(prepared: PreparedCourse) -> tuple:
-    return (
-        prepared.piece_length_m,
-        prepared.piece_resistance_n,
-        prepared.piece_drag_kg_m,
-        prepared.piece_headwind_mps,
-        prepared.piece_count,
+def _pieces(prepared: PreparedCourse) -> CoursePieces:
+    return CoursePieces(
+        length_m=prepared.piece_length_m,
+        resistance_n=prepared.piece_resistance_n,
+        drag_kg_m=prepared.piece_drag_kg_m,
+        headwind_mps=prepared.piece_headwind_mps,
+        count=prepared.piece_count,
     )
+
+
+class ForwardPath(NamedTuple):
+    """The forward sweep from the start state: N powers, the N + 1 edge states it leads to
+    (speed, W' balance, elapsed time, the DP's cost-to-go there), and how many steps it reached
+    (N when it finished)."""
+
+    power_w: np.ndarray
+    speed_mps: np.ndarray
+    w_j: np.ndarray
+    time_s: np.ndarray
+    cost_s: np.ndarray
+    reached: int
 
 
 def _forward(
     prepared, grid, bands, cost, speed0, w_start, rider_numbers, physiology_numbers, powers
-):
+) -> ForwardPath:
     n_steps = prepared.edges_m.size - 1
     power = np.zeros(n_steps)
     speed = np.zeros(n_steps + 1)
@@ -573,19 +582,19 @@ def _forward(
         _pieces(prepared),
         rider_numbers,
         physiology_numbers,
-        (grid.max_substep_m, STALL_SPEED_MPS),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS),
         power,
         speed,
         w,
         elapsed,
         cost_along,
     )
-    return power, speed, w, elapsed, cost_along, int(reached)
+    return ForwardPath(power, speed, w, elapsed, cost_along, int(reached))
 
 
-def _touching_band(path, bands, grid: SolverGrid) -> np.ndarray:
+def _touching_band(path: ForwardPath, bands, grid: SolverGrid) -> np.ndarray:
     """Edges (after the start) where the forward path lies within half a node of its band."""
-    speed = path[1]
+    speed = path.speed_mps
     low, spacing = bands
     high = low + spacing * (grid.v_nodes - 1)
     touching = (speed < low + 0.5 * spacing) | (speed > high - 0.5 * spacing)
@@ -616,7 +625,7 @@ def classify_modes(
     cp = physiology.cp_w
     modes = []
     for k, u in enumerate(power_w):
-        limit = _limit(min(w_j[k], w_j[k + 1]), physiology)
+        limit = power_limit_w(min(w_j[k], w_j[k + 1]), physiology)
         change = abs(speed_mps[k + 1] - speed_mps[k]) / max(
             0.5 * (speed_mps[k + 1] + speed_mps[k]), 1e-9
         )
@@ -633,12 +642,3 @@ def classify_modes(
         else:
             modes.append("max" if limit - u < u - cp else "singular")
     return tuple(modes)
-
-
-def _limit(w_j: float, physiology: Physiology) -> float:
-    limit = math.inf
-    if physiology.alpha_per_s is not None:
-        limit = physiology.cp_w + physiology.alpha_per_s * w_j
-    if physiology.max_power_w is not None:
-        limit = min(limit, physiology.max_power_w)
-    return limit
