@@ -1,0 +1,303 @@
+"""The dashboard in a real browser against a real server (fixtures in conftest.py).
+
+Each test's page fails it on a request off the machine or a console error (the `page`
+fixture), so every test below also checks that.
+"""
+
+from __future__ import annotations
+
+import re
+
+import httpx
+import pytest
+
+from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DASHBOARD_PATHS
+
+from .conftest import (
+    OTHER_PASSWORD,
+    PHONE,
+    RIDER_EMAIL,
+    Site,
+    screenshot,
+    session_cookies,
+    wait_until_drawn,
+)
+from synthetic import synthetic_three_minute_test
+from writers import write_csv
+
+# Table II of the paper, subject 14: the truth the uploaded 3MT is generated from.
+CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441
+
+
+def test_a_wrong_password_shows_the_problem_then_signing_in_shows_home(page, site: Site):
+    page.goto("/")
+    page.get_by_role("button", name="Sign in").wait_for()
+    assert page.title() == "Sign in · PacingLab"
+    screenshot(page, "sign-in")
+    page.get_by_label("Email").fill(site.coach_email)
+    page.get_by_label("Password").fill("not the password at all")
+    page.get_by_role("button", name="Sign in").click()
+    summary = page.locator(".error-summary")
+    summary.wait_for()
+    # The API's 401 detail, shown where the action was.
+    assert "email or password" in summary.inner_text()
+    page.get_by_label("Password").fill(site.coach_password)
+    page.get_by_role("button", name="Sign in").click()
+    page.get_by_role("heading", name="Your athletes").wait_for()
+    assert page.get_by_role("link", name="Subject 14 (Table II)").is_visible()
+    assert page.get_by_role("link", name="Demo rolling 20 km").is_visible()
+    assert page.get_by_text(site.coach_email).is_visible()
+    screenshot(page, "home")
+    page.get_by_role("button", name="Sign out").click()
+    page.get_by_role("button", name="Sign in").wait_for()
+
+
+def test_adding_an_athlete_shows_each_refusal_next_to_its_field(coach_page, site: Site):
+    page = coach_page
+    page.goto("/")
+    wait_until_drawn(page)
+    form = page.locator("form", has=page.get_by_role("button", name="Add athlete"))
+    # An empty name: request validation, errors[].loc = ["body", "name"].
+    form.get_by_label("CP (W)").fill("300")
+    form.get_by_label("AWC (J)").fill("15000")
+    form.get_by_role("button", name="Add athlete").click()
+    name_group = form.locator("[data-field=name]")
+    name_group.locator(".error-message").wait_for()
+    assert "at least 1 character" in name_group.locator(".error-message").inner_text()
+    assert "There is a problem" in page.locator(".error-summary").inner_text()
+    # CP in kW by mistake: a profile problem with only a detail, which names cp_w. 0.3 W is
+    # outside 50–700 W (backend/pacinglab/ranges.py).
+    form.get_by_label("Name").fill("Rider in the browser")
+    form.get_by_label("CP (W)").fill("0.3")
+    form.get_by_role("button", name="Add athlete").click()
+    cp_error = form.locator("[data-field=cp_w] .error-message")
+    cp_error.wait_for()
+    assert "cp_w = 0.3 is outside 50–700 W" in cp_error.inner_text()
+    assert name_group.locator(".error-message").is_hidden()
+    assert page.locator(".error-summary").count() == 1
+    screenshot(page, "home-add-athlete-error")
+    form.get_by_label("CP (W)").fill("300")
+    form.get_by_role("button", name="Add athlete").click()
+    page.get_by_role("heading", name="Rider in the browser").wait_for()
+    assert re.search(r"/athletes/\d+$", page.url)
+    profile = page.locator("section", has=page.get_by_role("heading", name="Profile", exact=True))
+    cp_row = profile.locator("tr", has_text="Critical power (CP)")
+    assert "300 W" in cp_row.inner_text()
+    assert "15,000 J" in profile.locator("tr", has_text="AWC").inner_text()
+    # 70 kg is the profile's default mass (backend/pacinglab/athlete.py).
+    assert "70.0 kg" in profile.locator("tr", has_text="Rider mass").inner_text()
+
+
+def test_the_athlete_page_shows_the_profile_and_saves_an_edit(coach_page, site: Site):
+    page = coach_page
+    page.goto("/")
+    wait_until_drawn(page)
+    page.get_by_role("link", name="Subject 14 (Table II)").click()
+    page.get_by_role("heading", name="Profile", exact=True).wait_for()
+    profile = page.locator("section", has=page.get_by_role("heading", name="Profile", exact=True))
+    # Table II of the paper, subject 14: CP 242 W, AWC 7841 J, alpha 0.0441 1/s.
+    assert "242 W" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
+    assert "7,841 J" in profile.locator("tr", has_text="AWC").inner_text()
+    assert "0.0441 1/s" in profile.locator("tr", has_text="alpha").first.inner_text()
+    assert "entered by hand" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
+    assert page.get_by_label("Test kind").input_value() == "3mt"
+    assert page.get_by_role("button", name="Upload").is_visible()
+    screenshot(page, "athlete")
+    page.get_by_text("Edit the profile").click()
+    page.get_by_label("Rider mass (kg)").fill("64")
+    page.get_by_role("button", name="Save profile").click()
+    page.locator("tr", has_text="Rider mass").filter(has_text="64.0 kg").wait_for()
+
+
+def test_an_uploaded_3mt_shows_its_fitted_cp_and_applies_to_the_profile(
+    coach_page, site: Site, tmp_path
+):
+    page = coach_page
+    time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=11)
+    recording = write_csv(tmp_path / "3mt.csv", time_s, power_w)
+    page.goto(f"/athletes/{site.athlete_id}")
+    wait_until_drawn(page)
+    page.get_by_label("Recordings").set_input_files(recording)
+    page.get_by_role("button", name="Upload").click()
+    page.get_by_role("heading", name="Fitted values").wait_for()
+    test_id = int(page.url.rsplit("/", 1)[1])
+    test = httpx.get(
+        f"{site.base_url}/api/v1/tests/{test_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    fitted = page.locator(".fitted").inner_text()
+    assert f"{test['fit']['cp_w']:.0f} W" in fitted
+    assert f"{test['fit']['awc_j'] / 1000:.1f} kJ" in fitted
+    # docs/calibration.md: on synthetic 3MTs of subject 14 the fit's CP is off by 0.54 W on
+    # average; 2 W leaves room for this one seed.
+    assert abs(test["fit"]["cp_w"] - CP_W) < 2.0
+    screenshot(page, "test")
+    page.get_by_role("button", name="Apply to profile").click()
+    page.get_by_text("Applied to the profile").wait_for()
+    page.get_by_role("link", name=re.compile("profile$")).click()
+    cp_row = page.locator("tr", has_text="Critical power (CP)")
+    cp_row.wait_for()
+    assert f"{test['fit']['cp_w']:.0f} W" in cp_row.inner_text()
+    assert f"lab test test {test_id}" in cp_row.inner_text()
+
+
+def test_recordings_dropped_on_the_upload_form_become_one_test_each(
+    coach_page, site: Site, tmp_path
+):
+    page = coach_page
+    recordings = {}
+    for seed in (21, 22):
+        time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=seed)
+        written = write_csv(tmp_path / f"{seed}.csv", time_s, power_w)
+        recordings[f"dropped-{seed}.csv"] = written.read_text()
+    page.goto(f"/athletes/{site.athlete_id}")
+    wait_until_drawn(page)
+    dropped = page.evaluate_handle(
+        """files => {
+            const transfer = new DataTransfer();
+            for (const [name, text] of Object.entries(files)) {
+                transfer.items.add(new File([text], name, { type: "text/csv" }));
+            }
+            return transfer;
+        }""",
+        recordings,
+    )
+    page.locator(".drop-zone").dispatch_event("drop", {"dataTransfer": dropped})
+    page.get_by_role("button", name="Upload").click()
+    tests = page.locator("section", has=page.get_by_role("heading", name="Lab tests"))
+    for name in recordings:
+        tests.locator("tr", has_text=name).wait_for()
+
+
+def test_an_uploaded_course_opens_on_its_profile(coach_page, site: Site, tmp_path):
+    page = coach_page
+    # 6 km climbing 120 m at 2 % and back down: 120 m of climbing, a 2 % steepest grade.
+    course = tmp_path / "out-and-back.csv"
+    course.write_text("distance_m,elevation_m\n0,100\n3000,160\n6000,220\n9000,160\n12000,100\n")
+    page.goto("/courses")
+    wait_until_drawn(page)
+    page.get_by_label("Course file").set_input_files(course)
+    page.get_by_label("Name (optional)").fill("Out and back")
+    page.get_by_role("button", name="Upload course").click()
+    page.get_by_role("heading", name="Out and back").wait_for()
+    page.locator(".chart-elevation .main-svg").first.wait_for()
+    course_id = int(page.url.rsplit("/", 1)[1])
+    stored = httpx.get(
+        f"{site.base_url}/api/v1/courses/{course_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    facts = page.locator(".facts").inner_text()
+    assert "12.00 km" in facts
+    assert f"{stored['climbing_m']:.0f} m" in facts
+    # The default 50 m smoothing rounds the two summits off: a metre or two of the 120 m.
+    assert 117.0 < stored["climbing_m"] <= 120.0
+
+
+def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
+    page = coach_page
+    page.goto("/")
+    wait_until_drawn(page)
+    page.get_by_role("link", name="Demo rolling 20 km").click()
+    page.get_by_role("heading", name="Elevation").wait_for()
+    page.locator(".chart-elevation .main-svg").first.wait_for()
+    facts = page.locator(".facts").inner_text()
+    # The demo course (backend/pacinglab/seed.py): 20 km of sine hills, 516 m of climbing.
+    assert "20.00 km" in facts
+    assert "516 m" in facts
+    course = httpx.get(
+        f"{site.base_url}/api/v1/courses/{site.course_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    drawn = page.evaluate("document.querySelector('.chart-elevation').data.map(t => t.x.length)")
+    assert drawn == [course["points"], course["points"]]  # the area and the grade colours
+    screenshot(page, "course")
+
+
+def test_a_done_solve_draws_four_charts_and_its_finish_time(coach_page, site: Site):
+    page = coach_page
+    page.goto(f"/solves/{site.solve_id}")
+    finish = page.locator(".finish-time")
+    finish.wait_for(timeout=60_000)
+    solve = httpx.get(
+        f"{site.base_url}/api/v1/solves/{site.solve_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    minutes, seconds = divmod(round(solve["result"]["total_time_s"]), 60)
+    assert finish.inner_text() == f"{minutes}:{seconds:02d}"
+    page.locator(".chart-stack .main-svg").first.wait_for()
+    traces = page.evaluate(
+        "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.x.length])"
+    )
+    by_axis = {axis: length for axis, _, length in traces if axis in ("y", "y2", "y3", "y4")}
+    steps = len(solve["result"]["power_w"])
+    assert by_axis == {"y": 801, "y2": steps + 1, "y3": steps + 1, "y4": steps + 1}
+    screenshot(page, "solve")
+
+
+def test_another_coachs_athlete_and_an_unknown_path_show_not_found(coach_page, site: Site):
+    page = coach_page
+    page.goto(f"/athletes/{site.other_athlete_id}")
+    page.get_by_role("heading", name="Page not found").wait_for()
+    assert f"no athlete {site.other_athlete_id}" in page.locator("main").inner_text()
+    screenshot(page, "not-found")
+    response = page.goto("/no/such/page")
+    assert response.status == 404
+    page.get_by_role("heading", name="Page not found").wait_for()
+
+
+def test_an_athlete_user_sees_their_own_athlete_and_not_found_for_another(page, site: Site):
+    page.context.add_cookies(session_cookies(site, RIDER_EMAIL, OTHER_PASSWORD))
+    page.goto("/")
+    wait_until_drawn(page)
+    assert page.get_by_role("heading", name="Your profile").is_visible()
+    assert page.get_by_role("link", name="Another coach's athlete").is_visible()
+    assert page.get_by_role("button", name="Add athlete").count() == 0
+    assert page.get_by_role("button", name="Upload course").count() == 0
+    page.get_by_role("link", name="Another coach's athlete").click()
+    page.get_by_role("heading", name="Profile", exact=True).wait_for()
+    assert page.get_by_role("button", name="Upload").count() == 0
+    assert page.get_by_text("Edit the profile").count() == 0
+    page.goto(f"/athletes/{site.athlete_id}")
+    page.get_by_role("heading", name="Page not found").wait_for()
+
+
+def test_nothing_scrolls_sideways_at_375_px(coach_page, site: Site):
+    page = coach_page
+    page.set_viewport_size(PHONE)
+    for path in (
+        "/",
+        f"/athletes/{site.athlete_id}",
+        "/courses",
+        f"/courses/{site.course_id}",
+        "/solves/new",
+        "/account",
+        "/nowhere",
+    ):
+        page.goto(path)
+        wait_until_drawn(page)
+        width = page.evaluate("document.documentElement.scrollWidth")
+        assert width <= PHONE["width"], f"{path} is {width} px wide at {PHONE['width']} px"
+
+
+def test_the_api_documentation_draws_from_local_files(page, site: Site):
+    page.goto("/docs")
+    page.get_by_text("PacingLab API").first.wait_for()
+    page.locator(".opblock").first.wait_for()
+    page.goto("/redoc")
+    page.get_by_role("heading", name=re.compile("PacingLab API")).first.wait_for()
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        p.replace("{athlete_id:int}", "1")
+        .replace("{test_id:int}", "1")
+        .replace("{course_id:int}", "1")
+        .replace("{solve_id:int}", "1")
+        for p in DASHBOARD_PATHS
+    ]
+    + ["/docs", "/redoc", "/healthz", "/api/v1", "/static/css/app.css", "/nowhere"],
+)
+def test_every_answer_carries_the_content_security_policy(site: Site, path: str):
+    answer = httpx.get(site.base_url + path)
+    assert answer.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
