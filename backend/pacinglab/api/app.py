@@ -8,11 +8,14 @@ bookmarkable paths, its files from `frontend/` at `/static` (`pacinglab.api.page
 answer with the dashboard's Content-Security-Policy. Repeated GETs are answered from
 memory while the database is unchanged (`pacinglab.api.read_cache`; `app.state.read_cache`,
 None when turned off).
+A background thread compiles the solver's kernels as it starts, so that the first solve does
+not wait for them (`pacinglab.solver.warmup`).
 """
 
 from __future__ import annotations
 
 import gc
+import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -33,6 +36,7 @@ from pacinglab.db import upgrade_database
 from pacinglab.jobs.queue import JobQueue
 from pacinglab.jobs.runtime import start_runtime
 from pacinglab.settings import Settings
+from pacinglab.solver.warmup import ensure_kernels_compiled
 
 FRONTEND_DIR = Path(__file__).resolve().parents[3] / "frontend"
 TITLE = "PacingLab API"
@@ -57,6 +61,7 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
         await run_in_threadpool(upgrade_database, settings)
         runtime = await run_in_threadpool(start_runtime, settings, job_queue=job_queue)
         app.state.runtime = runtime
+        threading.Thread(target=ensure_kernels_compiled, name="kernel-warm-up", daemon=True).start()
         _freeze_startup_objects()
         try:
             yield

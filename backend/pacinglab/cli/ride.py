@@ -82,11 +82,12 @@ def _print_simulation(result: Any) -> None:
         print(
             f"  the rider stalls at {result.stalled_at_m / 1000:.2f} km: the power cannot climb it"
         )
+    held = "; the ride holds the limit there" if result.enforce_power_limit else ""
     for violation in result.violations:
         print(
             f"  plan exceeds the power limit from {violation.start_m / 1000:.2f} to "
             f"{violation.end_m / 1000:.2f} km (asks {violation.worst_requested_w:.0f} W, "
-            f"{violation.worst_available_w:.0f} W available)"
+            f"{violation.worst_available_w:.0f} W available{held})"
         )
 
 
@@ -128,10 +129,20 @@ def register(commands: Any) -> None:
         "--v0-mps", type=float, help="start speed, m/s (default 1, a rolling start; 0.1 standing)"
     )
     sim.add_argument("--w0-j", type=float, help="start W' balance, J (default: AWC, full)")
-    sim.add_argument(
+    limit = sim.add_mutually_exclusive_group()
+    limit.add_argument(
         "--enforce-power-limit",
+        dest="enforce_power_limit",
         action="store_true",
-        help="cap the plan at the power limit CP + alpha·w (Eq. 5) instead of reporting it",
+        default=True,
+        help="hold the ride at the power limit CP + alpha·w (Eq. 5) where the plan asks for "
+        "more (the default)",
+    )
+    limit.add_argument(
+        "--ignore-power-limit",
+        dest="enforce_power_limit",
+        action="store_false",
+        help="ride the plan as given, even beyond the power limit and below W' = 0",
     )
     sim.add_argument("--json", action="store_true", help="print JSON")
 

@@ -24,8 +24,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if args.json:
         print_json(document)
         return EXIT_OK
+    compiled = (
+        f"; kernels compiled in {solution.compile_s:.2f} s" if solution.compile_s >= 0.01 else ""
+    )
     print(f"optimal pacing on {args.course} ({request.preset} grid, solved in "
-          f"{solution.solve_time_s:.2f} s)")  # fmt: skip
+          f"{solution.solve_time_s:.2f} s{compiled})")  # fmt: skip
     replan = request.from_distance_m > float(course.distance_m[0])
     if replan:
         _print_replan_start(args, request)

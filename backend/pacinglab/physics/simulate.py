@@ -16,10 +16,13 @@ time: w = w₀ + f₃·t, and on recovery w = min(AWC, w₀ + f₃·t), which en
 constraint w ≤ AWC exactly (at the cap dw/ds = 0). The energy balance is therefore not
 integrated numerically at all. The power limit u ≤ CP + alpha·w (Eq. 5) is met where w falls to
 w* = (P − CP)/alpha; that instant is located exactly on the time state (Newton on the step
-length). With `enforce_power_limit` the rider then holds the limit, u = CP + alpha·w, so
-dw/dt = −alpha·w and w = w*·exp(−alpha·(t − t*)), again exact; without alpha the only limits
-are `max_power_w` and an empty tank (u ≤ CP once w = 0). Without `enforce_power_limit` the plan
-is ridden as given and every stretch where it asks for more than the limit is reported.
+length). A rider cannot push past the limit, so by default (`enforce_power_limit`) the rider
+then holds it, u = CP + alpha·w, so dw/dt = −alpha·w and w = w*·exp(−alpha·(t − t*)), again
+exact; without alpha the only limits are `max_power_w` and an empty tank (u ≤ CP once w = 0).
+Every stretch where the plan asks for more than the limit is reported (`violations`), and with
+the limit held it is also where the ride was cut to it (`limited`). With
+`enforce_power_limit=False` the plan is ridden as given, W' may fall below 0, and only the
+violations are reported.
 
 A rider whose speed falls below `stall_speed_mps` while slowing down has stalled (a climb the
 power cannot hold, or coasting to a stop): the simulation stops there, located to round-off,
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -39,11 +43,12 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import (
     STILL_AIR,
     acceleration_from_forces_mps2,
-    energy_rate_from_power_w,
-    recovery_coefficients,
+    physiology_numbers,
+    rider_numbers,
     section_forces,
 )
 from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_physiology
+from pacinglab.physiology.energy import energy_rate_from_power_w, power_available_from_w
 
 STALL_SPEED_MPS = 0.5
 """Below this speed (1.8 km/h) while slowing, a bicycle cannot be kept upright: a stall."""
@@ -156,8 +161,10 @@ class SimulationResult:
     interval (the plan, or less where `enforce_power_limit` held the rider at the limit) and
     `planned_power_w` the plan there. After a stall the arrays end at the stall point,
     `stalled_at_m` says where and `total_time_s` is ∞ (the finish was never reached).
-    `violations` lists the stretches where the plan exceeds the power limit (only when the plan
-    is ridden as given); `limited` those where `enforce_power_limit` cut it. `wind_ignored` is
+    `violations` lists the stretches where the plan asks for more than the power limit;
+    `limited` those where the ride was held at the limit instead (the same stretches when
+    `enforce_power_limit`, none when the plan is ridden as given): each says what the plan asked
+    and what was available at its worst point. `wind_ignored` is
     True when there was wind but the course has no heading. `steps`, `rejected_steps` and
     `evaluations` count the integrator's work.
     """
@@ -221,7 +228,7 @@ def simulate(
     v0_mps: float = 1.0,
     w0_j: float | None = None,
     start_distance_m: float = 0.0,
-    enforce_power_limit: bool = False,
+    enforce_power_limit: bool = True,
     rtol: float = 1e-8,
     stall_speed_mps: float = STALL_SPEED_MPS,
 ) -> SimulationResult:
@@ -230,8 +237,9 @@ def simulate(
     Integrates dt/ds = 1/v and dv/ds = f₂/v (Eq. 8-9 in the distance domain) with adaptive
     Dormand–Prince 5(4) steps at relative tolerance `rtol`, breaking at every course point and
     plan edge; w follows Eq. (10) exactly (see the module docstring). With
-    `enforce_power_limit` the pedal power is min(plan, CP + alpha·w, max_power) (Eq. 5);
-    otherwise the plan is ridden as given and the stretches above the limit are reported.
+    `enforce_power_limit` (the default) the pedal power is min(plan, CP + alpha·w, max_power)
+    (Eq. 5); with False the plan is ridden as given. Either way the stretches where the plan
+    asks for more than the limit are reported.
     """
     forces = section_forces(course, rider, conditions)
     check_physiology(physiology)
@@ -273,44 +281,34 @@ def simulate(
     planned = np.ascontiguousarray(plan.power_w[step])
     m = middle.size
 
-    recovery_a, recovery_b = recovery_coefficients(physiology)
-    alpha = math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s)
-    peak = math.inf if physiology.max_power_w is None else float(physiology.max_power_w)
-
-    out_distance = np.empty(m + 1)
-    out_time = np.empty(m + 1)
-    out_speed = np.empty(m + 1)
-    out_w = np.empty(m + 1)
-    out_power = np.empty(m)
-    stretches = np.empty((m, 5))
-    counters = np.zeros(6, dtype=np.int64)
+    sections = RideSections(
+        breakpoints_m=breakpoints,
+        planned_w=planned,
+        resistance_n=np.ascontiguousarray(forces.resistance_n[section]),
+        drag_kg_m=np.ascontiguousarray(forces.drag_factor_kg_m[section]),
+        headwind_mps=np.ascontiguousarray(forces.headwind_mps[section]),
+    )
+    out = RideBuffers(
+        distance_m=np.empty(m + 1),
+        time_s=np.empty(m + 1),
+        speed_mps=np.empty(m + 1),
+        w_j=np.empty(m + 1),
+        power_w=np.empty(m),
+        stretches=np.empty((m, 5)),
+        counters=np.zeros(6, dtype=np.int64),
+    )
     _ride(
-        breakpoints,
-        planned,
-        np.ascontiguousarray(forces.resistance_n[section]),
-        np.ascontiguousarray(forces.drag_factor_kg_m[section]),
-        np.ascontiguousarray(forces.headwind_mps[section]),
-        float(rider.drivetrain_efficiency),
-        float(rider.effective_mass_kg),
-        float(physiology.cp_w),
-        float(physiology.awc_j),
-        recovery_a,
-        recovery_b,
-        alpha,
-        peak,
+        sections,
+        rider_numbers(rider),
+        physiology_numbers(physiology),
         bool(enforce_power_limit),
         float(v0_mps),
         w0,
         float(rtol),
         float(stall_speed_mps),
-        out_distance,
-        out_time,
-        out_speed,
-        out_w,
-        out_power,
-        stretches,
-        counters,
+        out,
     )
+    out_distance, out_time, out_speed, out_w, out_power, stretches, counters = out
     steps, rejected, evaluations, status, points, stretch_count = (int(c) for c in counters)
     if status == _STATUS_FAILED:
         raise RuntimeError(
@@ -341,7 +339,7 @@ def simulate(
         total_time_s=math.inf if stalled else float(out_time[points - 1]),
         min_w_j=float(w_reached[lowest]),
         min_w_at_m=float(out_distance[lowest]),
-        violations=() if enforce_power_limit else found,
+        violations=found,
         limited=found if enforce_power_limit else (),
         stalled_at_m=float(out_distance[points - 1]) if stalled else None,
         wind_ignored=forces.wind_ignored,
@@ -379,7 +377,8 @@ def _derivatives(t, v, params):
         params
     )
     if limited:
-        power_w = cp_w + alpha * w_switch * math.exp(-alpha * (t - t_switch))
+        w_j = w_switch * math.exp(-alpha * (t - t_switch))
+        power_w = power_available_from_w(w_j, cp_w, alpha, math.inf)
     inverse_v = 1.0 / v
     acceleration = acceleration_from_forces_mps2(power_w, v, efficiency, mass, resist, drag, wind)
     return inverse_v, acceleration * inverse_v
@@ -455,43 +454,58 @@ def _land(h, t1, v1, k7t, k7v, t0, v0, k1t, k1v, params, rtol, atol, on_time, ta
 
 @njit(cache=True)
 def _available_w(w_j, in_limit, cp_w, alpha, peak_w):
-    """min(CP + alpha·w, peak); without alpha CP once the tank is empty, else the peak."""
+    """Eq. (5), min(CP + alpha·w, peak); without alpha CP once the tank is empty, else the
+    peak."""
     if not math.isnan(alpha):
-        return min(cp_w + alpha * w_j, peak_w)
+        return power_available_from_w(w_j, cp_w, alpha, peak_w)
     if in_limit:
         return min(cp_w, peak_w)
     return peak_w
 
 
+class RideSections(NamedTuple):
+    """The m intervals between breakpoints (m + 1 of them), with the plan's power and the
+    forces of Eq. (9) on each."""
+
+    breakpoints_m: np.ndarray
+    planned_w: np.ndarray
+    resistance_n: np.ndarray
+    drag_kg_m: np.ndarray
+    headwind_mps: np.ndarray
+
+
+class RideBuffers(NamedTuple):
+    """What `_ride` writes: the state at each breakpoint, the mean power of each interval,
+    the power-limit stretches (start, end, requested, available, worst at; m) and the counters
+    (steps, rejected, evaluations, status, points, stretches)."""
+
+    distance_m: np.ndarray
+    time_s: np.ndarray
+    speed_mps: np.ndarray
+    w_j: np.ndarray
+    power_w: np.ndarray
+    stretches: np.ndarray
+    counters: np.ndarray
+
+
 @njit(cache=True)
-def _ride(
-    breakpoints,
-    planned_w,
-    resistance_n,
-    drag_factor,
-    headwind,
-    efficiency,
-    effective_mass_kg,
-    cp_w,
-    awc_j,
-    recovery_a,
-    recovery_b,
-    alpha,
-    peak_w,
-    enforce,
-    v0,
-    w0,
-    rtol,
-    stall_speed,
-    out_distance,
-    out_time,
-    out_speed,
-    out_w,
-    out_power,
-    stretches,
-    counters,
-):
-    """Ride every interval between breakpoints; see the module docstring for the method."""
+def _ride(sections, rider, physiology, enforce, v0, w0, rtol, stall_speed, out):
+    """Ride every interval between breakpoints; see the module docstring for the method.
+
+    `sections` (`RideSections`), `rider` (`RiderNumbers`), `physiology`
+    (`PhysiologyNumbers`); the results go into `out` (`RideBuffers`)."""
+    breakpoints, planned_w = sections.breakpoints_m, sections.planned_w
+    resistance_n, drag_factor, headwind = (
+        sections.resistance_n,
+        sections.drag_kg_m,
+        sections.headwind_mps,
+    )
+    efficiency, effective_mass_kg = rider.efficiency, rider.effective_mass_kg
+    cp_w, awc_j = physiology.cp_w, physiology.awc_j
+    recovery_a, recovery_b = physiology.recovery_a, physiology.recovery_b_w
+    alpha, peak_w = physiology.alpha_per_s, physiology.max_power_w
+    out_distance, out_time, out_speed, out_w = out.distance_m, out.time_s, out.speed_mps, out.w_j
+    out_power, stretches, counters = out.power_w, out.stretches, out.counters
     segments = planned_w.size
     has_alpha = not math.isnan(alpha)
     atol = 1e-3 * rtol

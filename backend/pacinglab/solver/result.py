@@ -14,7 +14,9 @@ The JSON document, which the pacing-plan exports read:
       "dp_time_s":  the DP's own estimate of it, s,
       "preset": "paper|default|fine", "grid": {...},
       "start": {"distance_m", "v_mps", "w_j", "elapsed_s"},
-      "solve_time_s": wall time of the solve, s, "notes": [...],
+      "solve_time_s": wall time of the solve, s,
+      "compile_s": time spent before it compiling or loading the Numba kernels (0 once the
+                   process has them; `pacinglab.solver.warmup`), s, "notes": [...],
       "provenance": {"solver_version", "course": {"id", "name", "length_m", "points", "sha256"},
                      "athlete": {the athlete profile}, "options": {the options as validated}}
     }
@@ -73,6 +75,7 @@ class PacingSolution:
     start: dict[str, float]
     solve_time_s: float
     notes: tuple[str, ...] = field(default_factory=tuple)
+    compile_s: float = 0.0
     provenance: dict[str, Any] = field(default_factory=dict)
 
     def km_splits(self) -> list[KmSplit]:
@@ -124,6 +127,7 @@ class PacingSolution:
             "grid": dict(self.grid),
             "start": dict(self.start),
             "solve_time_s": self.solve_time_s,
+            "compile_s": self.compile_s,
             "notes": list(self.notes),
             **({"provenance": dict(self.provenance)} if self.provenance else {}),
         }
@@ -163,6 +167,7 @@ class PacingSolution:
             start=dict(document["start"]),
             solve_time_s=float(document["solve_time_s"]),
             notes=tuple(document.get("notes") or ()),
+            compile_s=float(document.get("compile_s") or 0.0),
         )
 
 

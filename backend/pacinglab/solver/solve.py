@@ -33,7 +33,8 @@ above it J is clamped (pessimistic). When the forward path runs within half a no
 edge the band is widened by 50 % there and the problem solved again (at most twice).
 
 Course preprocessing (step edges, the forces on every piece) is made for each solve; the
-kernels are compiled once (`cache=True`).
+kernels are compiled once (`cache=True`; `pacinglab.solver.warmup` fills the cache at install
+and reports the compile time apart from the solve time).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -50,7 +51,9 @@ from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import (
     STILL_AIR,
-    recovery_coefficients,
+    physiology_numbers,
+    power_limit_w,
+    rider_numbers,
     section_forces,
     steady_speed_from_forces_mps,
 )
@@ -58,11 +61,16 @@ from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_ph
 from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, simulate
 from pacinglab.solver.dp import (
     FEASIBLE_BELOW_S,
+    LIMIT_MARGIN_W,
+    RESERVE_J,
+    CoursePieces,
+    Numerics,
     backward_paper,
     backward_rk4,
     forward_rk4,
 )
 from pacinglab.solver.result import PacingSolution
+from pacinglab.solver.warmup import ensure_kernels_compiled
 
 
 @dataclass(frozen=True)
@@ -283,8 +291,10 @@ def solve(
     w = `w0_j` (AWC when None), then an accurate replay of the plan with `simulate`.
     A re-plan from a mid-course state solves the rest of the course only; its distances count
     from the course start. Raises InputError for impossible options and for a course the
-    athlete cannot finish (naming where).
+    athlete cannot finish (naming where). The first solve of a process first compiles the
+    kernels (`ensure_kernels_compiled`): `compile_s`, not counted in `solve_time_s`.
     """
+    compile_s = ensure_kernels_compiled()
     started = time.perf_counter()
     grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
     check_physiology(physiology)
@@ -310,40 +320,35 @@ def solve(
     report = progress or (lambda _fraction: None)
     prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m))
     report(PROGRESS_PREPARED)
-    recovery_a, recovery_b = recovery_coefficients(physiology)
-    alpha = math.nan if physiology.alpha_per_s is None else float(physiology.alpha_per_s)
-    peak = math.inf if physiology.max_power_w is None else float(physiology.max_power_w)
-    physiology_numbers = (
-        float(physiology.cp_w),
-        float(physiology.awc_j),
-        recovery_a,
-        recovery_b,
-        alpha,
-        peak,
+    athlete_numbers = physiology_numbers(
+        physiology,
+        limit_margin_w=LIMIT_MARGIN_W,
+        reserve_j=min(RESERVE_J, float(physiology.awc_j)),
     )
-    rider_numbers = (float(rider.drivetrain_efficiency), float(rider.effective_mass_kg))
+    bike_numbers = rider_numbers(rider)
     notes: list[str] = []
     if prepared.wind_ignored:
         notes.append("the course has no heading, so the wind was left out")
 
     if grid.scheme == "paper":
         bands = _paper_band(prepared, grid)
-        cost = _solve_paper(prepared, grid, rider_numbers, physiology_numbers)
-        path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
-                        physiology_numbers, _paper_powers(grid))  # fmt: skip
+        cost = _solve_paper(prepared, grid, bike_numbers, athlete_numbers)
+        path = _forward(prepared, grid, bands, cost, speed0, w_start, bike_numbers,
+                        athlete_numbers, _paper_powers(grid))  # fmt: skip
         report(PROGRESS_SWEPT)
     else:
         widen = np.ones(prepared.edges_m.size)
         power_grid = _power_grid(grid, physiology, prepared, rider)
         for attempt in range(MAX_BAND_WIDENINGS + 1):
             bands = _speed_band(prepared, grid, rider, physiology, power_grid[-1], speed0, widen)
-            cost = _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers)
-            path = _forward(prepared, grid, bands, cost, speed0, w_start, rider_numbers,
-                            physiology_numbers, power_grid)  # fmt: skip
+            cost = _solve_rk4(prepared, grid, bands, power_grid, bike_numbers, athlete_numbers)
+            path = _forward(prepared, grid, bands, cost, speed0, w_start, bike_numbers,
+                            athlete_numbers, power_grid)  # fmt: skip
             report(PROGRESS_PREPARED + (PROGRESS_SWEPT - PROGRESS_PREPARED) * (attempt + 1)
                    / (MAX_BAND_WIDENINGS + 1))  # fmt: skip
             touching = _touching_band(path, bands, grid)
-            if not touching.any() or attempt == MAX_BAND_WIDENINGS or path[5] < path[0].size:
+            stopped = path.reached < path.power_w.size
+            if not touching.any() or attempt == MAX_BAND_WIDENINGS or stopped:
                 break
             grow = np.convolve(touching.astype(float), np.ones(2 * 5 + 1), mode="same") > 0
             widen = np.where(grow, widen * BAND_WIDENING, widen)
@@ -352,7 +357,7 @@ def solve(
                 "optimal path reached it"
             )
 
-    power, _, _, _, dp_cost, reached = path
+    power, dp_cost, reached = path.power_w, path.cost_s, path.reached
     if reached < power.size:
         where_m = _unfinishable_at(prepared, cost, reached)
         raise InputError(
@@ -407,6 +412,7 @@ def solve(
         start={"distance_m": float(from_distance_m), "v_mps": speed0, "w_j": w_start},
         solve_time_s=time.perf_counter() - started,
         notes=tuple(notes),
+        compile_s=compile_s,
     )
 
 
@@ -426,7 +432,7 @@ def _solve_paper(prepared, grid, rider_numbers, physiology_numbers) -> np.ndarra
     backward_paper(
         cost,
         np.linspace(grid.paper_v_min_mps, grid.paper_v_max_mps, grid.v_nodes),
-        np.linspace(0.0, physiology_numbers[1], grid.w_nodes),
+        np.linspace(0.0, physiology_numbers.awc_j, grid.w_nodes),
         _paper_powers(grid),
         np.diff(prepared.edges_m),
         prepared.step_resistance_n,
@@ -444,12 +450,12 @@ def _power_grid(
     """Uniform powers on [0, u_cap]: u_cap = min(max_power, CP + alpha·AWC), or without alpha
     the power that would empty a full tank on the fastest step."""
     if physiology.alpha_per_s is not None:
-        cap = physiology.cp_w + physiology.alpha_per_s * physiology.awc_j
+        cap = power_limit_w(physiology.awc_j, physiology)
     else:
         fastest = 25.0 / float(np.min(np.diff(prepared.edges_m)))
         cap = physiology.cp_w + physiology.awc_j * fastest
-    if physiology.max_power_w is not None:
-        cap = min(cap, physiology.max_power_w)
+        if physiology.max_power_w is not None:
+            cap = min(cap, physiology.max_power_w)
     cap = max(cap, physiology.cp_w * 1.05) if physiology.max_power_w is None else cap
     return np.linspace(0.0, cap, grid.u_nodes)
 
@@ -503,7 +509,7 @@ def _speed_band(
 def _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers) -> np.ndarray:
     n = prepared.edges_m.size
     cost = np.empty((n, grid.v_nodes, grid.w_nodes))
-    w_spacing = max(physiology_numbers[1] / (grid.w_nodes - 1), 1e-12)
+    w_spacing = max(physiology_numbers.awc_j / (grid.w_nodes - 1), 1e-12)
     backward_rk4(
         cost,
         bands[0],
@@ -519,31 +525,44 @@ def _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numb
         _pieces(prepared),
         rider_numbers,
         physiology_numbers,
-        (grid.max_substep_m, STALL_SPEED_MPS),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS),
     )
     return cost
 
 
-def _pieces(prepared: PreparedCourse) -> tuple:
-    return (
-        prepared.piece_length_m,
-        prepared.piece_resistance_n,
-        prepared.piece_drag_kg_m,
-        prepared.piece_headwind_mps,
-        prepared.piece_count,
+def _pieces(prepared: PreparedCourse) -> CoursePieces:
+    return CoursePieces(
+        length_m=prepared.piece_length_m,
+        resistance_n=prepared.piece_resistance_n,
+        drag_kg_m=prepared.piece_drag_kg_m,
+        headwind_mps=prepared.piece_headwind_mps,
+        count=prepared.piece_count,
     )
+
+
+class ForwardPath(NamedTuple):
+    """The forward sweep from the start state: N powers, the N + 1 edge states it leads to
+    (speed, W' balance, elapsed time, the DP's cost-to-go there), and how many steps it reached
+    (N when it finished)."""
+
+    power_w: np.ndarray
+    speed_mps: np.ndarray
+    w_j: np.ndarray
+    time_s: np.ndarray
+    cost_s: np.ndarray
+    reached: int
 
 
 def _forward(
     prepared, grid, bands, cost, speed0, w_start, rider_numbers, physiology_numbers, powers
-):
+) -> ForwardPath:
     n_steps = prepared.edges_m.size - 1
     power = np.zeros(n_steps)
     speed = np.zeros(n_steps + 1)
     w = np.zeros(n_steps + 1)
     elapsed = np.zeros(n_steps + 1)
     cost_along = np.zeros(n_steps + 1)
-    w_spacing = max(physiology_numbers[1] / (cost.shape[2] - 1), 1e-12)
+    w_spacing = max(physiology_numbers.awc_j / (cost.shape[2] - 1), 1e-12)
     spacing = float(powers[1] - powers[0])
     refine = grid.refine_iterations if grid.scheme == "rk4" else 0
     reached = forward_rk4(
@@ -563,19 +582,19 @@ def _forward(
         _pieces(prepared),
         rider_numbers,
         physiology_numbers,
-        (grid.max_substep_m, STALL_SPEED_MPS),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS),
         power,
         speed,
         w,
         elapsed,
         cost_along,
     )
-    return power, speed, w, elapsed, cost_along, int(reached)
+    return ForwardPath(power, speed, w, elapsed, cost_along, int(reached))
 
 
-def _touching_band(path, bands, grid: SolverGrid) -> np.ndarray:
+def _touching_band(path: ForwardPath, bands, grid: SolverGrid) -> np.ndarray:
     """Edges (after the start) where the forward path lies within half a node of its band."""
-    speed = path[1]
+    speed = path.speed_mps
     low, spacing = bands
     high = low + spacing * (grid.v_nodes - 1)
     touching = (speed < low + 0.5 * spacing) | (speed > high - 0.5 * spacing)
@@ -606,7 +625,7 @@ def classify_modes(
     cp = physiology.cp_w
     modes = []
     for k, u in enumerate(power_w):
-        limit = _limit(min(w_j[k], w_j[k + 1]), physiology)
+        limit = power_limit_w(min(w_j[k], w_j[k + 1]), physiology)
         change = abs(speed_mps[k + 1] - speed_mps[k]) / max(
             0.5 * (speed_mps[k + 1] + speed_mps[k]), 1e-9
         )
@@ -623,12 +642,3 @@ def classify_modes(
         else:
             modes.append("max" if limit - u < u - cp else "singular")
     return tuple(modes)
-
-
-def _limit(w_j: float, physiology: Physiology) -> float:
-    limit = math.inf
-    if physiology.alpha_per_s is not None:
-        limit = physiology.cp_w + physiology.alpha_per_s * w_j
-    if physiology.max_power_w is not None:
-        limit = min(limit, physiology.max_power_w)
-    return limit
