@@ -10,6 +10,7 @@ import pytest
 
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
+from pacinglab.physics.dynamics import power_limit_w
 from pacinglab.physics.parameters import Physiology, Rider, check_physiology
 from pacinglab.physics.simulate import constant_power_plan, simulate
 from pacinglab.solver.solve import solve
@@ -38,9 +39,29 @@ def test_unusable_physiology_is_refused(changes, message) -> None:
         check_physiology(_with(changes))
 
 
-def test_table_ii_and_no_limits_are_accepted() -> None:
-    check_physiology(SUB_14)
-    check_physiology(_with({"alpha_per_s": None, "max_power_w": None, "awc_j": 0.0}))
+@pytest.mark.parametrize(
+    ("changes", "limit_w"),
+    [
+        ({}, 242.0 + 0.0441 * 7841.0),  # Table II, full tank: CP + alpha·AWC = 587.8 W
+        ({"alpha_per_s": None, "max_power_w": 400.0}, 400.0),  # only a maximum power
+        ({"alpha_per_s": None, "max_power_w": None, "awc_j": 0.0}, math.inf),  # no limit
+    ],
+)
+def test_accepted_physiology_gives_the_limit_of_eq_5(changes, limit_w) -> None:
+    physiology = _with(changes)
+    check_physiology(physiology)
+    assert power_limit_w(physiology.awc_j, physiology) == pytest.approx(limit_w, rel=1e-12)
+
+
+def test_an_empty_tank_is_accepted_and_stays_empty_at_cp() -> None:
+    """AWC = 0 J is a usable athlete (the range is AWC ≥ 0): at CP Eq. (10) spends nothing, so
+    a 500 m flat ride at 242 W finishes with w = 0 J all the way."""
+    course = Course(distance_m=np.array([0.0, 500.0]), elevation_m=np.array([100.0, 100.0]))
+    rider = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+    physiology = _with({"alpha_per_s": None, "awc_j": 0.0})
+    result = simulate(course, rider, physiology, constant_power_plan(course, 242.0))
+    assert result.finished
+    np.testing.assert_array_equal(result.w_j, 0.0)
 
 
 @pytest.mark.parametrize("run", ["simulate", "solve"])

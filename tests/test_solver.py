@@ -165,11 +165,27 @@ def test_replan_from_a_state_on_the_optimal_path_keeps_the_plan() -> None:
     np.testing.assert_allclose(again.power_w, solution.power_w[k:], atol=15.0)
 
 
-def test_second_solve_reuses_the_course_preparation() -> None:
-    course = generated_course("rolling")
+def test_a_prepared_course_answers_for_its_own_rider_step_and_start() -> None:
+    """The preparation kept for a course is never handed to another rider, step or start.
+
+    On a flat course the resistance of Eq. (9) is m·g·Crr on every step: 70 kg give
+    70·9.80665·0.004 = 2.746 N, 80 kg 3.138 N. 2.5 km in 100 m steps is 25 steps, in 50 m steps
+    50; a re-plan from 1 km has the 15 steps from there.
+    """
+    course = generated_course("flat")
+    heavier = Rider(mass_kg=80.0, cda_m2=RIDER.cda_m2, crr=RIDER.crr)
     first = prepare(course, RIDER, step_m=100.0)
     solve(course, RIDER, SUB_14)
-    assert prepare(course, RIDER, step_m=100.0) is first
+    again = prepare(course, RIDER, step_m=100.0)
+    np.testing.assert_array_equal(again.edges_m, first.edges_m)
+    np.testing.assert_allclose(again.step_resistance_n, 70.0 * 9.80665 * 0.004, rtol=1e-12)
+    np.testing.assert_allclose(
+        prepare(course, heavier, step_m=100.0).step_resistance_n, 80.0 * 9.80665 * 0.004, rtol=1e-12
+    )
+    assert prepare(course, RIDER, step_m=50.0).edges_m.size == 51
+    from_1_km = prepare(course, RIDER, step_m=100.0, start_m=1000.0).edges_m
+    np.testing.assert_allclose(from_1_km, np.arange(1000.0, 2501.0, 100.0))
+    assert prepare(course, RIDER, step_m=100.0).edges_m.size == 26
 
 
 # ---------------------------------------------------------------- the paper's Fig. 9

@@ -34,8 +34,35 @@ def _balance(power_w, model):
     )
 
 
-def test_model_names():
-    assert WBAL_MODELS == ("paper", "skiba-integral", "skiba-differential", "bartram")
+def _spend_then_rest_j(model: str) -> float:
+    """The closed form of each model after 60 s at CP + 100 W then 300 s at 100 W.
+
+    paper (Eq. 10): −100·60 J, then CP − (a·100 + b) = 242 − 230.22 = 11.78 J/s for 300 s.
+    skiba-differential: the 6 kJ deficit decays as e^(−(CP − P)·t/W') = e^(−142·300/7841).
+    integral models: the expenditure S = 100·tau·(1 − e^(−60/tau)) decays by e^(−300/tau),
+    with D_CP = 242 − 100 = 142 W, tau = 546·e^(−1.42) + 316 (Skiba) or 2287.2·142^(−0.688)
+    (Bartram).
+    """
+    if model == "paper":
+        return AWC_J - 6000.0 + (CP_W - (A * 100.0 + B_W)) * 300.0
+    if model == "skiba-differential":
+        return AWC_J - 6000.0 * math.exp(-(CP_W - 100.0) * 300.0 / AWC_J)
+    tau_s = 546.0 * math.exp(-1.42) + 316.0 if model == "skiba-integral" else 2287.2 * 142**-0.688
+    return AWC_J - 100.0 * tau_s * -math.expm1(-60.0 / tau_s) * math.exp(-300.0 / tau_s)
+
+
+def test_every_model_name_selects_its_own_equation():
+    """Each offered name gives its model's closed form on one ride, and the four answers lie
+    more than 50 J apart (each matched to 1e-6 J), so no name can stand for another model
+    unnoticed."""
+    power_w = np.concatenate((np.full(60, CP_W + 100.0), np.full(300, 100.0)))
+    ends_j = {}
+    for model in WBAL_MODELS:
+        ends_j[model] = _balance(power_w, model).w_j[-1]
+        assert ends_j[model] == pytest.approx(_spend_then_rest_j(model), abs=1e-6), model
+    assert set(ends_j) == {"paper", "skiba-integral", "skiba-differential", "bartram"}
+    values = sorted(ends_j.values())
+    assert min(np.diff(values)) > 50.0
 
 
 @pytest.mark.parametrize("model", ["paper", "skiba-differential", "bartram"])

@@ -33,8 +33,13 @@ def test_production_refuses_a_weak_secret(secret: str, reason: str) -> None:
         Settings(env="production", secret_key=secret)
 
 
-def test_production_accepts_a_long_random_secret() -> None:
-    assert Settings(env="production", secret_key="x7" * 20).env == "production"
+def test_production_needs_32_characters_and_keeps_the_secret() -> None:
+    """The documented minimum is 32 characters: 32 are accepted and used as given, 31 are
+    refused with the count."""
+    secret = "x7" * 16
+    assert Settings(env="production", secret_key=secret).secret_key == secret
+    with pytest.raises(ValidationError, match="has 31 characters; outside development it needs"):
+        Settings(env="production", secret_key=secret[:-1])
 
 
 def test_settings_read_the_environment(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
