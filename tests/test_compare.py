@@ -245,3 +245,29 @@ def test_a_greenville_like_ride_below_cp_finishes_with_w_prime_unspent():
     assert "finished with" in comparison.kms[-1].reason
     assert "of W' unspent" in comparison.kms[-1].reason
     assert "below the optimal's power" in comparison.kms[comparison.most_lost_km].reason
+
+
+def test_the_w_prime_reasons_give_the_kilojoules_of_the_two_tanks():
+    # Two rides at 10 m/s over 3 km (level in every kilometre), with W' balances set at the km
+    # marks and straight between: at 1 km 6.5 kJ against 5.0 kJ (1.5 kJ more), at 2 km 0.3 kJ
+    # against 3.0 kJ (2.7 kJ less, and below 5 % of the 8 kJ tank where the optimal is not: ran
+    # out), at the finish 2.7 kJ against 0.2 kJ (2.5 kJ unspent).
+    distance_m = np.arange(0.0, 3001.0, 100.0)
+    marks_m = [0.0, 1000.0, 2000.0, 3000.0]
+
+    def trace(w_at_marks_j):
+        return RideTrace(
+            distance_m=distance_m,
+            time_s=distance_m / 10.0,
+            w_j=np.interp(distance_m, marks_m, w_at_marks_j),
+        )
+
+    comparison = compare_rides(
+        trace([8000.0, 5000.0, 3000.0, 200.0]), trace([8000.0, 6500.0, 300.0, 2700.0])
+    )
+    assert [km.reason for km in comparison.kms] == [
+        "level with the optimal: kept 1.5 kJ more W' than the optimal",
+        "level with the optimal: ran out of W' (0.3 kJ left at 2.0 km) and had 2.7 kJ less W' "
+        "for the last 1.0 km",
+        "level with the optimal: finished with 2.5 kJ of W' unspent",
+    ]

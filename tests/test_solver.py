@@ -202,6 +202,28 @@ def test_paper_grid_on_the_flat_starts_hard_then_rides_near_cp() -> None:
     assert abs(later.mean() / SUB_14.cp_w - 1.0) < 0.10
 
 
+def test_paper_grid_labels_the_modes_of_a_flat_a_descent_and_a_climb() -> None:
+    """The Eq. (34) labels where the mode is known: 3 km flat, 1 km at −12 %, 1 km at +8 %.
+
+    The flat start is all-out (Fig. 9): step 0 is `max`. The long flat middle rides the
+    singular arc of Eq. (33) at about CP: steps 1-29 are `cp` or `singular`. On the steep
+    descent the paper's v ≤ 16 m/s grid leaves nothing to gain by pedalling, so the plan coasts
+    (measured: 7 of the 10 steps); gravity speeds the rider up by more than 2 % a step there,
+    so a step below CP is `coast` or `recover`, never a speed-holding `singular`.
+    """
+    grade = np.concatenate((np.zeros(120), np.full(40, -0.12), np.full(40, 0.08)))
+    solution = solve(course_from_grades(grade, "flat, descent, climb"), RIDER, SUB_14,
+                     preset="paper")  # fmt: skip
+    modes = np.array(solution.mode)
+    assert modes[0] == "max"
+    assert set(modes[1:30]) <= {"cp", "singular"}
+    descent = slice(30, 40)
+    assert np.count_nonzero(modes[descent] == "coast") >= 6
+    below_cp = solution.power_w[descent] < SUB_14.cp_w
+    assert set(modes[descent][below_cp]) <= {"coast", "recover"}
+    assert np.all(solution.power_w[descent][modes[descent] == "coast"] < 0.01 * SUB_14.cp_w)
+
+
 def test_paper_grid_on_a_mild_hilly_course_puts_power_on_the_climbs() -> None:
     # Fig. 9, Greenville: more power uphill than downhill (measured 274 W against 247 W on ±4 %
     # over 5 km; 15 W is the margin asserted).
