@@ -15,6 +15,7 @@ from pacinglab.physics.dynamics import (
     energy_rate_w,
     power_limit_w,
     section_forces,
+    steady_speed_from_forces_mps,
     steady_speed_mps,
     terminal_speed_mps,
 )
@@ -244,3 +245,75 @@ def test_power_limit_is_cp_plus_alpha_w_and_the_peak() -> None:
     assert power_limit_w(12030.0, capped) == 650.0
     assert power_limit_w(0.0, capped) == 269.0
     assert power_limit_w(100.0, Physiology(cp_w=269.0, awc_j=12030.0)) == math.inf
+
+
+def test_a_full_tank_does_not_refill_even_slowly() -> None:
+    # Sub 14 at 240 W recovers CP − (a·240 + b) = 242 − 241.03 = 0.97 W: none of it with a full
+    # tank, all of it with 1 J missing.
+    sub_14 = Physiology(**TABLE_II[14])
+    assert energy_rate_w(240.0, sub_14.awc_j, sub_14) == 0.0
+    assert energy_rate_w(240.0, sub_14.awc_j - 1.0, sub_14) == pytest.approx(0.9720, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("altitude_m", "temperature_c", "pressure_pa"),
+    [(-500.0, -60.0, 80000.0), (11000.0, 60.0, 110000.0)],
+)
+def test_air_density_accepts_the_ends_of_its_ranges(altitude_m, temperature_c, pressure_pa):
+    # ρ = p·M/(R·T) at the given temperature: the ends of the documented ranges are usable.
+    expected = (
+        air_density_kg_m3(altitude_m, sea_level_pressure_pa=pressure_pa)
+        * (288.15 - 0.0065 * 6356766.0 * altitude_m / (6356766.0 + altitude_m))
+        / (temperature_c + 273.15)
+    )
+    density = air_density_kg_m3(altitude_m, temperature_c, pressure_pa)
+    assert density == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        ((-501.0,), "altitude -501.0 m is outside"),
+        ((0.0, None, 79999.0), r"sea-level pressure 79999.0 Pa is implausible; give it in Pa"),
+        ((0.0, None, 110001.0), "sea-level pressure 110001.0 Pa"),
+        ((0.0, None, math.nan), "sea-level pressure nan Pa"),
+        ((0.0, 60.5), "air temperature 60.5 °C is implausible; give it in °C"),
+        ((0.0, -60.5), "air temperature -60.5 °C"),
+        ((0.0, math.inf), "air temperature inf °C"),
+    ],
+)
+def test_air_density_refuses_implausible_weather(arguments, message) -> None:
+    with pytest.raises(InputError, match=message):
+        air_density_kg_m3(*arguments)
+
+
+def test_acceleration_needs_a_positive_speed() -> None:
+    # At 0.5 m/s Eq. (9) is finite (η·u/v = 600 N at 300 W); at 0 m/s it has no value.
+    assert math.isfinite(acceleration_mps2(300.0, 0.5, 0.0, RIDER))
+    with pytest.raises(InputError, match=r"speed is 0.0 m/s; Eq. \(9\) needs a positive speed"):
+        acceleration_mps2(300.0, 0.0, 0.0, RIDER)
+
+
+def test_a_rolling_resistance_given_replaces_the_riders() -> None:
+    # A course's own Crr (a gravel section) is used in place of the rider's in Eq. (9).
+    gravel = Rider(mass_kg=RIDER.mass_kg, cda_m2=RIDER.cda_m2, crr=0.012)
+    assert acceleration_mps2(300.0, 8.0, 0.02, RIDER, crr=0.012) == pytest.approx(
+        acceleration_mps2(300.0, 8.0, 0.02, gravel), rel=1e-14
+    )
+    assert steady_speed_mps(300.0, 0.02, RIDER, crr=0.012) == pytest.approx(
+        steady_speed_mps(300.0, 0.02, gravel), rel=1e-14
+    )
+    assert terminal_speed_mps(-0.05, RIDER, crr=0.012) == pytest.approx(
+        terminal_speed_mps(-0.05, gravel), rel=1e-14
+    )
+    assert terminal_speed_mps(-0.05, RIDER, crr=0.012) < terminal_speed_mps(-0.05, RIDER)
+
+
+def test_steady_speed_without_drag_or_at_a_trickle_of_power() -> None:
+    # No drag: η·u / R (200 W against 0.5 N is 400 m/s), ∞ against nothing. At 0.5 W the rider
+    # still creeps forward at the cubic's positive root (not the 0 m/s of coasting).
+    assert steady_speed_from_forces_mps(200.0, 1.0, 0.5, 0.0, 0.0) == pytest.approx(400.0)
+    assert steady_speed_from_forces_mps(200.0, 1.0, 0.0, 0.0, 0.0) == math.inf
+    roots = np.roots([DRAG_KG_M, 0.0, slope_force_n(0.0), -0.5])
+    creep = roots[(np.abs(roots.imag) < 1e-9) & (roots.real > 0)].real[0]
+    assert steady_speed_mps(0.5, 0.0, RIDER) == pytest.approx(creep, rel=1e-12)

@@ -1,5 +1,6 @@
 """W' balance models against analytic answers and slow, obviously-correct references."""
 
+import functools
 import json
 import math
 
@@ -10,6 +11,7 @@ from pacinglab.errors import InputError
 from pacinglab.physiology.wbal import (
     WBAL_MODELS,
     bartram_tau_s,
+    mean_shortfall_below_cp_w,
     skiba_tau_s,
     w_prime_balance,
 )
@@ -99,6 +101,16 @@ def test_constant_power_below_cp_from_full_stays_full(model):
     at W') holds w at AWC. 150 W is where the paper model still recovers (CP > a·P + b)."""
     result = _balance(np.full(600, 150.0), model)
     np.testing.assert_allclose(result.w_j, AWC_J, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("model", ["paper", "skiba-differential", "bartram"])
+def test_riding_exactly_at_cp_neither_spends_nor_recovers(model):
+    """At u = CP Eq. (10) gives dw/dt = −(u − CP) = 0 (the paper model's recovery branch would
+    give CP − (a·CP + b) = 0.82 W instead); the differential model's deficit decays at rate
+    (CP − u)/W' = 0, and with no sample below CP Bartram's tau is infinite. So after 6 kJ spent
+    the balance stays at AWC − 6000 J through 300 s at exactly CP."""
+    result = _balance(np.concatenate((np.full(60, CP_W + 100.0), np.full(300, CP_W))), model)
+    np.testing.assert_allclose(result.w_j[60:], AWC_J - 6000.0, rtol=0, atol=1e-9)
 
 
 def _deplete_then_recover(spend_s=60, spend_w=CP_W + 100.0, rest_s=1200, rest_w=100.0):
@@ -251,3 +263,46 @@ def test_unknown_model_and_bad_power_are_refused():
         _balance([100.0, 100.0, 100.0, math.nan], "paper")
     with pytest.raises(InputError, match="non-empty"):
         _balance([], "paper")
+
+
+def test_paper_model_needs_both_recovery_parameters():
+    with pytest.raises(InputError, match="pacinglab fit recovery"):
+        w_prime_balance(np.full(10, 100.0), cp_w=CP_W, awc_j=AWC_J, model="paper", recovery_a=A)
+
+
+@pytest.mark.parametrize(
+    ("cp_w", "awc_j", "message"),
+    [
+        (0.0, AWC_J, "CP must be a positive number of watts, got 0.0"),
+        (math.inf, AWC_J, "CP must be a positive number of watts, got inf"),
+        (CP_W, 0.0, "AWC must be a positive number of joules, got 0.0"),
+        (CP_W, math.nan, "AWC must be a positive number of joules, got nan"),
+    ],
+)
+def test_a_balance_needs_a_positive_finite_cp_and_awc(cp_w, awc_j, message):
+    with pytest.raises(InputError, match=message):
+        w_prime_balance(np.full(10, 100.0), cp_w=cp_w, awc_j=awc_j, model="skiba-differential")
+
+
+def test_the_result_carries_its_athlete_and_counts_seconds_below_zero():
+    """6000 J tank, 60 W above CP: 100 s end exactly at 0 J (not below), 102 s end 120 J below
+    after 2 seconds under 0 J. The integral models' tau is reported, the others' is None."""
+    ride = functools.partial(w_prime_balance, cp_w=CP_W, awc_j=6000.0, model="skiba-differential")
+    exact = ride(np.full(100, CP_W + 60.0))
+    assert (exact.cp_w, exact.awc_j, exact.w_j[-1]) == (CP_W, 6000.0, 0.0)
+    assert exact.time_below_zero_s == 0.0
+    over = ride(np.full(102, CP_W + 60.0))
+    assert (over.time_below_zero_s, over.min_w_j) == (2.0, -120.0)
+    assert _balance(np.full(10, 100.0), "paper").tau_s is None
+    assert ride(np.full(10, 100.0)).tau_s is None
+
+
+def test_the_shortfall_counts_only_samples_below_cp():
+    # D_CP averages the samples under CP: 142 W, not the 242 W one at CP, so D_CP = 100 W.
+    assert mean_shortfall_below_cp_w(np.array([CP_W, CP_W - 100.0]), CP_W) == 100.0
+
+
+def test_bartram_tau_is_finite_for_any_shortfall():
+    # 2287.2·D_CP^(−0.688): 3686 s at D_CP = 0.5 W; only D_CP = 0 (nothing below CP) is ∞.
+    assert bartram_tau_s(0.5) == pytest.approx(2287.2 * 0.5**-0.688)
+    assert bartram_tau_s(0.0) == math.inf

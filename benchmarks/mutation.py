@@ -1,0 +1,183 @@
+"""Mutation testing of the science with mutmut 3: which small changes to the code no test notices.
+
+Not part of `make test`: a run takes 15-30 minutes on two cores. It copies the package and the
+tests into a scratch folder (`build/mutation`), lets mutmut mutate the code named in `MUTATE`
+there, runs `TESTS` against every mutant that they reach, and prints the counts and every
+surviving mutant (`mutmut show NAME` in the scratch folder shows its diff). docs/mutation.md
+records the last run and what became of each survivor.
+
+Two adjustments make the run possible and change nothing the tests see:
+
+- `NUMBA_DISABLE_JIT=1`: a Numba kernel runs as plain Python, so a mutant needs no compiling.
+- mutmut leaves decorated functions alone, and with the JIT off `@njit(...)` returns the
+  function unchanged, so the scratch copy drops those decorator lines and the kernels are
+  mutated like any other function.
+
+mutmut mutates inside functions only: module-level constants (`MODE_SINGULAR_SPEED_FRACTION`
+and the like) are not mutated. `pacinglab/solver/solve.py:classify_modes` names one function of
+a file; the solver's DP itself is too slow without the JIT to run per mutant.
+
+Run: .venv/bin/python benchmarks/mutation.py [--max-children 2] [--time-limit-s 1500]
+then, if the time limit stopped it, `--resume`; after adding tests, `--retest` tests the
+survivors again. (mutmut is in requirements.lock.)
+"""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+MUTATE = [
+    "pacinglab/physiology/",
+    "pacinglab/physics/dynamics.py",
+    "pacinglab/solver/compare.py",
+    "pacinglab/solver/solve.py:classify_modes,_limit",
+]
+"""What is mutated: a folder, a file, or `file:function,function` (paths under backend/)."""
+
+TESTS = [
+    "tests/test_wbal.py",
+    "tests/test_recovery.py",
+    "tests/test_three_minute_test.py",
+    "tests/test_power_curve.py",
+    "tests/test_dynamics.py",
+    "tests/test_parameters.py",
+    "tests/test_compare.py",
+    "tests/test_modes.py",
+]
+"""The tests run against the mutants (mutmut picks, per mutant, those that reach its function)."""
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRATCH = ROOT / "build" / "mutation"
+IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc")
+NJIT_LINE = re.compile(r"^\s*@(numba\.)?njit\b.*$")
+
+
+def _targets() -> list[tuple[str, list[str] | None]]:
+    """(path under backend/, functions or None for all) for every entry of MUTATE."""
+    targets = []
+    for entry in MUTATE:
+        path, _, functions = entry.partition(":")
+        targets.append((path, functions.split(",") if functions else None))
+    return targets
+
+
+def _module(path: str) -> str:
+    return path.removesuffix(".py").removesuffix("/").replace("/", ".")
+
+
+def _name_patterns() -> list[str]:
+    """mutmut's mutant names (`module.x_function__mutmut_3`, `module.xǁClassǁmethod__mutmut_1`)
+    that belong to MUTATE."""
+    patterns = []
+    for path, functions in _targets():
+        module = _module(path)
+        if functions is None:
+            patterns.append(f"{module}.*")
+        else:
+            patterns += [f"{module}.x_{name}__mutmut_*" for name in functions]
+    return patterns
+
+
+def _prepare_scratch() -> None:
+    """The package under src/ (where mutmut imports mutants from), the tests, a setup.cfg."""
+    shutil.rmtree(SCRATCH, ignore_errors=True)
+    (SCRATCH / "src").mkdir(parents=True)
+    shutil.copytree(ROOT / "backend" / "pacinglab", SCRATCH / "src" / "pacinglab", ignore=IGNORE)
+    shutil.copytree(ROOT / "tests", SCRATCH / "tests", ignore=IGNORE)
+    only_mutate = []
+    for path, _ in _targets():
+        target = SCRATCH / "src" / path
+        files = sorted(target.rglob("*.py")) if target.is_dir() else [target]
+        for file in files:
+            lines = file.read_text().splitlines(keepends=True)
+            file.write_text("".join(line for line in lines if not NJIT_LINE.match(line)))
+            only_mutate.append(str(file.relative_to(SCRATCH)))
+    config = [
+        "[mutmut]",
+        "source_paths=src/pacinglab",
+        "only_mutate=\n" + "\n".join(f"    {path}" for path in only_mutate),
+        "pytest_add_cli_args=\n    -p\n    no:cacheprovider\n    -x",
+        "pytest_add_cli_args_test_selection=\n" + "\n".join(f"    {test}" for test in TESTS),
+        "disable_mutation_types=string",
+        "timeout_multiplier=5.0",
+        "timeout_constant=10.0",
+        "",
+    ]
+    (SCRATCH / "setup.cfg").write_text("\n".join(config))
+
+
+def _statuses() -> dict[str, str]:
+    """Every mutant of MUTATE with its status (killed, survived, timeout, no tests, ...), read
+    from the results mutmut keeps beside each mutated file."""
+    from mutmut.stats import status_by_exit_code
+
+    patterns = _name_patterns()
+    statuses = {}
+    for meta in sorted((SCRATCH / "mutants").rglob("*.py.meta")):
+        for name, code in json.loads(meta.read_text())["exit_code_by_key"].items():
+            if any(fnmatch.fnmatchcase(name, pattern) for pattern in patterns):
+                statuses[name] = status_by_exit_code[code]
+    return statuses
+
+
+def _environment() -> dict[str, str]:
+    env = {key: value for key, value in os.environ.items() if key != "PYTHONPATH"}
+    env["NUMBA_DISABLE_JIT"] = "1"
+    return env
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--max-children", type=int, default=2, help="mutants tested at once")
+    parser.add_argument(
+        "--time-limit-s", type=float, default=1500.0, help="stop the run after this long"
+    )
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument(
+        "--resume", action="store_true", help="test the mutants a stopped run did not reach"
+    )
+    again.add_argument(
+        "--retest",
+        action="store_true",
+        help="copy the tests in again and test the last run's survivors against them",
+    )
+    args = parser.parse_args(argv)
+    if args.resume or args.retest:
+        wanted = {"not checked"} if args.resume else {"survived", "timeout", "suspicious"}
+        names = sorted(name for name, status in _statuses().items() if status in wanted)
+        if args.retest:
+            for folder in (SCRATCH / "tests", SCRATCH / "mutants" / "tests"):
+                shutil.rmtree(folder)
+                shutil.copytree(ROOT / "tests", folder, ignore=IGNORE)
+    else:
+        _prepare_scratch()
+        names = _name_patterns()
+    command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)]
+    print(f"in {SCRATCH}: mutmut run on {len(names)} mutants or patterns", flush=True)
+    try:
+        if names:
+            subprocess.run(
+                command + names, cwd=SCRATCH, env=_environment(), timeout=args.time_limit_s
+            )
+    except subprocess.TimeoutExpired:
+        print(f"stopped after {args.time_limit_s:.0f} s; go on with --resume")
+    statuses = _statuses()
+    counts = Counter(statuses.values())
+    print("mutants:", len(statuses), dict(sorted(counts.items())))
+    for name, status in sorted(statuses.items()):
+        if status not in ("killed", "not checked"):
+            print(f"{status}: {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
