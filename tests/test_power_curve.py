@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import curve_fit
 
 from pacinglab.errors import InputError
 from pacinglab.physiology.power_curve import fit_power_curve, mean_maximal_power
@@ -80,6 +81,41 @@ def test_noisy_efforts_are_recovered_within_their_standard_errors():
     assert abs(m.w_prime_j - 20000.0) < 4 * m.w_prime_se_j
     # the SEs themselves are of the size the noise allows: CP to well under 1 W
     assert 0 < m.cp_se_w < 1.0
+
+
+def test_standard_errors_are_those_of_scipy_curve_fit():
+    """The SEs of least squares, s²·(JᵀJ)⁻¹ with s² = SSR/(n − p), as scipy's `curve_fit`
+    computes them independently: on work = CP·t + W' (p = 2) and on Morton's
+    P = CP + W'/(t + tau) (p = 3); Pmax = CP + W'/tau's by the delta method with the gradient
+    (1, 1/tau, −W'/tau²). Noisy efforts (5 W a second), so the residuals are not zero."""
+    rides = synthetic_power_curve_rides(
+        280.0, 18000.0, EFFORTS_3P_S, pmax_w=900.0, seed=5, noise_w=5.0
+    )
+    fit = fit_power_curve(rides, durations_s=EFFORTS_3P_S)
+    t = np.array(EFFORTS_3P_S, dtype=float)
+    mmp_w = np.array(fit.mmp_w)
+
+    two = fit.two_parameter
+    in_range = t >= 120.0
+    (cp_w, w_prime_j), covariance = curve_fit(
+        lambda t, cp, w: cp * t + w, t[in_range], mmp_w[in_range] * t[in_range], p0=[250, 2e4]
+    )
+    assert (two.cp_w, two.w_prime_j) == pytest.approx((cp_w, w_prime_j), rel=1e-9)
+    assert (two.cp_se_w, two.w_prime_se_j) == pytest.approx(np.sqrt(np.diag(covariance)), rel=1e-6)
+
+    three = fit.three_parameter
+    tau_s = three.w_prime_j / (three.pmax_w - three.cp_w)
+    popt, covariance = curve_fit(
+        lambda t, cp, w, tau: cp + w / (t + tau), t, mmp_w, p0=[three.cp_w, three.w_prime_j, tau_s]
+    )
+    assert popt == pytest.approx([three.cp_w, three.w_prime_j, tau_s], rel=1e-6)
+    assert (three.cp_se_w, three.w_prime_se_j) == pytest.approx(
+        np.sqrt(np.diag(covariance))[:2], rel=1e-4
+    )
+    gradient = np.array([1.0, 1.0 / popt[2], -popt[1] / popt[2] ** 2])
+    assert three.pmax_se_w == pytest.approx(math.sqrt(gradient @ covariance @ gradient), rel=1e-4)
+    residual_w = popt[0] + popt[1] / (t + popt[2]) - mmp_w
+    assert three.rms_error_w == pytest.approx(math.sqrt(np.mean(residual_w**2)), rel=1e-6)
 
 
 def test_a_submaximal_effort_is_flagged():
