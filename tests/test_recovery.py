@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import linregress
 
 from pacinglab.errors import InputError
 from pacinglab.physiology.recovery import (
@@ -111,6 +112,23 @@ def test_fit_recovers_table_ii_from_noisy_tests(subject):
     a_off = abs(naive.recovery_a - p["recovery_a"])
     b_off = abs(naive.recovery_b_w - p["recovery_b_w"])
     assert a_off > A_TOLERANCE or b_off > B_TOLERANCE_W
+
+
+@pytest.mark.parametrize("subject", [9, 14])
+def test_r_squared_and_rms_residual_are_those_of_the_least_squares_line(subject):
+    """With three or more points the fit reports the line's R² = r² (Pearson's r, scipy's
+    linregress computes it independently) and the root-mean-square distance of the points
+    from it; the line is the least-squares one through the noisy tests' points."""
+    fit = fit_recovery_model(_noisy_protocol(subject))
+    p_w = np.array([point.recovery_power_w for point in fit.points])
+    p_adj_w = np.array([point.adjusted_power_w for point in fit.points])
+    assert p_w.size >= 3
+    line = linregress(p_w, p_adj_w)
+    assert (fit.recovery_a, fit.recovery_b_w) == pytest.approx((line.slope, line.intercept))
+    assert fit.r_squared == pytest.approx(line.rvalue**2, rel=1e-9)
+    assert 0.0 < fit.r_squared < 1.0
+    residual_w = p_adj_w - (line.slope * p_w + line.intercept)
+    assert fit.rms_residual_w == pytest.approx(math.sqrt(np.mean(residual_w**2)), rel=1e-9)
 
 
 @pytest.mark.parametrize(
