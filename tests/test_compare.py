@@ -271,3 +271,63 @@ def test_the_w_prime_reasons_give_the_kilojoules_of_the_two_tanks():
         "for the last 1.0 km",
         "level with the optimal: finished with 2.5 kJ of W' unspent",
     ]
+
+
+def _by_distance(
+    series: ActivitySeries, scale: float = 1.0, odometer_m: float = 0.0
+) -> ActivitySeries:
+    """The same recording from a device that logs distance (its wheel sensor, from
+    `odometer_m`) but no position and no speed."""
+    return ActivitySeries(
+        time_s=series.time_s,
+        power_w=series.power_w,
+        source_format="fit",
+        distance_m=odometer_m + scale * np.asarray(series.longitude_deg) * METRES_PER_DEGREE,
+    )
+
+
+def test_a_ride_with_only_a_distance_channel_is_mapped_by_it():
+    # Without positions the device's distance places the samples, counted from its first value
+    # (an odometer at 1.2 km when the ride starts): the times at the grid are the
+    # simulation's (as with positions, within 0.02 s), the speed is distance over time between
+    # samples: the mean speed over a 1 s step, within a·Δt/2 of the simulated speed (0.2 m/s
+    # from 500 m on, where the accelerations at the foot of a climb stay below 0.4 m/s²),
+    # and Eq. (10) runs from the W' given: 5000 J − 8 W·T at the finish for 250 W.
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, 250.0))
+    trace = RideTrace.from_recording(
+        _by_distance(recorded(result), odometer_m=1200.0), ROLLING, physiology=SUB_14, w0_j=5000.0
+    )
+    comparison = compare_rides(RideTrace.from_simulation(result), trace, course=ROLLING)
+    np.testing.assert_allclose(
+        comparison.grid.other_time_s, comparison.grid.reference_time_s, atol=0.02
+    )
+    after_500_m = comparison.grid.distance_m >= 500.0
+    np.testing.assert_allclose(
+        comparison.grid.other_speed_mps[after_500_m],
+        comparison.grid.reference_speed_mps[after_500_m],
+        atol=0.2,
+    )
+    assert trace.w_j[0] == 5000.0
+    assert trace.w_j[-1] == pytest.approx(5000.0 - 8.0 * result.total_time_s, abs=1e-6)
+
+
+def test_a_ride_longer_than_the_course_or_without_positions_is_refused():
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, 250.0))
+    series = recorded(result)
+    # 5 % more distance than the 6 km course (3 % is the tolerance): a warm-up was recorded
+    with pytest.raises(InputError, match=r"the ride is 6\.30 km long but the course 6\.00 km"):
+        RideTrace.from_recording(_by_distance(series, scale=1.05), ROLLING)
+    # 2.9 % more is within the tolerance
+    assert RideTrace.from_recording(_by_distance(series, scale=1.029), ROLLING).time_s[-1] > 0
+    one_position = ActivitySeries(
+        time_s=series.time_s,
+        power_w=series.power_w,
+        source_format="fit",
+        latitude_deg=np.where(series.time_s == 0.0, 0.0, np.nan),
+        longitude_deg=np.where(series.time_s == 0.0, 0.0, np.nan),
+    )
+    with pytest.raises(InputError, match="fewer than two positions, so it cannot be mapped"):
+        RideTrace.from_recording(one_position, ROLLING)
+    nothing = ActivitySeries(time_s=series.time_s, power_w=series.power_w, source_format="fit")
+    with pytest.raises(InputError, match="neither positions nor distance, so it cannot be mapped"):
+        RideTrace.from_recording(nothing, ROLLING)
