@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import curve_fit
 
 from pacinglab.errors import InputError
 from pacinglab.physiology.three_minute_test import ThreeMinuteTestFit, fit_three_minute_test
@@ -49,6 +50,35 @@ def test_fit_recovers_table_ii_within_tolerance(subject, seed):
     # the effort starts where the generator put it (after 600 s of warm-up) and lasts 180 s;
     # the first second at maximum power is the one after the 3 ramp-up seconds
     assert (fit.effort_start_s, fit.effort_duration_s, fit.alpha_fit_start_s) == (600, 180, 603)
+
+
+def test_fit_statistics_are_those_of_scipy_curve_fit():
+    """From the peak to the end the fit is least squares of P_k = CP + A·exp(−alpha·k):
+    scipy's `curve_fit` gives the same parameters and, with s² = SSR/(n − 3), the same
+    standard errors of CP and alpha; R² = 1 − SSR/SST and the RMS residual √(SSR/n)."""
+    p = TABLE_II[14]
+    time_s, power_w = synthetic_three_minute_test(
+        p["cp_w"], p["awc_j"], p["alpha_per_s"], seed=1, noise_w=ERGOMETER_NOISE_W
+    )
+    fit = fit_three_minute_test(time_s, power_w)
+    window = (time_s >= fit.alpha_fit_start_s) & (time_s < fit.effort_end_s)
+    fade_w = power_w[window]
+    k = np.arange(fade_w.size, dtype=float)
+    amplitude_w = fade_w[0] - fit.cp_w
+    (cp_w, amplitude_w, alpha), covariance = curve_fit(
+        lambda k, cp, a, alpha: cp + a * np.exp(-alpha * k),
+        k,
+        fade_w,
+        p0=[fit.cp_w, amplitude_w, fit.alpha_per_s],
+    )
+    assert (fit.cp_w, fit.alpha_per_s) == pytest.approx((cp_w, alpha), rel=1e-6)
+    assert (fit.cp_se_w, fit.alpha_se_per_s) == pytest.approx(
+        (math.sqrt(covariance[0, 0]), math.sqrt(covariance[2, 2])), rel=1e-4
+    )
+    residual_w = cp_w + amplitude_w * np.exp(-alpha * k) - fade_w
+    ssr = float(residual_w @ residual_w)
+    assert fit.r_squared == pytest.approx(1.0 - ssr / np.sum((fade_w - fade_w.mean()) ** 2))
+    assert fit.residual_w == pytest.approx(math.sqrt(ssr / fade_w.size), rel=1e-6)
 
 
 @pytest.mark.parametrize("subject", SUBJECTS)
