@@ -150,10 +150,22 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="copy the tests in again and test the last run's survivors against them",
     )
+    parser.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="PATTERN",
+        help="with --resume or --retest, only the mutants whose names match (fnmatch)",
+    )
     args = parser.parse_args(argv)
     if args.resume or args.retest:
         wanted = {"not checked"} if args.resume else {"survived", "timeout", "suspicious"}
-        names = sorted(name for name, status in _statuses().items() if status in wanted)
+        names = sorted(
+            name
+            for name, status in _statuses().items()
+            if status in wanted
+            and (not args.only or any(fnmatch.fnmatchcase(name, p) for p in args.only))
+        )
         if args.retest:
             for folder in (SCRATCH / "tests", SCRATCH / "mutants" / "tests"):
                 shutil.rmtree(folder)

@@ -271,6 +271,34 @@ def test_the_w_prime_reasons_give_the_kilojoules_of_the_two_tanks():
         "for the last 1.0 km",
         "level with the optimal: finished with 2.5 kJ of W' unspent",
     ]
+    # The JSON form carries the same numbers, None where a ride has no power or no course.
+    document = comparison.to_dict()
+    assert document["kms"][0] == {
+        "start_m": 0.0,
+        "end_m": 1000.0,
+        "reference_time_s": 100.0,
+        "other_time_s": 100.0,
+        "time_lost_s": 0.0,
+        "reference_power_w": None,
+        "other_power_w": None,
+        "reference_w_j": 5000.0,
+        "other_w_j": 6500.0,
+        "mean_grade": None,
+        "terrain": None,
+        "reason": "level with the optimal: kept 1.5 kJ more W' than the optimal",
+    }
+    assert document["power_sd_w"] == [None, None]
+    assert document["grid"]["reference_power_w"] is None
+    assert document["grid"]["other_w_j"][10] == 6500.0
+    assert document["labels"] == ["optimal", "self-paced"]
+
+
+def test_a_recorded_ride_at_exactly_cp_keeps_its_w_prime():
+    # Eq. (10) at u = CP: −(u − CP) = 0, so a ride at 242 W from 5000 J ends at 5000 J (the
+    # recovery branch would add CP − (a·CP + b) = 0.82 J every second).
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, SUB_14.cp_w))
+    trace = RideTrace.from_recording(recorded(result), ROLLING, physiology=SUB_14, w0_j=5000.0)
+    np.testing.assert_allclose(trace.w_j, 5000.0, rtol=0, atol=1e-9)
 
 
 def _by_distance(
