@@ -30,6 +30,7 @@ from pacinglab.physics.parameters import (
 from conftest import TABLE_II
 
 RIDER = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.004)
+STILL = Conditions()
 DRAG_KG_M = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2
 
 
@@ -317,3 +318,71 @@ def test_steady_speed_without_drag_or_at_a_trickle_of_power() -> None:
     roots = np.roots([DRAG_KG_M, 0.0, slope_force_n(0.0), -0.5])
     creep = roots[(np.abs(roots.imag) < 1e-9) & (roots.real > 0)].real[0]
     assert steady_speed_mps(0.5, 0.0, RIDER) == pytest.approx(creep, rel=1e-12)
+
+
+def test_section_forces_on_a_trainer() -> None:
+    # Footnote 2: no drag and no wind; gravity counts uphill only, plus the 15.5 N constant.
+    course = Course(
+        distance_m=np.array([0.0, 100.0, 200.0]),
+        elevation_m=np.array([0.0, 3.0, 0.0]),
+        crr=np.array([0.004, 0.006]),
+    )
+    forces = section_forces(course, RIDER, Conditions(trainer=True, wind_speed_mps=5.0))
+    theta = math.atan(0.03)
+    gravity_n = RIDER.mass_kg * GRAVITY_M_S2
+    expected_n = [
+        gravity_n * (math.sin(theta) + 0.004 * math.cos(theta)) + TRAINER_RESISTANCE_N,
+        gravity_n * 0.006 * math.cos(theta) + TRAINER_RESISTANCE_N,
+    ]
+    assert forces.resistance_n == pytest.approx(expected_n, rel=1e-12)
+    np.testing.assert_array_equal(forces.drag_factor_kg_m, [0.0, 0.0])
+    np.testing.assert_array_equal(forces.headwind_mps, [0.0, 0.0])
+    assert not forces.wind_ignored
+
+
+def test_a_course_with_the_wrong_number_of_values_is_refused() -> None:
+    distance_m, elevation_m = np.array([0.0, 100.0, 200.0]), np.zeros(3)
+    with pytest.raises(InputError, match="course has 2 sections but 3 rolling-resistance values"):
+        section_forces(
+            Course(distance_m=distance_m, elevation_m=elevation_m, crr=np.full(3, 0.004)),
+            RIDER,
+            STILL,
+        )
+    with pytest.raises(InputError, match="course has 2 sections but 1 headings"):
+        section_forces(
+            Course(distance_m=distance_m, elevation_m=elevation_m, heading_deg=np.zeros(1)),
+            RIDER,
+            Conditions(wind_speed_mps=1.0),
+        )
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"cda_m2": -0.1}, r"CdA is -0.1 m²; give a drag area ≥ 0 \(about 0.2-0.4 m²\)"),
+        ({"cda_m2": math.nan}, "CdA is nan m²"),
+        ({"crr": -0.001}, r"rolling resistance Crr is -0.001; give Crr ≥ 0 \(about 0.004\)"),
+        ({"crr": math.inf}, "rolling resistance Crr is inf"),
+        ({"drivetrain_efficiency": 0.0}, r"drivetrain efficiency is 0.0; give a value in \(0, 1\]"),
+        ({"air_density_kg_m3": 0.0}, "air density is 0.0 kg/m³; give a positive one"),
+        ({"air_density_kg_m3": math.nan}, "air density is nan kg/m³"),
+        ({"wheel_radius_m": 0.0}, "wheel inertia must be ≥ 0 kg·m² and the wheel radius positive"),
+        ({"wheel_inertia_kg_m2": -0.1}, "wheel inertia must be ≥ 0 kg·m²"),
+    ],
+)
+def test_each_unusable_rider_number_is_named(changes, message) -> None:
+    rider = Rider(**{"mass_kg": 80.0, "cda_m2": 0.32, "crr": 0.004, **changes})
+    with pytest.raises(InputError, match=message):
+        section_forces(
+            Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2)), rider, STILL
+        )
+
+
+def test_zero_drag_and_rolling_resistance_are_usable() -> None:
+    # CdA = 0 and Crr = 0 are the ends of their ranges (a vacuum, a perfect tyre): on the flat
+    # the only force left is drag or rolling resistance alone.
+    flat = Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2))
+    no_drag = Rider(mass_kg=80.0, cda_m2=0.0, crr=0.004)
+    assert section_forces(flat, no_drag, STILL).drag_factor_kg_m[0] == 0.0
+    no_rolling = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.0)
+    assert section_forces(flat, no_rolling, STILL).resistance_n[0] == 0.0
