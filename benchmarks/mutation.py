@@ -1,8 +1,8 @@
 """Mutation testing of the science with mutmut 3: which small changes to the code no test notices.
 
-Not part of `make test`: a run takes 15-30 minutes on two cores. It copies the package and the
-tests into a scratch folder (`build/mutation`), lets mutmut mutate the code named in `MUTATE`
-there, runs `TESTS` against every mutant that they reach, and prints the counts and every
+Not part of `make test`: a run takes 20-40 minutes on two shared cores. It copies the package
+and the tests into a scratch folder (`build/mutation`), lets mutmut mutate the code named in
+`MUTATE` there, runs `TESTS` against every mutant that they reach, and prints the counts and every
 surviving mutant (`mutmut show NAME` in the scratch folder shows its diff). docs/mutation.md
 records the last run and what became of each survivor.
 
