@@ -17,6 +17,7 @@ from pacinglab.physics.dynamics import (
     power_limit_w,
     rider_numbers,
     section_forces,
+    steady_speed_from_forces_mps,
     steady_speed_mps,
     terminal_speed_mps,
 )
@@ -32,6 +33,7 @@ from pacinglab.physiology.energy import energy_rates_from_power_w
 from conftest import TABLE_II
 
 RIDER = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.004)
+STILL = Conditions()
 DRAG_KG_M = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2
 
 
@@ -260,3 +262,143 @@ def test_one_energy_balance_for_arrays_and_the_kernels_named_numbers():
     assert (numbers.limit_margin_w, numbers.reserve_j) == (0.0, 0.0)
     bike = rider_numbers(Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004, drivetrain_efficiency=0.97))
     assert bike.efficiency == 0.97 and bike.effective_mass_kg == 78.0
+
+
+def test_a_full_tank_does_not_refill_even_slowly() -> None:
+    # Sub 14 at 240 W recovers CP − (a·240 + b) = 242 − 241.03 = 0.97 W: none of it with a full
+    # tank, all of it with 1 J missing.
+    sub_14 = Physiology(**TABLE_II[14])
+    assert energy_rate_w(240.0, sub_14.awc_j, sub_14) == 0.0
+    assert energy_rate_w(240.0, sub_14.awc_j - 1.0, sub_14) == pytest.approx(0.9720, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("altitude_m", "temperature_c", "pressure_pa"),
+    [(-500.0, -60.0, 80000.0), (11000.0, 60.0, 110000.0)],
+)
+def test_air_density_accepts_the_ends_of_its_ranges(altitude_m, temperature_c, pressure_pa):
+    # ρ = p·M/(R·T) at the given temperature: the ends of the documented ranges are usable.
+    expected = (
+        air_density_kg_m3(altitude_m, sea_level_pressure_pa=pressure_pa)
+        * (288.15 - 0.0065 * 6356766.0 * altitude_m / (6356766.0 + altitude_m))
+        / (temperature_c + 273.15)
+    )
+    density = air_density_kg_m3(altitude_m, temperature_c, pressure_pa)
+    assert density == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        ((-501.0,), "altitude -501.0 m is outside"),
+        ((0.0, None, 79999.0), r"sea-level pressure 79999.0 Pa is implausible; give it in Pa"),
+        ((0.0, None, 110001.0), "sea-level pressure 110001.0 Pa"),
+        ((0.0, None, math.nan), "sea-level pressure nan Pa"),
+        ((0.0, 60.5), "air temperature 60.5 °C is implausible; give it in °C"),
+        ((0.0, -60.5), "air temperature -60.5 °C"),
+        ((0.0, math.inf), "air temperature inf °C"),
+    ],
+)
+def test_air_density_refuses_implausible_weather(arguments, message) -> None:
+    with pytest.raises(InputError, match=message):
+        air_density_kg_m3(*arguments)
+
+
+def test_acceleration_needs_a_positive_speed() -> None:
+    # At 0.5 m/s Eq. (9) is finite (η·u/v = 600 N at 300 W); at 0 m/s it has no value.
+    assert math.isfinite(acceleration_mps2(300.0, 0.5, 0.0, RIDER))
+    with pytest.raises(InputError, match=r"speed is 0.0 m/s; Eq. \(9\) needs a positive speed"):
+        acceleration_mps2(300.0, 0.0, 0.0, RIDER)
+
+
+def test_a_rolling_resistance_given_replaces_the_riders() -> None:
+    # A course's own Crr (a gravel section) is used in place of the rider's in Eq. (9).
+    gravel = Rider(mass_kg=RIDER.mass_kg, cda_m2=RIDER.cda_m2, crr=0.012)
+    assert acceleration_mps2(300.0, 8.0, 0.02, RIDER, crr=0.012) == pytest.approx(
+        acceleration_mps2(300.0, 8.0, 0.02, gravel), rel=1e-14
+    )
+    assert steady_speed_mps(300.0, 0.02, RIDER, crr=0.012) == pytest.approx(
+        steady_speed_mps(300.0, 0.02, gravel), rel=1e-14
+    )
+    assert terminal_speed_mps(-0.05, RIDER, crr=0.012) == pytest.approx(
+        terminal_speed_mps(-0.05, gravel), rel=1e-14
+    )
+    assert terminal_speed_mps(-0.05, RIDER, crr=0.012) < terminal_speed_mps(-0.05, RIDER)
+
+
+def test_steady_speed_without_drag_or_at_a_trickle_of_power() -> None:
+    # No drag: η·u / R (200 W against 0.5 N is 400 m/s), ∞ against nothing. At 0.5 W the rider
+    # still creeps forward at the cubic's positive root (not the 0 m/s of coasting).
+    assert steady_speed_from_forces_mps(200.0, 1.0, 0.5, 0.0, 0.0) == pytest.approx(400.0)
+    assert steady_speed_from_forces_mps(200.0, 1.0, 0.0, 0.0, 0.0) == math.inf
+    roots = np.roots([DRAG_KG_M, 0.0, slope_force_n(0.0), -0.5])
+    creep = roots[(np.abs(roots.imag) < 1e-9) & (roots.real > 0)].real[0]
+    assert steady_speed_mps(0.5, 0.0, RIDER) == pytest.approx(creep, rel=1e-12)
+
+
+def test_section_forces_on_a_trainer() -> None:
+    # Footnote 2: no drag and no wind; gravity counts uphill only, plus the 15.5 N constant.
+    course = Course(
+        distance_m=np.array([0.0, 100.0, 200.0]),
+        elevation_m=np.array([0.0, 3.0, 0.0]),
+        crr=np.array([0.004, 0.006]),
+    )
+    forces = section_forces(course, RIDER, Conditions(trainer=True, wind_speed_mps=5.0))
+    theta = math.atan(0.03)
+    gravity_n = RIDER.mass_kg * GRAVITY_M_S2
+    expected_n = [
+        gravity_n * (math.sin(theta) + 0.004 * math.cos(theta)) + TRAINER_RESISTANCE_N,
+        gravity_n * 0.006 * math.cos(theta) + TRAINER_RESISTANCE_N,
+    ]
+    assert forces.resistance_n == pytest.approx(expected_n, rel=1e-12)
+    np.testing.assert_array_equal(forces.drag_factor_kg_m, [0.0, 0.0])
+    np.testing.assert_array_equal(forces.headwind_mps, [0.0, 0.0])
+    assert not forces.wind_ignored
+
+
+def test_a_course_with_the_wrong_number_of_values_is_refused() -> None:
+    distance_m, elevation_m = np.array([0.0, 100.0, 200.0]), np.zeros(3)
+    with pytest.raises(InputError, match="course has 2 sections but 3 rolling-resistance values"):
+        section_forces(
+            Course(distance_m=distance_m, elevation_m=elevation_m, crr=np.full(3, 0.004)),
+            RIDER,
+            STILL,
+        )
+    with pytest.raises(InputError, match="course has 2 sections but 1 headings"):
+        section_forces(
+            Course(distance_m=distance_m, elevation_m=elevation_m, heading_deg=np.zeros(1)),
+            RIDER,
+            Conditions(wind_speed_mps=1.0),
+        )
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"cda_m2": -0.1}, r"CdA is -0.1 m²; give a drag area ≥ 0 \(about 0.2-0.4 m²\)"),
+        ({"cda_m2": math.nan}, "CdA is nan m²"),
+        ({"crr": -0.001}, r"rolling resistance Crr is -0.001; give Crr ≥ 0 \(about 0.004\)"),
+        ({"crr": math.inf}, "rolling resistance Crr is inf"),
+        ({"drivetrain_efficiency": 0.0}, r"drivetrain efficiency is 0.0; give a value in \(0, 1\]"),
+        ({"air_density_kg_m3": 0.0}, "air density is 0.0 kg/m³; give a positive one"),
+        ({"air_density_kg_m3": math.nan}, "air density is nan kg/m³"),
+        ({"wheel_radius_m": 0.0}, "wheel inertia must be ≥ 0 kg·m² and the wheel radius positive"),
+        ({"wheel_inertia_kg_m2": -0.1}, "wheel inertia must be ≥ 0 kg·m²"),
+    ],
+)
+def test_each_unusable_rider_number_is_named(changes, message) -> None:
+    rider = Rider(**{"mass_kg": 80.0, "cda_m2": 0.32, "crr": 0.004, **changes})
+    with pytest.raises(InputError, match=message):
+        section_forces(
+            Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2)), rider, STILL
+        )
+
+
+def test_zero_drag_and_rolling_resistance_are_usable() -> None:
+    # CdA = 0 and Crr = 0 are the ends of their ranges (a vacuum, a perfect tyre): on the flat
+    # the only force left is drag or rolling resistance alone.
+    flat = Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2))
+    no_drag = Rider(mass_kg=80.0, cda_m2=0.0, crr=0.004)
+    assert section_forces(flat, no_drag, STILL).drag_factor_kg_m[0] == 0.0
+    no_rolling = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.0)
+    assert section_forces(flat, no_rolling, STILL).resistance_n[0] == 0.0

@@ -177,6 +177,29 @@ def test_a_replan_from_a_step_edge_keeps_the_course_steps() -> None:
     np.testing.assert_allclose(replan.step_drag_kg_m, whole.step_drag_kg_m[start:])
 
 
+def test_a_prepared_course_answers_for_its_own_rider_step_and_start() -> None:
+    """The preparation kept for a course is never handed to another rider, step or start.
+
+    On a flat course the resistance of Eq. (9) is m·g·Crr on every step: 70 kg give
+    70·9.80665·0.004 = 2.746 N, 80 kg 3.138 N. 2.5 km in 100 m steps is 25 steps, in 50 m steps
+    50; a re-plan from 1 km has the 15 steps from there.
+    """
+    course = generated_course("flat")
+    heavier = Rider(mass_kg=80.0, cda_m2=RIDER.cda_m2, crr=RIDER.crr)
+    first = prepare(course, RIDER, step_m=100.0)
+    solve(course, RIDER, SUB_14)
+    again = prepare(course, RIDER, step_m=100.0)
+    np.testing.assert_array_equal(again.edges_m, first.edges_m)
+    np.testing.assert_allclose(again.step_resistance_n, 70.0 * 9.80665 * 0.004, rtol=1e-12)
+    np.testing.assert_allclose(
+        prepare(course, heavier, step_m=100.0).step_resistance_n, 80.0 * 9.80665 * 0.004, rtol=1e-12
+    )
+    assert prepare(course, RIDER, step_m=50.0).edges_m.size == 51
+    from_1_km = prepare(course, RIDER, step_m=100.0, start_m=1000.0).edges_m
+    np.testing.assert_allclose(from_1_km, np.arange(1000.0, 2501.0, 100.0))
+    assert prepare(course, RIDER, step_m=100.0).edges_m.size == 26
+
+
 # ---------------------------------------------------------------- the paper's Fig. 9
 
 
@@ -189,6 +212,28 @@ def test_paper_grid_on_the_flat_starts_hard_then_rides_near_cp() -> None:
     assert solution.power_w[0] > 1.5 * SUB_14.cp_w
     later = solution.power_w[3:]
     assert abs(later.mean() / SUB_14.cp_w - 1.0) < 0.10
+
+
+def test_paper_grid_labels_the_modes_of_a_flat_a_descent_and_a_climb() -> None:
+    """The Eq. (34) labels where the mode is known: 3 km flat, 1 km at −12 %, 1 km at +8 %.
+
+    The flat start is all-out (Fig. 9): step 0 is `max`. The long flat middle rides the
+    singular arc of Eq. (33) at about CP: steps 1-29 are `cp` or `singular`. On the steep
+    descent the paper's v ≤ 16 m/s grid leaves nothing to gain by pedalling, so the plan coasts
+    (measured: 7 of the 10 steps); gravity speeds the rider up by more than 2 % a step there,
+    so a step below CP is `coast` or `recover`, never a speed-holding `singular`.
+    """
+    grade = np.concatenate((np.zeros(120), np.full(40, -0.12), np.full(40, 0.08)))
+    solution = solve(course_from_grades(grade, "flat, descent, climb"), RIDER, SUB_14,
+                     preset="paper")  # fmt: skip
+    modes = np.array(solution.mode)
+    assert modes[0] == "max"
+    assert set(modes[1:30]) <= {"cp", "singular"}
+    descent = slice(30, 40)
+    assert np.count_nonzero(modes[descent] == "coast") >= 6
+    below_cp = solution.power_w[descent] < SUB_14.cp_w
+    assert set(modes[descent][below_cp]) <= {"coast", "recover"}
+    assert np.all(solution.power_w[descent][modes[descent] == "coast"] < 0.01 * SUB_14.cp_w)
 
 
 def test_paper_grid_on_a_mild_hilly_course_puts_power_on_the_climbs() -> None:
