@@ -8,7 +8,7 @@ read again from its stored file and mapped onto the solve's course by distance
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sqlalchemy.orm import Session
 
@@ -18,7 +18,11 @@ from pacinglab.courses import service as courses_service
 from pacinglab.errors import InputError
 from pacinglab.labtests import service as labtests_service
 from pacinglab.solves import service as solves_service
+from pacinglab.solves.models import Solve
 from pacinglab.users.models import User
+
+if TYPE_CHECKING:
+    from pacinglab.analysis.traces import RideTrace
 
 LABELS = ("optimal", "self-paced")
 
@@ -34,12 +38,39 @@ def compare_with_ride(
     """
     from pacinglab.analysis.compare import compare_rides
     from pacinglab.analysis.traces import RideTrace
-    from pacinglab.io import read_activity_bytes
     from pacinglab.solver.result import PacingSolution
 
     solve = solves_service.get_done(
         db_session=db_session, user=user, solve_id=solve_id, then="compare a ride"
     )
+    course_row = courses_service.get(db_session=db_session, user=user, course_id=solve.course_id)
+    course = courses_service.road_course(course_row)
+    recorded = recorded_ride(
+        db_session=db_session,
+        blob_store=blob_store,
+        user=user,
+        solve=solve,
+        ride_test_id=ride_test_id,
+    )
+    solution = PacingSolution.from_dict(solve.result, source=f"the result of solve {solve_id}")
+    comparison = compare_rides(
+        RideTrace.from_solution(solution), recorded, labels=LABELS, course=course
+    )
+    return comparison.to_dict()
+
+
+def recorded_ride(
+    *, db_session: Session, blob_store: BlobStore, user: User, solve: Solve, ride_test_id: int
+) -> RideTrace:
+    """A `ride` lab test of the solve's athlete as a ride of the solve's course, its W'
+    balance from the athlete's physiology as the solve had it.
+
+    NotFound when `user` cannot see the test; InputError when it is not a ride of the solve's
+    athlete, its file has no power, or the ride does not cover the solve's course.
+    """
+    from pacinglab.analysis.traces import RideTrace
+    from pacinglab.io import read_activity_bytes
+
     test = labtests_service.get(db_session=db_session, user=user, test_id=ride_test_id)
     if test.kind != "ride":
         raise InputError(
@@ -47,21 +78,16 @@ def compare_with_ride(
         )
     if test.athlete_id != solve.athlete_id:
         raise InputError(
-            f"lab test {ride_test_id} is a ride of another athlete than solve {solve_id}'s"
+            f"lab test {ride_test_id} is a ride of another athlete than solve {solve.id}'s"
         )
     course_row = courses_service.get(db_session=db_session, user=user, course_id=solve.course_id)
     course = courses_service.road_course(course_row)
-    profile = parse_athlete(solve.athlete_profile, source=f"athlete profile of solve {solve_id}")
-    solution = PacingSolution.from_dict(solve.result, source=f"the result of solve {solve_id}")
+    profile = parse_athlete(solve.athlete_profile, source=f"athlete profile of solve {solve.id}")
     series = read_activity_bytes(blob_store.read(test.blob_sha256), test.filename)
     try:
-        recorded = RideTrace.from_recording(series, course, physiology=physiology_of(profile))
+        return RideTrace.from_recording(series, course, physiology=physiology_of(profile))
     except InputError as error:
         raise InputError(
             f"lab test {ride_test_id} ({test.filename}) is not a ride of course "
             f"{course_row.name!r}: {error}"
         ) from None
-    comparison = compare_rides(
-        RideTrace.from_solution(solution), recorded, labels=LABELS, course=course
-    )
-    return comparison.to_dict()

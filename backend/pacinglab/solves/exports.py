@@ -11,6 +11,12 @@ from pacinglab.errors import InputError
 
 PLAN_COLUMNS = ("distance_m", "power_w", "speed_mps", "time_s", "w_j", "mode")
 
+PLAN_FORMATS = (
+    {"format": "csv", "media_type": "text/csv", "label": "CSV"},
+    {"format": "json", "media_type": "application/json", "label": "JSON"},
+)
+"""The formats `GET /solves/{id}/plan?format=` offers, as the solve document lists them."""
+
 
 def plan_steps(result: dict[str, Any]) -> list[dict[str, Any]]:
     """The steps of a solution document (`PacingSolution.to_dict()`): N rows for N steps,

@@ -10,6 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from pacinglab.labtests.schemas import JobStatus
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
+from pacinglab.solves.exports import PLAN_FORMATS
 
 
 def _ranged(name: str, default: Any, description: str) -> Any:
@@ -90,7 +91,54 @@ class SolveSummary(BaseModel):
     finished_at: datetime | None
 
 
+class PlanFormat(BaseModel):
+    """A format of the plan download: `GET /solves/{id}/plan?format=<format>`."""
+
+    format: str
+    media_type: str
+    label: str
+
+
 class SolveRead(SolveSummary):
-    """A solve, its state and, once done, its solution."""
+    """A solve, its state and, once done, its solution, and the formats its plan downloads in."""
 
     result: dict[str, Any] | None
+    plan_formats: list[PlanFormat] = Field(
+        default_factory=lambda: [PlanFormat(**entry) for entry in PLAN_FORMATS],
+        description="The formats of `GET /solves/{id}/plan?format=`, once the solve is done.",
+    )
+
+
+class StrategySeries(BaseModel):
+    """One strategy: its numbers, and its power along the course (`power_w[i]` held from
+    `distance_m[i]` to `distance_m[i + 1]`; null for a ride recorded without power)."""
+
+    name: str
+    label: str
+    total_time_s: float
+    average_power_w: float | None
+    normalised_power_w: float | None
+    w_finish_j: float | None
+    distance_m: list[float]
+    power_w: list[float] | None
+
+
+class KmSplitRead(BaseModel):
+    """A row of the optimal plan's per-km table: the state at `distance_m`, means since the
+    row before (`PacingSolution.km_splits`)."""
+
+    distance_m: float
+    time_s: float
+    w_j: float
+    mean_power_w: float
+    mean_speed_mps: float
+    modes: list[str]
+
+
+class StrategiesRead(BaseModel):
+    """A done solve's strategies side by side (`pacinglab.solves.strategies`)."""
+
+    solve_id: int
+    strategies: list[StrategySeries]
+    km_splits: list[KmSplitRead]
+    notes: list[str]

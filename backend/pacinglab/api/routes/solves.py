@@ -24,7 +24,8 @@ from pacinglab.labtests.schemas import JobStatus
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.comparison import compare_with_ride
 from pacinglab.solves.exports import PLAN_COLUMNS, plan_csv, plan_steps
-from pacinglab.solves.schemas import SolveRead, SolveSummary
+from pacinglab.solves.schemas import SolveRead, SolveSummary, StrategiesRead
+from pacinglab.solves.strategies import strategies_of
 
 router = APIRouter(
     prefix="/solves",
@@ -208,6 +209,36 @@ def compare_ride(
         ride_test_id=ride_test_id,
     )
     return RideComparisonRead.model_validate(document)
+
+
+@router.get(
+    "/{solve_id}/strategies",
+    response_model=StrategiesRead,
+    responses={**NOT_MODIFIED, **error_responses(404, 409, 422)},
+    summary="The plan beside the best constant power and a self-paced ride",
+)
+def read_strategies(
+    solve_id: int,
+    user: CurrentUser,
+    db_session: SessionDep,
+    blob_store: BlobStoreDep,
+    ride_test_id: Annotated[
+        int | None, Query(description="A `ride` lab test of the solve's athlete, to add.")
+    ] = None,
+) -> StrategiesRead:
+    """The optimal plan, the best constant power on the same course and day, and with
+    `ride_test_id` a self-paced ride, side by side: finish time, average and normalised power
+    (W), W' left at the finish (J), and each one's power along the course; the optimal plan's
+    per-km table. 409 while the solve is not done; 422 when the test is not a ride of this
+    course by the solve's athlete."""
+    document = strategies_of(
+        db_session=db_session,
+        blob_store=blob_store,
+        user=user,
+        solve_id=solve_id,
+        ride_test_id=ride_test_id,
+    )
+    return StrategiesRead.model_validate(document)
 
 
 @router.delete(

@@ -1,0 +1,101 @@
+"""A done solve's strategies side by side: the optimal plan, the best constant power on the
+same course and day (`pacinglab.solver.baselines`) and, when one is chosen, a self-paced ride
+(a `ride` lab test of the athlete), each with its finish time, average and normalised power
+and W' left at the finish, its power along the course, and the optimal plan's per-km table."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from pacinglab.blobs import BlobStore
+from pacinglab.errors import InputError
+from pacinglab.solves import service as solves_service
+from pacinglab.solves.comparison import recorded_ride
+from pacinglab.users.models import User
+
+LABELS = {
+    "optimal": "Optimal",
+    "constant-power": "Best constant power",
+    "self-paced": "Self-paced ride",
+}
+
+
+def strategies_of(
+    *,
+    db_session: Session,
+    blob_store: BlobStore,
+    user: User,
+    solve_id: int,
+    ride_test_id: int | None = None,
+) -> dict[str, Any]:
+    """The strategies document of a done solve (module docstring).
+
+    NotFound when `user` cannot see the solve (or the ride); Conflict while it is not done;
+    InputError for a ride that is not one of this course by the solve's athlete. A solve that
+    re-plans from mid-course, or a course no constant power rides, has no constant-power
+    strategy: `notes` says why.
+    """
+    from pacinglab.analysis.strategies import summarise
+    from pacinglab.analysis.traces import RideTrace
+    from pacinglab.solver.baselines import best_constant_power
+    from pacinglab.solver.result import PacingSolution
+
+    solve = solves_service.get_done(
+        db_session=db_session, user=user, solve_id=solve_id, then="compare its strategies"
+    )
+    solution = PacingSolution.from_dict(solve.result, source=f"the result of solve {solve_id}")
+    traces = {"optimal": RideTrace.from_solution(solution)}
+    notes = []
+    if ride_test_id is not None:
+        traces["self-paced"] = recorded_ride(
+            db_session=db_session,
+            blob_store=blob_store,
+            user=user,
+            solve=solve,
+            ride_test_id=ride_test_id,
+        )
+    request = solves_service.request_of(db_session=db_session, solve_id=solve_id)
+    if request.from_distance_m > 0:
+        notes.append(
+            "no best constant power: the solve re-plans from "
+            f"{request.from_distance_m / 1000:.2f} km, and a constant power rides from the start"
+        )
+    else:
+        try:
+            baseline = best_constant_power(
+                request.course,
+                request.rider,
+                request.physiology,
+                conditions=request.conditions,
+                v0_mps=request.v0_mps,
+                w0_j=request.w0_j,
+            )
+            traces["constant-power"] = RideTrace.from_simulation(baseline.simulation)
+        except InputError as error:
+            notes.append(f"no best constant power: {error}")
+    order = [name for name in LABELS if name in traces]
+    return {
+        "solve_id": solve.id,
+        "strategies": [
+            {
+                **summarise(traces[name], name=name, label=LABELS[name]).to_dict(),
+                "distance_m": traces[name].distance_m.tolist(),
+                "power_w": None if traces[name].power_w is None else traces[name].power_w.tolist(),
+            }
+            for name in order
+        ],
+        "km_splits": [
+            {
+                "distance_m": split.distance_m,
+                "time_s": split.time_s,
+                "w_j": split.w_j,
+                "mean_power_w": split.mean_power_w,
+                "mean_speed_mps": split.mean_speed_mps,
+                "modes": list(split.modes),
+            }
+            for split in solution.km_splits()
+        ],
+        "notes": notes,
+    }

@@ -1,0 +1,86 @@
+"""A done solve lists the formats its plan downloads in, and puts the optimal plan beside the
+best constant power and a self-paced ride (`GET /solves/{id}/strategies`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from pacinglab.jobs.runtime import Runtime
+
+from .api_setup import SUBJECT_14, course_csv, make_person, ride_csv, wait_until
+
+API = "/api/v1"
+
+
+def test_a_solve_beside_the_best_constant_power_and_a_ride(
+    client, runtime: Runtime, tmp_path: Path
+) -> None:
+    headers = make_person(runtime, "coach@example.org").headers
+    athlete = client.post(
+        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
+    ).json()
+    course = client.post(
+        f"{API}/courses",
+        files={"file": ("hill.csv", course_csv(), "text/csv")},
+        data={"name": "Hill 2 km"},
+        headers=headers,
+    ).json()
+    solve = client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete["id"], "course_id": course["id"]},
+        headers=headers,
+    )
+    queued = solve.json()
+    assert queued["plan_formats"] == [
+        {"format": "csv", "media_type": "text/csv", "label": "CSV"},
+        {"format": "json", "media_type": "application/json", "label": "JSON"},
+    ]
+    early = client.get(f"{API}/solves/{queued['id']}/strategies", headers=headers)
+    assert early.status_code in (200, 409)  # 409 while it runs
+    done = wait_until(client, solve.headers["location"], headers)
+    assert done["status"] == "done", done["error"]
+    for entry in done["plan_formats"]:
+        plan = client.get(
+            f"{API}/solves/{done['id']}/plan?format={entry['format']}", headers=headers
+        )
+        assert plan.status_code == 200
+        assert plan.headers["content-type"].startswith(entry["media_type"])
+
+    ride = client.post(
+        f"{API}/athletes/{athlete['id']}/tests",
+        files={"file": ("ride.csv", ride_csv(tmp_path), "text/csv")},
+        data={"kind": "ride"},
+        headers=headers,
+    ).json()
+    answer = client.get(
+        f"{API}/solves/{done['id']}/strategies?ride_test_id={ride['id']}", headers=headers
+    )
+    assert answer.status_code == 200, answer.text
+    document = answer.json()
+    by_name = {entry["name"]: entry for entry in document["strategies"]}
+    assert list(by_name) == ["optimal", "constant-power", "self-paced"]
+    optimal, constant, ridden = by_name.values()
+    assert optimal["total_time_s"] == pytest.approx(done["result"]["total_time_s"])
+    # the optimal plan is the fastest: no constant power beats it (within the DP's grid error)
+    assert constant["total_time_s"] >= optimal["total_time_s"] - 1.0
+    # one power throughout: its normalised power is its average power; above CP (242 W) on a
+    # 2 km course, it ends with what is left of the 7841 J tank
+    assert constant["normalised_power_w"] == pytest.approx(constant["average_power_w"], abs=0.5)
+    assert constant["average_power_w"] > 242.0
+    assert 0.0 <= constant["w_finish_j"] < 7841.0
+    # the ride: 250 W for 200 s (tests/api/api_setup.py ride_csv)
+    assert ridden["total_time_s"] == pytest.approx(200.0, abs=1.0)
+    assert ridden["average_power_w"] == pytest.approx(250.0, abs=0.5)
+    assert len(ridden["power_w"]) == len(ridden["distance_m"]) - 1
+    # 2 km: a row at 1 km and one at the finish, the finish row at the optimal finish time
+    splits = document["km_splits"]
+    assert [round(row["distance_m"]) for row in splits] == [1000, 2000]
+    assert splits[-1]["time_s"] == pytest.approx(done["result"]["time_s"][-1])
+    assert document["notes"] == []
+
+    three_mt = client.get(
+        f"{API}/solves/{done['id']}/strategies?ride_test_id=999999", headers=headers
+    )
+    assert three_mt.status_code == 404
