@@ -9,9 +9,14 @@ from __future__ import annotations
 import re
 
 import httpx
+import numpy as np
 import pytest
 
 from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DASHBOARD_PATHS
+from pacinglab.athlete import parse_athlete, physiology_of, rider_of
+from pacinglab.io.courses import read_course
+from pacinglab.physics.simulate import PowerPlan, simulate
+from pacinglab.seed import SUBJECT_14_PROFILE, demo_course_csv
 
 from .conftest import (
     OTHER_PASSWORD,
@@ -213,25 +218,119 @@ def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
     screenshot(page, "course")
 
 
-def test_a_done_solve_draws_four_charts_and_its_finish_time(coach_page, site: Site):
+def _solve(site: Site) -> dict:
+    return httpx.get(
+        f"{site.base_url}/api/v1/solves/{site.solve_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+
+
+def test_a_done_solve_draws_its_charts_strategies_and_km_table(coach_page, site: Site):
     page = coach_page
     page.goto(f"/solves/{site.solve_id}")
     finish = page.locator(".finish-time")
     finish.wait_for(timeout=60_000)
-    solve = httpx.get(
-        f"{site.base_url}/api/v1/solves/{site.solve_id}",
-        headers={"Authorization": f"Bearer {site.token}"},
-    ).json()
+    solve = _solve(site)
     minutes, seconds = divmod(round(solve["result"]["total_time_s"]), 60)
     assert finish.inner_text() == f"{minutes}:{seconds:02d}"
-    page.locator(".chart-stack .main-svg").first.wait_for()
+    page.locator(".chart-stack .main-svg").first.wait_for(timeout=60_000)
     traces = page.evaluate(
         "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.x.length])"
     )
-    by_axis = {axis: length for axis, _, length in traces if axis in ("y", "y2", "y3", "y4")}
     steps = len(solve["result"]["power_w"])
-    assert by_axis == {"y": 801, "y2": steps + 1, "y3": steps + 1, "y4": steps + 1}
+    lengths = {(axis, name): length for axis, name, length in traces}
+    assert lengths[("y", "Elevation")] == 801  # the demo course's 801 points
+    assert lengths[("y2", "Optimal power")] == steps + 1
+    assert lengths[("y3", "Speed")] == lengths[("y4", "W' balance")] == steps + 1
+    assert ("y2", "Best constant power") in lengths
+    modes = {name for axis, name, _ in traces if axis == "y5"}
+    assert "At CP" in modes and len(modes) == 5  # the legend names every mode
+    # the strategies side by side: the optimum first, the best constant power behind it
+    table = page.locator(".strategy-table")
+    assert table.locator("thead th").all_inner_texts() == ["Optimal", "Best constant power"]
+    finish_row = table.locator("tbody tr").first.locator("td").all_inner_texts()
+    assert finish_row[0] == f"{minutes}:{seconds:02d}"
+    assert re.fullmatch(r"\d+:\d\d", finish_row[1])
+    # 20 km: one row per kilometre
+    assert page.locator(".km-table tbody tr").count() == 20
     screenshot(page, "solve")
+
+
+def test_the_plan_downloads_in_each_format_the_solve_offers(coach_page, site: Site):
+    page = coach_page
+    page.goto(f"/solves/{site.solve_id}")
+    page.locator(".downloads a").first.wait_for(timeout=60_000)
+    assert page.locator(".downloads a").all_inner_texts() == ["CSV", "JSON"]
+    with page.expect_download() as download:
+        page.get_by_role("link", name="CSV", exact=True).click()
+    header = download.value.path().read_text().splitlines()[0]
+    assert header == "distance_m,power_w,speed_mps,time_s,w_j,mode"
+
+
+def _self_paced_ride(tmp_path) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """The demo athlete on the demo course as many ride it: 300 W for the first 2 km, then
+    235 W, simulated: its finish time, and its recording once a second with distance."""
+    course = read_course(_written(tmp_path / "demo.csv", demo_course_csv()))
+    profile = parse_athlete(SUBJECT_14_PROFILE)
+    plan = PowerPlan(
+        distance_m=np.array([0.0, 2_000.0, course.distance_m[-1]]),
+        power_w=np.array([300.0, 235.0]),
+    )
+    ridden = simulate(course, rider_of(profile), physiology_of(profile), plan)
+    time_s = np.arange(0.0, np.ceil(ridden.time_s[-1]) + 1.0)
+    distance_m = np.interp(time_s, ridden.time_s, ridden.distance_m)
+    power_w = np.where(distance_m < 2_000.0, 300.0, 235.0)
+    return float(ridden.time_s[-1]), time_s, distance_m, power_w
+
+
+def _written(path, data: bytes):
+    path.write_bytes(data)
+    return path
+
+
+def test_a_chosen_ride_is_compared_with_the_optimum_per_km(coach_page, site: Site, tmp_path):
+    ride = tmp_path / "ride.csv"
+    finish_s, time_s, distance_m, power_w = _self_paced_ride(tmp_path)
+    write_csv(ride, time_s, power_w, distance_m=distance_m)
+    uploaded = httpx.post(
+        f"{site.base_url}/api/v1/athletes/{site.athlete_id}/tests",
+        files={"file": ("ride.csv", ride.read_bytes(), "text/csv")},
+        data={"kind": "ride"},
+        headers={"Authorization": f"Bearer {site.token}"},
+    )
+    assert uploaded.status_code == 202, uploaded.text
+    page = coach_page
+    page.goto(f"/solves/{site.solve_id}")
+    page.locator(".strategy-table").wait_for(timeout=60_000)
+    page.get_by_label("Self-paced ride to compare").select_option(str(uploaded.json()["id"]))
+    page.locator(".chart-lost .main-svg").first.wait_for(timeout=60_000)
+    heads = page.locator(".strategy-table thead th").all_inner_texts()
+    assert heads == ["Optimal", "Best constant power", "Self-paced ride"]
+    # the ride's clock stops at its first once-a-second sample on the finish line
+    minutes, seconds = divmod(int(np.ceil(finish_s)), 60)
+    ridden = page.locator(".strategy-table tbody tr").first.locator("td").nth(2).inner_text()
+    assert ridden == f"{minutes}:{seconds:02d}"
+    lost = page.evaluate("document.querySelector('.chart-lost').data[0].y.length")
+    assert lost == 20
+    names = page.evaluate("document.querySelector('.chart-stack').data.map(t => t.name)")
+    assert "Self-paced ride" in names
+    screenshot(page, "solve-ride")
+
+
+def test_a_new_solve_shows_a_refused_option_next_to_its_field(coach_page, site: Site):
+    page = coach_page
+    page.goto("/solves/new")
+    page.get_by_label("Start speed (m/s)").fill("50")
+    page.get_by_label("Air temperature (°C)").fill("20")
+    page.get_by_role("button", name="Start the solve").click()
+    message = page.locator('[data-field="v0_mps"] .error-message')
+    message.wait_for()
+    assert "v0_mps" in message.inner_text() and "30" in message.inner_text()
+    screenshot(page, "new-solve-error")
+    page.get_by_label("Start speed (m/s)").fill("5")
+    page.get_by_role("button", name="Start the solve").click()
+    page.wait_for_url(re.compile(r"/solves/\d+$"))
+    page.locator("h1", has_text="Subject 14 (Table II) on ").wait_for()
 
 
 def test_another_coachs_athlete_and_an_unknown_path_show_not_found(coach_page, site: Site):

@@ -1,7 +1,7 @@
-import { all, api } from "../api.js";
+import { all, api, API } from "../api.js";
 import { h, link, loading, show } from "../dom.js";
-import { button, onSubmit, select } from "../forms.js";
-import { duration, when } from "../format.js";
+import { button, field, numberOrText, onSubmit, select } from "../forms.js";
+import { duration, number, when, withUnit } from "../format.js";
 import { draw, elevationRange, elevationTraces } from "../plot.js";
 import { fact } from "./courses.js";
 import { quantity, statusTag } from "./parts.js";
@@ -39,7 +39,17 @@ export async function solvePage({ id }) {
     return;
   }
   const result = solve.result;
-  const chart = h("div", { class: "chart chart-stack", role: "img", "aria-label": "Elevation, power, speed and W' balance against distance" });
+  const rides = (await all(`/tests?athlete_id=${athlete.id}`)).filter((t) => t.kind === "ride");
+  const analysis = h("div", { class: "strategies" }, loading("the strategies"));
+  const rideChoice = select({
+    name: "ride_test_id",
+    label: "Self-paced ride to compare",
+    hint: rides.length ? "One of the athlete's uploaded rides of this course." : "Upload a ride on the athlete's page (Test kind: ride) to compare it here.",
+    options: [["", "None"], ...rides.map((t) => [String(t.id), `${t.filename} (${when(t.created_at)})`])],
+    value: "",
+  });
+  const choice = rideChoice.querySelector("select");
+  choice.addEventListener("change", () => drawAnalysis(analysis, solve, course, choice.value, rideChoice));
   show(
     `Solve ${id}`,
     heading,
@@ -51,10 +61,184 @@ export async function solvePage({ id }) {
       fact("Preset", result.preset),
       fact("Solved", when(solve.finished_at)),
     ),
+    h(
+      "p",
+      { class: "downloads" },
+      "Download the plan: ",
+      solve.plan_formats.map((f, i) => [
+        i ? " · " : null,
+        h("a", { href: `${API}/solves/${id}/plan?format=${encodeURIComponent(f.format)}`, download: "", type: f.media_type, class: "download" }, f.label),
+      ]),
+    ),
+    h("form", { class: "form narrow", onsubmit: (event) => event.preventDefault() }, rideChoice),
+    analysis,
+  );
+  await drawAnalysis(analysis, solve, course, "", rideChoice);
+}
+
+// The strategies side by side, the charts, the per-km table and, with a ride, its time lost.
+async function drawAnalysis(area, solve, course, rideId, rideChoice) {
+  area.replaceChildren(loading(rideId ? "the ride and the strategies" : "the strategies"));
+  const group = rideChoice.querySelector(".error-message");
+  group.hidden = true;
+  rideChoice.classList.remove("form-group-error");
+  const query = rideId ? `?ride_test_id=${rideId}` : "";
+  let strategies;
+  let comparison = null;
+  try {
+    [strategies, comparison] = await Promise.all([
+      api(`/solves/${solve.id}/strategies${query}`),
+      rideId ? api(`/solves/${solve.id}/compare${query}`) : null,
+    ]);
+  } catch (error) {
+    if (!("status" in error) || !rideId) throw error;
+    rideChoice.classList.add("form-group-error");
+    group.hidden = false;
+    group.textContent = error.detail;
+    return drawAnalysis(area, solve, course, "", rideChoice);
+  }
+  const chart = h("div", { class: "chart chart-stack", role: "img", "aria-label": "Elevation, power, speed, W' balance and mode against distance" });
+  area.replaceChildren(h(
+    "div",
+    null,
+    h("h2", null, "Strategies side by side"),
+    strategyTable(strategies),
+    strategies.notes.map((note) => h("p", { class: "hint" }, note)),
     h("h2", null, "The plan"),
     chart,
+    h("h2", null, "Kilometre by kilometre"),
+    kmTable(strategies.km_splits),
+    comparison ? lostSection(comparison) : null,
+  ));
+  await draw(chart, planTraces(solve.result, course, strategies), stackedLayout(course));
+  if (comparison) await draw(area.querySelector(".chart-lost"), lostTraces(comparison), lostLayout());
+}
+
+function strategyTable(document) {
+  const [optimal] = document.strategies;
+  const rows = [
+    ["Finish time", (s) => h("span", { class: "number" }, duration(s.total_time_s))],
+    ["Behind the optimum", (s) => (s === optimal ? "–" : `${number(s.total_time_s - optimal.total_time_s, 0)} s`)],
+    ["Average power", (s) => withUnit(s.average_power_w, "W")],
+    ["Normalised power", (s) => withUnit(s.normalised_power_w, "W")],
+    ["W' left at the finish", (s) => (s.w_finish_j === null ? "–" : withUnit(s.w_finish_j / 1000, "kJ", 1))],
+  ];
+  return h(
+    "div",
+    { class: "table-scroll" },
+    h(
+      "table",
+      { class: "strategy-table" },
+      h("thead", null, h("tr", null, h("td", null), document.strategies.map((s) => h("th", { scope: "col" }, s.label)))),
+      h(
+        "tbody",
+        null,
+        rows.map(([name, cell]) => h("tr", null, h("th", { scope: "row" }, name), document.strategies.map((s) => h("td", { class: "number" }, cell(s))))),
+      ),
+    ),
   );
-  await draw(chart, planTraces(result, course), stackedLayout(course));
+}
+
+// Short names of the modes, for the per-km table.
+const MODE_SHORT = { max: "at the limit", singular: "constant speed", cp: "at CP", coast: "coasting", recover: "recovering" };
+
+// A kilometre mark: "3", or "20.35" at a finish between two whole kilometres.
+function km(distanceM) {
+  const value = distanceM / 1000;
+  return Math.abs(value - Math.round(value)) < 0.005 ? number(value, 0) : number(value, 2);
+}
+
+function kmTable(splits) {
+  let from = null;
+  return [
+    h("p", { class: "hint" }, "The optimal plan at each kilometre: the time and W' there; the split, power and speed since the row before."),
+    h(
+      "div",
+      { class: "table-scroll" },
+      h(
+        "table",
+        { class: "km-table" },
+        h("thead", null, h("tr", null, ["Km", "Time", "Split", "Power", "Speed", "W' left", "Modes"].map((text) => h("th", { scope: "col" }, text)))),
+        h(
+          "tbody",
+          null,
+          splits.map((row) => {
+            const split = row.time_s - (from === null ? 0 : from);
+            from = row.time_s;
+            return h(
+              "tr",
+              null,
+              h("td", { class: "number" }, km(row.distance_m)),
+              h("td", { class: "number" }, duration(row.time_s)),
+              h("td", { class: "number" }, duration(split)),
+              h("td", { class: "number" }, withUnit(row.mean_power_w, "W")),
+              h("td", { class: "number" }, withUnit(row.mean_speed_mps * 3.6, "km/h", 1)),
+              h("td", { class: "number" }, withUnit(row.w_j / 1000, "kJ", 1)),
+              h("td", null, row.modes.map((m) => MODE_SHORT[m] || m).join(", ")),
+            );
+          }),
+        ),
+      ),
+    ),
+  ];
+}
+
+// The paper's Fig. 10: the time the ride lost against the optimum in each kilometre, and why.
+function lostSection(comparison) {
+  const behind = comparison.time_difference_s;
+  return [
+    h("h2", null, "Time lost to the optimum, per kilometre"),
+    h(
+      "p",
+      null,
+      `The ride took ${duration(comparison.other_time_s)}, ${number(Math.abs(behind), 0)} s ${behind >= 0 ? "more" : "less"} than the optimal plan's ${duration(comparison.reference_time_s)}.`,
+    ),
+    comparison.warnings.map((warning) => h("p", { class: "hint" }, warning)),
+    h("div", { class: "chart chart-lost", role: "img", "aria-label": "Time lost per kilometre against the optimum" }),
+    h(
+      "ol",
+      { class: "km-reasons" },
+      comparison.kms.map((row) =>
+        h(
+          "li",
+          null,
+          h(
+            "p",
+            { class: "km-reason-head" },
+            h("strong", null, `Km ${km(row.start_m)}–${km(row.end_m)}`),
+            ` · ${row.time_lost_s >= 0 ? "lost" : "gained"} ${number(Math.abs(row.time_lost_s), 1)} s`,
+            row.mean_grade === null ? null : ` · ${number(100 * row.mean_grade, 1)} % grade`,
+            ` · ${withUnit(row.reference_power_w, "W")} optimal, ${withUnit(row.other_power_w, "W")} ridden`,
+          ),
+          h("p", { class: "km-reason" }, row.reason),
+        ),
+      ),
+    ),
+  ];
+}
+
+function lostTraces(comparison) {
+  return [
+    {
+      x: comparison.kms.map((km) => (km.start_m + km.end_m) / 2000),
+      y: comparison.kms.map((km) => km.time_lost_s),
+      width: comparison.kms.map((km) => (km.end_m - km.start_m) / 1000 * 0.9),
+      type: "bar",
+      name: "Time lost",
+      marker: { color: comparison.kms.map((km) => (km.time_lost_s >= 0 ? "#b2182b" : "#00703c")) },
+      hovertemplate: "%{y:.1f} s<extra>km %{x:.1f}</extra>",
+    },
+  ];
+}
+
+function lostLayout() {
+  return {
+    height: 260,
+    margin: { l: 60, r: 20, t: 10, b: 50 },
+    xaxis: { title: { text: "Distance (km)" } },
+    yaxis: { title: { text: "Time lost (s)" }, zeroline: true },
+    showlegend: false,
+  };
 }
 
 function progress(solve) {
@@ -67,7 +251,12 @@ function progress(solve) {
   );
 }
 
-function planTraces(result, course) {
+const STRATEGY_STYLE = {
+  "constant-power": { color: "#505a5f", dash: "dash" },
+  "self-paced": { color: "#f47738", dash: "solid" },
+};
+
+function planTraces(result, course, strategies) {
   const km = result.distance_m.map((d) => d / 1000);
   const line = (y, x, yaxis, name, color, unit, digits) => ({
     x,
@@ -102,6 +291,12 @@ function planTraces(result, course) {
   return [
     ...elevationTraces(course.distance_m, course.elevation_m, { yaxis: "y", showscale: false }),
     line([...result.power_w, result.power_w[result.power_w.length - 1]], km, "y2", "Optimal power", "#b2182b", "W", 0),
+    ...strategies.strategies
+      .filter((s) => s.name in STRATEGY_STYLE && s.power_w)
+      .map((s) => ({
+        ...line([...s.power_w, s.power_w[s.power_w.length - 1]], s.distance_m.map((d) => d / 1000), "y2", s.label, STRATEGY_STYLE[s.name].color, "W", 0),
+        line: { ...STRATEGY_STYLE[s.name], width: 1.5, shape: "hv" },
+      })),
     line(result.speed_mps.map((v) => v * 3.6), km, "y3", "Speed", "#1d70b8", "km/h", 1),
     line(result.w_j.map((w) => w / 1000), km, "y4", "W' balance", "#4c2c92", "kJ", 2),
     ...modeBars.map((bar) => ({ ...bar, legendgroup: "mode" })),
@@ -132,24 +327,47 @@ const PRESETS = [
   ["fine", "Fine (slower, closer)"],
 ];
 
+// The conditions of the one solve request (SolveOptions, backend/pacinglab/solves/schemas.py).
+const CONDITIONS = [
+  ["temperature_c", "Air temperature (°C)", "Empty: the standard air density."],
+  ["wind_speed_mps", "Wind speed (m/s)", "Empty: still air."],
+  ["wind_from_deg", "Wind from (°)", "Where it blows from: 0 north, 90 east."],
+  ["max_power_w", "Power cap (W)", "Empty: no cap beyond CP + alpha·w."],
+  ["trainer_resistance_n", "Trainer resistance (N)", "On a trainer only. Empty: 15.5 N."],
+];
+
 export async function newSolvePage() {
   show("New solve", h("h1", null, "New solve"), loading("athletes and courses"));
   const [athletes, courses] = await Promise.all([all("/athletes"), all("/courses")]);
+  const given = new URLSearchParams(window.location.search);
   const form = h(
     "form",
     { class: "form narrow" },
-    select({ name: "athlete_id", label: "Athlete", options: athletes.map((a) => [String(a.id), a.name]) }),
-    select({ name: "course_id", label: "Course", options: courses.map((c) => [String(c.id), c.name]) }),
+    select({ name: "athlete_id", label: "Athlete", options: athletes.map((a) => [String(a.id), a.name]), value: given.get("athlete_id") }),
+    select({ name: "course_id", label: "Course", options: courses.map((c) => [String(c.id), c.name]), value: given.get("course_id") }),
     select({ name: "preset", label: "Preset", options: PRESETS, value: "default" }),
+    field({ name: "v0_mps", label: "Start speed (m/s)", hint: "Empty: 1 m/s, a rolling start; 0.1 for a standing start.", inputmode: "decimal", width: "short" }),
+    h(
+      "fieldset",
+      { class: "fieldset" },
+      h("legend", null, "Conditions on the day"),
+      CONDITIONS.map(([name, label, hint]) => field({ name, label, hint, inputmode: "decimal", width: "short" })),
+      select({ name: "trainer", label: "Where", options: [["false", "On the road"], ["true", "On a trainer (no drag, no push downhill)"]], value: "false" }),
+    ),
     button("Start the solve"),
   );
   onSubmit(form, async (data) => {
+    const options = { preset: data.get("preset"), trainer: data.get("trainer") === "true" };
+    for (const name of ["v0_mps", ...CONDITIONS.map(([n]) => n)]) {
+      const value = numberOrText(data.get(name));
+      if (value !== undefined) options[name] = value;
+    }
     const solve = await api("/solves", {
       method: "POST",
       json: {
         athlete_id: Number(data.get("athlete_id")),
         course_id: Number(data.get("course_id")),
-        options: { preset: data.get("preset") },
+        options,
       },
     });
     window.location.assign(`/solves/${solve.id}`);
