@@ -39,6 +39,8 @@ SERVER_START_TIMEOUT_S = 60.0
 OTHER_COACH_EMAIL = "other.coach@example.org"
 OTHER_PASSWORD = "another long passphrase"
 RIDER_EMAIL = "rider@example.org"
+ACCOUNT_EMAIL = "changes.password@example.org"
+"""A coach of their own, whose password a test changes (the demo coach's sessions must last)."""
 SCREENSHOT_DIR = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
 DESKTOP = {"width": 1440, "height": 900}
 PHONE = {"width": 375, "height": 740}
@@ -99,6 +101,9 @@ def _seed(data_dir: Path) -> Site:
             )
             users_service.create(
                 db_session=db_session, email=RIDER_EMAIL, password=OTHER_PASSWORD, role="athlete"
+            )
+            users_service.create(
+                db_session=db_session, email=ACCOUNT_EMAIL, password=OTHER_PASSWORD
             )
             theirs = athletes_service.create(
                 db_session=db_session,

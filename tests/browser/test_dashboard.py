@@ -19,6 +19,7 @@ from pacinglab.physics.simulate import PowerPlan, simulate
 from pacinglab.seed import SUBJECT_14_PROFILE, demo_course_csv
 
 from .conftest import (
+    ACCOUNT_EMAIL,
     OTHER_PASSWORD,
     PHONE,
     RIDER_EMAIL,
@@ -331,6 +332,36 @@ def test_a_new_solve_shows_a_refused_option_next_to_its_field(coach_page, site: 
     page.get_by_role("button", name="Start the solve").click()
     page.wait_for_url(re.compile(r"/solves/\d+$"))
     page.locator("h1", has_text="Subject 14 (Table II) on ").wait_for()
+
+
+def test_the_password_changes_with_the_current_one_then_signing_out_everywhere(page, site: Site):
+    first = session_cookies(site, ACCOUNT_EMAIL, OTHER_PASSWORD)
+    page.context.add_cookies(session_cookies(site, ACCOUNT_EMAIL, OTHER_PASSWORD))
+    page.goto("/account")
+    page.get_by_role("heading", name="Change the password").wait_for()
+    form = page.locator("form").filter(has=page.get_by_role("button", name="Change the password"))
+    form.get_by_label("Current password").fill("not the password")
+    form.get_by_label("New password").fill("a brand new passphrase")
+    form.get_by_role("button", name="Change the password").click()
+    message = form.locator('[data-field="current_password"] .error-message')
+    message.wait_for()
+    assert "current password is not right" in message.inner_text()
+    screenshot(page, "account-error")
+    form.get_by_label("Current password").fill(OTHER_PASSWORD)
+    form.get_by_role("button", name="Change the password").click()
+    page.get_by_text("Your password is changed").wait_for()
+    # the other sign-in has ended; this browser is still signed in
+    me = f"{site.base_url}/api/v1/users/me"
+    assert httpx.get(me, cookies={c["name"]: c["value"] for c in first}).status_code == 401
+    page.reload()
+    page.get_by_role("heading", name="Sign out everywhere").wait_for()
+    screenshot(page, "account")
+    everywhere = page.locator("form").filter(
+        has=page.get_by_role("button", name="Sign out everywhere")
+    )
+    everywhere.get_by_label("Password").fill("a brand new passphrase")
+    everywhere.get_by_role("button", name="Sign out everywhere").click()
+    page.get_by_role("button", name="Sign in").wait_for()
 
 
 def test_another_coachs_athlete_and_an_unknown_path_show_not_found(coach_page, site: Site):

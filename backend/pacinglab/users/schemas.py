@@ -54,6 +54,29 @@ class LoginRequest(BaseModel):
     password: str = Field(min_length=1, max_length=1024)
 
 
+class PasswordChange(BaseModel):
+    """The current password, and the new one (at least 10 characters)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    current_password: str = Field(max_length=1024)
+    new_password: str = Field(max_length=1024)
+
+
+class SignOutEverywhere(BaseModel):
+    """The password, to confirm."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    current_password: str = Field(max_length=1024)
+
+
+class SignedOut(BaseModel):
+    """What signing out everywhere ended."""
+
+    revoked_tokens: int
+
+
 class LoginResponse(BaseModel):
     """The signed-in user, and the CSRF token to send as `X-CSRF-Token` on every write."""
 

@@ -12,7 +12,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from pacinglab.db.base import utc_now
-from pacinglab.errors import InputError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import AuthenticationFailed, Conflict, NotFound
 from pacinglab.users.models import ROLES, ApiToken, User
 
@@ -92,6 +92,56 @@ def set_password(*, db_session: Session, user: User, password: str) -> None:
         )
     user.password_hash = _hasher.hash(password)
     db_session.flush()
+
+
+def _check_current(user: User, password: str) -> None:
+    """FieldError (field `current_password`) unless `password` is the user's password."""
+    try:
+        _hasher.verify(user.password_hash, password)
+    except (VerificationError, InvalidHashError):
+        raise FieldError(
+            "the current password is not right; type the one you sign in with",
+            loc=("current_password",),
+        ) from None
+
+
+def change_password(
+    *, db_session: Session, user: User, current_password: str, new_password: str
+) -> None:
+    """Replace the user's password after checking the current one.
+
+    FieldError naming `current_password` when it is wrong, `new_password` when the new one is
+    shorter than MIN_PASSWORD_CHARS or the same as the current one. Every browser session of the
+    user ends (a session carries a fingerprint of the password hash); API tokens stay.
+    """
+    _check_current(user, current_password)
+    if len(new_password) < MIN_PASSWORD_CHARS:
+        raise FieldError(
+            f"the new password has {len(new_password)} characters; choose at least "
+            f"{MIN_PASSWORD_CHARS}",
+            loc=("new_password",),
+        )
+    if new_password == current_password:
+        raise FieldError(
+            "the new password is the current one; choose another",
+            loc=("new_password",),
+        )
+    user.password_hash = _hasher.hash(new_password)
+    db_session.flush()
+
+
+def sign_out_everywhere(*, db_session: Session, user: User, password: str) -> int:
+    """End every browser session of the user and revoke all their API tokens, after checking
+    the password (FieldError naming `current_password` when wrong). The password is hashed
+    again with a fresh salt, so the fingerprint every session carries no longer matches.
+    Returns how many tokens were revoked."""
+    _check_current(user, password)
+    user.password_hash = _hasher.hash(password)
+    live = [row for row in list_tokens(db_session=db_session, user=user) if not row.revoked]
+    for row in live:
+        row.revoked = True
+    db_session.flush()
+    return len(live)
 
 
 def create_token(*, db_session: Session, user: User, name: str) -> tuple[ApiToken, str]:
