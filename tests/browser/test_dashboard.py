@@ -7,6 +7,7 @@ fixture), so every test below also checks that.
 from __future__ import annotations
 
 import re
+import time
 
 import httpx
 import numpy as np
@@ -29,6 +30,7 @@ from .conftest import (
     wait_until_drawn,
 )
 from synthetic import synthetic_three_minute_test
+from synthetic_intervals import synthetic_interval_test
 from writers import write_csv
 
 # Table II of the paper, subject 14: the truth the uploaded 3MT is generated from.
@@ -137,6 +139,10 @@ def test_an_uploaded_3mt_shows_its_fitted_cp_and_applies_to_the_profile(
     # docs/calibration.md: on synthetic 3MTs of subject 14 the fit's CP is off by 0.54 W on
     # average; 2 W leaves room for this one seed.
     assert abs(test["fit"]["cp_w"] - CP_W) < 2.0
+    # Fig. 5: each second of the fade, and the fitted line
+    page.locator(".chart-fit .main-svg").first.wait_for()
+    drawn = page.evaluate("document.querySelector('.chart-fit').data.map(t => t.x.length)")
+    assert drawn == [len(test["result"]["energy_power"]["w_j"]), 2]
     screenshot(page, "test")
     page.get_by_role("button", name="Apply to profile").click()
     page.get_by_text("Applied to the profile").wait_for()
@@ -145,6 +151,66 @@ def test_an_uploaded_3mt_shows_its_fitted_cp_and_applies_to_the_profile(
     cp_row.wait_for()
     assert f"{test['fit']['cp_w']:.0f} W" in cp_row.inner_text()
     assert f"lab test test {test_id}" in cp_row.inner_text()
+
+
+def _uploaded_test(site: Site, path, kind: str) -> dict:
+    """Upload a recording through the API and wait for its analysis to end."""
+    headers = {"Authorization": f"Bearer {site.token}"}
+    answer = httpx.post(
+        f"{site.base_url}/api/v1/athletes/{site.athlete_id}/tests",
+        files={"file": (path.name, path.read_bytes(), "text/csv")},
+        data={"kind": kind},
+        headers=headers,
+    )
+    assert answer.status_code == 202, answer.text
+    for _ in range(600):
+        test = httpx.get(f"{site.base_url}/api/v1/tests/{answer.json()['id']}", headers=headers)
+        if test.json()["status"] in ("done", "failed"):
+            return test.json()
+        time.sleep(0.1)
+    raise AssertionError(f"lab test {answer.json()['id']} is still {test.json()['status']}")
+
+
+def test_interval_tests_draw_the_recovery_model(coach_page, site: Site, tmp_path):
+    # two interval tests of subject 14 (a = 0.0772, b = 222.5 W) at two recovery powers
+    done = []
+    for seed, (power_w, recovery_s) in enumerate(((0.0, 120), (150.0, 240))):
+        time_s, power = synthetic_interval_test(
+            CP_W, AWC_J, ALPHA_PER_S, 0.0772, 222.5,
+            recovery_power_w=power_w, recovery_s=recovery_s, seed=seed,
+        )  # fmt: skip
+        path = write_csv(tmp_path / f"interval-{seed}.csv", time_s, power)
+        done.append(_uploaded_test(site, path, "interval"))
+    assert done[-1]["status"] == "done", done[-1]["error"]
+    page = coach_page
+    page.goto(f"/tests/{done[-1]['id']}")
+    page.locator(".chart-fit .main-svg").first.wait_for()
+    drawn = page.evaluate("document.querySelector('.chart-fit').data.map(t => t.x.length)")
+    assert drawn == [2, 2]  # a point per recovery power, and the line of Eq. (4)
+    screenshot(page, "test-interval")
+
+
+def test_a_failed_test_is_retried_then_deleted(coach_page, site: Site, tmp_path):
+    # a steady ride uploaded as a 3MT: no fade, so the fit refuses it
+    time_s = np.arange(600.0)
+    path = write_csv(tmp_path / "steady.csv", time_s, np.full(time_s.size, 200.0))
+    failed = _uploaded_test(site, path, "3mt")
+    assert failed["status"] == "failed"
+    page = coach_page
+    page.goto(f"/tests/{failed['id']}")
+    retry = page.get_by_role("button", name="Retry the analysis")
+    with page.expect_response(lambda r: r.url.endswith(f"/tests/{failed['id']}/retry")) as asked:
+        retry.click()
+    assert asked.value.status == 202
+    page.get_by_role("button", name="Retry the analysis").wait_for()  # it fails again
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.get_by_role("button", name="Delete this test").click()
+    page.wait_for_url(f"**/athletes/{site.athlete_id}")
+    gone = httpx.get(
+        f"{site.base_url}/api/v1/tests/{failed['id']}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    )
+    assert gone.status_code == 404
 
 
 def test_recordings_dropped_on_the_upload_form_become_one_test_each(

@@ -101,6 +101,10 @@ def test_three_minute_test_is_fitted_and_applied(
     fit = test.result["fit"]
     assert abs(fit["cp_w"] - CP_W) < CP_TOLERANCE_W
     assert abs(fit["awc_j"] - AWC_J) / AWC_J < 0.02
+    # Fig. 5: a point per second of the fade, and the fitted line from CP at an empty tank
+    figure = test.result["energy_power"]
+    assert len(figure["w_j"]) == len(figure["power_w"]) > 100
+    assert figure["line_power_w"][0] == fit["cp_w"]
     assert test.started_at is not None and test.finished_at is not None
     assert runtime.blob_store.read(test.blob_sha256)[:1] != b""
 

@@ -3,8 +3,9 @@
 Analyses by kind (each reads the file with `pacinglab.io.read_activity_bytes`, then
 `power_1hz`):
 
-- `3mt`: `fit_three_minute_test(...).to_dict()` under `fit`; applying it sets cp_w, awc_j and
-  alpha_per_s.
+- `3mt`: `fit_three_minute_test(...).to_dict()` under `fit`, and the paper's Fig. 5 (energy
+  left against power over the fade, and the fitted line P = alpha·w + CP) under
+  `energy_power` (`energy_power_points`); applying it sets cp_w, awc_j and alpha_per_s.
 - `interval`: `analyse_interval_test` with the athlete's CP, AWC and alpha under `analysis`, and
   `fit_recovery_model` over all the athlete's interval tests analysed with the same CP and AWC
   under `recovery_fit`; applying it sets recovery_a and recovery_b_w.
@@ -308,13 +309,20 @@ def _three_minute_test_refusals(stored_fit: dict[str, Any]) -> tuple[str, ...]:
 def _analyse_three_minute_test(
     time_s: np.ndarray, power_w: np.ndarray, filename: str
 ) -> dict[str, Any]:
-    from pacinglab.physiology.three_minute_test import fit_three_minute_test
+    from pacinglab.physiology.three_minute_test import (
+        energy_power_points,
+        fit_three_minute_test,
+    )
 
     try:
         fit = fit_three_minute_test(time_s, power_w)
     except InputError as error:
         raise InputError(f"{filename}: {error}") from None
-    return {"fit": fit.to_dict(), "warnings": list(fit.warnings)}
+    return {
+        "fit": fit.to_dict(),
+        "energy_power": energy_power_points(time_s, power_w, fit).to_dict(),
+        "warnings": list(fit.warnings),
+    }
 
 
 def _analyse_interval(

@@ -247,6 +247,51 @@ def fit_three_minute_test(time_s: np.ndarray, power_w: np.ndarray) -> ThreeMinut
     return replace(fit, warnings=tuple(warnings))
 
 
+@dataclass(frozen=True)
+class EnergyPowerPoints:
+    """The paper's Fig. 5 for one 3MT: each second of the fade from the peak on, its energy
+    left `w_j` (mid-second, J) and its power `power_w` (W), beside the fitted line of Eq. (5),
+    P = alpha·w + CP, drawn through `line_w_j` and `line_power_w`."""
+
+    w_j: np.ndarray
+    power_w: np.ndarray
+    line_w_j: np.ndarray
+    line_power_w: np.ndarray
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """JSON-ready lists."""
+        return {name: getattr(self, name).tolist() for name in self.__dataclass_fields__}
+
+
+def energy_power_points(
+    time_s: np.ndarray, power_w: np.ndarray, fit: ThreeMinuteTestFit
+) -> EnergyPowerPoints:
+    """Energy left against power over the fitted fade of a 3MT (Eq. 3 and Eq. 5, Fig. 5).
+
+    `time_s` and `power_w` are the 1 Hz recording `fit` was fitted to. The tank at the peak is
+    AWC less what the ramp-up spent above CP (seconds below CP leave a full tank full, as in
+    the fit), then w_k = w_peak − Σ_{j<k} (P_j − CP) (Eq. 3); each second's power is the mean
+    over the second, so it is set against the energy left at the middle of the second,
+    w_k − (P_k − CP)/2. The fitted line runs from an empty tank (P = CP) to a full one.
+    """
+    t = np.asarray(time_s, dtype=np.float64)
+    p = np.asarray(power_w, dtype=np.float64)
+    onset = int(np.searchsorted(t, fit.effort_start_s))
+    peak = int(np.searchsorted(t, fit.alpha_fit_start_s))
+    end = int(np.searchsorted(t, fit.effort_end_s - 1.0)) + 1
+    ramp_w = p[onset:peak]
+    w_peak_j = fit.awc_j - float(np.sum(np.clip(ramp_w - fit.cp_w, 0.0, None)))
+    excess_w = p[peak:end] - fit.cp_w
+    w_start_j = w_peak_j - np.concatenate(([0.0], np.cumsum(excess_w)[:-1]))
+    line_w_j = np.array([0.0, fit.awc_j])
+    return EnergyPowerPoints(
+        w_j=w_start_j - excess_w / 2.0,
+        power_w=p[peak:end].copy(),
+        line_w_j=line_w_j,
+        line_power_w=fit.cp_w + fit.alpha_per_s * line_w_j,
+    )
+
+
 def three_minute_test_refusals(fit: ThreeMinuteTestFit) -> tuple[str, ...]:
     """Why a fit does not describe a 3MT, one sentence per failed check; empty when it does.
 

@@ -1,5 +1,6 @@
 import { api } from "../api.js";
 import { h, keyValues, link, loading, show } from "../dom.js";
+import { draw } from "../plot.js";
 import { number, significant, when, withUnit } from "../format.js";
 import { PROFILE_KEYS } from "../profile.js";
 import { TEST_KINDS } from "./athlete.js";
@@ -46,7 +47,8 @@ export async function testPage({ user, id }) {
     await new Promise((resolve) => setTimeout(resolve, POLL_MS));
     test = await api(`/tests/${id}`);
   }
-  const canApply = user.role === "coach" && athlete.coach_id === user.id && test.fit;
+  const isCoach = user.role === "coach" && athlete.coach_id === user.id;
+  const canApply = isCoach && test.fit;
   const applied = h("p", { class: "applied", role: "status" }, test.applied_at ? `Applied to the profile ${when(test.applied_at)}.` : "");
   const apply = canApply
     ? h(
@@ -71,6 +73,8 @@ export async function testPage({ user, id }) {
         "Apply to profile",
       )
     : null;
+  const figure = figureArea(test);
+  const hasQuality = test.quality && Object.values(test.quality).some((value) => value !== null);
   show(
     `Test ${id}`,
     heading,
@@ -85,10 +89,106 @@ export async function testPage({ user, id }) {
     test.warnings.length
       ? h("div", { class: "warning-text" }, h("h2", null, "Warnings"), h("ul", null, test.warnings.map((w) => h("li", null, w))))
       : null,
-    test.quality ? h("h2", null, "Fit quality") : null,
-    test.quality ? qualityTable(test.quality) : null,
+    hasQuality ? h("h2", null, "Fit quality") : null,
+    hasQuality ? qualityTable(test.quality) : null,
     apply,
     applied,
+    figure,
+    isCoach ? manage(test, athlete) : null,
+  );
+  if (figure) await draw(figure.querySelector(".chart"), ...figureOf(test));
+}
+
+// The paper's Fig. 5 for a 3MT, Fig. 6 for interval tests: the points and the fitted model.
+function figureArea(test) {
+  const result = test.result || {};
+  if (test.kind === "3mt" && result.energy_power) {
+    return h(
+      "div",
+      null,
+      h("h2", null, "Energy left against power (the paper's Fig. 5)"),
+      h("p", { class: "hint" }, "Each second of the fade from the peak on, and the fitted line P = alpha·w + CP."),
+      h("div", { class: "chart chart-fit", role: "img", "aria-label": "Power against energy left, with the fitted line" }),
+    );
+  }
+  const points = result.recovery_fit?.points || [];
+  if (test.kind === "interval" && points.length) {
+    return h(
+      "div",
+      null,
+      h("h2", null, "Recovery model (the paper's Fig. 6)"),
+      h("p", { class: "hint" }, "The adjusted recovery power of the athlete's interval tests at each recovery power, and the fitted line P_adj = a·P + b."),
+      h("div", { class: "chart chart-fit", role: "img", "aria-label": "Adjusted recovery power against recovery power, with the fitted line" }),
+    );
+  }
+  return null;
+}
+
+function figureOf(test) {
+  const layout = (x, y) => ({ height: 360, margin: { l: 60, r: 20, t: 10, b: 50 }, xaxis: { title: { text: x } }, yaxis: { title: { text: y } }, legend: { orientation: "h", y: -0.25 } });
+  if (test.kind === "3mt") {
+    const points = test.result.energy_power;
+    return [
+      [
+        { x: points.w_j.map((w) => w / 1000), y: points.power_w, type: "scatter", mode: "markers", name: "Each second", marker: { color: "#1d70b8", size: 5 }, hovertemplate: "%{y:.0f} W at %{x:.2f} kJ<extra></extra>" },
+        { x: points.line_w_j.map((w) => w / 1000), y: points.line_power_w, type: "scatter", mode: "lines", name: "P = alpha·w + CP", line: { color: "#b2182b", width: 2 }, hoverinfo: "skip" },
+      ],
+      layout("Energy left w (kJ)", "Power (W)"),
+    ];
+  }
+  const fit = test.result.recovery_fit;
+  const powers = fit.points.map((p) => p.recovery_power_w);
+  const traces = [
+    { x: powers, y: fit.points.map((p) => p.adjusted_power_w), type: "scatter", mode: "markers", name: "Interval tests", marker: { color: "#1d70b8", size: 9 }, text: fit.points.map((p) => `${p.n_tests} test(s)`), hovertemplate: "%{y:.0f} W at %{x:.0f} W, %{text}<extra></extra>" },
+  ];
+  if (fit.recovery_a !== null && fit.recovery_b_w !== null) {
+    const ends = [Math.min(0, ...powers), Math.max(...powers)];
+    traces.push({ x: ends, y: ends.map((p) => fit.recovery_a * p + fit.recovery_b_w), type: "scatter", mode: "lines", name: "P_adj = a·P + b", line: { color: "#b2182b", width: 2 }, hoverinfo: "skip" });
+  }
+  return [traces, layout("Recovery power P (W)", "P_adj (W)")];
+}
+
+// Retry a failed test, or delete one (the athlete's coach only).
+function manage(test, athlete) {
+  const said = h("p", { class: "problem-detail", role: "alert", hidden: true });
+  const act = (label, className, run) =>
+    h(
+      "button",
+      {
+        type: "button",
+        class: className,
+        onclick: async (event) => {
+          event.target.disabled = true;
+          said.hidden = true;
+          try {
+            await run();
+          } catch (error) {
+            if (!("status" in error)) throw error;
+            said.textContent = error.detail;
+            said.hidden = false;
+          } finally {
+            event.target.disabled = false;
+          }
+        },
+      },
+      label,
+    );
+  return h(
+    "div",
+    { class: "manage" },
+    h("h2", null, "Manage this test"),
+    test.status === "failed"
+      ? act("Retry the analysis", "button", async () => {
+          await api(`/tests/${test.id}/retry`, { method: "POST" });
+          window.location.reload();
+        })
+      : null,
+    act("Delete this test", "button button-warning", async () => {
+      if (!window.confirm(`Delete ${test.filename}? Values it wrote to the profile stay.`)) return;
+      await api(`/tests/${test.id}`, { method: "DELETE" });
+      window.location.assign(`/athletes/${athlete.id}`);
+    }),
+    said,
   );
 }
 
