@@ -265,6 +265,45 @@ def test_an_uploaded_course_opens_on_its_profile(coach_page, site: Site, tmp_pat
     assert 117.0 < stored["climbing_m"] <= 120.0
 
 
+def test_a_course_is_renamed_and_deleted_but_not_while_solves_use_it(coach_page, site: Site):
+    page = coach_page
+    # the demo course carries the seeded solve: its delete is refused, with the reason
+    page.goto(f"/courses/{site.course_id}")
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.get_by_role("button", name="Delete this course").click()
+    refused = page.locator(".manage .problem-detail")
+    refused.wait_for()
+    assert (
+        "is used by 1 solve" in refused.inner_text()
+        or "solves; delete them" in refused.inner_text()
+    )
+    headers = {"Authorization": f"Bearer {site.token}"}
+    made = httpx.post(
+        f"{site.base_url}/api/v1/courses",
+        files={
+            "file": ("flat.csv", b"distance_m,elevation_m\n0,10\n1000,10\n2000,12\n", "text/csv")
+        },
+        data={"name": "To be renamed"},
+        headers=headers,
+    )
+    assert made.status_code == 201, made.text
+    course_id = made.json()["id"]
+    page.goto(f"/courses/{course_id}")
+    page.get_by_role("textbox", name="Name").fill("Renamed in the browser")
+    page.get_by_role("button", name="Rename").click()
+    page.get_by_role("heading", name="Renamed in the browser", level=1).wait_for()
+    read = httpx.get(f"{site.base_url}/api/v1/courses/{course_id}", headers=headers)
+    assert read.json()["name"] == "Renamed in the browser"
+    page.get_by_role("textbox", name="Name").fill("")
+    page.get_by_role("button", name="Rename").click()
+    page.locator('[data-field="name"] .error-message').wait_for()
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.get_by_role("button", name="Delete this course").click()
+    page.wait_for_url("**/courses")
+    gone = httpx.get(f"{site.base_url}/api/v1/courses/{course_id}", headers=headers)
+    assert gone.status_code == 404
+
+
 def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
     page = coach_page
     page.goto("/")

@@ -1,5 +1,6 @@
 import { all, api } from "../api.js";
 import { h, keyValues, link, loading, show } from "../dom.js";
+import { button, field, onSubmit } from "../forms.js";
 import { number, when } from "../format.js";
 import { draw, elevationRange, elevationTraces } from "../plot.js";
 import { courseUploadForm, coursesTable, quantity } from "./parts.js";
@@ -17,7 +18,7 @@ export async function coursesPage({ user }) {
 }
 
 // A course: its elevation profile coloured by grade, length, climbing and steepest grades.
-export async function coursePage({ id }) {
+export async function coursePage({ user, id }) {
   show("Course", h("h1", null, "Course"), loading("the course"));
   const course = await api(`/courses/${id}`);
   const chart = h("div", { class: "chart chart-elevation", role: "img", "aria-label": `Elevation profile of ${course.name}` });
@@ -42,6 +43,7 @@ export async function coursePage({ id }) {
       ["File", course.filename],
       ["Added", when(course.created_at)],
     ]),
+    user.id === course.owner_id ? manage(course) : null,
   );
   await draw(chart, elevationTraces(course.distance_m, course.elevation_m), {
     height: 380,
@@ -49,6 +51,47 @@ export async function coursePage({ id }) {
     xaxis: { title: { text: "Distance (km)" }, zeroline: false },
     yaxis: { title: { text: "Elevation (m)" }, zeroline: false, range: elevationRange(course.elevation_m) },
   });
+}
+
+// Rename or delete a course of yours; a delete refused while solves use the course says so.
+function manage(course) {
+  const renameForm = h(
+    "form",
+    { class: "form narrow" },
+    field({ name: "name", label: "Name", value: course.name }),
+    button("Rename"),
+  );
+  onSubmit(renameForm, async (data) => {
+    const renamed = await api(`/courses/${course.id}`, { method: "PATCH", json: { name: String(data.get("name")).trim() } });
+    document.querySelector("main h1").textContent = renamed.name;
+    document.querySelector(".breadcrumbs").lastChild.textContent = renamed.name;
+    document.title = `${renamed.name} · PacingLab`;
+  });
+  const refused = h("p", { class: "problem-detail", role: "alert", hidden: true });
+  const remove = h(
+    "button",
+    {
+      type: "button",
+      class: "button button-warning",
+      onclick: async (event) => {
+        if (!window.confirm(`Delete ${course.name}? Its file and profile go with it.`)) return;
+        event.target.disabled = true;
+        refused.hidden = true;
+        try {
+          await api(`/courses/${course.id}`, { method: "DELETE" });
+          window.location.assign("/courses");
+        } catch (error) {
+          if (!("status" in error)) throw error;
+          refused.textContent = error.detail;
+          refused.hidden = false;
+        } finally {
+          event.target.disabled = false;
+        }
+      },
+    },
+    "Delete this course",
+  );
+  return h("div", { class: "manage" }, h("h2", null, "Rename or delete"), renameForm, remove, refused);
 }
 
 export function fact(term, value) {
