@@ -60,6 +60,33 @@ def test_a_wrong_password_shows_the_problem_then_signing_in_shows_home(page, sit
     page.get_by_role("button", name="Sign in").wait_for()
 
 
+def test_home_follows_a_running_solve_until_it_is_done(coach_page, site: Site):
+    page = coach_page
+    answers = []
+
+    def first_as_running(route):
+        # the first list of solves says the seeded (done) solve is still running at 40 %;
+        # later ones come from the server as they are
+        answer = route.fetch()
+        document = answer.json()
+        if not answers:
+            for solve in document["items"]:
+                if solve["id"] == site.solve_id:
+                    solve.update(status="running", progress=0.4, total_time_s=None)
+        answers.append(document)
+        route.fulfill(response=answer, json=document)
+
+    page.route("**/api/v1/solves?limit=*", first_as_running)
+    page.goto("/")
+    row = page.locator(".recent-solves tr", has_text=f"Solve {site.solve_id}")
+    row.filter(has_text="40 %").wait_for()
+    row.filter(has_text="Done").wait_for(timeout=60_000)  # redrawn, without a reload
+    assert len(answers) >= 2
+    solve = _solve(site)
+    minutes, seconds = divmod(round(solve["total_time_s"]), 60)
+    assert f"{minutes}:{seconds:02d}" in row.inner_text()
+
+
 def test_adding_an_athlete_shows_each_refusal_next_to_its_field(coach_page, site: Site):
     page = coach_page
     page.goto("/")

@@ -4,6 +4,21 @@ import { button, field, numberOrText, onSubmit } from "../forms.js";
 import { athletesTable, courseUploadForm, coursesTable, solvesTable } from "./parts.js";
 
 const RECENT_SOLVES = 10;
+const REFRESH_MS = 2000;
+
+const isUnderWay = (solve) => solve.status === "queued" || solve.status === "running";
+
+// Redraw the recent solves every REFRESH_MS while any is queued or running, until the page
+// shows another screen.
+async function followSolves(area, solves, athletes, courses) {
+  while (solves.items.some(isUnderWay)) {
+    await new Promise((resolve) => setTimeout(resolve, REFRESH_MS));
+    if (!area.isConnected) return;
+    solves = await api(`/solves?limit=${RECENT_SOLVES}`);
+    if (!area.isConnected) return;
+    area.replaceChildren(solvesTable(solves.items, athletes, courses));
+  }
+}
 
 // The coach's home: athletes (and adding one), courses (and uploading one), recent solves.
 export async function home({ user }) {
@@ -15,6 +30,7 @@ export async function home({ user }) {
     api(`/solves?limit=${RECENT_SOLVES}`),
   ]);
   const redraw = () => home({ user });
+  const recent = h("div", { class: "recent-solves", "aria-live": "polite" }, solvesTable(solves.items, athletes, courses));
   show(
     "Home",
     h("h1", null, "Home"),
@@ -36,9 +52,13 @@ export async function home({ user }) {
       "section",
       { class: "section", "aria-labelledby": "solves-heading" },
       h("h2", { id: "solves-heading" }, "Recent solves"),
-      solvesTable(solves.items, athletes, courses),
+      recent,
     ),
   );
+  followSolves(recent, solves, athletes, courses).catch((error) => {
+    if (!("status" in error)) throw error;
+    recent.append(h("p", { class: "problem-detail" }, `The solves' status stopped updating: ${error.detail}. Reload the page to see it.`));
+  });
 }
 
 const OPTIONAL = ["alpha_per_s", "mass_kg"];

@@ -4,7 +4,7 @@
 import { api } from "../api.js";
 import { h, link, table } from "../dom.js";
 import { button, field, fileField, onSubmit } from "../forms.js";
-import { STATUS_TEXT, number, when, withUnit } from "../format.js";
+import { STATUS_TEXT, duration, number, when, withUnit } from "../format.js";
 
 export function empty(text) {
   return h("p", { class: "empty" }, text);
@@ -59,7 +59,7 @@ export function solvesTable(solves, athletes, courses) {
   const courseName = new Map(courses.map((c) => [c.id, c.name]));
   return table(
     null,
-    ["Solve", "Athlete", "Course", "Status"],
+    ["Solve", "Athlete", "Course", "Status", "Finish time"],
     solves.map((solve) => [
       h("span", null, link(`/solves/${solve.id}`, `Solve ${solve.id}`), h("br"), h("small", { class: "hint" }, when(solve.created_at))),
       athleteName.get(solve.athlete_id) || `athlete ${solve.athlete_id}`,
@@ -67,6 +67,7 @@ export function solvesTable(solves, athletes, courses) {
       solve.status === "running"
         ? h("span", null, statusTag(solve.status), ` ${number(solve.progress * 100)} %`)
         : statusTag(solve.status),
+      h("span", { class: "number" }, duration(solve.total_time_s)),
     ]),
   );
 }
