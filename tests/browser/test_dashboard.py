@@ -453,6 +453,7 @@ def test_a_chosen_ride_is_compared_with_the_optimum_per_km(coach_page, site: Sit
 def test_a_new_solve_shows_a_refused_option_next_to_its_field(coach_page, site: Site):
     page = coach_page
     page.goto("/solves/new")
+    page.get_by_label("Athlete").select_option(label="Subject 14 (Table II)")
     page.get_by_label("Start speed (m/s)").fill("50")
     page.get_by_label("Air temperature (°C)").fill("20")
     page.get_by_role("button", name="Start the solve").click()
@@ -532,6 +533,7 @@ def test_nothing_scrolls_sideways_at_375_px(coach_page, site: Site):
         "/courses",
         f"/courses/{site.course_id}",
         "/solves/new",
+        f"/solves/{site.solve_id}",
         "/account",
         "/nowhere",
     ):

@@ -59,15 +59,23 @@ export function solvesTable(solves, athletes, courses) {
   const courseName = new Map(courses.map((c) => [c.id, c.name]));
   return table(
     null,
-    ["Solve", "Athlete", "Course", "Status", "Finish time"],
+    ["Solve", "Athlete and course", "Status"],
     solves.map((solve) => [
       h("span", null, link(`/solves/${solve.id}`, `Solve ${solve.id}`), h("br"), h("small", { class: "hint" }, when(solve.created_at))),
-      athleteName.get(solve.athlete_id) || `athlete ${solve.athlete_id}`,
-      courseName.get(solve.course_id) || `course ${solve.course_id}`,
-      solve.status === "running"
-        ? h("span", null, statusTag(solve.status), ` ${number(solve.progress * 100)} %`)
-        : statusTag(solve.status),
-      h("span", { class: "number" }, duration(solve.total_time_s)),
+      h(
+        "span",
+        null,
+        athleteName.get(solve.athlete_id) || `athlete ${solve.athlete_id}`,
+        h("br"),
+        h("small", { class: "hint" }, `on ${courseName.get(solve.course_id) || `course ${solve.course_id}`}`),
+      ),
+      h(
+        "span",
+        null,
+        statusTag(solve.status),
+        solve.status === "running" ? ` ${number(solve.progress * 100)} %` : null,
+        solve.status === "done" ? [h("br"), h("span", { class: "number" }, `finish ${duration(solve.total_time_s)}`)] : null,
+      ),
     ]),
   );
 }
