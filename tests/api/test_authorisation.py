@@ -158,6 +158,27 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             f"/solves/{s}/compare?ride_test_id={r}",
             (401, 404, 200, 200),
         ),
+        Case(
+            "GET",
+            "/solves/{solve_id}/strategies",
+            f"/solves/{s}/strategies?ride_test_id={r}",
+            (401, 404, 200, 200),
+        ),
+        # a wrong current password, so that everyone's credentials last for the rest
+        Case(
+            "POST",
+            "/users/me/password",
+            "/users/me/password",
+            (401, 422, 422, 422),
+            json={"current_password": "not it", "new_password": "long enough, surely"},
+        ),
+        Case(
+            "POST",
+            "/users/me/sign-out-everywhere",
+            "/users/me/sign-out-everywhere",
+            (401, 422, 422, 422),
+            json={"current_password": "not it"},
+        ),
         Case("POST", "/auth/logout", "/auth/logout", (401, 204, 204, 204)),
         Case("DELETE", "/solves/{solve_id}", f"/solves/{s}", (401, 404, 403, 204)),
         # the batch's solve still uses the course
