@@ -7,13 +7,20 @@ fixture), so every test below also checks that.
 from __future__ import annotations
 
 import re
+import time
 
 import httpx
+import numpy as np
 import pytest
 
 from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DASHBOARD_PATHS
+from pacinglab.athlete import parse_athlete, physiology_of, rider_of
+from pacinglab.io.courses import read_course
+from pacinglab.physics.simulate import PowerPlan, simulate
+from pacinglab.seed import SUBJECT_14_PROFILE, demo_course_csv
 
 from .conftest import (
+    ACCOUNT_EMAIL,
     OTHER_PASSWORD,
     PHONE,
     RIDER_EMAIL,
@@ -23,6 +30,7 @@ from .conftest import (
     wait_until_drawn,
 )
 from synthetic import synthetic_three_minute_test
+from synthetic_intervals import synthetic_interval_test
 from writers import write_csv
 
 # Table II of the paper, subject 14: the truth the uploaded 3MT is generated from.
@@ -50,6 +58,33 @@ def test_a_wrong_password_shows_the_problem_then_signing_in_shows_home(page, sit
     screenshot(page, "home")
     page.get_by_role("button", name="Sign out").click()
     page.get_by_role("button", name="Sign in").wait_for()
+
+
+def test_home_follows_a_running_solve_until_it_is_done(coach_page, site: Site):
+    page = coach_page
+    answers = []
+
+    def first_as_running(route):
+        # the first list of solves says the seeded (done) solve is still running at 40 %;
+        # later ones come from the server as they are
+        answer = route.fetch()
+        document = answer.json()
+        if not answers:
+            for solve in document["items"]:
+                if solve["id"] == site.solve_id:
+                    solve.update(status="running", progress=0.4, total_time_s=None)
+        answers.append(document)
+        route.fulfill(response=answer, json=document)
+
+    page.route("**/api/v1/solves?limit=*", first_as_running)
+    page.goto("/")
+    row = page.locator(".recent-solves tr", has_text=f"Solve {site.solve_id}")
+    row.filter(has_text="40 %").wait_for()
+    row.filter(has_text="Done").wait_for(timeout=60_000)  # redrawn, without a reload
+    assert len(answers) >= 2
+    solve = _solve(site)
+    minutes, seconds = divmod(round(solve["total_time_s"]), 60)
+    assert f"{minutes}:{seconds:02d}" in row.inner_text()
 
 
 def test_adding_an_athlete_shows_each_refusal_next_to_its_field(coach_page, site: Site):
@@ -131,6 +166,10 @@ def test_an_uploaded_3mt_shows_its_fitted_cp_and_applies_to_the_profile(
     # docs/calibration.md: on synthetic 3MTs of subject 14 the fit's CP is off by 0.54 W on
     # average; 2 W leaves room for this one seed.
     assert abs(test["fit"]["cp_w"] - CP_W) < 2.0
+    # Fig. 5: each second of the fade, and the fitted line
+    page.locator(".chart-fit .main-svg").first.wait_for()
+    drawn = page.evaluate("document.querySelector('.chart-fit').data.map(t => t.x.length)")
+    assert drawn == [len(test["result"]["energy_power"]["w_j"]), 2]
     screenshot(page, "test")
     page.get_by_role("button", name="Apply to profile").click()
     page.get_by_text("Applied to the profile").wait_for()
@@ -139,6 +178,66 @@ def test_an_uploaded_3mt_shows_its_fitted_cp_and_applies_to_the_profile(
     cp_row.wait_for()
     assert f"{test['fit']['cp_w']:.0f} W" in cp_row.inner_text()
     assert f"lab test test {test_id}" in cp_row.inner_text()
+
+
+def _uploaded_test(site: Site, path, kind: str) -> dict:
+    """Upload a recording through the API and wait for its analysis to end."""
+    headers = {"Authorization": f"Bearer {site.token}"}
+    answer = httpx.post(
+        f"{site.base_url}/api/v1/athletes/{site.athlete_id}/tests",
+        files={"file": (path.name, path.read_bytes(), "text/csv")},
+        data={"kind": kind},
+        headers=headers,
+    )
+    assert answer.status_code == 202, answer.text
+    for _ in range(600):
+        test = httpx.get(f"{site.base_url}/api/v1/tests/{answer.json()['id']}", headers=headers)
+        if test.json()["status"] in ("done", "failed"):
+            return test.json()
+        time.sleep(0.1)
+    raise AssertionError(f"lab test {answer.json()['id']} is still {test.json()['status']}")
+
+
+def test_interval_tests_draw_the_recovery_model(coach_page, site: Site, tmp_path):
+    # two interval tests of subject 14 (a = 0.0772, b = 222.5 W) at two recovery powers
+    done = []
+    for seed, (power_w, recovery_s) in enumerate(((0.0, 120), (150.0, 240))):
+        time_s, power = synthetic_interval_test(
+            CP_W, AWC_J, ALPHA_PER_S, 0.0772, 222.5,
+            recovery_power_w=power_w, recovery_s=recovery_s, seed=seed,
+        )  # fmt: skip
+        path = write_csv(tmp_path / f"interval-{seed}.csv", time_s, power)
+        done.append(_uploaded_test(site, path, "interval"))
+    assert done[-1]["status"] == "done", done[-1]["error"]
+    page = coach_page
+    page.goto(f"/tests/{done[-1]['id']}")
+    page.locator(".chart-fit .main-svg").first.wait_for()
+    drawn = page.evaluate("document.querySelector('.chart-fit').data.map(t => t.x.length)")
+    assert drawn == [2, 2]  # a point per recovery power, and the line of Eq. (4)
+    screenshot(page, "test-interval")
+
+
+def test_a_failed_test_is_retried_then_deleted(coach_page, site: Site, tmp_path):
+    # a steady ride uploaded as a 3MT: no fade, so the fit refuses it
+    time_s = np.arange(600.0)
+    path = write_csv(tmp_path / "steady.csv", time_s, np.full(time_s.size, 200.0))
+    failed = _uploaded_test(site, path, "3mt")
+    assert failed["status"] == "failed"
+    page = coach_page
+    page.goto(f"/tests/{failed['id']}")
+    retry = page.get_by_role("button", name="Retry the analysis")
+    with page.expect_response(lambda r: r.url.endswith(f"/tests/{failed['id']}/retry")) as asked:
+        retry.click()
+    assert asked.value.status == 202
+    page.get_by_role("button", name="Retry the analysis").wait_for()  # it fails again
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.get_by_role("button", name="Delete this test").click()
+    page.wait_for_url(f"**/athletes/{site.athlete_id}")
+    gone = httpx.get(
+        f"{site.base_url}/api/v1/tests/{failed['id']}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    )
+    assert gone.status_code == 404
 
 
 def test_recordings_dropped_on_the_upload_form_become_one_test_each(
@@ -193,6 +292,45 @@ def test_an_uploaded_course_opens_on_its_profile(coach_page, site: Site, tmp_pat
     assert 117.0 < stored["climbing_m"] <= 120.0
 
 
+def test_a_course_is_renamed_and_deleted_but_not_while_solves_use_it(coach_page, site: Site):
+    page = coach_page
+    # the demo course carries the seeded solve: its delete is refused, with the reason
+    page.goto(f"/courses/{site.course_id}")
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.get_by_role("button", name="Delete this course").click()
+    refused = page.locator(".manage .problem-detail")
+    refused.wait_for()
+    assert (
+        "is used by 1 solve" in refused.inner_text()
+        or "solves; delete them" in refused.inner_text()
+    )
+    headers = {"Authorization": f"Bearer {site.token}"}
+    made = httpx.post(
+        f"{site.base_url}/api/v1/courses",
+        files={
+            "file": ("flat.csv", b"distance_m,elevation_m\n0,10\n1000,10\n2000,12\n", "text/csv")
+        },
+        data={"name": "To be renamed"},
+        headers=headers,
+    )
+    assert made.status_code == 201, made.text
+    course_id = made.json()["id"]
+    page.goto(f"/courses/{course_id}")
+    page.get_by_role("textbox", name="Name").fill("Renamed in the browser")
+    page.get_by_role("button", name="Rename").click()
+    page.get_by_role("heading", name="Renamed in the browser", level=1).wait_for()
+    read = httpx.get(f"{site.base_url}/api/v1/courses/{course_id}", headers=headers)
+    assert read.json()["name"] == "Renamed in the browser"
+    page.get_by_role("textbox", name="Name").fill("")
+    page.get_by_role("button", name="Rename").click()
+    page.locator('[data-field="name"] .error-message').wait_for()
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.get_by_role("button", name="Delete this course").click()
+    page.wait_for_url("**/courses")
+    gone = httpx.get(f"{site.base_url}/api/v1/courses/{course_id}", headers=headers)
+    assert gone.status_code == 404
+
+
 def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
     page = coach_page
     page.goto("/")
@@ -213,25 +351,150 @@ def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
     screenshot(page, "course")
 
 
-def test_a_done_solve_draws_four_charts_and_its_finish_time(coach_page, site: Site):
+def _solve(site: Site) -> dict:
+    return httpx.get(
+        f"{site.base_url}/api/v1/solves/{site.solve_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+
+
+def test_a_done_solve_draws_its_charts_strategies_and_km_table(coach_page, site: Site):
     page = coach_page
     page.goto(f"/solves/{site.solve_id}")
     finish = page.locator(".finish-time")
     finish.wait_for(timeout=60_000)
-    solve = httpx.get(
-        f"{site.base_url}/api/v1/solves/{site.solve_id}",
-        headers={"Authorization": f"Bearer {site.token}"},
-    ).json()
+    solve = _solve(site)
     minutes, seconds = divmod(round(solve["result"]["total_time_s"]), 60)
     assert finish.inner_text() == f"{minutes}:{seconds:02d}"
-    page.locator(".chart-stack .main-svg").first.wait_for()
+    page.locator(".chart-stack .main-svg").first.wait_for(timeout=60_000)
     traces = page.evaluate(
         "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.x.length])"
     )
-    by_axis = {axis: length for axis, _, length in traces if axis in ("y", "y2", "y3", "y4")}
     steps = len(solve["result"]["power_w"])
-    assert by_axis == {"y": 801, "y2": steps + 1, "y3": steps + 1, "y4": steps + 1}
+    lengths = {(axis, name): length for axis, name, length in traces}
+    assert lengths[("y", "Elevation")] == 801  # the demo course's 801 points
+    assert lengths[("y2", "Optimal power")] == steps + 1
+    assert lengths[("y3", "Speed")] == lengths[("y4", "W' balance")] == steps + 1
+    assert ("y2", "Best constant power") in lengths
+    modes = {name for axis, name, _ in traces if axis == "y5"}
+    assert "At CP" in modes and len(modes) == 5  # the legend names every mode
+    # the strategies side by side: the optimum first, the best constant power behind it
+    table = page.locator(".strategy-table")
+    assert table.locator("thead th").all_inner_texts() == ["Optimal", "Best constant power"]
+    finish_row = table.locator("tbody tr").first.locator("td").all_inner_texts()
+    assert finish_row[0] == f"{minutes}:{seconds:02d}"
+    assert re.fullmatch(r"\d+:\d\d", finish_row[1])
+    # 20 km: one row per kilometre
+    assert page.locator(".km-table tbody tr").count() == 20
     screenshot(page, "solve")
+
+
+def test_the_plan_downloads_in_each_format_the_solve_offers(coach_page, site: Site):
+    page = coach_page
+    page.goto(f"/solves/{site.solve_id}")
+    page.locator(".downloads a").first.wait_for(timeout=60_000)
+    assert page.locator(".downloads a").all_inner_texts() == ["CSV", "JSON"]
+    with page.expect_download() as download:
+        page.get_by_role("link", name="CSV", exact=True).click()
+    header = download.value.path().read_text().splitlines()[0]
+    assert header == "distance_m,power_w,speed_mps,time_s,w_j,mode"
+
+
+def _self_paced_ride(tmp_path) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """The demo athlete on the demo course as many ride it: 300 W for the first 2 km, then
+    235 W, simulated: its finish time, and its recording once a second with distance."""
+    course = read_course(_written(tmp_path / "demo.csv", demo_course_csv()))
+    profile = parse_athlete(SUBJECT_14_PROFILE)
+    plan = PowerPlan(
+        distance_m=np.array([0.0, 2_000.0, course.distance_m[-1]]),
+        power_w=np.array([300.0, 235.0]),
+    )
+    ridden = simulate(course, rider_of(profile), physiology_of(profile), plan)
+    time_s = np.arange(0.0, np.ceil(ridden.time_s[-1]) + 1.0)
+    distance_m = np.interp(time_s, ridden.time_s, ridden.distance_m)
+    power_w = np.where(distance_m < 2_000.0, 300.0, 235.0)
+    return float(ridden.time_s[-1]), time_s, distance_m, power_w
+
+
+def _written(path, data: bytes):
+    path.write_bytes(data)
+    return path
+
+
+def test_a_chosen_ride_is_compared_with_the_optimum_per_km(coach_page, site: Site, tmp_path):
+    ride = tmp_path / "ride.csv"
+    finish_s, time_s, distance_m, power_w = _self_paced_ride(tmp_path)
+    write_csv(ride, time_s, power_w, distance_m=distance_m)
+    uploaded = httpx.post(
+        f"{site.base_url}/api/v1/athletes/{site.athlete_id}/tests",
+        files={"file": ("ride.csv", ride.read_bytes(), "text/csv")},
+        data={"kind": "ride"},
+        headers={"Authorization": f"Bearer {site.token}"},
+    )
+    assert uploaded.status_code == 202, uploaded.text
+    page = coach_page
+    page.goto(f"/solves/{site.solve_id}")
+    page.locator(".strategy-table").wait_for(timeout=60_000)
+    page.get_by_label("Self-paced ride to compare").select_option(str(uploaded.json()["id"]))
+    page.locator(".chart-lost .main-svg").first.wait_for(timeout=60_000)
+    heads = page.locator(".strategy-table thead th").all_inner_texts()
+    assert heads == ["Optimal", "Best constant power", "Self-paced ride"]
+    # the ride's clock stops at its first once-a-second sample on the finish line
+    minutes, seconds = divmod(int(np.ceil(finish_s)), 60)
+    ridden = page.locator(".strategy-table tbody tr").first.locator("td").nth(2).inner_text()
+    assert ridden == f"{minutes}:{seconds:02d}"
+    lost = page.evaluate("document.querySelector('.chart-lost').data[0].y.length")
+    assert lost == 20
+    names = page.evaluate("document.querySelector('.chart-stack').data.map(t => t.name)")
+    assert "Self-paced ride" in names
+    screenshot(page, "solve-ride")
+
+
+def test_a_new_solve_shows_a_refused_option_next_to_its_field(coach_page, site: Site):
+    page = coach_page
+    page.goto("/solves/new")
+    page.get_by_label("Athlete").select_option(label="Subject 14 (Table II)")
+    page.get_by_label("Start speed (m/s)").fill("50")
+    page.get_by_label("Air temperature (°C)").fill("20")
+    page.get_by_role("button", name="Start the solve").click()
+    message = page.locator('[data-field="v0_mps"] .error-message')
+    message.wait_for()
+    assert "v0_mps" in message.inner_text() and "30" in message.inner_text()
+    screenshot(page, "new-solve-error")
+    page.get_by_label("Start speed (m/s)").fill("5")
+    page.get_by_role("button", name="Start the solve").click()
+    page.wait_for_url(re.compile(r"/solves/\d+$"))
+    page.locator("h1", has_text="Subject 14 (Table II) on ").wait_for()
+
+
+def test_the_password_changes_with_the_current_one_then_signing_out_everywhere(page, site: Site):
+    first = session_cookies(site, ACCOUNT_EMAIL, OTHER_PASSWORD)
+    page.context.add_cookies(session_cookies(site, ACCOUNT_EMAIL, OTHER_PASSWORD))
+    page.goto("/account")
+    page.get_by_role("heading", name="Change the password").wait_for()
+    form = page.locator("form").filter(has=page.get_by_role("button", name="Change the password"))
+    form.get_by_label("Current password").fill("not the password")
+    form.get_by_label("New password").fill("a brand new passphrase")
+    form.get_by_role("button", name="Change the password").click()
+    message = form.locator('[data-field="current_password"] .error-message')
+    message.wait_for()
+    assert "current password is not right" in message.inner_text()
+    screenshot(page, "account-error")
+    form.get_by_label("Current password").fill(OTHER_PASSWORD)
+    form.get_by_role("button", name="Change the password").click()
+    page.get_by_text("Your password is changed").wait_for()
+    # the other sign-in has ended; this browser is still signed in
+    me = f"{site.base_url}/api/v1/users/me"
+    assert httpx.get(me, cookies={c["name"]: c["value"] for c in first}).status_code == 401
+    page.reload()
+    page.get_by_role("heading", name="Sign out everywhere").wait_for()
+    screenshot(page, "account")
+    everywhere = page.locator("form").filter(
+        has=page.get_by_role("button", name="Sign out everywhere")
+    )
+    everywhere.get_by_label("Password").fill("a brand new passphrase")
+    everywhere.get_by_role("button", name="Sign out everywhere").click()
+    page.get_by_role("button", name="Sign in").wait_for()
 
 
 def test_another_coachs_athlete_and_an_unknown_path_show_not_found(coach_page, site: Site):
@@ -270,6 +533,7 @@ def test_nothing_scrolls_sideways_at_375_px(coach_page, site: Site):
         "/courses",
         f"/courses/{site.course_id}",
         "/solves/new",
+        f"/solves/{site.solve_id}",
         "/account",
         "/nowhere",
     ):
