@@ -84,6 +84,15 @@ def _noiseless(subject: int, power_w: float, recovery_s: int, **kw):
     )
 
 
+def _sub14_with(recovery_s: int, stretch: slice, power_w):
+    """Sub 14's noiseless test recovering at 160 W for `recovery_s`, `stretch` ridden at
+    `power_w` instead."""
+    time_s, power = _noiseless(14, 160, recovery_s)
+    power = power.copy()
+    power[stretch] = power_w
+    return time_s, power
+
+
 @pytest.mark.parametrize("subject", sorted(TABLE_II))
 def test_fit_recovers_table_ii_from_noisy_tests(subject):
     """The fit returns Table II's a and b; saturated tests are found and kept out of it."""
@@ -259,10 +268,9 @@ def test_recovery_above_cp_is_refused():
 
 def test_recovery_averaging_above_cp_is_refused():
     """Surges of 20 s (too short for a hard phase) every 31 s average above CP: no recovery."""
-    time_s, power = _noiseless(14, 160, 300)
     recovery = slice(720 + 15, 720 + 300 - 15)
-    power = power.copy()
-    power[recovery] = np.where(np.arange(270) % 31 < 20, 3.0 * TABLE_II[14]["cp_w"], 200.0)
+    surges_w = np.where(np.arange(270) % 31 < 20, 3.0 * TABLE_II[14]["cp_w"], 200.0)
+    time_s, power = _sub14_with(300, recovery, surges_w)
     with pytest.raises(InputError, match=r"averages .* not below CP"):
         _analyse(14, time_s, power)
 
@@ -297,9 +305,7 @@ def test_every_generated_interval_test_is_recognised(subject):
 
 def test_an_effort_before_the_cp4_interval_is_not_the_protocol():
     """A 60 s surge at 400 W in the warm-up makes three efforts above CP where Fig. 4 has two."""
-    time_s, power = _noiseless(14, 160, 120)
-    power = power.copy()
-    power[200:260] = 400.0
+    time_s, power = _sub14_with(120, slice(200, 260), 400.0)
     with pytest.raises(
         InputError, match=r"holds 3 efforts above CP \(242 W\) .* minutes 3, 10, 14"
     ):
@@ -308,18 +314,15 @@ def test_an_effort_before_the_cp4_interval_is_not_the_protocol():
 
 def test_a_long_first_effort_is_not_a_cp4_interval():
     """A step test's 3-min steps above CP: its first hard phase lasts far longer than 2 min."""
-    time_s, power = _noiseless(14, 160, 600)
-    power = power.copy()
-    power[600:1020] = 260.0  # 7 min at 260 W instead of 2 min at CP4 = 274.7 W, then 3 min rest
+    # 7 min at 260 W instead of 2 min at CP4 = 274.7 W, then 3 min rest
+    time_s, power = _sub14_with(600, slice(600, 1020), 260.0)
     with pytest.raises(InputError, match=r"first effort above CP \(242 W\) lasts 420 s"):
         _analyse(14, time_s, power)
 
 
 def test_a_last_effort_that_does_not_fade_is_not_an_all_out():
     """3 min at a steady 300 W after the recovery: no sprint, no fade towards CP."""
-    time_s, power = _noiseless(14, 160, 120)
-    power = power.copy()
-    power[840:1020] = 300.0
+    time_s, power = _sub14_with(120, slice(840, 1020), 300.0)
     with pytest.raises(
         InputError, match=r"does not fade as an all-out does \(first 30 s 300 W, last 30 s 300 W\)"
     ):

@@ -16,6 +16,7 @@ from service.service_setup import PASSWORD, SUBJECT_14, make_user
 from synthetic import synthetic_three_minute_test
 from writers import write_csv, write_fit
 
+API = "/api/v1"
 JOB_TIMEOUT_S = 60.0
 POLL_S = 0.05
 COURSE_M = 2_000.0
@@ -73,6 +74,18 @@ def ride_csv(tmp_path: Path, length_m: float = COURSE_M, *, power_w: float = 250
     name = f"ride-{length_m:.0f}.csv"
     power = np.full(time_s.size, power_w)
     return write_csv(tmp_path / name, time_s, power, distance_m=distance_m).read_bytes()
+
+
+def upload_test(
+    client: Any, athlete_id: int, name: str, data: bytes, headers: dict[str, str], kind: str = "3mt"
+) -> Any:
+    """POST the file `name` with `data` as the athlete's lab test of `kind`; the answer."""
+    return client.post(
+        f"{API}/athletes/{athlete_id}/tests",
+        files={"file": (name, data)},
+        data={"kind": kind},
+        headers=headers,
+    )
 
 
 def wait_until(

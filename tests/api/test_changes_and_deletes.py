@@ -9,7 +9,7 @@ import numpy as np
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, course_csv, make_person, wait_until
+from .api_setup import SUBJECT_14, course_csv, make_person, upload_test, wait_until
 from writers import write_csv
 
 API = "/api/v1"
@@ -32,12 +32,7 @@ def test_a_failed_test_is_run_again_and_a_test_is_deleted(
     athlete_id = new_athlete(client, coach.headers)
     time_s = np.arange(SHORT_TEST_S, dtype=float)
     data = write_csv(tmp_path / "short.csv", time_s, np.full(time_s.size, 400.0)).read_bytes()
-    upload = client.post(
-        f"{API}/athletes/{athlete_id}/tests",
-        files={"file": ("short.csv", data)},
-        data={"kind": "3mt"},
-        headers=coach.headers,
-    )
+    upload = upload_test(client, athlete_id, "short.csv", data, coach.headers)
     assert upload.status_code == 202, upload.text
     url = upload.headers["location"]
     failed = wait_until(client, url, coach.headers)

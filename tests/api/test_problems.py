@@ -15,7 +15,14 @@ from pacinglab.jobs.runtime import Runtime
 from pacinglab.labtests.models import LabTest
 from pacinglab.settings import Settings
 
-from .api_setup import SUBJECT_14, course_csv, make_person, three_minute_test_fit, wait_until
+from .api_setup import (
+    SUBJECT_14,
+    course_csv,
+    make_person,
+    three_minute_test_fit,
+    upload_test,
+    wait_until,
+)
 from .conftest import MAX_UPLOAD_BYTES, TestClient
 from synthetic import synthetic_three_minute_test
 from writers import write_fit
@@ -107,11 +114,8 @@ def test_a_test_that_is_not_done_is_a_conflict(recorded_client, tmp_path: Path) 
     client, queue = recorded_client
     coach = make_person(client.app.state.runtime, "coach@example.org")
     athlete = new_athlete(client, coach)
-    upload = client.post(
-        f"{API}/athletes/{athlete['id']}/tests",
-        files={"file": ("3mt.fit", three_minute_test_fit(tmp_path))},
-        data={"kind": "3mt"},
-        headers=coach.headers,
+    upload = upload_test(
+        client, athlete["id"], "3mt.fit", three_minute_test_fit(tmp_path), coach.headers
     )
     assert upload.status_code == 202
     assert queue.jobs == [("labtest", upload.json()["id"])]  # enqueued once committed
@@ -140,12 +144,7 @@ def test_a_file_that_is_not_a_3mt_fails_and_cannot_be_applied(client, tmp_path: 
     athlete = new_athlete(client, coach)
     time_s, power_w = synthetic_three_minute_test(242.0, 2000.0, 0.3, seed=1)
     sprint = write_fit(tmp_path / "sprint.fit", time_s, power_w).read_bytes()
-    upload = client.post(
-        f"{API}/athletes/{athlete['id']}/tests",
-        files={"file": ("sprint.fit", sprint)},
-        data={"kind": "3mt"},
-        headers=coach.headers,
-    )
+    upload = upload_test(client, athlete["id"], "sprint.fit", sprint, coach.headers)
     assert upload.status_code == 202, upload.text
     test = wait_until(client, upload.headers["location"], coach.headers)
     assert test["status"] == "failed"
@@ -191,12 +190,7 @@ def test_uploads_over_the_limit_are_413_and_leave_nothing(
 def test_garbage_uploads_are_422_and_leave_nothing(client, runtime: Runtime) -> None:
     coach = make_person(runtime, "coach@example.org")
     athlete = new_athlete(client, coach)
-    test = client.post(
-        f"{API}/athletes/{athlete['id']}/tests",
-        files={"file": ("3mt.fit", b"this is not a FIT file")},
-        data={"kind": "3mt"},
-        headers=coach.headers,
-    )
+    test = upload_test(client, athlete["id"], "3mt.fit", b"this is not a FIT file", coach.headers)
     assert_problem(test, 422, "3mt.fit is not a FIT file")
     course = client.post(
         f"{API}/courses",
@@ -204,12 +198,7 @@ def test_garbage_uploads_are_422_and_leave_nothing(client, runtime: Runtime) -> 
         headers=coach.headers,
     )
     assert_problem(course, 422, "course.csv")
-    wrong_kind = client.post(
-        f"{API}/athletes/{athlete['id']}/tests",
-        files={"file": ("3mt.fit", b"x")},
-        data={"kind": "marathon"},
-        headers=coach.headers,
-    )
+    wrong_kind = upload_test(client, athlete["id"], "3mt.fit", b"x", coach.headers, kind="marathon")
     assert_problem(wrong_kind, 422)
     assert stored_uploads(runtime) == (0, 0, [])
     assert client.get(f"{API}/courses", headers=coach.headers).json()["total"] == 0

@@ -89,26 +89,27 @@ class RideTrace:
                 f"the simulated ride stalled at {result.stalled_at_m / 1000:.2f} km: it does not "
                 "finish the course, so there is no ride to compare"
             )
-        return cls(
-            distance_m=result.distance_m,
-            time_s=result.time_s,
-            power_w=result.power_w,
-            speed_mps=result.speed_mps,
-            w_j=result.w_j,
-            source="simulation",
-        )
+        return cls._at_edges(result, "simulation")
 
     @classmethod
     def from_solution(cls, solution: PacingSolution) -> RideTrace:
         """A pacing solution at its step edges (a stored one: `PacingSolution.from_dict`)."""
+        return cls._at_edges(solution, "solution", tuple(solution.notes))
+
+    @classmethod
+    def _at_edges(
+        cls, ridden: SimulationResult | PacingSolution, source: str, notes: tuple[str, ...] = ()
+    ) -> RideTrace:
+        """The distance, time, power, speed and W' balance that a simulated ride and a pacing
+        solution both carry at their step edges."""
         return cls(
-            distance_m=solution.distance_m,
-            time_s=solution.time_s,
-            power_w=solution.power_w,
-            speed_mps=solution.speed_mps,
-            w_j=solution.w_j,
-            source="solution",
-            notes=tuple(solution.notes),
+            distance_m=ridden.distance_m,
+            time_s=ridden.time_s,
+            power_w=ridden.power_w,
+            speed_mps=ridden.speed_mps,
+            w_j=ridden.w_j,
+            source=source,
+            notes=notes,
         )
 
     @classmethod

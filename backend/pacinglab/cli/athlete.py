@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from pacinglab.cli.output import EXIT_OK, print_json
-from pacinglab.cli.parser import Parser, add_command, missing_subcommand
+from pacinglab.cli.parser import add_command, add_group
 from pacinglab.errors import InputError
 
 
@@ -41,13 +41,9 @@ def _cmd_athlete_check(args: argparse.Namespace) -> int:
 
 def register(commands: Any) -> None:
     """Add the athlete commands to the `pacinglab` command tree."""
-    athlete = commands.add_parser(
-        "athlete", help="Create or check an athlete.json.", description="Manage athlete files."
+    athlete_commands = add_group(
+        commands, "athlete", "Create or check an athlete.json.", "Manage athlete files."
     )
-    athlete_commands = athlete.add_subparsers(
-        dest="athlete_command", metavar="ACTION", parser_class=Parser
-    )
-    athlete.set_defaults(handler=lambda _args: missing_subcommand(athlete))
     init = add_command(
         athlete_commands,
         "init",

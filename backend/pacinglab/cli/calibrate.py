@@ -9,8 +9,15 @@ from typing import Any
 
 import numpy as np
 
-from pacinglab.cli.output import EXIT_INPUT, EXIT_OK, fmt, print_json, print_warnings
-from pacinglab.cli.parser import Parser, add_command, missing_subcommand
+from pacinglab.cli.output import (
+    EXIT_INPUT,
+    EXIT_OK,
+    fmt,
+    print_json,
+    print_lines,
+    print_warnings,
+)
+from pacinglab.cli.parser import add_command, add_group
 from pacinglab.errors import InputError
 
 
@@ -152,8 +159,7 @@ def _cmd_fit_curve(args: argparse.Namespace) -> int:
         print_json(document)
         return EXIT_OK
     print(f"Power-duration curve from {len(rides)} ride(s)")
-    for line in fit.summary_lines():
-        print(f"  {line}")
+    print_lines(fit.summary_lines())
     print_warnings(fit.warnings)
     return EXIT_OK
 
@@ -221,13 +227,13 @@ def register(commands: Any) -> None:
     info.add_argument("file", metavar="FILE", help="FIT, TCX, GPX or CSV file")
     info.add_argument("--json", action="store_true", help="print JSON")
 
-    fit = commands.add_parser(
+    fit_commands = add_group(
+        commands,
         "fit",
-        help="Fit models: 3mt, recovery, curve.",
-        description=("Fit the athlete's models from test files."),
+        "Fit models: 3mt, recovery, curve.",
+        "Fit the athlete's models from test files.",
+        metavar="MODEL",
     )
-    fit_commands = fit.add_subparsers(dest="fit_command", metavar="MODEL", parser_class=Parser)
-    fit.set_defaults(handler=lambda _args: missing_subcommand(fit))
 
     three = add_command(
         fit_commands,
@@ -237,10 +243,7 @@ def register(commands: Any) -> None:
         _cmd_fit_3mt,
     )
     three.add_argument("file", metavar="FILE", help="the 3MT recording (warm-up may be included)")
-    three.add_argument("--json", action="store_true", help="print JSON")
-    three.add_argument(
-        "--update-athlete", metavar="ATHLETE_JSON", help="write cp_w, awc_j, alpha_per_s into it"
-    )
+    _add_fit_output(three, "cp_w, awc_j, alpha_per_s")
 
     recovery = add_command(
         fit_commands,
@@ -259,10 +262,7 @@ def register(commands: Any) -> None:
         help="max-power slope (Eq. 5), 1/s: corrects for the tank left at the end of the all-out",
     )
     recovery.add_argument("--athlete", metavar="ATHLETE_JSON", help="take CP, AWC, alpha from it")
-    recovery.add_argument("--json", action="store_true", help="print JSON")
-    recovery.add_argument(
-        "--update-athlete", metavar="ATHLETE_JSON", help="write recovery_a, recovery_b_w into it"
-    )
+    _add_fit_output(recovery, "recovery_a, recovery_b_w")
 
     curve = add_command(
         fit_commands,
@@ -297,6 +297,12 @@ def register(commands: Any) -> None:
         help="W' balance model (default: all, side by side)",
     )
     wbal.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _add_fit_output(parser: argparse.ArgumentParser, fitted: str) -> None:
+    """--json, and --update-athlete that writes the `fitted` numbers into an athlete file."""
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("--update-athlete", metavar="ATHLETE_JSON", help=f"write {fitted} into it")
 
 
 def _durations(text: str) -> list[int]:

@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from pacinglab.cli.output import EXIT_OK, print_json
-from pacinglab.cli.parser import Parser, add_command, missing_subcommand
+from pacinglab.cli.parser import add_command, add_group
 
 
 def _cmd_course_info(args: argparse.Namespace) -> int:
@@ -41,13 +41,9 @@ def _cmd_course_export(args: argparse.Namespace) -> int:
 
 def register(commands: Any) -> None:
     """Add the courses commands to the `pacinglab` command tree."""
-    course = commands.add_parser(
-        "course", help="Import, inspect and export courses.", description="Courses."
+    course_commands = add_group(
+        commands, "course", "Import, inspect and export courses.", "Courses."
     )
-    course_commands = course.add_subparsers(
-        dest="course_command", metavar="ACTION", parser_class=Parser
-    )
-    course.set_defaults(handler=lambda _args: missing_subcommand(course))
     course_info = add_command(
         course_commands,
         "info",

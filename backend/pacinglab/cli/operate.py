@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from pacinglab import __version__
 from pacinglab.cli.output import EXIT_OK
-from pacinglab.cli.parser import Parser, add_command, missing_subcommand
+from pacinglab.cli.parser import add_command, add_group
 from pacinglab.errors import InputError
 
 if TYPE_CHECKING:
@@ -266,13 +266,9 @@ def register(commands: Any) -> None:
         "behind a proxy that keeps its own access log",
     )
 
-    users = commands.add_parser(
-        "users", help="Create accounts of the web service.", description="Accounts."
+    users_commands = add_group(
+        commands, "users", "Create accounts of the web service.", "Accounts."
     )
-    users_commands = users.add_subparsers(
-        dest="users_command", metavar="ACTION", parser_class=Parser
-    )
-    users.set_defaults(handler=lambda _args: missing_subcommand(users))
     users_create = add_command(
         users_commands,
         "create",
@@ -285,13 +281,9 @@ def register(commands: Any) -> None:
     users_create.add_argument("--role", required=True, choices=["coach", "athlete"])
     users_create.add_argument("--password", help="at least 10 characters")
 
-    tokens = commands.add_parser(
-        "tokens", help="Create API tokens.", description="API tokens of the web service."
+    tokens_commands = add_group(
+        commands, "tokens", "Create API tokens.", "API tokens of the web service."
     )
-    tokens_commands = tokens.add_subparsers(
-        dest="tokens_command", metavar="ACTION", parser_class=Parser
-    )
-    tokens.set_defaults(handler=lambda _args: missing_subcommand(tokens))
     tokens_create = add_command(
         tokens_commands,
         "create",
@@ -303,11 +295,7 @@ def register(commands: Any) -> None:
     tokens_create.add_argument("--email", required=True, help="the user's sign-in address")
     tokens_create.add_argument("--name", default="cli", help="what the token is for (cli)")
 
-    db = commands.add_parser(
-        "db", help="Migrate the database.", description="The web service's database."
-    )
-    db_commands = db.add_subparsers(dest="db_command", metavar="ACTION", parser_class=Parser)
-    db.set_defaults(handler=lambda _args: missing_subcommand(db))
+    db_commands = add_group(commands, "db", "Migrate the database.", "The web service's database.")
     add_command(
         db_commands,
         "upgrade",

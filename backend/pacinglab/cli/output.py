@@ -37,6 +37,11 @@ def fmt(value: float | None, spec: str = ".1f", unit: str = "") -> str:
     return f"{value:{spec}}{unit}"
 
 
+def print_lines(lines: Sequence[str], label: str = "") -> None:
+    """Each line indented by two spaces under the heading just printed, after `label`."""
+    for line in lines:
+        print(f"  {label}{line}")
+
+
 def print_warnings(warnings: Sequence[str]) -> None:
-    for warning in warnings:
-        print(f"  warning: {warning}")
+    print_lines(warnings, "warning: ")

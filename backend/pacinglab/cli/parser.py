@@ -32,6 +32,19 @@ def add_command(
     return parser
 
 
+def add_group(
+    commands: Any, name: str, help_text: str, description: str, metavar: str = "ACTION"
+) -> Any:
+    """A command group (`pacinglab NAME ACTION`): the sub-parsers its actions are added to.
+
+    Run without an action, the group prints its help on stderr and exits 2.
+    """
+    group = commands.add_parser(name, help=help_text, description=description)
+    actions = group.add_subparsers(dest=f"{name}_command", metavar=metavar, parser_class=Parser)
+    group.set_defaults(handler=lambda _args: missing_subcommand(group))
+    return actions
+
+
 def missing_subcommand(parser: argparse.ArgumentParser) -> int:
     """A command group run without its action: its help on stderr, exit 2."""
     parser.print_help(sys.stderr)

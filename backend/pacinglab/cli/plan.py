@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from pacinglab.cli.output import EXIT_OK, jsonable
+from pacinglab.cli.output import EXIT_OK, jsonable, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
 from pacinglab.text import clock_text, read_input_bytes, write_atomically
@@ -138,8 +138,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print("  note: give --course COURSE to ride the plan in the simulator and see its cost")
     if args.format in ("zwo", "mrc"):
         print(f"  note: powers are fractions of FTP = CP = {plan.critical_power_w:.0f} W")
-    for note in plan.notes:
-        print(f"  note: {note}")
+    print_lines(plan.notes, "note: ")
     return EXIT_OK
 
 

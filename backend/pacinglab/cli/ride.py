@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from pacinglab.cli.output import EXIT_OK, print_json
+from pacinglab.cli.output import EXIT_OK, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
 from pacinglab.physics.splits import at_whole_km
@@ -106,8 +106,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         print_json(report.to_dict())
         return EXIT_OK
     print(f"replay of {args.file} ({course.length_m / 1000:.1f} km)")
-    for line in report.summary_lines():
-        print(f"  {line}")
+    print_lines(report.summary_lines())
     return EXIT_OK
 
 

@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from pacinglab.cli.output import EXIT_OK, jsonable, print_json
+from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.cli.ride import add_ride_options, ride_request
 from pacinglab.text import clock_text, write_atomically
@@ -49,8 +49,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     else:
         print(f"finish {clock_text(ridden_s + total_s)} from the course start ({total_s:.1f} s "
               f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
-    for note in solution.notes:
-        print(f"  note: {note}")
+    print_lines(solution.notes, "note: ")
     if args.output:
         print(f"wrote {args.output}")
     return EXIT_OK
@@ -116,8 +115,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     )
     for name, comparison in comparisons.items():
         print(f"\n{name} against the optimal:")
-        for line in comparison.summary_lines():
-            print(f"  {line}")
+        print_lines(comparison.summary_lines())
     return EXIT_OK
 
 

@@ -346,16 +346,7 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
             f"{left}; a and b need tests at two or more recovery powers: add a shorter or "
             "harder recovery"
         )
-        return RecoveryFit(
-            recovery_a=None,
-            recovery_b_w=None,
-            points=points,
-            r_squared=None,
-            rms_residual_w=None,
-            tests=tuple(analyses),
-            warnings=tuple(warnings),
-            reason=reason,
-        )
+        return _refused_fit(points, analyses, warnings, reason)
 
     p_w = np.array([p.recovery_power_w for p in points])
     p_adj_w = np.array([p.adjusted_power_w for p in points])
@@ -368,16 +359,7 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
         r_squared = 1.0 - float(np.sum(residual_w**2)) / spread if spread > 0 else None
     refusal = _implausible_line(float(a), float(b_w), cp_w)
     if refusal is not None:
-        return RecoveryFit(
-            recovery_a=None,
-            recovery_b_w=None,
-            points=points,
-            r_squared=r_squared,
-            rms_residual_w=rms_residual_w,
-            tests=tuple(analyses),
-            warnings=tuple(warnings),
-            reason=refusal,
-        )
+        return _refused_fit(points, analyses, warnings, refusal, r_squared, rms_residual_w)
     if a * cp_w + b_w > cp_w:
         zero_recovery_w = (cp_w - b_w) / a
         warnings.append(
@@ -393,6 +375,27 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
         rms_residual_w=rms_residual_w,
         tests=tuple(analyses),
         warnings=tuple(warnings),
+    )
+
+
+def _refused_fit(
+    points: tuple[RecoveryPoint, ...],
+    analyses: Sequence[IntervalTestAnalysis],
+    warnings: Sequence[str],
+    reason: str,
+    r_squared: float | None = None,
+    rms_residual_w: float | None = None,
+) -> RecoveryFit:
+    """No a and b: the fit's points and tests as they are, with the `reason` to act on."""
+    return RecoveryFit(
+        recovery_a=None,
+        recovery_b_w=None,
+        points=points,
+        r_squared=r_squared,
+        rms_residual_w=rms_residual_w,
+        tests=tuple(analyses),
+        warnings=tuple(warnings),
+        reason=reason,
     )
 
 
