@@ -119,8 +119,7 @@ def register(commands: Any) -> None:
         "pacinglab simulate --course stage.gpx --athlete athlete.json --power 250",
         _cmd_simulate,
     )
-    sim.add_argument("--course", required=True, metavar="COURSE")
-    add_ride_options(sim)
+    add_ride_options(sim, course=True)
     source = sim.add_mutually_exclusive_group(required=True)
     source.add_argument("--power", type=float, metavar="W", help="constant pedal power, W")
     source.add_argument("--plan", metavar="PLAN_CSV", help="CSV with distance_m,power_w steps")
@@ -161,8 +160,11 @@ def register(commands: Any) -> None:
     replay.add_argument("--json", action="store_true", help="print JSON")
 
 
-def add_ride_options(parser: argparse.ArgumentParser) -> None:
-    """The athlete and the conditions: the options every command that rides a course takes."""
+def add_ride_options(parser: argparse.ArgumentParser, *, course: bool = False) -> None:
+    """The athlete and the conditions: the options every command that rides a course takes;
+    with `course`, the required --course COURSE in front of them."""
+    if course:
+        parser.add_argument("--course", required=True, metavar="COURSE")
     parser.add_argument("--athlete", required=True, metavar="ATHLETE_JSON", help="athlete file")
     parser.add_argument("--wind-speed-mps", type=float, default=0.0, help="wind speed, m/s")
     parser.add_argument(

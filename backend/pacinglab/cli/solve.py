@@ -129,8 +129,7 @@ def register(commands: Any) -> None:
         "pacinglab solve --course stage.gpx --athlete athlete.json --preset default -o plan.json",
         _cmd_solve,
     )
-    solve_parser.add_argument("--course", required=True, metavar="COURSE")
-    add_ride_options(solve_parser)
+    add_ride_options(solve_parser, course=True)
     solve_parser.add_argument(
         "--preset",
         default="default",
@@ -168,8 +167,7 @@ def register(commands: Any) -> None:
         "pacinglab compare --course stage.gpx --athlete athlete.json --ride my-ride.fit",
         _cmd_compare,
     )
-    compare.add_argument("--course", required=True, metavar="COURSE")
-    add_ride_options(compare)
+    add_ride_options(compare, course=True)
     compare.add_argument("--ride", metavar="RIDE", help="a recorded ride of the same course")
     compare.add_argument("--preset", default="default", help="solver grid: paper, default or fine")
     compare.add_argument("--json", action="store_true", help="print JSON")
