@@ -19,7 +19,8 @@ a file; the solver's DP itself is too slow without the JIT to run per mutant.
 
 Run: .venv/bin/python benchmarks/mutation.py [--max-children 2] [--time-limit-s 1500]
 then, if the time limit stopped it, `--resume`; after adding tests, `--retest` tests the
-survivors again. (mutmut is in requirements.lock.)
+survivors again; `--only PATTERN` (repeatable) limits any of the three to some functions, e.g.
+`--only 'pacinglab.physiology.recovery.*'`. (mutmut is in requirements.lock.)
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ MUTATE = [
     "pacinglab/physics/dynamics.py",
     "pacinglab/analysis/compare.py",
     "pacinglab/analysis/reasons.py",
+    "pacinglab/analysis/traces.py",
     "pacinglab/solver/solve.py:classify_modes",
 ]
 """What is mutated: a folder, a file, or `file:function,function` (paths under backend/)."""
@@ -157,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
         action="append",
         default=[],
         metavar="PATTERN",
-        help="with --resume or --retest, only the mutants whose names match (fnmatch)",
+        help="only the mutants whose names match (fnmatch); on a fresh run, mutmut's patterns",
     )
     args = parser.parse_args(argv)
     if args.resume or args.retest:
@@ -174,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
                 shutil.copytree(ROOT / "tests", folder, ignore=IGNORE)
     else:
         _prepare_scratch()
-        names = _name_patterns()
+        names = args.only or _name_patterns()
     command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)]
     print(f"in {SCRATCH}: mutmut run on {len(names)} mutants or patterns", flush=True)
     try:

@@ -363,3 +363,54 @@ def test_a_ride_longer_than_the_course_or_without_positions_is_refused():
     nothing = ActivitySeries(time_s=series.time_s, power_w=series.power_w, source_format="fit")
     with pytest.raises(InputError, match="neither positions nor distance, so it cannot be mapped"):
         RideTrace.from_recording(nothing, ROLLING)
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        (
+            {"distance_m": [0.0], "time_s": [0.0]},
+            "a ride needs at least two points along the course",
+        ),
+        (
+            {"distance_m": [[0.0, 1.0]], "time_s": [[0.0, 1.0]]},
+            "a ride needs at least two points along the course",
+        ),
+        ({"time_s": [0.0, 1.0]}, "a ride with 3 distances needs 3 times, got 2"),
+        ({"time_s": [0.0, np.nan, 2.0]}, "a ride's distances and times must be finite numbers"),
+        ({"distance_m": [0.0, np.inf, 2.0]}, "a ride's distances and times must be finite numbers"),
+        ({"distance_m": [0.0, 10.0, 10.0]}, "a ride's distances must strictly increase"),
+        ({"time_s": [0.0, 2.0, 1.0]}, "a ride's elapsed time must never decrease"),
+        (
+            {"power_w": [200.0, 200.0, 200.0]},
+            "a ride with 3 points needs 2 finite values of power_w",
+        ),
+        ({"power_w": [200.0, np.nan]}, "a ride with 3 points needs 2 finite values of power_w"),
+        ({"speed_mps": [5.0, 5.0]}, "a ride with 3 points needs 3 finite values of speed_mps"),
+        ({"w_j": [1.0, np.inf, 1.0]}, "a ride with 3 points needs 3 finite values of w_j"),
+    ],
+)
+def test_each_fault_of_a_ride_trace_is_refused_with_what_is_wrong(fields, message):
+    """Three points 10 m apart, 2 s each, with one field spoiled at a time."""
+    ride = {"distance_m": [0.0, 10.0, 20.0], "time_s": [0.0, 2.0, 4.0], "source": "test"} | fields
+    with pytest.raises(InputError) as refused:
+        RideTrace(**ride)
+    assert str(refused.value) == message
+
+
+def test_a_ride_trace_may_stand_still_in_time_and_holds_float_arrays():
+    """Two points at the same elapsed time are accepted (never decrease, not strictly); the
+    fields become float arrays of the given values, and a missing power stays None."""
+    trace = RideTrace(
+        distance_m=[0, 10, 20],
+        time_s=[0, 0, 4],
+        speed_mps=[5, 5, 5],
+        w_j=[3, 2, 1],
+        source="test",
+    )
+    assert trace.distance_m.dtype == np.float64 and trace.time_s.dtype == np.float64
+    assert trace.distance_m.tolist() == [0.0, 10.0, 20.0]
+    assert trace.time_s.tolist() == [0.0, 0.0, 4.0]
+    assert trace.speed_mps.tolist() == [5.0, 5.0, 5.0] and trace.w_j.tolist() == [3.0, 2.0, 1.0]
+    assert trace.power_w is None
+    assert trace.total_time_s == 4.0

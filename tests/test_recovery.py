@@ -4,6 +4,7 @@ by the model itself, where the true a and b are known (Table II)."""
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -418,3 +419,94 @@ def test_real_rides_and_exercise_tests_are_not_interval_tests(shared_data):
         time_s, power = power_1hz(read_activity(path))
         with pytest.raises(InputError, match=r"not an interval test|no effort above CP|recovery"):
             _analyse(14, time_s, power, label=path.name)
+
+
+# --- the checks of one test's numbers, each at a figure worked out from the protocol -------
+
+
+@pytest.mark.parametrize(
+    ("parameters", "message"),
+    [
+        ({"cp_w": 0.0}, "CP must be a positive number of watts, got 0.0"),
+        ({"cp_w": math.nan}, "CP must be a positive number of watts, got nan"),
+        ({"awc_j": 0.0}, "AWC must be a positive number of joules, got 0.0"),
+        ({"awc_j": math.inf}, "AWC must be a positive number of joules, got inf"),
+        ({"alpha_per_s": 0.0}, "alpha must be a positive rate in 1/s, got 0.0"),
+        ({"alpha_per_s": math.nan}, "alpha must be a positive rate in 1/s, got nan"),
+    ],
+)
+def test_each_athlete_parameter_out_of_range_is_refused_by_name(parameters, message):
+    time_s, power = _noiseless(14, 160, 120)
+    given = {"cp_w": 242.0, "awc_j": 7841.0, "alpha_per_s": 0.0441} | parameters
+    with pytest.raises(InputError) as refused:
+        analyse_interval_test(time_s, power, **given)
+    assert str(refused.value) == message
+
+
+def test_a_cp4_interval_that_spends_more_than_awc_is_refused():
+    """Sub 14's CP4 interval spends 120 s · 7841/240 W = 3920.5 J: more than an AWC of 3000 J."""
+    time_s, power = _noiseless(14, 160, 120)
+    with pytest.raises(
+        InputError,
+        match=r"the CP4 interval \(120 s at 275 W\) spent 392[01] J above CP, outside 0 to AWC "
+        r"\(3000 J\): the protocol's 2 min at CP4 = 254 W spend half of AWC",
+    ):
+        analyse_interval_test(time_s, power, cp_w=242.0, awc_j=3000.0, alpha_per_s=0.0441)
+
+
+def test_a_cp4_interval_that_spends_exactly_awc_passes_that_check():
+    """AWC = the deficit itself is inside 0 to AWC; the test then fails the next check (the
+    all-out spends the true 7841 J tank, so w_rec = 7841 + 858 − 3920.5 J exceeds the deficit)."""
+    time_s, power = _noiseless(14, 160, 120)
+    deficit_j = float((power - 242.0)[600:720].sum())
+    with pytest.raises(InputError, match=r"w_rec = 477[89] J, 858 J more than the 392[01] J"):
+        analyse_interval_test(time_s, power, cp_w=242.0, awc_j=deficit_j, alpha_per_s=0.0441)
+
+
+@pytest.mark.parametrize(("awc_j", "warned"), [(5000.0, True), (5300.0, False)])
+def test_a_deficit_far_from_half_of_awc_is_warned_about(awc_j, warned):
+    """The 3920.5 J of Sub 14's CP4 interval against AWC/2: 1420.5 J off 2500 J is more than a
+    quarter of 5000 J (1250 J); 1270.5 J off 2650 J is less than a quarter of 5300 J (1325 J).
+    60 s at 200 W recover 60 · (242 − 0.0772 · 200 − 222.5) = 243.6 J, so w_rec =
+    7841 + 243.6 − AWC stays between 0 and the deficit and neither test is refused."""
+    time_s, power = _noiseless(14, 200, 60)
+    test = analyse_interval_test(time_s, power, cp_w=242.0, awc_j=awc_j, alpha_per_s=0.0441)
+    assert test.recovered_j == pytest.approx(7841.0 + 243.6 - awc_j, abs=0.5)
+    assert not test.saturated
+    far = [w for w in test.warnings if "far from the AWC/2" in w]
+    if warned:
+        (warning,) = far
+        assert re.fullmatch(
+            r"the CP4 interval spent 392[01] J above CP, far from the AWC/2 = 2500 J the "
+            r"protocol plans; check CP and AWC",
+            warning,
+        )
+    else:
+        assert far == []
+
+
+def test_an_all_out_that_leaves_a_tenth_of_awc_is_warned_about():
+    """With alpha 0.01/s a 60 s all-out leaves (3920.5 + 858) J · e^(−0.01 · effort-seconds)
+    in the tank, over a tenth of 7841 J: the residual estimate is exact for the exponential and
+    the warning gives it."""
+    p = TABLE_II[14]
+    time_s, power = synthetic_interval_test(
+        p["cp_w"],
+        p["awc_j"],
+        0.01,
+        p["recovery_a"],
+        p["recovery_b_w"],
+        recovery_power_w=160,
+        recovery_s=120,
+        seed=0,
+        noise_w=0.0,
+        all_out_shortfall=0.0,
+        meter_resolution_w=0.0,
+        all_out_s=60,
+    )
+    effort_s = sum(RAMP_UP_FRACTIONS) + 60 - len(RAMP_UP_FRACTIONS)
+    left_j = (p["awc_j"] / 2 + 120 * 7.1478) * math.exp(-0.01 * effort_s)
+    test = analyse_interval_test(time_s, power, cp_w=242.0, awc_j=7841.0, alpha_per_s=0.01)
+    assert test.residual_j == pytest.approx(left_j, rel=1e-3)
+    assert f"the all-out ends with about {left_j:.0f} J of 7841 J left" in " ".join(test.warnings)
+    assert test.recovered_j == pytest.approx(120 * 7.1478, abs=0.5)
