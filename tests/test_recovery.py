@@ -463,10 +463,11 @@ def test_a_cp4_interval_that_spends_exactly_awc_passes_that_check():
         analyse_interval_test(time_s, power, cp_w=242.0, awc_j=deficit_j, alpha_per_s=0.0441)
 
 
-@pytest.mark.parametrize(("awc_j", "warned"), [(5000.0, True), (5300.0, False)])
+@pytest.mark.parametrize(("awc_j", "warned"), [(5000.0, True), (5300.0, False), (8080.0, False)])
 def test_a_deficit_far_from_half_of_awc_is_warned_about(awc_j, warned):
     """The 3920.5 J of Sub 14's CP4 interval against AWC/2: 1420.5 J off 2500 J is more than a
-    quarter of 5000 J (1250 J); 1270.5 J off 2650 J is less than a quarter of 5300 J (1325 J).
+    quarter of 5000 J (1250 J); 1270.5 J off 2650 J is less than a quarter of 5300 J (1325 J);
+    AWC 8080 J leaves w_rec = 4.6 J, inside the ±80.8 J margin around 0, which is accepted.
     60 s at 200 W recover 60 · (242 − 0.0772 · 200 − 222.5) = 243.6 J, so w_rec =
     7841 + 243.6 − AWC stays between 0 and the deficit and neither test is refused."""
     time_s, power = _noiseless(14, 200, 60)
@@ -510,3 +511,180 @@ def test_an_all_out_that_leaves_a_tenth_of_awc_is_warned_about():
     assert test.residual_j == pytest.approx(left_j, rel=1e-3)
     assert f"the all-out ends with about {left_j:.0f} J of 7841 J left" in " ".join(test.warnings)
     assert test.recovered_j == pytest.approx(120 * 7.1478, abs=0.5)
+
+
+def test_a_cp_of_half_a_watt_or_an_awc_of_half_a_joule_is_positive():
+    """0.5 W and 0.5 J pass the positivity checks; the test then fails the protocol's."""
+    time_s, power = _noiseless(14, 160, 120)
+    with pytest.raises(InputError, match=r"^this is not an interval test: power stays above CP"):
+        analyse_interval_test(time_s, power, cp_w=0.5, awc_j=7841.0, alpha_per_s=0.0441)
+    with pytest.raises(InputError, match=r"spent 392[01] J above CP, outside 0 to AWC \(0 J\)"):
+        analyse_interval_test(time_s, power, cp_w=242.0, awc_j=0.5, alpha_per_s=0.0441)
+
+
+def test_the_saturation_margin_is_three_sigmas_of_the_hard_seconds_or_a_hundredth_of_awc():
+    """Noiseless: no scatter, so the margin is 1 % of 7841 J. With 2 W of noise the scatter
+    of the CP4 seconds (std of first differences / √2, about 2 W) over the 120 + 180 hard
+    seconds gives 3 · 2 W · √300 ≈ 104 J, more than the 78 J floor."""
+    time_s, power = _noiseless(14, 160, 120)
+    assert _analyse(14, time_s, power).saturation_margin_j == pytest.approx(78.41, rel=1e-12)
+    time_s, power = _interval_test(14, 160, 120, seed=5, noise_w=2.0, meter_resolution_w=0.0)
+    test = _analyse(14, time_s, power)
+    scatter_w = float(np.std(np.diff(power[600:720]))) / math.sqrt(2.0)
+    n_hard_s = (test.cp4_end_s - test.cp4_start_s) + (test.all_out_end_s - test.all_out_start_s)
+    assert scatter_w == pytest.approx(2.0, rel=0.2)
+    assert test.saturation_margin_j == pytest.approx(3 * scatter_w * math.sqrt(n_hard_s))
+    assert test.saturation_margin_j > 90.0
+
+
+def test_the_analysis_reports_the_phases_and_sums_it_found():
+    """Noiseless Sub 14, 600 s warm-up, 120 s at CP4 = 242 + 7841/240 W, 120 s at 160 W:
+    the all-out spends what is left, 7841 − 3920.5 + 857.7 J, less the few joules the residual
+    estimate finds at its end. to_dict gives lists for the tuples."""
+    time_s, power = _noiseless(14, 160, 120)
+    test = _analyse(14, time_s, power, label="sub14.csv")
+    assert test.label == "sub14.csv" and test.alpha_per_s == 0.0441
+    assert test.cp4_power_w == pytest.approx(242.0 + 7841.0 / 240, abs=1e-9)
+    assert (test.recovery_start_s, test.recovery_end_s) == (720.0, 840.0)
+    assert test.all_out_work_above_cp_j + test.residual_j == pytest.approx(
+        7841.0 - 3920.5 + 120 * 7.1478, abs=0.5
+    )
+    assert 0.0 < test.residual_j < 5.0
+    assert test.to_dict()["warnings"] == list(test.warnings)
+    assert test.to_dict()["label"] == "sub14.csv"
+    without = _analyse(14, time_s, power, with_alpha=False)
+    assert without.alpha_per_s is None
+    assert without.warnings[0].startswith("no alpha given, so the all-out")
+    fit = fit_recovery_model([test, _analyse(14, *_noiseless(14, 80, 120), label="b.csv")])
+    point = fit.to_dict()["points"][0]
+    assert point["labels"] == ["b.csv"] and point["recovery_durations_s"] == [120.0]
+
+
+def _blocks(*blocks: tuple[int, float]) -> tuple[np.ndarray, np.ndarray]:
+    """A 1 Hz record of (seconds, watts) blocks."""
+    power = np.concatenate([np.full(seconds, watts) for seconds, watts in blocks])
+    return np.arange(power.size, dtype=float), power
+
+
+@pytest.mark.parametrize(
+    ("time_s", "power_w", "message"),
+    [
+        (
+            np.arange(1800.0),
+            np.full(1799, 150.0),
+            "time (1800 values) and power (1799 values) must be two 1-D series of the same length",
+        ),
+        (
+            np.arange(1800.0),
+            np.where(np.isin(np.arange(1800), (700, 800)), np.nan, 150.0),
+            "power at 700 s is not a number: resample with power_1hz, which fills gaps with 0 W",
+        ),
+        # two seconds are a 1 Hz series; they hold no effort above CP
+        (
+            np.arange(2.0),
+            np.full(2, 150.0),
+            "no effort above CP (242 W) lasting 30 s or more: the interval test needs 2 min at "
+            "CP4 = 275 W after the warm-up",
+        ),
+    ],
+)
+def test_a_record_that_is_no_1_hz_power_series_is_refused_with_its_fault(time_s, power_w, message):
+    with pytest.raises(InputError) as refused:
+        analyse_interval_test(time_s, power_w, cp_w=242.0, awc_j=7841.0, alpha_per_s=0.0441)
+    assert str(refused.value) == message
+
+
+def test_the_cp4_power_in_the_no_effort_message_is_cp_plus_awc_over_240():
+    """CP 241.9 W + 7841 J / 240 s = 274.57 W, which rounds to 275 W (over 241 s: 274.4 W)."""
+    time_s, power = _blocks((1800, 150.0))
+    with pytest.raises(InputError, match=r"needs 2 min at CP4 = 275 W after the warm-up$"):
+        analyse_interval_test(time_s, power, cp_w=241.9, awc_j=7841.0)
+
+
+@pytest.mark.parametrize(
+    ("hard_s", "message"),
+    [
+        # 270 s = 2 · 120 s + the 30 s shortest recovery: could still be a CP4 interval
+        (
+            270,
+            "no all-out effort above CP (242 W) after the CP4 interval that ends at 870 s: the "
+            "record must include the 3-minute all-out",
+        ),
+        (
+            271,
+            "this is not an interval test: power stays above CP (242 W) for 271 s without a "
+            "break, where the protocol (Fig. 4) rides 2 min at CP4 and then recovers below CP "
+            "before the all-out",
+        ),
+    ],
+)
+def test_one_effort_longer_than_two_cp4_intervals_and_a_recovery_is_no_interval_test(
+    hard_s, message
+):
+    time_s, power = _blocks((600, 150.0), (hard_s, 300.0), (600, 150.0))
+    with pytest.raises(InputError) as refused:
+        analyse_interval_test(time_s, power, cp_w=242.0, awc_j=7841.0, alpha_per_s=0.0441)
+    assert str(refused.value) == message
+
+
+@pytest.mark.parametrize(
+    ("efforts", "starts"), [(6, "60, 63, 66, 69, 72, 75"), (7, "60, 63, 66, 69, 72, 75, …")]
+)
+def test_many_efforts_are_listed_by_their_first_six_starting_minutes(efforts, starts):
+    """After 60 min easy, efforts of 60 s every 3 min: the message lists six starts."""
+    time_s, power = _blocks((3600, 150.0), *[(60, 300.0), (120, 150.0)] * efforts)
+    with pytest.raises(InputError) as refused:
+        analyse_interval_test(time_s, power, cp_w=242.0, awc_j=7841.0, alpha_per_s=0.0441)
+    assert str(refused.value) == (
+        f"this is not an interval test: it holds {efforts} efforts above CP (242 W) of 30 s or "
+        f"more (starting at minutes {starts}), where the protocol (Fig. 4) has two: 2 min at CP4 "
+        "and, after a recovery below CP, a 3-minute all-out"
+    )
+
+
+@pytest.mark.parametrize(("all_out_s", "accepted"), [(240, True), (241, False)])
+def test_an_all_out_of_up_to_240_s_is_accepted(all_out_s, accepted):
+    p = TABLE_II[14]
+    time_s, power = synthetic_interval_test(
+        p["cp_w"],
+        p["awc_j"],
+        p["alpha_per_s"],
+        p["recovery_a"],
+        p["recovery_b_w"],
+        recovery_power_w=160,
+        recovery_s=120,
+        seed=0,
+        noise_w=0.0,
+        all_out_shortfall=0.0,
+        meter_resolution_w=0.0,
+        all_out_s=all_out_s,
+    )
+    if accepted:
+        assert _analyse(14, time_s, power).all_out_end_s == 840.0 + 240.0
+    else:
+        with pytest.raises(InputError) as refused:
+            _analyse(14, time_s, power)
+        assert str(refused.value) == (
+            "this is not an interval test: its last effort above CP (242 W) lasts 241 s, where "
+            "the protocol ends with a 3-minute all-out (Fig. 4; 60–240 s above CP accepted)"
+        )
+
+
+@pytest.mark.parametrize(("first_w", "first_shown_w"), [(300.0, 300), (305.5, 306)])
+def test_an_all_out_must_fade_by_5_w_or_2_percent_over_its_first_and_last_30_s(
+    first_w, first_shown_w
+):
+    """A 300 W all-out with a 600 W second just after its first 30 s and just before its last
+    30 s: the means of those 30 s are 300 W (and 305.5 W), a fade of 0 W (5.5 W) under the
+    2 % of 300 W = 6 W an all-out must lose."""
+    time_s, power = _noiseless(14, 160, 120)
+    power = power.copy()
+    power[840:1020] = 300.0
+    power[840:870] = first_w
+    power[[870, 989]] = 600.0
+    with pytest.raises(InputError) as refused:
+        _analyse(14, time_s, power)
+    assert (
+        f"does not fade as an all-out does (first 30 s {first_shown_w} W, last 30 s 300 W)"
+        in str(refused.value)
+    )

@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from scipy.optimize import curve_fit
+from scipy.stats import linregress
 
 from pacinglab.errors import InputError
 from pacinglab.physiology.three_minute_test import (
@@ -325,3 +326,68 @@ def test_refusals_of_a_stored_fit_name_every_failed_check():
     assert "within 2 s of the peak" in refusals[1]
     assert "alpha_per_s = 0.5480 1/s lies outside the athlete range 0.001–0.5 1/s" in refusals[2]
     assert three_minute_test_refusals(_fit(14)) == ()
+
+
+# --- each warning at its threshold and with its number --------------------------------------
+
+
+@pytest.mark.parametrize(("paced_start_s", "warned"), [(7, False), (8, True)])
+def test_a_peak_more_than_10_s_after_the_start_is_a_paced_start(paced_start_s, warned):
+    # The 3 s ramp-up plus the paced seconds put the peak 10 s (not more than PACED_START_S,
+    # no warning) or 11 s after the start.
+    fit = _fit(14, paced_start_s=paced_start_s)
+    assert fit.alpha_fit_start_s - fit.effort_start_s == paced_start_s + 3
+    assert any(w.startswith("paced start") for w in fit.warnings) is warned
+
+
+def test_the_paced_start_warning_gives_the_watts_held_back():
+    # Noiseless Sub 14 pacing at CP + half the available excess: each paced second is
+    # 0.5·(1 − e^−0.0441)·w = 0.02157·w below the available power, and w falls by that much
+    # each second. The ramp-up spends 24.1 + 96.2 J, so the 20 paced seconds start at
+    # w = 7720.7 J: mean shortfall = 0.02157 · 7720.7 · (1 − 0.97843^20) / (20 · 0.02157)
+    # = 136.3 W.
+    fit = _fit(14, paced_start_s=20, noise_w=0.0)
+    (warning,) = fit.warnings
+    assert warning.startswith(
+        "paced start: peak power came 23 s after the start; before it the athlete rode on "
+        "average 136 W below what the fitted model says was available."
+    )
+
+
+@pytest.mark.parametrize(("effort_s", "warned"), [(175, False), (174, True)])
+def test_an_effort_shorter_than_175_s_is_a_short_test(effort_s, warned):
+    fit = _fit(14, effort_s=effort_s)
+    assert fit.effort_duration_s == effort_s
+    assert any(w.startswith("test shorter than 180 s") for w in fit.warnings) is warned
+
+
+@pytest.mark.parametrize(
+    ("options", "rise_w", "t_ratio"),
+    [
+        # a clear rise of 3.2 W (t = 18) is under the 5 W that count as rising
+        ({"end_rise_w": 4.0}, 3.2, 18.4),
+        # 13.2 W over the last 30 s, but within 15 W of noise (t = 1.5, not over 3)
+        ({"end_rise_w": 15.0, "noise_w": 15.0, "seed": 3}, 13.2, 1.46),
+    ],
+)
+def test_power_rising_at_the_end_needs_5_w_and_a_slope_over_three_standard_errors(
+    options, rise_w, t_ratio
+):
+    p = TABLE_II[14]
+    time_s, power = synthetic_three_minute_test(
+        p["cp_w"], p["awc_j"], p["alpha_per_s"], **({"seed": 1} | options)
+    )
+    tail = linregress(np.arange(30.0), power[750:780])
+    assert tail.slope * 29 == pytest.approx(rise_w, abs=0.05)
+    assert tail.slope / tail.stderr == pytest.approx(t_ratio, abs=0.05)
+    fit = fit_three_minute_test(time_s, power)
+    assert not any(w.startswith("power rising") for w in fit.warnings)
+
+
+def test_the_tank_warning_gives_the_share_of_awc_left():
+    # Sub 16's fit leaves 111 J of its 9141 J: 1.2 % (under the 3 % that warn by themselves;
+    # the 4.1 W bias of the last 30 s warns)
+    fit = _fit(16)
+    (warning,) = fit.warnings
+    assert "the fitted model leaves 111 J (1.2 % of AWC) and puts the last 30 s 4.1 W" in warning
+    assert fit.awc_j == pytest.approx(9141.0, abs=1.0)
