@@ -391,3 +391,115 @@ def test_the_tank_warning_gives_the_share_of_awc_left():
     (warning,) = fit.warnings
     assert "the fitted model leaves 111 J (1.2 % of AWC) and puts the last 30 s 4.1 W" in warning
     assert fit.awc_j == pytest.approx(9141.0, abs=1.0)
+
+
+# --- the refusals of a fit at their limits and with their numbers ---------------------------
+
+
+def test_a_fit_exactly_at_every_limit_is_not_refused():
+    # residual 20 W = 8 % of CP 250 W, alpha 0.2 1/s, 1600 J left = 20 % of AWC 8000 J: each at
+    # its limit, not beyond; the paper's area above CP is positive (0.5 J)
+    edge = replace(
+        _fit(14),
+        cp_w=250.0,
+        awc_j=8000.0,
+        residual_w=20.0,
+        alpha_per_s=0.2,
+        tank_left_j=1600.0,
+        awc_naive_j=0.5,
+    )
+    assert three_minute_test_refusals(edge) == ()
+    assert three_minute_test_refusals(replace(edge, awc_naive_j=0.0))[0].startswith(
+        "the paper's area above CP (Fig. 2) is 0 J, not positive"
+    )
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"cp_w": 50.0, "residual_w": 1.0},
+        {"cp_w": 700.0},
+        {"awc_j": 500.0, "tank_left_j": 0.0},
+        {"awc_j": 60000.0},
+        {"alpha_per_s": 0.001},
+        {"alpha_per_s": 0.2},
+    ],
+)
+def test_a_fit_at_an_end_of_the_athlete_ranges_lies_inside_them(fields):
+    assert three_minute_test_refusals(replace(_fit(14), **fields)) == ()
+
+
+def test_each_refusal_gives_its_numbers():
+    clean = _fit(14)
+    (residual,) = three_minute_test_refusals(replace(clean, cp_w=250.0, residual_w=225.0))
+    assert residual.endswith("the fit's residual is 225 W RMS, 90 % of CP (a 3MT stays within 8 %)")
+    (sprint,) = three_minute_test_refusals(replace(clean, alpha_per_s=0.25))
+    assert sprint == (
+        "the power falls to its plateau within 4 s of the peak (alpha 0.250 1/s): that is a "
+        "sprint, not the fade of a 3MT, which takes 5 s or more"
+    )
+    (plateau,) = three_minute_test_refusals(replace(clean, awc_j=8000.0, tank_left_j=7200.0))
+    assert plateau.endswith("the fitted fade leaves 90 % of AWC (a 3MT leaves under 20 %)")
+    # an AWC of 0.5 J is positive, so 0.4 J left is 80 % of it
+    tiny = three_minute_test_refusals(replace(clean, awc_j=0.5, tank_left_j=0.4))
+    assert "the fitted fade leaves 80 % of AWC" in tiny[0]
+
+
+def test_a_cp_of_zero_or_half_a_watt_is_refused_without_dividing_by_zero():
+    # CP 0 W: no residual fraction can be formed, so the residual check refuses; CP 0.5 W with
+    # a 0.01 W residual is 2 % of CP, within 8 %. AWC 0 J skips the plateau check.
+    zero = three_minute_test_refusals(replace(_fit(14), cp_w=0.0))
+    assert "W RMS, inf % of CP" in zero[0]
+    half = three_minute_test_refusals(replace(_fit(14), cp_w=0.5, residual_w=0.01))
+    assert half == ("the fitted cp_w = 0.5 W lies outside the athlete range 50–700 W",)
+    empty = three_minute_test_refusals(replace(_fit(14), awc_j=0.0))
+    assert empty == ("the fitted awc_j = 0 J lies outside the athlete range 500–60000 J",)
+
+
+@pytest.mark.parametrize(
+    ("time_s", "power_w", "message"),
+    [
+        (
+            np.arange(900.0),
+            np.full(899, 200.0),
+            "3MT time and power must be 1-D arrays of one length (got (900,) and (899,)); "
+            "resample the file with power_1hz",
+        ),
+        (
+            np.arange(900.0),
+            np.where(np.arange(900) == 700, np.nan, 200.0),
+            "3MT power has missing or negative samples; resample the file with power_1hz "
+            "(it counts missing seconds as 0 W)",
+        ),
+        (
+            np.arange(900.0),
+            np.where(np.arange(900) == 700, -5.0, 200.0),
+            "3MT power has missing or negative samples; resample the file with power_1hz "
+            "(it counts missing seconds as 0 W)",
+        ),
+        (
+            2.0 * np.arange(900.0),
+            np.full(900, 200.0),
+            "3MT power must be sampled at 1 Hz; resample the file with power_1hz",
+        ),
+    ],
+)
+def test_a_3mt_record_with_a_fault_is_refused_with_it(time_s, power_w, message):
+    with pytest.raises(InputError) as refused:
+        fit_three_minute_test(time_s, power_w)
+    assert str(refused.value) == message
+
+
+@pytest.mark.parametrize(
+    ("power_w", "not_this"),
+    [
+        # 120 s is long enough for the length check (the effort checks refuse it instead)
+        (np.full(120, 200.0), "3MT file has 120 s"),
+        # half a watt is power above 0 W
+        (np.full(900, 0.5), "3MT file has no power above 0 W"),
+    ],
+)
+def test_a_3mt_record_at_the_input_limits_passes_the_input_checks(power_w, not_this):
+    with pytest.raises(InputError) as refused:
+        fit_three_minute_test(np.arange(power_w.size, dtype=float), power_w)
+    assert not str(refused.value).startswith(not_this)
