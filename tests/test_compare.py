@@ -400,7 +400,8 @@ def test_each_fault_of_a_ride_trace_is_refused_with_what_is_wrong(fields, messag
 
 def test_a_ride_trace_may_stand_still_in_time_and_holds_float_arrays():
     """Two points at the same elapsed time are accepted (never decrease, not strictly); the
-    fields become float arrays of the given values, and a missing power stays None."""
+    fields become float arrays of the given values (ints included), and a missing power stays
+    None."""
     trace = RideTrace(
         distance_m=[0, 10, 20],
         time_s=[0, 0, 4],
@@ -412,5 +413,9 @@ def test_a_ride_trace_may_stand_still_in_time_and_holds_float_arrays():
     assert trace.distance_m.tolist() == [0.0, 10.0, 20.0]
     assert trace.time_s.tolist() == [0.0, 0.0, 4.0]
     assert trace.speed_mps.tolist() == [5.0, 5.0, 5.0] and trace.w_j.tolist() == [3.0, 2.0, 1.0]
+    assert trace.speed_mps.dtype == np.float64 and trace.w_j.dtype == np.float64
     assert trace.power_w is None
     assert trace.total_time_s == 4.0
+    # two points are enough, and they may lie half a metre apart
+    short = RideTrace(distance_m=[0.0, 0.5], time_s=[0.0, 1.0], power_w=[150], source="test")
+    assert short.power_w.dtype == np.float64 and short.total_time_s == 1.0
