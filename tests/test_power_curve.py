@@ -153,3 +153,40 @@ def test_empty_input_is_refused():
         fit_power_curve([np.array([])])
     with pytest.raises(InputError, match="whole seconds"):
         mean_maximal_power(np.ones(10), [0])
+
+
+@pytest.mark.parametrize(
+    ("power_w", "durations_s", "message"),
+    [
+        (
+            np.ones((2, 10)),
+            [5],
+            "power must be a 1-D array of 1 Hz samples without NaN (use power_1hz)",
+        ),
+        (
+            [1.0, math.nan, 1.0],
+            [1],
+            "power must be a 1-D array of 1 Hz samples without NaN (use power_1hz)",
+        ),
+        (np.ones(10), [], "durations must be a non-empty list of whole seconds"),
+        (np.ones(10), [[1, 2]], "durations must be a non-empty list of whole seconds"),
+    ],
+)
+def test_mean_maximal_power_refuses_each_fault_with_its_message(power_w, durations_s, message):
+    with pytest.raises(InputError) as refused:
+        mean_maximal_power(power_w, durations_s)
+    assert str(refused.value) == message
+
+
+def test_the_json_of_a_fit_holds_each_model_and_the_best_powers_as_numbers():
+    # Eq. (1) rides of CP 250 W and W' 20 kJ: the 2-parameter fit returns them, its durations
+    # as a list; a best power that exists stays a number
+    rides = synthetic_power_curve_rides(250.0, 20000.0, EFFORTS_2P_S)
+    fit = fit_power_curve(rides, durations_s=list(EFFORTS_2P_S))
+    document = fit.to_dict()
+    two = document["two_parameter"]
+    assert two["cp_w"] == fit.two_parameter.cp_w == pytest.approx(250.0, rel=0.01)
+    assert two["w_prime_j"] == fit.two_parameter.w_prime_j == pytest.approx(20000.0, rel=0.02)
+    assert two["durations_s"] == list(fit.two_parameter.durations_s)
+    assert document["mmp_w"] == [float(v) for v in fit.mmp_w]
+    assert document["mmp_w"][0] == pytest.approx(250.0 + 20000.0 / EFFORTS_2P_S[0], rel=0.01)
