@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from scipy.optimize import curve_fit
+from scipy.stats import linregress
 
 from pacinglab.errors import InputError
 from pacinglab.physiology.three_minute_test import (
@@ -325,3 +326,180 @@ def test_refusals_of_a_stored_fit_name_every_failed_check():
     assert "within 2 s of the peak" in refusals[1]
     assert "alpha_per_s = 0.5480 1/s lies outside the athlete range 0.001–0.5 1/s" in refusals[2]
     assert three_minute_test_refusals(_fit(14)) == ()
+
+
+# --- each warning at its threshold and with its number --------------------------------------
+
+
+@pytest.mark.parametrize(("paced_start_s", "warned"), [(7, False), (8, True)])
+def test_a_peak_more_than_10_s_after_the_start_is_a_paced_start(paced_start_s, warned):
+    # The 3 s ramp-up plus the paced seconds put the peak 10 s (not more than PACED_START_S,
+    # no warning) or 11 s after the start.
+    fit = _fit(14, paced_start_s=paced_start_s)
+    assert fit.alpha_fit_start_s - fit.effort_start_s == paced_start_s + 3
+    assert any(w.startswith("paced start") for w in fit.warnings) is warned
+
+
+def test_the_paced_start_warning_gives_the_watts_held_back():
+    # Noiseless Sub 14 pacing at CP + half the available excess: each paced second is
+    # 0.5·(1 − e^−0.0441)·w = 0.02157·w below the available power, and w falls by that much
+    # each second. The ramp-up spends 24.1 + 96.2 J, so the 20 paced seconds start at
+    # w = 7720.7 J: mean shortfall = 0.02157 · 7720.7 · (1 − 0.97843^20) / (20 · 0.02157)
+    # = 136.3 W.
+    fit = _fit(14, paced_start_s=20, noise_w=0.0)
+    (warning,) = fit.warnings
+    assert warning.startswith(
+        "paced start: peak power came 23 s after the start; before it the athlete rode on "
+        "average 136 W below what the fitted model says was available."
+    )
+
+
+@pytest.mark.parametrize(("effort_s", "warned"), [(175, False), (174, True)])
+def test_an_effort_shorter_than_175_s_is_a_short_test(effort_s, warned):
+    fit = _fit(14, effort_s=effort_s)
+    assert fit.effort_duration_s == effort_s
+    assert any(w.startswith("test shorter than 180 s") for w in fit.warnings) is warned
+
+
+@pytest.mark.parametrize(
+    ("options", "rise_w", "t_ratio"),
+    [
+        # a clear rise of 3.2 W (t = 18) is under the 5 W that count as rising
+        ({"end_rise_w": 4.0}, 3.2, 18.4),
+        # 13.2 W over the last 30 s, but within 15 W of noise (t = 1.5, not over 3)
+        ({"end_rise_w": 15.0, "noise_w": 15.0, "seed": 3}, 13.2, 1.46),
+    ],
+)
+def test_power_rising_at_the_end_needs_5_w_and_a_slope_over_three_standard_errors(
+    options, rise_w, t_ratio
+):
+    p = TABLE_II[14]
+    time_s, power = synthetic_three_minute_test(
+        p["cp_w"], p["awc_j"], p["alpha_per_s"], **({"seed": 1} | options)
+    )
+    tail = linregress(np.arange(30.0), power[750:780])
+    assert tail.slope * 29 == pytest.approx(rise_w, abs=0.05)
+    assert tail.slope / tail.stderr == pytest.approx(t_ratio, abs=0.05)
+    fit = fit_three_minute_test(time_s, power)
+    assert not any(w.startswith("power rising") for w in fit.warnings)
+
+
+def test_the_tank_warning_gives_the_share_of_awc_left():
+    # Sub 16's fit leaves 111 J of its 9141 J: 1.2 % (under the 3 % that warn by themselves;
+    # the 4.1 W bias of the last 30 s warns)
+    fit = _fit(16)
+    (warning,) = fit.warnings
+    assert "the fitted model leaves 111 J (1.2 % of AWC) and puts the last 30 s 4.1 W" in warning
+    assert fit.awc_j == pytest.approx(9141.0, abs=1.0)
+
+
+# --- the refusals of a fit at their limits and with their numbers ---------------------------
+
+
+def test_a_fit_exactly_at_every_limit_is_not_refused():
+    # residual 20 W = 8 % of CP 250 W, alpha 0.2 1/s, 1600 J left = 20 % of AWC 8000 J: each at
+    # its limit, not beyond; the paper's area above CP is positive (0.5 J)
+    edge = replace(
+        _fit(14),
+        cp_w=250.0,
+        awc_j=8000.0,
+        residual_w=20.0,
+        alpha_per_s=0.2,
+        tank_left_j=1600.0,
+        awc_naive_j=0.5,
+    )
+    assert three_minute_test_refusals(edge) == ()
+    assert three_minute_test_refusals(replace(edge, awc_naive_j=0.0))[0].startswith(
+        "the paper's area above CP (Fig. 2) is 0 J, not positive"
+    )
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"cp_w": 50.0, "residual_w": 1.0},
+        {"cp_w": 700.0},
+        {"awc_j": 500.0, "tank_left_j": 0.0},
+        {"awc_j": 60000.0},
+        {"alpha_per_s": 0.001},
+        {"alpha_per_s": 0.2},
+    ],
+)
+def test_a_fit_at_an_end_of_the_athlete_ranges_lies_inside_them(fields):
+    assert three_minute_test_refusals(replace(_fit(14), **fields)) == ()
+
+
+def test_each_refusal_gives_its_numbers():
+    clean = _fit(14)
+    (residual,) = three_minute_test_refusals(replace(clean, cp_w=250.0, residual_w=225.0))
+    assert residual.endswith("the fit's residual is 225 W RMS, 90 % of CP (a 3MT stays within 8 %)")
+    (sprint,) = three_minute_test_refusals(replace(clean, alpha_per_s=0.25))
+    assert sprint == (
+        "the power falls to its plateau within 4 s of the peak (alpha 0.250 1/s): that is a "
+        "sprint, not the fade of a 3MT, which takes 5 s or more"
+    )
+    (plateau,) = three_minute_test_refusals(replace(clean, awc_j=8000.0, tank_left_j=7200.0))
+    assert plateau.endswith("the fitted fade leaves 90 % of AWC (a 3MT leaves under 20 %)")
+    # an AWC of 0.5 J is positive, so 0.4 J left is 80 % of it
+    tiny = three_minute_test_refusals(replace(clean, awc_j=0.5, tank_left_j=0.4))
+    assert "the fitted fade leaves 80 % of AWC" in tiny[0]
+
+
+def test_a_cp_of_zero_or_half_a_watt_is_refused_without_dividing_by_zero():
+    # CP 0 W: no residual fraction can be formed, so the residual check refuses; CP 0.5 W with
+    # a 0.01 W residual is 2 % of CP, within 8 %. AWC 0 J skips the plateau check.
+    zero = three_minute_test_refusals(replace(_fit(14), cp_w=0.0))
+    assert "W RMS, inf % of CP" in zero[0]
+    half = three_minute_test_refusals(replace(_fit(14), cp_w=0.5, residual_w=0.01))
+    assert half == ("the fitted cp_w = 0.5 W lies outside the athlete range 50–700 W",)
+    empty = three_minute_test_refusals(replace(_fit(14), awc_j=0.0))
+    assert empty == ("the fitted awc_j = 0 J lies outside the athlete range 500–60000 J",)
+
+
+@pytest.mark.parametrize(
+    ("time_s", "power_w", "message"),
+    [
+        (
+            np.arange(900.0),
+            np.full(899, 200.0),
+            "3MT time and power must be 1-D arrays of one length (got (900,) and (899,)); "
+            "resample the file with power_1hz",
+        ),
+        (
+            np.arange(900.0),
+            np.where(np.arange(900) == 700, np.nan, 200.0),
+            "3MT power has missing or negative samples; resample the file with power_1hz "
+            "(it counts missing seconds as 0 W)",
+        ),
+        (
+            np.arange(900.0),
+            np.where(np.arange(900) == 700, -5.0, 200.0),
+            "3MT power has missing or negative samples; resample the file with power_1hz "
+            "(it counts missing seconds as 0 W)",
+        ),
+        (
+            2.0 * np.arange(900.0),
+            np.full(900, 200.0),
+            "3MT power must be sampled at 1 Hz; resample the file with power_1hz",
+        ),
+    ],
+)
+def test_a_3mt_record_with_a_fault_is_refused_with_it(time_s, power_w, message):
+    with pytest.raises(InputError) as refused:
+        fit_three_minute_test(time_s, power_w)
+    assert str(refused.value) == message
+
+
+@pytest.mark.parametrize(
+    ("power_w", "not_this"),
+    [
+        # 120 s is long enough for the length check (the effort checks refuse it instead)
+        (np.full(120, 200.0), "3MT file has 120 s"),
+        # half a watt is power above 0 W
+        (np.full(900, 0.5), "3MT file has no power above 0 W"),
+    ],
+)
+def test_a_3mt_record_at_the_input_limits_passes_the_input_checks(power_w, not_this):
+    with pytest.raises(InputError) as refused:
+        fit_three_minute_test(np.arange(power_w.size, dtype=float), power_w)
+    assert not str(refused.value).startswith(not_this)
