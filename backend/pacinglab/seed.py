@@ -39,7 +39,8 @@ SUBJECT_14_PROFILE = {
 DEMO_COURSE_LENGTH_M = 20_000.0
 DEMO_COURSE_STEP_M = 20.0
 DEMO_COURSE_HILLS = ((45.0, 6_000.0, 0.0), (15.0, 1_700.0, 1.1), (6.0, 650.0, 2.3))
-"""Rolling hills as sine waves: (amplitude m, wavelength m, phase rad); steepest ≈ 7 %."""
+"""Rolling hills as sine waves: (amplitude m, wavelength m, phase rad). Their slopes 2π·A/λ add
+up to at most 16 %; where they meet, the cleaned course climbs at 14.0 % and descends at 14.6 %."""
 
 
 @dataclass(frozen=True)
