@@ -95,6 +95,12 @@ def test_a_stored_solution_reads_back_as_it_was_written():
         solution(start_m=1499.0),
         grid={"step_m": STEP_M, "v_nodes": 25},
         notes=("a note",),
+        provenance={
+            "solver_version": "0.1.0",
+            "course": {"id": 3, "name": "odd", "length_m": 2997.9, "points": 31, "sha256": "ab"},
+            "athlete": {"cp_w": 242.0, "awc_j": 7841.0},
+            "options": {"v0_mps": 1.0, "max_power_w": 600.0},
+        },
     )
     # through JSON text, as the solve's stored result is
     document = json.loads(json.dumps(plan.to_dict()))
@@ -104,6 +110,7 @@ def test_a_stored_solution_reads_back_as_it_was_written():
     assert again.distance_m.dtype == np.float64
     assert again.km_splits() == plan.km_splits()
     assert again.mode == plan.mode and again.notes == ("a note",)
+    assert again.provenance["options"]["max_power_w"] == 600.0
 
 
 @pytest.mark.parametrize(

@@ -37,7 +37,7 @@ def read_solution_document(path: Path) -> dict[str, Any]:
     return document
 
 
-def _physiology_and_ride(args: argparse.Namespace, document: dict[str, Any]) -> tuple[Any, Any]:
+def _physiology_and_ride(args: argparse.Namespace, provenance: dict[str, Any]) -> tuple[Any, Any]:
     """The athlete's physiology (the solve's recorded athlete, or --athlete) and, with --course,
     what the simulator needs to ride the plan."""
     from pacinglab.athlete import load_athlete, physiology_of, rider_of
@@ -45,7 +45,6 @@ def _physiology_and_ride(args: argparse.Namespace, document: dict[str, Any]) -> 
     from pacinglab.plans import PlanRide
     from pacinglab.solver.request import SolveRequest
 
-    provenance = document.get("provenance")
     course = read_course(args.course) if args.course else None
     if provenance and course is not None and not args.athlete:
         request = SolveRequest.from_provenance(course, provenance)
@@ -61,7 +60,7 @@ def _physiology_and_ride(args: argparse.Namespace, document: dict[str, Any]) -> 
             f"{args.solve} does not record the athlete it was solved for; give --athlete "
             "ATHLETE_JSON (the athlete file of the solve)"
         )
-    cap_w = ((provenance or {}).get("options") or {}).get("max_power_w")
+    cap_w = (provenance.get("options") or {}).get("max_power_w")
     physiology = physiology_of(athlete, max_power_w=cap_w)
     ride = None if course is None else PlanRide(course, rider_of(athlete))
     return physiology, ride
@@ -118,8 +117,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         write_atomically(args.output, _step_file(args.format, document))
         print(f"wrote {args.output}: {solution.power_w.size} steps ({args.format})")
         return EXIT_OK
-    physiology, ride = _physiology_and_ride(args, document)
-    course_name = ((document.get("provenance") or {}).get("course") or {}).get("name") or ""
+    physiology, ride = _physiology_and_ride(args, solution.provenance)
+    course_name = (solution.provenance.get("course") or {}).get("name") or ""
     plan = segment_solution(solution, physiology, segments=args.segments, ride=ride,
                             name=course_name)  # fmt: skip
     write_atomically(args.output, _segment_file(args.format, plan, ride))

@@ -168,6 +168,7 @@ class PacingSolution:
             solve_time_s=float(document["solve_time_s"]),
             notes=tuple(document.get("notes") or ()),
             compile_s=float(document.get("compile_s") or 0.0),
+            provenance=dict(document.get("provenance") or {}),
         )
 
 
