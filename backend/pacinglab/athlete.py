@@ -7,6 +7,9 @@ Physiology (the paper's Table II and Eq. 3–5): `cp_w` critical power, `awc_j` 
 capacity, `alpha_per_s` the slope of the max-power model Pmax = alpha·w + CP (Eq. 5),
 `recovery_a` and `recovery_b_w` the recovery model P_adj = a·P + b (Eq. 4). The calibration
 parameters alpha, a and b may be null until a 3MT or interval tests have been fitted.
+`p_get_w`, the power at the gas exchange threshold of a ramp test with gas exchange (Section
+IV), is optional: the interval tests' recovery powers are 0.9·P_GET and midway between P_GET
+and CP (`pacinglab.plans.protocols`).
 
 Ride physics (Eq. 9): rider and bike mass, drag area, rolling resistance, drivetrain efficiency
 (1.0 as in the paper, which equates the pedal power with the power at the wheel) and air density
@@ -42,6 +45,7 @@ class AthleteProfile(BaseModel):
     alpha_per_s: float | None = None
     recovery_a: float | None = None
     recovery_b_w: float | None = None
+    p_get_w: float | None = None
     mass_kg: float = 70.0
     bike_mass_kg: float = 8.0
     cda_m2: float = 0.32
@@ -78,6 +82,12 @@ class AthleteProfile(BaseModel):
             raise ValueError(
                 f"recovery_b_w = {b:g} W is not below cp_w = {data['cp_w']:g} W: the athlete "
                 "could never recover, even at 0 W (Eq. 4; Table II has b ≈ 0.8–0.9·CP)"
+            )
+        p_get = data.get("p_get_w")
+        if p_get is not None and p_get >= data["cp_w"]:
+            raise ValueError(
+                f"p_get_w = {p_get:g} W is not below cp_w = {data['cp_w']:g} W: the gas exchange "
+                "threshold lies below critical power; check both values"
             )
         return data
 

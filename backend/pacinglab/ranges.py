@@ -15,6 +15,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "alpha_per_s": (0.001, 0.5, "1/s"),
     "recovery_a": (0.0, 1.0, ""),
     "recovery_b_w": (0.0, 700.0, "W"),
+    "p_get_w": (30.0, 700.0, "W"),
     "mass_kg": (30.0, 150.0, "kg"),
     "bike_mass_kg": (3.0, 40.0, "kg"),
     "cda_m2": (0.1, 1.0, "m²"),

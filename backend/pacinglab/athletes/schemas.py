@@ -28,6 +28,7 @@ class AthleteProfileChanges(BaseModel):
     alpha_per_s: float | None = None
     recovery_a: float | None = None
     recovery_b_w: float | None = None
+    p_get_w: float | None = None
     mass_kg: float | None = None
     bike_mass_kg: float | None = None
     cda_m2: float | None = None

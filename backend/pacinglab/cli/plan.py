@@ -12,7 +12,19 @@ from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
 from pacinglab.text import clock_text, read_input_bytes, write_atomically
 
-SEGMENT_FORMATS = ("fit", "zwo", "erg", "mrc", "gpx", "segments-csv", "segments-json")
+SEGMENT_FORMATS = (
+    "segments-csv",
+    "segments-json",
+    "fit",
+    "fitcourse",
+    "gpx",
+    "zwo",
+    "erg",
+    "mrc",
+    "html",
+)
+"""`pacinglab.plans.files.SEGMENT_FORMAT_NAMES`, named here so that `--help` imports no NumPy."""
+
 STEP_FORMATS = ("csv", "json")
 """The solution's own steps, as `GET /api/v1/solves/{id}/plan?format=csv|json` gives them."""
 
@@ -76,41 +88,27 @@ def _step_file(fmt: str, document: dict[str, Any]) -> str:
     return json.dumps(jsonable(record), indent=2, allow_nan=False) + "\n"
 
 
-def _segment_file(fmt: str, plan: Any, ride: Any) -> str | bytes:
-    from pacinglab.plans import formats
-
-    if fmt == "fit":
-        from pacinglab.plans.fit import fit_workout_bytes
-
-        return fit_workout_bytes(plan)
-    if fmt == "gpx":
-        return formats.gpx_text(plan, ride.course)
-    writer = {
-        "zwo": formats.zwo_text,
-        "erg": formats.erg_text,
-        "mrc": formats.mrc_text,
-        "segments-csv": formats.segments_csv,
-        "segments-json": formats.segments_json,
-    }[fmt]
-    return writer(plan)
-
-
 def _cmd_plan(args: argparse.Namespace) -> int:
     from pacinglab.plans import segment_solution
+    from pacinglab.plans.files import file_format, plan_file
+    from pacinglab.plans.segments import MAX_PLAN_SEGMENTS
     from pacinglab.solver.result import PacingSolution
 
-    if args.segments is not None and args.segments < 1:
+    if args.segments is not None and not 1 <= args.segments <= MAX_PLAN_SEGMENTS:
         raise InputError(
-            f"--segments is {args.segments}; give a whole number of segments ≥ 1 "
-            "(or leave it out for about one per 0.6 km)"
+            f"--segments is {args.segments}; give a whole number of segments from 1 to "
+            f"{MAX_PLAN_SEGMENTS} (or leave it out for about one per 0.6 km)"
         )
     if args.format in STEP_FORMATS and args.segments is not None:
         raise InputError(
             f"--format {args.format} writes the solution's own steps, which --segments does not "
             "change; choose segments-csv or segments-json for a segment table"
         )
-    if args.format == "gpx" and not args.course:
-        raise InputError("--format gpx draws the route: give --course COURSE (the solved course)")
+    if args.format in SEGMENT_FORMATS and file_format(args.format).needs_course and not args.course:
+        raise InputError(
+            f"--format {args.format} draws the course (the route, or the elevation profile for "
+            "html): give --course COURSE (the solved course)"
+        )
     document = read_solution_document(Path(args.solve))
     solution = PacingSolution.from_dict(document, source=str(args.solve))
     if args.format in STEP_FORMATS:
@@ -121,7 +119,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     course_name = (solution.provenance.get("course") or {}).get("name") or ""
     plan = segment_solution(solution, physiology, segments=args.segments, ride=ride,
                             name=course_name)  # fmt: skip
-    write_atomically(args.output, _segment_file(args.format, plan, ride))
+    write_atomically(args.output, plan_file(args.format, plan, ride.course if ride else None))
     print(
         f"wrote {args.output}: {len(plan.segments)} segments ({args.format}), predicted "
         f"{clock_text(plan.total_time_s)}"
@@ -148,8 +146,9 @@ def register(commands: Any) -> None:
         "plan",
         "A solve's result as a plan to ride: at most N segments (about one per 0.6 km by "
         "default) chosen to lose the least time, each with a target, a range and a cue, written "
-        "as a head unit's workout (fit), for a trainer (zwo, erg, mrc), a route (gpx) or as a "
-        "table (segments-csv, segments-json); csv and json are the solution's own steps.",
+        "as a head unit's workout (fit) or course (fitcourse), for a trainer (zwo, erg, mrc), a "
+        "route (gpx), a printable sheet (html) or as a table (segments-csv, segments-json); csv "
+        "and json are the solution's own steps.",
         "pacinglab plan --solve result.json --segments 20 --format zwo -o plan.zwo",
         _cmd_plan,
     )
@@ -163,7 +162,7 @@ def register(commands: Any) -> None:
         "--course",
         metavar="COURSE",
         help="the solved course: ride the plan in the simulator for its times and cost, and "
-        "draw the route (needed for gpx)",
+        "draw the route (needed for gpx, fitcourse and html)",
     )
     parser.add_argument(
         "--athlete",

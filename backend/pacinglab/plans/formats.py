@@ -84,28 +84,55 @@ def _times_min(plan: SegmentPlan) -> np.ndarray:
     return np.array([0.0, *ends_s]) / 60.0
 
 
-def _trainer_file(plan: SegmentPlan, units: str, values: list[float], spec: str) -> str:
-    times = _times_min(plan)
+def trainer_file_text(
+    *,
+    name: str,
+    description_text: str,
+    ftp_w: float,
+    units: str,
+    rows: list[tuple[float, float]],
+    texts: list[tuple[float, str, float]],
+    spec: str,
+) -> str:
+    """An ERG (`units` WATTS) or MRC (PERCENT) file: the header, the (minutes, value) `rows`
+    of `[COURSE DATA]` (the trainer interpolates linearly between rows, so two rows of one
+    value hold it) and the (seconds, text, seconds shown) `texts` of `[COURSE TEXT]`."""
     lines = [
         "[COURSE HEADER]",
         "VERSION = 2",
         "UNITS = ENGLISH",
-        f"DESCRIPTION = {description(plan)}",
-        f"FILE NAME = {plan.name or 'pacing plan'}",
-        f"FTP = {plan.critical_power_w:.0f}",
+        f"DESCRIPTION = {description_text}",
+        f"FILE NAME = {name}",
+        f"FTP = {ftp_w:.0f}",
         f"MINUTES {units}",
         "[END COURSE HEADER]",
         "[COURSE DATA]",
     ]
-    for j, value in enumerate(values):
-        lines.append(f"{times[j]:.4f}\t{value:{spec}}")
-        lines.append(f"{times[j + 1]:.4f}\t{value:{spec}}")
+    lines += [f"{minutes:.4f}\t{value:{spec}}" for minutes, value in rows]
     lines += ["[END COURSE DATA]", "[COURSE TEXT]"]
-    for j, segment in enumerate(plan.segments):
-        shown_s = min(10.0, 60.0 * (times[j + 1] - times[j]))
-        lines.append(f"{60.0 * times[j]:.0f}\t{segment.cue}\t{shown_s:.0f}")
+    lines += [f"{at_s:.0f}\t{text}\t{shown_s:.0f}" for at_s, text, shown_s in texts]
     lines.append("[END COURSE TEXT]")
     return "\n".join(lines) + "\n"
+
+
+def _trainer_file(plan: SegmentPlan, units: str, values: list[float], spec: str) -> str:
+    times = _times_min(plan)
+    rows = []
+    for j, value in enumerate(values):
+        rows += [(times[j], value), (times[j + 1], value)]
+    texts = [
+        (60.0 * times[j], segment.cue, min(10.0, 60.0 * (times[j + 1] - times[j])))
+        for j, segment in enumerate(plan.segments)
+    ]
+    return trainer_file_text(
+        name=plan.name or "pacing plan",
+        description_text=description(plan),
+        ftp_w=plan.critical_power_w,
+        units=units,
+        rows=rows,
+        texts=texts,
+        spec=spec,
+    )
 
 
 def erg_text(plan: SegmentPlan) -> str:
@@ -119,34 +146,57 @@ def mrc_text(plan: SegmentPlan) -> str:
     return _trainer_file(plan, "PERCENT", percent, ".2f")
 
 
-def zwo_text(plan: SegmentPlan) -> str:
-    """The Zwift workout (module docstring); durations are whole seconds, rounded on the
-    running clock so that they add up to the predicted time."""
+def zwo_document(
+    *, name: str, description_text: str, steps: list[tuple[float, float | None, str]]
+) -> str:
+    """A Zwift workout of (duration s, power as a fraction of FTP, message) `steps`: a
+    `SteadyState` for a power, a `FreeRide` (the trainer's resistance off ERG, the rider's own
+    effort) for None; the message as a `textevent` at the step's start."""
     root = ET.Element("workout_file")
     ET.SubElement(root, "author").text = "PacingLab"
-    ET.SubElement(root, "name").text = plan.name or "pacing plan"
-    ET.SubElement(root, "description").text = description(plan)
+    ET.SubElement(root, "name").text = name
+    ET.SubElement(root, "description").text = description_text
     ET.SubElement(root, "sportType").text = "bike"
     workout = ET.SubElement(root, "workout")
-    clock_s = np.round(_times_min(plan) * 60.0)
-    for j, segment in enumerate(plan.segments):
-        step = ET.SubElement(
-            workout,
-            "SteadyState",
-            Duration=f"{max(1.0, clock_s[j + 1] - clock_s[j]):.0f}",
-            Power=f"{segment.power_w / plan.critical_power_w:.4f}",
-        )
-        ET.SubElement(step, "textevent", timeoffset="0", message=segment.cue)
+    for duration_s, fraction, message in steps:
+        if fraction is None:
+            step = ET.SubElement(workout, "FreeRide", Duration=f"{duration_s:.0f}", FlatRoad="1")
+        else:
+            step = ET.SubElement(
+                workout, "SteadyState", Duration=f"{duration_s:.0f}", Power=f"{fraction:.4f}"
+            )
+        ET.SubElement(step, "textevent", timeoffset="0", message=message)
     ET.indent(root)
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
 
 
-def gpx_text(plan: SegmentPlan, course: Course) -> str:
-    """The course as a GPX track with a waypoint at every segment start (module docstring)."""
+def zwo_text(plan: SegmentPlan) -> str:
+    """The Zwift workout (module docstring); durations are whole seconds, rounded on the
+    running clock so that they add up to the predicted time."""
+    clock_s = np.round(_times_min(plan) * 60.0)
+    steps = [
+        (
+            max(1.0, clock_s[j + 1] - clock_s[j]),
+            segment.power_w / plan.critical_power_w,
+            segment.cue,
+        )
+        for j, segment in enumerate(plan.segments)
+    ]
+    return zwo_document(
+        name=plan.name or "pacing plan", description_text=description(plan), steps=steps
+    )
+
+
+def route_of(
+    plan: SegmentPlan, course: Course, what: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The course's track as (distance m, latitude °, longitude °, elevation m) arrays: the
+    recorded track where the course keeps it, else its resampled points. InputError for a
+    course without positions, saying that `what` (GPX, FIT course) draws the route."""
     if course.latitude_deg is None or course.longitude_deg is None:
         raise InputError(
             f"course '{course.name}' has no positions (it came from distances and elevations), "
-            "so the plan cannot be written as GPX; choose another format"
+            f"so the plan cannot be written as {what}; choose another format"
         )
     if course.track_distance_m is not None:
         track_m = course.track_distance_m
@@ -154,6 +204,12 @@ def gpx_text(plan: SegmentPlan, course: Course) -> str:
     else:
         track_m, latitude, longitude = course.distance_m, course.latitude_deg, course.longitude_deg
     elevation = np.interp(track_m, course.distance_m, course.elevation_m)
+    return track_m, latitude, longitude, elevation
+
+
+def gpx_text(plan: SegmentPlan, course: Course) -> str:
+    """The course as a GPX track with a waypoint at every segment start (module docstring)."""
+    track_m, latitude, longitude, elevation = route_of(plan, course, "GPX")
     ET.register_namespace("", GPX_NAMESPACE)
     tag = f"{{{GPX_NAMESPACE}}}"
     root = ET.Element(f"{tag}gpx", version="1.1", creator="PacingLab")

@@ -52,6 +52,9 @@ SEGMENT_LENGTH_M = 600.0
 MAX_SEGMENTS = 60
 """No default plan has more segments than this (a head unit's workout holds ~100 steps)."""
 
+MAX_PLAN_SEGMENTS = 100
+"""No plan asked for has more segments than this: a head unit's workout holds ~100 steps."""
+
 LIMIT_MARGIN_W = 2.0
 """Targets stay this far below the power limit of Eq. (5)."""
 
@@ -282,6 +285,11 @@ def segment_solution(
         segments = default_segment_count(float(edges_m[-1] - edges_m[0]))
     if isinstance(segments, bool) or not isinstance(segments, int | np.integer) or segments < 1:
         raise InputError(f"the number of segments is {segments!r}; give a whole number ≥ 1")
+    if segments > MAX_PLAN_SEGMENTS:
+        raise InputError(
+            f"the number of segments is {segments}; a plan has at most {MAX_PLAN_SEGMENTS} "
+            "(a head unit's workout holds about 100 steps)"
+        )
     duration_s = np.diff(solution.time_s)
     start_steps = _start_steps(solution)
     forced = (start_steps,) if 0 < start_steps < steps and segments > 1 else ()

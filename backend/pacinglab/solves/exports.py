@@ -13,14 +13,22 @@ import math
 from typing import Any
 
 from pacinglab.errors import InputError
+from pacinglab.plans.files import SEGMENT_FILE_FORMATS
 
 PLAN_COLUMNS = ("distance_m", "power_w", "speed_mps", "time_s", "w_j", "mode")
 
-PLAN_FORMATS = (
+STEP_FORMATS = (
     {"format": "csv", "media_type": "text/csv", "label": "CSV"},
     {"format": "json", "media_type": "application/json", "label": "JSON"},
 )
-"""The formats `GET /solves/{id}/plan?format=` offers, as the solve document lists them."""
+"""The solution's own steps (this module), one row per step."""
+
+PLAN_FORMATS = STEP_FORMATS + tuple(
+    {"format": entry.format, "media_type": entry.media_type, "label": entry.label}
+    for entry in SEGMENT_FILE_FORMATS
+)
+"""The formats `GET /solves/{id}/plan?format=` offers, as the solve document lists them: the
+steps (csv, json), then the segmented plan's files (`pacinglab.plans.files`)."""
 
 
 def plan_steps(result: dict[str, Any]) -> list[dict[str, Any]]:

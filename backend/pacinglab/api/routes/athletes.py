@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Response, status
 
@@ -12,6 +12,7 @@ from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
 from pacinglab.api.problems import error_responses
 from pacinglab.athletes import service as athletes_service
+from pacinglab.athletes.protocols import protocol_download
 from pacinglab.athletes.schemas import (
     AthleteCreate,
     AthleteProfileChanges,
@@ -133,3 +134,68 @@ def read_history(
         offset=page.offset,
     )
     return page_of(rows, ParameterChangeRead.model_validate)
+
+
+PROTOCOL_DESCRIPTION = """A calibration test for the athlete as a trainer workout, as
+`pacinglab protocol` writes it (same access as reading the athlete):
+
+* `3mt`: the 3-minute all-out test, after a 10 min warm-up;
+* `interval`: one of the paper's nine interval tests (Fig. 4): 10 min warm-up, 2 min at
+  CP4 = CP + AWC/240 (the power that spends AWC in 4 min; the paper prints AWC/240, the part
+  above CP), the recovery at `recovery` (80w: 80 W, 0.9get: 0.9·P_GET, midway: midway between
+  P_GET and CP) for `recovery_min` (2, 6 or 15) minutes, then 3 min all-out. It needs
+  `p_get_w` in the athlete's profile (422 saying how to set it otherwise);
+* `ramp`: 3 min at 100 W, then 1-min steps of 25 W to exhaustion.
+
+`format`: `fit` (FIT workout, application/vnd.ant.fit), `zwo` (Zwift, application/xml), `erg`
+and `mrc` (text/plain), as an attachment. ZWO and MRC powers are fractions of FTP written with
+FTP = CP: the file's description and the `PacingLab-FTP` header say so. 422 for an unknown
+protocol or format."""
+
+
+@router.get(
+    "/{athlete_id}/protocols/{name}",
+    responses={
+        **NOT_MODIFIED,
+        200: {
+            "description": "The protocol as an attachment, in the format asked for.",
+            "content": {
+                media: {"schema": {"type": "string"}}
+                for media in ("application/vnd.ant.fit", "application/xml", "text/plain")
+            },
+        },
+        **error_responses(404, 422),
+    },
+    summary="Download a test protocol as a trainer workout",
+    description=PROTOCOL_DESCRIPTION,
+)
+def read_protocol(
+    athlete_id: int,
+    name: Literal["3mt", "interval", "ramp"],
+    user: CurrentUser,
+    db_session: SessionDep,
+    format_: Annotated[
+        Literal["fit", "zwo", "erg", "mrc"],
+        Query(alias="format", description="fit, zwo, erg or mrc."),
+    ],
+    recovery: Annotated[
+        Literal["80w", "0.9get", "midway"],
+        Query(description="interval: the recovery power (80 W, 0.9·P_GET, midway P_GET–CP)."),
+    ] = "80w",
+    recovery_min: Annotated[
+        Literal[2, 6, 15], Query(description="interval: the recovery's minutes.")
+    ] = 2,
+) -> Response:
+    download = protocol_download(
+        db_session=db_session,
+        user=user,
+        athlete_id=athlete_id,
+        name=name,
+        fmt=format_,
+        recovery=recovery,
+        recovery_min=recovery_min,
+    )
+    headers = {"Content-Disposition": f'attachment; filename="{download.filename}"'}
+    if download.ftp_note is not None:
+        headers["PacingLab-FTP"] = download.ftp_note
+    return Response(download.body, media_type=download.media_type, headers=headers)

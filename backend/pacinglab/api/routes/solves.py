@@ -20,10 +20,13 @@ from pacinglab.api.schemas import (
     SolveBatchRead,
     SolveCreate,
 )
+from pacinglab.errors import InputError
 from pacinglab.labtests.schemas import JobStatus
+from pacinglab.plans.segments import MAX_PLAN_SEGMENTS
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.comparison import compare_with_ride
-from pacinglab.solves.exports import PLAN_COLUMNS, plan_csv, plan_steps
+from pacinglab.solves.exports import PLAN_COLUMNS, PLAN_FORMATS, plan_csv, plan_steps
+from pacinglab.solves.plans import segment_plan_file
 from pacinglab.solves.schemas import SolveRead, SolveSummary, StrategiesRead
 from pacinglab.solves.strategies import strategies_of
 
@@ -35,12 +38,41 @@ router = APIRouter(
 )
 
 CSV_MEDIA_TYPE = "text/csv"
-PLAN_DESCRIPTION = f"""The plan of a done solve, one row per step of the solution: the step's
-start distance (from the course start), the power held over the step, and the speed, elapsed
-time and W' balance at the step's start, and the control's mode. `format=csv` gives a CSV
-file with the header exactly `{",".join(PLAN_COLUMNS)}` (itself a plan file for
-`pacinglab simulate --plan`); `format=json` the same rows as JSON. Both come as an attachment.
-409 while the solve is not done."""
+FTP_HEADER = "PacingLab-FTP"
+"""The header of a ZWO or MRC plan saying which FTP its fractions refer to: FTP = CP."""
+
+PlanFormatName = Literal[
+    "csv",
+    "json",
+    "segments-csv",
+    "segments-json",
+    "fit",
+    "fitcourse",
+    "gpx",
+    "zwo",
+    "erg",
+    "mrc",
+    "html",
+]
+_FORMAT_LIST = "; ".join(
+    f"`{entry['format']}` {entry['label']} ({entry['media_type']})" for entry in PLAN_FORMATS
+)
+PLAN_DESCRIPTION = f"""The plan of a done solve, as an attachment in one of the formats the
+solve document's `plan_formats` lists: {_FORMAT_LIST}.
+
+`csv` and `json` are the solution's own steps, one row per step: the step's start distance
+(from the course start), the power held over the step, and the speed, elapsed time and W'
+balance at the step's start, and the control's mode; the CSV's header is exactly
+`{",".join(PLAN_COLUMNS)}` (itself a plan file for `pacinglab simulate --plan`).
+
+Every other format is the solution merged into at most `segments` segments (default: about
+one per 0.6 km, at most 60; 1 to {MAX_PLAN_SEGMENTS}), ridden in the simulator on the solve's
+course, rider and day, each with a target, a range and a cue, as `pacinglab plan` writes it.
+ZWO and MRC powers are fractions of FTP written with FTP = CP: the file's description says so,
+and so does the `{FTP_HEADER}` header. GPX and the FIT course need a course with positions.
+
+409 while the solve is not done; 422 for an unknown format, a `segments` out of range or given
+with `csv`/`json`, or a course without positions for `gpx`/`fitcourse`."""
 
 
 @router.post(
@@ -146,8 +178,12 @@ def read_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> Solv
     responses={
         **NOT_MODIFIED,
         200: {
-            "description": "The plan, as JSON or as CSV.",
-            "content": {CSV_MEDIA_TYPE: {"schema": {"type": "string"}}},
+            "description": "The plan as an attachment, in the format asked for.",
+            "content": {
+                entry["media_type"]: {"schema": {"type": "string"}}
+                for entry in PLAN_FORMATS
+                if entry["media_type"] != "application/json"
+            },
         },
         **error_responses(404, 409, 422),
     },
@@ -159,15 +195,42 @@ def read_plan(
     user: CurrentUser,
     db_session: SessionDep,
     format_: Annotated[
-        Literal["csv", "json"], Query(alias="format", description="csv or json.")
+        PlanFormatName, Query(alias="format", description="One of the solve's plan_formats.")
     ] = "csv",
+    segments: Annotated[
+        int | None,
+        Query(
+            ge=1,
+            le=MAX_PLAN_SEGMENTS,
+            description="At most this many segments (not for csv and json, the steps).",
+        ),
+    ] = None,
 ) -> Response:
+    if format_ in ("csv", "json"):
+        if segments is not None:
+            raise InputError(
+                f"format={format_} gives the solution's own steps, which segments does not "
+                "change; ask for segments-csv or segments-json for a segment table"
+            )
+        return _step_plan(solve_id, user, db_session, format_)
+    download = segment_plan_file(
+        db_session=db_session, user=user, solve_id=solve_id, fmt=format_, segments=segments
+    )
+    headers = {
+        "Content-Disposition": (f'attachment; filename="solve-{solve_id}-{download.format.suffix}"')
+    }
+    if download.ftp_note is not None:
+        headers[FTP_HEADER] = download.ftp_note
+    return Response(download.body, media_type=download.format.media_type, headers=headers)
+
+
+def _step_plan(solve_id: int, user: CurrentUser, db_session: SessionDep, fmt: str) -> Response:
     row = solves_service.get_done(
         db_session=db_session, user=user, solve_id=solve_id, then="download its plan"
     )
     steps = plan_steps(row.result)
-    disposition = f'attachment; filename="solve-{solve_id}-plan.{format_}"'
-    if format_ == "csv":
+    disposition = f'attachment; filename="solve-{solve_id}-plan.{fmt}"'
+    if fmt == "csv":
         return Response(
             plan_csv(steps),
             media_type=CSV_MEDIA_TYPE,

@@ -1,0 +1,62 @@
+"""An athlete's calibration tests as trainer workouts (`pacinglab.plans.protocols`), for the
+athletes a user may see."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy.orm import Session
+
+from pacinglab.athletes import service as athletes_service
+from pacinglab.users.models import User
+
+P_GET_HINT = (
+    "set p_get_w, the power at the gas exchange threshold of a ramp test with gas exchange "
+    "(GET /athletes/{id}/protocols/ramp), in the athlete's profile: PATCH /athletes/{id}"
+)
+"""How to get a missing P_GET, in the API's actions."""
+
+
+@dataclass(frozen=True)
+class ProtocolDownload:
+    """A protocol file: its bytes or text, media type, file name, and the FTP it assumes."""
+
+    body: str | bytes
+    media_type: str
+    filename: str
+    ftp_note: str | None
+
+
+def protocol_download(
+    *,
+    db_session: Session,
+    user: User,
+    athlete_id: int,
+    name: str,
+    fmt: str,
+    recovery: str = "80w",
+    recovery_min: int = 2,
+) -> ProtocolDownload:
+    """Protocol `name` (3mt, interval, ramp) for the athlete, in format `fmt` (fit, zwo, erg,
+    mrc). NotFound when `user` cannot see the athlete; InputError for an interval test without
+    p_get_w, saying how to set it."""
+    from pacinglab.plans.protocols import PROTOCOL_MEDIA, protocol_file, protocol_for
+
+    athlete = athletes_service.get(db_session=db_session, user=user, athlete_id=athlete_id)
+    profile = athletes_service.profile_of(athlete)
+    protocol = protocol_for(
+        name,
+        cp_w=profile.cp_w,
+        awc_j=profile.awc_j,
+        p_get_w=profile.p_get_w,
+        recovery=recovery,
+        recovery_min=recovery_min,
+        p_get_hint=P_GET_HINT.replace("{id}", str(athlete_id)),
+    )
+    body = protocol_file(protocol, fmt)
+    media_type, extension = PROTOCOL_MEDIA[fmt]
+    variant = f"-{recovery}-{recovery_min}min" if name == "interval" else ""
+    ftp = f"FTP = CP = {protocol.critical_power_w:.0f} W" if fmt in ("zwo", "mrc") else None
+    return ProtocolDownload(
+        body, media_type, f"athlete-{athlete_id}-{name}{variant}.{extension}", ftp
+    )

@@ -1,0 +1,48 @@
+"""A done solve's plan as a file to ride: the solution merged into segments
+(`pacinglab.plans.segment_solution`), ridden in the simulator on the solve's course, rider and
+day, and written in one of the segment formats (`pacinglab.plans.files`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy.orm import Session
+
+from pacinglab.plans.files import PlanFileFormat, file_format, ftp_note, plan_file
+from pacinglab.solves import service as solves_service
+from pacinglab.users.models import User
+
+
+@dataclass(frozen=True)
+class PlanDownload:
+    """A plan file: its bytes or text, its format, and for ZWO and MRC what FTP it assumes."""
+
+    body: str | bytes
+    format: PlanFileFormat
+    ftp_note: str | None
+
+
+def segment_plan_file(
+    *, db_session: Session, user: User, solve_id: int, fmt: str, segments: int | None
+) -> PlanDownload:
+    """The segmented plan of a done solve in format `fmt`, at most `segments` segments
+    (default: about one per 0.6 km). NotFound when `user` cannot see the solve, Conflict while
+    it is not done, InputError for a bad count or a course the format cannot draw."""
+    from pacinglab.plans import PlanRide, segment_solution
+    from pacinglab.solver.result import PacingSolution
+
+    entry = file_format(fmt)
+    row = solves_service.get_done(
+        db_session=db_session, user=user, solve_id=solve_id, then="download its plan"
+    )
+    request = solves_service.request_of(db_session=db_session, solve_id=solve_id)
+    solution = PacingSolution.from_dict(row.result, source=f"the result of solve {solve_id}")
+    plan = segment_solution(
+        solution,
+        request.physiology,
+        segments=segments,
+        ride=PlanRide(request.course, request.rider, request.conditions),
+        name=request.course.name,
+    )
+    body = plan_file(fmt, plan, request.course, created=row.finished_at)
+    return PlanDownload(body, entry, ftp_note(plan) if entry.ftp_is_cp else None)
