@@ -40,6 +40,11 @@ def test_every_table_ii_subject_is_a_valid_athlete(subject):
             {"cp_w": 242, "awc_j": 7841, "recovery_a": 0.08, "recovery_b_w": 250},
             "could never recover",
         ),
+        (
+            {"cp_w": 242, "awc_j": 7841, "p_get_w": 242},
+            "p_get_w = 242 W is not below cp_w = 242 W: the gas exchange threshold lies below",
+        ),
+        ({"cp_w": 242, "awc_j": 7841, "p_get_w": 5}, "p_get_w = 5 is outside 30–700 W"),
         ([1, 2], "must be a JSON object"),
     ],
 )

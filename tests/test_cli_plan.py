@@ -93,14 +93,41 @@ def test_gpx_of_a_course_with_positions(cli, solved, tmp_path):
     assert code == 0, err
     root = ET.parse(out).getroot()
     ns = {"g": "http://www.topografix.com/GPX/1/1"}
-    assert root.findall("g:wpt", ns) and root.findall("g:trk/g:trkseg/g:trkpt", ns)
+    waypoints = root.findall("g:wpt", ns)
+    assert waypoints and root.findall("g:trk/g:trkseg/g:trkpt", ns)
+    # the FIT course of the same plan: a course point per segment, at the GPX waypoints
+    from garmin_fit_sdk import Decoder, Stream
+
+    fit = tmp_path / "plan-course.fit"
+    code, _, err = cli(
+        "plan", "--solve", result, "--format", "fitcourse", "-o", fit, "--course", course
+    )
+    assert code == 0, err
+    messages, errors = Decoder(Stream.from_file(str(fit))).read()
+    assert errors == [] and messages["file_id_mesgs"][0]["type"] == "course"
+    points = messages["course_point_mesgs"]
+    assert [p["name"] for p in points] == [w.findtext("g:desc", namespaces=ns) for w in waypoints]
+    semicircle = 180.0 / 2**31
+    for point, waypoint in zip(points, waypoints, strict=True):
+        assert point["position_lat"] * semicircle == pytest.approx(float(waypoint.get("lat")),
+                                                                   abs=1e-7)  # fmt: skip
+    # and the printable sheet: one table row per segment
+    sheet = tmp_path / "plan.html"
+    code, _, err = cli(
+        "plan", "--solve", result, "--format", "html", "-o", sheet, "--course", course
+    )
+    assert code == 0, err
+    assert sheet.read_text().count("<tr>") == len(points) + 1
 
 
 @pytest.mark.parametrize(
     ("extra", "expected"),
     [
-        (["--segments", "0"], "--segments is 0; give a whole number of segments ≥ 1"),
-        (["--format", "gpx"], "--format gpx draws the route: give --course COURSE"),
+        (["--segments", "0"], "--segments is 0; give a whole number of segments from 1 to 100"),
+        (["--segments", "101"], "--segments is 101; give a whole number of segments from 1 to"),
+        (["--format", "gpx"], "--format gpx draws the course (the route, or the elevation"),
+        (["--format", "fitcourse"], "--format fitcourse draws the course"),
+        (["--format", "html"], "give --course COURSE (the solved course)"),
         (["--format", "csv", "--segments", "5"], "which --segments does not change"),
     ],
 )
@@ -169,3 +196,10 @@ def test_the_json_that_solve_prints_is_a_result_too(cli, solved, tmp_path):
     code, _, err = cli("plan", "--solve", result, "--format", "erg", "-o", out)
     assert code == 0, err
     assert "MINUTES WATTS" in out.read_text()
+
+
+def test_the_cli_names_the_formats_of_the_plan_files():
+    from pacinglab.cli.plan import SEGMENT_FORMATS
+    from pacinglab.plans.files import SEGMENT_FORMAT_NAMES
+
+    assert SEGMENT_FORMATS == SEGMENT_FORMAT_NAMES

@@ -1,22 +1,27 @@
-"""The FIT workout of a plan, decoded by Garmin's SDK: steps, distances and power targets."""
+"""The FIT workout and the FIT course of a plan, decoded by Garmin's SDK: steps, distances and
+power targets; the route, its times and the cues."""
 
 from __future__ import annotations
 
 import dataclasses
 from datetime import UTC, datetime
 
+import numpy as np
 import pytest
 from garmin_fit_sdk import Decoder, Stream
 
+from pacinglab.errors import InputError
 from pacinglab.physics.parameters import Physiology
 from pacinglab.plans import PlanRide, segment_solution
-from pacinglab.plans.fit import fit_workout_bytes
+from pacinglab.plans.fit import fit_course_bytes, fit_workout_bytes
 from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
 from plan_courses import PLAN_RIDER, plan_course
 
 SUB_14 = Physiology(**TABLE_II[14])
+METRES_PER_DEGREE = 111195.0
+"""One degree of latitude on a sphere of 6371 km, m: the test course runs due north."""
 
 
 @pytest.fixture(scope="module")
@@ -65,3 +70,47 @@ def test_a_long_name_is_cut_to_what_a_fit_string_holds(plan):
     long = dataclasses.replace(plan, name="é" * 300)
     workout = decoded(fit_workout_bytes(long))["workout_mesgs"][0]
     assert workout["wkt_name"] == "é" * 127  # 254 bytes of 2-byte characters
+
+
+def test_the_fit_course_decodes_with_the_route_and_a_cue_at_each_segment():
+    flat = plan_course("rolling", 6000.0)
+    latitude = 45.0 + flat.distance_m / METRES_PER_DEGREE
+    course = dataclasses.replace(
+        flat, latitude_deg=latitude, longitude_deg=np.full(latitude.size, 7.0)
+    )
+    solution = solve(course, PLAN_RIDER, SUB_14)
+    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER), name="rolling")
+    created = datetime(2026, 5, 1, 8, 0, tzinfo=UTC)
+    messages = decoded(fit_course_bytes(plan, course, created=created))
+    assert messages["file_id_mesgs"][0]["type"] == "course"
+    assert messages["course_mesgs"][0]["name"] == "rolling"
+    assert messages["course_mesgs"][0]["sport"] == "cycling"
+    records = messages["record_mesgs"]
+    # one record per course point (25 m apart), from 0 to 6000 m
+    assert len(records) == course.points
+    distance = np.array([r["distance"] for r in records])
+    np.testing.assert_allclose(distance, course.distance_m, atol=0.005)  # cm on the wire
+    # semicircles (2^31 per 180°) give back the latitude to 1e-7°, about 1 cm
+    lat = np.array([r["position_lat"] for r in records]) * 180.0 / 2**31
+    np.testing.assert_allclose(lat, latitude, atol=1e-7)
+    assert {r["position_long"] for r in records} == {round(7.0 * 2**31 / 180.0)}
+    # altitude: scale 5, so within 0.1 m of the course
+    altitude = np.array([r["altitude"] for r in records])
+    np.testing.assert_allclose(altitude, course.elevation_m, atol=0.1)
+    seconds = np.array([(r["timestamp"] - created).total_seconds() for r in records])
+    assert seconds[0] == 0.0 and seconds[-1] == pytest.approx(plan.total_time_s, abs=0.5)
+    assert np.all(np.diff(seconds) >= 0)
+    points = messages["course_point_mesgs"]
+    assert [p["name"] for p in points] == [s.cue for s in plan.segments]
+    np.testing.assert_allclose(
+        [p["distance"] for p in points], [s.start_m for s in plan.segments], atol=0.005
+    )
+    lap = messages["lap_mesgs"][0]
+    assert lap["total_distance"] == pytest.approx(6000.0, abs=0.005)
+    assert lap["total_timer_time"] == pytest.approx(plan.total_time_s, abs=0.0005)
+    assert [e["event_type"] for e in messages["event_mesgs"]] == ["start", "stop_disable_all"]
+
+
+def test_the_fit_course_needs_positions(plan):
+    with pytest.raises(InputError, match="cannot be written as FIT course"):
+        fit_course_bytes(plan, plan_course("hilly", 8000.0))

@@ -45,7 +45,9 @@ def test_unknown_keys_list_the_known_ones_in_the_file_order() -> None:
     with pytest.raises(InputError) as refused:
         parse_athlete({"cp_w": 242, "awc_j": 7841, "weight_kg": 62})
     known = ", ".join(AthleteProfile.model_fields)
-    assert known.startswith("name, cp_w, awc_j, alpha_per_s, recovery_a, recovery_b_w, mass_kg")
+    assert known.startswith(
+        "name, cp_w, awc_j, alpha_per_s, recovery_a, recovery_b_w, p_get_w, mass_kg"
+    )
     assert str(refused.value).endswith(f"(known keys: {known})")
 
 

@@ -4,12 +4,14 @@ The page holds the plan's name, the athlete's CP and the predicted time; the cou
 profile with the segments drawn over it (an inline SVG drawn here: every other segment shaded,
 each numbered, kilometre ticks); and a table in the largest type that fits the page, one row
 per segment: number, km from–to, target W, range W, time at its end (h:mm:ss from the start)
-and the cue.
+and the cue (in `CUE_EM` of the table's type: the numbers are what a glance takes in).
 
 Print CSS: `@page { size: A4 portrait; margin: 10mm }`, so the page is 190 × 277 mm inside its
 margins. The profile takes `PROFILE_HEIGHT_MM`, the title `TITLE_HEIGHT_MM`; the table's type
-is the largest of `MAX_FONT_PT` that fits both the page's height (rows of 1.3 × the type) and
-its width (the longest row at about 0.6 em per character, no wrapping).
+is the largest up to `MAX_FONT_PT` that fits both the page's height (rows of 1.3 × the type
+and a `RULE_MM` rule, with `FIT_MARGIN` to spare) and
+its width (the longest row at about 0.6 em per character, the cue's at `CUE_EM` of that, no
+wrapping).
 
 No scripts, no external resources: the file prints as it is, offline.
 """
@@ -34,6 +36,9 @@ ROW_HEIGHT_EM = 1.3
 CHARACTER_WIDTH_EM = 0.6
 MAX_FONT_PT = 20.0
 MIN_FONT_PT = 5.0
+CUE_EM = 0.7
+RULE_MM = 0.3
+FIT_MARGIN = 0.95
 
 SVG_WIDTH = 1000.0
 SVG_HEIGHT = 280.0
@@ -61,8 +66,13 @@ def row_cells(index: int, segment: Segment) -> tuple[str, ...]:
 def font_size_pt(rows: list[tuple[str, ...]]) -> float:
     """The largest type (module docstring) at which the table fits the page."""
     height_mm = PAGE_HEIGHT_MM - TITLE_HEIGHT_MM - PROFILE_HEIGHT_MM - TABLE_MARGIN_MM
-    by_height = height_mm * POINTS_PER_MM / ((len(rows) + 1) * ROW_HEIGHT_EM)
-    widest = max(sum(len(cell) + 2 for cell in row) for row in [COLUMNS, *rows])
+    lines = len(rows) + 1
+    room_pt = FIT_MARGIN * (height_mm - lines * RULE_MM) * POINTS_PER_MM
+    by_height = room_pt / (lines * ROW_HEIGHT_EM)
+    widest = max(
+        sum(len(cell) + 2 for cell in row[:-1]) + CUE_EM * (len(row[-1]) + 2)
+        for row in [COLUMNS, *rows]
+    )
     by_width = PAGE_WIDTH_MM * POINTS_PER_MM / (widest * CHARACTER_WIDTH_EM)
     return float(max(MIN_FONT_PT, min(MAX_FONT_PT, by_height, by_width)))
 
@@ -118,9 +128,9 @@ def profile_svg(plan: SegmentPlan, course: Course) -> str:
         km += step_km
     parts.append(
         f'<text x="{left - 6:.1f}" y="{y(high) + 5:.1f}" text-anchor="end" font-size="14">'
-        f"{high:.0f} m</text>"
+        f"{round(high) + 0:d} m</text>"
         f'<text x="{left - 6:.1f}" y="{y(low):.1f}" text-anchor="end" font-size="14">'
-        f"{low:.0f} m</text>"
+        f"{round(low) + 0:d} m</text>"
         f'<text x="{right:.1f}" y="{SVG_HEIGHT - 2:.1f}" text-anchor="end" font-size="14">km</text>'
     )
     parts.append("</svg>")
@@ -159,9 +169,10 @@ header p {{ font-size: 11pt; margin: 0; }}
 svg.profile {{ display: block; width: 100%; height: {PROFILE_HEIGHT_MM:.0f}mm; }}
 table {{ border-collapse: collapse; width: 100%; margin-top: {TABLE_MARGIN_MM / 2:.0f}mm;
   font-size: {font_pt:.1f}pt; line-height: {ROW_HEIGHT_EM}; }}
-th, td {{ border-bottom: 0.3mm solid #888; padding: 0 0.4em; text-align: left;
+th, td {{ border-bottom: {RULE_MM}mm solid #888; padding: 0 0.4em; text-align: left;
   white-space: nowrap; font-variant-numeric: tabular-nums; }}
 td:nth-child(3) {{ font-weight: bold; }}
+td:last-child {{ font-size: {CUE_EM}em; }}
 tr {{ page-break-inside: avoid; break-inside: avoid; }}
 @media print {{ .sheet {{ page-break-after: avoid; break-after: avoid; }} }}
 @media screen {{ body {{ background: #eee; }}
