@@ -29,7 +29,7 @@ def operations(document: dict):
 
 def test_every_route_declares_its_responses(document: dict) -> None:
     seen = list(operations(document))
-    assert len(seen) == 35  # 32 API routes that need credentials, login, the index, healthz
+    assert len(seen) == 36  # 33 API routes that need credentials, login, the index, healthz
     for method, path, operation in seen:
         name = f"{method.upper()} {path}"
         responses = operation["responses"]
@@ -70,4 +70,15 @@ def test_the_plan_says_what_its_rows_are(document: dict) -> None:
     assert re.search(
         r"speed, elapsed\s+time and W' balance at the step's start", plan["description"]
     )
-    assert set(plan["responses"]["200"]["content"]) == {"application/json", "text/csv"}
+    assert set(plan["responses"]["200"]["content"]) == {
+        "application/json",
+        "text/csv",
+        "application/vnd.ant.fit",
+        "application/gpx+xml",
+        "application/xml",
+        "text/plain",
+        "text/html",
+    }
+    assert "FTP = CP" in plan["description"]
+    protocol = document["paths"][f"{API}/athletes/{{athlete_id}}/protocols/{{name}}"]["get"]
+    assert "CP4 = CP + AWC/240" in protocol["description"]

@@ -33,15 +33,19 @@ def test_a_solve_beside_the_best_constant_power_and_a_ride(
         headers=headers,
     )
     queued = solve.json()
-    assert queued["plan_formats"] == [
+    assert queued["plan_formats"][:3] == [
         {"format": "csv", "media_type": "text/csv", "label": "CSV"},
         {"format": "json", "media_type": "application/json", "label": "JSON"},
+        {"format": "segments-csv", "media_type": "text/csv", "label": "Segments CSV"},
     ]
+    assert len(queued["plan_formats"]) == 11  # tests/api/test_plan_downloads.py reads each
     early = client.get(f"{API}/solves/{queued['id']}/strategies", headers=headers)
     assert early.status_code in (200, 409)  # 409 while it runs
     done = wait_until(client, solve.headers["location"], headers)
     assert done["status"] == "done", done["error"]
     for entry in done["plan_formats"]:
+        if entry["format"] in ("gpx", "fitcourse"):
+            continue  # the route: this course has no positions
         plan = client.get(
             f"{API}/solves/{done['id']}/plan?format={entry['format']}", headers=headers
         )

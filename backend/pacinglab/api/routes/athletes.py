@@ -183,7 +183,7 @@ def read_protocol(
         Query(description="interval: the recovery power (80 W, 0.9·P_GET, midway P_GET–CP)."),
     ] = "80w",
     recovery_min: Annotated[
-        Literal[2, 6, 15], Query(description="interval: the recovery's minutes.")
+        int, Query(description="interval: the recovery's minutes, 2, 6 or 15.")
     ] = 2,
 ) -> Response:
     download = protocol_download(

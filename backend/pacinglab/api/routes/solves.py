@@ -61,8 +61,8 @@ PLAN_DESCRIPTION = f"""The plan of a done solve, as an attachment in one of the 
 solve document's `plan_formats` lists: {_FORMAT_LIST}.
 
 `csv` and `json` are the solution's own steps, one row per step: the step's start distance
-(from the course start), the power held over the step, and the speed, elapsed time and W'
-balance at the step's start, and the control's mode; the CSV's header is exactly
+(from the course start), the power held over the step, and the speed, elapsed
+time and W' balance at the step's start, and the control's mode; the CSV's header is exactly
 `{",".join(PLAN_COLUMNS)}` (itself a plan file for `pacinglab simulate --plan`).
 
 Every other format is the solution merged into at most `segments` segments (default: about

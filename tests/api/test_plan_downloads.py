@@ -1,0 +1,228 @@
+"""Every plan format through `GET /solves/{id}/plan`, and the calibration tests through
+`GET /athletes/{id}/protocols/{name}`: status, media type, file name, and the body read back
+by an independent reader (Garmin's SDK, an XML parser, `csv`, `html.parser`)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import xml.etree.ElementTree as ET
+from html.parser import HTMLParser
+
+import pytest
+from garmin_fit_sdk import Decoder, Stream
+
+from pacinglab.jobs.runtime import Runtime
+
+from .api_setup import SUBJECT_14, course_csv, make_person, wait_until
+from course_rides import write_course
+
+API = "/api/v1"
+LABELS = {
+    "csv": "CSV",
+    "json": "JSON",
+    "segments-csv": "Segments CSV",
+    "segments-json": "Segments JSON",
+    "fit": "FIT workout",
+    "fitcourse": "FIT course",
+    "gpx": "GPX",
+    "zwo": "ZWO (Zwift)",
+    "erg": "ERG",
+    "mrc": "MRC",
+    "html": "Printable sheet (HTML)",
+}
+FILE_NAMES = {
+    "csv": "plan.csv",
+    "json": "plan.json",
+    "segments-csv": "segments.csv",
+    "segments-json": "segments.json",
+    "fit": "workout.fit",
+    "fitcourse": "course.fit",
+    "gpx": "plan.gpx",
+    "zwo": "plan.zwo",
+    "erg": "plan.erg",
+    "mrc": "plan.mrc",
+    "html": "plan.html",
+}
+
+
+def fit_messages(data: bytes) -> dict:
+    decoder = Decoder(Stream.from_byte_array(bytearray(data)))
+    assert decoder.is_fit() and decoder.check_integrity()
+    messages, errors = Decoder(Stream.from_byte_array(bytearray(data))).read()
+    assert errors == []
+    return messages
+
+
+class Rows(HTMLParser):
+    """The number of table rows of a page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rows = 0
+
+    def handle_starttag(self, tag, attrs):
+        self.rows += tag == "tr"
+
+
+@pytest.fixture
+def solved(client, runtime: Runtime, tmp_path):
+    """A coach, an athlete (subject 14) and a done solve of the winding 5 km course."""
+    headers = make_person(runtime, "coach@example.org").headers
+    athlete = client.post(
+        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
+    ).json()
+    path = write_course(tmp_path / "winding.geojson")
+    course = client.post(
+        f"{API}/courses",
+        files={"file": ("winding.geojson", path.read_bytes(), "application/geo+json")},
+        data={"name": "Winding 5 km"},
+        headers=headers,
+    )
+    assert course.status_code == 201, course.text
+    queued = client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete["id"], "course_id": course.json()["id"]},
+        headers=headers,
+    )
+    done = wait_until(client, queued.headers["location"], headers)
+    assert done["status"] == "done", done["error"]
+    return {"headers": headers, "solve": done, "athlete": athlete}
+
+
+def test_every_plan_format_downloads_and_reads_back(client, solved):
+    headers, solve = solved["headers"], solved["solve"]
+    listed = {entry["format"]: entry for entry in solve["plan_formats"]}
+    assert list(listed) == list(LABELS)
+    assert {name: entry["label"] for name, entry in listed.items()} == LABELS
+    bodies = {}
+    for name, entry in listed.items():
+        answer = client.get(f"{API}/solves/{solve['id']}/plan?format={name}", headers=headers)
+        assert answer.status_code == 200, (name, answer.text)
+        assert answer.headers["content-type"].split(";")[0] == entry["media_type"], name
+        assert answer.headers["content-disposition"] == (
+            f'attachment; filename="solve-{solve["id"]}-{FILE_NAMES[name]}"'
+        )
+        bodies[name] = answer
+    steps = len(solve["result"]["power_w"])
+    # the steps: header and keys as before
+    lines = bodies["csv"].text.splitlines()
+    assert lines[0] == "distance_m,power_w,speed_mps,time_s,w_j,mode" and len(lines) == steps + 1
+    assert list(bodies["json"].json()) == ["solve_id", "total_time_s", "steps"]
+    # the segments: the table, and every other file has one step, waypoint or row per segment
+    table = list(csv.DictReader(io.StringIO(bodies["segments-csv"].text)))
+    document = bodies["segments-json"].json()
+    assert [row["cue"] for row in table] == [row["cue"] for row in document["segments"]]
+    count = len(table)
+    assert 2 <= count <= 8  # 5 km: at most one segment per 0.6 km
+    assert float(table[-1]["end_m"]) == pytest.approx(document["segments"][-1]["end_m"], abs=0.05)
+    workout = fit_messages(bodies["fit"].content)
+    assert len(workout["workout_step_mesgs"]) == count
+    course = fit_messages(bodies["fitcourse"].content)
+    assert course["file_id_mesgs"][0]["type"] == "course"
+    assert [p["name"] for p in course["course_point_mesgs"]] == [row["cue"] for row in table]
+    ns = {"g": "http://www.topografix.com/GPX/1/1"}
+    assert len(ET.fromstring(bodies["gpx"].content).findall("g:wpt", ns)) == count
+    zwo = ET.fromstring(bodies["zwo"].content)
+    assert len(zwo.find("workout").findall("SteadyState")) == count
+    assert "FTP = CP = 242 W" in zwo.findtext("description")
+    for name in ("zwo", "mrc"):
+        assert bodies[name].headers["pacinglab-ftp"] == "FTP = CP = 242 W"
+    assert "pacinglab-ftp" not in bodies["erg"].headers
+    assert "MINUTES WATTS" in bodies["erg"].text and "MINUTES PERCENT" in bodies["mrc"].text
+    rows = Rows()
+    rows.feed(bodies["html"].text)
+    assert rows.rows == count + 1  # the head and one row per segment
+    # the same request twice: the same bytes (the FIT files are dated by the solve's finish)
+    again = client.get(f"{API}/solves/{solve['id']}/plan?format=fit", headers=headers)
+    assert again.content == bodies["fit"].content
+
+
+def test_segments_bounds_the_plan_and_is_refused_where_it_makes_no_sense(client, solved):
+    headers, solve_id = solved["headers"], solved["solve"]["id"]
+    url = f"{API}/solves/{solve_id}/plan"
+    three = client.get(f"{url}?format=segments-json&segments=3", headers=headers)
+    assert three.status_code == 200
+    assert 1 <= len(three.json()["segments"]) <= 3
+    for query, expected in (
+        ("format=segments-csv&segments=0", "greater than or equal to 1"),
+        ("format=zwo&segments=101", "less than or equal to 100"),
+        ("format=zwo&segments=many", "valid integer"),
+        ("format=csv&segments=5", "which segments does not change"),
+        ("format=pdf", "Input should be"),
+    ):
+        answer = client.get(f"{url}?{query}", headers=headers)
+        assert answer.status_code == 422, query
+        assert answer.headers["content-type"] == "application/problem+json"
+        assert expected in answer.text, (query, answer.text)
+
+
+def test_a_course_without_positions_has_no_gpx_or_fit_course(client, runtime: Runtime):
+    headers = make_person(runtime, "coach@example.org").headers
+    athlete = client.post(
+        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
+    ).json()
+    course = client.post(
+        f"{API}/courses",
+        files={"file": ("hill.csv", course_csv(), "text/csv")},
+        data={"name": "Hill 2 km"},
+        headers=headers,
+    ).json()
+    queued = client.post(
+        f"{API}/solves", json={"athlete_id": athlete["id"], "course_id": course["id"]},
+        headers=headers,
+    )  # fmt: skip
+    done = wait_until(client, queued.headers["location"], headers)
+    for name in ("gpx", "fitcourse"):
+        answer = client.get(f"{API}/solves/{done['id']}/plan?format={name}", headers=headers)
+        assert answer.status_code == 422
+        assert "has no positions" in answer.json()["detail"]
+    # the sheet needs only the elevations
+    sheet = client.get(f"{API}/solves/{done['id']}/plan?format=html", headers=headers)
+    assert sheet.status_code == 200 and "<svg" in sheet.text
+
+
+def test_the_protocols_of_an_athlete(client, solved, runtime: Runtime):
+    headers, athlete_id = solved["headers"], solved["athlete"]["id"]
+    url = f"{API}/athletes/{athlete_id}/protocols"
+    test = client.get(f"{url}/3mt?format=fit", headers=headers)
+    assert test.status_code == 200
+    assert test.headers["content-type"] == "application/vnd.ant.fit"
+    assert test.headers["content-disposition"] == (
+        f'attachment; filename="athlete-{athlete_id}-3mt.fit"'
+    )
+    steps = fit_messages(test.content)["workout_step_mesgs"]
+    assert [s["duration_time"] for s in steps] == [600.0, 180.0, 300.0]
+    ramp = client.get(f"{url}/ramp?format=erg", headers=headers)
+    assert ramp.status_code == 200 and ramp.headers["content-type"].startswith("text/plain")
+    # no P_GET yet: the interval tests say how to set it
+    refused = client.get(f"{url}/interval?format=zwo", headers=headers)
+    assert refused.status_code == 422
+    assert "need the athlete's P_GET" in refused.json()["detail"]
+    assert f"PATCH /athletes/{athlete_id}" in refused.json()["detail"]
+    changed = client.patch(f"{API}/athletes/{athlete_id}", json={"p_get_w": 180}, headers=headers)
+    assert changed.status_code == 200, changed.text
+    assert changed.json()["profile"]["p_get_w"] == 180.0
+    interval = client.get(
+        f"{url}/interval?format=zwo&recovery=midway&recovery_min=6", headers=headers
+    )
+    assert interval.status_code == 200, interval.text
+    assert interval.headers["content-type"].startswith("application/xml")
+    assert interval.headers["pacinglab-ftp"] == "FTP = CP = 242 W"
+    assert interval.headers["content-disposition"] == (
+        f'attachment; filename="athlete-{athlete_id}-interval-midway-6min.zwo"'
+    )
+    workout = list(ET.fromstring(interval.content).find("workout"))
+    assert [float(s.get("Duration")) for s in workout] == [600.0, 120.0, 360.0, 180.0, 300.0]
+    # midway between P_GET 180 W and CP 242 W: 211 W, as a fraction of FTP = CP
+    assert float(workout[2].get("Power")) == pytest.approx(211.0 / 242.0, abs=5e-5)
+    for path, expected in (
+        ("vo2max?format=fit", "Input should be '3mt', 'interval' or 'ramp'"),
+        ("3mt?format=pdf", "Input should be 'fit', 'zwo', 'erg' or 'mrc'"),
+        ("interval?format=fit&recovery_min=5", "recovery durations: 2, 6, 15 min"),
+    ):
+        answer = client.get(f"{url}/{path}", headers=headers)
+        assert answer.status_code == 422, path
+        assert expected in answer.text, answer.text
+    other = make_person(runtime, "other@example.org").headers
+    assert client.get(f"{url}/3mt?format=fit", headers=other).status_code == 404
