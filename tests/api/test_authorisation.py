@@ -113,6 +113,12 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             (401, 404, 200, 200),
         ),
         Case(
+            "GET",
+            "/athletes/{athlete_id}/protocols/{name}",
+            f"/athletes/{a}/protocols/3mt?format=zwo",
+            (401, 404, 200, 200),
+        ),
+        Case(
             "POST",
             "/athletes/{athlete_id}/tests",
             f"/athletes/{a}/tests",

@@ -393,11 +393,18 @@ def test_the_plan_downloads_in_each_format_the_solve_offers(coach_page, site: Si
     page = coach_page
     page.goto(f"/solves/{site.solve_id}")
     page.locator(".downloads a").first.wait_for(timeout=60_000)
-    assert page.locator(".downloads a").all_inner_texts() == ["CSV", "JSON"]
+    assert page.locator(".downloads a").all_inner_texts() == [
+        "CSV", "JSON", "Segments CSV", "Segments JSON", "FIT workout", "FIT course", "GPX",
+        "ZWO (Zwift)", "ERG", "MRC", "Printable sheet (HTML)",
+    ]  # fmt: skip
     with page.expect_download() as download:
         page.get_by_role("link", name="CSV", exact=True).click()
     header = download.value.path().read_text().splitlines()[0]
     assert header == "distance_m,power_w,speed_mps,time_s,w_j,mode"
+    with page.expect_download() as download:
+        page.get_by_role("link", name="Segments CSV", exact=True).click()
+    header = download.value.path().read_text().splitlines()[0]
+    assert header == "start_m,end_m,power_w,power_low_w,power_high_w,speed_mps,end_time_s,cue"
 
 
 def _self_paced_ride(tmp_path) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
