@@ -1,9 +1,10 @@
 """Pacing plans: the time to build every format for a 40 km plan, and what segmenting costs.
 
 The 40 km course is the tests' rolling kind (`tests/plan_courses.py`) running due north, so that
-it has positions for GPX; Table II subject 14 at 70 kg. "build" is the segmentation with the
-simulator rides (breakpoint programme, feasibility passes, W' top-up) and then each file; the
-FIT workout is then decoded by Garmin's SDK.
+it has positions for GPX and the FIT course; Table II subject 14 at 70 kg. "build" is the
+segmentation with the simulator rides (breakpoint programme, feasibility passes, W' top-up) and
+then each of the nine segment files (`pacinglab.plans.files`); the time of each file alone is
+printed after it. The FIT workout and the FIT course are then decoded by Garmin's SDK.
 The cost table rides each plan in the accurate simulator against the full solution on the four
 20 km course kinds, at the default count (one segment per 0.6 km) and half of it.
 
@@ -20,8 +21,8 @@ import numpy as np
 from garmin_fit_sdk import Decoder, Stream
 
 from pacinglab.physics.parameters import Physiology
-from pacinglab.plans import PlanRide, default_segment_count, formats, segment_solution
-from pacinglab.plans.fit import fit_workout_bytes
+from pacinglab.plans import PlanRide, default_segment_count, segment_solution
+from pacinglab.plans.files import SEGMENT_FORMAT_NAMES, plan_file
 from pacinglab.solver.solve import solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -36,15 +37,7 @@ METRES_PER_DEGREE = 111195.0
 
 def build_all(solution, course) -> dict[str, str | bytes]:
     plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
-    return {
-        "segments-csv": formats.segments_csv(plan),
-        "segments-json": formats.segments_json(plan),
-        "erg": formats.erg_text(plan),
-        "mrc": formats.mrc_text(plan),
-        "zwo": formats.zwo_text(plan),
-        "gpx": formats.gpx_text(plan, course),
-        "fit": fit_workout_bytes(plan),
-    }
+    return {name: plan_file(name, plan, course) for name in SEGMENT_FORMAT_NAMES}
 
 
 def main() -> None:
@@ -59,9 +52,21 @@ def main() -> None:
     seconds = best_of(repeats, lambda: build_all(solution, course))
     files = build_all(solution, course)
     print(f"40 km rolling plan, {default_segment_count(40000.0)} segments at most, "
-          f"{solution.power_w.size} steps: all seven formats in {1000 * seconds:.0f} ms "
-          f"(best of {repeats})")  # fmt: skip
-    print("  " + ", ".join(f"{name} {len(text) / 1024:.0f} KiB" for name, text in files.items()))
+          f"{solution.power_w.size} steps: segmentation and all {len(files)} formats in "
+          f"{1000 * seconds:.0f} ms (best of {repeats})")  # fmt: skip
+    ride = PlanRide(course, PLAN_RIDER)
+    plan = segment_solution(solution, SUB_14, ride=ride)
+    alone = best_of(repeats, lambda: segment_solution(solution, SUB_14, ride=ride))
+    print(f"  segmentation alone {1000 * alone:.0f} ms; each file (KiB, ms):")
+    for name, text in files.items():
+        each = best_of(repeats, lambda name=name: plan_file(name, plan, course))
+        print(f"    {name:<14} {len(text) / 1024:>6.1f} KiB {1000 * each:>7.1f} ms")
+    course_messages, course_errors = Decoder(
+        Stream.from_byte_array(bytearray(files["fitcourse"]))
+    ).read()
+    print(f"FIT course decoded by Garmin's SDK: {len(course_errors)} errors, "
+          f"{len(course_messages['record_mesgs'])} records, "
+          f"{len(course_messages['course_point_mesgs'])} course points")  # fmt: skip
     decoder = Decoder(Stream.from_byte_array(bytearray(files["fit"])))
     messages, errors = decoder.read()
     print(f"FIT decoded by Garmin's SDK: {len(errors)} errors, "
