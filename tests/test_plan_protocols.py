@@ -87,6 +87,10 @@ def test_the_ramp_rises_25_w_a_minute_from_100_w_to_1_6_cp():
     np.testing.assert_array_equal([s.power_w for s in ramp], np.arange(125.0, 376.0, 25.0))
     assert {s.duration_s for s in ramp} == {60.0}
     assert test.total_s == 180.0 + 11 * 60.0
+    # a CP of 60 W (1.6·CP = 96 W) still gets 8 steps, 125 to 300 W
+    assert [s.power_w for s in ramp_test(cp_w=60.0).steps[1:]] == list(
+        np.arange(125.0, 301.0, 25.0)
+    )
 
 
 def decoded(data: bytes) -> dict:

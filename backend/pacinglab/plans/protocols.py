@@ -30,7 +30,8 @@ V-slope method of Beaver, Wasserman & Whipp 1986, J Appl Physiol 60:2020–2027)
 step form every format carries: `RAMP_BASELINE_S` = 3 min at `RAMP_START_W` = 100 W, then
 1-min steps rising by `RAMP_STEP_W` = 25 W (25 W/min, which takes most riders to exhaustion in
 the 8–12 min that Buchfuhrer et al. 1983, J Appl Physiol 55:1558–1564, recommend), written up
-to 1.6·CP, beyond any likely peak; the test ends when the rider can no longer hold the power.
+to 1.6·CP (at least to 300 W), beyond any likely peak; the test ends when the rider can no
+longer hold the power.
 
 Not from the paper, and so stated here: the warm-up's power, `WARMUP_FRACTION_OF_CP` = 0.5·CP
 (the paper gives its length only), and the cool-down of `COOLDOWN_S` = 5 min at 80 W after the
@@ -91,10 +92,13 @@ RAMP_STEP_W = 25.0
 RAMP_CEILING_FRACTION_OF_CP = 1.6
 """The ramp's steps are written up to this fraction of CP, beyond any likely peak."""
 
+RAMP_MIN_STEPS = 8
+"""At least this many steps (to 300 W), whatever the CP."""
+
 P_GET_HINT = (
-    "add p_get_w, the power at the gas exchange threshold, to the athlete: find it with a ramp "
-    "test with gas exchange (`pacinglab protocol ramp`), then `pacinglab athlete init … "
-    "--p-get-w W` (or the profile's p_get_w key in the web service)"
+    "find the power at the gas exchange threshold with a ramp test with gas exchange "
+    '(`pacinglab protocol ramp`), then add it to the athlete file as "p_get_w": W (or write '
+    "a new one with `pacinglab athlete init … --p-get-w W`)"
 )
 """How to get the missing P_GET; the web service names its own way where it differs."""
 
@@ -302,7 +306,8 @@ def ramp_test(*, cp_w: float) -> Protocol:
         ),
     ]
     power = RAMP_START_W + RAMP_STEP_W
-    while power <= RAMP_CEILING_FRACTION_OF_CP * cp_w:
+    ceiling_w = max(RAMP_CEILING_FRACTION_OF_CP * cp_w, RAMP_START_W + RAMP_MIN_STEPS * RAMP_STEP_W)
+    while power <= ceiling_w:
         steps.append(
             _steady(
                 RAMP_STEP_S,
