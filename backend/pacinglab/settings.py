@@ -1,11 +1,12 @@
 """The web service's settings, read from `PACINGLAB_*` environment variables.
 
-- `PACINGLAB_ENV`: `development` (default) or `production`.
+- `PACINGLAB_ENV`: `development` (default) or `production` (cookies marked Secure, HSTS).
 - `PACINGLAB_DATA_DIR`: where the database file and the uploaded files live (default `./data`).
 - `PACINGLAB_DATABASE_URL`: a SQLAlchemy URL; default `sqlite:///<data dir>/pacinglab.db`.
   PostgreSQL: `postgresql+psycopg://user:password@host/database`.
-- `PACINGLAB_SECRET_KEY`: signs browser sessions; in production it must be at least 32
-  characters and not a published default.
+- `PACINGLAB_SECRET_KEY`: keys the hashes of browser session ids kept in the database; in
+  production it must be at least 32 characters, not a published default, and varied (not
+  a short run repeated, about 80 bits or more by its character frequencies).
 - `PACINGLAB_MAX_UPLOAD_BYTES`: the largest accepted upload (default 20 MB).
 - `PACINGLAB_WORKERS`: threads of the embedded job queue (default 2).
 - `PACINGLAB_READ_CACHE`: answer repeated GETs from memory while the database is unchanged
@@ -14,6 +15,9 @@
 
 from __future__ import annotations
 
+import math
+import re
+from collections import Counter
 from pathlib import Path
 from typing import Literal
 
@@ -24,6 +28,12 @@ DEVELOPMENT_SECRET_KEY = "pacinglab-development-secret-key-do-not-use-in-product
 """The secret used in development when none is set; refused in production."""
 
 MIN_SECRET_KEY_CHARS = 32
+MIN_SECRET_KEY_BITS = 80.0
+"""The least estimated entropy of a production secret: length × the Shannon entropy of its
+character frequencies. `secrets.token_urlsafe(48)` gives about 340 bits, 32 random hex
+digits 95 to 125, `"k" * 48` none."""
+_REPEATED_RUN = re.compile(r"(.+?)\1+", re.DOTALL)
+_MAKE_A_SECRET = "python -c 'import secrets; print(secrets.token_urlsafe(48))'"
 KNOWN_WEAK_SECRETS = frozenset(
     {
         DEVELOPMENT_SECRET_KEY,
@@ -36,6 +46,14 @@ KNOWN_WEAK_SECRETS = frozenset(
         "pacinglab",
     }
 )
+
+
+def estimated_entropy_bits(secret: str) -> float:
+    """Length × the Shannon entropy (bits) of the secret's character frequencies: an upper
+    bound of its randomness, low for a secret of few different characters."""
+    counts = Counter(secret)
+    total = len(secret)
+    return max(0.0, -total * sum(n / total * math.log2(n / total) for n in counts.values()))
 
 
 class Settings(BaseSettings):
@@ -66,7 +84,21 @@ class Settings(BaseSettings):
                     f"PACINGLAB_SECRET_KEY has {len(self.secret_key)} characters; outside "
                     f"development it needs at least {MIN_SECRET_KEY_CHARS} random characters"
                 )
+            bits = estimated_entropy_bits(self.secret_key)
+            if _REPEATED_RUN.fullmatch(self.secret_key) or bits < MIN_SECRET_KEY_BITS:
+                kinds = len(set(self.secret_key))
+                raise ValueError(
+                    f"PACINGLAB_SECRET_KEY has too little variety ({kinds} different "
+                    f"character{'' if kinds == 1 else 's'}, about {bits:.0f} bits; at least "
+                    f"{MIN_SECRET_KEY_BITS:.0f} needed, and not a run repeated); outside "
+                    f"development set it to a random value: `{_MAKE_A_SECRET}`"
+                )
         return self
+
+    @property
+    def production(self) -> bool:
+        """Whether the service runs in production (HTTPS: Secure cookies, HSTS)."""
+        return self.env == "production"
 
     @property
     def blob_dir(self) -> Path:

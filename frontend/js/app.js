@@ -12,6 +12,7 @@ import { coursesPage, coursePage } from "./screens/courses.js";
 import { testPage } from "./screens/labtest.js";
 import { solvePage, newSolvePage } from "./screens/solves.js";
 import { accountPage } from "./screens/account.js";
+import { invitationPage } from "./screens/invitation.js";
 
 const ROUTES = [
   [/^\/$/, home],
@@ -35,7 +36,16 @@ async function signOut() {
   window.location.assign("/");
 }
 
+const INVITATION = /^\/invitations\/([A-Za-z0-9_-]+)$/;
+
 async function start() {
+  const invitation = window.location.pathname.match(INVITATION);
+  if (invitation) {
+    // Opened before there is an account to sign in with.
+    header(null);
+    invitationPage(invitation[1], start);
+    return;
+  }
   let user;
   try {
     user = await api("/users/me");

@@ -53,6 +53,26 @@ def make_person(runtime: Runtime, email: str, role: str = "coach") -> Person:
         return Person(user.id, user.email, role, token, row.id)
 
 
+def invite_person(
+    client: Any, runtime: Runtime, coach: Person, athlete_id: int, email: str
+) -> Person:
+    """The athlete's own account, made as the API makes it: the coach's invitation, accepted
+    with the test password; with an API token of theirs. The client's cookies are cleared."""
+    made = client.post(
+        f"{API}/athletes/{athlete_id}/invitations", json={"email": email}, headers=coach.headers
+    )
+    assert made.status_code == 201, made.text
+    token = made.json()["url"].rsplit("/", 1)[1]
+    accepted = client.post(f"{API}/invitations/accept", json={"token": token, "password": PASSWORD})
+    assert accepted.status_code == 200, accepted.text
+    client.cookies.clear()
+    with runtime.session_factory() as db_session:
+        user = users_service.get(db_session=db_session, user_id=accepted.json()["user"]["id"])
+        row, api_token = users_service.create_token(db_session=db_session, user=user, name="tests")
+        db_session.commit()
+        return Person(user.id, user.email, user.role, api_token, row.id)
+
+
 def three_minute_test_fit(tmp_path: Path, *, seed: int = 14) -> bytes:
     """A FIT file of a synthetic 3-minute all-out test of subject 14 (tests/synthetic.py)."""
     time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=seed)

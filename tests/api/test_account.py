@@ -1,6 +1,6 @@
 """Changing the password with the current one, and signing out everywhere: the other
 browsers' sessions end, the asking browser stays signed in after a change, and signing out
-everywhere also revokes the API tokens."""
+everywhere (no password asked) ends every session and revokes the API tokens."""
 
 from __future__ import annotations
 
@@ -76,13 +76,12 @@ def test_signing_out_everywhere_ends_every_session_and_revokes_every_token(
     client.cookies.clear()
     _, csrf = _sign_in(client, coach.email, PASSWORD)
     url = f"{API}/users/me/sign-out-everywhere"
-    wrong = client.post(url, json={"current_password": "not it"}, headers=csrf)
-    assert wrong.status_code == 422
-    assert wrong.json()["errors"][0]["loc"] == ["body", "current_password"]
+    assert client.post(url).status_code == 403  # a cookie write needs its CSRF header
 
-    done = client.post(url, json={"current_password": PASSWORD}, headers=csrf)
+    done = client.post(url, headers=csrf)
     assert done.status_code == 200, done.text
-    assert done.json() == {"revoked_tokens": 1}  # make_person's token
+    # the two sign-ins above, and make_person's token
+    assert done.json() == {"ended_sessions": 2, "revoked_tokens": 1}
     assert SESSION_COOKIE not in client.cookies
     assert _with_session(client, other_browser) == 401
     assert client.get(f"{API}/users/me", headers=coach.headers).status_code == 401

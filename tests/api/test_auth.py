@@ -11,6 +11,8 @@ from .api_setup import PASSWORD, SUBJECT_14, make_person
 from .conftest import TestClient
 
 API = "/api/v1"
+PRODUCTION_KEY = "Qm7vT2xZp9LwR4cYh8NbJ3sKd6FgU1eA"
+"""A 32-character secret of 32 different characters (160 bits by its frequencies)."""
 NEW_ATHLETE = {"name": "Sub 14", "profile": SUBJECT_14}
 
 
@@ -51,11 +53,17 @@ def test_login_sets_the_session_and_csrf_cookies(client, runtime: Runtime) -> No
     assert planted.status_code == 403
     client.cookies.set(CSRF_COOKIE, body["csrf_token"])
 
-    # sign-out drops the cookies; the session no longer works
+    # sign-out drops the cookies and ends the session on the server: a copy of the cookie
+    # kept from before no longer signs in
+    kept = client.cookies[SESSION_COOKIE]
     out = client.post(f"{API}/auth/logout", headers={"X-CSRF-Token": body["csrf_token"]})
     assert out.status_code == 204
     assert SESSION_COOKIE not in client.cookies
     assert client.get(f"{API}/users/me").status_code == 401
+    client.cookies.set(SESSION_COOKIE, kept)
+    replayed = client.get(f"{API}/users/me")
+    assert replayed.status_code == 401
+    assert replayed.json()["detail"] == "the session has ended or expired; sign in again"
 
 
 def test_wrong_password_and_tampered_session_are_401(client, runtime: Runtime) -> None:
@@ -65,15 +73,18 @@ def test_wrong_password_and_tampered_session_are_401(client, runtime: Runtime) -
     assert wrong.json()["detail"] == "wrong email or password"
     assert SESSION_COOKIE not in client.cookies
     client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
-    payload, signature = client.cookies[SESSION_COOKIE].split(".")
-    client.cookies.set(SESSION_COOKIE, f"{payload}.{signature[:-2]}xx")
+    session_id = client.cookies[SESSION_COOKIE]
+    assert client.get(f"{API}/users/me").status_code == 200
+    client.cookies.set(
+        SESSION_COOKIE, session_id[:-2] + ("xx" if session_id[-2:] != "xx" else "yy")
+    )
     answer = client.get(f"{API}/users/me")
     assert answer.status_code == 401
     assert answer.headers["www-authenticate"] == "Bearer"
 
 
 def test_cookies_are_secure_outside_development(settings: Settings) -> None:
-    production = settings.model_copy(update={"env": "production", "secret_key": "k" * 48})
+    production = settings.model_copy(update={"env": "production", "secret_key": PRODUCTION_KEY})
     with TestClient(create_app(production), base_url="https://testserver") as client:
         coach = make_person(client.app.state.runtime, "coach@example.org")
         answer = client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})

@@ -14,11 +14,13 @@ from pathlib import Path
 from typing import Any
 
 from pacinglab.jobs.runtime import Runtime
+from pacinglab.users import service as users_service
 
 from .api_setup import (
     SUBJECT_14,
     Person,
     course_csv,
+    invite_person,
     make_person,
     ride_csv,
     three_minute_test_fit,
@@ -47,13 +49,15 @@ def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
     all done."""
     owner = make_person(runtime, "owner@example.org")
     other = make_person(runtime, "other@example.org")
-    athlete = make_person(runtime, "rider@example.org", role="athlete")
     headers = owner.headers
     athlete_row = client.post(
-        f"{API}/athletes",
-        json={"name": "Sub 14", "profile": SUBJECT_14, "athlete_email": athlete.email},
-        headers=headers,
+        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
     ).json()
+    athlete = invite_person(client, runtime, owner, athlete_row["id"], "rider@example.org")
+    with runtime.session_factory() as db_session:
+        owner_user = users_service.get(db_session=db_session, user_id=owner.user_id)
+        spare, _ = users_service.create_token(db_session=db_session, user=owner_user, name="spare")
+        db_session.commit()
     course = client.post(
         f"{API}/courses", files={"file": ("c.csv", course_csv())}, headers=headers
     ).json()
@@ -82,7 +86,7 @@ def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
         "test": tests["3mt"]["id"],
         "ride": tests["ride"]["id"],
         "solve": solve["id"],
-        "token": owner.token_id,
+        "token": spare.id,
     }
 
 
@@ -129,7 +133,7 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             "POST",
             "/courses",
             "/courses",
-            (401, 201, 201, 201),
+            (401, 201, 403, 201),
             files={"file": ("c.csv", course_csv(1_000.0))},
         ),
         Case("GET", "/courses", "/courses", (401, 200, 200, 200)),
@@ -172,12 +176,21 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             (401, 422, 422, 422),
             json={"current_password": "not it", "new_password": "long enough, surely"},
         ),
+        # the athlete has an account already: an invitation of them is a conflict
         Case(
             "POST",
-            "/users/me/sign-out-everywhere",
-            "/users/me/sign-out-everywhere",
-            (401, 422, 422, 422),
-            json={"current_password": "not it"},
+            "/athletes/{athlete_id}/invitations",
+            f"/athletes/{a}/invitations",
+            (401, 404, 403, 409),
+            json={"email": "someone.new@example.org"},
+        ),
+        # needs no credentials; no invitation has this token
+        Case(
+            "POST",
+            "/invitations/accept",
+            "/invitations/accept",
+            (404, 404, 404, 404),
+            json={"token": "no-such-token", "password": "a long passphrase"},
         ),
         Case("POST", "/auth/logout", "/auth/logout", (401, 204, 204, 204)),
         Case("DELETE", "/solves/{solve_id}", f"/solves/{s}", (401, 404, 403, 204)),
@@ -185,8 +198,14 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
         Case("DELETE", "/courses/{course_id}", f"/courses/{c}", (401, 404, 403, 409)),
         Case("DELETE", "/tests/{test_id}", f"/tests/{t}", (401, 404, 403, 204)),
         Case("DELETE", "/athletes/{athlete_id}", f"/athletes/{a}", (401, 404, 403, 204)),
-        # the owner revokes the token the owner's calls use: the very last call
         Case("DELETE", "/tokens/{token_id}", f"/tokens/{world['token']}", (401, 404, 404, 204)),
+        # ends everyone's sessions and revokes the tokens their calls use: the very last call
+        Case(
+            "POST",
+            "/users/me/sign-out-everywhere",
+            "/users/me/sign-out-everywhere",
+            (401, 200, 200, 200),
+        ),
     ]
 
 

@@ -2,9 +2,10 @@
 
 The server is `pacinglab serve --port 0` (uvicorn on a free loopback port) on a temporary
 SQLite database, seeded as `pacinglab seed` seeds it, plus a second coach with an athlete of
-their own. The browser is the system's Chromium (`apt-get install chromium`, which `make
-test` does where it is missing); Playwright's own browser download cannot work here. The
-tests skip, saying why, where Playwright or a Chromium cannot be had.
+their own, whose account came by invitation. The browser is the system's Chromium (`apt-get
+install chromium`, which `make test` does where it is missing); Playwright's own browser
+download cannot work here. The tests skip, saying why, where Playwright or a Chromium cannot
+be had.
 
 Every page of a test runs with guards: each request must go to the test server (others are
 aborted and reported), and a console error or an uncaught exception fails the test.
@@ -28,12 +29,14 @@ from urllib.parse import urlsplit
 import httpx
 import pytest
 
+from pacinglab.athletes import invitations
 from pacinglab.athletes import service as athletes_service
 from pacinglab.blobs import BlobStore
 from pacinglab.db import make_engine, make_session_factory, transaction, upgrade_database
 from pacinglab.seed import seed_demo
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
+from pacinglab.users.passwords import hash_password
 
 SERVER_START_TIMEOUT_S = 60.0
 OTHER_COACH_EMAIL = "other.coach@example.org"
@@ -100,9 +103,6 @@ def _seed(data_dir: Path) -> Site:
                 db_session=db_session, email=OTHER_COACH_EMAIL, password=OTHER_PASSWORD
             )
             users_service.create(
-                db_session=db_session, email=RIDER_EMAIL, password=OTHER_PASSWORD, role="athlete"
-            )
-            users_service.create(
                 db_session=db_session, email=ACCOUNT_EMAIL, password=OTHER_PASSWORD
             )
             theirs = athletes_service.create(
@@ -110,7 +110,12 @@ def _seed(data_dir: Path) -> Site:
                 user=other,
                 name="Another coach's athlete",
                 profile={"cp_w": 280.0, "awc_j": 20000.0},
-                athlete_email=RIDER_EMAIL,
+            )
+            _, invitation = invitations.invite(
+                db_session=db_session, user=other, athlete_id=theirs.id, email=RIDER_EMAIL
+            )
+            invitations.accept(
+                db_session=db_session, token=invitation, password_hash=hash_password(OTHER_PASSWORD)
             )
             coach = users_service.get(db_session=db_session, user_id=demo.coach_id)
             _, token = users_service.create_token(db_session=db_session, user=coach, name="tests")

@@ -486,15 +486,42 @@ def test_the_password_changes_with_the_current_one_then_signing_out_everywhere(p
     # the other sign-in has ended; this browser is still signed in
     me = f"{site.base_url}/api/v1/users/me"
     assert httpx.get(me, cookies={c["name"]: c["value"] for c in first}).status_code == 401
+    second = page.context.cookies()
     page.reload()
     page.get_by_role("heading", name="Sign out everywhere").wait_for()
     screenshot(page, "account")
-    everywhere = page.locator("form").filter(
-        has=page.get_by_role("button", name="Sign out everywhere")
-    )
-    everywhere.get_by_label("Password").fill("a brand new passphrase")
-    everywhere.get_by_role("button", name="Sign out everywhere").click()
+    page.get_by_role("button", name="Sign out everywhere").click()
     page.get_by_role("button", name="Sign in").wait_for()
+    # this browser's session has ended on the server too, not only lost its cookie
+    assert httpx.get(me, cookies={c["name"]: c["value"] for c in second}).status_code == 401
+
+
+def test_an_invitation_link_makes_the_athletes_account_and_signs_them_in(page, site: Site):
+    bearer = {"Authorization": f"Bearer {site.token}"}
+    athlete = httpx.post(
+        f"{site.base_url}/api/v1/athletes",
+        json={"name": "Invited rider", "profile": {"cp_w": 250.0, "awc_j": 15000.0}},
+        headers=bearer,
+    ).json()
+    invited = httpx.post(
+        f"{site.base_url}/api/v1/athletes/{athlete['id']}/invitations",
+        json={"email": "invited.rider@example.org"},
+        headers=bearer,
+    )
+    assert invited.status_code == 201, invited.text
+    page.goto(invited.json()["url"])
+    page.get_by_role("heading", name="Your invitation").wait_for()
+    screenshot(page, "invitation")
+    page.get_by_label("Choose a password").fill("qwertyuiop")
+    page.get_by_role("button", name="Make my account").click()
+    message = page.locator('[data-field="password"] .error-message')
+    message.wait_for()
+    assert "most commonly used passwords" in message.inner_text()
+    page.get_by_label("Choose a password").fill("saddle chain summit dawn")
+    page.get_by_role("button", name="Make my account").click()
+    page.get_by_role("link", name="Invited rider").wait_for()
+    assert page.url == f"{site.base_url}/"
+    assert page.get_by_text("invited.rider@example.org").is_visible()
 
 
 def test_another_coachs_athlete_and_an_unknown_path_show_not_found(coach_page, site: Site):
@@ -558,10 +585,15 @@ def test_the_api_documentation_draws_from_local_files(page, site: Site):
         .replace("{test_id:int}", "1")
         .replace("{course_id:int}", "1")
         .replace("{solve_id:int}", "1")
+        .replace("{token}", "not-a-token")
         for p in DASHBOARD_PATHS
     ]
     + ["/docs", "/redoc", "/healthz", "/api/v1", "/static/css/app.css", "/nowhere"],
 )
-def test_every_answer_carries_the_content_security_policy(site: Site, path: str):
+def test_every_answer_carries_the_security_headers(site: Site, path: str):
     answer = httpx.get(site.base_url + path)
     assert answer.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
+    assert answer.headers["x-content-type-options"] == "nosniff"
+    assert answer.headers["referrer-policy"] == "no-referrer"
+    assert "strict-transport-security" not in answer.headers  # development: plain HTTP
+    assert "server" not in answer.headers

@@ -33,3 +33,19 @@ def wait_for_jobs(runtime: Runtime) -> None:
     """Block until the thread queue has run every job enqueued so far."""
     assert isinstance(runtime.job_queue, ThreadJobQueue)
     assert runtime.job_queue.wait_idle(JOB_TIMEOUT_S), "jobs did not finish in time"
+
+
+def link_athlete_user(db_session: Session, coach: User, athlete_id: int, email: str) -> User:
+    """The athlete's own account with the test password, made by the coach's invitation
+    (`pacinglab.athletes.invitations`); committed."""
+    from pacinglab.athletes import invitations
+    from pacinglab.users.passwords import hash_password
+
+    _, token = invitations.invite(
+        db_session=db_session, user=coach, athlete_id=athlete_id, email=email
+    )
+    user = invitations.accept(
+        db_session=db_session, token=token, password_hash=hash_password(PASSWORD)
+    )
+    db_session.commit()
+    return user

@@ -26,7 +26,7 @@ from pacinglab.solver.result import PacingSolution
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.users.models import User
-from service.service_setup import SUBJECT_14, make_user, wait_for_jobs
+from service.service_setup import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
 
 TINY_COURSE_M = 2_000.0
 
@@ -86,11 +86,10 @@ def test_courses_are_private_to_their_owner(
     with pytest.raises(NotFound):
         courses_service.get(db_session=db_session, user=other_coach, course_id=row.id)
     assert courses_service.list_courses(db_session=db_session, user=other_coach).total == 0
-    rider = make_user(db_session, "rider@example.org", role="athlete")
-    athletes_service.create(
-        db_session=db_session, user=coach, name="R", profile=SUBJECT_14, athlete_email=rider.email
+    athlete = athletes_service.create(
+        db_session=db_session, user=coach, name="R", profile=SUBJECT_14
     )
-    db_session.commit()
+    rider = link_athlete_user(db_session, coach, athlete.id, "rider@example.org")
     assert courses_service.get(db_session=db_session, user=rider, course_id=row.id).id == row.id
     with pytest.raises(Forbidden):
         courses_service.delete(db_session=db_session, user=rider, course_id=row.id)

@@ -19,7 +19,7 @@ from pacinglab.labtests import service as labtests_service
 from pacinglab.labtests.models import LabTest
 from pacinglab.services_errors import Conflict, Forbidden, NotFound
 from pacinglab.users.models import User
-from service.service_setup import SUBJECT_14, make_user, wait_for_jobs
+from service.service_setup import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
 
 from synthetic import synthetic_three_minute_test
 from synthetic_intervals import synthetic_interval_test
@@ -274,11 +274,7 @@ def test_tests_are_private_to_the_athletes_coach(
     )
     assert listed.total == 0
 
-    rider = make_user(db_session, "rider@example.org", role="athlete")
-    athletes_service.link_user(
-        db_session=db_session, user=coach, athlete_id=athlete.id, email=rider.email
-    )
-    db_session.commit()
+    rider = link_athlete_user(db_session, coach, athlete.id, "rider@example.org")
     seen = labtests_service.get(db_session=db_session, user=rider, test_id=test.id)
     assert seen.id == test.id
     with pytest.raises(Forbidden):

@@ -14,7 +14,7 @@ from sqlalchemy import inspect
 from pacinglab.db import make_engine, upgrade_database
 from pacinglab.db.migrate import alembic_config
 from pacinglab.db.registry import load_models
-from pacinglab.settings import DEVELOPMENT_SECRET_KEY, Settings
+from pacinglab.settings import DEVELOPMENT_SECRET_KEY, Settings, estimated_entropy_bits
 
 
 def test_default_database_is_sqlite_in_the_data_folder(tmp_path: Path) -> None:
@@ -36,10 +36,38 @@ def test_production_refuses_a_weak_secret(secret: str, reason: str) -> None:
 def test_production_needs_32_characters_and_keeps_the_secret() -> None:
     """The documented minimum is 32 characters: 32 are accepted and used as given, 31 are
     refused with the count."""
-    secret = "x7" * 16
+    secret = "Qm7vT2xZp9LwR4cYh8NbJ3sKd6FgU1eA"  # 32 different characters
     assert Settings(env="production", secret_key=secret).secret_key == secret
     with pytest.raises(ValidationError, match="has 31 characters; outside development it needs"):
         Settings(env="production", secret_key=secret[:-1])
+
+
+@pytest.mark.parametrize(
+    ("secret", "shown"),
+    [
+        ("k" * 48, "1 different character, about 0 bits"),
+        ("x7" * 16, "2 different characters, about 32 bits"),  # 32 × log2(2)
+        ("0123456789" * 4, "10 different characters, about 133 bits"),  # long enough, a run
+        ("aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaab", "2 different characters, about 6 bits"),
+    ],
+)
+def test_production_refuses_a_secret_of_little_variety(secret: str, shown: str) -> None:
+    """`"k" * 48` has the length but no randomness: refused, saying how little it has and how
+    to make one. Bits are length × the Shannon entropy of the character frequencies: 31 a's
+    and one b give 32 · (−31/32 · log2(31/32) − 1/32 · log2(1/32)) = 6.4 bits."""
+    with pytest.raises(ValidationError, match="too little variety") as refused:
+        Settings(env="production", secret_key=secret)
+    assert shown in str(refused.value)
+    assert "secrets.token_urlsafe(48)" in str(refused.value)
+    assert Settings(env="development", secret_key=secret).secret_key == secret
+
+
+def test_a_random_secret_has_the_variety_production_needs() -> None:
+    """The secret the documentation tells to make: 64 characters of 64 kinds, about 340 bits."""
+    secret = "Vx2hQ9rLm4Tz7Kc1Nw8Jb5Pd3Fg6Ys0A-_RtEuIoHlZaSqWnMkBjCvXyDpGfUeOi"
+    assert len(secret) == len(set(secret)) == 64
+    assert estimated_entropy_bits(secret) == pytest.approx(64 * 6.0)
+    assert Settings(env="production", secret_key=secret).secret_key == secret
 
 
 def test_settings_read_the_environment(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:

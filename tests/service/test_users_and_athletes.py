@@ -13,7 +13,7 @@ from pacinglab.errors import InputError
 from pacinglab.services_errors import AuthenticationFailed, Conflict, Forbidden, NotFound
 from pacinglab.users import service as users_service
 from pacinglab.users.models import ApiToken, User
-from service.service_setup import PASSWORD, SUBJECT_14, make_user
+from service.service_setup import PASSWORD, SUBJECT_14, link_athlete_user
 
 
 def test_email_is_unique_ignoring_case(db_session: Session, coach: User) -> None:
@@ -126,14 +126,10 @@ def test_another_coachs_athlete_is_not_found(
 def test_athlete_user_sees_only_their_own_athlete_read_only(
     db_session: Session, coach: User
 ) -> None:
-    rider = make_user(db_session, "rider@example.org", role="athlete")
     own = athletes_service.create(
-        db_session=db_session,
-        user=coach,
-        name="Rider",
-        profile=SUBJECT_14,
-        athlete_email="RIDER@example.org",
+        db_session=db_session, user=coach, name="Rider", profile=SUBJECT_14
     )
+    rider = link_athlete_user(db_session, coach, own.id, "RIDER@example.org")
     other = athletes_service.create(
         db_session=db_session, user=coach, name="Someone else", profile=SUBJECT_14
     )

@@ -5,7 +5,9 @@ runtime (engine, sessions, blob folder, job queue); on stop it lets running jobs
 releases the database. It serves the API under `/api/v1`, its documentation at `/docs`
 (Swagger UI) and `/redoc`, `/healthz`, and the dashboard: its page at `/` and its other
 bookmarkable paths, its files from `frontend/` at `/static` (`pacinglab.api.pages`), every
-answer with the dashboard's Content-Security-Policy. Repeated GETs are answered from
+answer with the security headers (`pacinglab.api.security`). Passwords are hashed in an
+executor of their own (`app.state.password_hashing`) and sign-ins throttled
+(`app.state.login_throttle`). Repeated GETs are answered from
 memory while the database is unchanged (`pacinglab.api.read_cache`; `app.state.read_cache`,
 None when turned off).
 A background thread compiles the solver's kernels as it starts, so that the first solve does
@@ -23,14 +25,18 @@ from pathlib import Path
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
+from starlette.types import ASGIApp
 
 from pacinglab import __version__
+from pacinglab.api.hashing import PasswordHashing
 from pacinglab.api.openapi import install_openapi
-from pacinglab.api.pages import ContentSecurityPolicyMiddleware, install_pages
+from pacinglab.api.pages import install_pages
 from pacinglab.api.problems import error_responses, install_problem_handlers
 from pacinglab.api.read_cache import ReadCache, ReadCacheMiddleware
 from pacinglab.api.routes import API_PREFIX, api_router
 from pacinglab.api.schemas import ApiIndex, Health
+from pacinglab.api.security import SecurityHeadersMiddleware
+from pacinglab.api.throttle import LoginThrottle
 from pacinglab.api.uploads import BodyLimitMiddleware
 from pacinglab.db import upgrade_database
 from pacinglab.jobs.queue import JobQueue
@@ -48,6 +54,16 @@ Sign in with `POST /api/v1/auth/login` (a session cookie; send `X-CSRF-Token` on
 send an API token as `Authorization: Bearer <token>`. Errors are RFC 9457 problem documents."""
 
 
+class PacingLabApp(FastAPI):
+    """The FastAPI application, wrapped whole in `SecurityHeadersMiddleware`: outside the
+    handler of unhandled errors too, so a 500 carries the headers like every other answer."""
+
+    def build_middleware_stack(self) -> ASGIApp:
+        return SecurityHeadersMiddleware(
+            super().build_middleware_stack(), production=self.state.settings.production
+        )
+
+
 def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None = None) -> FastAPI:
     """The PacingLab web application for `settings` (read from the environment when None).
 
@@ -62,14 +78,16 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
         runtime = await run_in_threadpool(start_runtime, settings, job_queue=job_queue)
         app.state.runtime = runtime
         threading.Thread(target=ensure_kernels_compiled, name="kernel-warm-up", daemon=True).start()
+        app.state.password_hashing = PasswordHashing()
         _freeze_startup_objects()
         try:
             yield
         finally:
             app.state.runtime = None
+            await run_in_threadpool(app.state.password_hashing.close)
             await run_in_threadpool(runtime.close)
 
-    app = FastAPI(
+    app = PacingLabApp(
         title=TITLE,
         version=__version__,
         description=DESCRIPTION,
@@ -79,6 +97,7 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
     )
     app.state.settings = settings
     app.state.runtime = None
+    app.state.login_throttle = LoginThrottle()
     install_problem_handlers(app)
     app.add_middleware(BodyLimitMiddleware, max_upload_bytes=settings.max_upload_bytes)
     app.state.read_cache = None
@@ -111,7 +130,6 @@ def create_app(settings: Settings | None = None, *, job_queue: JobQueue | None =
 
     install_pages(app, frontend_dir=FRONTEND_DIR, title=TITLE)
     app.mount("/static", StaticFiles(directory=FRONTEND_DIR), name="static")
-    app.add_middleware(ContentSecurityPolicyMiddleware)
     install_openapi(app)
     return app
 

@@ -7,12 +7,19 @@
 - `CurrentUser`: the signed-in user, from `Authorization: Bearer <API token>` or from the
   session cookie; a cookie-authenticated write (POST, PATCH, PUT, DELETE) must carry
   `X-CSRF-Token` equal to the `pacinglab_csrf` cookie (403 otherwise). No credentials: 401.
+  The browser session it came by, if any, is `request.state.browser_session_id`.
+- `SignedIn`: the same, checked in a transaction of its own that has ended when the route
+  starts, for the routes that wait for a password hash (`PasswordHashingDep`) and must hold
+  no database session meanwhile; they write with `in_transaction`.
+- `PasswordHashingDep`, `LoginThrottleDep`: the process's password-hashing executor and
+  sign-in throttle.
 """
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
-from typing import Annotated
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass
+from typing import Annotated, Any, TypeVar
 
 import anyio
 from fastapi import Depends, Request
@@ -20,18 +27,18 @@ from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBea
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
+from pacinglab.api.hashing import PasswordHashing
 from pacinglab.api.problems import BEARER_CHALLENGE, ProblemError
 from pacinglab.api.sessions import (
     CSRF_COOKIE,
     CSRF_HEADER,
     SESSION_COOKIE,
-    SessionClaims,
     csrf_matches,
-    decode_session,
-    password_fingerprint,
+    session_id_hash,
 )
+from pacinglab.api.throttle import LoginThrottle
 from pacinglab.blobs import BlobStore
-from pacinglab.db.engine import end_transaction
+from pacinglab.db.engine import end_transaction, transaction
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
@@ -75,8 +82,33 @@ async def get_blob_store(runtime: RuntimeDep) -> BlobStore:
     return runtime.blob_store
 
 
+async def get_password_hashing(request: Request) -> PasswordHashing:
+    """The executor that hashes and checks passwords (`pacinglab.api.hashing`)."""
+    return request.app.state.password_hashing
+
+
+async def get_login_throttle(request: Request) -> LoginThrottle:
+    """The sign-in throttle (`pacinglab.api.throttle`)."""
+    return request.app.state.login_throttle
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 BlobStoreDep = Annotated[BlobStore, Depends(get_blob_store)]
+PasswordHashingDep = Annotated[PasswordHashing, Depends(get_password_hashing)]
+LoginThrottleDep = Annotated[LoginThrottle, Depends(get_login_throttle)]
+
+T = TypeVar("T")
+
+
+async def in_transaction(runtime: Runtime, work: Callable[..., T], /, **kwargs: Any) -> T:
+    """`work(db_session=..., **kwargs)` in a transaction of its own, in a worker thread: it
+    commits when `work` returns and rolls back when it raises."""
+
+    def run() -> T:
+        with transaction(runtime.session_factory) as db_session:
+            return work(db_session=db_session, **kwargs)
+
+    return await run_in_threadpool(run)
 
 
 async def get_db_session(runtime: RuntimeDep) -> AsyncIterator[Session]:
@@ -113,33 +145,54 @@ def _unauthenticated(detail: str) -> ProblemError:
     return ProblemError(401, detail, slug="unauthenticated", headers=BEARER_CHALLENGE)
 
 
-def _session_user(db_session: Session, claims: SessionClaims) -> User | None:
-    user = db_session.get(User, claims.user_id)
-    if user is None or password_fingerprint(user) != claims.password_fingerprint:
-        return None
-    return user
+@dataclass(frozen=True)
+class Credentials:
+    """What a request signed in with: an API token, or a session cookie."""
+
+    bearer: str | None
+    session_cookie: str | None
+    method: str
+    csrf_cookie: str | None
+    csrf_header: str | None
 
 
-def get_current_user(
+def _credentials(
     request: Request,
-    db_session: SessionDep,
-    settings: SettingsDep,
     bearer: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_scheme)],
     session_cookie: Annotated[str | None, Depends(session_scheme)],
-) -> User:
-    """The user of the request's API token or session cookie (module docstring)."""
-    if bearer is not None:
-        return users_service.authenticate_token(db_session=db_session, token=bearer.credentials)
-    if session_cookie is None:
+) -> Credentials:
+    return Credentials(
+        bearer=None if bearer is None else bearer.credentials,
+        session_cookie=session_cookie,
+        method=request.method,
+        csrf_cookie=request.cookies.get(CSRF_COOKIE),
+        csrf_header=request.headers.get(CSRF_HEADER),
+    )
+
+
+CredentialsDep = Annotated[Credentials, Depends(_credentials)]
+
+
+def authenticate(
+    *, db_session: Session, settings: Settings, credentials: Credentials
+) -> tuple[User, int | None]:
+    """The user of these credentials and the id of the browser session they came by (None for
+    an API token); 401 or 403 problems otherwise (module docstring)."""
+    if credentials.bearer is not None:
+        token = credentials.bearer
+        return users_service.authenticate_token(db_session=db_session, token=token), None
+    if credentials.session_cookie is None:
         raise _unauthenticated(
             "sign in with POST /api/v1/auth/login, or send `Authorization: Bearer <API token>`"
         )
-    claims = decode_session(settings, session_cookie)
-    user = None if claims is None else _session_user(db_session, claims)
-    if claims is None or user is None:
-        raise _unauthenticated("the session has expired or is not valid; sign in again")
-    if request.method not in SAFE_METHODS and not csrf_matches(
-        claims, request.cookies.get(CSRF_COOKIE), request.headers.get(CSRF_HEADER)
+    found = users_service.session_user(
+        db_session=db_session, id_hash=session_id_hash(settings, credentials.session_cookie)
+    )
+    if found is None:
+        raise _unauthenticated("the session has ended or expired; sign in again")
+    user, browser_session = found
+    if credentials.method not in SAFE_METHODS and not csrf_matches(
+        browser_session.csrf_token, credentials.csrf_cookie, credentials.csrf_header
     ):
         raise ProblemError(
             403,
@@ -147,7 +200,30 @@ def get_current_user(
             f"{CSRF_COOKIE} cookie (the csrf_token the sign-in returned)",
             slug="csrf",
         )
+    return user, browser_session.id
+
+
+def get_current_user(
+    request: Request, db_session: SessionDep, settings: SettingsDep, credentials: CredentialsDep
+) -> User:
+    """The user of the request's API token or session cookie (module docstring)."""
+    user, request.state.browser_session_id = authenticate(
+        db_session=db_session, settings=settings, credentials=credentials
+    )
     return user
 
 
 CurrentUser = Annotated[User, Depends(get_current_user)]
+
+
+async def get_signed_in_user(
+    request: Request, runtime: RuntimeDep, credentials: CredentialsDep
+) -> User:
+    """`get_current_user` in a transaction of its own, ended before the route runs."""
+    user, request.state.browser_session_id = await in_transaction(
+        runtime, authenticate, settings=runtime.settings, credentials=credentials
+    )
+    return user
+
+
+SignedIn = Annotated[User, Depends(get_signed_in_user)]

@@ -1,4 +1,4 @@
-"""The dashboard's pages, the API documentation pages and the Content-Security-Policy.
+"""The dashboard's pages and the API documentation pages.
 
 The dashboard is one HTML page (`frontend/index.html`) whose ES modules ask the API and draw.
 The server answers it with 200 for each bookmarkable path (`DASHBOARD_PATHS`) and with 404 for
@@ -6,8 +6,7 @@ any other path outside `NON_PAGE_PREFIXES`; the page itself shows "not found" fo
 for ids the API does not know. Nothing is fetched from another machine: Plotly.js is served
 from the `plotly` package and Swagger UI and ReDoc from the `fastapi-offline` package, each
 under a path that carries its version, so a browser may keep them for good. Every answer
-carries `CONTENT_SECURITY_POLICY` (scripts only from this server, never inline; Plotly adds
-style elements, hence `'unsafe-inline'` for styles alone).
+carries `CONTENT_SECURITY_POLICY` and the other security headers (`pacinglab.api.security`).
 """
 
 from __future__ import annotations
@@ -20,16 +19,10 @@ from pathlib import Path
 from fastapi import FastAPI, Request
 from fastapi.responses import FileResponse, HTMLResponse, Response
 from plotly.offline import get_plotlyjs_version
-from starlette.datastructures import MutableHeaders
 from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from pacinglab.api.routes import API_PREFIX
-
-CONTENT_SECURITY_POLICY = (
-    "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; "
-    "img-src 'self' data:; frame-ancestors 'none'"
-)
+from pacinglab.api.security import CONTENT_SECURITY_POLICY as CONTENT_SECURITY_POLICY
 
 DASHBOARD_PATHS = (
     "/",
@@ -40,6 +33,7 @@ DASHBOARD_PATHS = (
     "/solves/new",
     "/solves/{solve_id:int}",
     "/account",
+    "/invitations/{token}",
 )
 """The dashboard's bookmarkable paths (the same list is `ROUTES` in frontend/js/app.js)."""
 
@@ -61,27 +55,6 @@ _REDOC_JS = "redoc.standalone.js"
 _REDOC_OFF_MACHINE_LOGO = b"https://cdn.redoc.ly/redoc/logo-mini.svg"
 """The one thing ReDoc's bundle loads from another machine, a logo beside "API docs by
 Redocly"; served with an empty image (`data:,`) in its place, which ReDoc then hides."""
-
-
-class ContentSecurityPolicyMiddleware:
-    """Give every HTTP answer the dashboard's Content-Security-Policy (where it has none)."""
-
-    def __init__(self, app: ASGIApp) -> None:
-        self.app = app
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
-
-        async def send_with_policy(message: Message) -> None:
-            if message["type"] == "http.response.start":
-                MutableHeaders(scope=message).setdefault(
-                    "Content-Security-Policy", CONTENT_SECURITY_POLICY
-                )
-            await send(message)
-
-        await self.app(scope, receive, send_with_policy)
 
 
 def is_page_path(path: str) -> bool:

@@ -120,6 +120,7 @@ _DESCRIPTIONS = {
     409: "Conflict: the resource is not in a state that allows this.",
     413: "Content Too Large: the upload is over the size limit.",
     422: "Unprocessable Content: the input is invalid; `detail` and `errors` say why.",
+    429: "Too Many Requests: wait the seconds `Retry-After` gives, then try again.",
     500: "Internal Server Error.",
 }
 

@@ -1,4 +1,5 @@
-"""ORM models of athletes and of the history of their parameters."""
+"""ORM models of athletes, the history of their parameters, and the invitations that make
+an athlete's own account."""
 
 from __future__ import annotations
 
@@ -55,3 +56,22 @@ class ParameterChange(Base):
     lab_test_id: Mapped[int | None] = mapped_column(ForeignKey("lab_tests.id", ondelete="SET NULL"))
     created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
     created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)
+
+
+class AthleteInvitation(Base):
+    """A one-time link from a coach that makes the account of one of their athletes. Only the
+    SHA-256 of the link's token is kept; the link is shown once, and works until `expires_at`
+    or until it is used (`accepted_at`)."""
+
+    __tablename__ = "athlete_invitations"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    athlete_id: Mapped[int] = mapped_column(
+        ForeignKey("athletes.id", ondelete="CASCADE"), index=True
+    )
+    email: Mapped[str] = mapped_column(String(320))
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)
+    expires_at: Mapped[datetime] = mapped_column(UtcDateTime)
+    accepted_at: Mapped[datetime | None] = mapped_column(UtcDateTime)

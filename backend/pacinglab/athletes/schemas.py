@@ -5,15 +5,25 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
 class AthleteCreate(BaseModel):
-    """A new athlete: a name and the athlete-file keys (validated by `parse_athlete`)."""
+    """A new athlete: a name and the athlete-file keys (validated by `parse_athlete`). The
+    athlete's own account comes by invitation: `POST /athletes/{id}/invitations`."""
 
     name: str = Field(min_length=1, max_length=200)
     profile: dict[str, Any]
-    athlete_email: str | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_athlete_email(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "athlete_email" in data:
+            raise ValueError(
+                "athlete_email is not taken here: add the athlete, then invite them with "
+                "POST /athletes/{id}/invitations and hand them the link it gives"
+            )
+        return data
 
 
 class AthleteProfileChanges(BaseModel):

@@ -16,8 +16,7 @@ from pacinglab.athlete import ATHLETE_NUMBERS, AthleteProfile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import InputError
-from pacinglab.services_errors import Conflict, Forbidden, NotFound
-from pacinglab.users import service as users_service
+from pacinglab.services_errors import Forbidden, NotFound
 from pacinglab.users.models import User
 
 CALIBRATION_HINT = (
@@ -82,12 +81,11 @@ def create(
     user: User,
     name: str,
     profile: dict[str, Any],
-    athlete_email: str | None = None,
 ) -> Athlete:
     """A new athlete of coach `user`, with a validated profile and its first history entries.
 
-    `athlete_email` links the account of an athlete user (who then sees this athlete).
-    Raises Forbidden for a non-coach, InputError naming the first bad profile field.
+    Raises Forbidden for a non-coach, InputError naming the first bad profile field. The
+    athlete's own account comes by invitation (`pacinglab.athletes.invitations`).
     """
     require_coach(user, "add athletes")
     name = name.strip()
@@ -99,8 +97,6 @@ def create(
     athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
     db_session.add(athlete)
     db_session.flush()
-    if athlete_email is not None:
-        link_user(db_session=db_session, user=user, athlete_id=athlete.id, email=athlete_email)
     _record(db_session, athlete, validated.model_dump(), source="manual", user=user)
     return athlete
 
@@ -140,21 +136,11 @@ def set_parameters(
     return athlete
 
 
-def link_user(*, db_session: Session, user: User, athlete_id: int, email: str) -> Athlete:
-    """Link the athlete-role account with this email to the athlete, so they see it."""
-    athlete = get_for_change(
-        db_session=db_session, user=user, athlete_id=athlete_id, action="link athlete accounts"
-    )
-    account = users_service.get_by_email(db_session=db_session, email=email)
-    if account is None or account.role != "athlete":
-        raise InputError(
-            f"no athlete account is registered as {email}; ask the athlete to sign up first"
-        )
-    already = db_session.scalars(select(Athlete).where(Athlete.user_id == account.id)).first()
-    if already is not None and already.id != athlete.id:
-        raise Conflict(f"{account.email} is already linked to another athlete")
-    athlete.user_id = account.id
-    db_session.flush()
+def get_any(*, db_session: Session, athlete_id: int) -> Athlete:
+    """The athlete with this id, whoever may see them (for an invitation being accepted)."""
+    athlete = db_session.get(Athlete, athlete_id)
+    if athlete is None:
+        raise NotFound(f"no athlete {athlete_id}; the coach may have deleted them")
     return athlete
 
 

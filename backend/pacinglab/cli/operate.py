@@ -227,7 +227,12 @@ def _cmd_serve(args: argparse.Namespace) -> int:
             )
         sys.stdout.flush()
         config = uvicorn.Config(
-            app, host=args.host, port=port, log_level=args.log_level, access_log=args.access_log
+            app,
+            host=args.host,
+            port=port,
+            log_level=args.log_level,
+            access_log=args.access_log,
+            server_header=False,  # no `server: uvicorn`: what runs is nobody else's business
         )
         # uvicorn raises Ctrl-C again once it has shut down cleanly: that is a normal stop
         with suppress(KeyboardInterrupt):

@@ -1,8 +1,8 @@
 """Course uploads: read and cleaned in the request (about 20 ms), stored with the original file.
 
-A course belongs to the user who uploaded it. A coach's athletes (athlete users) may read
-their coach's courses, since their solves refer to them; only the owner renames or deletes one,
-and a course is deleted only once no solve uses it.
+A course belongs to the coach who uploaded it (athlete users upload none). A coach's athletes
+(athlete users) may read their coach's courses, since their solves refer to them; only the
+owner renames or deletes one, and a course is deleted only once no solve uses it.
 """
 
 from __future__ import annotations
@@ -89,9 +89,13 @@ def create(
     """Read, clean and store a course file (GPX, TCX, FIT, GeoJSON, CSV) of `user`.
 
     The file is read before anything is written: a bad file raises InputError (naming the
-    file and what is wrong) and leaves no row and no stored file.
+    file and what is wrong) and leaves no row and no stored file. Forbidden for an athlete
+    user: coaches own courses.
     """
     from pacinglab.io.courses import read_course_bytes
+
+    if user.role != "coach":
+        raise Forbidden("only a coach can upload courses; ask your coach to add this one")
 
     filename = clean_filename(filename, "course")
     check_upload_size(len(data), max_upload_bytes, filename)

@@ -39,6 +39,9 @@ class ApiTokenRead(BaseModel):
     created_at: datetime
     last_used_at: datetime | None
     revoked: bool
+    expires_at: datetime | None = Field(
+        description="When the token stops working; null: when it is revoked."
+    )
 
 
 class ApiTokenCreated(ApiTokenRead):
@@ -55,7 +58,8 @@ class LoginRequest(BaseModel):
 
 
 class PasswordChange(BaseModel):
-    """The current password, and the new one (at least 10 characters)."""
+    """The current password, and the new one (at least 10 characters, not one character
+    repeated, not one of the most commonly used passwords)."""
 
     model_config = ConfigDict(extra="forbid")
 
@@ -63,17 +67,10 @@ class PasswordChange(BaseModel):
     new_password: str = Field(max_length=1024)
 
 
-class SignOutEverywhere(BaseModel):
-    """The password, to confirm."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    current_password: str = Field(max_length=1024)
-
-
 class SignedOut(BaseModel):
-    """What signing out everywhere ended."""
+    """What signing out everywhere ended: browser sessions, and API tokens revoked."""
 
+    ended_sessions: int
     revoked_tokens: int
 
 
@@ -85,6 +82,35 @@ class LoginResponse(BaseModel):
 
 
 class TokenCreate(BaseModel):
-    """A name for a new API token, to recognise it in the list later."""
+    """A name for a new API token, to recognise it in the list later, and optionally how many
+    days it works (left out: until it is revoked)."""
 
     name: str = Field(min_length=1, max_length=100, examples=["laptop"])
+    expires_in_days: int | None = Field(default=None, ge=1, le=3650, examples=[90])
+
+
+class InvitationCreate(BaseModel):
+    """The email the athlete will sign in with."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    email: str = Field(min_length=3, max_length=320, examples=["rider@example.org"])
+
+
+class InvitationCreated(BaseModel):
+    """A one-time link for the athlete, shown this once: hand it to them (no mail is sent).
+    Opening it, they choose their password; it works once, until `expires_at`."""
+
+    url: str
+    expires_at: datetime
+    athlete_id: int
+    email: str
+
+
+class InvitationAccept(BaseModel):
+    """The token of an invitation link (its last path segment) and the password to set."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    token: str = Field(min_length=1, max_length=200)
+    password: str = Field(max_length=1024)

@@ -23,14 +23,9 @@ export async function accountPage({ user }) {
     changed.textContent = "Your password is changed. Your other browsers are signed out; this one stays signed in.";
     changed.hidden = false;
   });
-  const everywhereForm = h(
-    "form",
-    { class: "form narrow" },
-    field({ name: "current_password", label: "Password", hint: "To confirm it is you.", type: "password", autocomplete: "current-password" }),
-    button("Sign out everywhere", { class: "button button-warning" }),
-  );
-  onSubmit(everywhereForm, async (data) => {
-    await api("/users/me/sign-out-everywhere", { method: "POST", json: { current_password: data.get("current_password") } });
+  const everywhereForm = h("form", { class: "form narrow" }, button("Sign out everywhere", { class: "button button-warning" }));
+  onSubmit(everywhereForm, async () => {
+    await api("/users/me/sign-out-everywhere", { method: "POST" });
     window.location.assign("/");
   });
   show(

@@ -77,12 +77,6 @@ function addAthleteForm(added) {
       field({ name: "alpha_per_s", label: "Alpha (1/s)", hint: "Optional", inputmode: "decimal", width: "short" }),
       field({ name: "mass_kg", label: "Mass (kg)", hint: "Optional; 70 kg if empty", inputmode: "decimal", width: "short" }),
     ),
-    field({
-      name: "athlete_email",
-      label: "Athlete's email (optional)",
-      hint: "An athlete account with this email then sees this athlete",
-      type: "email",
-    }),
     button("Add athlete"),
   );
   onSubmit(form, async (data) => {
@@ -91,11 +85,7 @@ function addAthleteForm(added) {
       const value = numberOrText(data.get(key));
       if (value !== undefined) profile[key] = value;
     }
-    const email = String(data.get("athlete_email") || "").trim();
-    const athlete = await api("/athletes", {
-      method: "POST",
-      json: { name: data.get("name"), profile, ...(email ? { athlete_email: email } : {}) },
-    });
+    const athlete = await api("/athletes", { method: "POST", json: { name: data.get("name"), profile } });
     window.location.assign(`/athletes/${athlete.id}`);
   });
   return form;

@@ -52,13 +52,10 @@ def create_athlete(
     body: AthleteCreate, user: CurrentUser, db_session: SessionDep, response: Response
 ) -> AthleteRead:
     """A new athlete of yours (coaches only). `profile` holds the athlete.json keys (cp_w and
-    awc_j at least); `athlete_email` links an athlete account, who then sees the athlete."""
+    awc_j at least). Their own account, which sees this athlete, comes by invitation:
+    `POST /athletes/{id}/invitations`."""
     athlete = athletes_service.create(
-        db_session=db_session,
-        user=user,
-        name=body.name,
-        profile=body.profile,
-        athlete_email=body.athlete_email,
+        db_session=db_session, user=user, name=body.name, profile=body.profile
     )
     set_location(response, f"/athletes/{athlete.id}")
     return AthleteRead.model_validate(athlete)

@@ -27,8 +27,11 @@ router = APIRouter(
 )
 def create_token(body: TokenCreate, user: CurrentUser, db_session: SessionDep) -> ApiTokenCreated:
     """A new token, shown this once (only its hash is kept). Send it as
-    `Authorization: Bearer <token>`; requests with it need no CSRF header."""
-    row, token = users_service.create_token(db_session=db_session, user=user, name=body.name)
+    `Authorization: Bearer <token>`; requests with it need no CSRF header. With
+    `expires_in_days` (1–3650) it stops working that many days from now (`expires_at`)."""
+    row, token = users_service.create_token(
+        db_session=db_session, user=user, name=body.name, expires_in_days=body.expires_in_days
+    )
     return ApiTokenCreated.model_validate(
         {**ApiTokenRead.model_validate(row).model_dump(), "token": token}
     )
