@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session
 from pacinglab.athletes.models import Athlete
 from pacinglab.courses.models import Course
 from pacinglab.db import make_engine
+from pacinglab.db.revision import head_revision
 from pacinglab.seed import DEMO_COACH_EMAIL, SUBJECT_14_PROFILE
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
@@ -89,13 +90,14 @@ def test_users_create_then_tokens_create_gives_a_token_that_authenticates(
 
 
 def test_db_upgrade_twice_reports_the_head_revision(cli, data_dir: Path) -> None:
+    head = head_revision(Settings())  # the newest migration's revision
     code, out, _ = cli("db", "upgrade")
     assert code == 0
-    assert out.strip().endswith("upgraded from revision none to 0001 (head)")
+    assert out.strip().endswith(f"upgraded from revision none to {head} (head)")
     assert (data_dir / "pacinglab.db").is_file()
     code, out, _ = cli("db", "upgrade")
     assert code == 0
-    assert out.strip().endswith("is already at revision 0001 (head)")
+    assert out.strip().endswith(f"is already at revision {head} (head)")
 
 
 def test_seed_twice_makes_the_demo_once(cli, data_dir: Path, db_session: Session) -> None:
@@ -164,6 +166,11 @@ def test_seed_reset_password_prints_a_new_one_that_works(
             "is not an address like name@example.org",
         ),
         (["serve", "--port", "70000"], "--port 70000 is not a TCP port"),
+        (
+            ["users", "create", "--email", "b@example.org", "--role", "coach",
+             "--password", "Qwertyuiop"],
+            "the password is one of the most commonly used passwords",
+        ),
     ],
 )  # fmt: skip
 def test_bad_input_exits_2_with_one_line(
@@ -239,6 +246,12 @@ def test_serve_migrates_and_answers_until_interrupted(
         response = _wait_for_health(url)
         assert response.status_code == 200
         assert (data_dir / "pacinglab.db").is_file()  # migrated before serving
+        # uvicorn says nothing of itself (server_header=False); the security headers are on
+        # the real server's answers, a page's and an error's alike
+        for answer in (response, httpx.get(f"{url}/account"), httpx.get(f"{url}/api/v1/x")):
+            assert "server" not in answer.headers
+            assert answer.headers["x-content-type-options"] == "nosniff"
+            assert answer.headers["content-security-policy"].startswith("default-src 'self'")
     finally:
         server.send_signal(signal.SIGINT)
         try:

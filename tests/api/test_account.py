@@ -88,3 +88,26 @@ def test_signing_out_everywhere_ends_every_session_and_revokes_every_token(
     # the password itself is unchanged: signing in again works
     client.cookies.clear()
     _sign_in(client, coach.email, PASSWORD)
+
+
+def test_a_commonly_used_or_one_character_password_is_refused_by_name(
+    client, runtime: Runtime
+) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    _, csrf = _sign_in(client, coach.email, PASSWORD)
+    for new, why in (
+        ("QwertyUiop", "is one of the most commonly used passwords"),  # the list, any case
+        ("1q2w3e4r5t", "is one of the most commonly used passwords"),
+        ("zzzzzzzzzzzz", "is one character repeated ('z')"),
+    ):
+        answer = client.post(
+            f"{API}/users/me/password",
+            json={"current_password": PASSWORD, "new_password": new},
+            headers=csrf,
+        )
+        assert answer.status_code == 422, new
+        assert answer.json()["errors"][0]["loc"] == ["body", "new_password"]
+        assert answer.json()["detail"].startswith(f"the new password {why}")
+    # nothing changed: the password still signs in
+    client.cookies.clear()
+    _sign_in(client, coach.email, PASSWORD)

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from datetime import datetime, timedelta
+
+import pytest
+
 from pacinglab.api import create_app
 from pacinglab.api.sessions import CSRF_COOKIE, SESSION_COOKIE
+from pacinglab.db.base import utc_now
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
+from pacinglab.users.models import ApiToken
 
-from .api_setup import PASSWORD, SUBJECT_14, make_person
+from .api_setup import PASSWORD, SUBJECT_14, course_csv, make_person
 from .conftest import TestClient
 
 API = "/api/v1"
@@ -110,3 +116,43 @@ def test_api_tokens_need_no_csrf_and_stop_working_when_revoked(client, runtime: 
     assert revoked.status_code == 401
     assert "revoked" in revoked.json()["detail"]
     assert client.get(f"{API}/users/me", headers=coach.headers).status_code == 200
+
+
+def test_a_token_with_an_expiry_stops_working_when_it_passes(client, runtime: Runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    made = client.post(
+        f"{API}/tokens", json={"name": "ci", "expires_in_days": 30}, headers=coach.headers
+    )
+    assert made.status_code == 201, made.text
+    expires_at = datetime.fromisoformat(made.json()["expires_at"])
+    created_at = datetime.fromisoformat(made.json()["created_at"])
+    assert expires_at - created_at == pytest.approx(timedelta(days=30), abs=timedelta(seconds=5))
+    bearer = {"Authorization": f"Bearer {made.json()['token']}"}
+    assert client.get(f"{API}/users/me", headers=bearer).status_code == 200
+    with runtime.session_factory() as db_session:
+        row = db_session.get(ApiToken, made.json()["id"])
+        row.expires_at = utc_now() - timedelta(seconds=1)
+        db_session.commit()
+    expired = client.get(f"{API}/users/me", headers=bearer)
+    assert expired.status_code == 401
+    assert "API token 'ci' expired at" in expired.json()["detail"]
+    # a token without an expiry lasts until it is revoked; a bad number of days is named
+    listed = {t["name"]: t for t in client.get(f"{API}/tokens", headers=coach.headers).json()}
+    assert listed["tests"]["expires_at"] is None
+    bad = client.post(
+        f"{API}/tokens", json={"name": "x", "expires_in_days": 0}, headers=coach.headers
+    )
+    assert bad.status_code == 422
+    assert bad.json()["errors"][0]["loc"] == ["body", "expires_in_days"]
+
+
+def test_an_athlete_user_cannot_upload_a_course(client, runtime: Runtime) -> None:
+    rider = make_person(runtime, "rider@example.org", role="athlete")
+    answer = client.post(
+        f"{API}/courses", files={"file": ("c.csv", course_csv())}, headers=rider.headers
+    )
+    assert answer.status_code == 403
+    assert answer.json()["type"] == "urn:pacinglab:problem:forbidden"
+    assert answer.json()["detail"] == (
+        "only a coach can upload courses; ask your coach to add this one"
+    )

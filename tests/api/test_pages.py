@@ -25,6 +25,7 @@ PAGE_PATHS = [
     "/solves/7",
     "/solves/new",
     "/account",
+    "/invitations/Zx3-_kq",
 ]
 NOT_PAGES = ["/nowhere", "/athletes", "/athletes/seven", "/solves/7/plan", "/tests", "/x.html"]
 PROBLEM_PATHS = ["/api/v1/nowhere", "/static/nowhere.js", "/docs/nowhere", "/healthz/x"]

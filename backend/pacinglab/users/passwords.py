@@ -5,8 +5,9 @@ not be one of the most commonly used passwords (`common_passwords.txt`, compared
 case). That list is the first 100 entries of the UK National Cyber Security Centre's list of
 the 100,000 passwords most often found in breaches (derived from Have I Been Pwned's Pwned
 Passwords; published by the NCSC in 2019 as `PwnedPasswordsTop100k.txt`, kept in SecLists as
-`Passwords/Common-Credentials/100k-most-used-passwords-NCSC.txt`), then every entry of 10 or
-more characters among its first 2,000 (shorter ones are refused by their length already).
+`Passwords/Common-Credentials/100k-most-used-passwords-NCSC.txt`), then the 101 other entries
+of 10 or more characters among roughly its first 2,000 (shorter ones are refused by their
+length already): 201 in all.
 
 Hashing and checking cost tens of milliseconds of CPU each by design; the web service runs
 them in a small executor of their own (`pacinglab.api.hashing`), never in a request thread.

@@ -1,0 +1,100 @@
+"""Sign-in throttling: exponential back-off per account and per client address, answered
+429 with Retry-After; and the back-off itself on a clock of the test's own."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from pacinglab.api.throttle import Backoff, LoginThrottle
+from pacinglab.jobs.runtime import Runtime
+
+from .api_setup import PASSWORD, make_person
+
+API = "/api/v1"
+
+
+class Clock:
+    """A clock the test moves."""
+
+    def __init__(self) -> None:
+        self.now_s = 1000.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
+def test_back_off_doubles_after_the_free_attempts_up_to_its_cap() -> None:
+    backoff = Backoff(free_attempts=5, base_delay_s=1.0, max_delay_s=900.0)
+    # 5 free, then 1, 2, 4, ... s: 2^(n - 5); 2^10 = 1024 s is over the 900 s cap
+    assert [backoff.delay_s(n) for n in range(4, 10)] == [0.0, 1.0, 2.0, 4.0, 8.0, 16.0]
+    assert backoff.delay_s(15) == 900.0
+
+
+def test_an_account_waits_after_five_attempts_and_a_success_forgets_them() -> None:
+    clock = Clock()
+    throttle = LoginThrottle(clock=clock)
+    for _ in range(5):
+        assert throttle.begin(email="Coach@Example.org", address="a") == 0
+    # the 6th must come 1 s after the 5th; too early it is refused and not counted
+    assert throttle.begin(email="coach@example.org", address="b") == 1
+    clock.now_s += 1.0
+    assert throttle.begin(email="coach@example.org", address="c") == 0
+    assert throttle.begin(email="coach@example.org", address="d") == 2  # 6 counted: 2^1 s
+    clock.now_s += 0.5
+    assert throttle.begin(email="coach@example.org", address="d") == 2  # 1.5 s left, rounded up
+    clock.now_s += 1.5
+    assert throttle.begin(email="coach@example.org", address="d") == 0
+    throttle.succeeded(email="COACH@example.org", address="d")
+    assert all(throttle.begin(email="coach@example.org", address="e") == 0 for _ in range(5))
+
+
+def test_an_address_waits_after_twenty_attempts_whatever_the_email() -> None:
+    clock = Clock()
+    throttle = LoginThrottle(clock=clock)
+    for n in range(20):
+        assert throttle.begin(email=f"person{n}@example.org", address="10.0.0.7") == 0
+    assert throttle.begin(email="new@example.org", address="10.0.0.7") == 1
+    assert throttle.begin(email="new@example.org", address="10.0.0.8") == 0  # another address
+    # a success gives back its own attempt only: the address still waits
+    throttle.succeeded(email="person3@example.org", address="10.0.0.7")
+    assert throttle.begin(email="new2@example.org", address="10.0.0.7") == 0  # 19 + 1
+    assert throttle.begin(email="new3@example.org", address="10.0.0.7") == 1
+    # an hour without attempts forgets the address
+    clock.now_s += 3600.0
+    assert throttle.begin(email="new4@example.org", address="10.0.0.7") == 0
+
+
+def test_repeated_wrong_passwords_answer_429_with_retry_after(client, runtime: Runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    login = f"{API}/auth/login"
+    for _ in range(5):
+        wrong = client.post(login, json={"email": coach.email, "password": "not the password"})
+        assert wrong.status_code == 401
+    refused = client.post(login, json={"email": coach.email, "password": PASSWORD})
+    assert refused.status_code == 429  # even the right password waits: it is not checked
+    assert refused.headers["retry-after"] == "1"
+    assert refused.headers["content-type"] == "application/problem+json"
+    assert refused.json()["type"] == "urn:pacinglab:problem:too-many-attempts"
+    assert "try again in 1 s" in refused.json()["detail"]
+    # another account is not held up by this one
+    other = make_person(runtime, "other@example.org")
+    assert client.post(login, json={"email": other.email, "password": PASSWORD}).status_code == 200
+    time.sleep(1.05)
+    assert client.post(login, json={"email": coach.email, "password": PASSWORD}).status_code == 200
+    # the success forgot the account's attempts: a wrong password is a plain 401 again
+    again = client.post(login, json={"email": coach.email, "password": "not the password"})
+    assert again.status_code == 401
+
+
+@pytest.mark.parametrize("database_url", ["sqlite"], indirect=True)
+def test_unknown_emails_count_against_the_address(client) -> None:
+    """Twenty unknown emails from one address, then the address must wait (429)."""
+    login = f"{API}/auth/login"
+    for n in range(20):
+        answer = client.post(login, json={"email": f"n{n}@example.org", "password": "guess"})
+        assert answer.status_code == 401
+    refused = client.post(login, json={"email": "n20@example.org", "password": "guess"})
+    assert refused.status_code == 429
+    assert refused.headers["retry-after"] == "1"
