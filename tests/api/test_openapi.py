@@ -11,7 +11,12 @@ from pacinglab.settings import Settings
 
 API = "/api/v1"
 PROBLEM = {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}
-PUBLIC = {("post", f"{API}/auth/login"), ("get", "/healthz"), ("get", API)}
+PUBLIC = {
+    ("post", f"{API}/auth/login"),
+    ("post", f"{API}/invitations/accept"),
+    ("get", "/healthz"),
+    ("get", API),
+}
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +34,8 @@ def operations(document: dict):
 
 def test_every_route_declares_its_responses(document: dict) -> None:
     seen = list(operations(document))
-    assert len(seen) == 35  # 32 API routes that need credentials, login, the index, healthz
+    # 33 API routes that need credentials, sign-in, accepting an invitation, the index, healthz
+    assert len(seen) == 37
     for method, path, operation in seen:
         name = f"{method.upper()} {path}"
         responses = operation["responses"]
