@@ -35,7 +35,8 @@ DASHBOARD_PATHS = (
     "/account",
     "/invitations/{token}",
 )
-"""The dashboard's bookmarkable paths (the same list is `ROUTES` in frontend/js/app.js)."""
+"""The dashboard's bookmarkable paths (the same list is `ROUTES` in frontend/js/app.js, and
+`INVITATION` there for an invitation link, which opens before anyone is signed in)."""
 
 NON_PAGE_PREFIXES = (API_PREFIX, "/docs", "/redoc", "/static", "/healthz", "/openapi.json")
 """Paths whose unknown sub-paths answer a problem document, not the dashboard's page."""
