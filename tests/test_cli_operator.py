@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session
 from pacinglab.athletes.models import Athlete
 from pacinglab.courses.models import Course
 from pacinglab.db import make_engine
+from pacinglab.db.base import as_utc
 from pacinglab.db.revision import head_revision
 from pacinglab.seed import DEMO_COACH_EMAIL, SUBJECT_14_PROFILE
 from pacinglab.settings import Settings
@@ -86,7 +87,29 @@ def test_users_create_then_tokens_create_gives_a_token_that_authenticates(
         )
         (row,) = users_service.list_tokens(db_session=db_session, user=user)
         assert row.name == "ci"
+        assert row.expires_at is None  # until it is revoked
     engine.dispose()
+
+
+def test_tokens_create_with_an_expiry(cli, data_dir: Path) -> None:
+    create_coach(cli)
+    code, out, err = cli(
+        "tokens", "create", "--email", "coach@example.org", "--expires-in-days", "7"
+    )
+    assert code == 0, err
+    assert out.strip().startswith(users_service.TOKEN_PREFIX)
+    assert ", valid until " in err
+    engine = make_engine(Settings().url)
+    with Session(engine) as db_session:
+        user = users_service.get_by_email(db_session=db_session, email="coach@example.org")
+        (row,) = users_service.list_tokens(db_session=db_session, user=user)
+        days = (as_utc(row.expires_at) - as_utc(row.created_at)).total_seconds() / 86400
+        assert days == pytest.approx(7.0, abs=1e-3)
+        assert f"{as_utc(row.expires_at):%Y-%m-%d %H:%M}" in err
+    engine.dispose()
+    code, _, err = cli("tokens", "create", "--email", "coach@example.org", "--expires-in-days", "0")
+    assert code == 2
+    assert "expires_in_days = 0 is outside 1–3650 days" in err
 
 
 def test_db_upgrade_twice_reports_the_head_revision(cli, data_dir: Path) -> None:

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import os
+import threading
 import time
 
 import pytest
@@ -98,3 +100,39 @@ def test_unknown_emails_count_against_the_address(client) -> None:
     refused = client.post(login, json={"email": "n20@example.org", "password": "guess"})
     assert refused.status_code == 429
     assert refused.headers["retry-after"] == "1"
+
+
+def test_passwords_are_checked_on_the_hashing_threads_only(
+    client, runtime: Runtime, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Sign-in and a password change check and hash in the executor of their own
+    (`pacinglab.api.hashing`), never on a request thread or the event loop."""
+    from pacinglab.users import passwords
+
+    threads: list[str] = []
+    verify, hash_password = passwords.verify_password, passwords.hash_password
+
+    def recording_verify(password_hash: str, password: str) -> bool:
+        threads.append(threading.current_thread().name)
+        return verify(password_hash, password)
+
+    def recording_hash(password: str) -> str:
+        threads.append(threading.current_thread().name)
+        return hash_password(password)
+
+    coach = make_person(runtime, "coach@example.org")
+    monkeypatch.setattr(passwords, "verify_password", recording_verify)
+    monkeypatch.setattr(passwords, "hash_password", recording_hash)
+    signed_in = client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
+    assert signed_in.status_code == 200
+    changed = client.post(
+        f"{API}/users/me/password",
+        json={"current_password": PASSWORD, "new_password": "a new passphrase of mine"},
+        headers={"X-CSRF-Token": signed_in.json()["csrf_token"]},
+    )
+    assert changed.status_code == 204, changed.text
+    # the sign-in's check, then the change's check of the current one and hash of the new one
+    assert len(threads) == 3
+    assert all(name.startswith("password-hashing") for name in threads), threads
+    hashing = client.app.state.password_hashing
+    assert hashing.workers == max(1, (os.cpu_count() or 2) // 2)

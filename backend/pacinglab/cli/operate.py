@@ -129,10 +129,13 @@ def _cmd_tokens_create(args: argparse.Namespace) -> int:
                 f"no user {args.email.strip().lower()} in {shown_url(settings.url)}; create "
                 f"one with `pacinglab users create --email {args.email.strip()} --role coach`"
             )
-        row, token = users_service.create_token(db_session=db_session, user=user, name=args.name)
+        row, token = users_service.create_token(
+            db_session=db_session, user=user, name=args.name, expires_in_days=args.expires_in_days
+        )
+    lasts = "" if row.expires_at is None else f", valid until {row.expires_at:%Y-%m-%d %H:%M} UTC"
     print(
-        f"API token {row.name!r} (id {row.id}) for {user.email}; it is shown once, keep it secret "
-        "and send it as `Authorization: Bearer TOKEN`:",
+        f"API token {row.name!r} (id {row.id}) for {user.email}{lasts}; it is shown once, keep "
+        "it secret and send it as `Authorization: Bearer TOKEN`:",
         file=sys.stderr,
     )
     print(token)
@@ -299,6 +302,12 @@ def register(commands: Any) -> None:
     )
     tokens_create.add_argument("--email", required=True, help="the user's sign-in address")
     tokens_create.add_argument("--name", default="cli", help="what the token is for (cli)")
+    tokens_create.add_argument(
+        "--expires-in-days",
+        type=int,
+        help="the token stops working this many days from now (1–3650; default: never, "
+        "until it is revoked)",
+    )
 
     db_commands = add_group(commands, "db", "Migrate the database.", "The web service's database.")
     add_command(
