@@ -13,6 +13,7 @@ import secrets
 from datetime import timedelta
 
 from sqlalchemy import delete, select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from pacinglab.athletes import service as athletes_service
@@ -90,9 +91,12 @@ def accept(*, db_session: Session, token: str, password_hash: str) -> User:
     athlete = athletes_service.get_any(db_session=db_session, athlete_id=row.athlete_id)
     if athlete.user_id is not None:
         raise Conflict(f"athlete {athlete.id} already has an account of their own")
-    user = users_service.create_with_hash(
-        db_session=db_session, email=row.email, password_hash=password_hash, role="athlete"
-    )
+    try:
+        user = users_service.create_with_hash(
+            db_session=db_session, email=row.email, password_hash=password_hash, role="athlete"
+        )
+    except IntegrityError:  # the same link accepted twice at once: the other one won
+        raise Conflict(f"this invitation was used already; sign in as {row.email}") from None
     athlete.user_id = user.id
     row.accepted_at = utc_now()
     db_session.flush()
