@@ -59,6 +59,7 @@ bench: install
 
 bench-api: install
 	$(BIN)/python benchmarks/bench_api.py
+	$(BIN)/python benchmarks/bench_login.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

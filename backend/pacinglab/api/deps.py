@@ -156,11 +156,12 @@ class Credentials:
     csrf_header: str | None
 
 
-def _credentials(
+async def _credentials(
     request: Request,
     bearer: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_scheme)],
     session_cookie: Annotated[str | None, Depends(session_scheme)],
 ) -> Credentials:
+    """The request's credentials, read on the event loop (no thread hop)."""
     return Credentials(
         bearer=None if bearer is None else bearer.credentials,
         session_cookie=session_cookie,

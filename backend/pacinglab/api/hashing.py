@@ -2,10 +2,11 @@
 
 An argon2id hash or check takes tens of milliseconds of CPU and 64 MiB of memory on purpose.
 Run in the request threads, 40 concurrent wrong sign-ins took all 40 of them, and the database
-sessions the routes hold, for seconds: another user's `GET /users/me` waited 3.7 s (29 ms
-idle; `benchmarks/bench_login.py`). Here at most `workers` hashes run at once, on threads that
-serve nothing else; the rest wait in the executor's queue without holding a request thread or
-a database session, so every other route keeps answering.
+sessions the routes hold, for seconds: another user's `GET /users/me` waited up to 6.5–10 s
+(`benchmarks/bench_login.py` on 2 loaded cores; 65–152 ms at most with this executor). Here at
+most `workers` hashes run at once, on threads that serve nothing else; the rest wait in the
+executor's queue without holding a request thread or a database session, so every other route
+keeps answering.
 """
 
 from __future__ import annotations
