@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 from datetime import datetime, timedelta
 
 import pytest
+from sqlalchemy import select
 
 from pacinglab.api import create_app
-from pacinglab.api.sessions import CSRF_COOKIE, SESSION_COOKIE
-from pacinglab.db.base import utc_now
+from pacinglab.api.sessions import CSRF_COOKIE, SESSION_COOKIE, SESSION_LIFETIME_S
+from pacinglab.db.base import as_utc, utc_now
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
-from pacinglab.users.models import ApiToken
+from pacinglab.users.models import ApiToken, BrowserSession
 
 from .api_setup import PASSWORD, SUBJECT_14, course_csv, make_person
 from .conftest import TestClient
@@ -156,3 +159,44 @@ def test_an_athlete_user_cannot_upload_a_course(client, runtime: Runtime) -> Non
     assert answer.json()["detail"] == (
         "only a coach can upload courses; ask your coach to add this one"
     )
+
+
+def test_the_database_keeps_a_keyed_hash_of_the_session_id_and_its_expiry(
+    client, runtime: Runtime
+) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    answer = client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
+    session_id = client.cookies[SESSION_COOKIE]
+    assert len(session_id) == 43  # 32 random bytes, base64url
+    with runtime.session_factory() as db_session:
+        (row,) = db_session.scalars(select(BrowserSession)).all()
+        # HMAC-SHA256 of the id under the secret key, never the id itself
+        expected = hmac.new(
+            runtime.settings.secret_key.encode(), session_id.encode(), hashlib.sha256
+        ).hexdigest()
+        assert row.id_hash == expected != session_id
+        assert row.csrf_token == answer.json()["csrf_token"]
+        lifetime = as_utc(row.expires_at) - as_utc(row.created_at)
+        assert lifetime == timedelta(seconds=SESSION_LIFETIME_S) == timedelta(days=7)
+        row.expires_at = utc_now() - timedelta(seconds=1)
+        db_session.commit()
+    expired = client.get(f"{API}/users/me")
+    assert expired.status_code == 401
+    assert expired.json()["detail"] == "the session has ended or expired; sign in again"
+    # the next sign-in of the user clears the expired row away
+    client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
+    with runtime.session_factory() as db_session:
+        (row,) = db_session.scalars(select(BrowserSession)).all()
+        assert row.id_hash != expected
+
+
+def test_a_new_secret_key_ends_every_session(settings: Settings) -> None:
+    with TestClient(create_app(settings)) as client:
+        coach = make_person(client.app.state.runtime, "coach@example.org")
+        client.post(f"{API}/auth/login", json={"email": coach.email, "password": PASSWORD})
+        session_id = client.cookies[SESSION_COOKIE]
+        assert client.get(f"{API}/users/me").status_code == 200
+    rotated = settings.model_copy(update={"secret_key": "another secret key, just as long"})
+    with TestClient(create_app(rotated)) as client:
+        client.cookies.set(SESSION_COOKIE, session_id)
+        assert client.get(f"{API}/users/me").status_code == 401
