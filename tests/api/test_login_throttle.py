@@ -136,3 +136,16 @@ def test_passwords_are_checked_on_the_hashing_threads_only(
     assert all(name.startswith("password-hashing") for name in threads), threads
     hashing = client.app.state.password_hashing
     assert hashing.workers == max(1, (os.cpu_count() or 2) // 2)
+
+
+def test_the_counts_stay_bounded_and_keep_the_keys_that_wait() -> None:
+    """With room for 10 keys, 20 attempts from 20 new emails and addresses would make 40;
+    when full, the keys within their free attempts are dropped, the waiting ones kept."""
+    clock = Clock()
+    throttle = LoginThrottle(max_keys=10, clock=clock)
+    for _ in range(5):
+        throttle.begin(email="guessed@example.org", address="10.0.0.1")
+    for n in range(20):
+        throttle.begin(email=f"n{n}@example.org", address=f"10.0.1.{n}")
+        assert len(throttle) <= 11  # at most max_keys before an attempt's two new keys
+    assert throttle.begin(email="guessed@example.org", address="10.0.9.9") == 1  # still waits

@@ -10,7 +10,9 @@ burst of concurrent attempts is throttled as if they came one after another. A s
 sign-in forgets its account's attempts and gives back the one it counted against its address;
 a key with no attempt for `forget_after_s` is forgotten.
 
-The counts live in the server process's memory (the service runs one process per database).
+The counts live in the server process's memory (the service runs one process per database),
+at most `max_keys` of them: past that, the forgotten keys are dropped at once, then those
+still within their free attempts (they hold nobody back yet).
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ ACCOUNT_BACKOFF = Backoff(free_attempts=5, base_delay_s=1.0, max_delay_s=900.0)
 ADDRESS_BACKOFF = Backoff(free_attempts=20, base_delay_s=1.0, max_delay_s=900.0)
 """Per client address, which several people may share (an office, a proxy): twenty tries."""
 FORGET_AFTER_S = 3600.0
+MAX_KEYS = 100_000
 
 
 class LoginThrottle:
@@ -59,10 +62,12 @@ class LoginThrottle:
         account: Backoff = ACCOUNT_BACKOFF,
         address: Backoff = ADDRESS_BACKOFF,
         forget_after_s: float = FORGET_AFTER_S,
+        max_keys: int = MAX_KEYS,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self._backoffs = {"account": account, "address": address}
         self._forget_after_s = forget_after_s
+        self._max_keys = max_keys
         self._clock = clock
         self._attempts: dict[tuple[str, str], _Attempts] = {}
         self._lock = threading.Lock()
@@ -99,10 +104,20 @@ class LoginThrottle:
         delay = self._backoffs[key[0]].delay_s(entry.count)
         return max(0.0, entry.last_s + delay - now)
 
+    def __len__(self) -> int:
+        return len(self._attempts)
+
     def _sweep(self, now: float) -> None:
-        if now < self._next_sweep_s:
+        full = len(self._attempts) >= self._max_keys
+        if now < self._next_sweep_s and not full:
             return
         self._next_sweep_s = now + self._forget_after_s
         stale = [k for k, v in self._attempts.items() if now - v.last_s >= self._forget_after_s]
         for key in stale:
             del self._attempts[key]
+        if len(self._attempts) >= self._max_keys:
+            harmless = [
+                k for k, v in self._attempts.items() if v.count < self._backoffs[k[0]].free_attempts
+            ]
+            for key in harmless:
+                del self._attempts[key]
