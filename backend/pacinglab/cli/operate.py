@@ -287,7 +287,10 @@ def register(commands: Any) -> None:
     )
     users_create.add_argument("--email", required=True, help="the sign-in address")
     users_create.add_argument("--role", required=True, choices=["coach", "athlete"])
-    users_create.add_argument("--password", help="at least 10 characters")
+    users_create.add_argument(
+        "--password",
+        help="at least 10 characters, not one repeated, not one of the most commonly used",
+    )
 
     tokens_commands = add_group(
         commands, "tokens", "Create API tokens.", "API tokens of the web service."
