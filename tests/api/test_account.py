@@ -1,6 +1,6 @@
 """Changing the password with the current one, and signing out everywhere: the other
 browsers' sessions end, the asking browser stays signed in after a change, and signing out
-everywhere also revokes the API tokens."""
+everywhere (no password asked) ends every session and revokes the API tokens."""
 
 from __future__ import annotations
 
@@ -76,16 +76,38 @@ def test_signing_out_everywhere_ends_every_session_and_revokes_every_token(
     client.cookies.clear()
     _, csrf = _sign_in(client, coach.email, PASSWORD)
     url = f"{API}/users/me/sign-out-everywhere"
-    wrong = client.post(url, json={"current_password": "not it"}, headers=csrf)
-    assert wrong.status_code == 422
-    assert wrong.json()["errors"][0]["loc"] == ["body", "current_password"]
+    assert client.post(url).status_code == 403  # a cookie write needs its CSRF header
 
-    done = client.post(url, json={"current_password": PASSWORD}, headers=csrf)
+    done = client.post(url, headers=csrf)
     assert done.status_code == 200, done.text
-    assert done.json() == {"revoked_tokens": 1}  # make_person's token
+    # the two sign-ins above, and make_person's token
+    assert done.json() == {"ended_sessions": 2, "revoked_tokens": 1}
     assert SESSION_COOKIE not in client.cookies
     assert _with_session(client, other_browser) == 401
     assert client.get(f"{API}/users/me", headers=coach.headers).status_code == 401
     # the password itself is unchanged: signing in again works
+    client.cookies.clear()
+    _sign_in(client, coach.email, PASSWORD)
+
+
+def test_a_commonly_used_or_one_character_password_is_refused_by_name(
+    client, runtime: Runtime
+) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    _, csrf = _sign_in(client, coach.email, PASSWORD)
+    for new, why in (
+        ("QwertyUiop", "is one of the most commonly used passwords"),  # the list, any case
+        ("1q2w3e4r5t", "is one of the most commonly used passwords"),
+        ("zzzzzzzzzzzz", "is one character repeated ('z')"),
+    ):
+        answer = client.post(
+            f"{API}/users/me/password",
+            json={"current_password": PASSWORD, "new_password": new},
+            headers=csrf,
+        )
+        assert answer.status_code == 422, new
+        assert answer.json()["errors"][0]["loc"] == ["body", "new_password"]
+        assert answer.json()["detail"].startswith(f"the new password {why}")
+    # nothing changed: the password still signs in
     client.cookies.clear()
     _sign_in(client, coach.email, PASSWORD)
