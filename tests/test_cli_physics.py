@@ -157,3 +157,23 @@ def test_wheel_inertia_slows_a_standing_start_by_its_kinetic_energy(cli, tmp_pat
     extra_mass_kg = 0.14 / 0.335**2
     bound_s = 0.5 * extra_mass_kg * speeds[1] ** 2 / 230.0
     assert 0.0 < times[1] - times[0] < bound_s
+
+
+def test_smoothing_0_gives_the_files_grades_and_a_bad_smoothing_is_refused(cli, climb, athlete):
+    # σ = 0 keeps the file's points: the 2 km at 5 % reads 5 % to rounding and the climbing is
+    # the file's 100 m; every command that reads a course refuses σ outside 0–500 m.
+    code, out, _ = cli("course", "info", climb, "--json", "--smoothing-m", "0")
+    summary = json.loads(out)
+    assert code == 0
+    assert summary["max_grade"] == pytest.approx(0.05, abs=1e-9)
+    assert summary["climbing_m"] == pytest.approx(100.0, abs=1e-9)
+    for command in (
+        ("course", "info", climb),
+        ("course", "export", climb, "--format", "csv", "-o", climb.with_suffix(".out")),
+        ("solve", "--course", climb, "--athlete", athlete),
+        ("simulate", "--course", climb, "--athlete", athlete, "--power", "250"),
+    ):
+        for bad in ("-1", "nan", "1e6"):
+            code, _, err = cli(*command, "--smoothing-m", bad)
+            assert code == 2, (command, bad)
+            assert "is outside 0–500 m" in err and "Traceback" not in err

@@ -130,8 +130,8 @@ def test_cleaning_clips_grades_to_25_percent():
     profile = clean_elevation(distance_m, elevation_m, smoothing_m=0.0)
     grade = np.diff(profile.elevation_m) / np.diff(profile.distance_m)
     assert grade.max() == pytest.approx(0.25)
-    assert profile.clipped_sections == 8  # 200 m of wall at 25 m per section
-    assert climbing_m(profile.elevation_m) == pytest.approx(8 * 25 * 0.25)
+    assert profile.clipped_sections == 20  # 200 m of wall at the file's 10 m points
+    assert climbing_m(profile.elevation_m) == pytest.approx(20 * 10 * 0.25)
 
 
 def test_monotone_ramp_keeps_its_height_at_both_ends():

@@ -31,6 +31,8 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "elapsed_s": (0.0, 86400.0, "s"),
     "power_w": (0.0, 2500.0, "W"),
     "max_power_w": (50.0, 2500.0, "W"),
+    # a course's cleaning: the Gaussian σ of the elevation smoothing (0: the profile as given)
+    "smoothing_m": (0.0, 500.0, "m"),
     # a solve's grid (overrides of its preset)
     "step_m": (1.0, 5000.0, "m"),
     "v_nodes": (2.0, 2000.0, ""),

@@ -86,7 +86,7 @@ const GRADE_COLORBAR = {
 export function elevationTraces(
   distanceM,
   elevationM,
-  { xaxis = "x", yaxis = "y", showscale = true } = {},
+  { xaxis = "x", yaxis = "y", showscale = true, legend = false } = {},
 ) {
   const km = distanceM.map((d) => d / 1000);
   return [
@@ -100,9 +100,9 @@ export function elevationTraces(
       fill: "tozeroy",
       fillcolor: "rgba(177,180,182,0.25)",
       line: { color: "rgba(80,90,95,0.6)", width: 1 },
-      name: "Elevation",
+      name: legend ? "Cleaned" : "Elevation",
       hovertemplate: "%{y:.0f} m<extra>Elevation</extra>",
-      showlegend: false,
+      showlegend: legend,
     },
     {
       x: km,
@@ -125,4 +125,17 @@ export function elevationTraces(
       showlegend: false,
     },
   ];
+}
+
+// The file's own profile before cleaning, drawn over the cleaned one.
+export function rawElevationTrace(distanceM, elevationM) {
+  return {
+    x: distanceM.map((d) => d / 1000),
+    y: elevationM,
+    type: "scatter",
+    mode: "lines",
+    line: { color: "#0b0c0c", width: 1, dash: "dot" },
+    name: "File, before cleaning",
+    hovertemplate: "%{y:.0f} m<extra>File</extra>",
+  };
 }

@@ -347,7 +347,8 @@ def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
         headers={"Authorization": f"Bearer {site.token}"},
     ).json()
     drawn = page.evaluate("document.querySelector('.chart-elevation').data.map(t => t.x.length)")
-    assert drawn == [course["points"], course["points"]]  # the area and the grade colours
+    # the area and the grade colours of the cleaned profile, and the file's own points
+    assert drawn == [course["points"], course["points"], len(course["raw_distance_m"])]
     screenshot(page, "course")
 
 

@@ -9,11 +9,31 @@ from pacinglab.cli.output import EXIT_OK, print_json
 from pacinglab.cli.parser import add_command, add_group
 
 
-def _cmd_course_info(args: argparse.Namespace) -> int:
+def add_smoothing_option(parser: argparse.ArgumentParser) -> None:
+    """--smoothing-m: the Gaussian σ of the elevation cleaning (0: the file's profile)."""
+    parser.add_argument(
+        "--smoothing-m",
+        type=float,
+        default=50.0,
+        metavar="M",
+        help="elevation smoothing (Gaussian σ), 0–500 m; 0 takes the file's profile as given "
+        "(default 50)",
+    )
+
+
+def read_course_file(path: str, smoothing_m: float) -> Any:
+    """The course of the file at `path`, its elevation smoothed over `smoothing_m` (checked:
+    InputError saying the range)."""
     from pacinglab.io.courses import read_course
+    from pacinglab.physics.elevation import check_smoothing
+
+    return read_course(path, smoothing_m=check_smoothing(smoothing_m))
+
+
+def _cmd_course_info(args: argparse.Namespace) -> int:
     from pacinglab.physics.course import course_summary
 
-    summary = course_summary(read_course(args.file))
+    summary = course_summary(read_course_file(args.file, args.smoothing_m))
     if args.json:
         print_json(summary)
         return EXIT_OK
@@ -31,9 +51,9 @@ def _cmd_course_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_course_export(args: argparse.Namespace) -> int:
-    from pacinglab.io.courses import read_course, write_course
+    from pacinglab.io.courses import write_course
 
-    course = read_course(args.file)
+    course = read_course_file(args.file, args.smoothing_m)
     write_course(course, args.output, args.format)
     print(f"wrote {args.output} ({course.length_m / 1000:.2f} km, {course.points} points)")
     return EXIT_OK
@@ -54,6 +74,7 @@ def register(commands: Any) -> None:
     )
     course_info.add_argument("file", metavar="FILE")
     course_info.add_argument("--json", action="store_true", help="print JSON")
+    add_smoothing_option(course_info)
     export = add_command(
         course_commands,
         "export",
@@ -64,3 +85,4 @@ def register(commands: Any) -> None:
     export.add_argument("file", metavar="FILE")
     export.add_argument("--format", required=True, choices=["csv", "gpx", "geojson"])
     export.add_argument("-o", "--output", required=True, metavar="OUT")
+    add_smoothing_option(export)

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from pacinglab.cli.courses import add_smoothing_option, read_course_file
 from pacinglab.cli.output import EXIT_OK, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
@@ -31,12 +32,11 @@ def ride_setup(args: argparse.Namespace, course: Any) -> tuple[Any, Any, Any]:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from pacinglab.io.courses import read_course
     from pacinglab.io.plans import read_power_plan
     from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
     from pacinglab.ranges import check_range
 
-    course = read_course(args.course)
+    course = read_course_file(args.course, args.smoothing_m)
     request = ride_request(args, course)
     if args.plan:
         starts_m, power_w = read_power_plan(args.plan)
@@ -165,6 +165,7 @@ def add_ride_options(parser: argparse.ArgumentParser, *, course: bool = False) -
     with `course`, the required --course COURSE in front of them."""
     if course:
         parser.add_argument("--course", required=True, metavar="COURSE")
+        add_smoothing_option(parser)
     parser.add_argument("--athlete", required=True, metavar="ATHLETE_JSON", help="athlete file")
     parser.add_argument("--wind-speed-mps", type=float, default=0.0, help="wind speed, m/s")
     parser.add_argument(

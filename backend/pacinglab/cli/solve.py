@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from pacinglab.cli.courses import read_course_file
 from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.cli.ride import add_ride_options, ride_request
@@ -13,9 +14,7 @@ from pacinglab.text import clock_text, write_atomically
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    from pacinglab.io.courses import read_course
-
-    course = read_course(args.course)
+    course = read_course_file(args.course, args.smoothing_m)
     request = ride_request(args, course)
     solution = request.solve()
     document = solution.to_dict()
@@ -75,10 +74,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from pacinglab.analysis.compare import compare_rides
     from pacinglab.analysis.traces import RideTrace
     from pacinglab.io import read_activity
-    from pacinglab.io.courses import read_course
     from pacinglab.solver.baselines import best_constant_power
 
-    course = read_course(args.course)
+    course = read_course_file(args.course, args.smoothing_m)
     request = ride_request(args, course)
     rider, physiology, conditions = request.rider, request.physiology, request.conditions
     recorded = None

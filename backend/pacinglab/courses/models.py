@@ -13,7 +13,13 @@ from pacinglab.db.base import Base, UtcDateTime, utc_now
 
 class Course(Base):
     """A course a user uploaded: its summary (`course_summary`), the cleaned profile (every
-    field of `pacinglab.physics.course.Course`, arrays as lists) and the original file."""
+    field of `pacinglab.physics.course.Course`, arrays as lists) and the original file.
+
+    `smoothing_m` is the Gaussian σ the elevation was cleaned with (0: the file's profile as
+    given). A course is never re-cleaned in place, since solves keep the profile they were
+    solved on: another smoothing makes a new version, a new row from the same stored file
+    whose `version_of_id` is the course it was made from.
+    """
 
     __tablename__ = "courses"
 
@@ -26,4 +32,8 @@ class Course(Base):
     climbing_m: Mapped[float] = mapped_column(Float)
     summary: Mapped[dict[str, Any]] = mapped_column(JSON)
     profile: Mapped[dict[str, Any]] = mapped_column(JSON)
+    smoothing_m: Mapped[float] = mapped_column(Float, default=50.0)
+    version_of_id: Mapped[int | None] = mapped_column(
+        ForeignKey("courses.id", ondelete="SET NULL"), index=True
+    )
     created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)

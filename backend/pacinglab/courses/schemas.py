@@ -21,6 +21,12 @@ class CourseRead(BaseModel):
     length_m: float
     climbing_m: float
     summary: dict[str, Any]
+    smoothing_m: float = Field(
+        description="Gaussian σ of the elevation smoothing, m (0: the file's profile as given)."
+    )
+    version_of_id: int | None = Field(
+        description="The course this version was made from (another smoothing), if any."
+    )
     created_at: datetime
 
 
@@ -30,6 +36,18 @@ class CourseChanges(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     name: str = Field(min_length=1, max_length=200, examples=["Monaco - Nice, 2024"])
+
+
+class CourseVersionCreate(BaseModel):
+    """A new version of a course: its original file cleaned with another smoothing."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    smoothing_m: float = Field(
+        description="Gaussian σ of the elevation smoothing, 0–500 m; 0 takes the file's "
+        "profile as given, 50 is the default of an upload.",
+        examples=[0.0],
+    )
 
 
 class CourseDetailRead(CourseRead):
@@ -44,3 +62,9 @@ class CourseDetailRead(CourseRead):
     min_grade: float = Field(description="Steepest descent, as a (negative) fraction.")
     points: int = Field(description="Number of points of the cleaned profile.")
     repairs: list[str] = Field(description="What the cleaning changed, in words.")
+    raw_distance_m: list[float] | None = Field(
+        description="Distance of each point of the file (after repairs, before cleaning), m."
+    )
+    raw_elevation_m: list[float] | None = Field(
+        description="Elevation of each point of the file before cleaning, m."
+    )

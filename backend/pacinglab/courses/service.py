@@ -21,6 +21,7 @@ from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course as RoadCourse
 from pacinglab.physics.course import course_summary
+from pacinglab.physics.elevation import DEFAULT_SMOOTHING_M, check_smoothing
 from pacinglab.services_errors import Conflict, Forbidden, NotFound
 from pacinglab.solves.models import Solve
 from pacinglab.text import count_text
@@ -37,6 +38,8 @@ _ARRAY_FIELDS = (
     "track_distance_m",
     "track_latitude_deg",
     "track_longitude_deg",
+    "raw_distance_m",
+    "raw_elevation_m",
 )
 
 
@@ -76,6 +79,30 @@ def _visible(user: User) -> Any:
     return or_(Course.owner_id == user.id, Course.owner_id.in_(coaches))
 
 
+def _course_row(
+    *,
+    user: User,
+    filename: str,
+    sha256: str,
+    course: RoadCourse,
+    name: str | None,
+    smoothing_m: float,
+) -> Course:
+    """A new row of `course`, read from the stored file `sha256` with `smoothing_m`."""
+    title = (name or course.name or filename).strip()[:200] or "course"
+    return Course(
+        owner_id=user.id,
+        name=title,
+        filename=filename,
+        blob_sha256=sha256,
+        length_m=course.length_m,
+        climbing_m=course.climbing_m,
+        summary=json_safe(course_summary(course)),
+        profile=profile_document(course),
+        smoothing_m=smoothing_m,
+    )
+
+
 def create(
     *,
     db_session: Session,
@@ -85,29 +112,62 @@ def create(
     data: bytes,
     name: str | None = None,
     max_upload_bytes: int | None = None,
+    smoothing_m: float = DEFAULT_SMOOTHING_M,
 ) -> Course:
-    """Read, clean and store a course file (GPX, TCX, FIT, GeoJSON, CSV) of `user`.
+    """Read, clean (elevation smoothed over `smoothing_m`, 0: as given) and store a course
+    file (GPX, TCX, FIT, GeoJSON, CSV) of `user`.
 
     The file is read before anything is written: a bad file raises InputError (naming the
-    file and what is wrong) and leaves no row and no stored file.
+    file and what is wrong), a bad smoothing FieldError, and neither leaves a row or a file.
     """
-    from pacinglab.io.courses import read_course_bytes
-
+    smoothing_m = check_smoothing(smoothing_m)
     filename = clean_filename(filename, "course")
     check_upload_size(len(data), max_upload_bytes, filename)
-    course = read_course_bytes(data, filename)
-    title = (name or course.name or filename).strip()[:200] or "course"
+    from pacinglab.io.courses import read_course_bytes
+
+    course = read_course_bytes(data, filename, smoothing_m=smoothing_m)
     sha256 = blob_store.stage(db_session, data)
-    row = Course(
-        owner_id=user.id,
-        name=title,
+    row = _course_row(
+        user=user,
         filename=filename,
-        blob_sha256=sha256,
-        length_m=course.length_m,
-        climbing_m=course.climbing_m,
-        summary=json_safe(course_summary(course)),
-        profile=profile_document(course),
+        sha256=sha256,
+        course=course,
+        name=name,
+        smoothing_m=smoothing_m,
     )
+    db_session.add(row)
+    db_session.flush()
+    return row
+
+
+def create_version(
+    *,
+    db_session: Session,
+    blob_store: BlobStore,
+    user: User,
+    course_id: int,
+    smoothing_m: float,
+) -> Course:
+    """A new version of a course of `user`'s: its stored original file cleaned again with
+    `smoothing_m`, a new row named like it with `version_of_id` = `course_id`. The course and
+    the solves on it stay as they are (a solve keeps the profile it was solved on)."""
+    smoothing_m = check_smoothing(smoothing_m)
+    original = get_own(
+        db_session=db_session, user=user, course_id=course_id, action="make a new version of it"
+    )
+    from pacinglab.io.courses import read_course_bytes
+
+    data = blob_store.read(original.blob_sha256)
+    course = read_course_bytes(data, original.filename, smoothing_m=smoothing_m)
+    row = _course_row(
+        user=user,
+        filename=original.filename,
+        sha256=original.blob_sha256,
+        course=course,
+        name=original.name,
+        smoothing_m=smoothing_m,
+    )
+    row.version_of_id = original.id
     db_session.add(row)
     db_session.flush()
     return row

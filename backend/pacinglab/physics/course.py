@@ -33,6 +33,9 @@ class Course:
     `track_*` keep the repaired track as imported (positions at their distances along the
     course), so that an exported course follows the road rather than chords between the evenly
     spaced points, which cut corners and shorten a twisting road by up to 1 %.
+    `raw_distance_m` and `raw_elevation_m` are the repaired points before cleaning (their
+    distance along the course and their elevation as imported), to draw beside the cleaned
+    profile; None for a course not read from a file.
     """
 
     distance_m: np.ndarray
@@ -47,6 +50,8 @@ class Course:
     track_distance_m: np.ndarray | None = None
     track_latitude_deg: np.ndarray | None = None
     track_longitude_deg: np.ndarray | None = None
+    raw_distance_m: np.ndarray | None = None
+    raw_elevation_m: np.ndarray | None = None
 
     @property
     def grade(self) -> np.ndarray:
@@ -297,6 +302,8 @@ def course_from_track(
         track_distance_m=track_m if has_positions else None,
         track_latitude_deg=latitude_deg if has_positions else None,
         track_longitude_deg=longitude_deg if has_positions else None,
+        raw_distance_m=track_m,
+        raw_elevation_m=elevation_m,
     )
 
 

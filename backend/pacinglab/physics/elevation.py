@@ -30,16 +30,37 @@ Climbing is the sum of the positive elevation steps, as `Course.climbing_m` coun
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+
+from pacinglab.errors import FieldError
+from pacinglab.ranges import RANGES, range_message
 
 DEFAULT_SPACING_M = 25.0
 DEFAULT_SMOOTHING_M = 50.0
 MAX_GRADE = 0.25
 FINE_STEP_M = 1.0
 GAUSSIAN_TRUNCATE = 4.0  # the kernel is cut at 4 σ, where it has fallen to 3e-4 of its peak
+
+
+def check_smoothing(smoothing_m: object) -> float:
+    """`smoothing_m` as a float if it is a smoothing the cleaning takes (`RANGES`: 0–500 m;
+    at σ = 500 m an undulation of 2 km already keeps only 29 % of its height, by the transfer
+    function above); FieldError at `smoothing_m` saying the range otherwise (a negative, NaN
+    or huge value)."""
+    low, high, _ = RANGES["smoothing_m"]
+    number = isinstance(smoothing_m, int | float) and not isinstance(smoothing_m, bool)
+    if not (number and np.isfinite(smoothing_m) and low <= smoothing_m <= high):
+        shown = float(smoothing_m) if number else float("nan")
+        raise FieldError(
+            f"{range_message('smoothing_m', shown)}; give the elevation smoothing in metres "
+            f"(0 takes the file's profile as given, {DEFAULT_SMOOTHING_M:g} is the default)",
+            loc=("smoothing_m",),
+        )
+    return float(smoothing_m)
 
 
 @dataclass(frozen=True)
@@ -63,6 +84,16 @@ def even_grid_m(length_m: float, spacing_m: float) -> np.ndarray:
     so that every section is at most `spacing_m` long."""
     sections = max(1, int(np.ceil(length_m / spacing_m - 1e-9)))
     return np.linspace(0.0, length_m, sections + 1)
+
+
+def given_points_grid_m(distance_m: np.ndarray, spacing_m: float) -> np.ndarray:
+    """The imported distances (from 0, strictly increasing) with evenly spaced points added
+    inside every gap longer than `spacing_m`, so that no section is longer than it."""
+    parts = [distance_m[:1]]
+    for start_m, end_m in itertools.pairwise(distance_m):
+        parts.append(start_m + even_grid_m(end_m - start_m, spacing_m)[1:-1])
+        parts.append(np.array([end_m]))
+    return np.concatenate(parts)
 
 
 def smooth_elevation(
@@ -105,13 +136,21 @@ def clean_elevation(
     """Resample, smooth and clip an elevation profile (module docstring, steps 1-3).
 
     `distance_m` strictly increasing, `elevation_m` finite, both of the same length ≥ 2. The
-    result has points at most `spacing_m` apart from 0 to the profile's length.
+    result has points at most `spacing_m` apart from 0 to the profile's length. With
+    `smoothing_m` = 0 the profile is taken as given: every imported point is kept, at its
+    distance and elevation, and points on the straight line between two of them are added
+    where they are more than `spacing_m` apart (`given_points_grid_m`), so the piecewise-linear
+    profile, its grades and its climbing are the file's exactly (still clipped to ±MAX_GRADE).
     """
     distance_m = np.asarray(distance_m, dtype=float)
     elevation_m = np.asarray(elevation_m, dtype=float)
-    fine_m, smoothed_m = smooth_elevation(distance_m, elevation_m, smoothing_m)
-    grid_m = even_grid_m(float(fine_m[-1]), spacing_m)
-    grid_elevation_m = np.interp(grid_m, fine_m, smoothed_m)
+    if smoothing_m > 0:
+        fine_m, smoothed_m = smooth_elevation(distance_m, elevation_m, smoothing_m)
+        grid_m = even_grid_m(float(fine_m[-1]), spacing_m)
+        grid_elevation_m = np.interp(grid_m, fine_m, smoothed_m)
+    else:
+        grid_m = given_points_grid_m(distance_m - distance_m[0], spacing_m)
+        grid_elevation_m = np.interp(grid_m, distance_m - distance_m[0], elevation_m)
     steps_m = np.diff(grid_m)
     grade = np.diff(grid_elevation_m) / steps_m
     steep = np.abs(grade) > max_grade

@@ -1,8 +1,8 @@
 import { all, api } from "../api.js";
 import { h, keyValues, link, loading, show } from "../dom.js";
-import { button, field, onSubmit } from "../forms.js";
+import { button, field, numberOrText, onSubmit } from "../forms.js";
 import { number, when } from "../format.js";
-import { draw, elevationRange, elevationTraces } from "../plot.js";
+import { draw, elevationRange, elevationTraces, rawElevationTrace } from "../plot.js";
 import { courseUploadForm, coursesTable, quantity } from "./parts.js";
 
 export async function coursesPage({ user }) {
@@ -17,7 +17,8 @@ export async function coursesPage({ user }) {
   );
 }
 
-// A course: its elevation profile coloured by grade, length, climbing and steepest grades.
+// A course: its elevation profile coloured by grade (and the file's own, before cleaning),
+// length, climbing and steepest grades.
 export async function coursePage({ user, id }) {
   show("Course", h("h1", null, "Course"), loading("the course"));
   const course = await api(`/courses/${id}`);
@@ -39,17 +40,23 @@ export async function coursePage({ user, id }) {
     keyValues([
       ["Points", number(course.points)],
       ["Climbing before cleaning", quantity(course.raw_climbing_m, "m")],
+      ["Smoothing", course.smoothing_m > 0 ? quantity(course.smoothing_m, "m") : "none: the file's profile as given"],
+      ["Made from", course.version_of_id ? link(`/courses/${course.version_of_id}`, `course ${course.version_of_id}`) : "the uploaded file"],
       ["Repairs", course.repairs.length ? course.repairs.map(String).join("; ") : "none needed"],
       ["File", course.filename],
       ["Added", when(course.created_at)],
     ]),
     user.id === course.owner_id ? manage(course) : null,
   );
-  await draw(chart, elevationTraces(course.distance_m, course.elevation_m), {
-    height: 380,
-    margin: { l: 60, r: 20, t: 10, b: 110 },
+  const traces = elevationTraces(course.distance_m, course.elevation_m, { legend: true });
+  const raw = course.raw_distance_m ? [rawElevationTrace(course.raw_distance_m, course.raw_elevation_m)] : [];
+  const everyElevation = course.elevation_m.concat(course.raw_elevation_m || []);
+  await draw(chart, [...traces, ...raw], {
+    height: 400,
+    margin: { l: 60, r: 20, t: 30, b: 110 },
+    legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom" },
     xaxis: { title: { text: "Distance (km)" }, zeroline: false },
-    yaxis: { title: { text: "Elevation (m)" }, zeroline: false, range: elevationRange(course.elevation_m) },
+    yaxis: { title: { text: "Elevation (m)" }, zeroline: false, range: elevationRange(everyElevation) },
   });
 }
 
@@ -91,7 +98,42 @@ function manage(course) {
     },
     "Delete this course",
   );
-  return h("div", { class: "manage" }, h("h2", null, "Rename or delete"), renameForm, remove, refused);
+  return h(
+    "div",
+    { class: "manage" },
+    h("h2", null, "Smoothing"),
+    versionForm(course),
+    h("h2", null, "Rename or delete"),
+    renameForm,
+    remove,
+    refused,
+  );
+}
+
+// Clean the course's file again with another smoothing, into a new version of the course
+// (this one, and the solves on it, stay as they are).
+function versionForm(course) {
+  const form = h(
+    "form",
+    { class: "form narrow" },
+    field({
+      name: "smoothing_m",
+      label: "Elevation smoothing (m)",
+      hint: `0 takes the file's profile as given; uploads use 50. This course: ${number(course.smoothing_m)} m. Solves on this course keep its profile.`,
+      value: course.smoothing_m,
+      inputmode: "decimal",
+      width: "short",
+    }),
+    button("Make a new version"),
+  );
+  onSubmit(form, async (data) => {
+    const version = await api(`/courses/${course.id}/versions`, {
+      method: "POST",
+      json: { smoothing_m: numberOrText(data.get("smoothing_m")) },
+    });
+    window.location.assign(`/courses/${version.id}`);
+  });
+  return form;
 }
 
 export function fact(term, value) {

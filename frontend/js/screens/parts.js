@@ -92,6 +92,14 @@ export function courseUploadForm(uploaded) {
       hint: "GPX, TCX, FIT, GeoJSON, or CSV with distance_m,elevation_m",
     }),
     field({ name: "name", label: "Name (optional)", hint: "Taken from the file when empty" }),
+    field({
+      name: "smoothing_m",
+      label: "Elevation smoothing (m)",
+      hint: "0 takes the file's profile as given",
+      value: 50,
+      inputmode: "decimal",
+      width: "short",
+    }),
     button("Upload course"),
   );
   onSubmit(form, async (data) => {
@@ -99,6 +107,8 @@ export function courseUploadForm(uploaded) {
     const file = data.get("file");
     if (file && file.name) body.append("file", file);
     if (String(data.get("name") || "").trim()) body.append("name", data.get("name"));
+    const smoothing = String(data.get("smoothing_m") || "").trim();
+    if (smoothing) body.append("smoothing_m", smoothing);
     uploaded(await api("/courses", { method: "POST", form: body }));
   });
   return form;

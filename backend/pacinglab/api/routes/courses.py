@@ -14,7 +14,13 @@ from pacinglab.api.problems import error_responses
 from pacinglab.api.uploads import read_upload
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
-from pacinglab.courses.schemas import CourseChanges, CourseDetailRead, CourseRead
+from pacinglab.courses.schemas import (
+    CourseChanges,
+    CourseDetailRead,
+    CourseRead,
+    CourseVersionCreate,
+)
+from pacinglab.physics.elevation import DEFAULT_SMOOTHING_M
 
 router = APIRouter(
     prefix="/courses",
@@ -39,9 +45,17 @@ def upload_course(
     blob_store: BlobStoreDep,
     settings: SettingsDep,
     name: Annotated[str | None, Form(max_length=200, description="Defaults to the file's.")] = None,
+    smoothing_m: Annotated[
+        float,
+        Form(
+            description="Gaussian σ of the elevation smoothing, 0–500 m; 0 takes the file's "
+            "profile as given."
+        ),
+    ] = DEFAULT_SMOOTHING_M,
 ) -> CourseRead:
     """Read, clean and store a course; the answer carries its summary (length, climbing,
-    grades). A file that is not a readable course is refused (422) and nothing is stored."""
+    grades). A file that is not a readable course, or a smoothing outside 0–500 m, is refused
+    (422) and nothing is stored."""
     data = read_upload(file, settings.max_upload_bytes)
     row = courses_service.create(
         db_session=db_session,
@@ -51,6 +65,36 @@ def upload_course(
         data=data,
         name=name,
         max_upload_bytes=settings.max_upload_bytes,
+        smoothing_m=smoothing_m,
+    )
+    set_location(response, f"/courses/{row.id}")
+    return CourseRead.model_validate(row)
+
+
+@router.post(
+    "/{course_id}/versions",
+    response_model=CourseRead,
+    status_code=status.HTTP_201_CREATED,
+    responses={**located(201, "the new version"), **error_responses(403, 404, 422)},
+    summary="Make a new version of a course with another smoothing",
+)
+def create_course_version(
+    course_id: int,
+    body: CourseVersionCreate,
+    user: CurrentUser,
+    response: Response,
+    db_session: SessionDep,
+    blob_store: BlobStoreDep,
+) -> CourseRead:
+    """Clean the course's stored original file again with `smoothing_m` (0: the file's
+    profile as given) into a new course, your own, with `version_of_id` naming this one. This
+    course and its solves stay as they are: a solve keeps the profile it was solved on."""
+    row = courses_service.create_version(
+        db_session=db_session,
+        blob_store=blob_store,
+        user=user,
+        course_id=course_id,
+        smoothing_m=body.smoothing_m,
     )
     set_location(response, f"/courses/{row.id}")
     return CourseRead.model_validate(row)
@@ -127,5 +171,7 @@ def course_detail(row: Course) -> CourseDetailRead:
             "min_grade": summary["min_grade"],
             "points": summary["points"],
             "repairs": summary.get("repairs") or [],
+            "raw_distance_m": profile.get("raw_distance_m"),
+            "raw_elevation_m": profile.get("raw_elevation_m"),
         }
     )
