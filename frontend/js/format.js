@@ -41,4 +41,5 @@ export const STATUS_TEXT = {
   running: "Running",
   done: "Done",
   failed: "Failed",
+  cancelled: "Cancelled",
 };

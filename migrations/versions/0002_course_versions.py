@@ -13,6 +13,9 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
+JOB_STATUS_CHECK = "status IN ('queued', 'running', 'done', 'failed')"
+SOLVE_STATUS_CHECK = "status IN ('queued', 'running', 'done', 'failed', 'cancelled')"
+
 revision: str = "0002_course_versions"
 down_revision: str | None = "0001"
 branch_labels: str | Sequence[str] | None = None
@@ -35,9 +38,18 @@ def upgrade() -> None:
         batch.create_index("ix_courses_version_of_id", ["version_of_id"])
     with op.batch_alter_table("courses") as batch:
         batch.alter_column("smoothing_m", server_default=None)
+    with op.batch_alter_table("solves") as batch:
+        batch.drop_constraint("ck_solves_status", type_="check")
+        batch.create_check_constraint("ck_solves_status", SOLVE_STATUS_CHECK)
 
 
 def downgrade() -> None:
+    op.execute(
+        "UPDATE solves SET status = 'failed', error = 'cancelled' WHERE status = 'cancelled'"
+    )
+    with op.batch_alter_table("solves") as batch:
+        batch.drop_constraint("ck_solves_status", type_="check")
+        batch.create_check_constraint("ck_solves_status", JOB_STATUS_CHECK)
     with op.batch_alter_table("courses") as batch:
         batch.drop_index("ix_courses_version_of_id")
         batch.drop_constraint("fk_courses_version_of_id_courses", type_="foreignkey")

@@ -141,6 +141,13 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             (401, 404, 403, 200),
             json={"name": "Renamed"},
         ),
+        Case(
+            "POST",
+            "/courses/{course_id}/versions",
+            f"/courses/{c}/versions",
+            (401, 404, 403, 201),
+            json={"smoothing_m": 0},
+        ),
         Case("POST", "/solves", "/solves", (401, 404, 403, 202), json=pair),
         Case(
             "POST",
@@ -180,7 +187,7 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             json={"current_password": "not it"},
         ),
         Case("POST", "/auth/logout", "/auth/logout", (401, 204, 204, 204)),
-        Case("DELETE", "/solves/{solve_id}", f"/solves/{s}", (401, 404, 403, 204)),
+        Case("DELETE", "/solves/{solve_id}", f"/solves/{s}?remove=true", (401, 404, 403, 204)),
         # the batch's solve still uses the course
         Case("DELETE", "/courses/{course_id}", f"/courses/{c}", (401, 404, 403, 409)),
         Case("DELETE", "/tests/{test_id}", f"/tests/{t}", (401, 404, 403, 204)),

@@ -85,9 +85,11 @@ def test_a_course_is_renamed_and_deleted_once_no_solve_uses_it(client, runtime: 
     assert "used by 1 solve" in refused.json()["detail"]
     assert client.get(url, headers=headers).status_code == 200
 
-    assert client.delete(solve_url, headers=headers).status_code == 204
+    # a done solve has nothing to cancel; `remove=true` deletes it with its solution
+    assert client.delete(solve_url, headers=headers).status_code == 409
+    assert client.delete(f"{solve_url}?remove=true", headers=headers).status_code == 204
     assert client.get(solve_url, headers=headers).status_code == 404
-    assert client.delete(solve_url, headers=headers).status_code == 404
+    assert client.delete(f"{solve_url}?remove=true", headers=headers).status_code == 404
     assert client.delete(url, headers=headers).status_code == 204
     assert client.get(url, headers=headers).status_code == 404
     assert client.get(f"{API}/courses", headers=headers).json()["total"] == 0

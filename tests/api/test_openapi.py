@@ -29,7 +29,7 @@ def operations(document: dict):
 
 def test_every_route_declares_its_responses(document: dict) -> None:
     seen = list(operations(document))
-    assert len(seen) == 35  # 32 API routes that need credentials, login, the index, healthz
+    assert len(seen) == 36  # 33 API routes that need credentials, login, the index, healthz
     for method, path, operation in seen:
         name = f"{method.upper()} {path}"
         responses = operation["responses"]

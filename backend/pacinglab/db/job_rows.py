@@ -1,8 +1,10 @@
 """Rows that carry a job (lab tests, solves): their shared columns, and their state changes.
 
-`status` is the job's state and the source of truth: queued → running → done | failed. A worker
-claims a queued row by one conditional UPDATE, so two workers given the same id cannot both run
-it, and a job for a finished row does nothing.
+`status` is the job's state and the source of truth: queued → running → done | failed, and for a
+solve also queued | running → cancelled. A worker claims a queued row by one conditional UPDATE,
+so two workers given the same id cannot both run it, and a job for a finished row does nothing;
+a result or a failure is written only over a running row (`record_failure`), so nothing a
+cancelled job computed lands.
 """
 
 from __future__ import annotations
@@ -18,11 +20,15 @@ from pacinglab.services_errors import NotFound
 
 JobStatus = Literal["queued", "running", "done", "failed"]
 JOB_STATUSES: tuple[str, ...] = get_args(JobStatus)
+CancellableJobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
+"""The states of a job that its user may stop (a solve): `cancelled` ends a queued or running
+one, and the row stays."""
+CANCELLABLE_JOB_STATUSES: tuple[str, ...] = get_args(CancellableJobStatus)
 
 
-def job_status_check() -> CheckConstraint:
-    """The constraint that keeps `status` one of JOB_STATUSES (one per table)."""
-    allowed = ", ".join(f"'{status}'" for status in JOB_STATUSES)
+def job_status_check(statuses: tuple[str, ...] = JOB_STATUSES) -> CheckConstraint:
+    """The constraint that keeps `status` one of `statuses` (one per table)."""
+    allowed = ", ".join(f"'{status}'" for status in statuses)
     return CheckConstraint(f"status IN ({allowed})", name="status")
 
 
@@ -71,11 +77,13 @@ def requeue_interrupted(db_session: Session, model: Any) -> list[int]:
 
 def record_failure(db_session: Session, model: Any, row_id: int, reason: str, what: str) -> Any:
     """Mark row `row_id` failed with `reason` (shown to the user); NotFound naming `what` when
-    the row is gone (deleted while its job ran)."""
-    row = db_session.get(model, row_id)
-    if row is None:
-        raise NotFound(f"no {what} {row_id}")
-    row.status, row.error, row.result = "failed", reason, None
-    row.finished_at = utc_now()
-    db_session.flush()
-    return row
+    the row is gone (deleted while its job ran) or no longer running (cancelled)."""
+    outcome = db_session.execute(
+        update(model)
+        .where(model.id == row_id, model.status == "running")
+        .values(status="failed", error=reason, result=None, finished_at=utc_now())
+        .execution_options(synchronize_session=False)
+    )
+    if outcome.rowcount != 1:
+        raise NotFound(f"no running {what} {row_id}")
+    return db_session.get(model, row_id)

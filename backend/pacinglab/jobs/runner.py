@@ -1,6 +1,11 @@
 """The job functions, by kind. Each takes a row id, opens its own sessions and calls the
 services: claim the queued row (marking it running), compute, store the result or a reason
 the user can read. A job for a row that is not queued does nothing.
+
+A solve is cancelled cooperatively: its progress callback, which the solver calls between its
+stages (course prepared, each DP sweep, plan replayed), reads the row's status each time and
+raises `SolveCancelled` once it is no longer running, so the solve stops there; the result is
+written only over a running row, so a solve cancelled after its last stage writes nothing.
 """
 
 from __future__ import annotations
@@ -29,6 +34,10 @@ PROGRESS_MIN_INTERVAL_S = 0.25
 """A running solve's progress is written when it has moved at least PROGRESS_MIN_STEP and
 PROGRESS_MIN_INTERVAL_S has passed since the last write: at most 4 commits a second, each of
 which empties the API's read cache (`pacinglab.api.read_cache`)."""
+
+
+class SolveCancelled(Exception):
+    """Raised in a running solve's progress callback once its row is no longer running."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +109,8 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
                 solve_id=solve_id,
                 progress=_progress_writer(context, solve_id),
             )
+    except SolveCancelled:
+        return "cancelled" if _is_cancelled(context, solve_id) else None
     except InputError as error:
         return _fail(context, Solve, solve_id, str(error), "solve")
     except NotFound as error:
@@ -111,24 +122,36 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
         try:
             solves_service.record_result(db_session=db_session, solve_id=solve_id, result=result)
         except NotFound:
-            return None
+            return "cancelled" if _is_cancelled(context, solve_id) else None
         db_session.commit()
     return "done"
 
 
+def _is_cancelled(context: JobContext, solve_id: int) -> bool:
+    with context.session_factory() as db_session:
+        row = db_session.get(Solve, solve_id)
+        return row is not None and row.status == "cancelled"
+
+
 def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], None]:
-    """A callback that writes progress (0–1) to the solve: moved 1 % and 0.25 s after the last."""
+    """A callback that writes progress (0–1) to the solve, moved 1 % and 0.25 s after the last,
+    and at every call raises SolveCancelled once the solve is no longer running."""
     last = {"progress": 0.0, "time_s": float("-inf")}
 
     def write(progress: float) -> None:
         now = time.monotonic()
         step = progress - last["progress"]
-        if step < PROGRESS_MIN_STEP or now - last["time_s"] < PROGRESS_MIN_INTERVAL_S:
-            return
-        last["progress"], last["time_s"] = progress, now
         with context.session_factory() as db_session:
-            solves_service.set_progress(db_session=db_session, solve_id=solve_id, progress=progress)
-            db_session.commit()
+            if step < PROGRESS_MIN_STEP or now - last["time_s"] < PROGRESS_MIN_INTERVAL_S:
+                running = solves_service.is_running(db_session=db_session, solve_id=solve_id)
+            else:
+                last["progress"], last["time_s"] = progress, now
+                running = solves_service.set_progress(
+                    db_session=db_session, solve_id=solve_id, progress=progress
+                )
+                db_session.commit()
+        if not running:
+            raise SolveCancelled(f"solve {solve_id} is no longer running")
 
     return write
 

@@ -8,7 +8,7 @@ from sqlalchemy import JSON, CheckConstraint, Float, ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from pacinglab.db.base import Base
-from pacinglab.db.job_rows import JobRow, job_status_check
+from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, JobRow, job_status_check
 
 
 class Solve(JobRow, Base):
@@ -17,12 +17,13 @@ class Solve(JobRow, Base):
 
     `athlete_profile` is the athlete's profile when the solve was asked for, so the result
     stays explained by its inputs after the profile changes. `batch_id` groups the solves of
-    one batch request. `progress` runs from 0 to 1 while running.
+    one batch request. `progress` runs from 0 to 1 while running. A queued or running solve
+    may be cancelled (`status` cancelled); the row stays, without a result.
     """
 
     __tablename__ = "solves"
     __table_args__ = (
-        job_status_check(),
+        job_status_check(CANCELLABLE_JOB_STATUSES),
         CheckConstraint("progress >= 0 AND progress <= 1", name="progress"),
     )
 

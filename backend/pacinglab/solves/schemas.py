@@ -7,7 +7,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from pacinglab.labtests.schemas import JobStatus
+from pacinglab.db.job_rows import CancellableJobStatus
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
 from pacinglab.solves.exports import PLAN_FORMATS
@@ -80,7 +80,7 @@ class SolveSummary(BaseModel):
     course_id: int
     batch_id: str | None
     options: dict[str, Any]
-    status: JobStatus
+    status: CancellableJobStatus
     progress: float
     total_time_s: float | None = Field(
         default=None, description="The finish time of the solution once done, s."

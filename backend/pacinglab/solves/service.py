@@ -16,7 +16,7 @@ from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import JOB_STATUSES, claim_queued
+from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, claim_queued
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import Conflict, NotFound
@@ -163,8 +163,9 @@ def list_solves(
     if batch_id is not None:
         query = query.where(Solve.batch_id == batch_id)
     if status is not None:
-        if status not in JOB_STATUSES:
-            raise InputError(f"status {status!r} is not one of {', '.join(JOB_STATUSES)}")
+        if status not in CANCELLABLE_JOB_STATUSES:
+            known = ", ".join(CANCELLABLE_JOB_STATUSES)
+            raise InputError(f"status {status!r} is not one of {known}")
         query = query.where(Solve.status == status)
     return paginate(db_session, query.order_by(Solve.id.desc()), limit=limit, offset=offset)
 
@@ -184,6 +185,37 @@ def delete(*, db_session: Session, user: User, solve_id: int) -> None:
     athletes_service.require_coach(user, "delete solves")
     db_session.delete(row)
     db_session.flush()
+
+
+def cancel(*, db_session: Session, user: User, solve_id: int) -> Solve:
+    """Cancel a queued or running solve (the athlete's coach only): status cancelled, the row
+    kept without a result. A cancelled solve is returned as it is; Conflict for a done or
+    failed one, which has nothing left to cancel. A running job sees the status at its next
+    progress report and stops (`pacinglab.jobs.runner`), and writes nothing."""
+    row = get(db_session=db_session, user=user, solve_id=solve_id)
+    athletes_service.require_coach(user, "cancel solves")
+    if row.status == "cancelled":
+        return row
+    outcome = db_session.execute(
+        update(Solve)
+        .where(Solve.id == solve_id, Solve.status.in_(("queued", "running")))
+        .values(status="cancelled", finished_at=utc_now())
+        .execution_options(synchronize_session=False)
+    )
+    db_session.refresh(row)
+    if outcome.rowcount != 1:
+        kept = "its solution stays" if row.status == "done" else "its reason stays"
+        raise Conflict(
+            f"solve {solve_id} is {row.status}, so there is nothing left to cancel ({kept}); "
+            "only a queued or running solve can be cancelled"
+        )
+    return row
+
+
+def is_running(*, db_session: Session, solve_id: int) -> bool:
+    """Whether the solve is still running: False once it is cancelled (or deleted)."""
+    status = db_session.scalar(select(Solve.status).where(Solve.id == solve_id))
+    return status == "running"
 
 
 def claim(*, db_session: Session, solve_id: int) -> bool:
@@ -224,22 +256,32 @@ def compute(
     return request.solve(progress).to_dict()
 
 
-def set_progress(*, db_session: Session, solve_id: int, progress: float) -> None:
-    """Write the progress (clipped to 0–1) of a running solve."""
-    db_session.execute(
+def set_progress(*, db_session: Session, solve_id: int, progress: float) -> bool:
+    """Write the progress (clipped to 0–1) of a running solve; False when it is not running
+    (cancelled or deleted), and then nothing is written."""
+    outcome = db_session.execute(
         update(Solve)
         .where(Solve.id == solve_id, Solve.status == "running")
         .values(progress=min(max(float(progress), 0.0), 1.0))
         .execution_options(synchronize_session=False)
     )
+    return outcome.rowcount == 1
 
 
 def record_result(*, db_session: Session, solve_id: int, result: dict[str, Any]) -> Solve:
-    """Store a finished solve: status done, progress 1, the solution document."""
+    """Store a finished solve: status done, progress 1, the solution document. Only over a
+    running row: NotFound when it was cancelled or deleted meanwhile, and nothing is
+    written."""
+    outcome = db_session.execute(
+        update(Solve)
+        .where(Solve.id == solve_id, Solve.status == "running")
+        .values(
+            status="done", progress=1.0, result=json_safe(result), error=None, finished_at=utc_now()
+        )
+        .execution_options(synchronize_session=False)
+    )
+    if outcome.rowcount != 1:
+        raise NotFound(f"no running solve {solve_id}: it was cancelled or deleted")
     row = db_session.get(Solve, solve_id)
-    if row is None:
-        raise NotFound(f"no solve {solve_id}")
-    row.status, row.progress, row.result, row.error = "done", 1.0, json_safe(result), None
-    row.finished_at = utc_now()
-    db_session.flush()
+    db_session.refresh(row)
     return row

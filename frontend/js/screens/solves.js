@@ -17,8 +17,9 @@ const MODES = [
   ["recover", "Recovering (below CP)", "#f47738"],
 ];
 
-// A solve: its progress while it runs, then the plan drawn against the course.
-export async function solvePage({ id }) {
+// A solve: its progress while it runs (and, for the coach, a Cancel button), then the plan
+// drawn against the course.
+export async function solvePage({ user, id }) {
   show("Solve", h("h1", null, `Solve ${id}`), loading("the solve"));
   let solve = await api(`/solves/${id}`);
   const [athlete, course] = await Promise.all([
@@ -29,10 +30,24 @@ export async function solvePage({ id }) {
     h("p", { class: "breadcrumbs" }, link("/", "Home"), " › ", link(`/athletes/${athlete.id}`, athlete.name), ` › Solve ${id}`),
     h("h1", null, `${athlete.name} on ${course.name}`),
   ];
-  while (solve.status === "queued" || solve.status === "running") {
-    show(`Solve ${id}`, heading, progress(solve));
-    await new Promise((resolve) => setTimeout(resolve, POLL_MS));
-    solve = await api(`/solves/${id}`);
+  const unfinished = () => solve.status === "queued" || solve.status === "running";
+  if (unfinished()) {
+    const tracker = progress(solve);
+    show(`Solve ${id}`, heading, tracker, user.role === "coach" ? cancelControl(id) : null);
+    while (unfinished()) {
+      await new Promise((resolve) => setTimeout(resolve, POLL_MS));
+      solve = await api(`/solves/${id}`);
+      showProgress(tracker, solve);
+    }
+  }
+  if (solve.status === "cancelled") {
+    show(
+      `Solve ${id}`,
+      heading,
+      statusTag(solve.status),
+      h("p", null, `This solve was cancelled before it finished (${when(solve.finished_at)}), so it has no plan. `, link(`/solves/new?athlete_id=${solve.athlete_id}&course_id=${solve.course_id}`, "Start a new solve"), "."),
+    );
+    return;
   }
   if (solve.status === "failed") {
     show(`Solve ${id}`, heading, statusTag(solve.status), h("p", { class: "problem-detail" }, solve.error));
@@ -241,14 +256,51 @@ function lostLayout() {
   };
 }
 
+// The progress of a queued or running solve, drawn once and updated in place (so that the
+// Cancel button beside it keeps the keyboard focus).
 function progress(solve) {
-  const percent = Math.round(100 * solve.progress);
-  return h(
+  const tracker = h(
     "div",
-    { class: "solve-progress" },
-    h("p", null, statusTag(solve.status), ` ${solve.status === "queued" ? "waiting for a worker" : `${percent} % solved`}`),
-    h("progress", { class: "progress", max: "100", value: String(percent), "aria-label": "Solve progress" }),
+    { class: "solve-progress", "aria-live": "polite" },
+    h("p", { class: "solve-state" }),
+    h("progress", { class: "progress", max: "100", "aria-label": "Solve progress" }),
   );
+  showProgress(tracker, solve);
+  return tracker;
+}
+
+function showProgress(tracker, solve) {
+  const percent = Math.round(100 * solve.progress);
+  const state = solve.status === "queued" ? "waiting for a worker" : solve.status === "running" ? `${percent} % solved` : "";
+  tracker.querySelector(".solve-state").replaceChildren(statusTag(solve.status), ` ${state}`);
+  tracker.querySelector("progress").value = percent;
+}
+
+// Cancel a queued or running solve: the job stops at its next stage and writes no plan.
+function cancelControl(id) {
+  const refused = h("p", { class: "problem-detail", role: "alert", hidden: true });
+  const cancel = h(
+    "button",
+    {
+      type: "button",
+      class: "button button-warning",
+      onclick: async () => {
+        cancel.disabled = true;
+        refused.hidden = true;
+        try {
+          await api(`/solves/${id}`, { method: "DELETE" });
+          cancel.textContent = "Cancelling…";
+        } catch (error) {
+          if (!("status" in error)) throw error;
+          refused.textContent = error.detail;
+          refused.hidden = false;
+          cancel.disabled = false;
+        }
+      },
+    },
+    "Cancel",
+  );
+  return h("div", { class: "solve-cancel" }, cancel, refused);
 }
 
 const STRATEGY_STYLE = {

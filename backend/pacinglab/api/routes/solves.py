@@ -20,7 +20,7 @@ from pacinglab.api.schemas import (
     SolveBatchRead,
     SolveCreate,
 )
-from pacinglab.labtests.schemas import JobStatus
+from pacinglab.db.job_rows import CancellableJobStatus
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.comparison import compare_with_ride
 from pacinglab.solves.exports import PLAN_COLUMNS, plan_csv, plan_steps
@@ -108,7 +108,8 @@ def list_solves(
     course_id: Annotated[int | None, Query(description="Only solves on this course.")] = None,
     batch_id: Annotated[str | None, Query(description="Only the solves of one batch.")] = None,
     status_: Annotated[
-        JobStatus | None, Query(alias="status", description="Only solves in this state.")
+        CancellableJobStatus | None,
+        Query(alias="status", description="Only solves in this state."),
     ] = None,
 ) -> Page[SolveSummary]:
     """The solves of the athletes you can see, newest first, without their solutions."""
@@ -244,10 +245,24 @@ def read_strategies(
 @router.delete(
     "/{solve_id}",
     status_code=status.HTTP_204_NO_CONTENT,
-    responses=error_responses(403, 404, 422),
-    summary="Delete a solve",
+    responses=error_responses(403, 404, 409, 422),
+    summary="Cancel a solve, or delete it",
 )
-def delete_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
-    """Delete a solve and its solution (the athlete's coach only)."""
-    solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
+def cancel_solve(
+    solve_id: int,
+    user: CurrentUser,
+    db_session: SessionDep,
+    remove: Annotated[
+        bool, Query(description="Delete the solve and its solution instead, in any state.")
+    ] = False,
+) -> Response:
+    """Cancel a queued or running solve (the athlete's coach only): 204, and its `status` is
+    now `cancelled`; the row stays, and the job stops at its next stage without writing a
+    result. Cancelling a cancelled solve answers the same again. A done or failed solve has
+    nothing to cancel: 409. With `remove=true` the solve, in any state, is deleted with its
+    solution."""
+    if remove:
+        solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
+    else:
+        solves_service.cancel(db_session=db_session, user=user, solve_id=solve_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
