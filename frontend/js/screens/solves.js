@@ -388,6 +388,27 @@ const CONDITIONS = [
   ["trainer_resistance_n", "Trainer resistance (N)", "On a trainer only. Empty: 15.5 N."],
 ];
 
+// The rider, the start and the grid (the same option names; units in the labels).
+const RIDER = [
+  ["wheel_inertia_kg_m2", "Wheel inertia (kg·m²)", "Both wheels' moment of inertia, 0–1 kg·m²; about 0.14 for road wheels. Empty: 0."],
+];
+const START = [
+  ["w0_j", "W' balance at the start (J)", "0 up to the athlete's AWC. Empty: the AWC, a full tank."],
+  ["from_distance_m", "Re-plan from (m)", "Distance from the course start to plan from. Empty: the start."],
+  ["elapsed_s", "Time already ridden (s)", "The clock at the re-plan point, 0–86400 s, so times read from the course start. Empty: 0."],
+];
+const GRID = [
+  ["step_m", "Step length (m)", "1–5000 m. Empty: the preset's."],
+  ["v_nodes", "Speed nodes", "2–2000. Empty: the preset's."],
+  ["w_nodes", "W' balance nodes", "2–2000. Empty: the preset's."],
+  ["u_nodes", "Power nodes", "2–2000. Empty: the preset's."],
+];
+const NUMBER_OPTIONS = ["v0_mps", ...[...CONDITIONS, ...RIDER, ...START, ...GRID].map(([name]) => name)];
+
+function numberFields(fields) {
+  return fields.map(([name, label, hint]) => field({ name, label, hint, inputmode: "decimal", width: "short" }));
+}
+
 export async function newSolvePage() {
   show("New solve", h("h1", null, "New solve"), loading("athletes and courses"));
   const [athletes, courses] = await Promise.all([all("/athletes"), all("/courses")]);
@@ -403,14 +424,17 @@ export async function newSolvePage() {
       "fieldset",
       { class: "fieldset" },
       h("legend", null, "Conditions on the day"),
-      CONDITIONS.map(([name, label, hint]) => field({ name, label, hint, inputmode: "decimal", width: "short" })),
+      numberFields(CONDITIONS),
       select({ name: "trainer", label: "Where", options: [["false", "On the road"], ["true", "On a trainer (no drag, no push downhill)"]], value: "false" }),
+      numberFields(RIDER),
     ),
+    h("fieldset", { class: "fieldset" }, h("legend", null, "The start, or a re-plan from mid-course"), numberFields(START)),
+    h("fieldset", { class: "fieldset" }, h("legend", null, "The grid (overrides of the preset)"), numberFields(GRID)),
     button("Start the solve"),
   );
   onSubmit(form, async (data) => {
     const options = { preset: data.get("preset"), trainer: data.get("trainer") === "true" };
-    for (const name of ["v0_mps", ...CONDITIONS.map(([n]) => n)]) {
+    for (const name of NUMBER_OPTIONS) {
       const value = numberOrText(data.get(name));
       if (value !== undefined) options[name] = value;
     }
