@@ -74,11 +74,36 @@ def test_a_solve_beside_the_best_constant_power_and_a_ride(
     assert ridden["total_time_s"] == pytest.approx(200.0, abs=1.0)
     assert ridden["average_power_w"] == pytest.approx(250.0, abs=0.5)
     assert len(ridden["power_w"]) == len(ridden["distance_m"]) - 1
+    # speed and W' along the course, one value per point: the ride's steady 10 m/s, and the
+    # tank drained by (250 − 242) W × 200 s = 1600 J above CP (Eq. 10), nothing below zero
+    assert len(ridden["speed_mps"]) == len(ridden["w_j"]) == len(ridden["distance_m"])
+    assert ridden["speed_mps"][len(ridden["speed_mps"]) // 2] == pytest.approx(10.0, abs=0.01)
+    assert ridden["w_j"][-1] == ridden["w_finish_j"] == pytest.approx(7841.0 - 1600.0, abs=20.0)
+    assert ridden["warnings"] == [] and constant["warnings"] == []
+    assert len(constant["speed_mps"]) == len(constant["w_j"]) == len(constant["distance_m"])
+    assert constant["w_j"][-1] == constant["w_finish_j"]
     # 2 km: a row at 1 km and one at the finish, the finish row at the optimal finish time
     splits = document["km_splits"]
     assert [round(row["distance_m"]) for row in splits] == [1000, 2000]
     assert splits[-1]["time_s"] == pytest.approx(done["result"]["time_s"][-1])
     assert document["notes"] == []
+
+    # 400 W for 200 s drains (400 − 242) W × 200 s = 31.6 kJ from a 7.8 kJ tank: the ride
+    # finishes near −23.8 kJ, harder than the profile allows, and says so
+    hard = client.post(
+        f"{API}/athletes/{athlete['id']}/tests",
+        files={"file": ("hard.csv", ride_csv(tmp_path, power_w=400.0), "text/csv")},
+        data={"kind": "ride"},
+        headers=headers,
+    ).json()
+    hard_document = client.get(
+        f"{API}/solves/{done['id']}/strategies?ride_test_id={hard['id']}", headers=headers
+    ).json()
+    too_hard = hard_document["strategies"][-1]
+    assert too_hard["w_finish_j"] == pytest.approx(7841.0 - 158.0 * 200.0, abs=200.0)
+    assert len(too_hard["warnings"]) == 1
+    assert "W' balance finishes at -23." in too_hard["warnings"][0]
+    assert "CP or AWC is likely set too low" in too_hard["warnings"][0]
 
     three_mt = client.get(
         f"{API}/solves/{done['id']}/strategies?ride_test_id=999999", headers=headers

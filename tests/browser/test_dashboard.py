@@ -376,7 +376,10 @@ def test_a_done_solve_draws_its_charts_strategies_and_km_table(coach_page, site:
     assert lengths[("y", "Elevation")] == 801  # the demo course's 801 points
     assert lengths[("y2", "Optimal power")] == steps + 1
     assert lengths[("y3", "Speed")] == lengths[("y4", "W' balance")] == steps + 1
-    assert ("y2", "Best constant power") in lengths
+    # the best constant power on the power, speed and W' panels, at its own points
+    constant = [length for (axis, name), length in lengths.items() if name == "Best constant power"]
+    assert [axis for axis, name in lengths if name == "Best constant power"] == ["y2", "y3", "y4"]
+    assert len(set(constant)) == 1
     modes = {name for axis, name, _ in traces if axis == "y5"}
     assert "At CP" in modes and len(modes) == 5  # the legend names every mode
     # the strategies side by side: the optimum first, the best constant power behind it
@@ -446,8 +449,11 @@ def test_a_chosen_ride_is_compared_with_the_optimum_per_km(coach_page, site: Sit
     assert ridden == f"{minutes}:{seconds:02d}"
     lost = page.evaluate("document.querySelector('.chart-lost').data[0].y.length")
     assert lost == 20
-    names = page.evaluate("document.querySelector('.chart-stack').data.map(t => t.name)")
-    assert "Self-paced ride" in names
+    traces = page.evaluate(
+        "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.showlegend])"
+    )
+    ride_traces = [(axis, legend) for axis, name, legend in traces if name == "Self-paced ride"]
+    assert ride_traces == [("y2", True), ("y3", False), ("y4", False)]  # one legend entry
     screenshot(page, "solve-ride")
 
 

@@ -25,6 +25,7 @@ class StrategySummary:
     average_power_w: float | None
     normalised_power_w: float | None
     w_finish_j: float | None
+    warnings: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -34,18 +35,40 @@ class StrategySummary:
             "average_power_w": self.average_power_w,
             "normalised_power_w": self.normalised_power_w,
             "w_finish_j": self.w_finish_j,
+            "warnings": list(self.warnings),
         }
 
 
 def summarise(trace: RideTrace, *, name: str, label: str) -> StrategySummary:
-    """The summary of one ride (`StrategySummary`)."""
+    """The summary of one ride (`StrategySummary`), with a warning when its W' balance
+    (Eq. 10) finishes below zero (`negative_finish_warning`)."""
+    w_finish_j = None if trace.w_j is None else float(trace.w_j[-1])
+    warning = negative_finish_warning(w_finish_j, label)
     return StrategySummary(
         name=name,
         label=label,
         total_time_s=trace.total_time_s,
         average_power_w=average_power_w(trace),
         normalised_power_w=normalised_power_w(trace),
-        w_finish_j=None if trace.w_j is None else float(trace.w_j[-1]),
+        w_finish_j=w_finish_j,
+        warnings=() if warning is None else (warning,),
+    )
+
+
+def negative_finish_warning(w_finish_j: float | None, label: str) -> str | None:
+    """The warning of a ride whose W' balance finishes below zero, None otherwise.
+
+    The balance of Eq. (10) cannot go below zero for the athlete it models: the power limit of
+    Eq. (5) falls to CP as the tank empties. A recorded ride that ends below zero was harder
+    than the profile allows, so its CP or AWC is too low (or the power meter reads high), and
+    the ride's W' numbers say little until the profile is fitted again.
+    """
+    if w_finish_j is None or w_finish_j >= 0.0:
+        return None
+    return (
+        f"{label}: W' balance finishes at {w_finish_j / 1000:.1f} kJ, below empty, so the ride "
+        "was harder than the athlete's profile allows: CP or AWC is likely set too low (or the "
+        "power meter reads high); fit them again from a recent test"
     )
 
 

@@ -111,7 +111,8 @@ class SolveRead(SolveSummary):
 
 class StrategySeries(BaseModel):
     """One strategy: its numbers, and its power along the course (`power_w[i]` held from
-    `distance_m[i]` to `distance_m[i + 1]`; null for a ride recorded without power)."""
+    `distance_m[i]` to `distance_m[i + 1]`; null for a ride recorded without power), and its
+    speed and W' balance at each of `distance_m` (null where the ride lacks them)."""
 
     name: str
     label: str
@@ -119,8 +120,14 @@ class StrategySeries(BaseModel):
     average_power_w: float | None
     normalised_power_w: float | None
     w_finish_j: float | None
+    warnings: list[str] = Field(
+        default_factory=list,
+        description="What the numbers cannot be trusted for: a W' balance finishing below zero.",
+    )
     distance_m: list[float]
     power_w: list[float] | None
+    speed_mps: list[float] | None = Field(default=None, description="Speed at each point, m/s.")
+    w_j: list[float] | None = Field(default=None, description="W' balance at each point, J.")
 
 
 class KmSplitRead(BaseModel):

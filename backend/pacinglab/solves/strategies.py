@@ -1,7 +1,8 @@
 """A done solve's strategies side by side: the optimal plan, the best constant power on the
 same course and day (`pacinglab.solver.baselines`) and, when one is chosen, a self-paced ride
 (a `ride` lab test of the athlete), each with its finish time, average and normalised power
-and W' left at the finish, its power along the course, and the optimal plan's per-km table."""
+and W' left at the finish, its power, speed and W' balance along the course, and the optimal
+plan's per-km table."""
 
 from __future__ import annotations
 
@@ -82,7 +83,9 @@ def strategies_of(
             {
                 **summarise(traces[name], name=name, label=LABELS[name]).to_dict(),
                 "distance_m": traces[name].distance_m.tolist(),
-                "power_w": None if traces[name].power_w is None else traces[name].power_w.tolist(),
+                "power_w": _listed(traces[name].power_w),
+                "speed_mps": _listed(traces[name].speed_mps),
+                "w_j": _listed(traces[name].w_j),
             }
             for name in order
         ],
@@ -99,3 +102,8 @@ def strategies_of(
         ],
         "notes": notes,
     }
+
+
+def _listed(values: Any) -> list[float] | None:
+    """An array as a list, None where the trace lacks the channel."""
+    return None if values is None else values.tolist()

@@ -118,6 +118,7 @@ async function drawAnalysis(area, solve, course, rideId, rideChoice) {
     null,
     h("h2", null, "Strategies side by side"),
     strategyTable(strategies),
+    strategies.strategies.flatMap((s) => s.warnings).map((warning) => h("p", { class: "warning-text", role: "note" }, warning)),
     strategies.notes.map((note) => h("p", { class: "hint" }, note)),
     h("h2", null, "The plan"),
     chart,
@@ -343,16 +344,29 @@ function planTraces(result, course, strategies) {
   return [
     ...elevationTraces(course.distance_m, course.elevation_m, { yaxis: "y", showscale: false }),
     line([...result.power_w, result.power_w[result.power_w.length - 1]], km, "y2", "Optimal power", "#b2182b", "W", 0),
-    ...strategies.strategies
-      .filter((s) => s.name in STRATEGY_STYLE && s.power_w)
-      .map((s) => ({
-        ...line([...s.power_w, s.power_w[s.power_w.length - 1]], s.distance_m.map((d) => d / 1000), "y2", s.label, STRATEGY_STYLE[s.name].color, "W", 0),
-        line: { ...STRATEGY_STYLE[s.name], width: 1.5, shape: "hv" },
-      })),
     line(result.speed_mps.map((v) => v * 3.6), km, "y3", "Speed", "#1d70b8", "km/h", 1),
     line(result.w_j.map((w) => w / 1000), km, "y4", "W' balance", "#4c2c92", "kJ", 2),
+    ...strategies.strategies.filter((s) => s.name in STRATEGY_STYLE).flatMap((s) => strategyTraces(s, line)),
     ...modeBars.map((bar) => ({ ...bar, legendgroup: "mode" })),
   ].map((trace) => ({ ...trace, xaxis: "x" }));
+}
+
+// Another strategy (the best constant power, a self-paced ride) on the power, speed and W'
+// panels, in its own colour and dash, one legend entry for all three.
+function strategyTraces(strategy, line) {
+  const km = strategy.distance_m.map((d) => d / 1000);
+  const style = STRATEGY_STYLE[strategy.name];
+  const panels = [
+    strategy.power_w && ["y2", [...strategy.power_w, strategy.power_w[strategy.power_w.length - 1]], "W", 0, "hv"],
+    strategy.speed_mps && ["y3", strategy.speed_mps.map((v) => v * 3.6), "km/h", 1, "linear"],
+    strategy.w_j && ["y4", strategy.w_j.map((w) => w / 1000), "kJ", 2, "linear"],
+  ].filter(Boolean);
+  return panels.map(([yaxis, y, unit, digits, shape], i) => ({
+    ...line(y, km, yaxis, strategy.label, style.color, unit, digits),
+    line: { ...style, width: 1.5, shape },
+    legendgroup: strategy.name,
+    showlegend: i === 0,
+  }));
 }
 
 function stackedLayout(course) {
