@@ -22,13 +22,21 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, model_validator
 
-from pacinglab.errors import InputError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.ranges import RANGES, range_message
 from pacinglab.text import write_atomically
 
 CALIBRATION_HINT = "fit a 3MT with `pacinglab fit 3mt FILE`"
 """How to get a missing cp_w or awc_j with the command line; the web service gives its own."""
+
+
+class _KeyProblem(ValueError):
+    """A refusal of one key of the athlete file; `key` names it (for `FieldError.loc`)."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
 
 
 class AthleteProfile(BaseModel):
@@ -59,25 +67,31 @@ class AthleteProfile(BaseModel):
             if key not in known:
                 close = difflib.get_close_matches(str(key), known, n=1)
                 hint = f"; did you mean {close[0]}?" if close else ""
-                raise ValueError(f"unknown key {key!r}{hint} (known keys: {', '.join(known)})")
+                raise _KeyProblem(
+                    str(key), f"unknown key {key!r}{hint} (known keys: {', '.join(known)})"
+                )
         for key in ("cp_w", "awc_j"):
             if data.get(key) is None:
                 hint = (info.context or {}).get("calibration_hint", CALIBRATION_HINT)
-                raise ValueError(f"{key} is missing; {hint}")
+                raise _KeyProblem(key, f"{key} is missing; {hint}")
         for key, value in data.items():
             if key == "name" or value is None:
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"{key} = {value!r} is not a number")
+                raise _KeyProblem(key, f"{key} = {value!r} is not a number")
             if value != value or not (RANGES[key][0] <= value <= RANGES[key][1]):
-                raise ValueError(range_message(key, float(value)))
+                raise _KeyProblem(key, range_message(key, float(value)))
         a, b = data.get("recovery_a"), data.get("recovery_b_w")
         if (a is None) != (b is None):
-            raise ValueError("recovery_a and recovery_b_w come together: give both or neither")
+            raise _KeyProblem(
+                "recovery_b_w" if b is None else "recovery_a",
+                "recovery_a and recovery_b_w come together: give both or neither",
+            )
         if b is not None and b >= data["cp_w"]:
-            raise ValueError(
+            raise _KeyProblem(
+                "recovery_b_w",
                 f"recovery_b_w = {b:g} W is not below cp_w = {data['cp_w']:g} W: the athlete "
-                "could never recover, even at 0 W (Eq. 4; Table II has b ≈ 0.8–0.9·CP)"
+                "could never recover, even at 0 W (Eq. 4; Table II has b ≈ 0.8–0.9·CP)",
             )
         return data
 
@@ -112,7 +126,8 @@ ATHLETE_NUMBERS: tuple[str, ...] = tuple(k for k in AthleteProfile.model_fields 
 def parse_athlete(
     data: Any, *, source: str = "athlete file", calibration_hint: str = CALIBRATION_HINT
 ) -> AthleteProfile:
-    """Validate a decoded athlete document; raise InputError naming the first bad field.
+    """Validate a decoded athlete document; raise InputError naming the first bad field, a
+    `FieldError` whose `loc` is that key (`("cp_w",)`) when the problem is one key's.
 
     `calibration_hint` says how to get a missing cp_w or awc_j, in the caller's terms.
     """
@@ -122,6 +137,11 @@ def parse_athlete(
         first = error.errors()[0]
         context = first.get("ctx", {}).get("error")
         detail = str(context) if context is not None else first["msg"]
+        if isinstance(context, _KeyProblem):
+            raise FieldError(f"{source}: {detail}", loc=(context.key,)) from None
+        if first.get("loc"):
+            loc = tuple(part if isinstance(part, int) else str(part) for part in first["loc"])
+            raise FieldError(f"{source}: {detail}", loc=loc) from None
         raise InputError(f"{source}: {detail}") from None
 
 

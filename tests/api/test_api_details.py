@@ -151,3 +151,30 @@ def test_messages_name_api_actions_not_commands(client, runtime: Runtime) -> Non
     assert cleared.status_code == 422, cleared.text
     assert "awc_j is missing" in cleared.json()["detail"]
     assert "pacinglab " not in cleared.json()["detail"]
+
+
+def test_a_profile_refusal_names_its_field_in_errors_loc(client, runtime: Runtime) -> None:
+    headers = make_person(runtime, "coach@example.org").headers
+    cases = [
+        ({"profile": {**SUBJECT_14, "cp_w": 5000}}, ["body", "profile", "cp_w"], "50–700 W"),
+        ({"profile": {**SUBJECT_14, "cda": 0.3}}, ["body", "profile", "cda"], "cda_m2"),
+        ({"profile": {k: v for k, v in SUBJECT_14.items() if k != "awc_j"}}, None, "missing"),
+        ({"profile": {**SUBJECT_14, "recovery_b_w": 300.0}}, None, "not below cp_w"),
+        ({"profile": SUBJECT_14, "name": "  "}, ["body", "name"], "1 to 200 characters"),
+    ]
+    for body, loc, words in cases:
+        refused = client.post(f"{API}/athletes", json={"name": "New", **body}, headers=headers)
+        assert refused.status_code == 422, refused.text
+        problem = refused.json()
+        assert words in problem["detail"]
+        expected = loc or ["body", "profile", "awc_j" if "missing" in words else "recovery_b_w"]
+        assert [error["loc"] for error in problem["errors"]] == [expected]
+    athlete = client.post(
+        f"{API}/athletes", json={"name": "New", "profile": SUBJECT_14}, headers=headers
+    ).json()
+    changed = client.patch(
+        f"{API}/athletes/{athlete['id']}", json={"mass_kg": 700}, headers=headers
+    )
+    assert changed.status_code == 422, changed.text
+    assert changed.json()["errors"][0]["loc"] == ["body", "mass_kg"]
+    assert "30–150 kg" in changed.json()["detail"]

@@ -82,7 +82,11 @@ def test_a_course_is_renamed_and_deleted_once_no_solve_uses_it(client, runtime: 
     wait_until(client, solve_url, headers)
     refused = client.delete(url, headers=headers)
     assert refused.status_code == 409, refused.text
-    assert "used by 1 solve" in refused.json()["detail"]
+    assert refused.json()["detail"] == (
+        "Stage 4 TT is used by 1 solve, whose plans were made on it, so it cannot be deleted "
+        "yet; delete that solve first (each solve's page has a Delete button), then delete "
+        "the course"
+    )
     assert client.get(url, headers=headers).status_code == 200
 
     # a done solve has nothing to cancel; `remove=true` deletes it with its solution

@@ -300,10 +300,11 @@ def test_a_course_is_renamed_and_deleted_but_not_while_solves_use_it(coach_page,
     page.get_by_role("button", name="Delete this course").click()
     refused = page.locator(".manage .problem-detail")
     refused.wait_for()
-    assert (
-        "is used by 1 solve" in refused.inner_text()
-        or "solves; delete them" in refused.inner_text()
-    )
+    # in the user's words: what to do, and where, not an API route
+    said = refused.inner_text()
+    assert "Demo rolling 20 km is used by " in said
+    assert "delete that solve first" in said or "delete those solves first" in said
+    assert "each solve's page has a Delete button" in said and "/solves" not in said
     headers = {"Authorization": f"Bearer {site.token}"}
     made = httpx.post(
         f"{site.base_url}/api/v1/courses",
@@ -454,6 +455,18 @@ def test_a_chosen_ride_is_compared_with_the_optimum_per_km(coach_page, site: Sit
     )
     ride_traces = [(axis, legend) for axis, name, legend in traces if name == "Self-paced ride"]
     assert ride_traces == [("y2", True), ("y3", False), ("y4", False)]  # one legend entry
+    # 300 W over the first 2 km, 58 W above CP for some 4 minutes, takes about 14 kJ from a
+    # 7.8 kJ tank, more than 235 W after it wins back: the ride finishes below empty, and
+    # the page says so with the number the API gives
+    ridden_strategy = httpx.get(
+        f"{site.base_url}/api/v1/solves/{site.solve_id}/strategies",
+        params={"ride_test_id": uploaded.json()["id"]},
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()["strategies"][-1]
+    assert ridden_strategy["w_finish_j"] < 0
+    warnings = page.locator(".strategies .warning-text").all_inner_texts()
+    assert warnings == ridden_strategy["warnings"]
+    assert f"finishes at {ridden_strategy['w_finish_j'] / 1000:.1f} kJ" in warnings[0]
     screenshot(page, "solve-ride")
 
 

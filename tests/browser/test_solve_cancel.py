@@ -32,3 +32,9 @@ def test_a_running_solve_is_cancelled_from_its_page(coach_page, site: Site):
     solve = httpx.get(f"{site.base_url}/api/v1/solves/{solve_id}", headers=headers).json()
     assert (solve["status"], solve["result"]) == ("cancelled", None)
     screenshot(page, "solve-cancelled")
+    # a finished solve is deleted from its page, with its plan
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.get_by_role("button", name="Delete this solve").click()
+    page.wait_for_url(f"**/athletes/{site.athlete_id}")
+    gone = httpx.get(f"{site.base_url}/api/v1/solves/{solve_id}", headers=headers)
+    assert gone.status_code == 404

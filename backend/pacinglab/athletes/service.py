@@ -15,7 +15,7 @@ from sqlalchemy.orm import Session
 from pacinglab.athlete import ATHLETE_NUMBERS, AthleteProfile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
-from pacinglab.errors import InputError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import Conflict, Forbidden, NotFound
 from pacinglab.users import service as users_service
 from pacinglab.users.models import User
@@ -92,10 +92,13 @@ def create(
     require_coach(user, "add athletes")
     name = name.strip()
     if not name or len(name) > 200:
-        raise InputError("the athlete needs a name of 1 to 200 characters")
-    validated = parse_athlete(
-        {**profile, "name": name}, source="athlete profile", calibration_hint=CALIBRATION_HINT
-    )
+        raise FieldError("the athlete needs a name of 1 to 200 characters", loc=("name",))
+    try:
+        validated = parse_athlete(
+            {**profile, "name": name}, source="athlete profile", calibration_hint=CALIBRATION_HINT
+        )
+    except FieldError as error:
+        raise error.within("profile") from None
     athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
     db_session.add(athlete)
     db_session.flush()

@@ -214,9 +214,11 @@ def delete(*, db_session: Session, user: User, course_id: int) -> None:
     using = select(func.count(Solve.id)).where(Solve.course_id == course_id)
     solves = db_session.scalar(using) or 0
     if solves:
+        them = "that solve" if solves == 1 else "those solves"
         raise Conflict(
-            f"course {course_id} is used by {count_text(solves, 'solve')}; delete them first "
-            f"(list them with GET /solves?course_id={course_id})"
+            f"{row.name} is used by {count_text(solves, 'solve')}, whose plans were made on "
+            f"it, so it cannot be deleted yet; delete {them} first (each solve's page has a "
+            "Delete button), then delete the course"
         )
     db_session.delete(row)
     db_session.flush()

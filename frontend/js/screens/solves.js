@@ -30,10 +30,11 @@ export async function solvePage({ user, id }) {
     h("p", { class: "breadcrumbs" }, link("/", "Home"), " › ", link(`/athletes/${athlete.id}`, athlete.name), ` › Solve ${id}`),
     h("h1", null, `${athlete.name} on ${course.name}`),
   ];
+  const isCoach = user.role === "coach";
   const unfinished = () => solve.status === "queued" || solve.status === "running";
   if (unfinished()) {
     const tracker = progress(solve);
-    show(`Solve ${id}`, heading, tracker, user.role === "coach" ? cancelControl(id) : null);
+    show(`Solve ${id}`, heading, tracker, isCoach ? cancelControl(id) : null);
     while (unfinished()) {
       await new Promise((resolve) => setTimeout(resolve, POLL_MS));
       solve = await api(`/solves/${id}`);
@@ -46,11 +47,12 @@ export async function solvePage({ user, id }) {
       heading,
       statusTag(solve.status),
       h("p", null, `This solve was cancelled before it finished (${when(solve.finished_at)}), so it has no plan. `, link(`/solves/new?athlete_id=${solve.athlete_id}&course_id=${solve.course_id}`, "Start a new solve"), "."),
+      isCoach ? deleteControl(solve) : null,
     );
     return;
   }
   if (solve.status === "failed") {
-    show(`Solve ${id}`, heading, statusTag(solve.status), h("p", { class: "problem-detail" }, solve.error));
+    show(`Solve ${id}`, heading, statusTag(solve.status), h("p", { class: "problem-detail" }, solve.error), isCoach ? deleteControl(solve) : null);
     return;
   }
   const result = solve.result;
@@ -87,6 +89,7 @@ export async function solvePage({ user, id }) {
     ),
     h("form", { class: "form narrow", onsubmit: (event) => event.preventDefault() }, rideChoice),
     analysis,
+    isCoach ? deleteControl(solve) : null,
   );
   await drawAnalysis(analysis, solve, course, "", rideChoice);
 }
@@ -275,6 +278,34 @@ function showProgress(tracker, solve) {
   const state = solve.status === "queued" ? "waiting for a worker" : solve.status === "running" ? `${percent} % solved` : "";
   tracker.querySelector(".solve-state").replaceChildren(statusTag(solve.status), ` ${state}`);
   tracker.querySelector("progress").value = percent;
+}
+
+// Delete a finished (done, failed or cancelled) solve and its plan, then go home.
+function deleteControl(solve) {
+  const refused = h("p", { class: "problem-detail", role: "alert", hidden: true });
+  const remove = h(
+    "button",
+    {
+      type: "button",
+      class: "button button-warning",
+      onclick: async () => {
+        if (!window.confirm(`Delete solve ${solve.id}? Its plan goes with it.`)) return;
+        remove.disabled = true;
+        refused.hidden = true;
+        try {
+          await api(`/solves/${solve.id}?remove=true`, { method: "DELETE" });
+          window.location.assign(`/athletes/${solve.athlete_id}`);
+        } catch (error) {
+          if (!("status" in error)) throw error;
+          refused.textContent = error.detail;
+          refused.hidden = false;
+          remove.disabled = false;
+        }
+      },
+    },
+    "Delete this solve",
+  );
+  return h("div", { class: "manage" }, h("h2", null, "Delete"), remove, refused);
 }
 
 // Cancel a queued or running solve: the job stops at its next stage and writes no plan.

@@ -151,7 +151,7 @@ def rename_course(
 )
 def delete_course(course_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
     """Delete a course of yours. 409 while solves use it: delete those first
-    (`GET /solves?course_id=` lists them, `DELETE /solves/{id}` deletes one)."""
+    (`GET /solves?course_id=` lists them, `DELETE /solves/{id}?remove=true` deletes one)."""
     courses_service.delete(db_session=db_session, user=user, course_id=course_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
