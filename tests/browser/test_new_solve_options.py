@@ -7,11 +7,7 @@ import re
 
 import httpx
 
-from pacinglab.seed import SUBJECT_14_PROFILE
-
 from .conftest import Site
-
-AWC_J = SUBJECT_14_PROFILE["awc_j"]
 
 
 def refusal(page, label: str, value: str, field: str) -> str:
@@ -27,9 +23,14 @@ def refusal(page, label: str, value: str, field: str) -> str:
 
 def test_every_option_is_refused_next_to_its_field_then_taken(coach_page, site: Site):
     page = coach_page
+    # the demo athlete's AWC as it stands (a 3MT test elsewhere may have refitted it)
+    awc_j = httpx.get(
+        f"{site.base_url}/api/v1/athletes/{site.athlete_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()["profile"]["awc_j"]
     page.goto("/solves/new")
     page.get_by_label("Athlete").select_option(label="Subject 14 (Table II)")
-    assert f"0–{AWC_J:g} J" in refusal(page, "W' balance at the start (J)", "99999", "w0_j")
+    assert f"0–{awc_j:g} J" in refusal(page, "W' balance at the start (J)", "99999", "w0_j")
     assert "0–1 kg·m²" in refusal(page, "Wheel inertia (kg·m²)", "14", "wheel_inertia_kg_m2")
     assert "1–5000 m" in refusal(page, "Step length (m)", "0.5", "step_m")
     assert "2–2000" in refusal(page, "Speed nodes", "1", "v_nodes")

@@ -16,7 +16,10 @@ async function followSolves(area, solves, athletes, courses) {
     if (!area.isConnected) return;
     solves = await api(`/solves?limit=${RECENT_SOLVES}`);
     if (!area.isConnected) return;
+    // a keyboard user on one of the solves' links keeps the focus there through the redraw
+    const focused = area.contains(document.activeElement) ? document.activeElement.getAttribute("href") : null;
     area.replaceChildren(solvesTable(solves.items, athletes, courses));
+    if (focused) area.querySelector(`a[href="${focused}"]`)?.focus();
   }
 }
 

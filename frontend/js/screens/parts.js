@@ -33,6 +33,18 @@ export function athletesTable(athletes) {
   );
 }
 
+// What tells a course from its other versions: its smoothing, where it is not the usual.
+export function smoothingNote(course) {
+  const usual = course.smoothing_m === 50 && !course.version_of_id;
+  return usual ? "" : course.smoothing_m > 0 ? `smoothed over ${number(course.smoothing_m)} m` : "not smoothed";
+}
+
+// A course's name, with its smoothing where that tells it from another version.
+export function courseLabel(course) {
+  const note = smoothingNote(course);
+  return note ? `${course.name} (${note})` : course.name;
+}
+
 export function coursesTable(courses, { canUpload }) {
   if (courses.length === 0) {
     return empty(
@@ -45,7 +57,9 @@ export function coursesTable(courses, { canUpload }) {
     null,
     ["Course", "Length", "Climbing", "Added"],
     courses.map((course) => [
-      link(`/courses/${course.id}`, course.name),
+      smoothingNote(course)
+        ? h("span", null, link(`/courses/${course.id}`, course.name), h("br"), h("small", { class: "hint" }, smoothingNote(course)))
+        : link(`/courses/${course.id}`, course.name),
       quantity(course.length_m / 1000, "km", 1),
       quantity(course.climbing_m, "m"),
       when(course.created_at),
@@ -56,7 +70,7 @@ export function coursesTable(courses, { canUpload }) {
 export function solvesTable(solves, athletes, courses) {
   if (solves.length === 0) return empty("No solves yet: start one from New solve.");
   const athleteName = new Map(athletes.map((a) => [a.id, a.name]));
-  const courseName = new Map(courses.map((c) => [c.id, c.name]));
+  const courseName = new Map(courses.map((c) => [c.id, courseLabel(c)]));
   return table(
     null,
     ["Solve", "Athlete and course", "Status"],

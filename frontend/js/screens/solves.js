@@ -4,7 +4,7 @@ import { button, field, numberOrText, onSubmit, select } from "../forms.js";
 import { duration, number, when, withUnit } from "../format.js";
 import { draw, elevationRange, elevationTraces } from "../plot.js";
 import { fact } from "./courses.js";
-import { quantity, statusTag } from "./parts.js";
+import { courseLabel, quantity, statusTag } from "./parts.js";
 
 const POLL_MS = 1000;
 
@@ -462,7 +462,7 @@ export async function newSolvePage() {
     "form",
     { class: "form narrow" },
     select({ name: "athlete_id", label: "Athlete", options: athletes.map((a) => [String(a.id), a.name]), value: given.get("athlete_id") }),
-    select({ name: "course_id", label: "Course", options: courses.map((c) => [String(c.id), c.name]), value: given.get("course_id") }),
+    select({ name: "course_id", label: "Course", options: courses.map((c) => [String(c.id), courseLabel(c)]), value: given.get("course_id") }),
     select({ name: "preset", label: "Preset", options: PRESETS, value: "default" }),
     field({ name: "v0_mps", label: "Start speed (m/s)", hint: "Empty: 1 m/s, a rolling start; 0.1 for a standing start.", inputmode: "decimal", width: "short" }),
     h(
