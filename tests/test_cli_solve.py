@@ -186,4 +186,6 @@ def test_every_solve_flag_that_changes_the_problem_is_an_api_option() -> None:
     solve_parser = commands.choices["solve"]
     flags = {action.dest for action in solve_parser._actions if action.option_strings}
     exempt = {"help", "json", "output", "course", "athlete"}  # output, or the two inputs
+    # how the course file is cleaned: the API's is the course's own (`smoothing_m` on upload)
+    exempt.add("smoothing_m")
     assert flags - exempt == set(OPTION_NAMES)

@@ -22,36 +22,30 @@ branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
 
+# The constraint's name goes through the metadata's naming convention, as in 0001 (which
+# made it ck_solves_ck_solves_status): the same name finds it and makes its successor.
+
+
 def upgrade() -> None:
-    with op.batch_alter_table("courses") as batch:
-        batch.add_column(
-            sa.Column("smoothing_m", sa.Float(), nullable=False, server_default="50.0")
-        )
-        batch.add_column(sa.Column("version_of_id", sa.Integer(), nullable=True))
-        batch.create_foreign_key(
-            "fk_courses_version_of_id_courses",
-            "courses",
-            ["version_of_id"],
-            ["id"],
-            ondelete="SET NULL",
-        )
-        batch.create_index("ix_courses_version_of_id", ["version_of_id"])
-    with op.batch_alter_table("courses") as batch:
-        batch.alter_column("smoothing_m", server_default=None)
+    # Plain ADD COLUMN, never a batch copy of `courses`: on SQLite a copy drops the old table,
+    # and with foreign keys on that deletes every solve on the course (ON DELETE CASCADE).
+    # For the same reason `version_of_id` has no foreign key (SQLite adds none to an existing
+    # table): the courses service clears it when the course it names is deleted.
+    op.add_column(
+        "courses", sa.Column("smoothing_m", sa.Float(), nullable=False, server_default="50")
+    )
+    op.add_column("courses", sa.Column("version_of_id", sa.Integer(), nullable=True))
+    op.create_index("ix_courses_version_of_id", "courses", ["version_of_id"])
     with op.batch_alter_table("solves") as batch:
         batch.drop_constraint("ck_solves_status", type_="check")
         batch.create_check_constraint("ck_solves_status", SOLVE_STATUS_CHECK)
 
 
 def downgrade() -> None:
-    op.execute(
-        "UPDATE solves SET status = 'failed', error = 'cancelled' WHERE status = 'cancelled'"
-    )
+    op.execute("UPDATE solves SET status = 'failed', error = 'cancelled' WHERE status = 'cancelled'")
     with op.batch_alter_table("solves") as batch:
         batch.drop_constraint("ck_solves_status", type_="check")
         batch.create_check_constraint("ck_solves_status", JOB_STATUS_CHECK)
-    with op.batch_alter_table("courses") as batch:
-        batch.drop_index("ix_courses_version_of_id")
-        batch.drop_constraint("fk_courses_version_of_id_courses", type_="foreignkey")
-        batch.drop_column("version_of_id")
-        batch.drop_column("smoothing_m")
+    op.drop_index("ix_courses_version_of_id", table_name="courses")
+    op.drop_column("courses", "version_of_id")
+    op.drop_column("courses", "smoothing_m")

@@ -131,3 +131,16 @@ def test_only_the_owner_makes_a_new_version(client, runtime: Runtime) -> None:
         f"{API}/courses/999/versions", json={"smoothing_m": 0}, headers=owner.headers
     )
     assert missing.status_code == 404
+
+
+def test_deleting_a_course_leaves_its_versions_made_from_nothing(client, runtime: Runtime) -> None:
+    owner = make_person(runtime, "coach@example.org")
+    course = upload(client, owner.headers).json()
+    version = client.post(
+        f"{API}/courses/{course['id']}/versions", json={"smoothing_m": 0}, headers=owner.headers
+    ).json()
+    assert version["version_of_id"] == course["id"]
+    deleted = client.delete(f"{API}/courses/{course['id']}", headers=owner.headers)
+    assert deleted.status_code == 204, deleted.text
+    kept = client.get(f"{API}/courses/{version['id']}", headers=owner.headers).json()
+    assert kept["version_of_id"] is None and kept["climbing_m"] == pytest.approx(180.0, abs=1e-9)

@@ -9,7 +9,8 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from pydantic import ValidationError
-from sqlalchemy import inspect
+from sqlalchemy import inspect, text
+from sqlalchemy.exc import IntegrityError
 
 from pacinglab.db import make_engine, upgrade_database
 from pacinglab.db.migrate import alembic_config
@@ -78,4 +79,58 @@ def test_sqlite_connections_use_wal_and_foreign_keys(tmp_path: Path) -> None:
     with engine.connect() as connection:
         assert connection.exec_driver_sql("PRAGMA journal_mode").scalar() == "wal"
         assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar() == 1
+    engine.dispose()
+
+
+def test_0002_keeps_the_courses_of_0001_and_lets_a_solve_be_cancelled(settings: Settings) -> None:
+    """A database of the first schema, with a course and a solve, upgraded: the course reads
+    back cleaned with the default 50 m and made from its file; a solve may now be cancelled,
+    and a status outside the five is still refused by the database."""
+    upgrade_database(settings, revision="0001")
+    engine = make_engine(settings.url)
+    stamp = "2026-12-01 00:00:00+00:00"
+    with engine.begin() as connection:
+        connection.execute(
+            text(
+                "INSERT INTO users (id, email, password_hash, role, created_at) "
+                "VALUES (1, 'c@example.org', 'x', 'coach', :t)"
+            ),
+            {"t": stamp},
+        )
+        connection.execute(
+            text("INSERT INTO blobs (sha256, size_bytes, created_at) VALUES ('ab', 1, :t)"),
+            {"t": stamp},
+        )
+        connection.execute(
+            text(
+                "INSERT INTO courses (id, owner_id, name, filename, blob_sha256, length_m, "
+                "climbing_m, summary, profile, created_at) "
+                "VALUES (1, 1, 'c', 'c.csv', 'ab', 1000, 10, '{}', '{}', :t)"
+            ),
+            {"t": stamp},
+        )
+        connection.execute(
+            text(
+                "INSERT INTO athletes (id, coach_id, name, profile, created_at, updated_at) "
+                "VALUES (1, 1, 'a', '{}', :t, :t)"
+            ),
+            {"t": stamp},
+        )
+        connection.execute(
+            text(
+                "INSERT INTO solves (id, athlete_id, course_id, options, athlete_profile, "
+                "progress, status, created_at) VALUES (1, 1, 1, '{}', '{}', 0, 'running', :t)"
+            ),
+            {"t": stamp},
+        )
+    engine.dispose()
+    upgrade_database(settings)
+    engine = make_engine(settings.url)
+    with engine.begin() as connection:
+        course = connection.execute(text("SELECT smoothing_m, version_of_id FROM courses"))
+        assert course.one() == (50.0, None)
+        cancelled = connection.execute(text("UPDATE solves SET status = 'cancelled' WHERE id = 1"))
+        assert cancelled.rowcount == 1
+    with pytest.raises(IntegrityError), engine.begin() as connection:
+        connection.execute(text("UPDATE solves SET status = 'stopped' WHERE id = 1"))
     engine.dispose()

@@ -18,7 +18,8 @@ class Course(Base):
     `smoothing_m` is the Gaussian σ the elevation was cleaned with (0: the file's profile as
     given). A course is never re-cleaned in place, since solves keep the profile they were
     solved on: another smoothing makes a new version, a new row from the same stored file
-    whose `version_of_id` is the course it was made from.
+    whose `version_of_id` is the course it was made from (no foreign key, which SQLite cannot
+    add to an existing table: deleting a course clears it in its versions).
     """
 
     __tablename__ = "courses"
@@ -32,8 +33,6 @@ class Course(Base):
     climbing_m: Mapped[float] = mapped_column(Float)
     summary: Mapped[dict[str, Any]] = mapped_column(JSON)
     profile: Mapped[dict[str, Any]] = mapped_column(JSON)
-    smoothing_m: Mapped[float] = mapped_column(Float, default=50.0)
-    version_of_id: Mapped[int | None] = mapped_column(
-        ForeignKey("courses.id", ondelete="SET NULL"), index=True
-    )
+    smoothing_m: Mapped[float] = mapped_column(Float, default=50.0, server_default="50")
+    version_of_id: Mapped[int | None] = mapped_column(Integer, index=True)
     created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)

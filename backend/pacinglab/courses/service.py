@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from sqlalchemy import func, or_, select
+from sqlalchemy import func, or_, select, update
 from sqlalchemy.orm import Session
 
 from pacinglab.athletes.models import Athlete
@@ -220,5 +220,11 @@ def delete(*, db_session: Session, user: User, course_id: int) -> None:
             f"it, so it cannot be deleted yet; delete {them} first (each solve's page has a "
             "Delete button), then delete the course"
         )
+    db_session.execute(
+        update(Course)
+        .where(Course.version_of_id == course_id)
+        .values(version_of_id=None)
+        .execution_options(synchronize_session=False)
+    )
     db_session.delete(row)
     db_session.flush()
