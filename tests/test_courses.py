@@ -15,7 +15,7 @@ from scipy.integrate import quad
 from pacinglab.errors import InputError
 from pacinglab.io.courses import read_course, read_course_bytes, write_course
 from pacinglab.physics.course import Course, course_from_track, course_summary
-from pacinglab.physics.elevation import clean_elevation, climbing_m
+from pacinglab.physics.elevation import clean_elevation, climbing_m, given_points_grid_m
 
 from writers import (
     write_course_csv,
@@ -433,3 +433,33 @@ def test_summary_has_exactly_the_json_keys(ramp):
     # 6 % per 10 m of construction; the geodesic step is 10 m within 6 µm, hence 1e-6
     assert summary["max_grade"] == pytest.approx(0.06, abs=1e-6)
     assert summary["min_grade"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_no_smoothing_round_trips_a_course_through_its_export():
+    # 6 clean points 2.4 km apart: at σ = 0 the course holds them exactly, with points on the
+    # straight lines between them every 25 m (96 sections of each 2.4 km gap); written as CSV
+    # (centimetres) and read back at σ = 0, it is the same course to the centimetre.
+    given_m = [0.0, 2400.0, 4800.0, 7200.0, 9600.0, 12000.0]
+    heights_m = [100.0, 160.0, 220.0, 280.0, 200.0, 120.0]
+    text = "distance_m,elevation_m\n" + "".join(
+        f"{d:g},{e:g}\n" for d, e in zip(given_m, heights_m, strict=True)
+    )
+    course = read_course_bytes(text.encode(), "six.csv", smoothing_m=0.0)
+    assert course.points == 5 * 96 + 1
+    at = np.searchsorted(course.distance_m, given_m)
+    assert course.distance_m[at].tolist() == given_m
+    assert course.elevation_m[at].tolist() == heights_m
+    assert course.climbing_m == pytest.approx(180.0, abs=1e-9)
+    assert course.raw_distance_m.tolist() == given_m
+    out = io.StringIO()
+    write_course(course, out, "csv")
+    again = read_course_bytes(out.getvalue().encode(), "again.csv", smoothing_m=0.0)
+    assert again.points == course.points
+    assert np.allclose(again.distance_m, course.distance_m, atol=0.005)
+    assert np.allclose(again.elevation_m, course.elevation_m, atol=0.005)
+
+
+def test_the_given_points_grid_keeps_each_point_and_splits_only_long_gaps():
+    # gaps of 10, 50, 1 and 80 m at 25 m spacing: 50 m splits in two, 80 m in four (20 m each)
+    grid_m = given_points_grid_m(np.array([0.0, 10.0, 60.0, 61.0, 141.0]), 25.0)
+    assert grid_m.tolist() == [0.0, 10.0, 35.0, 60.0, 61.0, 81.0, 101.0, 121.0, 141.0]
