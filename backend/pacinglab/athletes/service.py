@@ -132,9 +132,14 @@ def set_parameters(
     if values.get("name"):
         athlete.name = str(values["name"]).strip()
     merged["name"] = athlete.name
-    validated = parse_athlete(
-        merged, source="athlete profile", calibration_hint=CALIBRATION_HINT
-    ).model_dump()
+    try:
+        validated = parse_athlete(
+            merged, source="athlete profile", calibration_hint=CALIBRATION_HINT
+        ).model_dump()
+    except FieldError as error:
+        if lab_test_id is not None:  # the values are a test's, not a field of the request
+            raise InputError(str(error)) from None
+        raise
     changed = {k: v for k, v in validated.items() if athlete.profile.get(k) != v}
     athlete.profile = validated
     source = "manual" if lab_test_id is None else "lab_test"
