@@ -77,7 +77,7 @@ const GRADE_COLORBAR = {
   len: 0.9,
   x: 0.5,
   xanchor: "center",
-  y: -0.3,
+  y: -0.36,
   yanchor: "top",
   tickangle: 0,
   dtick: 5,

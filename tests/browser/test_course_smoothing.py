@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import httpx
 
-from .conftest import Site
+from .conftest import Site, screenshot
 
 SIX_POINTS = "distance_m,elevation_m\n0,100\n2400,160\n4800,220\n7200,280\n9600,200\n12000,120\n"
 
@@ -48,3 +48,4 @@ def test_a_new_version_with_no_smoothing_keeps_the_files_climbing(coach_page, si
     ).json()
     assert (version["version_of_id"], version["smoothing_m"]) == (first_id, 0.0)
     assert page.get_by_role("link", name=f"course {first_id}").count() == 1
+    screenshot(page, "course-version")

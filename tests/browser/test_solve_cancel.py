@@ -25,6 +25,7 @@ def test_a_running_solve_is_cancelled_from_its_page(coach_page, site: Site):
     cancel = page.get_by_role("button", name="Cancel")
     cancel.wait_for()
     assert page.locator(".solve-progress .tag").text_content() in ("Queued", "Running")
+    screenshot(page, "solve-running")
     cancel.click()
     page.locator(".tag-cancelled").wait_for()
     assert "cancelled before it finished" in page.locator("main").inner_text()

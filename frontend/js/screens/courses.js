@@ -53,7 +53,7 @@ export async function coursePage({ user, id }) {
   const everyElevation = course.elevation_m.concat(course.raw_elevation_m || []);
   await draw(chart, [...traces, ...raw], {
     height: 400,
-    margin: { l: 60, r: 20, t: 30, b: 110 },
+    margin: { l: 60, r: 20, t: 30, b: 125 },
     legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom" },
     xaxis: { title: { text: "Distance (km)" }, zeroline: false },
     yaxis: { title: { text: "Elevation (m)" }, zeroline: false, range: elevationRange(everyElevation) },
