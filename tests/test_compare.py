@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pacinglab.analysis.compare import compare_rides
-from pacinglab.analysis.traces import RideTrace
+from pacinglab.analysis.traces import RideTrace, _distance_text
 from pacinglab.errors import InputError
 from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import Course
@@ -125,6 +125,12 @@ def test_the_common_grid_is_aligned_finite_and_json_ready():
     document = json.loads(json.dumps(comparison.to_dict(), allow_nan=False))
     assert len(document["kms"]) == 4 and document["most_lost_km"] == 2
     assert len(document["grid"]["reference_power_w"]) == 40
+    # the km on the climb: both mean powers, its 6 % grade; both rides hold one power (SD 0)
+    climb = document["kms"][2]
+    assert (climb["reference_power_w"], climb["other_power_w"]) == pytest.approx((300.0, 250.0))
+    assert climb["mean_grade"] == pytest.approx(0.06)
+    assert document["power_sd_w"] == pytest.approx([0.0, 0.0], abs=1e-9)
+    assert document["power_sd_w"] == list(comparison.power_sd_w)
 
 
 def test_a_solution_compares_like_the_simulation_it_holds():
@@ -148,8 +154,12 @@ def test_a_solution_compares_like_the_simulation_it_holds():
         grid={},
         start={"distance_m": 0.0, "v_mps": 1.0, "w_j": SUB_14.awc_j},
         solve_time_s=0.0,
+        notes=("solved from a warm start",),
     )
-    comparison = compare_rides(RideTrace.from_solution(solution), RideTrace.from_simulation(result))
+    trace = RideTrace.from_solution(solution)
+    assert (trace.source, trace.notes) == ("solution", ("solved from a warm start",))
+    comparison = compare_rides(trace, RideTrace.from_simulation(result))
+    assert comparison.notes == ("optimal: solved from a warm start",)
     np.testing.assert_allclose(comparison.time_lost_per_km_s, 0.0, atol=1e-9)
     np.testing.assert_allclose(comparison.grid.reference_power_w, plan.power_w, rtol=1e-9)
 
@@ -419,3 +429,62 @@ def test_a_ride_trace_may_stand_still_in_time_and_holds_float_arrays():
     # two points are enough, and they may lie half a metre apart
     short = RideTrace(distance_m=[0.0, 0.5], time_s=[0.0, 1.0], power_w=[150], source="test")
     assert short.power_w.dtype == np.float64 and short.total_time_s == 1.0
+
+
+def _steady(km_times_s: list[float], **fields) -> RideTrace:
+    """A ride over 100 m points of len(km_times_s) km, each kilometre at its own steady speed."""
+    distance_m = np.arange(0.0, 1000.0 * len(km_times_s) + 1.0, 100.0)
+    km_ends_s = np.concatenate(([0.0], np.cumsum(km_times_s)))
+    time_s = np.interp(distance_m, 1000.0 * np.arange(len(km_times_s) + 1), km_ends_s)
+    return RideTrace(distance_m=distance_m, time_s=time_s, **fields)
+
+
+@pytest.mark.parametrize(
+    ("other_km_s", "head"),
+    [
+        ([100.0, 100.0, 100.0], "optimal 0:05:00, self-paced 0:05:00: self-paced loses 0.0 s"),
+        # 300.5 s reads 0:05:00 (round half to even)
+        ([100.0, 100.5, 100.0], "optimal 0:05:00, self-paced 0:05:00: self-paced loses 0.5 s"),
+        ([100.0, 99.5, 100.0], "optimal 0:05:00, self-paced 0:05:00: self-paced gains 0.5 s"),
+    ],
+)
+def test_the_summary_gives_the_totals_the_warnings_and_each_km_numbered_from_1(other_km_s, head):
+    """Three kilometres of 100 s for the reference; the other ride's times: level (it loses
+    0.0 s), half a second slower in km 2 (the most lost) or half a second faster there (the
+    other kilometres, level, lose most, the first of them)."""
+    comparison = compare_rides(
+        _steady([100.0, 100.0, 100.0]), _steady(other_km_s, warnings=("matched by length",))
+    )
+    most = comparison.most_lost_km
+    assert most == (1 if other_km_s[1] > 100.0 else 0)
+    assert comparison.summary_lines() == [
+        head,
+        "warning: self-paced: matched by length",
+        *[
+            f"km {k + 1}{' (most lost)' if k == most else ''}: {km.reason}"
+            for k, km in enumerate(comparison.kms)
+        ],
+    ]
+    assert comparison.summary_lines()[2 + most].startswith(f"km {most + 1} (most lost): ")
+    assert comparison.kms[1].reason == {
+        100.0: "level with the optimal",
+        100.5: "lost 0.5 s",
+        99.5: "gained 0.5 s",
+    }[other_km_s[1]]
+
+
+@pytest.mark.parametrize(
+    ("distance_m", "text"),
+    [
+        (999.0, "999 m"),
+        (1000.0, "1.0 km"),  # from 1 km on, in km
+        (1000.5, "1.0 km"),
+        (999_000.0, "999.0 km"),
+        (999_999.0, "1000.0 km"),
+        (1_000_000.0, "1,000 km"),  # from 1,000 km on, whole km
+        (1_000_000.5, "1,000 km"),
+        (4_012_000.0, "4,012 km"),
+    ],
+)
+def test_a_distance_off_the_course_is_given_in_m_or_km(distance_m, text):
+    assert _distance_text(distance_m) == text

@@ -82,12 +82,19 @@ def test_a_course_is_renamed_and_deleted_once_no_solve_uses_it(client, runtime: 
     wait_until(client, solve_url, headers)
     refused = client.delete(url, headers=headers)
     assert refused.status_code == 409, refused.text
-    assert "used by 1 solve" in refused.json()["detail"]
+    assert refused.json()["detail"] == (
+        "Stage 4 TT is used by 1 solve, whose plans were made on it, so it cannot be deleted "
+        "yet; delete that solve first (each solve's page has a Delete button), then delete "
+        "the course"
+    )
     assert client.get(url, headers=headers).status_code == 200
 
-    assert client.delete(solve_url, headers=headers).status_code == 204
+    # a done solve has nothing to cancel: `cancel_only` refuses, a plain DELETE or
+    # `remove=true` deletes it with its solution
+    assert client.delete(f"{solve_url}?cancel_only=true", headers=headers).status_code == 409
+    assert client.delete(f"{solve_url}?remove=true", headers=headers).status_code == 204
     assert client.get(solve_url, headers=headers).status_code == 404
-    assert client.delete(solve_url, headers=headers).status_code == 404
+    assert client.delete(f"{solve_url}?remove=true", headers=headers).status_code == 404
     assert client.delete(url, headers=headers).status_code == 204
     assert client.get(url, headers=headers).status_code == 404
     assert client.get(f"{API}/courses", headers=headers).json()["total"] == 0

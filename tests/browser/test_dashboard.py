@@ -300,10 +300,11 @@ def test_a_course_is_renamed_and_deleted_but_not_while_solves_use_it(coach_page,
     page.get_by_role("button", name="Delete this course").click()
     refused = page.locator(".manage .problem-detail")
     refused.wait_for()
-    assert (
-        "is used by 1 solve" in refused.inner_text()
-        or "solves; delete them" in refused.inner_text()
-    )
+    # in the user's words: what to do, and where, not an API route
+    said = refused.inner_text()
+    assert "Demo rolling 20 km is used by " in said
+    assert "delete that solve first" in said or "delete those solves first" in said
+    assert "each solve's page has a Delete button" in said and "/solves" not in said
     headers = {"Authorization": f"Bearer {site.token}"}
     made = httpx.post(
         f"{site.base_url}/api/v1/courses",
@@ -347,7 +348,8 @@ def test_a_course_shows_its_profile_coloured_by_grade(coach_page, site: Site):
         headers={"Authorization": f"Bearer {site.token}"},
     ).json()
     drawn = page.evaluate("document.querySelector('.chart-elevation').data.map(t => t.x.length)")
-    assert drawn == [course["points"], course["points"]]  # the area and the grade colours
+    # the area and the grade colours of the cleaned profile, and the file's own points
+    assert drawn == [course["points"], course["points"], len(course["raw_distance_m"])]
     screenshot(page, "course")
 
 
@@ -375,7 +377,10 @@ def test_a_done_solve_draws_its_charts_strategies_and_km_table(coach_page, site:
     assert lengths[("y", "Elevation")] == 801  # the demo course's 801 points
     assert lengths[("y2", "Optimal power")] == steps + 1
     assert lengths[("y3", "Speed")] == lengths[("y4", "W' balance")] == steps + 1
-    assert ("y2", "Best constant power") in lengths
+    # the best constant power on the power, speed and W' panels, at its own points
+    constant = [length for (axis, name), length in lengths.items() if name == "Best constant power"]
+    assert [axis for axis, name in lengths if name == "Best constant power"] == ["y2", "y3", "y4"]
+    assert len(set(constant)) == 1
     modes = {name for axis, name, _ in traces if axis == "y5"}
     assert "At CP" in modes and len(modes) == 5  # the legend names every mode
     # the strategies side by side: the optimum first, the best constant power behind it
@@ -452,8 +457,23 @@ def test_a_chosen_ride_is_compared_with_the_optimum_per_km(coach_page, site: Sit
     assert ridden == f"{minutes}:{seconds:02d}"
     lost = page.evaluate("document.querySelector('.chart-lost').data[0].y.length")
     assert lost == 20
-    names = page.evaluate("document.querySelector('.chart-stack').data.map(t => t.name)")
-    assert "Self-paced ride" in names
+    traces = page.evaluate(
+        "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.showlegend])"
+    )
+    ride_traces = [(axis, legend) for axis, name, legend in traces if name == "Self-paced ride"]
+    assert ride_traces == [("y2", True), ("y3", False), ("y4", False)]  # one legend entry
+    # 300 W over the first 2 km, 58 W above CP for some 4 minutes, takes about 14 kJ from a
+    # 7.8 kJ tank, more than 235 W after it wins back: the ride finishes below empty, and
+    # the page says so with the number the API gives
+    ridden_strategy = httpx.get(
+        f"{site.base_url}/api/v1/solves/{site.solve_id}/strategies",
+        params={"ride_test_id": uploaded.json()["id"]},
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()["strategies"][-1]
+    assert ridden_strategy["w_finish_j"] < 0
+    warnings = page.locator(".strategies .warning-text").all_inner_texts()
+    assert warnings == ridden_strategy["warnings"]
+    assert f"finishes at {ridden_strategy['w_finish_j'] / 1000:.1f} kJ" in warnings[0]
     screenshot(page, "solve-ride")
 
 

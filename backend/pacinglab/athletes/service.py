@@ -15,7 +15,7 @@ from sqlalchemy.orm import Session
 from pacinglab.athlete import ATHLETE_NUMBERS, AthleteProfile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
-from pacinglab.errors import InputError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import Forbidden, NotFound
 from pacinglab.users.models import User
 
@@ -90,10 +90,13 @@ def create(
     require_coach(user, "add athletes")
     name = name.strip()
     if not name or len(name) > 200:
-        raise InputError("the athlete needs a name of 1 to 200 characters")
-    validated = parse_athlete(
-        {**profile, "name": name}, source="athlete profile", calibration_hint=CALIBRATION_HINT
-    )
+        raise FieldError("the athlete needs a name of 1 to 200 characters", loc=("name",))
+    try:
+        validated = parse_athlete(
+            {**profile, "name": name}, source="athlete profile", calibration_hint=CALIBRATION_HINT
+        )
+    except FieldError as error:
+        raise error.within("profile") from None
     athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
     db_session.add(athlete)
     db_session.flush()
@@ -125,9 +128,14 @@ def set_parameters(
     if values.get("name"):
         athlete.name = str(values["name"]).strip()
     merged["name"] = athlete.name
-    validated = parse_athlete(
-        merged, source="athlete profile", calibration_hint=CALIBRATION_HINT
-    ).model_dump()
+    try:
+        validated = parse_athlete(
+            merged, source="athlete profile", calibration_hint=CALIBRATION_HINT
+        ).model_dump()
+    except FieldError as error:
+        if lab_test_id is not None:  # the values are a test's, not a field of the request
+            raise InputError(str(error)) from None
+        raise
     changed = {k: v for k, v in validated.items() if athlete.profile.get(k) != v}
     athlete.profile = validated
     source = "manual" if lab_test_id is None else "lab_test"

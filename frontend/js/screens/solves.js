@@ -4,7 +4,7 @@ import { button, field, numberOrText, onSubmit, select } from "../forms.js";
 import { duration, number, when, withUnit } from "../format.js";
 import { draw, elevationRange, elevationTraces } from "../plot.js";
 import { fact } from "./courses.js";
-import { quantity, statusTag } from "./parts.js";
+import { courseLabel, quantity, statusTag } from "./parts.js";
 
 const POLL_MS = 1000;
 
@@ -17,8 +17,9 @@ const MODES = [
   ["recover", "Recovering (below CP)", "#f47738"],
 ];
 
-// A solve: its progress while it runs, then the plan drawn against the course.
-export async function solvePage({ id }) {
+// A solve: its progress while it runs (and, for the coach, a Cancel button), then the plan
+// drawn against the course.
+export async function solvePage({ user, id }) {
   show("Solve", h("h1", null, `Solve ${id}`), loading("the solve"));
   let solve = await api(`/solves/${id}`);
   const [athlete, course] = await Promise.all([
@@ -29,13 +30,29 @@ export async function solvePage({ id }) {
     h("p", { class: "breadcrumbs" }, link("/", "Home"), " › ", link(`/athletes/${athlete.id}`, athlete.name), ` › Solve ${id}`),
     h("h1", null, `${athlete.name} on ${course.name}`),
   ];
-  while (solve.status === "queued" || solve.status === "running") {
-    show(`Solve ${id}`, heading, progress(solve));
-    await new Promise((resolve) => setTimeout(resolve, POLL_MS));
-    solve = await api(`/solves/${id}`);
+  const isCoach = user.role === "coach";
+  const unfinished = () => solve.status === "queued" || solve.status === "running";
+  if (unfinished()) {
+    const tracker = progress(solve);
+    show(`Solve ${id}`, heading, tracker, isCoach ? cancelControl(id) : null);
+    while (unfinished()) {
+      await new Promise((resolve) => setTimeout(resolve, POLL_MS));
+      solve = await api(`/solves/${id}`);
+      showProgress(tracker, solve);
+    }
+  }
+  if (solve.status === "cancelled") {
+    show(
+      `Solve ${id}`,
+      heading,
+      statusTag(solve.status),
+      h("p", null, `This solve was cancelled before it finished (${when(solve.finished_at)}), so it has no plan. `, link(`/solves/new?athlete_id=${solve.athlete_id}&course_id=${solve.course_id}`, "Start a new solve"), "."),
+      isCoach ? deleteControl(solve) : null,
+    );
+    return;
   }
   if (solve.status === "failed") {
-    show(`Solve ${id}`, heading, statusTag(solve.status), h("p", { class: "problem-detail" }, solve.error));
+    show(`Solve ${id}`, heading, statusTag(solve.status), h("p", { class: "problem-detail" }, solve.error), isCoach ? deleteControl(solve) : null);
     return;
   }
   const result = solve.result;
@@ -72,6 +89,7 @@ export async function solvePage({ id }) {
     ),
     h("form", { class: "form narrow", onsubmit: (event) => event.preventDefault() }, rideChoice),
     analysis,
+    isCoach ? deleteControl(solve) : null,
   );
   await drawAnalysis(analysis, solve, course, "", rideChoice);
 }
@@ -103,6 +121,7 @@ async function drawAnalysis(area, solve, course, rideId, rideChoice) {
     null,
     h("h2", null, "Strategies side by side"),
     strategyTable(strategies),
+    strategies.strategies.flatMap((s) => s.warnings).map((warning) => h("p", { class: "warning-text", role: "note" }, warning)),
     strategies.notes.map((note) => h("p", { class: "hint" }, note)),
     h("h2", null, "The plan"),
     chart,
@@ -241,14 +260,79 @@ function lostLayout() {
   };
 }
 
+// The progress of a queued or running solve, drawn once and updated in place (so that the
+// Cancel button beside it keeps the keyboard focus).
 function progress(solve) {
-  const percent = Math.round(100 * solve.progress);
-  return h(
+  const tracker = h(
     "div",
-    { class: "solve-progress" },
-    h("p", null, statusTag(solve.status), ` ${solve.status === "queued" ? "waiting for a worker" : `${percent} % solved`}`),
-    h("progress", { class: "progress", max: "100", value: String(percent), "aria-label": "Solve progress" }),
+    { class: "solve-progress", "aria-live": "polite" },
+    h("p", { class: "solve-state" }),
+    h("progress", { class: "progress", max: "100", "aria-label": "Solve progress" }),
   );
+  showProgress(tracker, solve);
+  return tracker;
+}
+
+function showProgress(tracker, solve) {
+  const percent = Math.round(100 * solve.progress);
+  const state = solve.status === "queued" ? "waiting for a worker" : solve.status === "running" ? `${percent} % solved` : "";
+  tracker.querySelector(".solve-state").replaceChildren(statusTag(solve.status), ` ${state}`);
+  tracker.querySelector("progress").value = percent;
+}
+
+// Delete a finished (done, failed or cancelled) solve and its plan, then go home.
+function deleteControl(solve) {
+  const refused = h("p", { class: "problem-detail", role: "alert", hidden: true });
+  const remove = h(
+    "button",
+    {
+      type: "button",
+      class: "button button-warning",
+      onclick: async () => {
+        if (!window.confirm(`Delete solve ${solve.id}? Its plan goes with it.`)) return;
+        remove.disabled = true;
+        refused.hidden = true;
+        try {
+          await api(`/solves/${solve.id}?remove=true`, { method: "DELETE" });
+          window.location.assign(`/athletes/${solve.athlete_id}`);
+        } catch (error) {
+          if (!("status" in error)) throw error;
+          refused.textContent = error.detail;
+          refused.hidden = false;
+          remove.disabled = false;
+        }
+      },
+    },
+    "Delete this solve",
+  );
+  return h("div", { class: "manage" }, h("h2", null, "Delete"), remove, refused);
+}
+
+// Cancel a queued or running solve: the job stops at its next stage and writes no plan.
+function cancelControl(id) {
+  const refused = h("p", { class: "problem-detail", role: "alert", hidden: true });
+  const cancel = h(
+    "button",
+    {
+      type: "button",
+      class: "button button-warning",
+      onclick: async () => {
+        cancel.disabled = true;
+        refused.hidden = true;
+        try {
+          await api(`/solves/${id}?cancel_only=true`, { method: "DELETE" });
+          cancel.textContent = "Cancelling…";
+        } catch (error) {
+          if (!("status" in error)) throw error;
+          refused.textContent = error.detail;
+          refused.hidden = false;
+          cancel.disabled = false;
+        }
+      },
+    },
+    "Cancel",
+  );
+  return h("div", { class: "solve-cancel" }, cancel, refused);
 }
 
 const STRATEGY_STYLE = {
@@ -291,16 +375,29 @@ function planTraces(result, course, strategies) {
   return [
     ...elevationTraces(course.distance_m, course.elevation_m, { yaxis: "y", showscale: false }),
     line([...result.power_w, result.power_w[result.power_w.length - 1]], km, "y2", "Optimal power", "#b2182b", "W", 0),
-    ...strategies.strategies
-      .filter((s) => s.name in STRATEGY_STYLE && s.power_w)
-      .map((s) => ({
-        ...line([...s.power_w, s.power_w[s.power_w.length - 1]], s.distance_m.map((d) => d / 1000), "y2", s.label, STRATEGY_STYLE[s.name].color, "W", 0),
-        line: { ...STRATEGY_STYLE[s.name], width: 1.5, shape: "hv" },
-      })),
     line(result.speed_mps.map((v) => v * 3.6), km, "y3", "Speed", "#1d70b8", "km/h", 1),
     line(result.w_j.map((w) => w / 1000), km, "y4", "W' balance", "#4c2c92", "kJ", 2),
+    ...strategies.strategies.filter((s) => s.name in STRATEGY_STYLE).flatMap((s) => strategyTraces(s, line)),
     ...modeBars.map((bar) => ({ ...bar, legendgroup: "mode" })),
   ].map((trace) => ({ ...trace, xaxis: "x" }));
+}
+
+// Another strategy (the best constant power, a self-paced ride) on the power, speed and W'
+// panels, in its own colour and dash, one legend entry for all three.
+function strategyTraces(strategy, line) {
+  const km = strategy.distance_m.map((d) => d / 1000);
+  const style = STRATEGY_STYLE[strategy.name];
+  const panels = [
+    strategy.power_w && ["y2", [...strategy.power_w, strategy.power_w[strategy.power_w.length - 1]], "W", 0, "hv"],
+    strategy.speed_mps && ["y3", strategy.speed_mps.map((v) => v * 3.6), "km/h", 1, "linear"],
+    strategy.w_j && ["y4", strategy.w_j.map((w) => w / 1000), "kJ", 2, "linear"],
+  ].filter(Boolean);
+  return panels.map(([yaxis, y, unit, digits, shape], i) => ({
+    ...line(y, km, yaxis, strategy.label, style.color, unit, digits),
+    line: { ...style, width: 1.5, shape },
+    legendgroup: strategy.name,
+    showlegend: i === 0,
+  }));
 }
 
 function stackedLayout(course) {
@@ -336,6 +433,27 @@ const CONDITIONS = [
   ["trainer_resistance_n", "Trainer resistance (N)", "On a trainer only. Empty: 15.5 N."],
 ];
 
+// The rider, the start and the grid (the same option names; units in the labels).
+const RIDER = [
+  ["wheel_inertia_kg_m2", "Wheel inertia (kg·m²)", "Both wheels' moment of inertia, 0–1 kg·m²; about 0.14 for road wheels. Empty: 0."],
+];
+const START = [
+  ["w0_j", "W' balance at the start (J)", "0 up to the athlete's AWC. Empty: the AWC, a full tank."],
+  ["from_distance_m", "Re-plan from (m)", "Distance from the course start to plan from. Empty: the start."],
+  ["elapsed_s", "Time already ridden (s)", "The clock at the re-plan point, 0–86400 s, so times read from the course start. Empty: 0."],
+];
+const GRID = [
+  ["step_m", "Step length (m)", "1–5000 m. Empty: the preset's."],
+  ["v_nodes", "Speed nodes", "2–2000. Empty: the preset's."],
+  ["w_nodes", "W' balance nodes", "2–2000. Empty: the preset's."],
+  ["u_nodes", "Power nodes", "2–2000. Empty: the preset's."],
+];
+const NUMBER_OPTIONS = ["v0_mps", ...[...CONDITIONS, ...RIDER, ...START, ...GRID].map(([name]) => name)];
+
+function numberFields(fields) {
+  return fields.map(([name, label, hint]) => field({ name, label, hint, inputmode: "decimal", width: "short" }));
+}
+
 export async function newSolvePage() {
   show("New solve", h("h1", null, "New solve"), loading("athletes and courses"));
   const [athletes, courses] = await Promise.all([all("/athletes"), all("/courses")]);
@@ -344,21 +462,24 @@ export async function newSolvePage() {
     "form",
     { class: "form narrow" },
     select({ name: "athlete_id", label: "Athlete", options: athletes.map((a) => [String(a.id), a.name]), value: given.get("athlete_id") }),
-    select({ name: "course_id", label: "Course", options: courses.map((c) => [String(c.id), c.name]), value: given.get("course_id") }),
+    select({ name: "course_id", label: "Course", options: courses.map((c) => [String(c.id), courseLabel(c)]), value: given.get("course_id") }),
     select({ name: "preset", label: "Preset", options: PRESETS, value: "default" }),
     field({ name: "v0_mps", label: "Start speed (m/s)", hint: "Empty: 1 m/s, a rolling start; 0.1 for a standing start.", inputmode: "decimal", width: "short" }),
     h(
       "fieldset",
       { class: "fieldset" },
       h("legend", null, "Conditions on the day"),
-      CONDITIONS.map(([name, label, hint]) => field({ name, label, hint, inputmode: "decimal", width: "short" })),
+      numberFields(CONDITIONS),
       select({ name: "trainer", label: "Where", options: [["false", "On the road"], ["true", "On a trainer (no drag, no push downhill)"]], value: "false" }),
+      numberFields(RIDER),
     ),
+    h("fieldset", { class: "fieldset" }, h("legend", null, "The start, or a re-plan from mid-course"), numberFields(START)),
+    h("fieldset", { class: "fieldset" }, h("legend", null, "The grid (overrides of the preset)"), numberFields(GRID)),
     button("Start the solve"),
   );
   onSubmit(form, async (data) => {
     const options = { preset: data.get("preset"), trainer: data.get("trainer") === "true" };
-    for (const name of ["v0_mps", ...CONDITIONS.map(([n]) => n)]) {
+    for (const name of NUMBER_OPTIONS) {
       const value = numberOrText(data.get(name));
       if (value !== undefined) options[name] = value;
     }

@@ -20,8 +20,8 @@ from pacinglab.api.schemas import (
     SolveBatchRead,
     SolveCreate,
 )
+from pacinglab.db.job_rows import CancellableJobStatus
 from pacinglab.errors import InputError
-from pacinglab.labtests.schemas import JobStatus
 from pacinglab.plans.segments import MAX_PLAN_SEGMENTS
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.comparison import compare_with_ride
@@ -140,7 +140,8 @@ def list_solves(
     course_id: Annotated[int | None, Query(description="Only solves on this course.")] = None,
     batch_id: Annotated[str | None, Query(description="Only the solves of one batch.")] = None,
     status_: Annotated[
-        JobStatus | None, Query(alias="status", description="Only solves in this state.")
+        CancellableJobStatus | None,
+        Query(alias="status", description="Only solves in this state."),
     ] = None,
 ) -> Page[SolveSummary]:
     """The solves of the athletes you can see, newest first, without their solutions."""
@@ -307,10 +308,35 @@ def read_strategies(
 @router.delete(
     "/{solve_id}",
     status_code=status.HTTP_204_NO_CONTENT,
-    responses=error_responses(403, 404, 422),
-    summary="Delete a solve",
+    responses=error_responses(403, 404, 409, 422),
+    summary="Cancel a solve, or delete it",
 )
-def delete_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
-    """Delete a solve and its solution (the athlete's coach only)."""
-    solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
+def cancel_solve(
+    solve_id: int,
+    user: CurrentUser,
+    db_session: SessionDep,
+    remove: Annotated[
+        bool, Query(description="Delete the solve and its solution, in any state.")
+    ] = False,
+    cancel_only: Annotated[
+        bool,
+        Query(description="Only cancel: 409 instead of deleting a solve that has finished."),
+    ] = False,
+) -> Response:
+    """Cancel a queued or running solve, or delete a finished one (the athlete's coach only).
+
+    A queued or running solve is cancelled: 204, its `status` is now `cancelled`, the row
+    stays, and the job stops at its next stage without writing a result. A done, failed or
+    cancelled solve is deleted with its solution, as before cancelling existed. With
+    `cancel_only=true` a finished solve is never deleted: a done or failed one answers 409
+    (nothing left to cancel: a Cancel button pressed as the solve finishes keeps its plan), a
+    cancelled one 204 again. With `remove=true` the solve is deleted in any state."""
+    if remove:
+        solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
+    elif cancel_only or solves_service.is_unfinished(
+        db_session=db_session, user=user, solve_id=solve_id
+    ):
+        solves_service.cancel(db_session=db_session, user=user, solve_id=solve_id)
+    else:
+        solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -1,7 +1,7 @@
 """Browser sessions kept in the database, athlete invitations, and API tokens that expire.
 
-Revision ID: 0002_sessions_invitations
-Revises: 0001
+Revision ID: 0003_sessions_invitations
+Revises: 0002_course_versions
 Create Date: 2026-12-15
 """
 
@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0002_sessions_invitations"
-down_revision: str | None = "0001"
+revision: str = "0003_sessions_invitations"
+down_revision: str | None = "0002_course_versions"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
