@@ -6,6 +6,10 @@ an upload refers to its `blobs` row. `BlobStore.stage` writes the file and adds 
 caller's transaction; when that transaction rolls back, the file is removed again unless a
 committed row or another upload in flight uses the same bytes, so the folder and the database
 never disagree.
+
+The row is added idempotently (`insert_blob_row`: `INSERT … ON CONFLICT DO NOTHING` on SQLite
+and PostgreSQL): when several uploads of the same new file run at once, each transaction either
+adds the row or, once the first has committed, finds it there; none fails on the primary key.
 """
 
 from __future__ import annotations
@@ -17,7 +21,9 @@ from collections import Counter
 from datetime import datetime
 from pathlib import Path
 
-from sqlalchemy import BigInteger, String, event, select
+from sqlalchemy import BigInteger, String, event, insert, select
+from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from pacinglab.db.base import Base, UtcDateTime, utc_now
@@ -36,6 +42,29 @@ class Blob(Base):
     sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
     size_bytes: Mapped[int] = mapped_column(BigInteger)
     created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)
+
+
+def insert_blob_row(db_session: Session, sha256: str, size_bytes: int) -> None:
+    """Add the `blobs` row of `sha256` unless it is there (insert-or-get), in the session's
+    transaction. SQLite and PostgreSQL skip a row whose key exists (`ON CONFLICT DO NOTHING`,
+    waiting for a concurrent transaction that is adding it to end); elsewhere the insert runs
+    in a savepoint that a duplicate key rolls back."""
+    values = {"sha256": sha256, "size_bytes": size_bytes, "created_at": utc_now()}
+    dialect = db_session.get_bind().dialect.name
+    if dialect in ("sqlite", "postgresql"):
+        module = sqlite if dialect == "sqlite" else postgresql
+        statement = module.insert(Blob).values(**values).on_conflict_do_nothing(
+            index_elements=[Blob.sha256]
+        )
+        db_session.execute(statement)
+        return
+    if db_session.get(Blob, sha256) is not None:
+        return
+    try:
+        with db_session.begin_nested():
+            db_session.execute(insert(Blob).values(**values))
+    except IntegrityError:
+        pass  # another transaction added it first
 
 
 class BlobStore:
@@ -78,13 +107,12 @@ class BlobStore:
         with self._lock:
             sha256 = self.write(data)
             self._in_flight[sha256] += 1
-        if db_session.get(Blob, sha256) is None:
-            db_session.add(Blob(sha256=sha256, size_bytes=len(data)))
         if _STAGED not in db_session.info:
             db_session.info[_STAGED] = []
             event.listen(db_session, "after_commit", self._committed)
             event.listen(db_session, "after_rollback", self._rolled_back)
         db_session.info[_STAGED].append(sha256)
+        insert_blob_row(db_session, sha256, len(data))
         return sha256
 
     def _release(self, db_session: Session) -> list[str]:

@@ -8,6 +8,7 @@ from typing import Annotated, Any, Generic, TypeVar
 from fastapi import Depends, Query
 from pydantic import BaseModel
 
+from pacinglab.api.params import MAX_ID
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, MAX_PAGE_LIMIT
 from pacinglab.db.pagination import Page as RowPage
 
@@ -34,7 +35,9 @@ def page_params(
     limit: Annotated[
         int, Query(ge=1, le=MAX_PAGE_LIMIT, description="How many items, at most.")
     ] = DEFAULT_PAGE_LIMIT,
-    offset: Annotated[int, Query(ge=0, description="How many items to skip.")] = 0,
+    offset: Annotated[
+        int, Query(ge=0, le=MAX_ID, description="How many items to skip.")
+    ] = 0,
 ) -> PageParams:
     """The `limit` and `offset` query parameters."""
     return PageParams(limit=limit, offset=offset)

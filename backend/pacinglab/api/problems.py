@@ -9,12 +9,21 @@ Service errors map to statuses here, in one place: `InputError` 422 (its `Upload
 `NotFound` 404, `Forbidden` 403, `Conflict` 409, `AuthenticationFailed` 401 (with
 `WWW-Authenticate: Bearer`). A `FieldError` (an `InputError` of one field of the request body)
 also gets its `errors` entry, `loc` under `body` (`["body", "options", "w0_j"]`).
+A database too busy to answer in time (SQLite's "database is locked" after its busy timeout;
+PostgreSQL's lock, statement-timeout, serialization and deadlock failures) is a 503 with
+`Retry-After`: nothing was written, and the same request can be sent again.
+A 405 lists in `Allow` every method the API documents on the path, not only those of one of its
+routes. A path whose id segment is not a whole number (`GET /solves/batch`, `/athletes/abc`)
+names no resource: it is answered as if no route had matched, 405 where another route has that
+path (`Allow: POST` for /solves/batch), 404 otherwise, never a 422 about the id.
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
 from __future__ import annotations
 
 import logging
+import re
+from dataclasses import dataclass
 from http import HTTPStatus
 from typing import Any
 
@@ -22,6 +31,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
+from sqlalchemy.exc import DBAPIError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from pacinglab.errors import FieldError, InputError, UploadTooLarge
@@ -32,6 +42,13 @@ logger = logging.getLogger(__name__)
 PROBLEM_MEDIA_TYPE = "application/problem+json"
 PROBLEM_TYPE_PREFIX = "urn:pacinglab:problem:"
 BEARER_CHALLENGE = {"WWW-Authenticate": "Bearer"}
+RETRY_AFTER_S = 2
+"""What a 503 for a busy database asks the client to wait before sending the request again."""
+_SQLITE_BUSY = ("database is locked", "database table is locked", "database is busy")
+_HTTP_METHODS = frozenset({"GET", "PUT", "POST", "DELETE", "OPTIONS", "HEAD", "PATCH", "TRACE"})
+_POSTGRES_BUSY = frozenset({"55P03", "57014", "40001", "40P01"})
+"""lock_not_available, query_canceled (a statement or lock timeout), serialization_failure,
+deadlock_detected."""
 
 
 class ValidationIssue(BaseModel):
@@ -121,6 +138,7 @@ _DESCRIPTIONS = {
     413: "Content Too Large: the upload is over the size limit.",
     422: "Unprocessable Content: the input is invalid; `detail` and `errors` say why.",
     500: "Internal Server Error.",
+    503: "Service Unavailable: the database is busy; send the request again after `Retry-After`.",
 }
 
 
@@ -155,17 +173,101 @@ def _validation_detail(issues: list[dict[str, Any]]) -> str:
 async def _http_exception(request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, StarletteHTTPException)
     detail = error.detail if isinstance(error.detail, str) else str(error.detail)
+    headers = dict(error.headers) if error.headers else None
     if error.status_code == 404 and detail == "Not Found":
         detail = f"no route {request.url.path}; the API is under /api/v1 (see /docs)"
-    elif error.status_code == 405 and detail == "Method Not Allowed":
-        detail = f"{request.method} is not allowed on {request.url.path}"
-    headers = dict(error.headers) if error.headers else None
+        if request.url.path.startswith("/api/v1/"):
+            detail = f"no route {request.url.path}; its paths are listed at /docs (ids are digits)"
+    elif error.status_code == 405:
+        allowed = allowed_methods(request)
+        if allowed:
+            headers = {**(headers or {}), "Allow": ", ".join(allowed)}
+        if detail == "Method Not Allowed":
+            detail = f"{request.method} is not allowed on {request.url.path}"
+            if allowed:
+                detail += f"; it allows {', '.join(allowed)}"
     return problem_response(error.status_code, detail, headers=headers)
 
 
-async def _validation_error(_request: Request, error: Exception) -> JSONResponse:
+@dataclass(frozen=True)
+class _PathTemplate:
+    """One path of the OpenAPI document: what it matches, and the methods it has."""
+
+    any_segment: re.Pattern[str]
+    whole_numbers: re.Pattern[str]
+    methods: frozenset[str]
+
+
+def _path_templates(app: Any) -> list[_PathTemplate]:
+    """The paths of the app's OpenAPI document as patterns: `{name}` matching any segment, and
+    (`whole_numbers`) an integer parameter matching digits only. Made once per app."""
+    templates = getattr(app.state, "path_templates", None)
+    if templates is not None:
+        return templates
+    templates = []
+    for template, item in app.openapi().get("paths", {}).items():
+        operations = {m: o for m, o in item.items() if m.upper() in _HTTP_METHODS}
+        integers = {
+            param["name"]
+            for operation in operations.values()
+            for param in operation.get("parameters", [])
+            if param.get("in") == "path" and param.get("schema", {}).get("type") == "integer"
+        }
+        any_segment = whole_numbers = "^"
+        for part in re.split(r"(\{[^}]+\})", template):
+            if part.startswith("{"):
+                any_segment += "[^/]+"
+                whole_numbers += "[0-9]+" if part[1:-1] in integers else "[^/]+"
+            else:
+                any_segment += re.escape(part)
+                whole_numbers += re.escape(part)
+        templates.append(
+            _PathTemplate(
+                re.compile(any_segment + "$"),
+                re.compile(whole_numbers + "$"),
+                frozenset(m.upper() for m in operations),
+            )
+        )
+    app.state.path_templates = templates
+    return templates
+
+
+def allowed_methods(request: Request, *, whole_numbers: bool = False) -> list[str]:
+    """Every method the API documents on the request's path, sorted; with
+    `whole_numbers`, only of paths whose integer parameters are digits there."""
+    path = request.scope["path"]
+    methods: set[str] = set()
+    for template in _path_templates(request.app):
+        pattern = template.whole_numbers if whole_numbers else template.any_segment
+        if pattern.match(path):
+            methods |= template.methods
+    return sorted(methods)
+
+
+def _no_such_path(request: Request, issues: list[dict[str, Any]]) -> JSONResponse | None:
+    """The 404 or 405 for a path whose integer parameter is not a whole number ("batch" where
+    a solve id goes): the path names no resource, so it is answered as if no route matched."""
+    if not issues or not all(
+        issue["loc"][:1] == ["path"] and issue["type"] == "int_parsing" for issue in issues
+    ):
+        return None
+    path = request.scope["path"]
+    allowed = allowed_methods(request, whole_numbers=True)
+    if allowed:
+        return problem_response(
+            405,
+            f"{request.method} is not allowed on {path}; it allows {', '.join(allowed)}",
+            headers={"Allow": ", ".join(allowed)},
+        )
+    return problem_response(404, f"no route {path}; its paths are listed at /docs (ids are digits)")
+
+
+async def _validation_error(request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, RequestValidationError)
     issues = [_issue(e) for e in error.errors()]
+    not_a_path = _no_such_path(request, issues)
+    if not_a_path is not None:
+        return not_a_path
     return problem_response(422, _validation_detail(issues), slug="validation-error", errors=issues)
 
 
@@ -196,6 +298,31 @@ def _service_error_handler(status: int, slug: str, headers: dict[str, str] | Non
     return handle
 
 
+def database_busy(error: DBAPIError) -> bool:
+    """Whether a database error says the database was too busy (locked, timed out), not that
+    the statement was wrong."""
+    original = error.orig
+    code = getattr(original, "sqlstate", None) or getattr(original, "pgcode", None)
+    if code in _POSTGRES_BUSY:
+        return True
+    message = str(original).lower()
+    return any(text in message for text in _SQLITE_BUSY)
+
+
+async def _database_error(request: Request, error: Exception) -> JSONResponse:
+    assert isinstance(error, DBAPIError)
+    if not database_busy(error):
+        return await _unhandled(request, error)
+    logger.warning("database busy on %s %s: %s", request.method, request.url.path, error.orig)
+    return problem_response(
+        503,
+        f"the database is busy with other writes; nothing was changed: send the request again "
+        f"in {RETRY_AFTER_S} s",
+        slug="database-busy",
+        headers={"Retry-After": str(RETRY_AFTER_S)},
+    )
+
+
 async def _unhandled(request: Request, error: Exception) -> JSONResponse:
     logger.error("unhandled error on %s %s", request.method, request.url.path, exc_info=error)
     return problem_response(
@@ -212,4 +339,5 @@ def install_problem_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ProblemError, _problem)
     for error_class, status, slug, headers in _SERVICE_ERRORS:
         app.add_exception_handler(error_class, _service_error_handler(status, slug, headers))
+    app.add_exception_handler(DBAPIError, _database_error)
     app.add_exception_handler(Exception, _unhandled)

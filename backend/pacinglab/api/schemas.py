@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from pacinglab.api.params import RowId
 from pacinglab.solves.schemas import SolveOptions, SolveSummary
 
 
@@ -28,16 +29,16 @@ class ApiIndex(BaseModel):
 class SolveCreate(BaseModel):
     """A solve of one athlete on one course."""
 
-    athlete_id: int
-    course_id: int
+    athlete_id: RowId
+    course_id: RowId
     options: SolveOptions = Field(default_factory=SolveOptions)
 
 
 class SolvePair(BaseModel):
     """One (athlete, course) pair of a batch."""
 
-    athlete_id: int
-    course_id: int
+    athlete_id: RowId
+    course_id: RowId
 
 
 class SolveBatchCreate(BaseModel):

@@ -20,11 +20,16 @@ Repairs, each reported in `ActivitySeries.repairs` with its count:
   sprint of 3 s or longer is never touched, however hard.
 - Pauses: gaps of more than `PAUSE_S` = 5 s between records are counted and reported with
   their total and longest length; the samples are left as they are.
+
+A recording that spans more than `MAX_RECORDING_S` (30 days) is refused. Any failure of a
+reader or its library on a damaged file (fitdecode raising `ValueError: size`, say) is answered
+as InputError naming the file, like every other refusal.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import logging
 from pathlib import Path, PurePath
 from xml.etree.ElementTree import Element, ParseError
 
@@ -43,9 +48,15 @@ from pacinglab.io.tcx import NO_TIMESTAMPS_NOTE, local_name, read_tcx
 from pacinglab.io.text_tables import decode_text, looks_like_text_table
 from pacinglab.text import count_text, read_input_bytes
 
+logger = logging.getLogger(__name__)
+
 POWER_CAP_W = 3000.0
 SPIKE_MARGIN_W = 1000.0
 SPIKE_WINDOW = 5
+MAX_RECORDING_S = 30 * 86400.0
+"""The longest span a recording may have from its first record to its last (30 days, a stage
+race ridden as one file): a longer one has a damaged timestamp, and its 1 Hz power
+(`power_1hz`) would take memory in proportion."""
 
 EXPORT_HINT = "export the activity as .fit, .tcx, .gpx or .csv"
 _EXTENSIONS = {".fit": "fit", ".tcx": "tcx", ".gpx": "gpx", ".csv": "csv"}
@@ -89,7 +100,34 @@ def read_activity_bytes(
 
 
 def _read(data: bytes, name: str, suffix: str, require_power: bool) -> ActivitySeries:
-    """Check the content against the extension, read, repair, and check for power."""
+    """Check the content against the extension, read, repair, and check for power.
+
+    Whatever a reader or its library raises on a damaged file becomes an InputError naming the
+    file (and is logged with its traceback): a reader never fails any other way.
+    """
+    try:
+        series = repair_series(_read_series(data, name, suffix))
+    except InputError:
+        raise
+    except Exception as error:
+        logger.warning("reading %s failed", name, exc_info=error)
+        raise InputError(
+            f"{name} could not be read ({type(error).__name__}: {str(error)[:80]}); the file "
+            f"is damaged or is not what its name says: {EXPORT_HINT}"
+        ) from error
+    if series.duration_s > MAX_RECORDING_S:
+        raise InputError(
+            f"{name} spans {series.duration_s / 86400:.0f} days from its first record to its "
+            f"last, more than the {MAX_RECORDING_S / 86400:.0f} days of any ride: a timestamp "
+            f"is damaged; {EXPORT_HINT}"
+        )
+    if require_power and (series.power_w is None or not np.isfinite(series.power_w).any()):
+        raise InputError(_no_power_text(name, series))
+    return series
+
+
+def _read_series(data: bytes, name: str, suffix: str) -> ActivitySeries:
+    """The series of the format the extension names (or the content shows), unrepaired."""
     if not data.strip():
         raise InputError(f"{name} is empty ({len(data)} bytes); {EXPORT_HINT}")
     expected = _EXTENSIONS.get(suffix.lower())
@@ -132,10 +170,6 @@ def _read(data: bytes, name: str, suffix: str, require_power: bool) -> ActivityS
             f"{name} is not an activity file this program reads ({describe_start(data)}); "
             f"{EXPORT_HINT}"
         )
-
-    series = repair_series(series)
-    if require_power and (series.power_w is None or not np.isfinite(series.power_w).any()):
-        raise InputError(_no_power_text(name, series))
     return series
 
 

@@ -22,10 +22,11 @@ positions on the WGS84 ellipsoid, repairs, and elevation cleaning.
 
 from __future__ import annotations
 
-import csv
 import io
 import itertools
 import json
+import logging
+from array import array
 from pathlib import Path, PurePath
 from typing import IO, Literal
 
@@ -33,18 +34,30 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.io.activity import read_activity_bytes
-from pacinglab.io.file_kinds import GEOJSON_TYPES, describe_start, json_kind, json_top_level
+from pacinglab.io.file_kinds import (
+    GEOJSON_TYPES,
+    MAX_JSON_DEPTH,
+    describe_start,
+    json_kind,
+    json_too_deep,
+    json_top_level,
+)
 from pacinglab.io.text_tables import (
     FOOT_M,
     MILE_M,
     decode_text,
     field_separator,
+    first_line,
     looks_like_text_table,
+    normalise_line_endings,
     split_column_name,
+    table_rows,
 )
 from pacinglab.physics.course import WGS84, Course, course_from_track
 from pacinglab.physics.elevation import DEFAULT_SMOOTHING_M, DEFAULT_SPACING_M
 from pacinglab.text import read_input_bytes, write_atomically
+
+logger = logging.getLogger(__name__)
 
 CourseFormat = Literal["csv", "gpx", "geojson"]
 
@@ -114,9 +127,26 @@ def read_course_bytes(
 def _read(
     data: bytes, source: str, suffix: str, stem: str, spacing_m: float, smoothing_m: float
 ) -> Course:
-    """Pick the reader by extension (or content), then build the course."""
+    """Pick the reader by extension (or content), then build the course; whatever a reader
+    raises on a damaged file becomes an InputError naming the file (and is logged)."""
     if spacing_m <= 0 or smoothing_m < 0:
         raise ValueError("spacing_m must be positive and smoothing_m not negative")
+    try:
+        return _read_course(data, source, suffix, stem, spacing_m, smoothing_m)
+    except InputError:
+        raise
+    except Exception as error:
+        logger.warning("reading course %s failed", source, exc_info=error)
+        raise InputError(
+            f"{source} could not be read as a course ({type(error).__name__}: "
+            f"{str(error)[:80]}); the file is damaged or is not what its name says: {COURSE_HINT}"
+        ) from error
+
+
+def _read_course(
+    data: bytes, source: str, suffix: str, stem: str, spacing_m: float, smoothing_m: float
+) -> Course:
+    """The course of the format the extension names (or the content shows)."""
     if not data.strip():
         raise InputError(f"{source} is empty ({len(data)} bytes); {COURSE_HINT}")
     suffix = suffix.lower()
@@ -236,6 +266,13 @@ def _xml_escape(text: str) -> str:
 
 def _read_geojson(data: bytes, source: str, stem: str, settings: dict) -> Course:
     """The lines of a GeoJSON document joined into one track."""
+    depth = json_too_deep(data)
+    if depth is not None:
+        raise InputError(
+            f"{source} nests arrays and objects {depth} levels deep, more than the "
+            f"{MAX_JSON_DEPTH} any GeoJSON course needs; the file is damaged or not a course: "
+            "export the route again as GeoJSON"
+        )
     try:
         document = json.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError as error:
@@ -448,13 +485,14 @@ def _read_csv(data: bytes, source: str, stem: str, settings: dict) -> Course:
     """A table of distance/elevation and/or lat/lon/ele rows."""
     if b"\x00" in data[:1024]:
         raise InputError(f"{source} is not a CSV file ({describe_start(data)}); {COURSE_HINT}")
-    text = decode_text(data)
-    lines = [line for line in text.splitlines() if line.strip()]
-    if not lines:
+    text = normalise_line_endings(decode_text(data))
+    header_line = first_line(text)
+    if not header_line:
         raise InputError(f"{source} is empty; {COURSE_HINT}")
-    delimiter = field_separator(lines[0])
-    table = list(csv.reader(io.StringIO(text), delimiter=delimiter))
-    header = table[0]
+    table = table_rows(text, field_separator(header_line), source)
+    header_line_number, header = next(
+        (line, row) for line, row in table if any(cell.strip() for cell in row)
+    )
     columns: dict[str, tuple[int, float]] = {}
     for index, cell in enumerate(header):
         meaning = _csv_column(cell)
@@ -475,11 +513,12 @@ def _read_csv(data: bytes, source: str, stem: str, settings: dict) -> Course:
     needed = ["latitude", "longitude", "elevation"] if has_positions else ["elevation"]
     if "distance" in columns:
         needed.append("distance")
-    values: dict[str, list[float]] = {meaning: [] for meaning in needed}
-    row_numbers: list[int] = []
-    for row_number, row in enumerate(table[1:], start=1):
+    values: dict[str, array[float]] = {meaning: array("d") for meaning in needed}
+    row_numbers = array("q")
+    for line_number, row in table:
         if not any(cell.strip() for cell in row):
             continue
+        row_number = line_number - header_line_number
         row_numbers.append(row_number)
         for meaning in needed:
             index, factor = columns[meaning]
@@ -491,7 +530,7 @@ def _read_csv(data: bytes, source: str, stem: str, settings: dict) -> Course:
             if not np.isfinite(value):
                 raise InputError(
                     f"{source} has no number in its {header[index].strip()} column at row "
-                    f"{row_number} (line {row_number + 1}: {','.join(row)[:40]!r}); "
+                    f"{row_number} (line {line_number}: {','.join(row)[:40]!r}); "
                     "fill in every row"
                 )
             values[meaning].append(value)

@@ -12,17 +12,29 @@ and counted; an empty or non-numeric cell is a missing sample (NaN).
 
 from __future__ import annotations
 
-import csv
-import io
+from array import array
+from collections.abc import Iterator
 from datetime import UTC, datetime
 
 import numpy as np
 
 from pacinglab.errors import InputError
-from pacinglab.io.fit import SEMICIRCLE_DEG, fit_start_time
+from pacinglab.io.fit import FIT_TIMESTAMP_LIMIT, SEMICIRCLE_DEG, fit_start_time
 from pacinglab.io.series import ActivitySeries
-from pacinglab.io.text_tables import MILE_M, field_separator, split_column_name
+from pacinglab.io.text_tables import (
+    MILE_M,
+    field_separator,
+    first_line,
+    normalise_line_endings,
+    split_column_name,
+    table_rows,
+)
 
+UNIX_SECONDS_MIN = 1e9
+UNIX_MILLISECONDS_MIN = 1e11
+UNIX_MILLISECONDS_MAX = 1e14
+CHUNK_ROWS = 16_384
+"""Rows read as Python strings at once; their columns are then turned into NumPy arrays."""
 KPH_TO_MPS = 1000.0 / 3600.0
 MPH_TO_MPS = 0.44704
 
@@ -85,16 +97,27 @@ _DISTANCE_UNITS = {"m": 1.0, "km": 1000.0, "mi": MILE_M, "miles": MILE_M}
 
 
 def read_csv(text: str, name: str) -> ActivitySeries:
-    """Read a CSV activity: a FitCSVTool dump, a PeriPedal export or a plain column table."""
-    lines = text.splitlines()
-    dialect_delimiter = field_separator(lines[0])
-    rows = list(csv.reader(io.StringIO(text), delimiter=dialect_delimiter))
-    if not any(any(cell.strip() for cell in row) for row in rows):
+    """Read a CSV activity: a FitCSVTool dump, a PeriPedal export or a plain column table.
+
+    Lines may end in LF, CRLF or a bare CR (old Mac exports), mixed too. Rows are read one at a
+    time into NumPy arrays of the known channels, so memory grows with the samples kept, not
+    with the cells of the file.
+    """
+    text = normalise_line_endings(text)
+    header_line = first_line(text)
+    if not header_line:
         raise InputError(f"{name} is an empty CSV file; export the activity again")
-    header = [cell.strip() for cell in rows[0]]
+    rows = table_rows(text, field_separator(header_line), name)
+    header: list[str] = []
+    for _, row in rows:
+        if any(cell.strip() for cell in row):
+            header = [cell.strip() for cell in row]
+            break
+    if not any(header):
+        raise InputError(f"{name} is an empty CSV file; export the activity again")
     if tuple(cell.lower() for cell in header[:3]) == _FITCSV_HEADER:
-        return _read_fitcsv(rows[1:], name)
-    return _read_table(header, rows[1:], name)
+        return _read_fitcsv(rows, name)
+    return _read_table(header, rows, name)
 
 
 def _column_meaning(column: str, peripedal: bool) -> tuple[str, float] | None:
@@ -118,8 +141,10 @@ def _column_meaning(column: str, peripedal: bool) -> tuple[str, float] | None:
     return None
 
 
-def _read_table(header: list[str], rows: list[list[str]], name: str) -> ActivitySeries:
-    """A plain table with a header row."""
+def _read_table(
+    header: list[str], rows: Iterator[tuple[int, list[str]]], name: str
+) -> ActivitySeries:
+    """A plain table with a header row; `rows` the (line number, cells) after it."""
     peripedal = bool(header) and split_column_name(header[0])[0] == "mmdd"
     meaning: dict[str, tuple[int, float]] = {}
     for index, column in enumerate(header):
@@ -138,51 +163,72 @@ def _read_table(header: list[str], rows: list[list[str]], name: str) -> Activity
             "elapsed or timestamp holding seconds or hh:mm:ss"
         )
 
-    time_index, _ = meaning["time_s"]
-    times: list[float] = []
-    kept: list[list[str]] = []
-    malformed_lines: list[int] = []
-    start_time = None
-    for line_number, row in enumerate(rows, start=2):
-        if not any(cell.strip() for cell in row):
+    time_index, _ = meaning.pop("time_s")
+    times = _TimeColumn(name)
+    time_parts: list[np.ndarray] = []
+    parts: dict[str, list[np.ndarray]] = {channel: [] for channel in meaning}
+    malformed_count = 0
+    first_malformed = 0  # the line of the first malformed row, 0 while there is none
+    last_line = 0
+    chunk: list[list[str]] = []
+    chunk_lines: list[int] = []
+
+    def take_chunk() -> None:
+        nonlocal malformed_count, first_malformed
+        if not chunk:
+            return
+        time_s = times.parse([row[time_index] for row in chunk], chunk_lines)
+        readable = np.isfinite(time_s)
+        if not readable.all():
+            unreadable = np.flatnonzero(~readable)
+            malformed_count += unreadable.size
+            line = chunk_lines[unreadable[0]]
+            first_malformed = min(first_malformed, line) if first_malformed else line
+        time_parts.append(time_s[readable])
+        for channel, (index, _) in meaning.items():
+            parts[channel].append(_numbers([row[index] for row in chunk])[readable])
+        chunk.clear()
+        chunk_lines.clear()
+
+    columns = len(header)
+    for line_number, row in rows:
+        if not "".join(row).strip():
             continue
-        moment = _parse_time(row[time_index]) if len(row) == len(header) else None
-        if moment is None:
-            malformed_lines.append(line_number)
+        last_line = line_number
+        if len(row) != columns:
+            malformed_count += 1
+            first_malformed = first_malformed or line_number
             continue
-        if isinstance(moment, datetime):
-            if start_time is None:
-                start_time = moment
-            moment = (moment - start_time).total_seconds()
-        times.append(moment)
-        kept.append(row)
-    if not kept:
+        chunk.append(row)
+        chunk_lines.append(line_number)
+        if len(chunk) == CHUNK_ROWS:
+            take_chunk()
+    take_chunk()
+    time_s = np.concatenate(time_parts) if time_parts else np.empty(0)
+    if not time_s.size:
         raise InputError(
             f"{name} has a header but no row with a readable time; "
             "times must be seconds, hh:mm:ss or ISO date-times"
         )
 
     channels: dict[str, np.ndarray | None] = dict.fromkeys(_CHANNELS)
-    for channel, (index, factor) in meaning.items():
-        if channel == "time_s":
-            continue
-        values = np.array([_parse_number(row[index]) for row in kept]) * factor
-        channels[channel] = values if np.isfinite(values).any() else None
-    time_s = np.array(times, dtype=float)
+    for channel, (_, factor) in meaning.items():
+        column = np.concatenate(parts.pop(channel)) * factor
+        channels[channel] = column if np.isfinite(column).any() else None
     return ActivitySeries(
         time_s=time_s - time_s[0],
         source_format="csv",
-        start_time=start_time,
-        repairs=tuple(_malformed_note(malformed_lines, len(rows) + 1)),
+        start_time=times.start_time,
+        repairs=tuple(_malformed_note(first_malformed, malformed_count, last_line)),
         **channels,
     )
 
 
-def _read_fitcsv(rows: list[list[str]], name: str) -> ActivitySeries:
+def _read_fitcsv(rows: Iterator[tuple[int, list[str]]], name: str) -> ActivitySeries:
     """A FitCSVTool dump: `Data` rows of message `record`, fields as (name, value, units)."""
-    records: list[dict[str, float]] = []
+    values = {channel: array("d") for channel in ("time_s", *_CHANNELS)}
     malformed = 0
-    for row in rows:
+    for line_number, row in rows:
         if len(row) < 3 or row[0].strip() != "Data" or row[2].strip() != "record":
             continue
         record: dict[str, float] = {}
@@ -193,20 +239,27 @@ def _read_fitcsv(rows: list[list[str]], name: str) -> ActivitySeries:
             value = _parse_number(row[position + 1])
             if np.isfinite(value):
                 record[channel] = value
-        if "time_s" in record:
-            records.append(record)
-        else:
+        if "time_s" not in record:
             malformed += 1
-    if not records:
+            continue
+        if not 0 <= record["time_s"] < FIT_TIMESTAMP_LIMIT:
+            raise InputError(
+                f"{name} has a record timestamp of {record['time_s']:g} at line {line_number}, "
+                "which is not a FIT time (whole seconds from 0 to 2^32 - 1); "
+                "dump the activity FIT file again"
+            )
+        for channel, column in values.items():
+            column.append(record.get(channel, np.nan))
+    if not values["time_s"]:
         raise InputError(
             f"{name} is a FitCSVTool dump without record messages that have a timestamp; "
             "dump the activity FIT file, or export the activity as .fit instead"
         )
-    timestamps = np.array([record["time_s"] for record in records])
+    timestamps = np.array(values.pop("time_s"), dtype=float)
     channels: dict[str, np.ndarray | None] = {}
-    for channel in _CHANNELS:
-        values = np.array([record.get(channel, np.nan) for record in records])
-        channels[channel] = values if np.isfinite(values).any() else None
+    for channel, column in values.items():
+        array_values = np.array(column, dtype=float)
+        channels[channel] = array_values if np.isfinite(array_values).any() else None
     for channel in ("latitude_deg", "longitude_deg"):
         if channels[channel] is not None:
             channels[channel] = channels[channel] * SEMICIRCLE_DEG
@@ -224,14 +277,15 @@ def _read_fitcsv(rows: list[list[str]], name: str) -> ActivitySeries:
     )
 
 
-def _malformed_note(lines: list[int], last_line: int) -> list[str]:
-    """Plain words for the skipped rows, naming the line when it is only one."""
-    if not lines:
+def _malformed_note(first_line: int, count: int, last_line: int) -> list[str]:
+    """Plain words for the `count` skipped rows, the first at `first_line`, naming the line
+    when it is only one (and saying so when it is the last row, `last_line`)."""
+    if not count:
         return []
-    if len(lines) == 1:
-        where = "last row" if lines[0] == last_line else "row"
-        return [f"skipped the malformed {where} (line {lines[0]})"]
-    return [f"skipped {len(lines)} malformed rows (first at line {lines[0]})"]
+    if count == 1:
+        where = "last row" if first_line == last_line else "row"
+        return [f"skipped the malformed {where} (line {first_line})"]
+    return [f"skipped {count} malformed rows (first at line {first_line})"]
 
 
 def _parse_number(text: str) -> float:
@@ -242,10 +296,54 @@ def _parse_number(text: str) -> float:
         return np.nan
 
 
-def _parse_time(text: str) -> float | datetime | None:
-    """Seconds from '12.5' or 'hh:mm:ss' / 'mm:ss', a datetime from ISO text, else None.
+def _numbers(cells: list[str]) -> np.ndarray:
+    """The cells of one column as floats, NaN where a cell is empty or not a number."""
+    try:
+        return np.array(cells, dtype=float)
+    except ValueError:
+        return np.array([_parse_number(cell) for cell in cells], dtype=float)
 
-    Plain numbers of 10^9 or more are Unix timestamps (seconds since 1970, after 2001-09-09).
+
+class _TimeColumn:
+    """Reads the time column chunk by chunk: seconds, with NaN where a time is unreadable;
+    date-times (ISO or Unix) count from the first one, kept as `start_time`."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.start_time: datetime | None = None
+
+    def parse(self, cells: list[str], lines: list[int]) -> np.ndarray:
+        """The seconds of `cells` (the time cells of the rows at `lines`)."""
+        try:
+            seconds = np.array(cells, dtype=float)
+        except ValueError:
+            pass
+        else:
+            if (np.abs(seconds) < UNIX_SECONDS_MIN).all():  # plain seconds (NaN fails this)
+                return seconds
+        return np.array(
+            [self._seconds(cell, line) for cell, line in zip(cells, lines, strict=True)],
+            dtype=float,
+        )
+
+    def _seconds(self, cell: str, line: int) -> float:
+        moment = _parse_time(cell, self.name, line)
+        if isinstance(moment, datetime):
+            if self.start_time is None:
+                self.start_time = moment
+            moment = _seconds_between(self.start_time, moment)
+        return np.nan if moment is None else moment
+
+
+def _parse_time(text: str, name: str, line: int) -> float | datetime | None:
+    """Seconds from '12.5' or 'hh:mm:ss' / 'mm:ss', a datetime from ISO text or Unix time,
+    else None (the row is skipped as malformed).
+
+    Plain numbers from UNIX_SECONDS_MIN (10^9: after 2001-09-09) are Unix times: in seconds
+    below UNIX_MILLISECONDS_MIN (10^11, the year 5138 in seconds but 1973 in milliseconds), in
+    milliseconds (as JavaScript and many exports write them) from there up to
+    UNIX_MILLISECONDS_MAX (10^14 ms, the year 5138). A larger number is no time of a ride: it is
+    refused with InputError naming the line.
     """
     text = text.strip()
     if not text:
@@ -257,7 +355,17 @@ def _parse_time(text: str) -> float | datetime | None:
     else:
         if not np.isfinite(seconds):
             return None
-        return datetime.fromtimestamp(seconds, UTC) if seconds >= 1e9 else seconds
+        if seconds < UNIX_SECONDS_MIN:
+            return seconds
+        if seconds < UNIX_MILLISECONDS_MIN:
+            return datetime.fromtimestamp(seconds, UTC)
+        if seconds < UNIX_MILLISECONDS_MAX:
+            return datetime.fromtimestamp(seconds / 1000.0, UTC)
+        raise InputError(
+            f"{name} has the time {text} at line {line}, too large for seconds or "
+            "milliseconds since 1970; times must be elapsed seconds, hh:mm:ss, ISO date-times "
+            "or Unix time in seconds or milliseconds"
+        )
     parts = text.split(":")
     if 2 <= len(parts) <= 3 and all(parts):
         try:
@@ -268,9 +376,18 @@ def _parse_time(text: str) -> float | datetime | None:
             total = 0.0
             for number in numbers:
                 total = total * 60.0 + number
-            return total
+            return total if np.isfinite(total) else None
     try:
         moment = datetime.fromisoformat(text)
     except ValueError:
         return None
     return moment if moment.tzinfo else moment.replace(tzinfo=UTC)
+
+
+def _seconds_between(start: datetime, moment: datetime) -> float | None:
+    """Seconds from `start` to `moment`; None when the two cannot be compared (an offset that
+    takes a date past year 1 or 9999)."""
+    try:
+        return (moment - start).total_seconds()
+    except OverflowError:
+        return None

@@ -21,6 +21,7 @@ from pacinglab.io.series import ActivitySeries
 
 FIT_EPOCH_UNIX_S = 631065600  # 1989-12-31T00:00:00Z, the zero of FIT timestamps
 FIT_DATETIME_MIN = 0x10000000  # smaller timestamps count from device power-on, not a date
+FIT_TIMESTAMP_LIMIT = 2**32  # FIT timestamps are unsigned 32-bit seconds
 SEMICIRCLE_DEG = 180.0 / 2**31
 
 # channel name -> FIT record fields that carry it, the preferred one first
@@ -47,7 +48,9 @@ def read_fit(data: bytes, name: str) -> ActivitySeries:
 
     Samples are returned in file order, except that chained FIT files are put in the order of
     their first timestamp; `read_activity` then drops duplicates and backward steps. Header and
-    file CRCs are checked: a damaged or cut-off file is refused with InputError.
+    file CRCs are checked: a damaged or cut-off file is refused with InputError, and so is any
+    file fitdecode fails on (a damaged definition can make it raise `ValueError: size` before
+    the file CRC is reached).
     """
     _check_length(data, name)
     segments: list[list[dict[str, float]]] = []
@@ -81,6 +84,11 @@ def read_fit(data: bytes, name: str) -> ActivitySeries:
         raise InputError(
             f"{name} is a damaged FIT file that cannot be decoded ({error}); "
             "copy or export it from the device again"
+        ) from error
+    except Exception as error:  # damaged bytes make fitdecode raise ValueError, struct.error, …
+        raise InputError(
+            f"{name} is a damaged FIT file whose messages cannot be decoded "
+            f"({type(error).__name__}: {str(error)[:80]}); copy or export it from the device again"
         ) from error
 
     notes: list[str] = []

@@ -1,9 +1,15 @@
 """Text tables (CSV) as both the activity and the course readers take them: the bytes as text,
-the field separator, and column names with their units ("Speed (km/h)", "elevation_ft")."""
+its rows one at a time whatever the line endings (LF, CRLF, or the bare CR of old Mac exports,
+mixed too), the field separator, and column names with their units ("Speed (km/h)",
+"elevation_ft")."""
 
 from __future__ import annotations
 
+import csv
 import re
+from collections.abc import Iterator
+
+from pacinglab.errors import InputError
 
 MILE_M = 1609.344
 """One international mile, m."""
@@ -37,6 +43,51 @@ def decode_text(data: bytes) -> str:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError:
         return data.decode("latin-1")
+
+
+def normalise_line_endings(text: str) -> str:
+    """`text` with every CRLF and bare CR turned into LF."""
+    if "\r" not in text:
+        return text
+    return text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+def text_lines(text: str) -> Iterator[str]:
+    """The lines of LF-ended `text`, each with its LF, made one at a time (a file of a million
+    rows never becomes a million strings at once)."""
+    start = 0
+    size = len(text)
+    while start < size:
+        end = text.find("\n", start)
+        end = size if end < 0 else end + 1
+        yield text[start:end]
+        start = end
+
+
+def first_line(text: str) -> str:
+    """The first line of LF-ended `text` that is not blank ('' when there is none)."""
+    for line in text_lines(text):
+        if line.strip():
+            return line
+    return ""
+
+
+def table_rows(text: str, delimiter: str, name: str) -> Iterator[tuple[int, list[str]]]:
+    """(line number, cells) of each row of LF-ended CSV `text`, one at a time (the number of
+    the line where the row ends); a row the csv module cannot split (a field over its size
+    limit, say) is refused with InputError naming the file and the line."""
+    reader = csv.reader(text_lines(text), delimiter=delimiter)
+    while True:
+        try:
+            row = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            raise InputError(
+                f"{name} is not a readable CSV table at line {reader.line_num} ({error}); "
+                "export it again as plain comma-separated text"
+            ) from error
+        yield reader.line_num, row
 
 
 def field_separator(header_line: str) -> str:

@@ -10,6 +10,7 @@ from pacinglab.api.deps import CurrentUser, SessionDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
+from pacinglab.api.params import AthleteId
 from pacinglab.api.problems import error_responses
 from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.schemas import (
@@ -70,7 +71,7 @@ def create_athlete(
     responses={**NOT_MODIFIED, **error_responses(404, 422)},
     summary="Read an athlete",
 )
-def read_athlete(athlete_id: int, user: CurrentUser, db_session: SessionDep) -> AthleteRead:
+def read_athlete(athlete_id: AthleteId, user: CurrentUser, db_session: SessionDep) -> AthleteRead:
     """An athlete and their profile."""
     return AthleteRead.model_validate(
         athletes_service.get(db_session=db_session, user=user, athlete_id=athlete_id)
@@ -84,7 +85,7 @@ def read_athlete(athlete_id: int, user: CurrentUser, db_session: SessionDep) -> 
     summary="Change an athlete's profile",
 )
 def update_athlete(
-    athlete_id: int, body: AthleteProfileChanges, user: CurrentUser, db_session: SessionDep
+    athlete_id: AthleteId, body: AthleteProfileChanges, user: CurrentUser, db_session: SessionDep
 ) -> AthleteRead:
     """Change profile keys by hand (the athlete's coach only); each changed number is added
     to the history. The whole profile is validated again, so a change that does not fit the
@@ -104,7 +105,7 @@ def update_athlete(
     responses=error_responses(403, 404, 422),
     summary="Delete an athlete",
 )
-def delete_athlete(athlete_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+def delete_athlete(athlete_id: AthleteId, user: CurrentUser, db_session: SessionDep) -> Response:
     """Delete an athlete with their lab tests, solves and history (the coach only)."""
     athletes_service.delete(db_session=db_session, user=user, athlete_id=athlete_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
@@ -117,7 +118,7 @@ def delete_athlete(athlete_id: int, user: CurrentUser, db_session: SessionDep) -
     summary="An athlete's parameter history",
 )
 def read_history(
-    athlete_id: int,
+    athlete_id: AthleteId,
     user: CurrentUser,
     db_session: SessionDep,
     page: PageDep,

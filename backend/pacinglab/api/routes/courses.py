@@ -10,6 +10,7 @@ from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep, SettingsDe
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
+from pacinglab.api.params import CourseId
 from pacinglab.api.problems import error_responses
 from pacinglab.api.uploads import read_upload
 from pacinglab.courses import service as courses_service
@@ -77,7 +78,7 @@ def list_courses(user: CurrentUser, db_session: SessionDep, page: PageDep) -> Pa
     responses={**NOT_MODIFIED, **error_responses(404, 422)},
     summary="Read a course and its profile",
 )
-def read_course(course_id: int, user: CurrentUser, db_session: SessionDep) -> CourseDetailRead:
+def read_course(course_id: CourseId, user: CurrentUser, db_session: SessionDep) -> CourseDetailRead:
     """A course with its cleaned profile (distance and elevation of each point) and summary."""
     row = courses_service.get(db_session=db_session, user=user, course_id=course_id)
     return course_detail(row)
@@ -90,7 +91,7 @@ def read_course(course_id: int, user: CurrentUser, db_session: SessionDep) -> Co
     summary="Rename a course",
 )
 def rename_course(
-    course_id: int, body: CourseChanges, user: CurrentUser, db_session: SessionDep
+    course_id: CourseId, body: CourseChanges, user: CurrentUser, db_session: SessionDep
 ) -> CourseRead:
     """Give a course of yours a new name; its profile and solves stay as they are."""
     row = courses_service.rename(
@@ -105,7 +106,7 @@ def rename_course(
     responses=error_responses(403, 404, 409, 422),
     summary="Delete a course",
 )
-def delete_course(course_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+def delete_course(course_id: CourseId, user: CurrentUser, db_session: SessionDep) -> Response:
     """Delete a course of yours. 409 while solves use it: delete those first
     (`GET /solves?course_id=` lists them, `DELETE /solves/{id}` deletes one)."""
     courses_service.delete(db_session=db_session, user=user, course_id=course_id)

@@ -11,6 +11,7 @@ from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep, SettingsDe
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
+from pacinglab.api.params import AthleteId, LabTestId, id_query
 from pacinglab.api.problems import error_responses
 from pacinglab.api.uploads import read_upload
 from pacinglab.athletes import service as athletes_service
@@ -29,7 +30,7 @@ router = APIRouter(tags=["lab tests"], route_class=ETagRoute, responses=error_re
     summary="Upload a lab test",
 )
 def upload_test(
-    athlete_id: int,
+    athlete_id: AthleteId,
     response: Response,
     file: Annotated[UploadFile, File(description="The recording: FIT, TCX, GPX or CSV.")],
     kind: Annotated[LabTestKind, Form(description="3mt, interval or ride.")],
@@ -70,7 +71,7 @@ def list_tests(
     user: CurrentUser,
     db_session: SessionDep,
     page: PageDep,
-    athlete_id: Annotated[int | None, Query(description="Only this athlete's tests.")] = None,
+    athlete_id: Annotated[int | None, id_query("Only this athlete's tests.")] = None,
     kind: Annotated[LabTestKind | None, Query(description="Only tests of this kind.")] = None,
     status_: Annotated[
         JobStatus | None, Query(alias="status", description="Only tests in this state.")
@@ -95,7 +96,7 @@ def list_tests(
     responses={**NOT_MODIFIED, **error_responses(404, 422)},
     summary="Read a lab test",
 )
-def read_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> LabTestDetail:
+def read_test(test_id: LabTestId, user: CurrentUser, db_session: SessionDep) -> LabTestDetail:
     """A lab test: `status` (queued, running, done, failed); once done, `fit` (the values
     applying it writes), `quality`, `warnings` and the whole analysis in `result`; a failed
     one says why in `error`."""
@@ -110,7 +111,7 @@ def read_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> LabTes
     responses=error_responses(403, 404, 409, 422),
     summary="Apply a fit to the athlete",
 )
-def apply_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> AthleteRead:
+def apply_test(test_id: LabTestId, user: CurrentUser, db_session: SessionDep) -> AthleteRead:
     """Write a done test's fitted parameters into its athlete's profile and history (the
     coach only): a 3MT sets cp_w, awc_j and alpha_per_s; interval tests recovery_a and
     recovery_b_w. 409 while the test is not done (a file that is not a 3MT or an interval
@@ -127,7 +128,7 @@ def apply_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> Athle
     responses=error_responses(403, 404, 409, 422),
     summary="Run a failed lab test again",
 )
-def retry_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> LabTestDetail:
+def retry_test(test_id: LabTestId, user: CurrentUser, db_session: SessionDep) -> LabTestDetail:
     """Queue a failed test's analysis again (the coach only), say after correcting the
     athlete's CP for an interval test; poll `GET /tests/{id}` as after the upload. 409 unless
     the test failed."""
@@ -141,7 +142,7 @@ def retry_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> LabTe
     responses=error_responses(403, 404, 422),
     summary="Delete a lab test",
 )
-def delete_test(test_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+def delete_test(test_id: LabTestId, user: CurrentUser, db_session: SessionDep) -> Response:
     """Delete a lab test and its analysis (the coach only). Values it wrote to the profile
     stay, and so does their history entry."""
     labtests_service.delete(db_session=db_session, user=user, test_id=test_id)

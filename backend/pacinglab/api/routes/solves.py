@@ -11,6 +11,7 @@ from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
+from pacinglab.api.params import SolveId, id_query
 from pacinglab.api.problems import error_responses
 from pacinglab.api.schemas import (
     PlanRead,
@@ -104,8 +105,8 @@ def list_solves(
     user: CurrentUser,
     db_session: SessionDep,
     page: PageDep,
-    athlete_id: Annotated[int | None, Query(description="Only this athlete's solves.")] = None,
-    course_id: Annotated[int | None, Query(description="Only solves on this course.")] = None,
+    athlete_id: Annotated[int | None, id_query("Only this athlete's solves.")] = None,
+    course_id: Annotated[int | None, id_query("Only solves on this course.")] = None,
     batch_id: Annotated[str | None, Query(description="Only the solves of one batch.")] = None,
     status_: Annotated[
         JobStatus | None, Query(alias="status", description="Only solves in this state.")
@@ -131,7 +132,7 @@ def list_solves(
     responses={**NOT_MODIFIED, **error_responses(404, 422)},
     summary="Read a solve",
 )
-def read_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> SolveRead:
+def read_solve(solve_id: SolveId, user: CurrentUser, db_session: SessionDep) -> SolveRead:
     """A solve: `status` (queued, running, done, failed), `progress` from 0 to 1, `error` when
     it failed, and once done `result`, the solution document (`pacinglab.solution` v1:
     total_time_s and the arrays distance_m, power_w, speed_mps, w_j, time_s, mode)."""
@@ -155,7 +156,7 @@ def read_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> Solv
     description=PLAN_DESCRIPTION,
 )
 def read_plan(
-    solve_id: int,
+    solve_id: SolveId,
     user: CurrentUser,
     db_session: SessionDep,
     format_: Annotated[
@@ -192,8 +193,8 @@ def read_plan(
     summary="Compare a recorded ride with the plan",
 )
 def compare_ride(
-    solve_id: int,
-    ride_test_id: Annotated[int, Query(description="A `ride` lab test of the solve's athlete.")],
+    solve_id: SolveId,
+    ride_test_id: Annotated[int, id_query("A `ride` lab test of the solve's athlete.")],
     user: CurrentUser,
     db_session: SessionDep,
     blob_store: BlobStoreDep,
@@ -218,12 +219,11 @@ def compare_ride(
     summary="The plan beside the best constant power and a self-paced ride",
 )
 def read_strategies(
-    solve_id: int,
+    solve_id: SolveId,
     user: CurrentUser,
     db_session: SessionDep,
     blob_store: BlobStoreDep,
-    ride_test_id: Annotated[
-        int | None, Query(description="A `ride` lab test of the solve's athlete, to add.")
+    ride_test_id: Annotated[int | None, id_query("A `ride` lab test of the solve's athlete, to add.")
     ] = None,
 ) -> StrategiesRead:
     """The optimal plan, the best constant power on the same course and day, and with
@@ -247,7 +247,7 @@ def read_strategies(
     responses=error_responses(403, 404, 422),
     summary="Delete a solve",
 )
-def delete_solve(solve_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+def delete_solve(solve_id: SolveId, user: CurrentUser, db_session: SessionDep) -> Response:
     """Delete a solve and its solution (the athlete's coach only)."""
     solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -6,6 +6,7 @@ from fastapi import APIRouter, Response, status
 
 from pacinglab.api.deps import CurrentUser, SessionDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
+from pacinglab.api.params import TokenId
 from pacinglab.api.problems import error_responses
 from pacinglab.users import service as users_service
 from pacinglab.users.schemas import ApiTokenCreated, ApiTokenRead, TokenCreate
@@ -49,7 +50,7 @@ def list_tokens(user: CurrentUser, db_session: SessionDep) -> list[ApiTokenRead]
     responses=error_responses(403, 404, 422),
     summary="Revoke a token",
 )
-def revoke_token(token_id: int, user: CurrentUser, db_session: SessionDep) -> Response:
+def revoke_token(token_id: TokenId, user: CurrentUser, db_session: SessionDep) -> Response:
     """Revoke one of your tokens; it stops working at once."""
     users_service.revoke_token(db_session=db_session, user=user, token_id=token_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
