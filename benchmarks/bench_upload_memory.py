@@ -114,8 +114,8 @@ def scenario(clients: int, data: bytes) -> None:
             stop_server(server)
     print(
         f"{clients} concurrent upload(s) of {len(data) / 1e6:.1f} MB: answers {statuses} "
-        f"(slowest {slowest:.1f} s), analyses {sorted(jobs)}; server RSS idle {idle / 1024:.0f} MB, "
-        f"peak {peak / 1024:.0f} MB"
+        f"(slowest {slowest:.1f} s), analyses {sorted(jobs)}; server RSS idle "
+        f"{idle / 1024:.0f} MB, peak {peak / 1024:.0f} MB"
     )
 
 

@@ -53,8 +53,10 @@ def insert_blob_row(db_session: Session, sha256: str, size_bytes: int) -> None:
     dialect = db_session.get_bind().dialect.name
     if dialect in ("sqlite", "postgresql"):
         module = sqlite if dialect == "sqlite" else postgresql
-        statement = module.insert(Blob).values(**values).on_conflict_do_nothing(
-            index_elements=[Blob.sha256]
+        statement = (
+            module.insert(Blob)
+            .values(**values)
+            .on_conflict_do_nothing(index_elements=[Blob.sha256])
         )
         db_session.execute(statement)
         return

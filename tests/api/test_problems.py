@@ -101,7 +101,8 @@ def test_errors_are_problem_documents(client, runtime: Runtime) -> None:
     assert {"loc": ["body", "name"], "msg": "Field required", "type": "missing"} in missing[
         "errors"
     ]
-    assert_problem(client.get(f"{API}/athletes/abc", headers=coach.headers), 422)
+    # a path id that is not digits names no resource (pacinglab.api.params)
+    assert_problem(client.get(f"{API}/athletes/abc", headers=coach.headers), 404, "ids are digits")
     bad_json = client.post(
         f"{API}/athletes",
         content=b"{not json",

@@ -3,7 +3,8 @@
 Routes declare their error statuses with `error_responses`; the framework adds a 422 of its own
 shape to routes with parameters. Here every 4xx and 5xx response of every operation is given
 the `Problem` schema under `application/problem+json`, and the framework's validation-error
-schemas, then unused, are dropped.
+schemas, then unused, are dropped. Every operation that takes a body documents the 400 the
+framework answers when the body cannot be parsed at all (bytes that are not UTF-8, say).
 """
 
 from __future__ import annotations
@@ -33,6 +34,10 @@ def problem_openapi(app: FastAPI) -> dict[str, Any]:
     schemas["Problem"] = problem
     for path in document.get("paths", {}).values():
         for operation in path.values():
+            if "requestBody" in operation:
+                operation.setdefault("responses", {}).setdefault(
+                    "400", {"description": "Bad Request: the request body could not be read."}
+                )
             for code, response in operation.get("responses", {}).items():
                 if str(code)[0] in "45":
                     response["content"] = {PROBLEM_MEDIA_TYPE: {"schema": {"$ref": PROBLEM_REF}}}

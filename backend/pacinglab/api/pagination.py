@@ -35,9 +35,7 @@ def page_params(
     limit: Annotated[
         int, Query(ge=1, le=MAX_PAGE_LIMIT, description="How many items, at most.")
     ] = DEFAULT_PAGE_LIMIT,
-    offset: Annotated[
-        int, Query(ge=0, le=MAX_ID, description="How many items to skip.")
-    ] = 0,
+    offset: Annotated[int, Query(ge=0, le=MAX_ID, description="How many items to skip.")] = 0,
 ) -> PageParams:
     """The `limit` and `offset` query parameters."""
     return PageParams(limit=limit, offset=offset)

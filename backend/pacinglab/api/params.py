@@ -40,4 +40,3 @@ def id_query(description: str) -> Any:
 
 RowId = Annotated[int, Field(ge=1, le=MAX_ID)]
 """An id in a request body."""
-

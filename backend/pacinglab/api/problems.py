@@ -193,14 +193,13 @@ async def _http_exception(request: Request, error: Exception) -> JSONResponse:
 class _PathTemplate:
     """One path of the OpenAPI document: what it matches, and the methods it has."""
 
-    any_segment: re.Pattern[str]
-    whole_numbers: re.Pattern[str]
+    pattern: re.Pattern[str]
     methods: frozenset[str]
 
 
 def _path_templates(app: Any) -> list[_PathTemplate]:
-    """The paths of the app's OpenAPI document as patterns: `{name}` matching any segment, and
-    (`whole_numbers`) an integer parameter matching digits only. Made once per app."""
+    """The paths of the app's OpenAPI document as patterns, `{name}` matching a segment (digits
+    only for an integer parameter). Made once per app."""
     templates = getattr(app.state, "path_templates", None)
     if templates is not None:
         return templates
@@ -213,33 +212,26 @@ def _path_templates(app: Any) -> list[_PathTemplate]:
             for param in operation.get("parameters", [])
             if param.get("in") == "path" and param.get("schema", {}).get("type") == "integer"
         }
-        any_segment = whole_numbers = "^"
+        pattern = "^"
         for part in re.split(r"(\{[^}]+\})", template):
             if part.startswith("{"):
-                any_segment += "[^/]+"
-                whole_numbers += "[0-9]+" if part[1:-1] in integers else "[^/]+"
+                pattern += "[0-9]+" if part[1:-1] in integers else "[^/]+"
             else:
-                any_segment += re.escape(part)
-                whole_numbers += re.escape(part)
+                pattern += re.escape(part)
         templates.append(
-            _PathTemplate(
-                re.compile(any_segment + "$"),
-                re.compile(whole_numbers + "$"),
-                frozenset(m.upper() for m in operations),
-            )
+            _PathTemplate(re.compile(pattern + "$"), frozenset(m.upper() for m in operations))
         )
     app.state.path_templates = templates
     return templates
 
 
-def allowed_methods(request: Request, *, whole_numbers: bool = False) -> list[str]:
-    """Every method the API documents on the request's path, sorted; with
-    `whole_numbers`, only of paths whose integer parameters are digits there."""
+def allowed_methods(request: Request) -> list[str]:
+    """Every method the API documents on the request's path, sorted (`/solves/batch` has POST
+    only: "batch" is no solve id)."""
     path = request.scope["path"]
     methods: set[str] = set()
     for template in _path_templates(request.app):
-        pattern = template.whole_numbers if whole_numbers else template.any_segment
-        if pattern.match(path):
+        if template.pattern.match(path):
             methods |= template.methods
     return sorted(methods)
 
@@ -252,7 +244,7 @@ def _no_such_path(request: Request, issues: list[dict[str, Any]]) -> JSONRespons
     ):
         return None
     path = request.scope["path"]
-    allowed = allowed_methods(request, whole_numbers=True)
+    allowed = allowed_methods(request)
     if allowed:
         return problem_response(
             405,

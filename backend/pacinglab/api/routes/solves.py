@@ -223,7 +223,8 @@ def read_strategies(
     user: CurrentUser,
     db_session: SessionDep,
     blob_store: BlobStoreDep,
-    ride_test_id: Annotated[int | None, id_query("A `ride` lab test of the solve's athlete, to add.")
+    ride_test_id: Annotated[
+        int | None, id_query("A `ride` lab test of the solve's athlete, to add.")
     ] = None,
 ) -> StrategiesRead:
     """The optimal plan, the best constant power on the same course and day, and with

@@ -1,0 +1,334 @@
+"""Every reader against damaged and hostile input: it reads the file or refuses it with its own
+`InputError`, never another exception, within a time limit per file and in bounded memory.
+
+First the cases that once crashed (each with the exception it raised), then Hypothesis: bytes
+overwritten, cut off or inserted in files the tests generate (FIT, TCX, GPX, CSV, GeoJSON) and
+in the real files of ../shared/data (skipped when absent), and arbitrary bytes under each
+extension. Hypothesis runs derandomized with a fixed number of examples, so the suite sees the
+same files every run (about 30 s in all); `benchmarks/fuzz_readers.py` runs the same
+mutations for longer.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import tracemalloc
+from collections.abc import Callable
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from pacinglab.errors import InputError
+from pacinglab.io import read_activity_bytes
+from pacinglab.io.courses import read_course_bytes
+from pacinglab.io.file_kinds import MAX_JSON_DEPTH, json_depth
+
+from conftest import SHARED_DATA
+from writers import write_csv, write_fit, write_geojson, write_gpx, write_tcx
+
+TIME_LIMIT_MS = 5_000
+"""Per file: the largest real file (1 MB of GPX) reads in about 1 s here."""
+MEMORY_FACTOR = 40
+MEMORY_FLOOR_BYTES = 30_000_000
+"""Peak memory traced while reading a file of n bytes stays under 40 n + 30 MB: a 20 MB CSV
+reads in about 100 MB above its own bytes (benchmarks/bench_upload_memory.py)."""
+EXAMPLES = 40
+REAL_EXAMPLES = 6
+
+
+def _settings(examples: int) -> settings:
+    return settings(
+        max_examples=examples,
+        derandomize=True,
+        database=None,
+        deadline=TIME_LIMIT_MS,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+    )
+
+
+def read_activity_or_course(data: bytes, name: str) -> None:
+    """The reader a file of this name goes to: courses for .geojson, both for the others."""
+    if not name.endswith((".geojson", ".json")):
+        read_activity_bytes(data, name, require_power=False)
+    read_course_bytes(data, name)
+
+
+def assert_reads_or_refuses(read: Callable[[bytes, str], object], data: bytes, name: str) -> None:
+    """`read` returns, or raises InputError with a message, within the memory bound."""
+    tracemalloc.start()
+    try:
+        read(data, name)
+    except InputError as error:
+        assert str(error), "an InputError says what is wrong"
+    finally:
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+    assert peak < MEMORY_FACTOR * len(data) + MEMORY_FLOOR_BYTES, f"{name}: {peak} bytes"
+
+
+# -- the cases that crashed, one by one ---------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("data", "why"),
+    [
+        (b"time_s,power_w\n0,100\r1,200\n", "a bare CR inside (csv.Error: new-line character)"),
+        (b"time_s,power_w\r0,100\r1,200\r", "an old Mac export: CR only"),
+        (b"time_s,power_w\r\n0,100\r1,200\n", "CRLF, CR and LF mixed"),
+    ],
+)
+def test_csv_lines_may_end_in_cr(data: bytes, why: str) -> None:
+    series = read_activity_bytes(data, "mac.csv")
+    np.testing.assert_array_equal(series.time_s, [0.0, 1.0], err_msg=why)
+    np.testing.assert_array_equal(series.power_w, [100.0, 200.0], err_msg=why)
+
+
+def test_a_course_csv_may_end_its_lines_in_cr() -> None:
+    rows = "\r".join(f"{d},{100 + d / 100:.2f}" for d in range(0, 1001, 50))
+    course = read_course_bytes(f"distance_m,elevation_m\r{rows}\r".encode(), "mac.csv")
+    # 1000 m from the first row to the last, rising 1 m every 100 m
+    assert course.length_m == pytest.approx(1000.0)
+    assert course.elevation_m[-1] - course.elevation_m[0] == pytest.approx(10.0, abs=0.5)
+
+
+def test_epoch_milliseconds_are_read_as_unix_time() -> None:
+    # 1.7e12 ms is 2023-11-14T22:13:20Z; the second row is 1.5 s later (it raised "year 55840
+    # is out of range" when read as seconds)
+    series = read_activity_bytes(b"time,power\n1.7e12,100\n1700000001500,110\n", "ms.csv")
+    assert series.start_time == datetime(2023, 11, 14, 22, 13, 20, tzinfo=UTC)
+    np.testing.assert_allclose(series.time_s, [0.0, 1.5])
+
+
+def test_epoch_seconds_stay_seconds() -> None:
+    series = read_activity_bytes(b"time,power\n1700000000,100\n1700000002,110\n", "s.csv")
+    assert series.start_time == datetime(2023, 11, 14, 22, 13, 20, tzinfo=UTC)
+    np.testing.assert_allclose(series.time_s, [0.0, 2.0])
+
+
+@pytest.mark.parametrize("time", ["1e300", "1e14", "123456789012345678"])
+def test_a_time_too_large_for_any_clock_is_refused_naming_its_line(time: str) -> None:
+    # 1e300 raised OverflowError ("timestamp out of range"); 1e14 ms is past the year 5000
+    data = f"time,power\n0,100\n{time},110\n".encode()
+    with pytest.raises(InputError, match=f"has the time {time} at line 3, too large"):
+        read_activity_bytes(data, "big.csv")
+
+
+def test_a_clock_time_that_overflows_is_a_malformed_row() -> None:
+    # 1e308 minutes is infinite seconds: the row is skipped, not a ride of infinite length
+    data = b"time,power\n0,100\n1e308:00:00,50\n2,110\n"
+    series = read_activity_bytes(data, "clock.csv")
+    np.testing.assert_array_equal(series.time_s, [0.0, 2.0])
+    assert series.repairs[0] == "skipped the malformed row (line 3)"
+
+
+def test_a_recording_spanning_decades_is_refused() -> None:
+    # a damaged timestamp 40 years on: 1 Hz power would be 1.26e9 samples (10 GB)
+    data = b"time,power\n1700000000,100\n2962044800,110\n"  # 14607 days = 1262044800 s
+    with pytest.raises(InputError, match=r"spans 14607 days .* a timestamp is damaged"):
+        read_activity_bytes(data, "far.csv")
+
+
+def test_fitcsv_timestamps_outside_32_bits_are_refused() -> None:
+    header = "Type,Local Number,Message,Field 1,Value 1,Units 1,Field 2,Value 2,Units 2\n"
+    row = "Data,1,record,timestamp,{},s,power,200,watts\n"
+    data = (header + row.format(1e300) + row.format(1e300 + 1)).encode()
+    with pytest.raises(InputError, match="not a FIT time"):
+        read_activity_bytes(data, "dump.csv")
+
+
+def _nested(depth: int) -> str:
+    return "[" * depth + "]" * depth
+
+
+@pytest.mark.parametrize(
+    ("document", "depth"),
+    [
+        (_nested(200_000), 200_000),  # RecursionError in json.loads
+        ('{"type":"LineString","coordinates":[[5,45,1],' + _nested(5_000) + "]}", 5_002),
+        ('{"type":"Feature","properties":{"a":' + _nested(101) + "}}", 103),
+    ],
+)
+@pytest.mark.parametrize("name", ["deep.geojson", "deep.json", "deep"])
+def test_deeply_nested_json_is_refused_before_parsing(document: str, depth: int, name: str):
+    with pytest.raises(InputError, match=f"nests arrays and objects {depth} levels deep"):
+        read_course_bytes(document.encode(), name)
+
+
+def test_an_activity_that_is_deep_json_is_not_an_activity() -> None:
+    with pytest.raises(InputError, match="is not an activity file this program reads"):
+        read_activity_bytes(_nested(200_000).encode(), "deep")
+
+
+@pytest.mark.parametrize(
+    ("text", "depth"),
+    [
+        ("1", 0),
+        ("[]", 1),
+        ('{"a": [1, {"b": []}]}', 4),
+        ('["[[[[", "\\"]]]"]', 1),  # brackets inside strings, escaped quotes included
+        ('{"é": ["ü"]}', 2),
+    ],
+)
+def test_json_depth_counts_brackets_outside_strings(text: str, depth: int) -> None:
+    assert json_depth(text.encode()) == depth
+    assert depth <= MAX_JSON_DEPTH
+
+
+def test_a_fit_file_with_a_damaged_field_size_is_refused(tmp_path: Path) -> None:
+    # the timestamp field of the record definition (offset 44: after the 14-byte header, the
+    # 15-byte file_id definition, its 8-byte message and the record definition's 6 bytes)
+    # claims 3 bytes instead of 4; fitdecode raised TypeError
+    data = bytearray(
+        write_fit(tmp_path / "s.fit", np.arange(60.0), np.full(60, 200.0)).read_bytes()
+    )
+    assert data[43:46] == bytes([253, 4, 0x86])
+    data[44] = 3
+    with pytest.raises(InputError, match=r"s\.fit is a damaged FIT file whose messages cannot be"):
+        read_activity_bytes(bytes(data), "s.fit")
+
+
+def test_real_fit_files_with_12_bytes_damaged_are_refused_as_damaged(shared_data: Path) -> None:
+    # seed 1 damages the Edge 810 and Weather XDATA rides in places that made fitdecode raise
+    # `ValueError: size` (a 500, and "internal error" in `pacinglab info`)
+    rng = random.Random(1)
+    refused = 0
+    for path in sorted((shared_data / "rides").glob("*.fit")):
+        original = path.read_bytes()
+        for _ in range(5):
+            data = bytearray(original)
+            for _ in range(12):
+                data[rng.randrange(len(data))] = rng.randrange(256)
+            with pytest.raises(InputError, match=r"FIT (file|checksum)"):
+                read_activity_bytes(bytes(data), path.name)
+            refused += 1
+    assert refused == 5 * len(list((shared_data / "rides").glob("*.fit")))
+
+
+# -- Hypothesis: mutated generated files ----------------------------------------------------
+
+
+def _generated_files(folder: Path) -> dict[str, bytes]:
+    """One small file of each format, made by the tests' writers."""
+    time_s = np.arange(0.0, 120.0)
+    power_w = 200.0 + 50.0 * np.sin(time_s / 10.0)
+    lat = 45.0 + 1e-4 * time_s
+    lon = 5.0 + 1e-4 * time_s
+    ele = 100.0 + 0.1 * time_s
+    distance = 10.0 * time_s
+    channels = {"latitude_deg": lat, "longitude_deg": lon, "altitude_m": ele}
+    line = [[float(x), float(y), float(z)] for x, y, z in zip(lon, lat, ele, strict=True)]
+    return {
+        "ride.fit": write_fit(folder / "r.fit", time_s, power_w, **channels).read_bytes(),
+        "ride.tcx": write_tcx(folder / "r.tcx", time_s, power_w, **channels).read_bytes(),
+        "ride.gpx": write_gpx(folder / "r.gpx", time_s, power_w, **channels).read_bytes(),
+        "ride.csv": write_csv(
+            folder / "r.csv", time_s, power_w, distance_m=distance, altitude_m=ele
+        ).read_bytes(),
+        "route.geojson": write_geojson(folder / "r.geojson", [line[:60], line[60:]]).read_bytes(),
+        "route.json": json.dumps({"type": "LineString", "coordinates": line}).encode(),
+    }
+
+
+@st.composite
+def mutated(draw: st.DrawFn, data: bytes) -> bytes:
+    """`data` with a few bytes overwritten, a run inserted or deleted, or its end cut off."""
+    damaged = bytearray(data)
+    for _ in range(draw(st.integers(1, 4))):
+        kind = draw(st.sampled_from(["overwrite", "insert", "delete", "truncate"]))
+        if not damaged:
+            break
+        at = draw(st.integers(0, len(damaged) - 1))
+        if kind == "overwrite":
+            for offset in range(draw(st.integers(1, 12))):
+                damaged[(at + offset) % len(damaged)] = draw(st.integers(0, 255))
+        elif kind == "insert":
+            damaged[at:at] = draw(
+                st.one_of(
+                    st.binary(min_size=1, max_size=16),
+                    st.sampled_from([b"\r", b"\x00", b"[[[[", b"1e300", b"-", b"<x>", b'"']),
+                )
+            )
+        elif kind == "delete":
+            del damaged[at : at + draw(st.integers(1, 64))]
+        else:
+            del damaged[at:]
+    return bytes(damaged)
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[str, bytes]:
+    return _generated_files(tmp_path_factory.mktemp("fuzz-readers"))
+
+
+@pytest.mark.parametrize(
+    "name", ["ride.fit", "ride.tcx", "ride.gpx", "ride.csv", "route.geojson", "route.json"]
+)
+def test_mutated_generated_files_read_or_are_refused(generated: dict[str, bytes], name: str):
+    data = generated[name]
+    read_activity_or_course(data, name)  # the undamaged file reads
+
+    @_settings(EXAMPLES)
+    @given(damaged=mutated(data))
+    def run(damaged: bytes) -> None:
+        assert_reads_or_refuses(read_activity_or_course, damaged, name)
+
+    run()
+
+
+@pytest.mark.parametrize("name", ["x.fit", "x.tcx", "x.gpx", "x.csv", "x.geojson", "x"])
+def test_arbitrary_bytes_are_refused_or_read(name: str) -> None:
+    @_settings(EXAMPLES)
+    @given(data=st.binary(max_size=2_000))
+    def run(data: bytes) -> None:
+        assert_reads_or_refuses(read_activity_or_course, data, name)
+
+    run()
+
+
+@pytest.mark.parametrize("name", ["x.csv", "x.geojson", "x.gpx"])
+def test_arbitrary_text_is_refused_or_read(name: str) -> None:
+    alphabet = st.sampled_from([*'0123456789.,;:-+eE\t\r\n "[]{}<>/TZ', "lat", "ele"])
+    header = {
+        "x.csv": "time,power,distance,lat,lon,ele\n",
+        "x.geojson": '{"type":"LineString","coordinates":',
+        "x.gpx": '<gpx><trk><trkseg><trkpt lat="45" lon="5"><ele>',
+    }[name]
+
+    @_settings(EXAMPLES)
+    @given(text=st.lists(alphabet, max_size=400).map("".join))
+    def run(text: str) -> None:
+        assert_reads_or_refuses(read_activity_or_course, (header + text).encode(), name)
+
+    run()
+
+
+# -- Hypothesis: mutated real files ----------------------------------------------------------
+
+REAL_FILES = [
+    "rides/null_compressed_speed_dist.fit",
+    "rides/Edge810-Vector-2013-08-16-15-35-10.fit",
+    "tests/peripedal-step-test.csv",
+    "tests/bsx-ramp-test-fitcsv.csv",
+    "courses/tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin.geojson",
+]
+
+
+@pytest.mark.parametrize("relative", REAL_FILES)
+def test_mutated_real_files_read_or_are_refused(relative: str) -> None:
+    path = SHARED_DATA / relative
+    if not path.is_file():
+        pytest.skip(f"real data file {path} is absent (../shared/data sits beside the project)")
+    data = path.read_bytes()
+    read = read_course_bytes if path.suffix == ".geojson" else read_activity_bytes
+
+    @_settings(REAL_EXAMPLES)
+    @given(damaged=mutated(data))
+    def run(damaged: bytes) -> None:
+        assert_reads_or_refuses(read, damaged, path.name)
+
+    run()
