@@ -8,7 +8,7 @@ from typing import Annotated, Any, Generic, TypeVar
 from fastapi import Depends, Query
 from pydantic import BaseModel
 
-from pacinglab.api.params import MAX_ID
+from pacinglab.api.params import MAX_OFFSET
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, MAX_PAGE_LIMIT
 from pacinglab.db.pagination import Page as RowPage
 
@@ -35,7 +35,7 @@ def page_params(
     limit: Annotated[
         int, Query(ge=1, le=MAX_PAGE_LIMIT, description="How many items, at most.")
     ] = DEFAULT_PAGE_LIMIT,
-    offset: Annotated[int, Query(ge=0, le=MAX_ID, description="How many items to skip.")] = 0,
+    offset: Annotated[int, Query(ge=0, le=MAX_OFFSET, description="How many items to skip.")] = 0,
 ) -> PageParams:
     """The `limit` and `offset` query parameters."""
     return PageParams(limit=limit, offset=offset)

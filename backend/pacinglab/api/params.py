@@ -1,10 +1,11 @@
 """Ids and other whole numbers in paths, queries and bodies, each bounded so that no value can
 reach the database that it cannot store.
 
-SQLite's INTEGER and PostgreSQL's BIGINT hold signed 64-bit numbers: an id of 2^63 or more
-made the database driver raise OverflowError (a 500). Every id is therefore declared from 1 to
-`MAX_ID` = 2^63 - 1, and a value outside is refused with 422 by request validation, as the
-OpenAPI document says (`minimum`, `maximum`).
+An id of 2^63 or more made SQLite's driver raise OverflowError (a 500), and the id columns are
+INTEGER, which PostgreSQL keeps in 32 bits ("integer out of range" from 2^31). Every id is
+therefore declared from 1 to `MAX_ID` = 2^31 - 1, the range both databases hold, and a value
+outside is refused with 422 by request validation, as the OpenAPI document says (`minimum`,
+`maximum`). A page's `offset` may go to `MAX_OFFSET` = 2^63 - 1 (both take a 64-bit OFFSET).
 
 A path segment that is not a whole number where an id belongs names no resource: the problem
 handlers answer it as if no route had matched (`pacinglab.api.problems`), so `GET /solves/batch`
@@ -18,8 +19,10 @@ from typing import Annotated, Any
 from fastapi import Path, Query
 from pydantic import Field
 
-MAX_ID = 2**63 - 1
-"""The largest id a row can have: a signed 64-bit integer."""
+MAX_ID = 2**31 - 1
+"""The largest id a row can have: a signed 32-bit integer (PostgreSQL's INTEGER)."""
+MAX_OFFSET = 2**63 - 1
+"""The largest offset of a page: a signed 64-bit integer."""
 
 
 def _path_id(what: str) -> Any:

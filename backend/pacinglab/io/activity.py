@@ -107,7 +107,7 @@ def _read(data: bytes, name: str, suffix: str, require_power: bool) -> ActivityS
     """
     try:
         series = repair_series(_read_series(data, name, suffix))
-    except InputError:
+    except (InputError, MemoryError):
         raise
     except Exception as error:
         logger.warning("reading %s failed", name, exc_info=error)

@@ -133,7 +133,7 @@ def _read(
         raise ValueError("spacing_m must be positive and smoothing_m not negative")
     try:
         return _read_course(data, source, suffix, stem, spacing_m, smoothing_m)
-    except InputError:
+    except (InputError, MemoryError):
         raise
     except Exception as error:
         logger.warning("reading course %s failed", source, exc_info=error)

@@ -85,6 +85,8 @@ def read_fit(data: bytes, name: str) -> ActivitySeries:
             f"{name} is a damaged FIT file that cannot be decoded ({error}); "
             "copy or export it from the device again"
         ) from error
+    except MemoryError:
+        raise
     except Exception as error:  # damaged bytes make fitdecode raise ValueError, struct.error, …
         raise InputError(
             f"{name} is a damaged FIT file whose messages cannot be decoded "
