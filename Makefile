@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint format browser bench bench-api clean
+.PHONY: install run test lint format browser bench bench-api fuzz clean
 
 install: $(STAMP)
 
@@ -59,6 +59,12 @@ bench: install
 
 bench-api: install
 	$(BIN)/python benchmarks/bench_api.py
+	$(BIN)/python benchmarks/bench_upload_memory.py
+
+# The readers on randomly damaged files for FUZZ_SECONDS (the test suite's run is shorter).
+FUZZ_SECONDS ?= 240
+fuzz: install
+	$(BIN)/python benchmarks/fuzz_readers.py --seconds $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,7 +1,8 @@
 """A longer fuzz run of the readers than the test suite's (tests/test_fuzz_readers.py).
 
 Seed files: one small file of each format written by the tests' writers (FIT, TCX, GPX, CSV,
-GeoJSON), and the real files of ../shared/data where that folder is present. Each try takes a
+GeoJSON), and, where ../shared/data is present, the real files the tests fuzz plus every real
+ride (all FIT rides and the 1 MB GPX). Each try takes a
 seed file and damages it the ways the tests do: 1 to 4 edits, each overwriting up to 12 bytes,
 inserting a short run (random bytes, a bare CR, a NUL, brackets, "1e300", …), deleting up to 64
 bytes, or cutting the file off; one try in ten is random bytes under a format's extension.
@@ -37,6 +38,7 @@ SHARED_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 INSERTS = (b"\r", b"\x00", b"[[[[", b"1e300", b"-", b"<x>", b'"', b"\r\n", b"]]}")
 SHOWN_CRASHES = 5
 TRACE_EVERY = 20
+GPX_RIDE = "rides/UrbanBiker2019-04-18_16-12.gpx"
 
 
 def damage(data: bytes, rng: random.Random) -> bytes:
@@ -86,6 +88,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         seeds = _generated_files(Path(folder))
     real = [SHARED_DATA / relative for relative in REAL_FILES]
+    real += [*sorted((SHARED_DATA / "rides").glob("*.fit")), SHARED_DATA / GPX_RIDE]
+    real = list(dict.fromkeys(real))
     seeds.update({path.name: path.read_bytes() for path in real if path.is_file()})
     print(f"{len(seeds)} seed files ({sum(p.is_file() for p in real)} real), seed {options.seed}")
 

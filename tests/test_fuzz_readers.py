@@ -32,6 +32,7 @@ from pacinglab.errors import InputError
 from pacinglab.io import read_activity_bytes
 from pacinglab.io.courses import read_course_bytes
 from pacinglab.io.file_kinds import MAX_JSON_DEPTH, json_depth
+from pacinglab.io.plans import parse_power_plan
 
 from conftest import SHARED_DATA
 from writers import write_csv, write_fit, write_geojson, write_gpx, write_tcx
@@ -121,6 +122,13 @@ def test_a_course_csv_may_end_its_lines_in_cr() -> None:
     # 1000 m from the first row to the last, rising 1 m every 100 m
     assert course.length_m == pytest.approx(1000.0)
     assert course.elevation_m[-1] - course.elevation_m[0] == pytest.approx(10.0, abs=0.5)
+
+
+def test_a_power_plan_may_end_its_lines_in_cr() -> None:
+    # csv.Error ("new-line character seen in unquoted field") before
+    distance_m, power_w = parse_power_plan("distance_m,power_w\r0,250\r\n100,300\r")
+    np.testing.assert_array_equal(distance_m, [0.0, 100.0])
+    np.testing.assert_array_equal(power_w, [250.0, 300.0])
 
 
 def test_epoch_milliseconds_are_read_as_unix_time() -> None:
@@ -345,10 +353,12 @@ def test_arbitrary_text_is_refused_or_read(name: str) -> None:
 
 
 # -- Hypothesis: mutated real files ----------------------------------------------------------
+# The smallest of each kind: a damaged FIT file is decoded to its end before its checksum
+# fails (0.2 s for this one, 0.6 s for the 148 kB Edge 810 ride, which
+# benchmarks/fuzz_readers.py adds with the other rides).
 
 REAL_FILES = [
     "rides/null_compressed_speed_dist.fit",
-    "rides/Edge810-Vector-2013-08-16-15-35-10.fit",
     "tests/peripedal-step-test.csv",
     "tests/bsx-ramp-test-fitcsv.csv",
     "courses/tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin.geojson",
@@ -369,3 +379,16 @@ def test_mutated_real_files_read_or_are_refused(relative: str) -> None:
         assert_reads_or_refuses(read, damaged, path.name)
 
     run()
+
+
+def test_pacinglab_info_on_a_damaged_fit_file_exits_2_saying_what_is_wrong(cli, tmp_path: Path):
+    # the field-size damage above made `pacinglab info` exit 1 with "internal error (TypeError)"
+    path = write_fit(tmp_path / "s.fit", np.arange(60.0), np.full(60, 200.0))
+    data = bytearray(path.read_bytes())
+    data[44] = 3
+    path.write_bytes(bytes(data))
+    code, _, err = cli("info", path)
+    assert code == 2
+    assert "s.fit is a damaged FIT file whose messages cannot be decoded" in err
+    assert "copy or export it from the device again" in err
+    assert "internal error" not in err

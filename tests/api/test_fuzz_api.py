@@ -36,6 +36,7 @@ from schemathesis.specs.openapi.checks import (
 
 from pacinglab.api import create_app
 from pacinglab.settings import Settings
+from pacinglab.users import service as users_service
 
 from .api_setup import (
     API,
@@ -101,7 +102,19 @@ def seeded(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]
             "solve_id": solve.json()["id"],
             "token_id": coach.token_id,
         }
-        yield {"client": client, "headers": headers, "ids": ids}
+        yield {"client": client, "headers": headers, "ids": ids, "coach_id": coach.user_id}
+
+
+@pytest.fixture
+def signed_in(seeded: dict[str, Any]) -> dict[str, Any]:
+    """`seeded` with headers of a new API token of the coach: a test before may have signed
+    the coach out everywhere."""
+    runtime = seeded["client"].app.state.runtime
+    with runtime.session_factory() as db_session:
+        coach = users_service.get(db_session=db_session, user_id=seeded["coach_id"])
+        _, token = users_service.create_token(db_session=db_session, user=coach, name="fuzz")
+        db_session.commit()
+    return {**seeded, "headers": {"Authorization": f"Bearer {token}"}}
 
 
 def _operations(app_document: dict[str, Any]) -> list[Any]:
@@ -183,12 +196,12 @@ def _exercise(operation: Any, seeded: dict[str, Any], mode: GenerationMode) -> l
     return failures
 
 
-def test_every_operation_answers_as_documented(seeded: dict[str, Any]) -> None:
+def test_every_operation_answers_as_documented(signed_in: dict[str, Any]) -> None:
     """No server error and no answer outside the document, for any generated request."""
     failures: list[str] = []
-    for operation in _operations(seeded["client"].app.openapi()):
+    for operation in _operations(signed_in["client"].app.openapi()):
         for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):
-            failures.extend(_exercise(operation, seeded, mode))
+            failures.extend(_exercise(operation, signed_in, mode))
     shown = "\n\n".join(failures[:10])
     assert not failures, f"{len(failures)} answers failed the checks:\n{shown}"
 
@@ -196,13 +209,13 @@ def test_every_operation_answers_as_documented(seeded: dict[str, Any]) -> None:
 METHODS = ("GET", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
 
 
-def test_a_method_a_path_lacks_is_405_listing_all_its_methods(seeded: dict[str, Any]) -> None:
+def test_a_method_a_path_lacks_is_405_listing_all_its_methods(signed_in: dict[str, Any]) -> None:
     """RFC 9110 §15.5.6: a 405 carries `Allow` with the methods the resource has. Each
     documented path, at the seeded ids, is sent every method it does not document; `Allow`
     must name exactly the methods the document gives the path (before, only those of one of
     its routes: `PUT /athletes/1` said `Allow: GET`, and `GET /solves/batch` was a 422 about
     solve "batch")."""
-    client, headers, ids = seeded["client"], seeded["headers"], seeded["ids"]
+    client, headers, ids = signed_in["client"], signed_in["headers"], signed_in["ids"]
     wrong: list[str] = []
     for template, item in client.app.openapi()["paths"].items():
         documented = sorted(method.upper() for method in item)

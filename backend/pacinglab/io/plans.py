@@ -9,14 +9,13 @@ to the finish.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from pathlib import Path
 
 import numpy as np
 
 from pacinglab.errors import InputError
+from pacinglab.io.text_tables import normalise_line_endings, table_rows
 from pacinglab.ranges import range_message
 
 DISTANCE_COLUMNS = {
@@ -42,9 +41,13 @@ def read_power_plan(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def parse_power_plan(text: str, *, source: str = "plan") -> tuple[np.ndarray, np.ndarray]:
-    """Parse the text of a plan file (see the module docstring)."""
-    rows = list(csv.reader(io.StringIO(text)))
-    rows = [row for row in rows if any(cell.strip() for cell in row)]
+    """Parse the text of a plan file (see the module docstring); lines may end in LF, CRLF or a
+    bare CR."""
+    rows = [
+        row
+        for _, row in table_rows(normalise_line_endings(text), ",", source)
+        if any(cell.strip() for cell in row)
+    ]
     if not rows:
         raise InputError(f"{source}: the plan is empty; write a header distance_m,power_w")
     header = [cell.strip().lower() for cell in rows[0]]
