@@ -1,6 +1,7 @@
 """Schemathesis against the OpenAPI document: every operation, with generated requests.
 
-The service runs on a fresh SQLite database seeded through the API with one of each thing a
+The service runs on a fresh database (SQLite, and PostgreSQL where a server is reachable)
+seeded through the API with one of each thing a
 path can name: a coach (whose API token authenticates every request), an athlete, a course, a
 fitted 3MT lab test and a done solve. Requests are generated from the document (valid input,
 `GenerationMode.POSITIVE`, and invalid input, `NEGATIVE`); the path ids are the seeded ones, so
@@ -12,11 +13,12 @@ Every answer must pass Schemathesis' response conformance checks: no 5xx
 (`not_a_server_error`), a status the operation documents, the documented content type and
 headers, and a body that validates against the documented schema. Hypothesis runs
 derandomized, without its example database, with a fixed number of examples per operation:
-the same requests every run, about 40 s in all.
+the same requests every run, about 15 s of CPU per database.
 """
 
 from __future__ import annotations
 
+import uuid
 import warnings
 from collections.abc import Iterator
 from typing import Any
@@ -33,6 +35,7 @@ from schemathesis.specs.openapi.checks import (
     response_schema_conformance,
     status_code_conformance,
 )
+from sqlalchemy import create_engine, text
 
 from pacinglab.api import create_app
 from pacinglab.settings import Settings
@@ -47,12 +50,13 @@ from .api_setup import (
     upload_test,
     wait_until,
 )
+from databases import POSTGRES_URL, _postgres_unreachable
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # the test client warns of its httpx transport
     from fastapi.testclient import TestClient
 
-EXAMPLES = {GenerationMode.POSITIVE: 12, GenerationMode.NEGATIVE: 6}
+EXAMPLES = {GenerationMode.POSITIVE: 10, GenerationMode.NEGATIVE: 5}
 CHECKS = [
     not_a_server_error,
     status_code_conformance,
@@ -64,12 +68,43 @@ RUN_LAST = ("POST /api/v1/users/me/sign-out-everywhere", "POST /api/v1/users/me/
 COURSE_M = 1_000.0  # a short course, so the seeded solve is done in a second or two
 
 
+@pytest.fixture(scope="module", params=["sqlite", "postgresql"])
+def module_database(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[str]:
+    """A database of this module's own: a SQLite file, or a PostgreSQL schema (skipped, with
+    the reason, when no server is reachable), as tests/databases.py makes them per test."""
+    if request.param == "sqlite":
+        yield f"sqlite:///{tmp_path_factory.mktemp('fuzz-db') / 'pacinglab.db'}"
+        return
+    reason = _postgres_unreachable()
+    if reason is not None:
+        pytest.skip(reason)
+    schema = f"test_{uuid.uuid4().hex[:16]}"
+    admin = create_engine(POSTGRES_URL)
+    with admin.begin() as connection:
+        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
+    separator = "&" if "?" in POSTGRES_URL else "?"
+    try:
+        yield f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}"
+    finally:
+        with admin.begin() as connection:
+            connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))
+        admin.dispose()
+
+
 @pytest.fixture(scope="module")
-def seeded(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
+def seeded(
+    module_database: str, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[dict[str, Any]]:
     """A running service with one row of each kind; the client, headers and ids."""
     folder = tmp_path_factory.mktemp("fuzz-api")
     app_settings = Settings(
-        env="development", data_dir=folder / "data", workers=2, max_upload_bytes=200_000
+        env="development",
+        database_url=module_database,
+        data_dir=folder / "data",
+        workers=2,
+        max_upload_bytes=200_000,
     )
     with TestClient(create_app(app_settings)) as client:
         coach = make_person(client.app.state.runtime, "coach@example.org")

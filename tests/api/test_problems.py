@@ -102,7 +102,9 @@ def test_errors_are_problem_documents(client, runtime: Runtime) -> None:
         "errors"
     ]
     # a path id that is not digits names no resource (pacinglab.api.params)
-    assert_problem(client.get(f"{API}/athletes/abc", headers=coach.headers), 404, "ids are digits")
+    assert_problem(
+        client.get(f"{API}/athletes/abc", headers=coach.headers), 404, "an id in a path is a whole"
+    )
     bad_json = client.post(
         f"{API}/athletes",
         content=b"{not json",

@@ -176,8 +176,6 @@ async def _http_exception(request: Request, error: Exception) -> JSONResponse:
     headers = dict(error.headers) if error.headers else None
     if error.status_code == 404 and detail == "Not Found":
         detail = f"no route {request.url.path}; the API is under /api/v1 (see /docs)"
-        if request.url.path.startswith("/api/v1/"):
-            detail = f"no route {request.url.path}; its paths are listed at /docs (ids are digits)"
     elif error.status_code == 405:
         allowed = allowed_methods(request)
         if allowed:
@@ -251,7 +249,9 @@ def _no_such_path(request: Request, issues: list[dict[str, Any]]) -> JSONRespons
             f"{request.method} is not allowed on {path}; it allows {', '.join(allowed)}",
             headers={"Allow": ", ".join(allowed)},
         )
-    return problem_response(404, f"no route {path}; its paths are listed at /docs (ids are digits)")
+    return problem_response(
+        404, f"no route {path}; an id in a path is a whole number from 1 (the paths are at /docs)"
+    )
 
 
 async def _validation_error(request: Request, error: Exception) -> JSONResponse:

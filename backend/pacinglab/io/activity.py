@@ -115,11 +115,12 @@ def _read(data: bytes, name: str, suffix: str, require_power: bool) -> ActivityS
             f"{name} could not be read ({type(error).__name__}: {str(error)[:80]}); the file "
             f"is damaged or is not what its name says: {EXPORT_HINT}"
         ) from error
-    if series.duration_s > MAX_RECORDING_S:
+    if not series.duration_s <= MAX_RECORDING_S:  # NaN and infinity too
+        days = series.duration_s / 86400
         raise InputError(
-            f"{name} spans {series.duration_s / 86400:.0f} days from its first record to its "
-            f"last, more than the {MAX_RECORDING_S / 86400:.0f} days of any ride: a timestamp "
-            f"is damaged; {EXPORT_HINT}"
+            f"{name} spans {f'{days:.0f}' if days < 1e6 else f'{days:.1e}'} days from its first "
+            f"record to its last, more than the {MAX_RECORDING_S / 86400:.0f} days of any ride: "
+            f"a timestamp is damaged; {EXPORT_HINT}"
         )
     if require_power and (series.power_w is None or not np.isfinite(series.power_w).any()):
         raise InputError(_no_power_text(name, series))
