@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -70,7 +71,7 @@ class AthleteProfile(BaseModel):
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"{key} = {value!r} is not a number")
             if value != value or not (RANGES[key][0] <= value <= RANGES[key][1]):
-                raise ValueError(range_message(key, float(value)))
+                raise ValueError(range_message(key, _as_float(value)))
         a, b = data.get("recovery_a"), data.get("recovery_b_w")
         if (a is None) != (b is None):
             raise ValueError("recovery_a and recovery_b_w come together: give both or neither")
@@ -156,3 +157,12 @@ def update_athlete(path: str | Path, **values: float | None) -> AthleteProfile:
     profile = parse_athlete(current, source=str(path))
     save_athlete(profile, path)
     return profile
+
+
+def _as_float(value: int | float) -> float:
+    """`value` as a float for a message; an integer too large for one (10^400 in a JSON body)
+    is infinite."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf

@@ -66,6 +66,18 @@ def test_a_body_id_beyond_64_bits_is_a_422(client) -> None:
     assert problem["errors"][0]["loc"] == ["body", "athlete_id"]
 
 
+def test_a_profile_number_too_large_for_a_float_is_a_422_naming_it(client) -> None:
+    # 10^400 is a JSON integer Python cannot make a float of: OverflowError in the range check
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    body = '{"name": "Big", "profile": {"cp_w": 250, "awc_j": 20000, "mass_kg": 1%s}}' % ("0" * 400)
+    answer = client.post(
+        f"{API}/athletes",
+        content=body,
+        headers={**coach.headers, "Content-Type": "application/json"},
+    )
+    assert_problem(answer, 422, "mass_kg = inf is outside 30–150 kg")
+
+
 def test_the_document_bounds_every_id(client) -> None:
     """The OpenAPI document says what the service checks: ids from 1 to 2^31 - 1."""
     document = client.get("/openapi.json").json()
