@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import random
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime
@@ -30,6 +31,7 @@ except ImportError:  # not on Windows
 
 from pacinglab.errors import InputError
 from pacinglab.io import read_activity_bytes
+from pacinglab.io.activity import MAX_XML_DEPTH
 from pacinglab.io.courses import read_course_bytes
 from pacinglab.io.file_kinds import MAX_JSON_DEPTH, json_depth
 from pacinglab.io.plans import parse_power_plan
@@ -197,6 +199,26 @@ def test_deeply_nested_json_is_refused_before_parsing(document: str, depth: int,
 def test_an_activity_that_is_deep_json_is_not_an_activity() -> None:
     with pytest.raises(InputError, match="is not an activity file this program reads"):
         read_activity_bytes(_nested(200_000).encode(), "deep")
+
+
+def test_trackpoints_nested_in_each_other_are_refused_in_a_second() -> None:
+    # 100,000 levels (2.4 MB): the TCX reader reads each Trackpoint's descendants, so this took
+    # minutes (quadratic), holding a server thread
+    data = b"<TrainingCenterDatabase>" + b"<Trackpoint>" * 100_000 + b"</Trackpoint>" * 100_000
+    data += b"</TrainingCenterDatabase>"
+    started = time.perf_counter()
+    with pytest.raises(InputError, match=f"nests XML elements more than {MAX_XML_DEPTH} levels"):
+        read_activity_bytes(data, "nested.tcx")
+    assert time.perf_counter() - started < TIME_LIMIT_MS / 1000
+
+
+@pytest.mark.parametrize(("inner", "refused"), [(MAX_XML_DEPTH - 1, False), (MAX_XML_DEPTH, True)])
+def test_xml_may_nest_100_elements_deep(inner: int, refused: bool) -> None:
+    # the root and `inner` elements inside it: 100 levels are read, 101 refused
+    data = b"<gpx>" + b"<a>" * inner + b"</a>" * inner + b"</gpx>"
+    message = "nests XML elements" if refused else "without track or route points"
+    with pytest.raises(InputError, match=message):
+        read_activity_bytes(data, "deep.gpx")
 
 
 @pytest.mark.parametrize(

@@ -21,7 +21,8 @@ Repairs, each reported in `ActivitySeries.repairs` with its count:
 - Pauses: gaps of more than `PAUSE_S` = 5 s between records are counted and reported with
   their total and longest length; the samples are left as they are.
 
-A recording that spans more than `MAX_RECORDING_S` (30 days) is refused. Any failure of a
+A recording that spans more than `MAX_RECORDING_S` (30 days) is refused, and so is XML nested
+more than `MAX_XML_DEPTH` (100) elements deep. Any failure of a
 reader or its library on a damaged file (fitdecode raising `ValueError: size`, say) is answered
 as InputError naming the file, like every other refusal.
 """
@@ -53,6 +54,11 @@ logger = logging.getLogger(__name__)
 POWER_CAP_W = 3000.0
 SPIKE_MARGIN_W = 1000.0
 SPIKE_WINDOW = 5
+MAX_XML_DEPTH = 100
+"""The deepest nesting of XML elements a TCX or GPX file may have. A TCX watt reading is 9
+levels down (TrainingCenterDatabase, Activities, Activity, Lap, Track, Trackpoint, Extensions,
+TPX, Watts); 100,000 Trackpoints nested in each other took the TCX reader, which reads each
+one's descendants, minutes (quadratic time)."""
 MAX_RECORDING_S = 30 * 86400.0
 """The longest span a recording may have from its first record to its last (30 days, a stage
 race ridden as one file): a longer one has a damaged timestamp, and its 1 Hz power
@@ -330,6 +336,30 @@ def _no_power_text(name: str, series: ActivitySeries) -> str:
 
 
 def _parse_xml(data: bytes, name: str) -> Element:
+    """The root element, parsed by defusedxml; unsafe or broken XML, and XML nested deeper than
+    MAX_XML_DEPTH, is refused with InputError."""
+    root = _parse_xml_document(data, name)
+    if xml_deeper_than(root, MAX_XML_DEPTH):
+        raise InputError(
+            f"{name} nests XML elements more than {MAX_XML_DEPTH} levels deep, far more than any "
+            "TCX or GPX file needs; the file is damaged: export the activity again"
+        )
+    return root
+
+
+def xml_deeper_than(root: Element, limit: int) -> bool:
+    """Whether elements nest more than `limit` levels below and including `root` (walked
+    without recursion, and stopped at the first element past the limit)."""
+    stack = [(root, 1)]
+    while stack:
+        element, depth = stack.pop()
+        if depth > limit:
+            return True
+        stack.extend((child, depth + 1) for child in element)
+    return False
+
+
+def _parse_xml_document(data: bytes, name: str) -> Element:
     """The root element, parsed by defusedxml; unsafe or broken XML is refused with InputError."""
     try:
         return defusedxml.ElementTree.fromstring(data)
