@@ -466,11 +466,14 @@ def test_the_summary_gives_the_totals_the_warnings_and_each_km_numbered_from_1(o
         ],
     ]
     assert comparison.summary_lines()[2 + most].startswith(f"km {most + 1} (most lost): ")
-    assert comparison.kms[1].reason == {
-        100.0: "level with the optimal",
-        100.5: "lost 0.5 s",
-        99.5: "gained 0.5 s",
-    }[other_km_s[1]]
+    assert (
+        comparison.kms[1].reason
+        == {
+            100.0: "level with the optimal",
+            100.5: "lost 0.5 s",
+            99.5: "gained 0.5 s",
+        }[other_km_s[1]]
+    )
 
 
 @pytest.mark.parametrize(

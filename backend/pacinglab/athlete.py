@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -84,7 +85,7 @@ class AthleteProfile(BaseModel):
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise _KeyProblem(key, f"{key} = {value!r} is not a number")
             if value != value or not (RANGES[key][0] <= value <= RANGES[key][1]):
-                raise _KeyProblem(key, range_message(key, float(value)))
+                raise _KeyProblem(key, range_message(key, _as_float(value)))
         a, b = data.get("recovery_a"), data.get("recovery_b_w")
         if (a is None) != (b is None):
             raise _KeyProblem(
@@ -99,9 +100,10 @@ class AthleteProfile(BaseModel):
             )
         p_get = data.get("p_get_w")
         if p_get is not None and p_get >= data["cp_w"]:
-            raise ValueError(
+            raise _KeyProblem(
+                "p_get_w",
                 f"p_get_w = {p_get:g} W is not below cp_w = {data['cp_w']:g} W: the gas exchange "
-                "threshold lies below critical power; check both values"
+                "threshold lies below critical power; check both values",
             )
         return data
 
@@ -186,3 +188,12 @@ def update_athlete(path: str | Path, **values: float | None) -> AthleteProfile:
     profile = parse_athlete(current, source=str(path))
     save_athlete(profile, path)
     return profile
+
+
+def _as_float(value: int | float) -> float:
+    """`value` as a float for a message; an integer too large for one (10^400 in a JSON body)
+    is infinite."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf

@@ -14,6 +14,7 @@ from pacinglab.api.deps import (
     in_transaction,
 )
 from pacinglab.api.etag import ETagRoute
+from pacinglab.api.params import AthleteId
 from pacinglab.api.problems import error_responses
 from pacinglab.api.routes.auth import start_browser_session
 from pacinglab.athletes import invitations
@@ -37,7 +38,7 @@ router = APIRouter(tags=["invitations"], route_class=ETagRoute, responses=error_
     summary="Invite an athlete",
 )
 def create_invitation(
-    athlete_id: int,
+    athlete_id: AthleteId,
     body: InvitationCreate,
     request: Request,
     user: CurrentUser,
