@@ -34,9 +34,24 @@ def test_a_solve_beside_the_best_constant_power_and_a_ride(
     )
     queued = solve.json()
     assert queued["plan_formats"][:3] == [
-        {"format": "csv", "media_type": "text/csv", "label": "CSV"},
-        {"format": "json", "media_type": "application/json", "label": "JSON"},
-        {"format": "segments-csv", "media_type": "text/csv", "label": "Segments CSV"},
+        {"format": "csv", "media_type": "text/csv", "label": "CSV", "needs_positions": False},
+        {
+            "format": "json",
+            "media_type": "application/json",
+            "label": "JSON",
+            "needs_positions": False,
+        },
+        {
+            "format": "segments-csv",
+            "media_type": "text/csv",
+            "label": "Segments CSV",
+            "needs_positions": False,
+        },
+    ]
+    # the route's formats, which a course without positions cannot give
+    assert [f["format"] for f in queued["plan_formats"] if f["needs_positions"]] == [
+        "fitcourse",
+        "gpx",
     ]
     assert len(queued["plan_formats"]) == 11  # tests/api/test_plan_downloads.py reads each
     early = client.get(f"{API}/solves/{queued['id']}/strategies", headers=headers)
@@ -44,7 +59,11 @@ def test_a_solve_beside_the_best_constant_power_and_a_ride(
     done = wait_until(client, solve.headers["location"], headers)
     assert done["status"] == "done", done["error"]
     for entry in done["plan_formats"]:
-        if entry["format"] in ("gpx", "fitcourse"):
+        if entry["needs_positions"]:
+            plan = client.get(
+                f"{API}/solves/{done['id']}/plan?format={entry['format']}", headers=headers
+            )
+            assert plan.status_code == 422 and "no positions" in plan.json()["detail"]
             continue  # the route: this course has no positions
         plan = client.get(
             f"{API}/solves/{done['id']}/plan?format={entry['format']}", headers=headers

@@ -1,7 +1,8 @@
 """Every file a segmented plan is written as, in one table: the format's name (`--format` of
 `pacinglab plan`, `?format=` of `GET /api/v1/solves/{id}/plan`), its media type, a label that
-names it, the file name's ending, and whether it needs the course (the route for GPX and the
-FIT course, the elevation profile for the printable sheet).
+names it, the file name's ending, whether it needs the course (the route for GPX and the
+FIT course, the elevation profile for the printable sheet), and whether it needs the course's
+positions (the route: GPX and the FIT course).
 
 ZWO and MRC powers are fractions of FTP, written with FTP = CP (`ftp_note`).
 """
@@ -26,6 +27,7 @@ class PlanFileFormat:
     suffix: str
     needs_course: bool = False
     ftp_is_cp: bool = False
+    needs_positions: bool = False
 
 
 FIT_MEDIA_TYPE = "application/vnd.ant.fit"
@@ -34,8 +36,17 @@ SEGMENT_FILE_FORMATS = (
     PlanFileFormat("segments-csv", "text/csv", "Segments CSV", "segments.csv"),
     PlanFileFormat("segments-json", "application/json", "Segments JSON", "segments.json"),
     PlanFileFormat("fit", FIT_MEDIA_TYPE, "FIT workout", "workout.fit"),
-    PlanFileFormat("fitcourse", FIT_MEDIA_TYPE, "FIT course", "course.fit", needs_course=True),
-    PlanFileFormat("gpx", "application/gpx+xml", "GPX", "plan.gpx", needs_course=True),
+    PlanFileFormat(
+        "fitcourse",
+        FIT_MEDIA_TYPE,
+        "FIT course",
+        "course.fit",
+        needs_course=True,
+        needs_positions=True,
+    ),
+    PlanFileFormat(
+        "gpx", "application/gpx+xml", "GPX", "plan.gpx", needs_course=True, needs_positions=True
+    ),
     PlanFileFormat("zwo", "application/xml", "ZWO (Zwift)", "plan.zwo", ftp_is_cp=True),
     PlanFileFormat("erg", "text/plain", "ERG", "plan.erg"),
     PlanFileFormat("mrc", "text/plain", "MRC", "plan.mrc", ftp_is_cp=True),

@@ -18,13 +18,18 @@ from pacinglab.plans.files import SEGMENT_FILE_FORMATS
 PLAN_COLUMNS = ("distance_m", "power_w", "speed_mps", "time_s", "w_j", "mode")
 
 STEP_FORMATS = (
-    {"format": "csv", "media_type": "text/csv", "label": "CSV"},
-    {"format": "json", "media_type": "application/json", "label": "JSON"},
+    {"format": "csv", "media_type": "text/csv", "label": "CSV", "needs_positions": False},
+    {"format": "json", "media_type": "application/json", "label": "JSON", "needs_positions": False},
 )
 """The solution's own steps (this module), one row per step."""
 
 PLAN_FORMATS = STEP_FORMATS + tuple(
-    {"format": entry.format, "media_type": entry.media_type, "label": entry.label}
+    {
+        "format": entry.format,
+        "media_type": entry.media_type,
+        "label": entry.label,
+        "needs_positions": entry.needs_positions,
+    }
     for entry in SEGMENT_FILE_FORMATS
 )
 """The formats `GET /solves/{id}/plan?format=` offers, as the solve document lists them: the

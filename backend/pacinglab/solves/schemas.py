@@ -97,6 +97,11 @@ class PlanFormat(BaseModel):
     format: str
     media_type: str
     label: str
+    needs_positions: bool = Field(
+        default=False,
+        description="It draws the route, so it needs a course with positions (latitude_deg "
+        "and longitude_deg in GET /courses/{id}); 422 for a course without them.",
+    )
 
 
 class SolveRead(SolveSummary):
