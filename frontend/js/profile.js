@@ -7,6 +7,13 @@ export const PROFILE_KEYS = [
   { key: "alpha_per_s", label: "Power-limit slope (alpha)", unit: "1/s", digits: 4 },
   { key: "recovery_a", label: "Recovery slope (a)", unit: "", digits: 4 },
   { key: "recovery_b_w", label: "Recovery offset (b)", unit: "W", digits: 1 },
+  {
+    key: "p_get_w",
+    label: "Power at the gas exchange threshold (P_GET)",
+    unit: "W",
+    digits: 0,
+    hint: "From a ramp test with gas exchange; below CP. The interval tests need it.",
+  },
   { key: "mass_kg", label: "Rider mass", unit: "kg", digits: 1 },
   { key: "bike_mass_kg", label: "Bike mass", unit: "kg", digits: 1 },
   { key: "cda_m2", label: "Drag area (CdA)", unit: "m²", digits: 3 },

@@ -398,8 +398,10 @@ def test_the_plan_downloads_in_each_format_the_solve_offers(coach_page, site: Si
     page = coach_page
     page.goto(f"/solves/{site.solve_id}")
     page.locator(".downloads a").first.wait_for(timeout=60_000)
+    # the demo course has no positions: FIT course and GPX are shown without a link
+    # (tests/browser/test_athlete_tools.py)
     assert page.locator(".downloads a").all_inner_texts() == [
-        "CSV", "JSON", "Segments CSV", "Segments JSON", "FIT workout", "FIT course", "GPX",
+        "CSV", "JSON", "Segments CSV", "Segments JSON", "FIT workout",
         "ZWO (Zwift)", "ERG", "MRC", "Printable sheet (HTML)",
     ]  # fmt: skip
     with page.expect_download() as download:

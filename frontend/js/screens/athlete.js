@@ -4,6 +4,7 @@ import { button, field, fileField, numberOrText, onSubmit, select } from "../for
 import { when } from "../format.js";
 import { PROFILE_KEYS, SOURCE_TEXT } from "../profile.js";
 import { empty, quantity, statusTag } from "./parts.js";
+import { intervalRefusal, protocolsSection } from "./protocols.js";
 
 export const TEST_KINDS = [
   ["3mt", "3MT (3-minute all-out test)"],
@@ -12,13 +13,15 @@ export const TEST_KINDS = [
 ];
 
 // An athlete: the profile with units and where each value came from, editing it (their
-// coach), their lab tests and uploading more.
+// coach), their lab tests and uploading more, the tests as trainer workouts, and (their
+// coach) an invitation to an account of their own.
 export async function athletePage({ user, id }) {
   show("Athlete", h("h1", null, "Athlete"), loading("the athlete"));
   const athlete = await api(`/athletes/${id}`);
-  const [history, tests] = await Promise.all([
+  const [history, tests, refusal] = await Promise.all([
     all(`/athletes/${id}/history`),
     all(`/tests?athlete_id=${id}`),
+    intervalRefusal(id),
   ]);
   const canEdit = user.role === "coach" && athlete.coach_id === user.id;
   const redraw = () => athletePage({ user, id });
@@ -40,6 +43,8 @@ export async function athletePage({ user, id }) {
       testsTable(tests),
       canEdit ? testUploadForm(athlete, redraw) : null,
     ),
+    protocolsSection(athlete, refusal, canEdit),
+    canEdit ? accountSection(athlete) : null,
   );
 }
 
@@ -76,10 +81,11 @@ function editForm(athlete, changed) {
     h(
       "div",
       { class: "form-row" },
-      PROFILE_KEYS.map(({ key, label, unit }) =>
+      PROFILE_KEYS.map(({ key, label, unit, hint }) =>
         field({
           name: key,
           label: unit ? `${label} (${unit})` : label,
+          hint,
           value: athlete.profile[key],
           inputmode: "decimal",
           width: "short",
@@ -168,4 +174,91 @@ function dropZone(group) {
     input.files = event.dataTransfer.files;
   });
   return group;
+}
+
+// The athlete's own account: linked already, or a one-time invitation link to hand them
+// (POST /athletes/{id}/invitations; no mail is sent).
+function accountSection(athlete) {
+  const heading = h("h2", { id: "account-heading" }, "The athlete's account");
+  if (athlete.user_id !== null) {
+    return h(
+      "section",
+      { class: "section", "aria-labelledby": "account-heading" },
+      heading,
+      h("p", { class: "notice", "data-account": "linked" }, `${athlete.name} has an account of their own: they sign in and see this profile, their tests and their solves.`),
+    );
+  }
+  const made = h("div", { class: "invitation-made", role: "status" });
+  const form = h(
+    "form",
+    { class: "form narrow" },
+    field({
+      name: "email",
+      label: "Email",
+      hint: "The address the athlete will sign in with. A new invitation replaces one not used yet.",
+      type: "email",
+      autocomplete: "off",
+    }),
+    button("Invite the athlete"),
+  );
+  onSubmit(form, async (data) => {
+    made.replaceChildren();
+    const invitation = await api(`/athletes/${athlete.id}/invitations`, {
+      method: "POST",
+      json: { email: data.get("email") },
+    });
+    form.reset();
+    made.replaceChildren(invitationLink(invitation));
+  });
+  return h(
+    "section",
+    { class: "section", "aria-labelledby": "account-heading" },
+    heading,
+    h("p", { "data-account": "none" }, `${athlete.name} has no account yet. Invite them: they open the link, choose a password, and then see this profile, their tests and their solves.`),
+    form,
+    made,
+  );
+}
+
+// The link, shown this once, with its expiry and a button that copies it.
+function invitationLink(invitation) {
+  const input = h("input", {
+    id: "invitation-url",
+    class: "input invitation-url",
+    type: "text",
+    readonly: true,
+    value: invitation.url,
+  });
+  const copied = h("span", { class: "hint", role: "status" });
+  const copy = h(
+    "button",
+    {
+      type: "button",
+      class: "button",
+      onclick: async () => {
+        input.select();
+        try {
+          await navigator.clipboard.writeText(invitation.url);
+        } catch {
+          document.execCommand("copy"); // a page served over plain http has no clipboard API
+        }
+        copied.textContent = "Copied.";
+      },
+    },
+    "Copy the link",
+  );
+  return h(
+    "div",
+    { class: "notice" },
+    h("h3", null, `Invitation for ${invitation.email}`),
+    h(
+      "p",
+      null,
+      "Hand this link to the athlete yourself (a message, a note): no mail is sent, and it is shown only this once. ",
+      `It works once, until ${when(invitation.expires_at)}.`,
+    ),
+    h("label", { class: "label", for: "invitation-url" }, "Invitation link"),
+    input,
+    h("p", { class: "copy-row" }, copy, " ", copied),
+  );
 }

@@ -78,20 +78,42 @@ export async function solvePage({ user, id }) {
       fact("Preset", result.preset),
       fact("Solved", when(solve.finished_at)),
     ),
-    h(
-      "p",
-      { class: "downloads" },
-      "Download the plan: ",
-      solve.plan_formats.map((f, i) => [
-        i ? " · " : null,
-        h("a", { href: `${API}/solves/${id}/plan?format=${encodeURIComponent(f.format)}`, download: "", type: f.media_type, class: "download" }, f.label),
-      ]),
-    ),
+    planDownloads(solve, course),
     h("form", { class: "form narrow", onsubmit: (event) => event.preventDefault() }, rideChoice),
     analysis,
     isCoach ? deleteControl(solve) : null,
   );
   await drawAnalysis(analysis, solve, course, "", rideChoice);
+}
+
+// The plan in each of the solve's formats; those that draw the route (`needs_positions`) only
+// where the course has positions, else shown without a link, and why.
+function planDownloads(solve, course) {
+  const positioned = Boolean(course.latitude_deg && course.longitude_deg);
+  const unavailable = solve.plan_formats.filter((f) => f.needs_positions && !positioned);
+  return h(
+    "div",
+    { class: "downloads" },
+    h(
+      "p",
+      null,
+      "Download the plan: ",
+      solve.plan_formats.map((f, i) => [
+        i ? " · " : null,
+        unavailable.includes(f)
+          ? h("span", { class: "download-unavailable", "aria-disabled": "true", "data-format": f.format }, `${f.label} (unavailable)`)
+          : h("a", { href: `${API}/solves/${solve.id}/plan?format=${encodeURIComponent(f.format)}`, download: "", type: f.media_type, class: "download" }, f.label),
+      ]),
+    ),
+    unavailable.length
+      ? h(
+          "p",
+          { class: "hint" },
+          `${unavailable.map((f) => f.label).join(" and ")} draw the route, and this course has no positions: it came from distances and elevations. `,
+          "Upload the course as a GPX, TCX, FIT or GeoJSON file with positions for them.",
+        )
+      : null,
+  );
 }
 
 // The strategies side by side, the charts, the per-km table and, with a ride, its time lost.

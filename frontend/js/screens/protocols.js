@@ -1,0 +1,133 @@
+// The athlete's calibration tests as trainer workouts
+// (GET /athletes/{id}/protocols/{name}?format=, docs/api.md "Test protocols"). Whether the
+// interval tests can be written is the API's answer, not the page's guess.
+
+import { API, api } from "../api.js";
+import { h } from "../dom.js";
+import { select } from "../forms.js";
+import { quantity } from "./parts.js";
+
+const FORMATS = [
+  ["fit", "FIT workout", "application/vnd.ant.fit"],
+  ["zwo", "ZWO (Zwift)", "application/xml"],
+  ["erg", "ERG", "text/plain"],
+  ["mrc", "MRC", "text/plain"],
+];
+
+const RECOVERIES = [
+  ["80w", "80 W"],
+  ["0.9get", "0.9 × P_GET"],
+  ["midway", "Midway between P_GET and CP"],
+];
+
+const RECOVERY_MINUTES = [
+  ["2", "2 min"],
+  ["6", "6 min"],
+  ["15", "15 min"],
+];
+
+// Why the interval test cannot be written for this athlete (the API's 422 detail), or null.
+export async function intervalRefusal(athleteId) {
+  try {
+    await api(`/athletes/${athleteId}/protocols/interval?format=erg`);
+    return null;
+  } catch (error) {
+    if (!("status" in error)) throw error;
+    return error.detail;
+  }
+}
+
+function protocolHref(athleteId, name, format, query) {
+  return `${API}/athletes/${athleteId}/protocols/${name}?format=${format}${query}`;
+}
+
+function downloads(athleteId, name, query = "") {
+  return h(
+    "p",
+    { class: "downloads", "data-protocol": name },
+    "Download: ",
+    FORMATS.map(([format, label, media], i) => [
+      i ? " · " : null,
+      h(
+        "a",
+        {
+          href: protocolHref(athleteId, name, format, query),
+          download: "",
+          type: media,
+          class: "download",
+        },
+        label,
+      ),
+    ]),
+  );
+}
+
+// The interval test's links follow its two choices.
+function intervalDownloads(athleteId) {
+  const recovery = select({ name: "recovery", label: "Recovery power", options: RECOVERIES, value: "80w" });
+  const minutes = select({ name: "recovery_min", label: "Recovery time", options: RECOVERY_MINUTES, value: "2" });
+  const links = downloads(athleteId, "interval");
+  const follow = () => {
+    const query = `&recovery=${encodeURIComponent(recovery.querySelector("select").value)}` +
+      `&recovery_min=${encodeURIComponent(minutes.querySelector("select").value)}`;
+    links.querySelectorAll("a").forEach((a, i) => {
+      a.href = protocolHref(athleteId, "interval", FORMATS[i][0], query);
+    });
+  };
+  follow();
+  recovery.addEventListener("change", follow);
+  minutes.addEventListener("change", follow);
+  return [h("div", { class: "form-row" }, recovery, minutes), links];
+}
+
+export function protocolsSection(athlete, refusal, canEdit) {
+  const cp = quantity(athlete.profile.cp_w, "W");
+  return h(
+    "section",
+    { class: "section", "aria-labelledby": "protocols-heading" },
+    h("h2", { id: "protocols-heading" }, "Test protocols"),
+    h(
+      "p",
+      null,
+      "The lab tests that calibrate the models, as trainer workouts written from this profile: ",
+      "FIT workout for Garmin and Wahoo head units, ZWO for Zwift, ERG in watts and MRC in % of FTP for trainer software. ",
+      "ZWO and MRC powers are fractions of FTP written with FTP = CP: set the trainer's FTP to ",
+      cp,
+      ".",
+    ),
+    h("h3", null, "3MT (3-minute all-out test)"),
+    h(
+      "p",
+      null,
+      "10 min warm-up, then 180 s all-out: sprint from the first second and keep pushing to the end, never pacing. Upload its recording above as a 3MT to fit CP, AWC and alpha.",
+    ),
+    downloads(athlete.id, "3mt"),
+    h("h3", null, "Interval test"),
+    h(
+      "p",
+      null,
+      "The paper's Fig. 4: 10 min warm-up, 2 min at CP4 = CP + AWC/240, a recovery, then 3 min all-out. Nine tests, three recovery powers for 2, 6 and 15 min, ridden at least 24 h apart, fit the recovery model.",
+    ),
+    refusal
+      ? h(
+          "div",
+          { class: "warning-text", "data-protocol": "interval" },
+          h("p", null, "No interval test for this athlete yet: ", h("span", { class: "problem-detail" }, refusal)),
+          h(
+            "p",
+            null,
+            canEdit
+              ? "Enter P_GET (W) in the profile form above; the ramp test below finds it with gas exchange."
+              : "Your coach enters P_GET (W) in your profile; the ramp test below finds it with gas exchange.",
+          ),
+        )
+      : intervalDownloads(athlete.id),
+    h("h3", null, "Ramp test"),
+    h(
+      "p",
+      null,
+      "3 min at 100 W, then 25 W more every minute until you cannot hold the power: with gas exchange it finds P_GET, which the interval tests need.",
+    ),
+    downloads(athlete.id, "ramp"),
+  );
+}
