@@ -32,9 +32,7 @@ def _section(page, heading: str):
     return page.locator("section", has=page.get_by_role("heading", name=heading, exact=True))
 
 
-def test_an_invitation_shows_a_link_once_that_signs_the_athlete_in(
-    coach_page, browser, site: Site
-):
+def test_an_invitation_shows_a_link_once_that_signs_the_athlete_in(coach_page, browser, site: Site):
     page = coach_page
     page.context.grant_permissions(["clipboard-read", "clipboard-write"])
     athlete = _new_athlete(site, "Rider to invite", {"cp_w": 250.0, "awc_j": 15000.0})

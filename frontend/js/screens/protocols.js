@@ -112,7 +112,7 @@ export function protocolsSection(athlete, refusal, canEdit) {
       ? h(
           "div",
           { class: "warning-text", "data-protocol": "interval" },
-          h("p", null, "No interval test for this athlete yet: ", h("span", { class: "problem-detail" }, refusal)),
+          h("p", null, "No interval test for this athlete yet: ", refusal),
           h(
             "p",
             null,
