@@ -12,7 +12,7 @@ export const PROFILE_KEYS = [
     label: "Power at the gas exchange threshold (P_GET)",
     unit: "W",
     digits: 0,
-    hint: "From a ramp test with gas exchange; below CP. The interval tests need it.",
+    hint: "From a ramp test with gas exchange; below CP.",
   },
   { key: "mass_kg", label: "Rider mass", unit: "kg", digits: 1 },
   { key: "bike_mass_kg", label: "Bike mass", unit: "kg", digits: 1 },

@@ -2,7 +2,8 @@
 downloads, in a real browser against a real server (fixtures in conftest.py).
 
 PACINGLAB_SCREENSHOTS=1 writes the athlete page with an invitation link at 1440 and 375 px
-(docs/screenshots/athlete-invitation-*.png)."""
+(docs/screenshots/athlete-invitation-*.png), with P_GET refused next to its field
+(athlete-p-get-error-*.png) and with the interval test's choices (athlete-protocols-*.png)."""
 
 from __future__ import annotations
 
@@ -135,6 +136,7 @@ def test_p_get_w_is_refused_next_to_its_field_then_saved_and_opens_the_interval_
     message = page.locator('[data-field="p_get_w"] .error-message')
     message.wait_for()
     assert message.inner_text().startswith("p_get_w = 300 W is not below cp_w = 250 W")
+    screenshot(page, "athlete-p-get-error")
 
     page.get_by_label(label).fill("180")
     page.get_by_role("button", name="Save profile").click()
@@ -144,6 +146,7 @@ def test_p_get_w_is_refused_next_to_its_field_then_saved_and_opens_the_interval_
     protocols = _section(page, "Test protocols")
     protocols.get_by_label("Recovery power").select_option("midway")
     protocols.get_by_label("Recovery time").select_option("6")
+    screenshot(page, "athlete-protocols")
     with page.expect_download() as download:
         protocols.locator('[data-protocol="interval"]').get_by_role("link", name="ERG").click()
     assert download.value.suggested_filename == (

@@ -77,7 +77,7 @@ function intervalDownloads(athleteId) {
   follow();
   recovery.addEventListener("change", follow);
   minutes.addEventListener("change", follow);
-  return [h("div", { class: "form-row" }, recovery, minutes), links];
+  return [h("div", { class: "form-row protocol-choices" }, recovery, minutes), links];
 }
 
 export function protocolsSection(athlete, refusal, canEdit) {
