@@ -136,6 +136,7 @@ def seeded(
             "test_id": test.json()["id"],
             "solve_id": solve.json()["id"],
             "token_id": coach.token_id,
+            "name": "3mt",  # a test protocol's name
         }
         yield {"client": client, "headers": headers, "ids": ids, "coach_id": coach.user_id}
 
