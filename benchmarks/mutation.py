@@ -19,8 +19,12 @@ a file; the solver's DP itself is too slow without the JIT to run per mutant.
 
 Run: .venv/bin/python benchmarks/mutation.py [--max-children 2] [--time-limit-s 1500]
 then, if the time limit stopped it, `--resume`; after adding tests, `--retest` tests the
-survivors again; `--only PATTERN` (repeatable) limits any of the three to some functions, e.g.
-`--only 'pacinglab.physiology.recovery.*'`. (mutmut is in requirements.lock.)
+survivors (and the mutants no test reached) again, with the tests and `TESTS` as they are now;
+`--only PATTERN` (repeatable) limits any of the three to some functions, e.g.
+`--only 'pacinglab.physiology.recovery.*'`; on a fresh run it also limits the files mutated to
+those the patterns reach, and where none of them holds a Numba kernel the tests run with the
+JIT on (much faster for tests that simulate rides). `--scratch DIR` runs in another folder than
+build/mutation, so that two groups can be run side by side. (mutmut is in requirements.lock.)
 """
 
 from __future__ import annotations
@@ -50,6 +54,7 @@ TESTS = [
     "tests/test_wbal.py",
     "tests/test_recovery.py",
     "tests/test_three_minute_test.py",
+    "tests/test_energy_power.py",
     "tests/test_power_curve.py",
     "tests/test_dynamics.py",
     "tests/test_parameters.py",
@@ -61,6 +66,8 @@ TESTS = [
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRATCH = ROOT / "build" / "mutation"
+"""The default scratch folder; `--scratch` names another, so that two groups can be run side
+by side (each run keeps its results in its own folder)."""
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc")
 NJIT_LINE = re.compile(r"^\s*@(numba\.)?njit\b.*$")
 
@@ -72,6 +79,16 @@ def _targets() -> list[tuple[str, list[str] | None]]:
         path, _, functions = entry.partition(":")
         targets.append((path, functions.split(",") if functions else None))
     return targets
+
+
+def _reached(module: str, patterns: list[str]) -> bool:
+    """Whether some `--only` pattern can name a mutant of `module` (all do when there are none)."""
+    return not patterns or any(
+        fnmatch.fnmatchcase(f"{module}.x_", pattern)
+        or fnmatch.fnmatchcase(f"{module}.xǁ", pattern)
+        or pattern.startswith(f"{module}.")
+        for pattern in patterns
+    )
 
 
 def _module(path: str) -> str:
@@ -91,20 +108,36 @@ def _name_patterns() -> list[str]:
     return patterns
 
 
-def _prepare_scratch() -> None:
-    """The package under src/ (where mutmut imports mutants from), the tests, a setup.cfg."""
-    shutil.rmtree(SCRATCH, ignore_errors=True)
-    (SCRATCH / "src").mkdir(parents=True)
-    shutil.copytree(ROOT / "backend" / "pacinglab", SCRATCH / "src" / "pacinglab", ignore=IGNORE)
-    shutil.copytree(ROOT / "tests", SCRATCH / "tests", ignore=IGNORE)
+def _prepare_scratch(scratch: Path, patterns: list[str]) -> bool:
+    """The package under src/ (where mutmut imports mutants from), the tests, a setup.cfg.
+
+    Only the files of MUTATE that `patterns` reach are mutated. Returns whether a Numba kernel
+    is among them (its `@njit` lines dropped), in which case the tests must run without the JIT.
+    """
+    shutil.rmtree(scratch, ignore_errors=True)
+    (scratch / "src").mkdir(parents=True)
+    shutil.copytree(ROOT / "backend" / "pacinglab", scratch / "src" / "pacinglab", ignore=IGNORE)
+    shutil.copytree(ROOT / "tests", scratch / "tests", ignore=IGNORE)
     only_mutate = []
+    kernels = False
     for path, _ in _targets():
-        target = SCRATCH / "src" / path
+        target = scratch / "src" / path
         files = sorted(target.rglob("*.py")) if target.is_dir() else [target]
         for file in files:
+            if not _reached(_module(str(file.relative_to(scratch / "src"))), patterns):
+                continue
             lines = file.read_text().splitlines(keepends=True)
-            file.write_text("".join(line for line in lines if not NJIT_LINE.match(line)))
-            only_mutate.append(str(file.relative_to(SCRATCH)))
+            kept = [line for line in lines if not NJIT_LINE.match(line)]
+            kernels = kernels or len(kept) < len(lines)
+            file.write_text("".join(kept))
+            only_mutate.append(str(file.relative_to(scratch)))
+    _write_config(scratch, only_mutate)
+    (scratch / "jit").write_text("off" if kernels else "on")
+    return kernels
+
+
+def _write_config(scratch: Path, only_mutate: list[str]) -> None:
+    """mutmut's setup.cfg: what it mutates and the tests it runs (`TESTS`, as they are now)."""
     config = [
         "[mutmut]",
         "source_paths=src/pacinglab",
@@ -116,26 +149,35 @@ def _prepare_scratch() -> None:
         "timeout_constant=10.0",
         "",
     ]
-    (SCRATCH / "setup.cfg").write_text("\n".join(config))
+    (scratch / "setup.cfg").write_text("\n".join(config))
 
 
-def _statuses() -> dict[str, str]:
+def _only_mutate(scratch: Path) -> list[str]:
+    """The files the last fresh run in `scratch` mutated, from its setup.cfg."""
+    text = (scratch / "setup.cfg").read_text().split("only_mutate=")[1].split("pytest_add")[0]
+    return text.split()
+
+
+def _statuses(scratch: Path) -> dict[str, str]:
     """Every mutant of MUTATE with its status (killed, survived, timeout, no tests, ...), read
     from the results mutmut keeps beside each mutated file."""
     from mutmut.stats import status_by_exit_code
 
     patterns = _name_patterns()
     statuses = {}
-    for meta in sorted((SCRATCH / "mutants").rglob("*.py.meta")):
+    for meta in sorted((scratch / "mutants").rglob("*.py.meta")):
         for name, code in json.loads(meta.read_text())["exit_code_by_key"].items():
             if any(fnmatch.fnmatchcase(name, pattern) for pattern in patterns):
                 statuses[name] = status_by_exit_code[code]
     return statuses
 
 
-def _environment() -> dict[str, str]:
+def _environment(scratch: Path) -> dict[str, str]:
+    """Without PYTHONPATH (the tests import the scratch copy); the JIT off where a kernel is
+    mutated."""
     env = {key: value for key, value in os.environ.items() if key != "PYTHONPATH"}
-    env["NUMBA_DISABLE_JIT"] = "1"
+    if (scratch / "jit").read_text().strip() == "off":
+        env["NUMBA_DISABLE_JIT"] = "1"
     return env
 
 
@@ -159,34 +201,46 @@ def main(argv: list[str] | None = None) -> int:
         action="append",
         default=[],
         metavar="PATTERN",
-        help="only the mutants whose names match (fnmatch); on a fresh run, mutmut's patterns",
+        help="only the mutants whose names match (fnmatch); on a fresh run, mutmut's patterns, "
+        "and only the files they reach are mutated",
+    )
+    parser.add_argument(
+        "--scratch",
+        type=Path,
+        default=SCRATCH,
+        help="the scratch folder of the run (default build/mutation)",
     )
     args = parser.parse_args(argv)
+    scratch = args.scratch.resolve()
     if args.resume or args.retest:
-        wanted = {"not checked"} if args.resume else {"survived", "timeout", "suspicious"}
+        wanted = (
+            {"not checked"} if args.resume else {"survived", "timeout", "suspicious", "no tests"}
+        )
         names = sorted(
             name
-            for name, status in _statuses().items()
+            for name, status in _statuses(scratch).items()
             if status in wanted
             and (not args.only or any(fnmatch.fnmatchcase(name, p) for p in args.only))
         )
         if args.retest:
-            for folder in (SCRATCH / "tests", SCRATCH / "mutants" / "tests"):
+            for folder in (scratch / "tests", scratch / "mutants" / "tests"):
                 shutil.rmtree(folder)
                 shutil.copytree(ROOT / "tests", folder, ignore=IGNORE)
+            _write_config(scratch, _only_mutate(scratch))
+            shutil.copy(scratch / "setup.cfg", scratch / "mutants" / "setup.cfg")
     else:
-        _prepare_scratch()
+        _prepare_scratch(scratch, args.only)
         names = args.only or _name_patterns()
     command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)]
-    print(f"in {SCRATCH}: mutmut run on {len(names)} mutants or patterns", flush=True)
+    print(f"in {scratch}: mutmut run on {len(names)} mutants or patterns", flush=True)
     try:
         if names:
             subprocess.run(
-                command + names, cwd=SCRATCH, env=_environment(), timeout=args.time_limit_s
+                command + names, cwd=scratch, env=_environment(scratch), timeout=args.time_limit_s
             )
     except subprocess.TimeoutExpired:
         print(f"stopped after {args.time_limit_s:.0f} s; go on with --resume")
-    statuses = _statuses()
+    statuses = _statuses(scratch)
     counts = Counter(statuses.values())
     print("mutants:", len(statuses), dict(sorted(counts.items())))
     for name, status in sorted(statuses.items()):
