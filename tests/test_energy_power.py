@@ -33,3 +33,23 @@ def test_the_fade_lies_on_the_fitted_line_from_a_full_tank_to_an_empty_one() -> 
         [fit.cp_w, fit.cp_w + fit.alpha_per_s * fit.awc_j]
     )
     assert set(points.to_dict()) == {"w_j", "power_w", "line_w_j", "line_power_w"}
+
+
+def test_the_points_are_those_of_eq_3_written_out_second_by_second():
+    """A slow reference: the tank at the peak is AWC less what the ramp's seconds above CP spent
+    (those below CP spend nothing), then each second spends P − CP (Eq. 3); a second's power is
+    set against the tank at its middle. The effort's peak is the highest power of the file."""
+    time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=14)
+    fit = fit_three_minute_test(time_s, power_w)
+    onset, peak, end = int(fit.effort_start_s), int(fit.alpha_fit_start_s), int(fit.effort_end_s)
+    assert fit.peak_power_w == max(power_w[onset:end])
+    w_j = fit.awc_j
+    for second in range(onset, peak):
+        w_j -= max(power_w[second] - fit.cp_w, 0.0)
+    expected = []
+    for second in range(peak, end):
+        excess_w = power_w[second] - fit.cp_w
+        expected.append(w_j - excess_w / 2)
+        w_j -= excess_w
+    points = energy_power_points(time_s, power_w, fit)
+    assert points.w_j.tolist() == pytest.approx(expected, rel=1e-12, abs=1e-9)

@@ -13,6 +13,7 @@ from scipy.stats import linregress
 from pacinglab.errors import InputError
 from pacinglab.physiology.recovery import (
     IntervalTestAnalysis,
+    _implausible_line,
     analyse_interval_test,
     fit_recovery_model,
 )
@@ -691,3 +692,154 @@ def test_an_all_out_must_fade_by_5_w_or_2_percent_over_its_first_and_last_30_s(
         f"does not fade as an all-out does (first 30 s {first_shown_w} W, last 30 s 300 W)"
         in str(refused.value)
     )
+
+
+def _at_points(points: list[tuple[float, float]], **fields) -> list[IntervalTestAnalysis]:
+    """Sub 14's noiseless 160 W test, once for each (recovery power, adjusted power), all
+    unsaturated: the points of the line that `fit_recovery_model` fits, set by hand."""
+    test = _analyse(14, *_noiseless(14, 160, 120))
+    return [
+        dataclasses.replace(
+            test, recovery_power_w=p_w, adjusted_power_w=adjusted_w, label=f"{p_w:.0f} W", **fields
+        )
+        for p_w, adjusted_w in points
+    ]
+
+
+def test_the_same_cp_is_the_same_to_a_tenth_of_a_watt_and_the_same_awc_to_a_joule():
+    """The CP check compares CPs rounded to 0.1 W (242.04 is 242.0; 242.3 is another CP, which
+    rounding to whole watts would let through), the AWC check AWCs rounded to 1 J (7841.4 is
+    7841; 7851 is another AWC), and each refusal lists the values it found."""
+    first, second = _at_points([(80.0, 230.0), (160.0, 235.0)])
+    same = fit_recovery_model([first, dataclasses.replace(second, cp_w=242.04, awc_j=7841.4)])
+    # the line through (80, 230) and (160, 235): a = 5/80, b = 230 − 5 = 225 W
+    assert (same.recovery_a, same.recovery_b_w) == pytest.approx((0.0625, 225.0))
+    with pytest.raises(InputError) as refused:
+        fit_recovery_model([first, dataclasses.replace(second, cp_w=242.3)])
+    assert str(refused.value) == (
+        "the tests were analysed with different CP ([242.0, 242.3] W) or AWC ([7841] J): "
+        "analyse every test of one rider with the same CP and AWC"
+    )
+    with pytest.raises(InputError) as refused:
+        fit_recovery_model([first, dataclasses.replace(second, awc_j=7851.0)])
+    assert "different CP ([242.0] W) or AWC ([7841, 7851] J)" in str(refused.value)
+
+
+def test_one_recovery_power_and_nothing_dropped_says_only_that():
+    """Two tests 3 W apart are one recovery power (within 5 W, their mean 161.5 W), and with
+    no saturated test there is nothing dropped to mention."""
+    fit = fit_recovery_model(_at_points([(160.0, 233.0), (163.0, 234.0)]))
+    assert fit.recovery_a is None
+    assert fit.reason == (
+        "only one recovery power (162 W) left; a and b need tests at two or more recovery "
+        "powers: add a shorter or harder recovery"
+    )
+    assert [point.n_tests for point in fit.points] == [2]
+    assert fit.points[0].adjusted_power_w == 233.5
+    # exactly 5 W apart is still within 5 W: one power, at 162.5 W
+    five_apart = fit_recovery_model(_at_points([(160.0, 233.0), (165.0, 234.0)]))
+    assert [point.recovery_power_w for point in five_apart.points] == [162.5]
+
+
+def test_r_squared_of_three_points_of_little_spread_and_none_without_spread():
+    """R² = 1 − SSR/SST (scipy's linregress computes r² independently) also when the adjusted
+    powers spread by under 1 W² (SST 0.127 W² here); with no spread at all R² is undefined
+    (None) while the line is flat: a = 0 and b = 200 W to round-off (polyfit's a is 6e-16 for
+    these powers, inside 0 to 1)."""
+    p_w, adjusted_w = (80.0, 160.0, 240.0), (200.0, 200.5, 200.2)
+    fit = fit_recovery_model(_at_points(list(zip(p_w, adjusted_w, strict=True))))
+    line = linregress(p_w, adjusted_w)
+    assert fit.r_squared == pytest.approx(line.rvalue**2, rel=1e-9)
+    assert 0.1 < fit.r_squared < 0.2  # 0.142
+    flat = fit_recovery_model(_at_points([(100.0, 200.0), (150.0, 200.0), (200.0, 200.0)]))
+    assert flat.r_squared is None
+    assert flat.recovery_a == pytest.approx(0.0, abs=1e-12)
+    assert flat.recovery_b_w == pytest.approx(200.0, abs=1e-9)
+    assert flat.rms_residual_w == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_refused_line_keeps_its_points_r_squared_and_residual():
+    """A line falling with power (a < 0) is no recovery model, but the fit still reports its
+    three points, the line's R² (linregress) and RMS residual, the tests and their warnings."""
+    p_w, adjusted_w = (80.0, 160.0, 240.0), (230.0, 226.0, 219.0)
+    tests = _at_points(list(zip(p_w, adjusted_w, strict=True)), warnings=("a warning",))
+    fit = fit_recovery_model(tests)
+    assert fit.recovery_a is None and fit.recovery_b_w is None
+    assert fit.reason == (
+        "the fitted a = -0.069 lies outside 0 to 1 (the tests' adjusted powers do not lie on a "
+        "recovery line: with a below 0 harder riding would recover faster); check CP and AWC, "
+        "and that every file is an interval test"
+    )
+    line = linregress(p_w, adjusted_w)
+    assert fit.r_squared == pytest.approx(line.rvalue**2, rel=1e-9)
+    residual_w = np.array(adjusted_w) - (line.slope * np.array(p_w) + line.intercept)
+    assert fit.rms_residual_w == pytest.approx(math.sqrt(np.mean(residual_w**2)), rel=1e-9)
+    assert [point.recovery_power_w for point in fit.points] == list(p_w)
+    assert fit.tests == tuple(tests)
+    assert fit.warnings == ("a warning",) * 3
+
+
+def test_a_line_that_recovers_nothing_below_cp_says_from_which_power():
+    """a = 0.5, b = 130 W (through (80, 170) and (160, 210)): a·CP + b = 251 W > CP, so
+    between (CP − b)/a = 224 W and CP the model recovers nothing and still drains AWC. The line
+    through (80, 170) and (160, 200), a = 0.375, b = 140 W, meets CP at 272 W, above CP: no
+    warning."""
+    fit = fit_recovery_model(_at_points([(80.0, 170.0), (160.0, 210.0)]))
+    assert (fit.recovery_a, fit.recovery_b_w) == pytest.approx((0.5, 130.0))
+    assert fit.warnings == (
+        "the fitted model recovers nothing above 224 W (a·P + b ≥ CP there), so riding "
+        "between 224 W and CP (242 W) still drains AWC",
+    )
+    below = fit_recovery_model(_at_points([(80.0, 170.0), (160.0, 200.0)]))
+    assert (below.recovery_a, below.recovery_b_w) == pytest.approx((0.375, 140.0))
+    assert below.warnings == ()
+
+
+def test_a_line_rising_faster_than_power_is_refused():
+    """Through (80, 120) and (160, 240): a = 1.5, P_adj rising faster than P itself, which no
+    recovery model does (Eq. 4 needs a < 1)."""
+    fit = fit_recovery_model(_at_points([(80.0, 120.0), (160.0, 240.0)]))
+    assert fit.recovery_a is None
+    assert fit.reason.startswith("the fitted a = 1.500 lies outside 0 to 1")
+
+
+@pytest.mark.parametrize(
+    ("a", "b_w", "refused"),
+    [
+        (0.0, 200.0, None),  # a = 0: recovery the same at every power below CP
+        (1.0, 200.0, "the fitted a = 1.000 lies outside 0 to 1"),
+        (0.5, 0.0, None),  # b = 0 W, the range's low end
+        (0.5, 242.0, "the fitted b = 242.0 W lies outside 0 W to CP (242 W)"),  # b = CP
+    ],
+)
+def test_the_recovery_line_s_range_ends(a, b_w, refused):
+    """Eq. (4)'s ranges at their ends (CP 242 W): 0 ≤ a < 1 and 0 W ≤ b < CP. (b's high end,
+    700 W, is CP's too, so b = 700 W always meets b ≥ CP.)"""
+    reason = _implausible_line(a, b_w, 242.0)
+    if refused is None:
+        assert reason is None
+    else:
+        assert reason.startswith(refused)
+
+
+@pytest.mark.parametrize(
+    ("cp4_s", "accepted"), [(90, True), (89, False), (150, True), (151, False)]
+)
+def test_a_cp4_interval_of_90_to_150_s_is_accepted(cp4_s, accepted):
+    """Sub 14's noiseless test (CP4 from 600 to 720 s) with its CP4 interval cut to 90 s or
+    stretched to 150 s, the ends of the accepted range, and one second beyond each; its power
+    CP + AWC/(2·duration) spends half of AWC, as 2 min at CP4 do, so the rest of the test is
+    unchanged."""
+    time_s, power_w = _noiseless(14, 160, 120)
+    power_w = power_w.copy()
+    power_w[720 - 150 : 600] = power_w[0]  # the warm-up's power
+    power_w[600:720] = power_w[0]
+    power_w[720 - cp4_s : 720] = 242.0 + 7841.0 / (2 * cp4_s)
+    if accepted:
+        test = _analyse(14, time_s, power_w)
+        assert (test.cp4_start_s, test.cp4_end_s) == (720.0 - cp4_s, 720.0)
+        assert test.deficit_j == pytest.approx(7841.0 / 2, rel=1e-12)
+    else:
+        with pytest.raises(InputError) as refused:
+            _analyse(14, time_s, power_w)
+        assert f"its first effort above CP (242 W) lasts {cp4_s} s" in str(refused.value)

@@ -11,6 +11,15 @@ from scipy.stats import linregress
 from pacinglab.errors import InputError
 from pacinglab.physiology.three_minute_test import (
     ThreeMinuteTestFit,
+    _Effort,
+    _Fade,
+    _find_effort,
+    _first_second_at_max,
+    _fit_fade,
+    _linear_start,
+    _naive_fit,
+    _no_fade_message,
+    _warnings,
     fit_three_minute_test,
     three_minute_test_refusals,
 )
@@ -503,3 +512,226 @@ def test_a_3mt_record_at_the_input_limits_passes_the_input_checks(power_w, not_t
     with pytest.raises(InputError) as refused:
         fit_three_minute_test(np.arange(power_w.size, dtype=float), power_w)
     assert not str(refused.value).startswith(not_this)
+
+
+def _geometric_fade(cp_w: float, amplitude_w: float, ratio: float, n: int = 150) -> np.ndarray:
+    """P_k = CP + A·ratio^k, k = 0 .. n − 1: Eq. (3) + Eq. (5) at 1 Hz for 0 < ratio < 1,
+    exact in the linear form P_k = c0 + c1·k + c2·E_k with c2 = ratio − 1 for any ratio."""
+    return cp_w + amplitude_w * ratio ** np.arange(n, dtype=float)
+
+
+@pytest.mark.parametrize(
+    "fade_w",
+    [
+        # a rising power: ratio 1.01, decay 1 − ratio = −0.01 below 0; the first second is
+        # below the plateau the last 30 s give, so the amplitude's floor of 1 W holds
+        _geometric_fade(250.0, 10.0, 1.01),
+        # an oscillating one: ratio −0.5, decay 1.5 above 1; P_0 − CP = 40 W
+        _geometric_fade(250.0, 40.0, -0.5),
+    ],
+)
+def test_the_fade_fit_starts_from_the_last_30_s_when_the_linear_form_gives_no_decay(fade_w):
+    """Where the linear form's decay 1 − exp(−alpha) lies outside 0 to 1, the start is CP =
+    the last-30-s mean, A = P_0 − CP (at least 1 W), alpha = 0.035 1/s (the middle of Table
+    II's 0.025-0.046)."""
+    start = _linear_start(fade_w)
+    cp_w = float(np.mean(fade_w[-30:]))
+    assert start.tolist() == [cp_w, max(fade_w[0] - cp_w, 1.0), 0.035]
+    assert start[1] == (1.0 if fade_w[0] < cp_w else pytest.approx(40.0, abs=1e-6))
+
+
+def test_the_linear_form_starts_the_fade_fit_at_the_answer_for_a_noiseless_fade():
+    """For a noiseless fade the linear form is exact: CP, A and alpha = −ln(ratio)."""
+    start = _linear_start(_geometric_fade(242.0, 300.0, math.exp(-0.0441)))
+    assert start == pytest.approx([242.0, 300.0, 0.0441], rel=1e-9)
+
+
+def test_a_fade_fit_that_rises_to_its_plateau_is_refused():
+    """P_k = 300 − 50·exp(−0.03·k): the fit is exact, with alpha = 0.03 1/s > 0 but an
+    amplitude of −50 W: power rises to its plateau, which no all-out effort does."""
+    with pytest.raises(InputError) as refused:
+        _fit_fade(_geometric_fade(300.0, -50.0, math.exp(-0.03)))
+    assert str(refused.value) == (
+        "power does not fade from the peak the way an all-out effort does (the fitted decay "
+        "rate is 0.0300 1/s); check that the file holds a 3-minute all-out test"
+    )
+
+
+@pytest.mark.parametrize("amplitude_w", [300.0, 0.5])
+def test_the_fade_fit_of_a_noiseless_fade_is_exact(amplitude_w):
+    """Any positive amplitude fades, half a watt too; the fit is exact (no residual, R² 1)."""
+    fade = _fit_fade(_geometric_fade(242.0, amplitude_w, math.exp(-0.0441)))
+    assert (fade.cp_w, fade.amplitude_w, fade.alpha_per_s) == pytest.approx(
+        (242.0, amplitude_w, 0.0441), rel=1e-8
+    )
+    assert fade.residual_w == pytest.approx(0.0, abs=1e-8)
+    assert fade.r_squared == pytest.approx(1.0, abs=1e-12)
+
+
+FADE_AT_MAX = _Fade(
+    cp_w=250.0,
+    amplitude_w=200.0,
+    alpha_per_s=0.05,
+    covariance=np.eye(3),
+    var_w2=1.0,
+    r_squared=1.0,
+    residual_w=1.0,
+    residuals_w=np.zeros(3),
+)
+
+
+def _model_w(k: int) -> float:
+    """FADE_AT_MAX at k seconds after the peak (k < 0 before it)."""
+    return FADE_AT_MAX.cp_w + FADE_AT_MAX.amplitude_w * math.exp(-FADE_AT_MAX.alpha_per_s * k)
+
+
+@pytest.mark.parametrize(
+    ("below_w", "first"),
+    [
+        ({}, 2),  # every second back to the onset is at the model's power: all at maximum
+        ({7: 3.1}, 8),  # second 7 is more than 3 residuals (3 W) below the model: it is not
+        ({7: 2.9, 5: 3.5}, 6),  # within 3 W at 7 s, not at 5 s
+    ],
+)
+def test_the_first_second_at_maximum_power_steps_back_along_the_fitted_fade(below_w, first):
+    """Peak at second 12, onset at 2: the seconds before the peak that lie within 3 RMS
+    residuals of the fade extrapolated back, CP + A·exp(−alpha·k) with k = −1, −2, ..., are at
+    maximum power too (the model rises 10 W a second there, so k off by one leaves it)."""
+    p = np.zeros(100)
+    p[1:12] = [_model_w(second - 12) for second in range(1, 12)]
+    for second, off_w in below_w.items():
+        p[second] -= off_w
+    effort = _Effort(hardest=2, onset=2, peak=12, end=100)
+    assert _first_second_at_max(p, effort, FADE_AT_MAX) == first
+
+
+@pytest.mark.parametrize("peak", [0, 2])
+def test_the_papers_reading_of_an_effort_against_a_slow_reference(peak):
+    """_naive_fit, against the paper's method written out second by second: CP the mean of the
+    last 30 s, AWC the area above it, w from AWC down (Eq. 3) taken mid-second, and alpha the
+    least-squares slope through the origin of P − CP against w from the peak on (Eq. 5)."""
+    rng = np.random.default_rng(5)
+    effort_w = np.concatenate(([400.0, 600.0], _geometric_fade(250.0, 450.0, 0.96, 178)))
+    effort_w = effort_w + rng.normal(0.0, 3.0, effort_w.size)
+    cp_w = sum(effort_w[-30:]) / 30
+    awc_j = sum(p - cp_w for p in effort_w)
+    w_j, w_mid_j = awc_j, []
+    for p in effort_w:
+        w_mid_j.append(w_j - (p - cp_w) / 2)
+        w_j -= p - cp_w
+    xy = sum(w * (p - cp_w) for w, p in zip(w_mid_j[peak:], effort_w[peak:], strict=True))
+    xx = sum(w * w for w in w_mid_j[peak:])
+    assert _naive_fit(effort_w, peak) == pytest.approx((cp_w, awc_j, xy / xx), rel=1e-12)
+
+
+CLIMBS = "power climbs to the hardest 3 minutes"
+NO_FADE = "no all-out effort found: the hardest 3 minutes do not fade"
+
+
+@pytest.mark.parametrize(
+    ("before_s", "before_w", "message"),
+    [
+        (90, 240.0, CLIMBS),  # 90 s before, at 80 % of the 300 W effort: a step up
+        (89, 240.0, NO_FADE),  # under 90 s of riding before: too little to call a climb
+        (60, 240.0, NO_FADE),
+        (90, 291.0, CLIMBS),  # 97 %, the upper end
+        (90, 291.5, NO_FADE),
+        (90, 239.5, NO_FADE),
+        (90, 150.0, NO_FADE),  # 50 %: not a step, a flat ride after an easy start
+    ],
+)
+def test_a_flat_hardest_3_minutes_after_80_to_97_percent_of_them_is_a_climb(
+    before_s, before_w, message
+):
+    """The file starts with `before_s` at `before_w`, then 180 s at 300 W: the 3 min before
+    the hardest (as much as there is, 90 s or more) averaging 80-97 % of them is a step test."""
+    p = np.concatenate((np.full(before_s, before_w), np.full(180, 300.0), np.full(60, 100.0)))
+    effort = _Effort(hardest=before_s, onset=before_s, peak=before_s, end=before_s + 180)
+    assert _no_fade_message(p, effort, 300.0, 300.0).startswith(message)
+
+
+def _sprint(before_w: list[float], fade_s: int = 180) -> np.ndarray:
+    """A file of `before_w`, then a 700 W peak fading to 250 W (alpha 0.04 1/s) for `fade_s`,
+    then 60 s at 100 W."""
+    fade_w = _geometric_fade(250.0, 450.0, math.exp(-0.04), fade_s)
+    return np.concatenate((before_w, fade_w, np.full(60, 100.0)))
+
+
+@pytest.mark.parametrize(
+    ("p", "onset", "peak"),
+    [
+        # the file starts at its peak: the effort and its fit start at second 0
+        (_sprint([]), 0, 0),
+        # 3 s at 100 W, 600 W, then the peak: the floor is 100 W, half way to the peak 400 W
+        # is first reached at second 3, and 15 % of the rise (190 W) not before it: onset 3
+        (_sprint([100.0, 100.0, 100.0, 600.0]), 3, 4),
+        # 30 s at 200 W, 30 s at 0 W, 88 s at 200 W, 260 W and 450 W, the peak at 150 s: the
+        # 120 s before the peak hold 30 s at 0 W, so their 25th percentile, the floor, is
+        # 0 + 0.75·200 = 150 W; 15 % of the rise above it is 232.5 W, which 260 W passes:
+        # onset 148 (with a floor of 200 W, from 150 s or the 26th percentile, it is 149)
+        (_sprint([200.0] * 30 + [0.0] * 30 + [200.0] * 88 + [260.0, 450.0]), 148, 150),
+    ],
+)
+def test_the_sprint_starts_where_power_first_rises_15_percent_above_its_floor(p, onset, peak):
+    effort = _find_effort(p)
+    assert (effort.onset, effort.peak) == (onset, peak)
+
+
+def test_the_ramp_check_looks_for_the_hardest_10_s_in_the_second_half():
+    """180 s at 100 W, rising to 120 W over the last 30 s, with 10 s at 500 W from 40 s and 11 s
+    at 475 W from 100 s: the hardest 10 s (5000 J against 4750 J) lie in the first half, so
+    this is no ramp test (the hardest 11 s, 5225 J against 5100 J, would be in the second)."""
+    p = np.full(180, 100.0)
+    p[40:50] = 500.0
+    p[100:111] = 475.0
+    p[150:] = 120.0
+    effort = _find_effort(p)
+    assert (effort.hardest, effort.onset, effort.peak) == (0, 40, 40)
+
+
+def _tail_rising(rise_w: float, t_ratio: float | None) -> np.ndarray:
+    """30 s from 300 W rising by `rise_w`, with noise orthogonal to the line scaled so that the
+    slope is `t_ratio` standard errors (no noise for None)."""
+    t = np.arange(30.0) - 14.5
+    line_w = 300.0 + rise_w / 29.0 * (t + 14.5)
+    if t_ratio is None:
+        return line_w
+    pattern = (-1.0) ** np.arange(30) * (1.0 + 0.1 * np.arange(30))
+    pattern -= pattern.mean()
+    pattern -= (pattern @ t) / (t @ t) * t
+    # SE of the slope = sqrt(c²·|pattern|² / 28 / Σt²): c for the given slope / SE
+    c = rise_w / 29.0 * math.sqrt(28.0 * (t @ t)) / t_ratio / math.sqrt(pattern @ pattern)
+    return line_w + c * pattern
+
+
+@pytest.mark.parametrize(
+    ("rise_w", "t_ratio", "warned"),
+    [
+        (5.01, None, True),  # a straight rise of 5.01 W (its SE 0): at least 5 W
+        (4.99, None, False),
+        (10.0, 3.02, True),  # t just over 3
+        (10.0, 2.95, False),  # t just under 3
+    ],
+)
+def test_power_rising_at_the_end_is_5_w_over_the_last_30_s_at_t_over_3(rise_w, t_ratio, warned):
+    """Sub 14's clean fit with the last 30 s of its effort replaced: the rise is the least-
+    squares slope times 29 s and t its ratio to its standard error, as linregress computes
+    them."""
+    time_s, power = synthetic_three_minute_test(242.0, 7841.0, 0.0441, seed=1, noise_w=0.0)
+    fit = fit_three_minute_test(time_s, power)
+    end = round(fit.effort_end_s)
+    power = power.copy()
+    power[end - 30 : end] = _tail_rising(rise_w, t_ratio)
+    tail = linregress(np.arange(30.0), power[end - 30 : end])
+    assert tail.slope * 29 == pytest.approx(rise_w, rel=1e-9)
+    if t_ratio is not None:
+        assert tail.slope / tail.stderr == pytest.approx(t_ratio, rel=1e-9)
+    effort = _Effort(
+        hardest=round(fit.effort_start_s),
+        onset=round(fit.effort_start_s),
+        peak=round(fit.alpha_fit_start_s),
+        end=end,
+    )
+    fade = _fit_fade(power[effort.peak : end])
+    warnings = _warnings(power, effort, fit, fade)
+    assert any(w.startswith("power rising at the end") for w in warnings) is warned
