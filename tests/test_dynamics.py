@@ -15,6 +15,7 @@ from pacinglab.physics.dynamics import (
     energy_rate_w,
     physiology_numbers,
     power_limit_w,
+    recovery_coefficients,
     rider_numbers,
     section_forces,
     steady_speed_from_forces_mps,
@@ -204,7 +205,9 @@ def test_section_forces_use_the_course_rolling_resistance_and_heading() -> None:
     expected_0 = RIDER.mass_kg * GRAVITY_M_S2 * (math.sin(theta) + 0.004 * math.cos(theta))
     assert forces.resistance_n == pytest.approx([expected_0, RIDER.mass_kg * GRAVITY_M_S2 * 0.012])
     assert forces.headwind_mps == pytest.approx([3.0, -3.0])
-    assert not forces.wind_ignored
+    # ½·rho·CdA = 0.5 · 1.225 · 0.32 = 0.196 kg/m on every section
+    assert forces.drag_factor_kg_m == pytest.approx([0.196, 0.196], rel=1e-12)
+    assert forces.wind_ignored is False
     bare = Course(distance_m=course.distance_m, elevation_m=course.elevation_m)
     assert section_forces(bare, RIDER, Conditions(wind_speed_mps=3.0)).wind_ignored
 
@@ -353,7 +356,7 @@ def test_section_forces_on_a_trainer() -> None:
     assert forces.resistance_n == pytest.approx(expected_n, rel=1e-12)
     np.testing.assert_array_equal(forces.drag_factor_kg_m, [0.0, 0.0])
     np.testing.assert_array_equal(forces.headwind_mps, [0.0, 0.0])
-    assert not forces.wind_ignored
+    assert forces.wind_ignored is False  # a trainer has no wind to ignore
 
 
 def test_a_course_with_the_wrong_number_of_values_is_refused() -> None:
@@ -402,3 +405,23 @@ def test_zero_drag_and_rolling_resistance_are_usable() -> None:
     assert section_forces(flat, no_drag, STILL).drag_factor_kg_m[0] == 0.0
     no_rolling = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.0)
     assert section_forces(flat, no_rolling, STILL).resistance_n[0] == 0.0
+
+
+def test_a_rider_of_half_a_kilogram_in_air_of_half_the_density_is_usable() -> None:
+    """Mass and air density need only be positive (0 is refused above): 0.5 kg and 0.5 kg/m³
+    pass, and drag is ½·0.5·0.32 = 0.08 kg/m."""
+    rider = Rider(mass_kg=0.5, cda_m2=0.32, crr=0.004, air_density_kg_m3=0.5)
+    flat = Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2))
+    forces = section_forces(flat, rider, STILL)
+    assert forces.drag_factor_kg_m[0] == pytest.approx(0.08, rel=1e-12)
+    assert forces.resistance_n[0] == pytest.approx(0.5 * GRAVITY_M_S2 * 0.004, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("a", "b_w", "expected"),
+    [(0.5, None, (1.0, 0.0)), (None, 100.0, (1.0, 0.0)), (0.5, 100.0, (0.5, 100.0))],
+)
+def test_half_a_recovery_model_is_no_recovery_model(a, b_w, expected) -> None:
+    """Eq. (4) needs both a and b; with either missing recovery is the symmetric P_adj = P."""
+    physiology = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=a, recovery_b_w=b_w)
+    assert recovery_coefficients(physiology) == expected

@@ -1,13 +1,22 @@
 """Mean-maximal power and the power-duration fits (Eq. 1 and Morton's 3-parameter model)."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 from scipy.optimize import curve_fit
+from scipy.stats import linregress
 
 from pacinglab.errors import InputError
-from pacinglab.physiology.power_curve import fit_power_curve, mean_maximal_power
+from pacinglab.physiology.power_curve import (
+    ALPHA_NOTE,
+    ThreeParameterFit,
+    TwoParameterFit,
+    _check_submaximal,
+    fit_power_curve,
+    mean_maximal_power,
+)
 
 from synthetic import synthetic_power_curve_rides
 
@@ -190,3 +199,135 @@ def test_the_json_of_a_fit_holds_each_model_and_the_best_powers_as_numbers():
     assert two["durations_s"] == list(fit.two_parameter.durations_s)
     assert document["mmp_w"] == [float(v) for v in fit.mmp_w]
     assert document["mmp_w"][0] == pytest.approx(250.0 + 20000.0 / EFFORTS_2P_S[0], rel=0.01)
+
+
+def _block_rides(power_of, durations_s):
+    """One ride per duration, `d` seconds at power_of(d): the best d-second power is power_of(d)
+    for a curve that falls with duration."""
+    return [np.full(d, float(power_of(d))) for d in durations_s]
+
+
+def _morton_w(t, cp_w=250.0, w_prime_j=20000.0, tau_s=20.0):
+    """P = CP + W'/(t + tau), tau = W'/(Pmax − CP): Pmax = 250 + 20000/20 = 1250 W."""
+    return cp_w + w_prime_j / (np.asarray(t, dtype=float) + tau_s)
+
+
+def test_three_durations_give_the_2_parameter_fit_with_linregress_s_standard_errors():
+    """Three is enough to check the line (no warning) and to give SEs: those of the work-time
+    regression work = CP·t + W' (linregress: slope CP, intercept W')."""
+    durations = (120, 300, 600)
+    offsets_w = {120: 2.0, 300: -3.0, 600: 1.0}
+    fit = fit_power_curve(
+        _block_rides(lambda d: 250.0 + 20000.0 / d + offsets_w[d], durations), durations
+    )
+    t = np.array(durations, dtype=float)
+    line = linregress(t, np.array([250.0 + 20000.0 / d + offsets_w[d] for d in durations]) * t)
+    two = fit.two_parameter
+    assert (two.cp_w, two.w_prime_j) == pytest.approx((line.slope, line.intercept), rel=1e-9)
+    assert two.cp_se_w == pytest.approx(line.stderr, rel=1e-9)
+    assert two.w_prime_se_j == pytest.approx(line.intercept_stderr, rel=1e-9)
+    assert not any("2-parameter model needs" in w for w in fit.warnings)
+
+
+def test_four_durations_on_morton_s_curve_give_it_back_with_zero_standard_errors():
+    """Four durations (the fewest the 3-parameter model takes) exactly on CP 250 W, W' 20 kJ,
+    Pmax 1250 W: the fit returns them, and with no residual every SE is 0 (to round-off)."""
+    durations = (60, 120, 300, 600)
+    fit = fit_power_curve(_block_rides(_morton_w, durations), durations)
+    three = fit.three_parameter
+    assert (three.cp_w, three.w_prime_j, three.pmax_w) == pytest.approx(
+        (250.0, 20000.0, 1250.0), rel=1e-7
+    )
+    assert (three.cp_se_w, three.w_prime_se_j, three.pmax_se_w) == pytest.approx(
+        (0.0, 0.0, 0.0), abs=1e-3
+    )
+    assert fit.to_dict()["three_parameter"]["pmax_w"] == pytest.approx(1250.0, rel=1e-7)
+    two = fit.two_parameter
+    assert fit.summary_lines() == [
+        f"2-parameter (Eq. 1, 120–600 s): CP {two.cp_w:.1f} ± {two.cp_se_w:.1f} W, "
+        f"W' {two.w_prime_j:.0f} ± {two.w_prime_se_j:.0f} J, RMS error {two.rms_error_w:.1f} W",
+        "3-parameter (Morton, 60–600 s): CP 250.0 ± 0.0 W, W' 20000 ± 0 J, Pmax 1250 ± 0 W, "
+        "RMS error 0.0 W",
+        ALPHA_NOTE,
+    ]
+
+
+def test_a_curve_bent_the_other_way_is_fitted_at_tau_0_without_a_finite_pmax():
+    """P = 250 + 20000/(t − 20) would need tau = −20 s; tau is held at 0 or more, so the best fit
+    is the 2-parameter form P = CP + W'/t on power (least squares of P on 1/t) and Pmax is
+    infinite (None in JSON)."""
+    durations = (60, 120, 300, 600, 1200)
+    fit = fit_power_curve(_block_rides(lambda d: _morton_w(d, tau_s=-20.0), durations), durations)
+    t = np.array(durations, dtype=float)
+    design = np.column_stack([np.ones_like(t), 1.0 / t])
+    (cp_w, w_prime_j), *_ = np.linalg.lstsq(design, _morton_w(t, tau_s=-20.0), rcond=None)
+    three = fit.three_parameter
+    assert (three.cp_w, three.w_prime_j) == pytest.approx((cp_w, w_prime_j), rel=1e-6)
+    assert three.pmax_w == math.inf
+    assert fit.to_dict()["three_parameter"]["pmax_w"] is None
+    assert any("no finite Pmax" in w for w in fit.warnings)
+
+
+def test_a_duration_no_ride_is_long_enough_for_has_no_best_power_and_no_warning():
+    durations = (120, 300, 600, 3600)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "All-NaN slice" from the longest duration
+        fit = fit_power_curve(_block_rides(_morton_w, durations[:-1]), durations)
+    assert fit.mmp_w[:3] == pytest.approx(tuple(_morton_w(durations[:3])))
+    assert math.isnan(fit.mmp_w[3])
+
+
+def _two(cp_w: float, w_prime_j: float) -> TwoParameterFit:
+    return TwoParameterFit(cp_w, w_prime_j, 1.0, 10.0, (120, 300), 1.0)
+
+
+@pytest.mark.parametrize(
+    ("cp_w", "w_prime_j", "warned"),
+    [
+        (250.0, -100.0, True),
+        (250.0, 0.0, True),
+        (0.0, 20000.0, True),
+        (250.0, 0.5, False),
+        (0.5, 20000.0, False),
+    ],
+)
+def test_a_fit_with_no_positive_cp_or_w_prime_says_the_powers_look_sub_maximal(
+    cp_w, w_prime_j, warned
+):
+    """CP or W' of 0 or below is no power curve; any positive values are (the best powers here
+    lie on the curve, so nothing else is said)."""
+    mmp_w = cp_w + w_prime_j / np.array([120.0, 300.0])
+    found: list[str] = []
+    _check_submaximal(_two(cp_w, w_prime_j), np.array([120, 300]), mmp_w, found)
+    message = (
+        f"the fit gives CP {cp_w:.0f} W and W' {w_prime_j:.0f} J: the best powers do not fall "
+        "with duration as maximal efforts do; they look sub-maximal"
+    )
+    assert found == ([message] if warned else [])
+
+
+@pytest.mark.parametrize(("fraction", "warned"), [(0.969, True), (0.975, False)])
+def test_a_best_power_3_percent_below_the_2_parameter_curve_looks_sub_maximal(fraction, warned):
+    """CP 250 W, W' 20 kJ: the curve gives 416.7 W at 120 s; 96.9 % of it is 3.1 % below."""
+    durations = np.array([120, 300])
+    mmp_w = np.array([fraction * (250.0 + 20000.0 / 120.0), 250.0 + 20000.0 / 300.0])
+    found: list[str] = []
+    _check_submaximal(_two(250.0, 20000.0), durations, mmp_w, found)
+    assert len(found) == warned
+    if warned:
+        assert found[0].startswith("the best 120 s (404 W) is 3 % below the curve (417 W)")
+
+
+def test_the_3_parameter_curve_is_the_one_a_best_power_is_compared_with():
+    """Morton's curve with tau = W'/(Pmax − CP) = 20 s gives 500 W at 60 s; 253 W is 49.4 %
+    below it (which reads 49 %)."""
+    three = ThreeParameterFit(250.0, 20000.0, 1250.0, 1.0, 10.0, 5.0, (60, 120, 300, 600), 1.0)
+    durations = np.array([60, 120, 300, 600])
+    mmp_w = _morton_w(durations)
+    mmp_w[0] = 253.0
+    found: list[str] = []
+    _check_submaximal(three, durations, mmp_w, found)
+    assert found == [
+        "the best 60 s (253 W) is 49 % below the curve (500 W): it looks sub-maximal, and CP "
+        "and W' are only as good as the hardest efforts"
+    ]
