@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
 
 from pacinglab.analysis.compare import compare_rides
-from pacinglab.analysis.traces import RideTrace
+from pacinglab.analysis.reasons import terrain_of
+from pacinglab.analysis.traces import RideTrace, _check_coverage, _check_follows, _distance_text
 from pacinglab.errors import InputError
 from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import Course
@@ -125,6 +127,12 @@ def test_the_common_grid_is_aligned_finite_and_json_ready():
     document = json.loads(json.dumps(comparison.to_dict(), allow_nan=False))
     assert len(document["kms"]) == 4 and document["most_lost_km"] == 2
     assert len(document["grid"]["reference_power_w"]) == 40
+    # the km on the climb: both mean powers, its 6 % grade; both rides hold one power (SD 0)
+    climb = document["kms"][2]
+    assert (climb["reference_power_w"], climb["other_power_w"]) == pytest.approx((300.0, 250.0))
+    assert climb["mean_grade"] == pytest.approx(0.06)
+    assert document["power_sd_w"] == pytest.approx([0.0, 0.0], abs=1e-9)
+    assert document["power_sd_w"] == list(comparison.power_sd_w)
 
 
 def test_a_solution_compares_like_the_simulation_it_holds():
@@ -148,8 +156,12 @@ def test_a_solution_compares_like_the_simulation_it_holds():
         grid={},
         start={"distance_m": 0.0, "v_mps": 1.0, "w_j": SUB_14.awc_j},
         solve_time_s=0.0,
+        notes=("solved from a warm start",),
     )
-    comparison = compare_rides(RideTrace.from_solution(solution), RideTrace.from_simulation(result))
+    trace = RideTrace.from_solution(solution)
+    assert (trace.source, trace.notes) == ("solution", ("solved from a warm start",))
+    comparison = compare_rides(trace, RideTrace.from_simulation(result))
+    assert comparison.notes == ("optimal: solved from a warm start",)
     np.testing.assert_allclose(comparison.time_lost_per_km_s, 0.0, atol=1e-9)
     np.testing.assert_allclose(comparison.grid.reference_power_w, plan.power_w, rtol=1e-9)
 
@@ -419,3 +431,545 @@ def test_a_ride_trace_may_stand_still_in_time_and_holds_float_arrays():
     # two points are enough, and they may lie half a metre apart
     short = RideTrace(distance_m=[0.0, 0.5], time_s=[0.0, 1.0], power_w=[150], source="test")
     assert short.power_w.dtype == np.float64 and short.total_time_s == 1.0
+
+
+def _steady(km_times_s: list[float], **fields) -> RideTrace:
+    """A ride over 100 m points of len(km_times_s) km, each kilometre at its own steady speed."""
+    distance_m = np.arange(0.0, 1000.0 * len(km_times_s) + 1.0, 100.0)
+    km_ends_s = np.concatenate(([0.0], np.cumsum(km_times_s)))
+    time_s = np.interp(distance_m, 1000.0 * np.arange(len(km_times_s) + 1), km_ends_s)
+    return RideTrace(distance_m=distance_m, time_s=time_s, **fields)
+
+
+@pytest.mark.parametrize(
+    ("other_km_s", "head"),
+    [
+        ([100.0, 100.0, 100.0], "optimal 0:05:00, self-paced 0:05:00: self-paced loses 0.0 s"),
+        # 300.5 s reads 0:05:00 (round half to even)
+        ([100.0, 100.5, 100.0], "optimal 0:05:00, self-paced 0:05:00: self-paced loses 0.5 s"),
+        ([100.0, 99.5, 100.0], "optimal 0:05:00, self-paced 0:05:00: self-paced gains 0.5 s"),
+    ],
+)
+def test_the_summary_gives_the_totals_the_warnings_and_each_km_numbered_from_1(other_km_s, head):
+    """Three kilometres of 100 s for the reference; the other ride's times: level (it loses
+    0.0 s), half a second slower in km 2 (the most lost) or half a second faster there (the
+    other kilometres, level, lose most, the first of them)."""
+    comparison = compare_rides(
+        _steady([100.0, 100.0, 100.0]), _steady(other_km_s, warnings=("matched by length",))
+    )
+    most = comparison.most_lost_km
+    assert most == (1 if other_km_s[1] > 100.0 else 0)
+    assert comparison.summary_lines() == [
+        head,
+        "warning: self-paced: matched by length",
+        *[
+            f"km {k + 1}{' (most lost)' if k == most else ''}: {km.reason}"
+            for k, km in enumerate(comparison.kms)
+        ],
+    ]
+    assert comparison.summary_lines()[2 + most].startswith(f"km {most + 1} (most lost): ")
+    assert (
+        comparison.kms[1].reason
+        == {
+            100.0: "level with the optimal",
+            100.5: "lost 0.5 s",
+            99.5: "gained 0.5 s",
+        }[other_km_s[1]]
+    )
+
+
+@pytest.mark.parametrize(
+    ("distance_m", "text"),
+    [
+        (999.0, "999 m"),
+        (1000.0, "1.0 km"),  # from 1 km on, in km
+        (1000.5, "1.0 km"),
+        (999_000.0, "999.0 km"),
+        (999_999.0, "1000.0 km"),
+        (1_000_000.0, "1,000 km"),  # from 1,000 km on, whole km
+        (1_000_000.5, "1,000 km"),
+        (4_012_000.0, "4,012 km"),
+    ],
+)
+def test_a_distance_off_the_course_is_given_in_m_or_km(distance_m, text):
+    assert _distance_text(distance_m) == text
+
+
+def test_without_power_or_w_prime_the_reason_is_the_speed_difference():
+    """Rides with speed only: 10 m/s against 9 m/s is 3.6 km/h slower (and 11.1 s lost per km),
+    11 m/s 3.6 km/h faster; 10.01 m/s is 0.036 km/h, under the 0.05 km/h worth saying."""
+    reference = _steady([100.0, 100.0], speed_mps=np.full(21, 10.0))
+    for speed_mps, km_s, reason in [
+        (9.0, 1000.0 / 9.0, "lost 11.1 s: rode 3.6 km/h slower than the optimal"),
+        (11.0, 1000.0 / 11.0, "gained 9.1 s: rode 3.6 km/h faster than the optimal"),
+        (10.01, 1000.0 / 10.01, "gained 0.1 s"),
+        # 0.02 m/s = 0.072 km/h reads 0.1 km/h; 0.012 m/s = 0.043 km/h is under 0.05 km/h
+        (9.98, 1000.0 / 9.98, "lost 0.2 s: rode 0.1 km/h slower than the optimal"),
+        (9.988, 1000.0 / 9.988, "lost 0.1 s"),
+    ]:
+        other = _steady([km_s, km_s], speed_mps=np.full(21, speed_mps))
+        comparison = compare_rides(reference, other)
+        assert [km.reason for km in comparison.kms] == [reason, reason]
+        assert comparison.kms[0].reference_w_j is None and comparison.kms[0].other_power_w is None
+    # a speed on one side only says nothing
+    unknown = compare_rides(reference, _steady([1000.0 / 9.0] * 2))
+    assert unknown.kms[0].reason == "lost 11.1 s"
+
+
+def test_a_ride_that_alone_knows_its_power_or_its_w_prime_gets_no_clause_about_them():
+    """Power or W' is compared only where both rides have it: one ride's alone says nothing
+    (and the speed decides; its tank, from 8 to 4 kJ, never runs low)."""
+    w_j = np.linspace(8000.0, 4000.0, 21)
+    power_w = np.full(20, 250.0)
+    speed = np.full(21, 10.0)
+    with_all = _steady([100.0, 100.0], speed_mps=speed, w_j=w_j, power_w=power_w)
+    bare = _steady([100.0, 100.0], speed_mps=speed)
+    for reference, other in ((with_all, bare), (bare, with_all)):
+        comparison = compare_rides(reference, other)
+        assert [km.reason for km in comparison.kms] == ["level with the optimal"] * 2
+
+
+def test_the_w_prime_gaps_count_from_half_a_kilojoule():
+    """W' differences of exactly 500 J are worth a clause (500 J is the smallest), 200 J is not;
+    the kilojoules are those of the two tanks at each km's end."""
+    distance_m = np.arange(0.0, 4001.0, 100.0)
+    marks_m = [0.0, 1000.0, 2000.0, 3000.0, 4000.0]
+
+    def trace(w_at_marks_j):
+        return RideTrace(
+            distance_m=distance_m,
+            time_s=distance_m / 10.0,
+            w_j=np.interp(distance_m, marks_m, w_at_marks_j),
+        )
+
+    comparison = compare_rides(
+        trace([8000.0, 6000.0, 6000.0, 6000.0, 1000.0]),
+        trace([8000.0, 6500.0, 5500.0, 6200.0, 1500.0]),
+    )
+    assert [km.reason for km in comparison.kms] == [
+        "level with the optimal: kept 0.5 kJ more W' than the optimal",
+        "level with the optimal: had 0.5 kJ less W' for the last 2.0 km",
+        "level with the optimal",
+        "level with the optimal: finished with 0.5 kJ of W' unspent",
+    ]
+
+
+def _powered(km_powers_w: list[list[float]], w_at_marks_j=None) -> RideTrace:
+    """A ride at 10 m/s over 100 m intervals with the given power in each (a list per km)."""
+    power_w = np.concatenate([np.asarray(p, dtype=float) for p in km_powers_w])
+    distance_m = np.arange(0.0, 100.0 * power_w.size + 1.0, 100.0)
+    w_j = None
+    if w_at_marks_j is not None:
+        marks_m = 1000.0 * np.arange(len(w_at_marks_j))
+        w_j = np.interp(distance_m, marks_m, w_at_marks_j)
+    return RideTrace(distance_m=distance_m, time_s=distance_m / 10.0, power_w=power_w, w_j=w_j)
+
+
+def test_coasting_where_the_other_pedals_is_the_reason_from_200_m_on():
+    """The other ride coasts (0 W, under 20 W) over 300 m of a km where the optimal pedals at
+    250 W; over 200 m, the shortest that counts, too; over 100 m it is the power gap instead.
+    The place is the first coasted 100 m, on the terrain most of them are on."""
+    reference = _powered([[250.0] * 10] * 3)
+    other = _powered([[250.0] * 10, [250.0] * 2 + [0.0] * 3 + [250.0] * 5, [250.0] * 8 + [0.0] * 2])
+    course = profile_course([0.0, 1200.0, 1400.0, 3000.0], [0.0, -0.03, 0.0])
+    comparison = compare_rides(reference, other, course=course)
+    assert [km.reason for km in comparison.kms[1:]] == [
+        "level with the optimal: coasted 300 m where the optimal pedals at 250 W on the "
+        "descent at 1.2 km",
+        "level with the optimal: coasted 200 m where the optimal pedals at 250 W on the flat "
+        "at 2.8 km",
+    ]
+    one_cell = _powered([[250.0] * 10, [250.0] * 9 + [0.0], [250.0] * 10])
+    assert compare_rides(reference, one_cell).kms[1].reason == (
+        "level with the optimal: rode 25 W below the optimal's power at 1.0 km"
+    )
+
+
+def test_pedalling_where_the_other_coasts_is_the_reason_from_200_m_on():
+    """The optimal coasts to refill over 300 m where the other ride pedals at 150 W."""
+    reference = _powered([[250.0] * 10, [250.0] * 5 + [0.0] * 3 + [250.0] * 2])
+    other = _powered([[250.0] * 10, [250.0] * 5 + [150.0] * 3 + [250.0] * 2])
+    assert compare_rides(reference, other).kms[1].reason == (
+        "level with the optimal: pedalled at 150 W where the optimal coasts to refill W' at 1.5 km"
+    )
+    # on a course the place names its terrain; 1 % is flat (a climb from 2 %)
+    gentle = profile_course([0.0, 2000.0], [0.01])
+    assert (
+        compare_rides(reference, other, course=gentle)
+        .kms[1]
+        .reason.endswith("coasts to refill W' on the flat at 1.5 km")
+    )
+
+
+@pytest.mark.parametrize(
+    ("other_w", "clause"),
+    [
+        (253.0, "held the optimal's power (within 5 W)"),
+        (247.0, "held the optimal's power (within 5 W)"),
+        (265.0, "went 15 W above the optimal at 0.0 km"),
+    ],
+)
+def test_a_power_gap_under_5_w_is_the_same_power(other_w, clause):
+    comparison = compare_rides(_powered([[250.0] * 10]), _powered([[other_w] * 10]))
+    assert comparison.kms[0].reason == f"level with the optimal: {clause}"
+
+
+def test_three_clauses_are_joined_by_commas_and_a_last_and():
+    """Km 2: the other ride ran out of W' (0.3 kJ at 2.0 km, under 5 % of 8 kJ), rode 50 W
+    below the optimal and had 2.7 kJ less W' for what follows."""
+    reference = _powered([[250.0] * 10] * 3, [8000.0, 5000.0, 3000.0, 200.0])
+    other = _powered([[250.0] * 10, [200.0] * 10, [250.0] * 10], [8000.0, 6500.0, 300.0, 2700.0])
+    assert compare_rides(reference, other).kms[1].reason == (
+        "level with the optimal: ran out of W' (0.3 kJ left at 2.0 km), rode 50 W below the "
+        "optimal's power at 1.0 km and had 2.7 kJ less W' for the last 1.0 km"
+    )
+
+
+def test_the_power_sd_is_time_weighted_over_the_100_m_cells():
+    """A km at 300 W and a km at 200 W, 100 s each: mean 250 W, SD 50 W; the same km at 200 W
+    ridden in 300 s weights it 3:1, mean 225 W, SD √(0.25·75² + 0.75·25²) = 43.3 W."""
+    even = compare_rides(_powered([[300.0] * 10, [200.0] * 10]), _powered([[250.0] * 20]))
+    assert even.power_sd_w == pytest.approx((50.0, 0.0), abs=1e-9)
+    distance_m = np.arange(0.0, 2001.0, 100.0)
+    slow = RideTrace(
+        distance_m=distance_m,
+        time_s=np.interp(distance_m, [0.0, 1000.0, 2000.0], [0.0, 100.0, 400.0]),
+        power_w=np.array([300.0] * 10 + [200.0] * 10),
+    )
+    assert compare_rides(slow, slow).power_sd_w[0] == pytest.approx(
+        math.sqrt(0.25 * 75.0**2 + 0.75 * 25.0**2), rel=1e-12
+    )
+
+
+@pytest.mark.parametrize(
+    ("end_m", "km_ends_m"),
+    [
+        (2000.0005, [1000.0, 2000.0005]),  # a last piece under 1 mm joins the km before
+        (1000.0005, [1000.0005]),
+        (2000.5, [1000.0, 2000.0, 2000.5]),  # half a metre is a piece of its own
+        (0.0005, [0.0005]),  # a ride under 1 mm is one piece
+    ],
+)
+def test_the_kilometres_end_at_the_marks_and_the_finish(end_m, km_ends_m):
+    distance_m = np.append(np.arange(0.0, max(end_m - 1e-3, 1e-4), 100.0), end_m)
+    trace = RideTrace(distance_m=distance_m, time_s=distance_m / 10.0)
+    comparison = compare_rides(trace, trace)
+    assert [km.end_m for km in comparison.kms] == km_ends_m
+    assert comparison.grid.distance_m[-1] == end_m
+
+
+def test_what_follows_a_km_with_less_w_prime_is_the_climb_ahead_the_rest_of_it_or_the_end():
+    """A climb of 6 % from 1.9 to 2.5 km and one from 3.0 to 3.5 km on 4.5 km: at 1 km the
+    climb at 1.9 km follows, at 2 km (100 m up it) the rest of that climb, at 3 km (where the
+    second climb starts) that climb, at 4 km the last 0.5 km. Each km ends 1 kJ short."""
+    course = profile_course(
+        [0.0, 1900.0, 2500.0, 3000.0, 3500.0, 4500.0], [0.0, 0.06, 0.0, 0.06, 0.0]
+    )
+    distance_m = np.arange(0.0, 4501.0, 100.0)
+
+    def trace(w_at_marks_j):
+        marks_m = [0.0, 1000.0, 2000.0, 3000.0, 4000.0, 4500.0]
+        w_j = np.interp(distance_m, marks_m, w_at_marks_j)
+        return RideTrace(distance_m=distance_m, time_s=distance_m / 10.0, w_j=w_j)
+
+    comparison = compare_rides(
+        trace([8000.0] * 6), trace([8000.0, 7000.0, 7000.0, 7000.0, 7000.0, 8000.0]), course=course
+    )
+    follows = [km.reason.split(" for ")[-1] for km in comparison.kms[:4]]
+    assert follows == [
+        "the climb at 1.9 km",
+        "the rest of the climb",
+        "the climb at 3.0 km",
+        "the last 0.5 km",
+    ]
+    # each km's mean grade: 0, 0.6 % (100 m at 6 %), 3 % (500 m), 3 %, 0
+    assert [km.terrain for km in comparison.kms] == ["flat", "flat", "climb", "climb", "flat"]
+
+
+@pytest.mark.parametrize(
+    ("grade", "terrain"),
+    [(0.02, "climb"), (0.0199, "flat"), (0.0, "flat"), (-0.0199, "flat"), (-0.02, "descent")],
+)
+def test_a_grade_of_2_percent_or_more_is_a_climb(grade, terrain):
+    assert terrain_of(grade) == terrain
+
+
+def test_the_comparison_s_json_gives_each_km_s_times_powers_and_grade():
+    """2 km: the plan at 10 m/s and 250 W throughout; the ride 8 m/s and 200 W over km 2, a
+    3 % climb: it loses 125 − 100 = 25 s there, all of its 25 s."""
+    course = profile_course([0.0, 1000.0, 2000.0], [0.0, 0.03])
+    plan = _powered([[250.0] * 10, [250.0] * 10])
+    distance_m = plan.distance_m
+    ride_trace = RideTrace(
+        distance_m=distance_m,
+        time_s=np.interp(distance_m, [0.0, 1000.0, 2000.0], [0.0, 100.0, 225.0]),
+        power_w=np.array([250.0] * 10 + [200.0] * 10),
+        notes=("left out a pause",),
+    )
+    document = compare_rides(plan, ride_trace, labels=("plan", "ride"), course=course).to_dict()
+    grid = document.pop("grid")
+    km_2 = document["kms"][1]
+    assert km_2.pop("reason").startswith("lost 25.0 s: rode 50 W below the plan's power")
+    assert km_2 == pytest.approx(
+        {
+            "start_m": 1000.0,
+            "end_m": 2000.0,
+            "reference_time_s": 100.0,
+            "other_time_s": 125.0,
+            "time_lost_s": 25.0,
+            "reference_power_w": 250.0,
+            "other_power_w": 200.0,
+            "reference_w_j": None,
+            "other_w_j": None,
+            "mean_grade": 0.03,
+            "terrain": "climb",
+        }
+    )
+    assert document["kms"][0]["other_power_w"] == pytest.approx(250.0)
+    del document["kms"]
+    # 250 W for 100 s and 200 W for 125 s: SD 50 W·√(100·125)/225 = 24.8 W (time-weighted)
+    assert document.pop("power_sd_w") == pytest.approx([0.0, 50.0 * math.sqrt(12500.0) / 225.0])
+    assert document.pop("time_lost_per_km_s") == pytest.approx([0.0, 25.0])
+    assert document == {
+        "labels": ["plan", "ride"],
+        "start_m": 0.0,
+        "end_m": 2000.0,
+        "reference_time_s": pytest.approx(200.0),
+        "other_time_s": pytest.approx(225.0),
+        "time_difference_s": pytest.approx(25.0),
+        "most_lost_km": 1,
+        "notes": ["ride: left out a pause"],
+        "warnings": [],
+    }
+    assert grid["elevation_m"][-1] == pytest.approx(30.0)
+
+
+@pytest.mark.parametrize("labels", [("plan",), ("plan", ""), ("plan", 3)])
+def test_two_labels_of_text_are_needed(labels):
+    with pytest.raises(InputError) as refused:
+        compare_rides(_steady([100.0]), _steady([100.0]), labels=labels)
+    assert str(refused.value) == "give two labels, one for each ride: (reference, other)"
+
+
+def test_a_ride_covers_the_range_within_a_metre_and_the_refusals_give_the_kilometres():
+    reference = _steady([100.0] * 6)
+    distance_m = np.arange(1.0, 6000.0, 100.0)
+    within = RideTrace(distance_m=np.append(distance_m, 5999.0), time_s=np.arange(61.0) * 10)
+    assert compare_rides(reference, within).end_m == 6000.0
+    short = RideTrace(distance_m=np.array([1.5, 5999.0]), time_s=np.array([0.0, 600.0]))
+    with pytest.raises(InputError, match=r"the self-paced ride covers 0\.00 to 6\.00 km"):
+        compare_rides(reference, short)
+    replan = RideTrace(distance_m=np.array([500.0, 3000.0, 6000.0]), time_s=[0.0, 250.0, 550.0])
+    late = RideTrace(distance_m=np.array([1600.0, 3000.0, 5999.0]), time_s=[0.0, 140.0, 440.0])
+    with pytest.raises(InputError) as refused:
+        compare_rides(replan, late)
+    assert str(refused.value) == (
+        "the self-paced ride covers 1.60 to 6.00 km but the optimal ride goes from 0.50 to "
+        "6.00 km; compare rides of the same course"
+    )
+    course = profile_course([0.0, 3000.0], [0.0])
+    with pytest.raises(InputError) as refused:
+        compare_rides(reference, reference, course=course)
+    assert str(refused.value) == (
+        "the course is 3.00 km long but the rides go to 6.00 km; give the course the rides "
+        "were ridden on"
+    )
+    # a course that starts or ends a metre inside the rides still holds them
+    inside = Course(distance_m=np.array([1.0, 3000.0, 5999.0]), elevation_m=np.zeros(3))
+    assert compare_rides(reference, reference, course=inside).kms[0].terrain == "flat"
+
+
+def test_a_replan_is_timed_from_the_start_of_its_range():
+    """The plan from 1 km on, against a ride of the whole course: the ride's clock counts from
+    its 100 s at 1 km, so both take 100 s over the compared km."""
+    plan = RideTrace(distance_m=np.array([1000.0, 2000.0]), time_s=np.array([0.0, 100.0]))
+    comparison = compare_rides(plan, _steady([100.0, 100.0]))
+    assert (comparison.reference_time_s, comparison.other_time_s) == (100.0, 100.0)
+    assert comparison.kms[0].start_m == 1000.0
+
+
+def test_a_cell_ridden_in_no_time_has_no_power_and_a_short_last_piece_has_its_own():
+    """Between 100 and 200 m the clock stands still (allowed: elapsed time never decreases):
+    that cell's mean power is 0 W, not a division by zero; the last 0.5 m of a 2000.5 m ride
+    (0.05 s at 10 m/s) keeps its 250 W."""
+    trace = RideTrace(
+        distance_m=np.array([0.0, 100.0, 200.0, 300.0]),
+        time_s=np.array([0.0, 10.0, 10.0, 20.0]),
+        power_w=np.array([250.0, 250.0, 250.0]),
+    )
+    grid = compare_rides(trace, trace).grid
+    assert grid.reference_power_w.tolist() == [250.0, 0.0, 250.0]
+    distance_m = np.append(np.arange(0.0, 2001.0, 100.0), 2000.5)
+    long = RideTrace(distance_m=distance_m, time_s=distance_m / 10.0, power_w=np.full(21, 250.0))
+    last = compare_rides(long, long).kms[-1]
+    assert (last.start_m, last.end_m) == (2000.0, 2000.5)
+    assert last.reference_power_w == pytest.approx(250.0)
+
+
+def test_a_recording_that_waits_at_the_start_or_has_no_power_or_pauses_while_moving():
+    """30 s standing at the start before the ride: the clock starts on leaving. Without power
+    the W' balance is unknown (a note says so). A 60 s pause of the recorder while the rider
+    rolled on: its step has no time and no power (0 W), and the rest is the ride's own time."""
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, 250.0))
+    series = recorded(result)
+    waiting = ActivitySeries(
+        time_s=np.concatenate((np.arange(30.0), 30.0 + series.time_s)),
+        power_w=np.concatenate((np.zeros(30), series.power_w)),
+        source_format="fit",
+        latitude_deg=np.zeros(series.time_s.size + 30),
+        longitude_deg=np.concatenate((np.zeros(30), series.longitude_deg)),
+    )
+    trace = RideTrace.from_recording(waiting, ROLLING)
+    assert trace.source == "recording"
+    assert trace.total_time_s == pytest.approx(result.total_time_s, abs=1e-9)
+    assert trace.time_s[0] == 0.0
+    no_power = ActivitySeries(
+        time_s=series.time_s,
+        power_w=None,
+        source_format="fit",
+        latitude_deg=series.latitude_deg,
+        longitude_deg=series.longitude_deg,
+    )
+    bare = RideTrace.from_recording(no_power, ROLLING, physiology=SUB_14)
+    assert bare.w_j is None and bare.power_w is None
+    assert bare.notes == ("the ride has no power, so its W' balance is unknown",)
+    stamps = series.time_s.copy()
+    stamps[301:] += 60.0
+    power = series.power_w.copy()
+    power[[100, 200]] = np.nan  # missing samples count 0 W
+    gap = ActivitySeries(
+        time_s=stamps,
+        power_w=power,
+        source_format="fit",
+        latitude_deg=series.latitude_deg,
+        longitude_deg=series.longitude_deg,
+    )
+    paused = RideTrace.from_recording(gap, ROLLING)
+    assert paused.total_time_s == pytest.approx(result.total_time_s - 1.0, abs=1e-9)
+    step = int(np.flatnonzero(np.diff(paused.time_s) == 0.0)[0])
+    assert paused.power_w[step] == 0.0
+    zero_s = [int(np.searchsorted(paused.time_s, t)) for t in (100.0, 200.0)]
+    assert paused.power_w[[z - 1 for z in zero_s]].tolist() == [0.0, 0.0]
+
+
+def test_a_recording_with_a_speed_channel_keeps_its_speeds():
+    result = simulate(ROLLING, RIDER, SUB_14, constant_power_plan(ROLLING, 250.0))
+    series = recorded(result)
+    with_speed = ActivitySeries(
+        time_s=series.time_s,
+        power_w=series.power_w,
+        source_format="fit",
+        speed_mps=np.full(series.time_s.size, 7.5),
+        latitude_deg=series.latitude_deg,
+        longitude_deg=series.longitude_deg,
+    )
+    trace = RideTrace.from_recording(with_speed, ROLLING)
+    np.testing.assert_array_equal(trace.speed_mps, 7.5)
+
+
+def test_a_simulated_ride_that_stalls_is_refused_where_it_stalled():
+    wall = profile_course([0.0, 100.0, 1000.0], [0.0, 0.25])
+    result = simulate(wall, RIDER, SUB_14, constant_power_plan(wall, 30.0))
+    assert not result.finished
+    with pytest.raises(InputError) as refused:
+        RideTrace.from_simulation(result)
+    assert str(refused.value) == (
+        f"the simulated ride stalled at {result.stalled_at_m / 1000:.2f} km: it does not "
+        "finish the course, so there is no ride to compare"
+    )
+    assert 0.1 < result.stalled_at_m / 1000 < 1.0
+    assert (
+        RideTrace.from_simulation(
+            simulate(CLIMB, RIDER, SUB_14, constant_power_plan(CLIMB, 250.0))
+        ).source
+        == "simulation"
+    )
+
+
+@pytest.mark.parametrize(
+    ("fields", "refusal"),
+    [
+        # two positions are enough to measure a ride: 6 km along the equator
+        ({"latitude_deg": [0.0, 0.0], "longitude_deg": [0.0, 6000.0 / METRES_PER_DEGREE]}, None),
+        # positions where one coordinate is missing are not positions
+        (
+            {"latitude_deg": [0.0, np.nan, 0.0], "longitude_deg": [0.0, 0.05, np.nan]},
+            "the ride has fewer than two positions, so it cannot be mapped",
+        ),
+        # a latitude alone is no position: the distance channel measures the ride
+        ({"latitude_deg": [0.0, 0.0], "distance_m": [500.0, 6500.0]}, None),
+        # two distances are enough; the length is counted from the first one
+        ({"distance_m": [1200.0, 4200.0, 7200.0]}, None),
+        ({"distance_m": [1200.0, 4200.0, np.nan]}, "the ride covers 3.00 km of the 6.00 km"),
+    ],
+)
+def test_a_ride_s_length_comes_from_its_positions_or_its_distances(fields, refusal):
+    n = len(next(iter(fields.values())))
+    series = ActivitySeries(
+        time_s=np.arange(float(n)),
+        power_w=None,
+        source_format="fit",
+        **{name: np.array(values) for name, values in fields.items()},
+    )
+    course = profile_course([0.0, 6000.0], [0.0])
+    if refusal is None:
+        assert _check_coverage(series, course) is None
+    else:
+        with pytest.raises(InputError, match=refusal):
+            _check_coverage(series, course)
+
+
+def test_the_warning_names_what_has_no_positions():
+    course_with = Course(
+        distance_m=np.array([0.0, 6000.0]),
+        elevation_m=np.zeros(2),
+        latitude_deg=np.zeros(2),
+        longitude_deg=np.array([0.0, 6000.0 / METRES_PER_DEGREE]),
+    )
+    course_without = Course(distance_m=np.array([0.0, 6000.0]), elevation_m=np.zeros(2))
+
+    def ride(**positions):
+        return ActivitySeries(
+            time_s=np.arange(2.0),
+            power_w=None,
+            source_format="fit",
+            distance_m=np.array([0.0, 6000.0]),
+            **positions,
+        )
+
+    cases = [
+        (ride(), course_without, "the ride and the course have no positions"),
+        (ride(), course_with, "the ride has no positions"),
+        (ride(longitude_deg=np.zeros(2)), course_with, "the ride has no positions"),
+        (
+            ride(latitude_deg=np.full(2, np.nan), longitude_deg=np.zeros(2)),
+            course_with,
+            "the ride has no positions",
+        ),
+        (
+            ride(latitude_deg=np.zeros(2), longitude_deg=np.array([0.0, 0.054])),
+            course_without,
+            "the course has no positions",
+        ),
+    ]
+    for series, course, start in cases:
+        (warning,) = _check_follows(series, course)
+        assert warning.startswith(f"{start}: only the ride's length was matched")
+
+
+def test_a_climb_of_one_100_m_cell_ahead_is_the_climb_that_follows():
+    """One 100 m cell at 5 % from 1 km on a 3 km course: the km ending 1 kJ short at 1 km, where
+    that climb starts, has less W' for the climb at 1.0 km (not the rest of one)."""
+    course = profile_course([0.0, 1000.0, 1100.0, 3000.0], [0.0, 0.05, 0.0])
+    distance_m = np.arange(0.0, 3001.0, 100.0)
+
+    def trace(w_at_marks_j):
+        w_j = np.interp(distance_m, [0.0, 1000.0, 2000.0, 3000.0], w_at_marks_j)
+        return RideTrace(distance_m=distance_m, time_s=distance_m / 10.0, w_j=w_j)
+
+    comparison = compare_rides(
+        trace([8000.0] * 4), trace([8000.0, 7000.0, 8000.0, 8000.0]), course=course
+    )
+    assert comparison.kms[0].reason == (
+        "level with the optimal: had 1.0 kJ less W' for the climb at 1.0 km"
+    )

@@ -61,6 +61,9 @@ def test_the_same_ride_50_km_north_is_refused_with_its_distance():
     # extent, under 0.6 km here
     assert 49.4 <= off_course_km(message) <= 50.0
     assert f"within {OFF_COURSE_M:.0f} m" in message and "compare a ride of this course" in message
+    # the share beyond the limit is 100 − 95 = 5 % (recording.OFFSET_QUANTILE), the rest within
+    assert "from the course line, 5 % of them more than" in message
+    assert "(a ride of the course keeps 95 % within 100 m)" in message
 
 
 def test_a_ride_without_positions_is_matched_by_length_only_and_says_so():
