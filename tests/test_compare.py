@@ -973,3 +973,16 @@ def test_a_climb_of_one_100_m_cell_ahead_is_the_climb_that_follows():
     assert comparison.kms[0].reason == (
         "level with the optimal: had 1.0 kJ less W' for the climb at 1.0 km"
     )
+
+
+def test_a_km_ridden_in_no_time_has_no_mean_power():
+    """The clock stands still over km 2 (elapsed time may stay the same, as over a recorder's
+    pause while the rider rolled on): that km's mean power, work over time, is undefined, so
+    None, not NaN, and its reason has no power clause (it used to fail on None − None)."""
+    distance_m = np.arange(0.0, 3001.0, 100.0)
+    time_s = np.interp(distance_m, [0.0, 1000.0, 2000.0, 3000.0], [0.0, 100.0, 100.0, 200.0])
+    trace = RideTrace(distance_m=distance_m, time_s=time_s, power_w=np.full(30, 250.0))
+    kms = compare_rides(trace, trace).kms
+    assert kms[1].reference_power_w is None and kms[1].other_power_w is None
+    assert kms[0].reference_power_w == pytest.approx(250.0)
+    assert kms[1].reason == "level with the optimal"

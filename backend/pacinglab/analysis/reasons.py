@@ -81,7 +81,9 @@ def km_reason(
             )
 
     if ref_at.power_w is not None and other_at.power_w is not None and cells.size:
-        clauses.append(_power_clause(them, cells, grid_m, cell_grade, ref_at, other_at))
+        clause = _power_clause(them, cells, grid_m, cell_grade, ref_at, other_at)
+        if clause is not None:
+            clauses.append(clause)
 
     if ref_w_j is not None and other_w_j is not None:
         more_j = other_w_j - ref_w_j
@@ -113,8 +115,10 @@ def _power_clause(
     cell_grade: np.ndarray | None,
     ref_at: GridRide,
     other_at: GridRide,
-) -> str:
-    """Coasting against pedalling, else the power gap where it costs most (by terrain)."""
+) -> str | None:
+    """Coasting against pedalling, else the power gap where it costs most (by terrain); None
+    where no terrain of the kilometre was ridden in time by both rides (a clock that stood
+    still: no mean power to compare)."""
     ref_power = ref_at.power_w[cells]
     other_power = other_at.power_w[cells]
     coasting = cells[(other_power < COAST_W) & (ref_power >= COAST_W)]
@@ -137,10 +141,15 @@ def _power_clause(
     best, best_weight = None, -1.0
     for terrain in dict.fromkeys(terrains.tolist()):
         group = cells[terrains == terrain]
-        gap_w = mean_power_w(other_at, group) - mean_power_w(ref_at, group)
+        other_w, ref_w = mean_power_w(other_at, group), mean_power_w(ref_at, group)
+        if other_w is None or ref_w is None:
+            continue
+        gap_w = other_w - ref_w
         weight = abs(gap_w) * float(other_at.cell_s[group].sum())
         if weight > best_weight:
             best, best_weight = (group, gap_w), weight
+    if best is None:
+        return None
     group, gap_w = best
     where = _place(grid_m, cell_grade, group)
     if gap_w >= POWER_GAP_W:
