@@ -53,3 +53,14 @@ def test_the_points_are_those_of_eq_3_written_out_second_by_second():
         w_j -= excess_w
     points = energy_power_points(time_s, power_w, fit)
     assert points.w_j.tolist() == pytest.approx(expected, rel=1e-12, abs=1e-9)
+
+
+def test_the_seconds_before_the_effort_are_not_part_of_its_ramp():
+    """Riding above CP before the effort's onset (here 50 W above, from the file's start) spends
+    nothing of the effort's tank: the points are those of the file without it."""
+    time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=14)
+    fit = fit_three_minute_test(time_s, power_w)
+    hard_before = power_w.copy()
+    hard_before[: int(fit.effort_start_s)] = fit.cp_w + 50.0
+    points = energy_power_points(time_s, power_w, fit)
+    assert energy_power_points(time_s, hard_before, fit).w_j.tolist() == points.w_j.tolist()

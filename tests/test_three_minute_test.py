@@ -735,3 +735,19 @@ def test_power_rising_at_the_end_is_5_w_over_the_last_30_s_at_t_over_3(rise_w, t
     fade = _fit_fade(power[effort.peak : end])
     warnings = _warnings(power, effort, fit, fade)
     assert any(w.startswith("power rising at the end") for w in warnings) is warned
+
+
+def test_the_papers_reading_is_taken_over_the_effort_from_its_peak():
+    """The naive values of a fit are the paper's reading (`_naive_fit`, checked against a slow
+    reference above) of the seconds from the onset to the end, with Eq. (5)'s slope fitted from
+    the peak, 3 s after the onset here."""
+    time_s, power = synthetic_three_minute_test(242.0, 7841.0, 0.0441, seed=1)
+    fit = fit_three_minute_test(time_s, power)
+    onset, peak, end = int(fit.effort_start_s), int(fit.alpha_fit_start_s), int(fit.effort_end_s)
+    assert peak - onset == 3
+    expected = _naive_fit(power[onset:end], peak - onset)
+    assert (fit.cp_naive_w, fit.awc_naive_j, fit.alpha_naive_per_s) == pytest.approx(
+        expected, rel=1e-12
+    )
+    from_onset = _naive_fit(power[onset:end], 0)
+    assert abs(from_onset[2] - expected[2]) > 1e-6 * expected[2]
