@@ -751,3 +751,68 @@ def test_the_papers_reading_is_taken_over_the_effort_from_its_peak():
     )
     from_onset = _naive_fit(power[onset:end], 0)
     assert abs(from_onset[2] - expected[2]) > 1e-6 * expected[2]
+
+
+def test_the_awc_standard_error_is_the_delta_method_on_curve_fit_s_covariance():
+    """AWC = Σ (P − CP) over the ramp's seconds above CP + A/(1 − exp(−alpha)): its variance is
+    ∇AWC·C·∇AWC with C from scipy's `curve_fit` and the gradient by central differences (the
+    ramp's seconds held), plus s² = SSR/(n − 3) for each ramp second's own noise."""
+    time_s, power_w = synthetic_three_minute_test(
+        242.0, 7841.0, 0.0441, seed=1, noise_w=ERGOMETER_NOISE_W
+    )
+    fit = fit_three_minute_test(time_s, power_w)
+    onset, peak, end = int(fit.effort_start_s), int(fit.alpha_fit_start_s), int(fit.effort_end_s)
+    fade_w = power_w[peak:end]
+    k = np.arange(fade_w.size, dtype=float)
+    x, covariance = curve_fit(
+        lambda k, cp, a, alpha: cp + a * np.exp(-alpha * k),
+        k,
+        fade_w,
+        p0=[fit.cp_w, fade_w[0] - fit.cp_w, fit.alpha_per_s],
+    )
+    ramp_w = power_w[onset:peak]
+    above = ramp_w > x[0]
+    assert 1 <= above.sum() <= 3  # the 3 s ramp: its seconds above CP
+
+    def awc_j(cp_w, amplitude_w, alpha):
+        return float(np.sum(ramp_w[above] - cp_w)) + amplitude_w / -math.expm1(-alpha)
+
+    steps = (1e-4, 1e-3, 1e-7)
+    gradient = np.array(
+        [
+            (awc_j(*(x + h * np.eye(3)[i])) - awc_j(*(x - h * np.eye(3)[i]))) / (2 * h)
+            for i, h in enumerate(steps)
+        ]
+    )
+    residual_w = x[0] + x[1] * np.exp(-x[2] * k) - fade_w
+    s2 = float(residual_w @ residual_w) / (fade_w.size - 3)
+    expected_j = math.sqrt(gradient @ covariance @ gradient + above.sum() * s2)
+    assert fit.awc_j == pytest.approx(awc_j(*x), rel=1e-6)
+    assert fit.awc_se_j == pytest.approx(expected_j, rel=1e-4)
+
+
+def test_a_hardest_3_minutes_fading_by_less_than_2_percent_is_no_all_out_effort():
+    """10 min at 100 W, then 30 s at 305.5 W and 150 s at 300 W: the first 30 s lie 5.5 W above
+    the last 30 s, over the 5 W floor but under 2 % of 300 W = 6 W: it does not fade."""
+    power = np.concatenate(
+        (np.full(600, 100.0), np.full(30, 305.5), np.full(150, 300.0), np.full(120, 100.0))
+    )
+    with pytest.raises(InputError) as refused:
+        fit_three_minute_test(np.arange(power.size, dtype=float), power)
+    assert str(refused.value).startswith(
+        "no all-out effort found: the hardest 3 minutes do not fade (first 30 s 306 W, last "
+        "30 s 300 W)"
+    )
+
+
+def test_the_fade_is_fitted_from_the_first_second_at_maximum_not_the_highest():
+    """Sub 9 fades 1.3 W/s, under the 2 W noise of an ergometer: in this seed the highest second
+    comes 2 s after the ramp-up (605 s), but 603 and 604 s lie within 3 RMS residuals of the
+    fade extrapolated back, so the fit starts at 603 s, the first second at maximum."""
+    p = TABLE_II[9]
+    time_s, power_w = synthetic_three_minute_test(
+        p["cp_w"], p["awc_j"], p["alpha_per_s"], seed=1, noise_w=2.0
+    )
+    fit = fit_three_minute_test(time_s, power_w)
+    assert 600 + int(np.argmax(power_w[600:780])) == 605
+    assert fit.alpha_fit_start_s == 603.0
