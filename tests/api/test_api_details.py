@@ -160,6 +160,11 @@ def test_a_profile_refusal_names_its_field_in_errors_loc(client, runtime: Runtim
         ({"profile": {**SUBJECT_14, "cda": 0.3}}, ["body", "profile", "cda"], "cda_m2"),
         ({"profile": {k: v for k, v in SUBJECT_14.items() if k != "awc_j"}}, None, "missing"),
         ({"profile": {**SUBJECT_14, "recovery_b_w": 300.0}}, None, "not below cp_w"),
+        (
+            {"profile": {**SUBJECT_14, "p_get_w": 300.0}},
+            ["body", "profile", "p_get_w"],
+            "below cp_w",
+        ),
         ({"profile": SUBJECT_14, "name": "  "}, ["body", "name"], "1 to 200 characters"),
     ]
     for body, loc, words in cases:

@@ -135,7 +135,7 @@ def test_p_get_w_is_refused_next_to_its_field_then_saved_and_opens_the_interval_
     page.get_by_role("button", name="Save profile").click()
     message = page.locator('[data-field="p_get_w"] .error-message')
     message.wait_for()
-    assert message.inner_text().startswith("p_get_w = 300 W is not below cp_w = 250 W")
+    assert "p_get_w = 300 W is not below cp_w = 250 W" in message.inner_text()
     screenshot(page, "athlete-p-get-error")
 
     page.get_by_label(label).fill("180")
