@@ -1,7 +1,7 @@
 """Errors of the service layer, each with a message a person can act on.
 
 The HTTP layer maps them to status codes: `NotFound` 404, `Forbidden` 403, `Conflict` 409,
-`AuthenticationFailed` 401; bad input is `pacinglab.errors.InputError` (400/422).
+`AuthenticationFailed` 401, `QueueFull` 429; bad input is `pacinglab.errors.InputError` (400/422).
 """
 
 
@@ -23,3 +23,12 @@ class Conflict(ServiceError):
 
 class AuthenticationFailed(ServiceError):
     """Wrong email or password, or an unknown or revoked API token."""
+
+
+class QueueFull(ServiceError):
+    """The user already has as many jobs queued as they may; `retry_after_s` says when to
+    try again (the HTTP layer's 429 with `Retry-After`)."""
+
+    def __init__(self, message: str, *, retry_after_s: int) -> None:
+        super().__init__(message)
+        self.retry_after_s = retry_after_s

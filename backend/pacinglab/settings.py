@@ -9,6 +9,9 @@
   a short run repeated, about 80 bits or more by its character frequencies).
 - `PACINGLAB_MAX_UPLOAD_BYTES`: the largest accepted upload (default 20 MB).
 - `PACINGLAB_WORKERS`: threads of the embedded job queue (default 2).
+- `PACINGLAB_MAX_QUEUED_PER_COACH`: the most solves and lab tests one coach may have queued
+  (not yet running) at once (default 200); a submission that would pass it is refused whole
+  with 429 and `Retry-After`.
 - `PACINGLAB_READ_CACHE`: answer repeated GETs from memory while the database is unchanged
   (default true; SQLite only, see `pacinglab.api.read_cache`).
 """
@@ -67,6 +70,7 @@ class Settings(BaseSettings):
     secret_key: str = DEVELOPMENT_SECRET_KEY
     max_upload_bytes: int = Field(default=20_000_000, gt=0)
     workers: int = Field(default=2, ge=1, le=64)
+    max_queued_per_coach: int = Field(default=200, ge=1)
     read_cache: bool = True
 
     @model_validator(mode="after")

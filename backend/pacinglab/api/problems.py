@@ -7,8 +7,9 @@ can act on) and, for request validation, `errors` (one entry per bad field).
 
 Service errors map to statuses here, in one place: `InputError` 422 (its `UploadTooLarge` 413),
 `NotFound` 404, `Forbidden` 403, `Conflict` 409, `AuthenticationFailed` 401 (with
-`WWW-Authenticate: Bearer`). A `FieldError` (an `InputError` of one field of the request body)
-also gets its `errors` entry, `loc` under `body` (`["body", "options", "w0_j"]`).
+`WWW-Authenticate: Bearer`), `QueueFull` 429 (with `Retry-After`). A `FieldError` (an
+`InputError` of one field of the request body) also gets its `errors` entry, `loc` under
+`body` (`["body", "options", "w0_j"]`).
 A database too busy to answer in time (SQLite's "database is locked" after its busy timeout;
 PostgreSQL's lock, statement-timeout, serialization and deadlock failures) is a 503 with
 `Retry-After`: nothing was written, and the same request can be sent again.
@@ -35,7 +36,13 @@ from sqlalchemy.exc import DBAPIError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from pacinglab.errors import FieldError, InputError, UploadTooLarge
-from pacinglab.services_errors import AuthenticationFailed, Conflict, Forbidden, NotFound
+from pacinglab.services_errors import (
+    AuthenticationFailed,
+    Conflict,
+    Forbidden,
+    NotFound,
+    QueueFull,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -291,6 +298,13 @@ def _service_error_handler(status: int, slug: str, headers: dict[str, str] | Non
     return handle
 
 
+async def _queue_full(_request: Request, error: Exception) -> JSONResponse:
+    assert isinstance(error, QueueFull)
+    return problem_response(
+        429, str(error), slug="queue-full", headers={"Retry-After": str(error.retry_after_s)}
+    )
+
+
 def database_busy(error: DBAPIError) -> bool:
     """Whether a database error says the database was too busy (locked, timed out), not that
     the statement was wrong."""
@@ -332,5 +346,6 @@ def install_problem_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ProblemError, _problem)
     for error_class, status, slug, headers in _SERVICE_ERRORS:
         app.add_exception_handler(error_class, _service_error_handler(status, slug, headers))
+    app.add_exception_handler(QueueFull, _queue_full)
     app.add_exception_handler(DBAPIError, _database_error)
     app.add_exception_handler(Exception, _unhandled)

@@ -12,11 +12,11 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal, get_args
 
-from sqlalchemy import JSON, CheckConstraint, ForeignKey, String, Text, select, update
+from sqlalchemy import JSON, CheckConstraint, ForeignKey, String, Text, func, select, update
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from pacinglab.db.base import UtcDateTime, utc_now
-from pacinglab.services_errors import NotFound
+from pacinglab.services_errors import NotFound, QueueFull
 
 JobStatus = Literal["queued", "running", "done", "failed"]
 JOB_STATUSES: tuple[str, ...] = get_args(JobStatus)
@@ -87,3 +87,52 @@ def record_failure(db_session: Session, model: Any, row_id: int, reason: str, wh
     if outcome.rowcount != 1:
         raise NotFound(f"no running {what} {row_id}")
     return db_session.get(model, row_id)
+
+
+def owner_of(db_session: Session, model: Any, row_id: int) -> int | None:
+    """Who asked for row `row_id`'s job (`created_by_id`); None when the row or its user is gone."""
+    return db_session.scalar(select(model.created_by_id).where(model.id == row_id))
+
+
+QUEUE_FULL_RETRY_AFTER_S = 60
+"""What a submission refused for a full queue asks the client to wait: about the time two
+workers take to finish a few `fine` solves and make room."""
+
+
+def job_models() -> list[Any]:
+    """The ORM models that carry a job (every mapped `JobRow`: lab tests, solves)."""
+    from pacinglab.db.registry import load_models
+
+    load_models()
+    return [model for model in JobRow.__subclasses__() if hasattr(model, "__table__")]
+
+
+def queued_count(db_session: Session, user_id: int) -> int:
+    """How many jobs user `user_id` asked for are queued (not yet running), of every kind."""
+    return sum(
+        db_session.scalar(
+            select(func.count())
+            .select_from(model)
+            .where(model.created_by_id == user_id, model.status == "queued")
+        )
+        or 0
+        for model in job_models()
+    )
+
+
+def require_queue_room(
+    db_session: Session, *, user_id: int, added: int, limit: int | None, what: str
+) -> None:
+    """QueueFull when user `user_id`, with the `added` queued rows just flushed in this
+    transaction, has more than `limit` jobs queued (None: no limit); `what` names the added
+    ones ("3 solves"). The caller rolls back, so nothing of the refused request stays."""
+    if limit is None or added <= 0:
+        return
+    queued = queued_count(db_session, user_id)
+    if queued > limit:
+        raise QueueFull(
+            f"you have {queued - added} solves and lab tests queued and may have at most "
+            f"{limit}; {what} would make {queued}. Nothing was queued: wait for some to start "
+            f"(or cancel some) and send the request again in {QUEUE_FULL_RETRY_AFTER_S} s",
+            retry_after_s=QUEUE_FULL_RETRY_AFTER_S,
+        )

@@ -3,19 +3,27 @@
 A job is a kind (`"labtest"`, `"solve"`) and a row id; the row's status column is the source of
 truth, so enqueueing a job twice, or for a finished row, is harmless. A Celery + Redis queue
 can stand behind the same `enqueue` later.
+
+The embedded queue starts its waiting jobs round-robin across their owners (the coach who
+asked for each, given by `owner_of`), first in, first out within one owner
+(`pacinglab.jobs.fair`): a flood of one coach's jobs does not hold another coach's back.
 """
 
 from __future__ import annotations
 
 import logging
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Protocol, runtime_checkable
+
+from pacinglab.jobs.fair import RoundRobin
 
 logger = logging.getLogger(__name__)
 
 JobHandler = Callable[[str, int], None]
+OwnerOf = Callable[[str, int], Hashable]
+"""Who a job is for, given its kind and row id (the round-robin's owner); None for nobody."""
 
 
 @runtime_checkable
@@ -30,31 +38,42 @@ class ThreadJobQueue:
 
     `handler(kind, row_id)` runs each job; it is given at construction or later with `bind`
     (the handler usually needs sessions whose factory needs this queue). Jobs enqueued before
-    `bind` wait and start when it is called.
+    `bind` wait and start when it is called. A free worker takes the next waiting job in
+    round-robin order across the owners `owner_of(kind, row_id)` names (all jobs one owner's,
+    first in, first out, without it).
     """
 
-    def __init__(self, *, workers: int, handler: JobHandler | None = None) -> None:
+    def __init__(
+        self, *, workers: int, handler: JobHandler | None = None, owner_of: OwnerOf | None = None
+    ) -> None:
         self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="pacinglab-job")
         self._handler = handler
+        self._owner_of = owner_of
         self._lock = threading.Lock()
         self._waiting: list[tuple[str, int]] = []
+        self._ready: RoundRobin[tuple[str, int]] = RoundRobin()
         self._futures: set[Future[None]] = set()
 
-    def bind(self, handler: JobHandler) -> None:
-        """Set the function that runs jobs and start those already enqueued."""
+    def bind(self, handler: JobHandler, *, owner_of: OwnerOf | None = None) -> None:
+        """Set the function that runs jobs (and the one naming their owners) and start those
+        already enqueued."""
         with self._lock:
             self._handler = handler
+            self._owner_of = owner_of or self._owner_of
             waiting, self._waiting = self._waiting, []
         for kind, row_id in waiting:
             self.enqueue(kind, row_id)
 
     def enqueue(self, kind: str, row_id: int) -> None:
-        """Run `handler(kind, row_id)` on a worker thread."""
+        """Run `handler` on a job on a worker thread: this one, or one of another owner whose
+        turn comes first."""
+        owner = self._owner(kind, row_id)
         with self._lock:
             if self._handler is None:
                 self._waiting.append((kind, row_id))
                 return
-            future = self._executor.submit(self._run, self._handler, kind, row_id)
+            self._ready.push(owner, (kind, row_id))
+            future = self._executor.submit(self._run_next, self._handler)
             self._futures.add(future)
         future.add_done_callback(self._forget)
 
@@ -83,8 +102,20 @@ class ThreadJobQueue:
         with self._lock:
             self._futures.discard(future)
 
-    @staticmethod
-    def _run(handler: JobHandler, kind: str, row_id: int) -> None:
+    def _owner(self, kind: str, row_id: int) -> Hashable:
+        if self._owner_of is None:
+            return None
+        try:
+            return self._owner_of(kind, row_id)
+        except Exception:
+            logger.exception("the owner of job %s %d could not be read", kind, row_id)
+            return None
+
+    def _run_next(self, handler: JobHandler) -> None:
+        """Run the job whose turn it is (each enqueue submits one of these, so every job
+        pushed is popped once)."""
+        with self._lock:
+            kind, row_id = self._ready.pop()
         try:
             handler(kind, row_id)
         except Exception:

@@ -18,7 +18,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from pacinglab.blobs import BlobStore
 from pacinglab.db.changes import SQLiteChangeWatch, change_watch
 from pacinglab.db.engine import make_engine, make_session_factory
-from pacinglab.db.job_rows import requeue_interrupted
+from pacinglab.db.job_rows import owner_of, requeue_interrupted
 from pacinglab.jobs.queue import JobQueue, ThreadJobQueue
 from pacinglab.jobs.runner import JobContext, run_job
 from pacinglab.labtests import service as labtests_service
@@ -69,13 +69,28 @@ def start_runtime(
     runtime = Runtime(settings, engine, session_factory, blob_store, queue, change_watch(engine))
     if isinstance(queue, ThreadJobQueue):
         context = runtime.job_context
-        queue.bind(lambda kind, row_id: run_job(context, kind, row_id))
+        queue.bind(
+            lambda kind, row_id: run_job(context, kind, row_id),
+            owner_of=lambda kind, row_id: job_owner(session_factory, kind, row_id),
+        )
         # the solver's modules (numpy, Numba and its kernels' dispatchers) take 0.5 s to
         # import: here, at start, rather than in the first solve a user waits for
         importlib.import_module("pacinglab.solver.solve")
     if recover:
         recover_interrupted(session_factory, queue)
     return runtime
+
+
+JOB_MODELS = {labtests_service.JOB_KIND: LabTest, solves_service.JOB_KIND: Solve}
+
+
+def job_owner(session_factory: sessionmaker[Session], kind: str, row_id: int) -> int | None:
+    """The user who asked for job `kind` on row `row_id` (the queue's round-robin turns)."""
+    model = JOB_MODELS.get(kind)
+    if model is None:
+        return None
+    with session_factory() as db_session:
+        return owner_of(db_session, model, row_id)
 
 
 def recover_interrupted(session_factory: sessionmaker[Session], job_queue: JobQueue) -> int:

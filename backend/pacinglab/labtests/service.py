@@ -28,7 +28,7 @@ from pacinglab.athletes.models import Athlete
 from pacinglab.blobs import BlobStore
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import JOB_STATUSES, claim_queued
+from pacinglab.db.job_rows import JOB_STATUSES, claim_queued, require_queue_room
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import InputError
 from pacinglab.labtests.formats import check_activity_file
@@ -52,8 +52,10 @@ def create(
     filename: str,
     data: bytes,
     max_upload_bytes: int | None = None,
+    max_queued: int | None = None,
 ) -> LabTest:
-    """Store an upload for the athlete and queue its analysis (after the transaction commits).
+    """Store an upload for the athlete and queue its analysis (after the transaction commits);
+    QueueFull when the user would have more than `max_queued` solves and lab tests queued.
 
     Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind
     or an empty file, UploadTooLarge for one over `max_upload_bytes`; a file that cannot be
@@ -80,6 +82,7 @@ def create(
     )
     db_session.add(test)
     db_session.flush()
+    require_queue_room(db_session, user_id=user.id, added=1, limit=max_queued, what="this lab test")
     defer_job(db_session, JOB_KIND, test.id)
     return test
 
@@ -94,6 +97,7 @@ def upload(
     filename: str | None,
     data: bytes,
     max_upload_bytes: int | None = None,
+    max_queued: int | None = None,
 ) -> LabTest:
     """`create`, for a file just received: it is read first, so that a file that is not a
     readable recording with power is refused at once (InputError naming the file and what is
@@ -112,6 +116,7 @@ def upload(
         filename=filename,
         data=data,
         max_upload_bytes=max_upload_bytes,
+        max_queued=max_queued,
     )
 
 

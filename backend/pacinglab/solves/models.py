@@ -41,3 +41,11 @@ class Solve(JobRow, Base):
     def total_time_s(self) -> float | None:
         """The finish time of a done solve's solution, s; None before it is done."""
         return None if self.result is None else self.result.get("total_time_s")
+
+    @property
+    def reused_from_solve_id(self) -> int | None:
+        """The earlier solve whose result this one copied (`solves.service.reuse`); None
+        for a solve that ran."""
+        if self.result is None:
+            return None
+        return self.result.get("provenance", {}).get("reused_from_solve_id")

@@ -85,6 +85,11 @@ class SolveSummary(BaseModel):
     total_time_s: float | None = Field(
         default=None, description="The finish time of the solution once done, s."
     )
+    reused_from_solve_id: int | None = Field(
+        default=None,
+        description="The earlier done solve of the same request whose result this one copied "
+        "instead of solving again; null for a solve that ran.",
+    )
     error: str | None
     created_at: datetime
     started_at: datetime | None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import uuid
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -16,11 +17,11 @@ from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, claim_queued
+from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, claim_queued, require_queue_room
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import Conflict, NotFound
-from pacinglab.solver.request import SolveRequest
+from pacinglab.solver.request import SOLVER_VERSION, SolveRequest, course_fingerprint
 from pacinglab.solves.models import Solve
 from pacinglab.solves.schemas import SolveOptions
 from pacinglab.users.models import User
@@ -66,6 +67,7 @@ def create(
     course_id: int,
     options: dict[str, Any] | None = None,
     batch_id: str | None = None,
+    max_queued: int | None = None,
 ) -> Solve:
     """Queue a solve of the athlete on the course (enqueued once the transaction commits).
 
@@ -74,6 +76,11 @@ def create(
     (`SolveRequest.validate()`: a start speed outside 0.1–30 m/s, a W' balance above the
     athlete's AWC, a re-plan point beyond the course's end, ...). The options are stored as
     validated, every option named.
+
+    A request identical to a done solve the user can see (`find_reusable`) is not solved
+    again: the new row is done at once with a copy of that solve's result (`reuse`). Otherwise
+    QueueFull when the user would have more than `max_queued` solves and lab tests queued
+    (None: no limit).
     """
     athlete = athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="ask for solves"
@@ -92,10 +99,58 @@ def create(
         progress=0.0,
         created_by_id=user.id,
     )
+    earlier = find_reusable(db_session=db_session, user=user, row=row, request=request)
+    if earlier is not None:
+        reuse(row, earlier)
     db_session.add(row)
     db_session.flush()
-    defer_job(db_session, JOB_KIND, row.id)
+    if row.status == "queued":
+        require_queue_room(
+            db_session, user_id=user.id, added=1, limit=max_queued, what="this solve"
+        )
+        defer_job(db_session, JOB_KIND, row.id)
     return row
+
+
+def find_reusable(
+    *, db_session: Session, user: User, row: Solve, request: SolveRequest
+) -> Solve | None:
+    """The newest done solve `user` can see that solved the same problem as the unsaved `row`
+    of `request`: the same course row whose profile has the same fingerprint
+    (`course_fingerprint`), the same athlete profile snapshot, the same options as validated,
+    and the same solver version (`SOLVER_VERSION`); None when there is none."""
+    candidates = db_session.execute(
+        select(Solve.id, Solve.options, Solve.athlete_profile)
+        .where(
+            Solve.course_id == row.course_id,
+            Solve.status == "done",
+            Solve.athlete_id.in_(athletes_service.visible_athlete_ids(user)),
+        )
+        .order_by(Solve.id.desc())
+    ).all()
+    fingerprint = course_fingerprint(request.course)
+    for solve_id, options, athlete_profile in candidates:
+        if options != row.options or athlete_profile != row.athlete_profile:
+            continue
+        earlier = db_session.get(Solve, solve_id)
+        provenance = (earlier.result or {}).get("provenance", {}) if earlier else {}
+        if (
+            provenance.get("solver_version") == SOLVER_VERSION
+            and provenance.get("course", {}).get("sha256") == fingerprint
+        ):
+            return earlier
+    return None
+
+
+def reuse(row: Solve, earlier: Solve) -> None:
+    """Make `row` done with a copy of `earlier`'s result, its provenance saying so
+    (`reused_from_solve_id`). A copy, not a reference: the new solve stays whole when the
+    earlier one is deleted, and every reader of a result reads it unchanged."""
+    result = copy.deepcopy(earlier.result or {})
+    result.setdefault("provenance", {})["reused_from_solve_id"] = earlier.id
+    now = utc_now()
+    row.status, row.progress, row.result = "done", 1.0, result
+    row.started_at = row.finished_at = now
 
 
 def create_batch(
@@ -104,9 +159,12 @@ def create_batch(
     user: User,
     pairs: Sequence[tuple[int, int]],
     options: dict[str, Any] | None = None,
+    max_queued: int | None = None,
 ) -> list[Solve]:
     """Queue one solve per (athlete_id, course_id) pair, all with the same options and one
-    `batch_id`. Nothing is queued if any pair is refused (the caller rolls back)."""
+    `batch_id`. Nothing is queued if any pair is refused (the caller rolls back), nor when
+    the batch's solves to run (each one counts; those reused from done solves do not) would
+    give the user more than `max_queued` solves and lab tests queued (QueueFull)."""
     if not pairs:
         raise InputError("a batch needs at least one (athlete, course) pair")
     if len(pairs) > MAX_BATCH_SOLVES:
@@ -127,6 +185,10 @@ def create_batch(
             where = f"pairs[{index}] (athlete {athlete_id} on course {course_id})"
             raise error.within(message=f"{where}: {error}") from None
         rows.append(row)
+    added = sum(row.status == "queued" for row in rows)
+    require_queue_room(
+        db_session, user_id=user.id, added=added, limit=max_queued, what=f"{added} solves"
+    )
     return rows
 
 

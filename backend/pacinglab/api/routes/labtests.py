@@ -26,7 +26,10 @@ router = APIRouter(tags=["lab tests"], route_class=ETagRoute, responses=error_re
     "/athletes/{athlete_id}/tests",
     response_model=LabTestDetail,
     status_code=status.HTTP_202_ACCEPTED,
-    responses={**located(202, "the test and its fit"), **error_responses(403, 404, 413, 422)},
+    responses={
+        **located(202, "the test and its fit"),
+        **error_responses(403, 404, 413, 422, 429),
+    },
     summary="Upload a lab test",
 )
 def upload_test(
@@ -42,7 +45,9 @@ def upload_test(
     """Store a recording of the athlete (their coach only) and queue its analysis: poll
     `GET /tests/{id}` until `status` is done or failed. The file is read at once, so a file
     that is not a readable recording with power is refused here (422) and nothing is stored;
-    the fit runs in the background and a fit that fails leaves its reason in `error`."""
+    the fit runs in the background and a fit that fails leaves its reason in `error`. 429
+    with `Retry-After` when you already have `PACINGLAB_MAX_QUEUED_PER_COACH` solves and lab
+    tests queued."""
     athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="upload lab tests"
     )
@@ -56,6 +61,7 @@ def upload_test(
         filename=file.filename,
         data=data,
         max_upload_bytes=settings.max_upload_bytes,
+        max_queued=settings.max_queued_per_coach,
     )
     set_location(response, f"/tests/{test.id}")
     return labtests_service.detail(test)

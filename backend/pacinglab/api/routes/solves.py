@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Response, status
 
-from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep
+from pacinglab.api.deps import BlobStoreDep, CurrentUser, SessionDep, SettingsDep
 from pacinglab.api.etag import NOT_MODIFIED, ETagRoute
 from pacinglab.api.links import located, set_location
 from pacinglab.api.pagination import Page, PageDep, page_of
@@ -82,21 +82,30 @@ with `csv`/`json`, or a course without positions for `gpx`/`fitcourse`."""
     status_code=status.HTTP_202_ACCEPTED,
     responses={
         **located(202, "the solve, its progress and result"),
-        **error_responses(403, 404, 422),
+        **error_responses(403, 404, 422, 429),
     },
     summary="Ask for a solve",
 )
 def create_solve(
-    body: SolveCreate, user: CurrentUser, db_session: SessionDep, response: Response
+    body: SolveCreate,
+    user: CurrentUser,
+    db_session: SessionDep,
+    settings: SettingsDep,
+    response: Response,
 ) -> SolveRead:
     """Queue the optimal pacing of one of your athletes on a course you can see (coaches
-    only); poll `GET /solves/{id}` for `status` and `progress`."""
+    only); poll `GET /solves/{id}` for `status` and `progress`. A request identical to a
+    done solve you can see (same course version, athlete profile, options and solver
+    version) is answered done at once with a copy of its result, whose
+    `provenance.reused_from_solve_id` names it. 429 with `Retry-After` when you already have
+    `PACINGLAB_MAX_QUEUED_PER_COACH` solves and lab tests queued."""
     row = solves_service.create(
         db_session=db_session,
         user=user,
         athlete_id=body.athlete_id,
         course_id=body.course_id,
         options=body.options.model_dump(),
+        max_queued=settings.max_queued_per_coach,
     )
     set_location(response, f"/solves/{row.id}")
     return SolveRead.model_validate(row)
@@ -106,20 +115,22 @@ def create_solve(
     "/batch",
     response_model=SolveBatchRead,
     status_code=status.HTTP_202_ACCEPTED,
-    responses=error_responses(403, 404, 422),
+    responses=error_responses(403, 404, 422, 429),
     summary="Ask for a batch of solves",
 )
 def create_batch(
-    body: SolveBatchCreate, user: CurrentUser, db_session: SessionDep
+    body: SolveBatchCreate, user: CurrentUser, db_session: SessionDep, settings: SettingsDep
 ) -> SolveBatchRead:
     """Queue one solve per (athlete, course) pair, all with the same options and one
     `batch_id` (list them with `GET /solves?batch_id=`). If any pair is refused, none is
-    queued."""
+    queued; nor when its solves would take you past `PACINGLAB_MAX_QUEUED_PER_COACH` queued
+    solves and lab tests (429 with `Retry-After`; each solve counts)."""
     rows = solves_service.create_batch(
         db_session=db_session,
         user=user,
         pairs=[(pair.athlete_id, pair.course_id) for pair in body.pairs],
         options=body.options.model_dump(),
+        max_queued=settings.max_queued_per_coach,
     )
     return SolveBatchRead(
         batch_id=rows[0].batch_id or "",
