@@ -4,5 +4,6 @@ WORKDIR /app
 COPY . .
 RUN make install
 ENV PATH="/app/.venv/bin:${PATH}"
+EXPOSE 8000
 ENTRYPOINT ["pacinglab"]
 CMD ["--help"]
