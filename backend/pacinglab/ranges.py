@@ -32,6 +32,9 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "elapsed_s": (0.0, 86400.0, "s"),
     "power_w": (0.0, 2500.0, "W"),
     "max_power_w": (50.0, 2500.0, "W"),
+    # a constrained plan (the finish reserve is checked against the athlete's AWC)
+    "max_avg_power_w": (30.0, 2500.0, "W"),
+    "target_time_s": (10.0, 172800.0, "s"),
     # a solve's grid (overrides of its preset)
     "step_m": (1.0, 5000.0, "m"),
     "v_nodes": (2.0, 2000.0, ""),

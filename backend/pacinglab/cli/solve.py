@@ -49,10 +49,35 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     else:
         print(f"finish {clock_text(ridden_s + total_s)} from the course start ({total_s:.1f} s "
               f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
+    if solution.constraint:
+        print_lines(_constraint_lines(solution.constraint))
     print_lines(solution.notes, "note: ")
     if args.output:
         print(f"wrote {args.output}")
     return EXIT_OK
+
+
+def _constraint_lines(constraint: dict[str, Any]) -> list[str]:
+    """What the plan was held to and what it achieves."""
+    held = []
+    if constraint["reserve_j"] is not None:
+        held.append(f"a W' reserve of {constraint['reserve_j']:.0f} J at the finish")
+    if constraint["max_avg_power_w"] is not None:
+        held.append(f"an average power of at most {constraint['max_avg_power_w']:.0f} W")
+    if constraint["target_time_s"] is not None:
+        held.append(f"the least work within {clock_text(constraint['target_time_s'])}")
+    lines = [f"plan held to {' and '.join(held)}"]
+    lines.append(
+        f"achieved: finish {clock_text(constraint['finish_time_s'])}, average power "
+        f"{constraint['average_power_w']:.1f} W, W' left {constraint['reserve_left_j']:.0f} J"
+    )
+    if constraint["max_avg_power_w"] is not None or constraint["target_time_s"] is not None:
+        lost = constraint["finish_time_s"] - constraint["fastest_time_s"]
+        lines.append(
+            f"{lost:+.1f} s against the fastest plan ({clock_text(constraint['fastest_time_s'])}); "
+            f"μ = {constraint['work_weight_s_per_j']:.3g} s/J after {constraint['sweeps']} sweeps"
+        )
+    return lines
 
 
 def _print_replan_start(args: argparse.Namespace, request: Any) -> None:
@@ -149,6 +174,20 @@ def register(commands: Any) -> None:
         type=float,
         help="time already ridden to --from-distance-m, s: the table's clock reads from the "
         "course start",
+    )
+    solve_parser.add_argument(
+        "--reserve-j", type=float, help="finish with at least this W' balance, J (e.g. for a run)"
+    )
+    goal = solve_parser.add_mutually_exclusive_group()
+    goal.add_argument(
+        "--max-avg-power-w",
+        type=float,
+        help="the fastest plan whose average power is at most this, W",
+    )
+    goal.add_argument(
+        "--target-time-s",
+        type=float,
+        help="the plan with the least work (lowest average power) that finishes within this, s",
     )
     solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
     solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")

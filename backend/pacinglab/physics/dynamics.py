@@ -251,7 +251,8 @@ def section_forces(course: Course, rider: Rider, conditions: Conditions) -> Sect
     """Reduce every section of `course` to the three numbers of Eq. (9) (see `SectionForces`).
 
     The course's per-section `crr` overrides the rider's where present. Without a heading the
-    wind cannot be resolved and is left out (`wind_ignored` says so when there is wind).
+    wind cannot be resolved and is left out (`wind_ignored` says so when there is wind); the
+    uniform `conditions.headwind_mps` is added everywhere.
     """
     check_rider(rider)
     grade = np.asarray(course.grade, dtype=np.float64)
@@ -270,12 +271,15 @@ def section_forces(course: Course, rider: Rider, conditions: Conditions) -> Sect
     resistance = gravity_n * (np.sin(theta) + crr * np.cos(theta))
     drag = np.full(n, 0.5 * rider.air_density_kg_m3 * rider.cda_m2)
     windy = conditions.wind_speed_mps != 0.0
+    along = np.full(n, float(conditions.headwind_mps))
     if course.heading_deg is None or not windy:
-        return SectionForces(resistance, drag, np.zeros(n), wind_ignored=windy)
+        return SectionForces(resistance, drag, along, wind_ignored=windy)
     heading = np.asarray(course.heading_deg, dtype=float)
     if heading.shape != (n,):
         raise InputError(f"course has {n} sections but {heading.size} headings")
-    return SectionForces(resistance, drag, headwind_mps(heading, conditions), wind_ignored=False)
+    return SectionForces(
+        resistance, drag, headwind_mps(heading, conditions) + along, wind_ignored=False
+    )
 
 
 def _section_numbers(

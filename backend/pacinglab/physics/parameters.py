@@ -46,13 +46,16 @@ class Conditions:
     clockwise) at `wind_speed_mps`; against a course section heading h the air speed is
     v + wind_speed·cos(wind_from − h) (a headwind adds). On a trainer (the paper's footnote 2,
     CompuTrainer) there is no aerodynamic drag and no push downhill: gravity counts only
-    uphill, and a constant `trainer_resistance_n` replaces drag.
+    uphill, and a constant `trainer_resistance_n` replaces drag. `headwind_mps` is a uniform wind
+    along the direction of travel (positive against the rider), added on every section with or
+    without a heading (a what-if of `pacinglab whatif`).
     """
 
     wind_speed_mps: float = 0.0
     wind_from_deg: float = 0.0
     trainer: bool = False
     trainer_resistance_n: float = TRAINER_RESISTANCE_N
+    headwind_mps: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,12 @@ constant power that meets it there meets it on the whole step). The rk4 kernels 
 margin, u ≤ CP + alpha·w_{k+1} − `LIMIT_MARGIN_W` and w_{k+1} ≥ `RESERVE_J` after a step that
 spends W', so that the plan as written and ridden by the simulator never reaches the limit.
 
+Constrained plans (`pacinglab.solver.solve`) use the same recursion with two generalisations:
+a terminal cost J_N(v, w) = INFEASIBLE_S below a finish reserve R (w_N ≥ R, on a w grid that has
+R as a node, so that the bilinear rule below makes it exact), and a step cost
+Δt_k·(1 + μ·u), whose sum is t_f + μ·W with W = Σ u·Δt the work (`Numerics.work_weight_s_per_j`,
+the Lagrange multiplier of a bound on the work or the average power).
+
 Two transition schemes:
 
 * `rk4` (the `default` and `fine` presets): dt/ds = 1/v and dv/ds = f₂/v (Eq. 8-9) integrated
@@ -100,10 +106,13 @@ class SpeedGrid(NamedTuple):
 
 
 class Numerics(NamedTuple):
-    """The RK4 transition's longest sub-step and the stall floor of the speed."""
+    """The RK4 transition's longest sub-step, the stall floor of the speed and the weight μ of
+    the work in the cost (s/J): each step costs Δt·(1 + μ·u), Σ = t_f + μ·W (0: the minimum
+    time of Eq. 38; a positive μ is the Lagrange multiplier of a work or average-power bound)."""
 
     max_substep_m: float
     floor_mps: float
+    work_weight_s_per_j: float = 0.0
 
 
 _GOLDEN = 0.6180339887498949
@@ -272,8 +281,11 @@ def _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology):
 
 
 @njit(cache=True)
-def _q_value(power_w, w_j, end_speed_mps, step_time_s, cost_next, grid_next, physiology):
-    """Δt + J_{k+1}(v_{k+1}, w_{k+1}) for a computed transition (INFEASIBLE_S if not admissible)."""
+def _q_value(
+    power_w, w_j, end_speed_mps, step_time_s, cost_next, grid_next, physiology, work_weight
+):
+    """Δt·(1 + μ·u) + J_{k+1}(v_{k+1}, w_{k+1}) for a computed transition, μ = `work_weight`
+    (INFEASIBLE_S if not admissible)."""
     w_end, admissible = _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology)
     if not admissible:
         return INFEASIBLE_S
@@ -287,7 +299,7 @@ def _q_value(power_w, w_j, end_speed_mps, step_time_s, cost_next, grid_next, phy
     )
     if future >= FEASIBLE_BELOW_S:
         return INFEASIBLE_S
-    return step_time_s + future
+    return step_time_s * (1.0 + work_weight * power_w) + future
 
 
 @njit(cache=True)
@@ -338,6 +350,7 @@ def _local_best(
     """min over u of Δt + J_{k+1} at one state (Eq. 39): the tabled powers (transitions shared by
     every w at this speed), the limit u_max(w), then golden-section refinement around the best.
     Returns (u, J_k(v, w), Δt, v_{k+1})."""
+    weight = numerics.work_weight_s_per_j
     top_w = _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics)
     best_q = INFEASIBLE_S
     best_u = 0.0
@@ -347,11 +360,12 @@ def _local_best(
         u = table_power_w[n]
         if u > top_w:
             continue
-        q = _q_value(u, w_j, table_speed_mps[n], table_time_s[n], cost_next, grid_next, physiology)
+        q = _q_value(u, w_j, table_speed_mps[n], table_time_s[n], cost_next, grid_next, physiology,
+                    weight)  # fmt: skip
         if q < best_q:
             best_q, best_u, best_dt, best_v = q, u, table_time_s[n], table_speed_mps[n]
     end_speed, step_time = _advance_packed(speed_mps, top_w, step, pieces, rider, numerics)
-    q = _q_value(top_w, w_j, end_speed, step_time, cost_next, grid_next, physiology)
+    q = _q_value(top_w, w_j, end_speed, step_time, cost_next, grid_next, physiology, weight)
     if q < best_q:
         best_q, best_u, best_dt, best_v = q, top_w, step_time, end_speed
     if refine_iterations <= 0 or best_q >= FEASIBLE_BELOW_S:
@@ -366,7 +380,8 @@ def _local_best(
     points[1] = low + _GOLDEN * (high - low)
     for n in range(2):
         end_speed, step_time = _advance_packed(speed_mps, points[n], step, pieces, rider, numerics)
-        values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next, physiology)
+        values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next,
+                             physiology, weight)  # fmt: skip
         if values[n] < best_q:
             best_q, best_u, best_dt, best_v = values[n], points[n], step_time, end_speed
     for _ in range(refine_iterations):
@@ -381,7 +396,8 @@ def _local_best(
             points[1] = low + _GOLDEN * (high - low)
             n = 1
         end_speed, step_time = _advance_packed(speed_mps, points[n], step, pieces, rider, numerics)
-        values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next, physiology)
+        values[n] = _q_value(points[n], w_j, end_speed, step_time, cost_next, grid_next,
+                             physiology, weight)  # fmt: skip
         if values[n] < best_q:
             best_q, best_u, best_dt, best_v = values[n], points[n], step_time, end_speed
     return best_u, best_q, best_dt, best_v
@@ -414,11 +430,13 @@ def _steadier(
     numerics,
 ):
     """The previous power instead of (u, q, Δt, v_next) when it is feasible and nearly as good."""
+    weight = numerics.work_weight_s_per_j
     top_w = _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics)
     if previous_w > top_w or abs(previous_w - u) < 1e-9:
         return u, q, step_time, end_speed
     held_speed, held_time = _advance_packed(speed_mps, previous_w, step, pieces, rider, numerics)
-    held_q = _q_value(previous_w, w_j, held_speed, held_time, cost_next, grid_next, physiology)
+    held_q = _q_value(previous_w, w_j, held_speed, held_time, cost_next, grid_next, physiology,
+                      weight)  # fmt: skip
     if held_q <= q + STEADY_TOLERANCE * step_time:
         return previous_w, held_q, held_time, held_speed
     return u, q, step_time, end_speed
@@ -476,10 +494,10 @@ def backward_rk4(
     physiology,
     numerics,
 ):
-    """Backward sweep (Eq. 39-40) with RK4 transitions: fills `cost_s` (N + 1, n_v, n_w) with
-    J_k at the nodes v = v_low[k] + i·v_spacing[k], w = j·w_spacing; J_N = 0."""
+    """Backward sweep (Eq. 39-40) with RK4 transitions: fills `cost_s[:N]` (N + 1, n_v, n_w)
+    with J_k at the nodes v = v_low[k] + i·v_spacing[k], w = j·w_spacing, from the terminal
+    cost the caller has put in `cost_s[N]` (0, or INFEASIBLE_S below a finish reserve)."""
     n_edges, n_v, n_w = cost_s.shape
-    cost_s[n_edges - 1, :, :] = 0.0
     n_table = power_grid_w.size + 2
     for step in range(n_edges - 2, -1, -1):
         cost_next = cost_s[step + 1]
@@ -631,13 +649,17 @@ def backward_paper(
     step_headwind_mps,
     rider,
     physiology,
+    work_weight_s_per_j,
 ):
     """Backward sweep of Section VII: Euler (Eq. 35-37), nearest node, fixed grids.
 
-    Fills `cost_s` (N + 1, n_v, n_w); the next speed is clamped to the grid (v ≤ 16 m/s in the
+    Fills `cost_s[:N]` (N + 1, n_v, n_w) from the terminal cost in `cost_s[N]`, each step
+    costing Δt·(1 + μ·u) (μ = `work_weight_s_per_j`, 0 for the paper's minimum time); the next
+    speed is clamped to the grid (v ≤ 16 m/s in the
     paper), a step whose Euler speed is ≤ 0 or that empties the tank is excluded, and the limit
     u ≤ CP + alpha·w is checked at the step's start. Only the powers that can be optimal are
-    evaluated (module docstring); `power_nodes_w` must increase."""
+    evaluated (module docstring: the lowest power of a group also does the least work);
+    `power_nodes_w` must increase."""
     n_edges, n_v, n_w = cost_s.shape
     n_u = power_nodes_w.size
     efficiency, effective_mass_kg = rider.efficiency, rider.effective_mass_kg
@@ -647,7 +669,6 @@ def backward_paper(
     v_low = speed_nodes_mps[0]
     v_spacing = (speed_nodes_mps[n_v - 1] - v_low) / (n_v - 1)
     w_spacing = max((w_nodes_j[n_w - 1] - w_nodes_j[0]) / (n_w - 1), 1e-12)
-    cost_s[n_edges - 1, :, :] = 0.0
     for step in range(n_edges - 2, -1, -1):
         for i in prange(n_v):
             speed = speed_nodes_mps[i]
@@ -694,6 +715,9 @@ def backward_paper(
                     w_end = min(w_end, awc_j)
                     jw = min(math.floor((w_end - w_nodes_j[0]) / w_spacing + 0.5), n_w - 1)
                     future = cost_s[step + 1, next_index[n], jw]
+                    if future >= FEASIBLE_BELOW_S:
+                        continue
+                    future += work_weight_s_per_j * power_nodes_w[n] * step_time
                     if future < best:
                         best = future
                 if best >= FEASIBLE_BELOW_S:

@@ -18,7 +18,11 @@ The options, in the user's words:
 * the start: `v0_mps` (1 m/s, a rolling start, unless given; 0.1 m/s is the paper's standing
   start), `w0_j` (None: the athlete's AWC, a full tank), `from_distance_m` (a re-plan from that
   point of the course) and `elapsed_s` (the time already ridden to it, so that a re-plan's clock
-  can read from the course start; the solution itself stays relative to the re-plan's start).
+  can read from the course start; the solution itself stays relative to the re-plan's start);
+* the plan's constraints (`pacinglab.solver.solve.solve`): `reserve_j` (finish with at least
+  this W' balance, 0 up to the athlete's AWC), `max_avg_power_w` (the fastest plan whose
+  average power is at most this) or `target_time_s` (the plan with the least work that
+  finishes within this; not with `max_avg_power_w`).
 
 `solve()` returns the `PacingSolution` with its provenance: the course's identity (id, name,
 length and a SHA-256 fingerprint of its profile), the athlete profile, the options as
@@ -83,6 +87,9 @@ class SolveRequest:
     w0_j: float | None = None
     from_distance_m: float = 0.0
     elapsed_s: float = 0.0
+    reserve_j: float | None = None
+    max_avg_power_w: float | None = None
+    target_time_s: float | None = None
     course_id: int | None = None
 
     @classmethod
@@ -155,7 +162,30 @@ class SolveRequest:
         _check_number("v0_mps", self.v0_mps, below_hint="; 0.1 m/s is a standing start")
         self._check_start_energy()
         self._check_start_point()
+        self._check_constraints()
         return self
+
+    def _check_constraints(self) -> None:
+        if self.reserve_j is not None:
+            awc_j = self.athlete.awc_j
+            if not _is_number(self.reserve_j) or not 0.0 <= self.reserve_j <= awc_j:
+                shown = f"{self.reserve_j:g} J" if _is_number(self.reserve_j) else repr(
+                    self.reserve_j)  # fmt: skip
+                raise FieldError(
+                    f"reserve_j = {shown} is outside 0–{awc_j:g} J (0 up to the athlete's AWC); "
+                    "give the W' balance to keep at the finish in joules",
+                    loc=("reserve_j",),
+                )
+        for name in ("max_avg_power_w", "target_time_s"):
+            if getattr(self, name) is not None:
+                _check_number(name, getattr(self, name))
+        if self.max_avg_power_w is not None and self.target_time_s is not None:
+            raise FieldError(
+                "max_avg_power_w and target_time_s do not go together: the first asks for the "
+                "fastest plan under a power cap, the second for the least work in a given "
+                "time; give one of them",
+                loc=("target_time_s",),
+            )
 
     def _check_start_energy(self) -> None:
         if self.w0_j is None:
@@ -240,6 +270,20 @@ class SolveRequest:
         given = {name: getattr(self, name) for name in GRID_OPTIONS}
         return {name: value for name, value in given.items() if value is not None}
 
+    def solver_options(self) -> dict[str, Any]:
+        """The keyword arguments of `pacinglab.solver.solve.solve` besides the course, the
+        rider, the physiology and the conditions: the grid, the start and the constraints."""
+        return {
+            "preset": self.preset,
+            "v0_mps": float(self.v0_mps),
+            "w0_j": self.w0_j,
+            "from_distance_m": float(self.from_distance_m),
+            "reserve_j": self.reserve_j,
+            "max_avg_power_w": self.max_avg_power_w,
+            "target_time_s": self.target_time_s,
+            **self.grid_overrides(),
+        }
+
     def options(self) -> dict[str, Any]:
         """The options, every name of `OPTION_NAMES` with its value (None: not given)."""
         return {name: getattr(self, name) for name in OPTION_NAMES}
@@ -257,12 +301,8 @@ class SolveRequest:
             self.rider,
             self.physiology,
             conditions=self.conditions,
-            preset=self.preset,
-            v0_mps=float(self.v0_mps),
-            w0_j=self.w0_j,
-            from_distance_m=float(self.from_distance_m),
             progress=progress,
-            **self.grid_overrides(),
+            **self.solver_options(),
         )
         return dataclasses.replace(
             solution,

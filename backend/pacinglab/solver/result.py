@@ -18,13 +18,18 @@ The JSON document, which the pacing-plan exports read:
       "compile_s": time spent before it compiling or loading the Numba kernels (0 once the
                    process has them; `pacinglab.solver.warmup`), s, "notes": [...],
       "provenance": {"solver_version", "course": {"id", "name", "length_m", "points", "sha256"},
-                     "athlete": {the athlete profile}, "options": {the options as validated}}
+                     "athlete": {the athlete profile}, "options": {the options as validated}},
+      "constraint": {"reserve_j", "max_avg_power_w", "target_time_s": the bounds asked for (null:
+                     none), "reserve_left_j", "average_power_w", "work_j", "finish_time_s": what
+                     the plan achieves, "fastest_time_s": the time of the fastest plan (μ = 0),
+                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken}
     }
 
 `distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300; `time_s`
 counts from the re-plan's start, and `start.elapsed_s` is the time already ridden to it.
 `provenance` (present when the solve came from a `pacinglab.solver.request.SolveRequest`) says
-what was solved, so that the solve can be run again and compared.
+what was solved, so that the solve can be run again and compared. `constraint` is present only
+when the solve had one (a finish reserve, a cap on the average power or a target time).
 """
 
 from __future__ import annotations
@@ -77,6 +82,7 @@ class PacingSolution:
     notes: tuple[str, ...] = field(default_factory=tuple)
     compile_s: float = 0.0
     provenance: dict[str, Any] = field(default_factory=dict)
+    constraint: dict[str, Any] = field(default_factory=dict)
 
     def km_splits(self) -> list[KmSplit]:
         """The plan at every whole kilometre after its start, and at the finish.
@@ -130,6 +136,7 @@ class PacingSolution:
             "compile_s": self.compile_s,
             "notes": list(self.notes),
             **({"provenance": dict(self.provenance)} if self.provenance else {}),
+            **({"constraint": dict(self.constraint)} if self.constraint else {}),
         }
 
     @classmethod
@@ -169,6 +176,7 @@ class PacingSolution:
             notes=tuple(document.get("notes") or ()),
             compile_s=float(document.get("compile_s") or 0.0),
             provenance=dict(document.get("provenance") or {}),
+            constraint=dict(document.get("constraint") or {}),
         )
 
 

@@ -51,6 +51,8 @@ from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import (
     STILL_AIR,
+    PhysiologyNumbers,
+    RiderNumbers,
     physiology_numbers,
     power_limit_w,
     rider_numbers,
@@ -61,6 +63,7 @@ from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_ph
 from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, simulate
 from pacinglab.solver.dp import (
     FEASIBLE_BELOW_S,
+    INFEASIBLE_S,
     LIMIT_MARGIN_W,
     RESERVE_J,
     CoursePieces,
@@ -71,6 +74,7 @@ from pacinglab.solver.dp import (
 )
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.warmup import ensure_kernels_compiled
+from pacinglab.text import clock_text
 
 
 @dataclass(frozen=True)
@@ -266,6 +270,87 @@ def _grid_from_options(
 # ---------------------------------------------------------------- the solve
 
 
+class WarmStart(NamedTuple):
+    """What a later solve of a nearby problem (a what-if) starts from: the speed at every step
+    edge of a solved plan and the speed grid of each edge it was solved on (lowest node and
+    spacing). A warm-started solve keeps only `NEAR_SPEED_NODES` of those nodes around the
+    path, and falls back to the whole grid where its own path comes near the narrow band's
+    edge."""
+
+    speed_mps: np.ndarray
+    v_low_mps: np.ndarray
+    v_spacing_mps: np.ndarray
+
+
+NEAR_SPEED_NODES = 6
+"""Speed nodes of a warm-started sweep: the base grid's nodes nearest the base path (the path's
+cell in the middle, two more nodes either side). The nodes far from the path are the cheap ones
+(most of their states are infeasible or clamped), so 6 of 25 nodes cost about 40 % of a sweep."""
+
+FINISH_RESERVE_MARGIN_J = 10.0
+"""A finish reserve R is planned as R + this, so that the plan as ridden by the simulator
+(which integrates Eq. 10 more finely than the DP's steps) still ends with at least R."""
+
+MAX_MULTIPLIER_SWEEPS = 12
+"""The most sweeps the search for the multiplier μ of a work bound may take."""
+
+AVERAGE_POWER_TOLERANCE_W = 1.0
+TARGET_TIME_TOLERANCE_S = 0.5
+TARGET_TIME_TOLERANCE_FRACTION = 1e-3
+"""The search for μ stops at a plan within this of the bound, on its side: an average power in
+[cap − 1 W, cap], a finish time in [T − max(0.5 s, 0.1 % of T), T]. The DP itself is accurate
+to about 0.1 % of the time (`pacinglab.solver.dp.STEADY_TOLERANCE`), and its (t, W) move in
+small jumps as μ changes, so a tighter bound only costs sweeps."""
+
+
+class _Problem(NamedTuple):
+    """Everything a sweep needs that does not change with μ or the speed band."""
+
+    course: Course
+    rider: Rider
+    physiology: Physiology
+    conditions: Conditions
+    grid: SolverGrid
+    prepared: PreparedCourse
+    power_grid: np.ndarray
+    bike: RiderNumbers
+    athlete: PhysiologyNumbers
+    speed0: float
+    w_start: float
+    from_distance_m: float
+    w_spacing_j: float
+    w_nodes: int
+    reserve_node: int
+
+
+class _Plan(NamedTuple):
+    """One solved μ: its DP path, grid and cost, its replay by the simulator (None when the
+    path did not reach the finish), the replay's time at the edges and how many sweeps it took."""
+
+    path: ForwardPath
+    bands: SpeedBand
+    grid_bands: tuple[np.ndarray, np.ndarray]
+    cost: np.ndarray
+    replay: Any
+    edge_time_s: np.ndarray
+    work_weight_s_per_j: float
+    sweeps: int
+    notes: tuple[str, ...]
+
+    @property
+    def total_time_s(self) -> float:
+        return float(self.replay.total_time_s)
+
+    @property
+    def work_j(self) -> float:
+        """W = Σ u_k·Δt_k, the plan's powers over the replay's step times."""
+        return float(np.sum(self.path.power_w * np.diff(self.edge_time_s)))
+
+    @property
+    def average_power_w(self) -> float:
+        return self.work_j / max(self.total_time_s, 1e-9)
+
+
 def solve(
     course: Course,
     rider: Rider,
@@ -281,6 +366,9 @@ def solve(
     w0_j: float | None = None,
     from_distance_m: float = 0.0,
     from_speed_mps: float | None = None,
+    reserve_j: float | None = None,
+    max_avg_power_w: float | None = None,
+    target_time_s: float | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> PacingSolution:
     """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
@@ -293,9 +381,97 @@ def solve(
     from the course start. Raises InputError for impossible options and for a course the
     athlete cannot finish (naming where). The first solve of a process first compiles the
     kernels (`ensure_kernels_compiled`): `compile_s`, not counted in `solve_time_s`.
+
+    Constraints of the same DP (`constraint` of the solution records them and what the plan
+    achieves; module docstring):
+
+    * `reserve_j` R: finish with w_N ≥ R (the terminal cost is infinite below R);
+    * `max_avg_power_w` P: the fastest plan whose average power W/t_f is at most P;
+    * `target_time_s` T: the plan with the least work (the lowest average power) that finishes
+      within T; InputError when T is faster than the unconstrained optimum, saying it.
+
+    The last two minimise t_f + μ·W with the multiplier μ found by a bracketing search; they
+    cannot be combined with each other.
     """
+    return solve_with_warm_start(
+        course, rider, physiology, conditions=conditions, preset=preset, step_m=step_m,
+        v_nodes=v_nodes, w_nodes=w_nodes, u_nodes=u_nodes, v0_mps=v0_mps, w0_j=w0_j,
+        from_distance_m=from_distance_m, from_speed_mps=from_speed_mps, reserve_j=reserve_j,
+        max_avg_power_w=max_avg_power_w,
+        target_time_s=target_time_s, progress=progress,
+    )[0]  # fmt: skip
+
+
+def solve_with_warm_start(
+    course: Course,
+    rider: Rider,
+    physiology: Physiology,
+    *,
+    conditions: Conditions = STILL_AIR,
+    preset: str = "default",
+    step_m: float | None = None,
+    v_nodes: int | None = None,
+    w_nodes: int | None = None,
+    u_nodes: int | None = None,
+    v0_mps: float = 1.0,
+    w0_j: float | None = None,
+    from_distance_m: float = 0.0,
+    from_speed_mps: float | None = None,
+    reserve_j: float | None = None,
+    max_avg_power_w: float | None = None,
+    target_time_s: float | None = None,
+    progress: Callable[[float], None] | None = None,
+    warm_start: WarmStart | None = None,
+) -> tuple[PacingSolution, WarmStart]:
+    """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
+    when given, and the `WarmStart` of this solution for the next one."""
     compile_s = ensure_kernels_compiled()
     started = time.perf_counter()
+    report = progress or (lambda _fraction: None)
+    problem = _problem(
+        course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes,
+        v0_mps if from_speed_mps is None else from_speed_mps, w0_j, from_distance_m, reserve_j,
+    )  # fmt: skip
+    if max_avg_power_w is not None and target_time_s is not None:
+        raise InputError(
+            "give either a cap on the average power or a target time, not both: the first asks "
+            "for the fastest plan, the second for the least work"
+        )
+    report(PROGRESS_PREPARED)
+    notes: list[str] = []
+    if problem.prepared.wind_ignored:
+        notes.append("the course has no heading, so the wind was left out")
+    plan = _plan(problem, 0.0, warm_start)
+    _refuse_unfinished(problem, plan)
+    report(PROGRESS_SWEPT if max_avg_power_w is None and target_time_s is None else 0.3)
+    fastest_s = plan.total_time_s
+    if max_avg_power_w is not None:
+        plan = _capped_average_power(problem, plan, float(max_avg_power_w))
+    elif target_time_s is not None:
+        plan = _least_work_within(problem, plan, float(target_time_s))
+    report(PROGRESS_SWEPT)
+    notes.extend(plan.notes)
+    constraint: dict[str, Any] = {}
+    if reserve_j is not None or max_avg_power_w is not None or target_time_s is not None:
+        constraint = {
+            "reserve_j": None if reserve_j is None else float(reserve_j),
+            "max_avg_power_w": None if max_avg_power_w is None else float(max_avg_power_w),
+            "target_time_s": None if target_time_s is None else float(target_time_s),
+            "work_weight_s_per_j": plan.work_weight_s_per_j,
+            "sweeps": plan.sweeps,
+            "fastest_time_s": fastest_s,
+        }
+    solution = _solution(problem, plan, preset, notes, constraint, started, compile_s)
+    report(1.0)
+    low, spacing = plan.grid_bands
+    return solution, WarmStart(plan.path.speed_mps.copy(), low.copy(), spacing.copy())
+
+
+def _problem(
+    course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes, v0_mps,
+    w0_j, from_distance_m, reserve_j,
+) -> _Problem:  # fmt: skip
+    """Check the options and prepare the course: InputError for what the solver cannot take."""
     grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
     check_physiology(physiology)
     course_m = np.asarray(course.distance_m, dtype=np.float64)
@@ -307,82 +483,283 @@ def solve(
             f"re-plan distance {from_distance_m} m is not on the course "
             f"({course_m[0]:g} to {end_m:g} m, at least 1 m before the finish)"
         )
-    speed0 = float(v0_mps if from_speed_mps is None else from_speed_mps)
+    speed0 = float(v0_mps)
     if not (math.isfinite(speed0) and speed0 > 0):
         raise InputError(f"start speed is {speed0} m/s; give a positive speed (e.g. 1 m/s)")
     if speed0 > 40.0:
         raise InputError(f"start speed is {speed0} m/s; a bicycle speed is below 40 m/s")
-    w_start = physiology.awc_j if w0_j is None else float(w0_j)
-    if not (math.isfinite(w_start) and 0.0 <= w_start <= physiology.awc_j):
+    awc_j = float(physiology.awc_j)
+    w_start = awc_j if w0_j is None else float(w0_j)
+    if not (math.isfinite(w_start) and 0.0 <= w_start <= awc_j):
+        raise InputError(f"start energy is {w_start} J; give a value between 0 and AWC ({awc_j} J)")
+    if reserve_j is not None and not (math.isfinite(reserve_j) and 0.0 <= reserve_j <= awc_j):
         raise InputError(
-            f"start energy is {w_start} J; give a value between 0 and AWC ({physiology.awc_j} J)"
+            f"finish reserve is {reserve_j} J; give a W' reserve between 0 and AWC ({awc_j:g} J)"
         )
-    report = progress or (lambda _fraction: None)
     prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m))
-    report(PROGRESS_PREPARED)
-    athlete_numbers = physiology_numbers(
-        physiology,
-        limit_margin_w=LIMIT_MARGIN_W,
-        reserve_j=min(RESERVE_J, float(physiology.awc_j)),
+    w_spacing, n_w, reserve_node = _energy_grid(awc_j, grid.w_nodes, reserve_j)
+    return _Problem(
+        course=course,
+        rider=rider,
+        physiology=physiology,
+        conditions=conditions,
+        grid=grid,
+        prepared=prepared,
+        power_grid=(
+            _paper_powers(grid)
+            if grid.scheme == "paper"
+            else _power_grid(grid, physiology, prepared, rider)
+        ),
+        bike=rider_numbers(rider),
+        athlete=physiology_numbers(
+            physiology, limit_margin_w=LIMIT_MARGIN_W, reserve_j=min(RESERVE_J, awc_j)
+        ),
+        speed0=speed0,
+        w_start=w_start,
+        from_distance_m=float(from_distance_m),
+        w_spacing_j=w_spacing,
+        w_nodes=n_w,
+        reserve_node=reserve_node,
     )
-    bike_numbers = rider_numbers(rider)
-    notes: list[str] = []
-    if prepared.wind_ignored:
-        notes.append("the course has no heading, so the wind was left out")
 
+
+def _energy_grid(awc_j: float, w_nodes: int, reserve_j: float | None) -> tuple[float, int, int]:
+    """The W' nodes w = j·Δw, j < n, and the first node of the finish reserve: Δw = AWC/(n − 1)
+    without a reserve; with one, Δw as near that as makes R + `FINISH_RESERVE_MARGIN_J` a node
+    (so that J_N = ∞ below it is exact under bilinear interpolation) and the top node ≥ AWC."""
+    spacing = max(awc_j / (w_nodes - 1), 1e-12)
+    if not reserve_j:
+        return spacing, w_nodes, 0
+    planned = min(float(reserve_j) + FINISH_RESERVE_MARGIN_J, awc_j)
+    node = max(1, round(planned / spacing))
+    spacing = planned / node
+    return spacing, math.ceil(awc_j / spacing - 1e-9) + 1, node
+
+
+def _terminal_cost(problem: _Problem, n_v: int) -> np.ndarray:
+    """J_N(v, w): 0 at and above the finish reserve's node, infeasible below it."""
+    terminal = np.zeros((n_v, problem.w_nodes))
+    terminal[:, : problem.reserve_node] = INFEASIBLE_S
+    return terminal
+
+
+def _plan(problem: _Problem, work_weight: float, warm_start: WarmStart | None) -> _Plan:
+    """The DP plan at multiplier μ = `work_weight` and its replay: on a narrow band around
+    `warm_start`'s path when given (the whole grid where the path comes near that band's
+    edge), else on the whole band, widened where the path reaches it."""
+    grid, prepared = problem.grid, problem.prepared
     if grid.scheme == "paper":
         bands = _paper_band(prepared, grid)
-        cost = _solve_paper(prepared, grid, bike_numbers, athlete_numbers)
-        path = _forward(prepared, grid, bands, cost, speed0, w_start, bike_numbers,
-                        athlete_numbers, _paper_powers(grid))  # fmt: skip
-        report(PROGRESS_SWEPT)
-    else:
-        widen = np.ones(prepared.edges_m.size)
-        power_grid = _power_grid(grid, physiology, prepared, rider)
-        for attempt in range(MAX_BAND_WIDENINGS + 1):
-            bands = _speed_band(prepared, grid, rider, physiology, power_grid[-1], speed0, widen)
-            cost = _solve_rk4(prepared, grid, bands, power_grid, bike_numbers, athlete_numbers)
-            path = _forward(prepared, grid, bands, cost, speed0, w_start, bike_numbers,
-                            athlete_numbers, power_grid)  # fmt: skip
-            report(PROGRESS_PREPARED + (PROGRESS_SWEPT - PROGRESS_PREPARED) * (attempt + 1)
-                   / (MAX_BAND_WIDENINGS + 1))  # fmt: skip
-            touching = _touching_band(path, bands, grid)
-            stopped = path.reached < path.power_w.size
-            if not touching.any() or attempt == MAX_BAND_WIDENINGS or stopped:
-                break
-            grow = np.convolve(touching.astype(float), np.ones(2 * 5 + 1), mode="same") > 0
-            widen = np.where(grow, widen * BAND_WIDENING, widen)
-            notes.append(
-                f"the speed band was widened at {int(touching.sum())} step edges where the "
-                "optimal path reached it"
-            )
+        cost = _solve_paper(prepared, grid, problem.bike, problem.athlete, problem, work_weight)
+        path = _forward(problem, bands, cost, work_weight)
+        return _replayed(problem, path, bands, bands, cost, work_weight, 1, ())
+    sweeps = 0
+    if warm_start is not None and warm_start.v_low_mps.size == prepared.edges_m.size:
+        bands = _near_band(warm_start, grid.v_nodes)
+        cost = _solve_rk4(problem, bands, work_weight)
+        path = _forward(problem, bands, cost, work_weight)
+        sweeps += 1
+        if not _touching_band(path, bands).any():
+            grid_bands = (warm_start.v_low_mps, warm_start.v_spacing_mps)
+            return _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, ())
+    notes: list[str] = []
+    widen = np.ones(prepared.edges_m.size)
+    for attempt in range(MAX_BAND_WIDENINGS + 1):
+        bands = _speed_band(prepared, grid, problem.rider, problem.physiology,
+                            problem.power_grid[-1], problem.speed0, widen)  # fmt: skip
+        cost = _solve_rk4(problem, bands, work_weight)
+        path = _forward(problem, bands, cost, work_weight)
+        sweeps += 1
+        touching = _touching_band(path, bands)
+        stopped = path.reached < path.power_w.size
+        if not touching.any() or attempt == MAX_BAND_WIDENINGS or stopped:
+            break
+        grow = np.convolve(touching.astype(float), np.ones(2 * 5 + 1), mode="same") > 0
+        widen = np.where(grow, widen * BAND_WIDENING, widen)
+        notes.append(
+            f"the speed band was widened at {int(touching.sum())} step edges where the "
+            "optimal path reached it"
+        )
+    return _replayed(problem, path, bands, bands, cost, work_weight, sweeps, tuple(notes))
 
-    power, dp_cost, reached = path.power_w, path.cost_s, path.reached
-    if reached < power.size:
-        where_m = _unfinishable_at(prepared, cost, reached)
+
+def _near_band(warm_start: WarmStart, v_nodes: int) -> SpeedBand:
+    """`NEAR_SPEED_NODES` nodes of the warm start's grid at each edge, its path in the middle."""
+    low, spacing = warm_start.v_low_mps, warm_start.v_spacing_mps
+    count = min(NEAR_SPEED_NODES, v_nodes)
+    below = np.floor((warm_start.speed_mps - low) / spacing)
+    first = np.clip(below - (count // 2 - 1), 0, v_nodes - count)
+    return SpeedBand(low + first * spacing, spacing.copy(), count)
+
+
+def _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, notes) -> _Plan:
+    """The plan of a forward path, replayed by the accurate simulator."""
+    replay, edge_time = None, np.zeros(path.time_s.size)
+    if path.reached == path.power_w.size:
+        replay = simulate(
+            problem.course,
+            problem.rider,
+            problem.physiology,
+            PowerPlan(distance_m=problem.prepared.edges_m.copy(), power_w=path.power_w.copy()),
+            conditions=problem.conditions,
+            v0_mps=problem.speed0,
+            w0_j=problem.w_start,
+            start_distance_m=problem.from_distance_m,
+            enforce_power_limit=True,
+        )
+        edge_time = _at_edges(replay, problem.prepared.edges_m)[2]
+    whole = (grid_bands[0], grid_bands[1])
+    return _Plan(path, bands, whole, cost, replay, edge_time, float(work_weight), sweeps, notes)
+
+
+def _refuse_unfinished(problem: _Problem, plan: _Plan) -> None:
+    """InputError naming where the athlete cannot finish (or the reserve cannot be kept)."""
+    physiology = problem.physiology
+    if plan.path.reached < plan.path.power_w.size:
+        if problem.reserve_node > 0:
+            raise InputError(
+                f"no plan finishes this course with the W' reserve asked for "
+                f"({problem.reserve_node * problem.w_spacing_j - FINISH_RESERVE_MARGIN_J:.0f} J "
+                f"of AWC {physiology.awc_j:g} J); ask for less"
+            )
+        where_m = _unfinishable_at(problem.prepared, plan.cost, plan.path.reached)
         raise InputError(
             f"the athlete cannot finish this course: near {where_m / 1000:.2f} km the road is too "
             "steep to climb above the stall speed with the available power "
             f"(CP {physiology.cp_w:g} W, AWC {physiology.awc_j:g} J)"
         )
-    plan = PowerPlan(distance_m=prepared.edges_m.copy(), power_w=power.copy())
-    replay = simulate(
-        course,
-        rider,
-        physiology,
-        plan,
-        conditions=conditions,
-        v0_mps=speed0,
-        w0_j=w_start,
-        start_distance_m=float(from_distance_m),
-        enforce_power_limit=True,
-    )
-    if not replay.finished:
+    if not plan.replay.finished:
         raise InputError(
             f"the athlete cannot finish this course: the best plan stalls at "
-            f"{replay.stalled_at_m / 1000:.2f} km"
+            f"{plan.replay.stalled_at_m / 1000:.2f} km"
         )
-    speed, w, elapsed = _at_edges(replay, prepared.edges_m)
+
+
+def _capped_average_power(problem: _Problem, free: _Plan, cap_w: float) -> _Plan:
+    """The fastest plan whose average power is at most `cap_w`: the unconstrained one when it
+    keeps to it (the bound is slack, μ = 0); else the least μ whose plan keeps to it.
+
+    Exact by Everett's theorem: the plan minimises t + μ·W, so no plan with t' < t has
+    W' ≤ W, and none with t' < t has an average W'/t' ≤ W/t (that would give W' < W)."""
+    if free.average_power_w <= cap_w:
+        return free
+
+    def slack(plan: _Plan) -> float:  # increasing in μ: the average falls as work costs more
+        return cap_w - plan.average_power_w
+
+    found = _search_multiplier(problem, free, slack, 0.5 / cap_w, feasible_above=True,
+                               tolerance=AVERAGE_POWER_TOLERANCE_W)  # fmt: skip
+    if found is None:
+        raise InputError(
+            f"no plan finishes this course at an average of {cap_w:g} W or less; the least "
+            "work that finishes needs more (raise --max-avg-power-w)"
+        )
+    return found
+
+
+def _least_work_within(problem: _Problem, free: _Plan, target_s: float) -> _Plan:
+    """The plan with the least work that finishes within `target_s`: the largest μ whose plan
+    t(μ) ≤ T (to within `TARGET_TIME_TOLERANCE_S`). InputError when T is faster than the
+    unconstrained optimum t(0). Exact as `_capped_average_power` is: no plan with t' ≤ t has
+    less work."""
+    fastest_s = free.total_time_s
+    tolerance = max(TARGET_TIME_TOLERANCE_S, TARGET_TIME_TOLERANCE_FRACTION * target_s)
+    if target_s < fastest_s - tolerance:
+        raise InputError(
+            f"target time {clock_text(target_s)} ({target_s:.1f} s) is faster than the fastest "
+            f"plan on this course, {clock_text(fastest_s)} ({fastest_s:.1f} s); give at least "
+            f"{math.ceil(fastest_s)} s"
+        )
+    if target_s <= fastest_s + tolerance:
+        return free
+
+    def excess(plan: _Plan) -> float:  # increasing in μ: less work, a later finish
+        return plan.total_time_s - target_s
+
+    # steady riding on the flat: t ∝ P^(−1/3), and t + μ·W is least at P = 1/(2μ)
+    power_w = free.average_power_w * (fastest_s / target_s) ** 3
+    found = _search_multiplier(problem, free, excess, 0.5 / max(power_w, 1.0),
+                               feasible_above=False, tolerance=tolerance)  # fmt: skip
+    return free if found is None else found
+
+
+MAX_WORK_WEIGHT_S_PER_J = 1.0
+"""The largest μ the search tries (s/J): the plan of an average power of about 0.5 W."""
+
+
+def _search_multiplier(
+    problem: _Problem,
+    free: _Plan,
+    gap: Callable[[_Plan], float],
+    first_guess: float,
+    *,
+    feasible_above: bool,
+    tolerance: float,
+) -> _Plan | None:
+    """The μ where `gap` (increasing in μ) crosses 0, by regula falsi (Illinois) on a bracket
+    grown from `first_guess`; each μ one sweep on a narrow band around the last plan (the
+    `WarmStart`). Returns the plan on the feasible side (gap ≥ 0 when `feasible_above`, ≤ 0
+    otherwise) within `tolerance` of the bound, the best feasible one after
+    `MAX_MULTIPLIER_SWEEPS`, or None when none was feasible."""
+
+    def feasible(value: float) -> bool:
+        return value >= 0.0 if feasible_above else value <= 0.0
+
+    sweeps = free.sweeps
+    low, low_gap, low_plan = 0.0, gap(free), free
+    high, high_gap, high_plan = None, 0.0, None
+    last = free
+    guess = first_guess
+    side = 0
+    for _ in range(MAX_MULTIPLIER_SWEEPS):
+        if high is None and guess > MAX_WORK_WEIGHT_S_PER_J:
+            break
+        plan = _plan(problem, guess, _warm_start_of(last))
+        sweeps += plan.sweeps
+        if plan.replay is None or not plan.replay.finished:
+            value = math.inf  # crawling until it stalls: too much weight on the work
+        else:
+            value = gap(plan)
+            last = plan
+        if math.isfinite(value) and feasible(value) and abs(value) <= tolerance:
+            return plan._replace(sweeps=sweeps)
+        if value < 0.0:
+            low, low_gap, low_plan = guess, value, plan
+            if side == -1:
+                high_gap *= 0.5
+            side = -1
+        else:
+            high, high_gap, high_plan = guess, value, plan
+            if side == 1:
+                low_gap *= 0.5
+            side = 1
+        if high is None:
+            guess = 4.0 * guess
+        elif not math.isfinite(high_gap):
+            guess = math.sqrt(max(low, first_guess * 1e-3) * high)
+        else:
+            guess = low + (high - low) * (-low_gap) / (high_gap - low_gap)
+    best = high_plan if feasible_above else low_plan
+    if best is None or (best is free and not feasible(gap(free))):
+        return None
+    if best.replay is None or not best.replay.finished:
+        return None
+    stopped = (
+        f"the search for the multiplier stopped after {MAX_MULTIPLIER_SWEEPS} sweeps "
+        f"{abs(gap(best)):.1f} from the bound"
+    )
+    return best._replace(sweeps=sweeps, notes=(*best.notes, stopped))
+
+
+def _warm_start_of(plan: _Plan) -> WarmStart:
+    low, spacing = plan.grid_bands
+    return WarmStart(plan.path.speed_mps, low, spacing)
+
+
+def _solution(problem, plan, preset, notes, constraint, started, compile_s) -> PacingSolution:
+    """The solution of a plan: its replay at the step edges, its modes, its constraint."""
+    replay, edges = plan.replay, problem.prepared.edges_m
+    speed, w, elapsed = _at_edges(replay, edges)
     cut = [x for x in replay.limited if x.worst_requested_w - x.worst_available_w > LIMIT_NOTE_W]
     if cut:
         worst = max(x.worst_requested_w - x.worst_available_w for x in cut)
@@ -390,29 +767,44 @@ def solve(
             f"the replay held the power limit of Eq. (5) on {len(cut)} stretches where the plan "
             f"asked for up to {worst:.1f} W more"
         )
-    modes = classify_modes(power, speed, w, physiology)
-    grid_record = grid.to_dict()
+    power = plan.path.power_w
+    modes = classify_modes(power, speed, w, problem.physiology)
+    low, spacing = plan.bands.v_low_mps, plan.bands.v_spacing_mps
+    grid_record = problem.grid.to_dict()
+    grid_record["w_nodes"] = problem.w_nodes
     grid_record["steps"] = int(power.size)
     grid_record["v_band_mps"] = [
-        float(bands[0].min()),
-        float((bands[0] + bands[1] * (grid.v_nodes - 1)).max()),
+        float(low.min()),
+        float((low + spacing * (plan.cost.shape[1] - 1)).max()),
     ]
-    report(1.0)
+    if constraint:
+        constraint.update(
+            reserve_left_j=float(w[-1]),
+            average_power_w=plan.average_power_w,
+            work_j=plan.work_j,
+            finish_time_s=plan.total_time_s,
+        )
+    dp_work_j = float(np.sum(power * np.diff(plan.path.time_s)))
     return PacingSolution(
-        distance_m=prepared.edges_m.copy(),
+        distance_m=edges.copy(),
         power_w=power,
         speed_mps=speed,
         w_j=w,
         time_s=elapsed,
         mode=modes,
-        total_time_s=float(replay.total_time_s),
-        dp_time_s=float(dp_cost[0]),
+        total_time_s=plan.total_time_s,
+        dp_time_s=float(plan.path.cost_s[0]) - plan.work_weight_s_per_j * dp_work_j,
         preset=preset,
         grid=grid_record,
-        start={"distance_m": float(from_distance_m), "v_mps": speed0, "w_j": w_start},
+        start={
+            "distance_m": problem.from_distance_m,
+            "v_mps": problem.speed0,
+            "w_j": problem.w_start,
+        },
         solve_time_s=time.perf_counter() - started,
         notes=tuple(notes),
         compile_s=compile_s,
+        constraint=constraint,
     )
 
 
@@ -420,19 +812,29 @@ def _paper_powers(grid: SolverGrid) -> np.ndarray:
     return np.linspace(0.0, grid.paper_u_max_w, grid.u_nodes)
 
 
-def _paper_band(prepared: PreparedCourse, grid: SolverGrid) -> tuple[np.ndarray, np.ndarray]:
+def _paper_band(prepared: PreparedCourse, grid: SolverGrid) -> SpeedBand:
     n = prepared.edges_m.size
     spacing = (grid.paper_v_max_mps - grid.paper_v_min_mps) / (grid.v_nodes - 1)
-    return np.full(n, grid.paper_v_min_mps), np.full(n, spacing)
+    return SpeedBand(np.full(n, grid.paper_v_min_mps), np.full(n, spacing), grid.v_nodes)
 
 
-def _solve_paper(prepared, grid, rider_numbers, physiology_numbers) -> np.ndarray:
+def _solve_paper(
+    prepared, grid, rider_numbers, physiology_numbers, problem=None, work_weight=0.0
+) -> np.ndarray:
+    """The paper's backward sweep; the W' grid and finish reserve of `problem` when given."""
     n = prepared.edges_m.size
-    cost = np.empty((n, grid.v_nodes, grid.w_nodes))
+    if problem is None:
+        w_nodes = np.linspace(0.0, physiology_numbers.awc_j, grid.w_nodes)
+        cost = np.empty((n, grid.v_nodes, grid.w_nodes))
+        cost[-1] = 0.0
+    else:
+        w_nodes = np.arange(problem.w_nodes) * problem.w_spacing_j
+        cost = np.empty((n, grid.v_nodes, problem.w_nodes))
+        cost[-1] = _terminal_cost(problem, grid.v_nodes)
     backward_paper(
         cost,
         np.linspace(grid.paper_v_min_mps, grid.paper_v_max_mps, grid.v_nodes),
-        np.linspace(0.0, physiology_numbers.awc_j, grid.w_nodes),
+        w_nodes,
         _paper_powers(grid),
         np.diff(prepared.edges_m),
         prepared.step_resistance_n,
@@ -440,8 +842,43 @@ def _solve_paper(prepared, grid, rider_numbers, physiology_numbers) -> np.ndarra
         prepared.step_headwind_mps,
         rider_numbers,
         physiology_numbers,
+        float(work_weight),
     )
     return cost
+
+
+def _solve_rk4(problem: _Problem, bands, work_weight: float) -> np.ndarray:
+    """The RK4 backward sweep on `bands` from the terminal cost (`_terminal_cost`)."""
+    prepared, grid, power_grid = problem.prepared, problem.grid, problem.power_grid
+    n_v = bands.nodes
+    cost = np.empty((prepared.edges_m.size, n_v, problem.w_nodes))
+    cost[-1] = _terminal_cost(problem, n_v)
+    backward_rk4(
+        cost,
+        bands[0],
+        bands[1],
+        problem.w_spacing_j,
+        power_grid,
+        float(power_grid[1] - power_grid[0]),
+        grid.refine_iterations,
+        np.diff(prepared.edges_m),
+        prepared.step_resistance_n,
+        prepared.step_drag_kg_m,
+        prepared.step_headwind_mps,
+        _pieces(prepared),
+        problem.bike,
+        problem.athlete,
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight)),
+    )
+    return cost
+
+
+class SpeedBand(NamedTuple):
+    """The speed nodes of every step edge k: v = v_low[k] + i·v_spacing[k], i < `nodes`."""
+
+    v_low_mps: np.ndarray
+    v_spacing_mps: np.ndarray
+    nodes: int
 
 
 def _power_grid(
@@ -468,7 +905,7 @@ def _speed_band(
     cap_w: float,
     speed0: float,
     widen: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> SpeedBand:
     """Per-edge speed grids (low, spacing) from the steady speeds within ±SPEED_WINDOW_M."""
     n_steps = prepared.edges_m.size - 1
     efficiency = rider.drivetrain_efficiency
@@ -503,31 +940,7 @@ def _speed_band(
     low[0] = min(low[0], speed0)
     high[0] = max(high[0], speed0)
     high = np.maximum(high, low + 1.0)
-    return low, (high - low) / (grid.v_nodes - 1)
-
-
-def _solve_rk4(prepared, grid, bands, power_grid, rider_numbers, physiology_numbers) -> np.ndarray:
-    n = prepared.edges_m.size
-    cost = np.empty((n, grid.v_nodes, grid.w_nodes))
-    w_spacing = max(physiology_numbers.awc_j / (grid.w_nodes - 1), 1e-12)
-    backward_rk4(
-        cost,
-        bands[0],
-        bands[1],
-        w_spacing,
-        power_grid,
-        float(power_grid[1] - power_grid[0]),
-        grid.refine_iterations,
-        np.diff(prepared.edges_m),
-        prepared.step_resistance_n,
-        prepared.step_drag_kg_m,
-        prepared.step_headwind_mps,
-        _pieces(prepared),
-        rider_numbers,
-        physiology_numbers,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS),
-    )
-    return cost
+    return SpeedBand(low, (high - low) / (grid.v_nodes - 1), grid.v_nodes)
 
 
 def _pieces(prepared: PreparedCourse) -> CoursePieces:
@@ -554,35 +967,35 @@ class ForwardPath(NamedTuple):
 
 
 def _forward(
-    prepared, grid, bands, cost, speed0, w_start, rider_numbers, physiology_numbers, powers
+    problem: _Problem, bands: SpeedBand, cost: np.ndarray, work_weight: float
 ) -> ForwardPath:
+    """The forward sweep from the start state on the cost-to-go `cost`."""
+    prepared, grid, powers = problem.prepared, problem.grid, problem.power_grid
     n_steps = prepared.edges_m.size - 1
     power = np.zeros(n_steps)
     speed = np.zeros(n_steps + 1)
     w = np.zeros(n_steps + 1)
     elapsed = np.zeros(n_steps + 1)
     cost_along = np.zeros(n_steps + 1)
-    w_spacing = max(physiology_numbers.awc_j / (cost.shape[2] - 1), 1e-12)
-    spacing = float(powers[1] - powers[0])
     refine = grid.refine_iterations if grid.scheme == "rk4" else 0
     reached = forward_rk4(
-        speed0,
-        w_start,
+        problem.speed0,
+        problem.w_start,
         cost,
-        bands[0],
-        bands[1],
-        w_spacing,
+        bands.v_low_mps,
+        bands.v_spacing_mps,
+        problem.w_spacing_j,
         powers,
-        spacing,
+        float(powers[1] - powers[0]),
         refine,
         np.diff(prepared.edges_m),
         prepared.step_resistance_n,
         prepared.step_drag_kg_m,
         prepared.step_headwind_mps,
         _pieces(prepared),
-        rider_numbers,
-        physiology_numbers,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS),
+        problem.bike,
+        problem.athlete,
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight)),
         power,
         speed,
         w,
@@ -592,11 +1005,11 @@ def _forward(
     return ForwardPath(power, speed, w, elapsed, cost_along, int(reached))
 
 
-def _touching_band(path: ForwardPath, bands, grid: SolverGrid) -> np.ndarray:
+def _touching_band(path: ForwardPath, bands: SpeedBand) -> np.ndarray:
     """Edges (after the start) where the forward path lies within half a node of its band."""
     speed = path.speed_mps
-    low, spacing = bands
-    high = low + spacing * (grid.v_nodes - 1)
+    low, spacing = bands.v_low_mps, bands.v_spacing_mps
+    high = low + spacing * (bands.nodes - 1)
     touching = (speed < low + 0.5 * spacing) | (speed > high - 0.5 * spacing)
     touching[0] = False
     return touching

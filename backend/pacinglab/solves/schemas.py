@@ -31,7 +31,8 @@ class SolveOptions(BaseModel):
     The day (`temperature_c`, wind, trainer), the rider on the day (`max_power_w`,
     `wheel_inertia_kg_m2`), the grid (`preset`: paper, default or fine, the solver's
     `PRESETS`, and its overrides) and the start (`v0_mps`, `w0_j`, `from_distance_m`,
-    `elapsed_s`). Null means not given: the default. Every value is checked when the solve is
+    `elapsed_s`), and the plan's constraints (`reserve_j`, `max_avg_power_w` or
+    `target_time_s`). Null means not given: the default. Every value is checked when the solve is
     asked for: a bad one is answered 422, never a failed job.
     """
 
@@ -67,6 +68,17 @@ class SolveOptions(BaseModel):
     )
     elapsed_s: float | None = _ranged(
         "elapsed_s", None, "time already ridden to from_distance_m, s (null: 0)"
+    )
+    reserve_j: float | None = Field(
+        default=None,
+        description="finish with at least this W' balance, J, 0 up to the athlete's AWC "
+        "(null: none)",
+    )
+    max_avg_power_w: float | None = _ranged(
+        "max_avg_power_w", None, "the fastest plan whose average power is at most this, W"
+    )
+    target_time_s: float | None = _ranged(
+        "target_time_s", None, "the plan with the least work that finishes within this, s"
     )
 
 
