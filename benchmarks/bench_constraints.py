@@ -1,0 +1,55 @@
+"""Constrained plans against the unconstrained solve on a generated 25 km course: the wall time
+of each, in the same process, and their ratio (a finish reserve, a cap on the average power,
+a target time).
+
+Run: PYTHONPATH=backend .venv/bin/python benchmarks/bench_constraints.py
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_solver import RIDER, SUB_14, hilly_course
+from pacinglab.solver.solve import solve
+
+
+def timed(course, **options):
+    started = time.perf_counter()
+    solution = solve(course, RIDER, SUB_14, **options)
+    return time.perf_counter() - started, solution
+
+
+def main() -> None:
+    course = hilly_course(25000.0, 1)
+    solve(hilly_course(1000.0, 2), RIDER, SUB_14)  # compile or load the kernels
+    base_s, base = timed(course)
+    average_w = float(np.sum(base.power_w * np.diff(base.time_s))) / base.total_time_s
+    print(f"25 km hilly course, default preset: unconstrained {base_s:.2f} s, finish "
+          f"{base.total_time_s:.1f} s at {average_w:.1f} W average")  # fmt: skip
+    cases = {
+        "reserve_j=2000": {"reserve_j": 2000.0},
+        f"max_avg_power_w={average_w - 10:.0f}": {"max_avg_power_w": round(average_w - 10)},
+        f"target_time_s={base.total_time_s * 1.03:.0f}": {
+            "target_time_s": round(base.total_time_s * 1.03)
+        },
+    }
+    for name, options in cases.items():
+        again_s, _ = timed(course)  # the baseline again, beside each case: the machine is shared
+        seconds, plan = timed(course, **options)
+        c = plan.constraint
+        print(
+            f"{name:<24} {seconds:6.2f} s vs unconstrained {again_s:5.2f} s: ratio "
+            f"{seconds / again_s:4.2f} ({c['sweeps']} sweeps); finish {c['finish_time_s']:.1f} s, "
+            f"average {c['average_power_w']:.1f} W, W' left {c['reserve_left_j']:.0f} J"
+        )
+
+
+if __name__ == "__main__":
+    main()

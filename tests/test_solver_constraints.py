@@ -1,0 +1,180 @@
+"""Plans with constraints, each a constraint of the same DP: a finish reserve (terminal cost),
+a cap on the average power and a target time (a multiplier μ on the work)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pacinglab.athlete import parse_athlete
+from pacinglab.errors import FieldError, InputError
+from pacinglab.physics.course import Course
+from pacinglab.physics.parameters import Physiology, Rider
+from pacinglab.physics.simulate import constant_power_plan, simulate
+from pacinglab.solver.request import SolveRequest
+from pacinglab.solver.result import PacingSolution
+from pacinglab.solver.solve import (
+    AVERAGE_POWER_TOLERANCE_W,
+    FINISH_RESERVE_MARGIN_J,
+    TARGET_TIME_TOLERANCE_S,
+    solve,
+)
+
+from conftest import TABLE_II
+
+RIDER = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+SUB_14 = Physiology(**TABLE_II[14])
+W_SPACING_J = SUB_14.awc_j / 32  # the default grid's 33 W' nodes
+
+
+@pytest.fixture(scope="module")
+def course() -> Course:
+    """2.5 km of ±4 % hills (25 m sections)."""
+    s = (np.arange(100) + 0.5) * 25.0
+    grade = 0.04 * np.sin(2 * np.pi * s / 1250.0)
+    return Course(np.arange(101) * 25.0, np.r_[0.0, np.cumsum(grade * 25.0)], name="hills")
+
+
+@pytest.fixture(scope="module")
+def fastest(course) -> PacingSolution:
+    return solve(course, RIDER, SUB_14)
+
+
+def work_j(solution: PacingSolution) -> float:
+    return float(np.sum(solution.power_w * np.diff(solution.time_s)))
+
+
+def constant_power_time_s(course: Course, power_w: float) -> float:
+    return simulate(course, RIDER, SUB_14, constant_power_plan(course, power_w)).total_time_s
+
+
+# ---------------------------------------------------------------- the finish reserve
+
+
+def test_a_zero_reserve_is_the_unconstrained_plan(course, fastest) -> None:
+    # R = 0 leaves the terminal cost at 0 everywhere: the very same DP, the very same plan
+    plan = solve(course, RIDER, SUB_14, reserve_j=0.0)
+    np.testing.assert_array_equal(plan.power_w, fastest.power_w)
+    assert plan.total_time_s == fastest.total_time_s
+    assert plan.constraint["reserve_j"] == 0.0 and plan.constraint["sweeps"] == 1
+    assert fastest.w_j[-1] < 200.0  # the fastest plan empties the tank by the finish
+
+
+def test_the_reserve_is_kept_and_a_larger_one_never_makes_the_plan_faster(course, fastest):
+    times = [fastest.total_time_s]
+    for reserve_j in (1500.0, 4000.0):
+        plan = solve(course, RIDER, SUB_14, reserve_j=reserve_j)
+        # w_N ≥ R in the simulator's replay, and no more than one W' node above it: a larger
+        # reserve than asked for would be time given away
+        assert reserve_j <= plan.w_j[-1] <= reserve_j + FINISH_RESERVE_MARGIN_J + W_SPACING_J
+        assert plan.constraint["reserve_left_j"] == plan.w_j[-1]
+        times.append(plan.total_time_s)
+    # relaxing a constraint never costs time: t(0) ≤ t(1500) ≤ t(4000)
+    assert times == sorted(times)
+    assert times[2] > times[0] + 1.0  # 4 kJ less to spend costs seconds on a 2.5 km course
+
+
+def test_a_reserve_above_the_awc_is_refused(course) -> None:
+    with pytest.raises(InputError, match=r"finish reserve is 9000\.0 J; give a W' reserve"):
+        solve(course, RIDER, SUB_14, reserve_j=9000.0)
+
+
+# ---------------------------------------------------------------- the average-power cap
+
+
+def test_a_cap_above_the_fastest_plans_average_changes_nothing(course, fastest) -> None:
+    plan = solve(course, RIDER, SUB_14, max_avg_power_w=600.0)
+    np.testing.assert_array_equal(plan.power_w, fastest.power_w)
+    assert plan.constraint["work_weight_s_per_j"] == 0.0
+
+
+def test_the_cap_holds_and_the_plan_beats_constant_power_at_the_cap(course, fastest) -> None:
+    average_w = work_j(fastest) / fastest.total_time_s
+    assert average_w > 250.0
+    times = [fastest.total_time_s]
+    for cap_w in (240.0, 220.0):
+        plan = solve(course, RIDER, SUB_14, max_avg_power_w=cap_w)
+        achieved = plan.constraint["average_power_w"]
+        assert cap_w - AVERAGE_POWER_TOLERANCE_W <= achieved <= cap_w
+        assert achieved == pytest.approx(work_j(plan) / plan.total_time_s, rel=1e-12)
+        # riding the cap steadily is one plan of average cap: the optimum can only be faster
+        # (to within the DP's 0.1 %)
+        assert plan.total_time_s <= constant_power_time_s(course, cap_w) * 1.001
+        times.append(plan.total_time_s)
+    assert times == sorted(times)  # a lower cap never makes the plan faster
+
+
+# ---------------------------------------------------------------- the target time
+
+
+def test_the_fastest_time_as_target_is_the_fastest_plan(course, fastest) -> None:
+    plan = solve(course, RIDER, SUB_14, target_time_s=fastest.total_time_s)
+    assert work_j(plan) == pytest.approx(work_j(fastest), rel=1e-9)
+    assert plan.total_time_s == pytest.approx(fastest.total_time_s, abs=1e-9)
+
+
+def test_a_later_target_finishes_by_then_with_less_work_than_constant_power(course, fastest):
+    target_s = round(fastest.total_time_s * 1.04)
+    plan = solve(course, RIDER, SUB_14, target_time_s=target_s)
+    tolerance_s = max(TARGET_TIME_TOLERANCE_S, 1e-3 * target_s)
+    assert target_s - tolerance_s <= plan.total_time_s <= target_s
+    assert plan.constraint["finish_time_s"] == plan.total_time_s
+    assert plan.constraint["work_j"] < work_j(fastest)
+    # the constant power that finishes at exactly T (bisection on the simulator) is one plan
+    # within T: the least-work plan does no more work than it (to within the DP's 0.1 %)
+    low, high = 100.0, 400.0
+    for _ in range(40):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if constant_power_time_s(course, middle) > target_s else (
+            low, middle)  # fmt: skip
+    assert plan.constraint["work_j"] <= high * target_s * 1.001
+    later = solve(course, RIDER, SUB_14, target_time_s=target_s + 15.0)
+    assert later.constraint["work_j"] < plan.constraint["work_j"]  # more time, less work
+
+
+def test_a_target_faster_than_the_optimum_is_refused_saying_the_optimum(course, fastest):
+    fastest_s = fastest.total_time_s
+    with pytest.raises(InputError, match=rf"faster than the fastest plan.*\({fastest_s:.1f} s\)"):
+        solve(course, RIDER, SUB_14, target_time_s=fastest_s - 20.0)
+
+
+def test_a_cap_and_a_target_together_are_refused(course) -> None:
+    with pytest.raises(InputError, match="either a cap on the average power or a target time"):
+        solve(course, RIDER, SUB_14, max_avg_power_w=220.0, target_time_s=600.0)
+
+
+# ---------------------------------------------------------------- the request and the document
+
+
+@pytest.fixture
+def profile():
+    return parse_athlete({**TABLE_II[14], "mass_kg": 62.0})
+
+
+@pytest.mark.parametrize(
+    ("options", "field", "words"),
+    [
+        ({"reserve_j": -1.0}, "reserve_j", "reserve_j = -1 J is outside 0–7841 J"),
+        ({"reserve_j": 8000.0}, "reserve_j", "reserve_j = 8000 J is outside 0–7841 J"),
+        ({"max_avg_power_w": 10.0}, "max_avg_power_w", "max_avg_power_w = 10 is outside 30–2500"),
+        ({"target_time_s": -5.0}, "target_time_s", "target_time_s = -5 is outside 10–172800 s"),
+        ({"max_avg_power_w": 200.0, "target_time_s": 900.0}, "target_time_s", "do not go together"),
+    ],
+)
+def test_the_request_refuses_bad_constraints(course, profile, options, field, words) -> None:
+    with pytest.raises(FieldError, match=words) as raised:
+        SolveRequest.from_options(course, profile, options).validate()
+    assert raised.value.loc == (field,)
+
+
+def test_the_solution_document_carries_the_constraint(course, profile) -> None:
+    request = SolveRequest.from_options(course, profile, {"reserve_j": 2000.0})
+    solution = request.solve()
+    document = solution.to_dict()
+    assert document["provenance"]["options"]["reserve_j"] == 2000.0
+    constraint = document["constraint"]
+    assert constraint["reserve_j"] == 2000.0 and constraint["target_time_s"] is None
+    assert constraint["reserve_left_j"] >= 2000.0
+    assert constraint["finish_time_s"] == document["total_time_s"]
+    assert PacingSolution.from_dict(document).constraint == constraint
+    assert "constraint" not in solve(course, RIDER, SUB_14, step_m=500.0).to_dict()
