@@ -644,10 +644,13 @@ def _capped_average_power(problem: _Problem, free: _Plan, cap_w: float) -> _Plan
     if free.average_power_w <= cap_w:
         return free
 
-    def slack(plan: _Plan) -> float:  # increasing in μ: the average falls as work costs more
-        return cap_w - plan.average_power_w
+    def excess(plan: _Plan) -> float:
+        return plan.average_power_w - cap_w
 
-    found = _search_multiplier(problem, free, slack, 0.5 / cap_w, feasible_above=True,
+    def rescaled(price_w: float, plan: _Plan) -> float:  # the average grows with the price
+        return price_w * cap_w / max(plan.average_power_w, 1.0)
+
+    found = _search_multiplier(problem, free, excess, rescaled, cap_w,
                                tolerance=AVERAGE_POWER_TOLERANCE_W)  # fmt: skip
     if found is None:
         raise InputError(
@@ -673,77 +676,78 @@ def _least_work_within(problem: _Problem, free: _Plan, target_s: float) -> _Plan
     if target_s <= fastest_s + tolerance:
         return free
 
-    def excess(plan: _Plan) -> float:  # increasing in μ: less work, a later finish
+    def late(plan: _Plan) -> float:
         return plan.total_time_s - target_s
 
-    # steady riding on the flat: t ∝ P^(−1/3), and t + μ·W is least at P = 1/(2μ)
-    power_w = free.average_power_w * (fastest_s / target_s) ** 3
-    found = _search_multiplier(problem, free, excess, 0.5 / max(power_w, 1.0),
-                               feasible_above=False, tolerance=tolerance)  # fmt: skip
+    def rescaled(price_w: float, plan: _Plan) -> float:  # steady riding: t ∝ P^(−1/3)
+        return price_w * (plan.total_time_s / target_s) ** 3
+
+    start_w = free.average_power_w * (fastest_s / target_s) ** 3
+    found = _search_multiplier(problem, free, late, rescaled, start_w, tolerance=tolerance)
     return free if found is None else found
-
-
-MAX_WORK_WEIGHT_S_PER_J = 1.0
-"""The largest μ the search tries (s/J): the plan of an average power of about 0.5 W."""
 
 
 def _search_multiplier(
     problem: _Problem,
     free: _Plan,
     gap: Callable[[_Plan], float],
-    first_guess: float,
+    rescaled: Callable[[float, _Plan], float],
+    start_w: float,
     *,
-    feasible_above: bool,
     tolerance: float,
 ) -> _Plan | None:
-    """The μ where `gap` (increasing in μ) crosses 0, by regula falsi (Illinois) on a bracket
-    grown from `first_guess`; each μ one sweep on a narrow band around the last plan (the
-    `WarmStart`). Returns the plan on the feasible side (gap ≥ 0 when `feasible_above`, ≤ 0
-    otherwise) within `tolerance` of the bound, the best feasible one after
-    `MAX_MULTIPLIER_SWEEPS`, or None when none was feasible."""
+    """The plan of the multiplier μ = 1/(2·x) where `gap` crosses 0 from above, on its
+    feasible side (−tolerance ≤ gap ≤ 0).
 
-    def feasible(value: float) -> bool:
-        return value >= 0.0 if feasible_above else value <= 0.0
-
+    x is the power that μ prices: on a flat road t + μ·W is least riding steadily at P = x
+    (t ∝ P^(−1/3), W = P·t), so the bound is met near x = the average power wanted. The search
+    starts at `start_w` and steps by the steady-riding model (`rescaled`), then by the secant
+    through the last two plans until the bound is bracketed, then by regula falsi (Illinois),
+    all in log x. Each μ is one sweep on a narrow band
+    around the last plan (`WarmStart`). Returns the plan within tolerance, the best feasible
+    one after `MAX_MULTIPLIER_SWEEPS` (with a note), or None when none was feasible."""
     sweeps = free.sweeps
-    low, low_gap, low_plan = 0.0, gap(free), free
-    high, high_gap, high_plan = None, 0.0, None
+    feasible: tuple[float, float, _Plan] | None = None
+    infeasible: tuple[float, float] | None = None
+    kept = 0
+    price_w = start_w
     last = free
-    guess = first_guess
-    side = 0
+    seen: list[tuple[float, float]] = []
     for _ in range(MAX_MULTIPLIER_SWEEPS):
-        if high is None and guess > MAX_WORK_WEIGHT_S_PER_J:
-            break
-        plan = _plan(problem, guess, _warm_start_of(last))
+        plan = _plan(problem, 0.5 / price_w, _warm_start_of(last))
         sweeps += plan.sweeps
         if plan.replay is None or not plan.replay.finished:
-            value = math.inf  # crawling until it stalls: too much weight on the work
-        else:
-            value = gap(plan)
-            last = plan
-        if math.isfinite(value) and feasible(value) and abs(value) <= tolerance:
+            price_w *= 1.5  # crawling until it stalls: too much weight on the work
+            continue
+        last = plan
+        value = gap(plan)
+        seen.append((math.log(price_w), value))
+        if -tolerance <= value <= 0.0:
             return plan._replace(sweeps=sweeps)
-        if value < 0.0:
-            low, low_gap, low_plan = guess, value, plan
-            if side == -1:
-                high_gap *= 0.5
-            side = -1
+        if value <= 0.0:
+            if feasible is not None and kept == -1 and infeasible is not None:
+                infeasible = (infeasible[0], 0.5 * infeasible[1])
+            feasible, kept = (math.log(price_w), value, plan), -1
         else:
-            high, high_gap, high_plan = guess, value, plan
-            if side == 1:
-                low_gap *= 0.5
-            side = 1
-        if high is None:
-            guess = 4.0 * guess
-        elif not math.isfinite(high_gap):
-            guess = math.sqrt(max(low, first_guess * 1e-3) * high)
-        else:
-            guess = low + (high - low) * (-low_gap) / (high_gap - low_gap)
-    best = high_plan if feasible_above else low_plan
-    if best is None or (best is free and not feasible(gap(free))):
+            if infeasible is not None and kept == 1 and feasible is not None:
+                feasible = (feasible[0], 0.5 * feasible[1], feasible[2])
+            infeasible, kept = (math.log(price_w), value), 1
+        if feasible is None or infeasible is None:
+            model = math.log(rescaled(price_w, plan))
+            if len(seen) >= 2 and seen[-1][1] != seen[-2][1]:
+                (x_0, g_0), (x_1, g_1) = seen[-2], seen[-1]
+                secant = x_1 - g_1 * (x_1 - x_0) / (g_1 - g_0)
+                step = secant - x_1
+                # at least the model's step in its direction, at most four times the last
+                if (model - x_1) * step > 0.0 and abs(step) < 4.0 * abs(x_1 - x_0):
+                    model = x_1 + (step if abs(step) > abs(model - x_1) else model - x_1)
+            price_w = math.exp(model)
+            continue
+        (x_ok, g_ok, _), (x_bad, g_bad) = feasible, infeasible
+        price_w = math.exp(x_ok + (x_bad - x_ok) * (-g_ok) / (g_bad - g_ok))
+    if feasible is None:
         return None
-    if best.replay is None or not best.replay.finished:
-        return None
+    best = feasible[2]
     stopped = (
         f"the search for the multiplier stopped after {MAX_MULTIPLIER_SWEEPS} sweeps "
         f"{abs(gap(best)):.1f} from the bound"
