@@ -23,7 +23,7 @@ REQUESTS = [
         "temperature_c": 31.0, "wind_speed_mps": 4.0, "wind_from_deg": 45.0,
         "max_power_w": 600.0, "wheel_inertia_kg_m2": 0.14, "preset": "default",
         "step_m": 80.0, "v_nodes": 21, "w_nodes": 25, "u_nodes": 25, "v0_mps": 2.0,
-        "w0_j": 6_000.0, "from_distance_m": 400.0, "elapsed_s": 45.0,
+        "w0_j": 6_000.0, "from_distance_m": 400.0, "elapsed_s": 45.0, "reserve_j": 1_500.0,
     },
     {"trainer": True, "trainer_resistance_n": 20.0, "preset": "paper", "v0_mps": 0.5},
 ]  # fmt: skip

@@ -45,6 +45,11 @@ BAD_OPTIONS = [
     ({"preset": "huge"}, "preset", "preset = 'huge' is not one of paper, default, fine"),
     ({"v_nodes": 1}, "v_nodes", "v_nodes = 1 is outside 2–2000"),
     ({"from_distance_m": 1_000, "elapsed_s": 10}, "elapsed_s", "is 100 m/s on average"),
+    ({"reserve_j": -5}, "reserve_j", "reserve_j = -5 J is outside 0–7841 J (0 up to the"),
+    ({"reserve_j": AWC_J + 1}, "reserve_j", "reserve_j = 7842 J is outside 0–7841 J"),
+    ({"max_avg_power_w": 10}, "max_avg_power_w", "max_avg_power_w = 10 is outside 30–2500 W"),
+    ({"target_time_s": -60}, "target_time_s", "target_time_s = -60 is outside 10–172800 s"),
+    ({"max_avg_power_w": 200, "target_time_s": 600}, "target_time_s", "do not go together"),
 ]  # fmt: skip
 
 
@@ -115,6 +120,7 @@ def test_a_solve_stores_its_options_as_validated(recorded_client) -> None:
     )
     assert answer.status_code == 202, answer.text
     # every option named, those not given at their defaults
-    defaults = {"trainer": False, "step_m": None, "v_nodes": None, "w_nodes": None, "u_nodes": None}
+    defaults = {"trainer": False, "step_m": None, "v_nodes": None, "w_nodes": None, "u_nodes": None,
+                "reserve_j": None, "max_avg_power_w": None, "target_time_s": None}  # fmt: skip
     assert answer.json()["options"] == {**options, **defaults}
     assert queue.jobs == [("solve", answer.json()["id"])]

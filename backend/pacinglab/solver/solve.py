@@ -647,10 +647,11 @@ def _capped_average_power(problem: _Problem, free: _Plan, cap_w: float) -> _Plan
     def excess(plan: _Plan) -> float:
         return plan.average_power_w - cap_w
 
-    def rescaled(price_w: float, plan: _Plan) -> float:  # the average grows with the price
-        return price_w * cap_w / max(plan.average_power_w, 1.0)
+    def rescaled(price_w: float, plan: _Plan) -> float:  # the average grows as x^β
+        return price_w * (cap_w / max(plan.average_power_w, 1.0)) ** (1.0 / PRICE_EXPONENT)
 
-    found = _search_multiplier(problem, free, excess, rescaled, cap_w,
+    start_w = _first_price_w(cap_w, free.average_power_w)
+    found = _search_multiplier(problem, free, excess, rescaled, start_w,
                                tolerance=AVERAGE_POWER_TOLERANCE_W)  # fmt: skip
     if found is None:
         raise InputError(
@@ -679,12 +680,30 @@ def _least_work_within(problem: _Problem, free: _Plan, target_s: float) -> _Plan
     def late(plan: _Plan) -> float:
         return plan.total_time_s - target_s
 
-    def rescaled(price_w: float, plan: _Plan) -> float:  # steady riding: t ∝ P^(−1/3)
-        return price_w * (plan.total_time_s / target_s) ** 3
+    def rescaled(price_w: float, plan: _Plan) -> float:  # t ∝ P^(−1/3), P ∝ x^β
+        return price_w * (plan.total_time_s / target_s) ** (3.0 / PRICE_EXPONENT)
 
-    start_w = free.average_power_w * (fastest_s / target_s) ** 3
+    # steady riding: the average power that finishes at T is P·(t_fastest/T)³
+    wanted_w = free.average_power_w * (fastest_s / target_s) ** 3
+    start_w = _first_price_w(wanted_w, free.average_power_w)
     found = _search_multiplier(problem, free, late, rescaled, start_w, tolerance=tolerance)
     return free if found is None else found
+
+
+PRICE_EXPONENT = 0.35
+"""How the average power of the plan of μ grows with x = 1/(2μ), P ∝ x^β, near the bound: β is
+1 for steady riding on the flat, and about 0.2–0.4 on the generated 5 and 25 km courses, where
+the plan also keeps W' it would spend at μ = 0."""
+
+PRICE_HEADROOM = 0.02
+"""The search's first x for an average P wanted, where the fastest plan averages P₀:
+x = P·(1 + 0.02/(P₀/P − 1)); the closer P is to P₀, the more x exceeds P (on the generated
+courses x/P − 1 ≈ 0.012–0.03 divided by P₀/P − 1)."""
+
+
+def _first_price_w(wanted_w: float, fastest_w: float) -> float:
+    excess = max(fastest_w / wanted_w - 1.0, 1e-3)
+    return wanted_w * min(1.0 + PRICE_HEADROOM / excess, 3.0)
 
 
 def _search_multiplier(
@@ -701,11 +720,12 @@ def _search_multiplier(
 
     x is the power that μ prices: on a flat road t + μ·W is least riding steadily at P = x
     (t ∝ P^(−1/3), W = P·t), so the bound is met near x = the average power wanted. The search
-    starts at `start_w` and steps by the steady-riding model (`rescaled`), then by the secant
-    through the last two plans until the bound is bracketed, then by regula falsi (Illinois),
-    all in log x. Each μ is one sweep on a narrow band
-    around the last plan (`WarmStart`). Returns the plan within tolerance, the best feasible
-    one after `MAX_MULTIPLIER_SWEEPS` (with a note), or None when none was feasible."""
+    starts at `start_w` and steps by a power-law model (`rescaled`, `PRICE_EXPONENT`), then by
+    the secant through the last two plans until the bound is bracketed, then by regula falsi
+    (Illinois), all in log x, aiming at the middle of the window. The first μ is swept on the
+    whole band, each later one on a narrow band around the last plan (`WarmStart`). Returns the
+    plan within tolerance, the best feasible one after `MAX_MULTIPLIER_SWEEPS` (with a note),
+    or None when none was feasible."""
     sweeps = free.sweeps
     feasible: tuple[float, float, _Plan] | None = None
     infeasible: tuple[float, float] | None = None
@@ -714,16 +734,19 @@ def _search_multiplier(
     last = free
     seen: list[tuple[float, float]] = []
     for _ in range(MAX_MULTIPLIER_SWEEPS):
-        plan = _plan(problem, 0.5 / price_w, _warm_start_of(last))
+        # the first μ moves the path far from the fastest plan's: the whole band at once
+        warm = None if last is free else _warm_start_of(last)
+        plan = _plan(problem, 0.5 / price_w, warm)
         sweeps += plan.sweeps
         if plan.replay is None or not plan.replay.finished:
             price_w *= 1.5  # crawling until it stalls: too much weight on the work
             continue
         last = plan
-        value = gap(plan)
-        seen.append((math.log(price_w), value))
-        if -tolerance <= value <= 0.0:
+        raw = gap(plan)
+        if -tolerance <= raw <= 0.0:
             return plan._replace(sweeps=sweeps)
+        value = raw + 0.5 * tolerance  # aim at the middle of the window
+        seen.append((math.log(price_w), value))
         if value <= 0.0:
             if feasible is not None and kept == -1 and infeasible is not None:
                 infeasible = (infeasible[0], 0.5 * infeasible[1])
