@@ -7,7 +7,6 @@ Run: PYTHONPATH=backend .venv/bin/python benchmarks/bench_whatif.py
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
@@ -18,6 +17,8 @@ from pacinglab.athlete import parse_athlete
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.whatif import what_if
 
+from timing import best_of
+
 ATHLETE = {"cp_w": 242.0, "awc_j": 7841.0, "recovery_a": 0.0772, "recovery_b_w": 222.5,
            "alpha_per_s": 0.0441, "mass_kg": 62.0}  # fmt: skip
 
@@ -26,13 +27,13 @@ def main() -> None:
     course = hilly_course(25000.0, 1)
     request = SolveRequest.from_options(course, parse_athlete(ATHLETE), {}).validate()
     SolveRequest.from_options(hilly_course(1000.0, 2), request.athlete, {}).solve()  # compile
-    started = time.perf_counter()
-    request.solve()
-    solve_s = time.perf_counter() - started
+    before_s = best_of(2, request.solve)
     table = what_if(request)
-    print(f"25 km hilly course, default preset: one solve {solve_s:.2f} s; what-if table of "
-          f"{len(table.rows)} rows {table.table_s:.2f} s (its base solve "
-          f"{table.base_solve_s:.2f} s); ratio {table.table_s / solve_s:.2f} "
+    after_s = best_of(2, request.solve)
+    solve_s = min(before_s, after_s)  # the machine is shared: the least disturbed solve
+    print(f"25 km hilly course, default preset: one solve {solve_s:.2f} s (best of 2 before "
+          f"and 2 after); what-if table of {len(table.rows)} rows {table.table_s:.2f} s, its base "
+          f"solve {table.base_solve_s:.2f} s; ratio {table.table_s / solve_s:.2f} "
           "(14 independent solves and the base: 15)")  # fmt: skip
     for row in table.rows:
         print(f"  {row.parameter:<18} {row.change:>4}  {row.total_time_s:8.1f} s  "

@@ -3,6 +3,8 @@ a cap on the average power and a target time (a multiplier μ on the work)."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -178,3 +180,21 @@ def test_the_solution_document_carries_the_constraint(course, profile) -> None:
     assert constraint["finish_time_s"] == document["total_time_s"]
     assert PacingSolution.from_dict(document).constraint == constraint
     assert "constraint" not in solve(course, RIDER, SUB_14, step_m=500.0).to_dict()
+
+
+def test_solve_cli_prints_what_the_constraint_achieves(cli, tmp_path, athlete) -> None:
+    path = tmp_path / "course.csv"
+    rows = ["distance_m,elevation_m"] + [f"{d},{0.02 * d:.2f}" for d in range(0, 1501, 25)]
+    path.write_text("\n".join(rows) + "\n")
+    code, out, err = cli("solve", "--course", path, "--athlete", athlete, "--reserve-j", 1500,
+                         "--json")  # fmt: skip
+    assert code == 0, err
+    document = json.loads(out)
+    assert document["constraint"]["reserve_left_j"] >= 1500.0
+    code, out, err = cli("solve", "--course", path, "--athlete", athlete, "--reserve-j", 1500)
+    assert code == 0, err
+    assert "plan held to a W' reserve of 1500 J at the finish" in out
+    assert f"W' left {document['constraint']['reserve_left_j']:.0f} J" in out
+    code, _, err = cli("solve", "--course", path, "--athlete", athlete,
+                       "--max-avg-power-w", 200, "--target-time-s", 400)  # fmt: skip
+    assert code == 2 and "not allowed with argument" in err
