@@ -274,8 +274,8 @@ class WarmStart(NamedTuple):
     """What a later solve of a nearby problem (a what-if) starts from: the speed at every step
     edge of a solved plan and the speed grid of each edge it was solved on (lowest node and
     spacing). A warm-started solve keeps only `NEAR_SPEED_NODES` of those nodes around the
-    path, and falls back to the whole grid where its own path comes near the narrow band's
-    edge."""
+    path; where its own path comes near that narrow band's edge it moves the band onto that
+    path once (`NEAR_ATTEMPTS`), and then falls back to the whole grid."""
 
     speed_mps: np.ndarray
     v_low_mps: np.ndarray
@@ -286,6 +286,10 @@ NEAR_SPEED_NODES = 6
 """Speed nodes of a warm-started sweep: the base grid's nodes nearest the base path (the path's
 cell in the middle, two more nodes either side). The nodes far from the path are the cheap ones
 (most of their states are infeasible or clamped), so 6 of 25 nodes cost about 40 % of a sweep."""
+
+NEAR_ATTEMPTS = 2
+"""A warm-started sweep whose path comes near its narrow band's edge is swept again on a narrow
+band around that path, once; then on the whole band."""
 
 FINISH_RESERVE_MARGIN_J = 10.0
 """A finish reserve R is planned as R + this, so that the plan as ridden by the simulator
@@ -555,13 +559,18 @@ def _plan(problem: _Problem, work_weight: float, warm_start: WarmStart | None) -
         return _replayed(problem, path, bands, bands, cost, work_weight, 1, ())
     sweeps = 0
     if warm_start is not None and warm_start.v_low_mps.size == prepared.edges_m.size:
-        bands = _near_band(warm_start, grid.v_nodes)
-        cost = _solve_rk4(problem, bands, work_weight)
-        path = _forward(problem, bands, cost, work_weight)
-        sweeps += 1
-        if not _touching_band(path, bands).any():
-            grid_bands = (warm_start.v_low_mps, warm_start.v_spacing_mps)
-            return _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, ())
+        grid_bands = (warm_start.v_low_mps, warm_start.v_spacing_mps)
+        near = warm_start
+        for _ in range(NEAR_ATTEMPTS):
+            bands = _near_band(near, grid.v_nodes)
+            cost = _solve_rk4(problem, bands, work_weight)
+            path = _forward(problem, bands, cost, work_weight)
+            sweeps += 1
+            if path.reached < path.power_w.size:
+                break
+            if not _touching_band(path, bands).any():
+                return _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, ())
+            near = WarmStart(path.speed_mps, *grid_bands)  # follow the path where it went
     notes: list[str] = []
     widen = np.ones(prepared.edges_m.size)
     for attempt in range(MAX_BAND_WIDENINGS + 1):
