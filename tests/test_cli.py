@@ -18,6 +18,7 @@ SUBCOMMANDS = [
     ["course", "export"],
     ["simulate"],
     ["solve"],
+    ["whatif"],
     ["plan"],
     ["compare"],
     ["replay"],
