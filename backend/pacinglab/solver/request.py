@@ -166,11 +166,12 @@ class SolveRequest:
         return self
 
     def _check_constraints(self) -> None:
-        if self.reserve_j is not None:
+        """A finish reserve within 0–AWC, a cap and a target in their ranges, not both."""
+        reserve_j = self.reserve_j
+        if reserve_j is not None:
             awc_j = self.athlete.awc_j
-            if not _is_number(self.reserve_j) or not 0.0 <= self.reserve_j <= awc_j:
-                shown = f"{self.reserve_j:g} J" if _is_number(self.reserve_j) else repr(
-                    self.reserve_j)  # fmt: skip
+            if not _is_number(reserve_j) or not 0.0 <= reserve_j <= awc_j:
+                shown = f"{reserve_j:g} J" if _is_number(reserve_j) else repr(reserve_j)
                 raise FieldError(
                     f"reserve_j = {shown} is outside 0–{awc_j:g} J (0 up to the athlete's AWC); "
                     "give the W' balance to keep at the finish in joules",
