@@ -154,9 +154,9 @@ class WhatIfTable:
             step, unit = WORTH_STEPS[parameter]
             sign = "−" if slope > 0 else "+"
             unit_text = f" {unit}" if unit else ""
-            lines.append(
-                f"{sign}{step:g}{unit_text} of {parameter} is worth {abs(slope) * step:.0f} s here"
-            )
+            worth_s = abs(slope) * step
+            shown = f"{worth_s:.0f}" if worth_s >= 10 else f"{worth_s:.1f}"
+            lines.append(f"{sign}{step:g}{unit_text} of {parameter} is worth {shown} s here")
         return lines
 
 
