@@ -274,22 +274,21 @@ class WarmStart(NamedTuple):
     """What a later solve of a nearby problem (a what-if) starts from: the speed at every step
     edge of a solved plan and the speed grid of each edge it was solved on (lowest node and
     spacing). A warm-started solve keeps only `NEAR_SPEED_NODES` of those nodes around the
-    path; where its own path comes near that narrow band's edge it moves the band onto that
-    path once (`NEAR_ATTEMPTS`), and then falls back to the whole grid."""
+    path; where its own path comes near that narrow band's edge it sweeps once more on a band
+    twice as wide around that path (`NEAR_ATTEMPTS`), and then on the whole grid."""
 
     speed_mps: np.ndarray
     v_low_mps: np.ndarray
     v_spacing_mps: np.ndarray
 
 
-NEAR_SPEED_NODES = 6
+NEAR_SPEED_NODES = 4
 """Speed nodes of a warm-started sweep: the base grid's nodes nearest the base path (the path's
-cell in the middle, two more nodes either side). The nodes far from the path are the cheap ones
-(most of their states are infeasible or clamped), so 6 of 25 nodes cost about 40 % of a sweep."""
+cell in the middle and one more node either side); about 0.1 of a whole sweep of 25 nodes."""
 
 NEAR_ATTEMPTS = 2
-"""A warm-started sweep whose path comes near its narrow band's edge is swept again on a narrow
-band around that path, once; then on the whole band."""
+"""A warm-started sweep whose path comes near its narrow band's edge is swept again on a band
+twice as wide around that path, once; then on the whole band."""
 
 FINISH_RESERVE_MARGIN_J = 10.0
 """A finish reserve R is planned as R + this, so that the plan as ridden by the simulator
@@ -561,16 +560,17 @@ def _plan(problem: _Problem, work_weight: float, warm_start: WarmStart | None) -
     if warm_start is not None and warm_start.v_low_mps.size == prepared.edges_m.size:
         grid_bands = (warm_start.v_low_mps, warm_start.v_spacing_mps)
         near = warm_start
-        for _ in range(NEAR_ATTEMPTS):
-            bands = _near_band(near, grid.v_nodes)
+        for attempt in range(NEAR_ATTEMPTS):
+            bands = _near_band(near, grid.v_nodes, NEAR_SPEED_NODES * 2**attempt)
             cost = _solve_rk4(problem, bands, work_weight)
             path = _forward(problem, bands, cost, work_weight)
             sweeps += 1
             if path.reached < path.power_w.size:
-                break
-            if not _touching_band(path, bands).any():
+                near = warm_start  # fell below the band: wider, around the base path
+                continue
+            if not _touching_near_band(path, bands, grid_bands, grid.v_nodes).any():
                 return _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, ())
-            near = WarmStart(path.speed_mps, *grid_bands)  # follow the path where it went
+            near = WarmStart(path.speed_mps, *grid_bands)  # follow the path, on a wider band
     notes: list[str] = []
     widen = np.ones(prepared.edges_m.size)
     for attempt in range(MAX_BAND_WIDENINGS + 1):
@@ -592,10 +592,10 @@ def _plan(problem: _Problem, work_weight: float, warm_start: WarmStart | None) -
     return _replayed(problem, path, bands, bands, cost, work_weight, sweeps, tuple(notes))
 
 
-def _near_band(warm_start: WarmStart, v_nodes: int) -> SpeedBand:
-    """`NEAR_SPEED_NODES` nodes of the warm start's grid at each edge, its path in the middle."""
+def _near_band(warm_start: WarmStart, v_nodes: int, count: int) -> SpeedBand:
+    """`count` nodes of the warm start's grid at each edge, its path's cell in the middle."""
     low, spacing = warm_start.v_low_mps, warm_start.v_spacing_mps
-    count = min(NEAR_SPEED_NODES, v_nodes)
+    count = min(count, v_nodes)
     below = np.floor((warm_start.speed_mps - low) / spacing)
     first = np.clip(below - (count // 2 - 1), 0, v_nodes - count)
     return SpeedBand(low + first * spacing, spacing.copy(), count)
@@ -1039,6 +1039,22 @@ def _forward(
         cost_along,
     )
     return ForwardPath(power, speed, w, elapsed, cost_along, int(reached))
+
+
+def _touching_near_band(
+    path: ForwardPath, bands: SpeedBand, grid_bands: tuple[np.ndarray, np.ndarray], v_nodes: int
+) -> np.ndarray:
+    """`_touching_band` for a narrow band cut from a grid of `v_nodes`: an edge of the narrow
+    band that is the grid's own edge does not count (the whole grid ends there too)."""
+    speed = path.speed_mps
+    low, spacing = bands.v_low_mps, bands.v_spacing_mps
+    first = np.round((low - grid_bands[0]) / spacing)
+    high = low + spacing * (bands.nodes - 1)
+    below = (speed < low + 0.5 * spacing) & (first > 0)
+    above = (speed > high - 0.5 * spacing) & (first + bands.nodes < v_nodes)
+    touching = below | above
+    touching[0] = False
+    return touching
 
 
 def _touching_band(path: ForwardPath, bands: SpeedBand) -> np.ndarray:
