@@ -12,9 +12,9 @@ day's wind.
 
 Each changed problem is the same DP as a separate solve (`pacinglab.solver.solve`), with the
 compiled kernels, and warm-started from the base solution (`WarmStart`): its backward sweep
-runs on the `NEAR_SPEED_NODES` nodes of the base's speed grid around the base path, a small
-change moving the optimal path by much less than a node, and falls back to the whole grid
-where its own path comes near that narrow band's edge. The rows share the base's speed nodes,
+runs on the `NEAR_SPEED_NODES` (4) nodes of the base's speed grid around the base path, a
+small change moving the optimal path by less than a node, then on 8 nodes around its own path
+where that comes near the narrow band's edge, then on the whole grid. The rows share the base's speed nodes,
 so their differences are not blurred by grids that move from row to row.
 """
 
