@@ -14,8 +14,8 @@ Each changed problem is the same DP as a separate solve (`pacinglab.solver.solve
 compiled kernels, and warm-started from the base solution (`WarmStart`): its backward sweep
 runs on the `NEAR_SPEED_NODES` (4) nodes of the base's speed grid around the base path, a
 small change moving the optimal path by less than a node, then on 8 nodes around its own path
-where that comes near the narrow band's edge, then on the whole grid. The rows share the base's speed nodes,
-so their differences are not blurred by grids that move from row to row.
+where that comes near the narrow band's edge, then on the whole grid. The rows share the
+base's speed nodes, so their differences are not blurred by grids that move from row to row.
 """
 
 from __future__ import annotations
