@@ -546,7 +546,12 @@ def _terminal_cost(problem: _Problem, n_v: int) -> np.ndarray:
     return terminal
 
 
-def _plan(problem: _Problem, work_weight: float, warm_start: WarmStart | None) -> _Plan:
+def _plan(
+    problem: _Problem,
+    work_weight: float,
+    warm_start: WarmStart | None,
+    near_nodes: int = NEAR_SPEED_NODES,
+) -> _Plan:
     """The DP plan at multiplier μ = `work_weight` and its replay: on a narrow band around
     `warm_start`'s path when given (the whole grid where the path comes near that band's
     edge), else on the whole band, widened where the path reaches it."""
@@ -561,7 +566,7 @@ def _plan(problem: _Problem, work_weight: float, warm_start: WarmStart | None) -
         grid_bands = (warm_start.v_low_mps, warm_start.v_spacing_mps)
         near = warm_start
         for attempt in range(NEAR_ATTEMPTS):
-            bands = _near_band(near, grid.v_nodes, NEAR_SPEED_NODES * 2**attempt)
+            bands = _near_band(near, grid.v_nodes, near_nodes * 2**attempt)
             cost = _solve_rk4(problem, bands, work_weight)
             path = _forward(problem, bands, cost, work_weight)
             sweeps += 1
@@ -710,6 +715,11 @@ x = P·(1 + 0.02/(P₀/P − 1)); the closer P is to P₀, the more x exceeds P 
 courses x/P − 1 ≈ 0.012–0.03 divided by P₀/P − 1)."""
 
 
+SEARCH_SPEED_NODES = 8
+"""Speed nodes of the warm-started sweeps of the search for μ: its steps move the path more than
+a what-if's small change does."""
+
+
 def _first_price_w(wanted_w: float, fastest_w: float) -> float:
     excess = max(fastest_w / wanted_w - 1.0, 1e-3)
     return wanted_w * min(1.0 + PRICE_HEADROOM / excess, 3.0)
@@ -745,7 +755,7 @@ def _search_multiplier(
     for _ in range(MAX_MULTIPLIER_SWEEPS):
         # the first μ moves the path far from the fastest plan's: the whole band at once
         warm = None if last is free else _warm_start_of(last)
-        plan = _plan(problem, 0.5 / price_w, warm)
+        plan = _plan(problem, 0.5 / price_w, warm, SEARCH_SPEED_NODES)
         sweeps += plan.sweeps
         if plan.replay is None or not plan.replay.finished:
             price_w *= 1.5  # crawling until it stalls: too much weight on the work
