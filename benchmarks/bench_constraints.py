@@ -1,6 +1,6 @@
 """Constrained plans against the unconstrained solve on a generated 25 km course: the wall time
-of each, in the same process, and their ratio (a finish reserve, a cap on the average power,
-a target time).
+of each (the best of three), in the same process, and their ratio (a finish reserve, a cap on
+the average power, a target time).
 
 Run: PYTHONPATH=backend .venv/bin/python benchmarks/bench_constraints.py
 """
@@ -8,7 +8,6 @@ Run: PYTHONPATH=backend .venv/bin/python benchmarks/bench_constraints.py
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,11 +18,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_solver import RIDER, SUB_14, hilly_course
 from pacinglab.solver.solve import solve
 
+from timing import best_of
+
 
 def timed(course, **options):
-    started = time.perf_counter()
-    solution = solve(course, RIDER, SUB_14, **options)
-    return time.perf_counter() - started, solution
+    """The best of `REPEATS` solves (the least disturbed on a shared machine) and the solution."""
+    solutions = []
+    seconds = best_of(REPEATS, lambda: solutions.append(solve(course, RIDER, SUB_14, **options)))
+    return seconds, solutions[-1]
+
+
+REPEATS = 3
 
 
 def main() -> None:

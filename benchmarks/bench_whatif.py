@@ -28,12 +28,14 @@ def main() -> None:
     request = SolveRequest.from_options(course, parse_athlete(ATHLETE), {}).validate()
     SolveRequest.from_options(hilly_course(1000.0, 2), request.athlete, {}).solve()  # compile
     before_s = best_of(2, request.solve)
-    table = what_if(request)
+    tables = []
+    table_s = best_of(2, lambda: tables.append(what_if(request)))
+    table = tables[-1]
     after_s = best_of(2, request.solve)
     solve_s = min(before_s, after_s)  # the machine is shared: the least disturbed solve
     print(f"25 km hilly course, default preset: one solve {solve_s:.2f} s (best of 2 before "
-          f"and 2 after); what-if table of {len(table.rows)} rows {table.table_s:.2f} s, its base "
-          f"solve {table.base_solve_s:.2f} s; ratio {table.table_s / solve_s:.2f} "
+          f"and 2 after); what-if table of {len(table.rows)} rows {table_s:.2f} s (best of 2), its "
+          f"base solve {table.base_solve_s:.2f} s; ratio {table_s / solve_s:.2f} "
           "(14 independent solves and the base: 15)")  # fmt: skip
     for row in table.rows:
         print(f"  {row.parameter:<18} {row.change:>4}  {row.total_time_s:8.1f} s  "
