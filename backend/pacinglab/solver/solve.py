@@ -32,6 +32,14 @@ fastest part + 1 m/s (u_cap the largest power the athlete can produce), so a 20 
 above it J is clamped (pessimistic). When the forward path runs within half a node of a band
 edge the band is widened by 50 % there and the problem solved again (at most twice).
 
+Constrained plans are constraints of the same DP: a finish reserve w_N ≥ R is a terminal cost
+infinite below R (on a W' grid with R as a node); a cap on the average power and a target time
+minimise t_f + μ·W (W the work) with the multiplier μ found by a search, exact by Everett's
+theorem (the plan of μ is the fastest with no more work, and the least work in no more time).
+A warm start (`WarmStart`: a nearby solution's path and speed grid, as for the what-ifs of
+`pacinglab.solver.whatif` and the search's later μ) sweeps a narrow band of speed nodes around
+that path, widening it where the new path leaves it.
+
 Course preprocessing (step edges, the forces on every piece) is made for each solve; the
 kernels are compiled once (`cache=True`; `pacinglab.solver.warmup` fills the cache at install
 and reports the compile time apart from the solve time).
