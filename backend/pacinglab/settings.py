@@ -9,6 +9,17 @@
   a short run repeated, about 80 bits or more by its character frequencies).
 - `PACINGLAB_MAX_UPLOAD_BYTES`: the largest accepted upload (default 20 MB).
 - `PACINGLAB_WORKERS`: threads of the embedded job queue (default 2).
+- `PACINGLAB_BROKER_URL`: a Redis URL (`redis://127.0.0.1:6379/0`) to run the jobs on Celery
+  workers (`pacinglab worker`) instead of the embedded threads; unset: the embedded queue.
+- `PACINGLAB_JOB_QUEUE`: the broker's queue name (default `pacinglab`).
+- `PACINGLAB_BROKER_VISIBILITY_TIMEOUT_S`: how long the broker waits for a worker to finish a
+  task before handing it to another (default 6 h; longer than the longest solve).
+- `PACINGLAB_JOB_LEASE_S`: a running job's lease, renewed by its worker every third of it;
+  a job whose lease expired (its worker died) is queued again (default 60 s).
+- `PACINGLAB_REAPER_INTERVAL_S`: how often each process looks for expired leases and lost
+  queued jobs (default 15 s).
+- `PACINGLAB_REQUEUE_AFTER_S`: a job queued this long without a worker taking it is enqueued
+  again, in case the broker lost it (default 300 s).
 - `PACINGLAB_READ_CACHE`: answer repeated GETs from memory while the database is unchanged
   (default true; SQLite only, see `pacinglab.api.read_cache`).
 """
@@ -68,9 +79,22 @@ class Settings(BaseSettings):
     max_upload_bytes: int = Field(default=20_000_000, gt=0)
     workers: int = Field(default=2, ge=1, le=64)
     read_cache: bool = True
+    broker_url: str | None = None
+    job_queue: str = Field(default="pacinglab", min_length=1, max_length=200)
+    broker_visibility_timeout_s: int = Field(default=6 * 3600, gt=0)
+    job_lease_s: float = Field(default=60.0, ge=1.0)
+    reaper_interval_s: float = Field(default=15.0, gt=0.0)
+    requeue_after_s: float = Field(default=300.0, gt=0.0)
 
     @model_validator(mode="after")
     def _check(self) -> Settings:
+        if self.broker_url is not None and not self.broker_url.startswith(
+            ("redis://", "rediss://", "memory://")
+        ):
+            raise ValueError(
+                f"PACINGLAB_BROKER_URL {self.broker_url!r} is not a Redis URL; use "
+                "redis://HOST:6379/0, or unset it to run the jobs in the service's own threads"
+            )
         if self.database_url is None:
             self.database_url = f"sqlite:///{self.data_dir / 'pacinglab.db'}"
         if self.env != "development":

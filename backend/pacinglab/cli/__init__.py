@@ -16,13 +16,23 @@ import traceback
 from collections.abc import Sequence
 
 from pacinglab import __version__
-from pacinglab.cli import athlete, calibrate, courses, operate, plan, protocol, ride, solve
+from pacinglab.cli import (
+    athlete,
+    calibrate,
+    courses,
+    operate,
+    plan,
+    protocol,
+    ride,
+    solve,
+    worker,
+)
 from pacinglab.cli.output import EXIT_INPUT, EXIT_INTERNAL, EXIT_OK
 from pacinglab.cli.parser import Parser
 from pacinglab.errors import InputError
 from pacinglab.services_errors import ServiceError
 
-COMMAND_GROUPS = (calibrate, courses, ride, solve, plan, protocol, athlete, operate)
+COMMAND_GROUPS = (calibrate, courses, ride, solve, plan, protocol, athlete, operate, worker)
 
 
 def build_parser() -> argparse.ArgumentParser:

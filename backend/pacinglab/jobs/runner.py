@@ -6,16 +6,25 @@ A solve is cancelled cooperatively: its progress callback, which the solver call
 stages (course prepared, each DP sweep, plan replayed), reads the row's status each time and
 raises `SolveCancelled` once it is no longer running, so the solve stops there; the result is
 written only over a running row, so a solve cancelled after its last stage writes nothing.
+
+While a job runs, a heartbeat thread renews its row's lease every third of `lease_s`
+(`job_rows.renew_lease`), so that the reaper (`pacinglab.jobs.reaper`) of any process queues
+it again only once this worker has died. A transient database error (`TransientJobError`:
+the connection dropped) is not the job's failure: the row is given back to the queue where
+possible and the error raised for the queue to retry.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from typing import Any
 
+from sqlalchemy.exc import DBAPIError, OperationalError
 from sqlalchemy.orm import Session, sessionmaker
 
 from pacinglab.blobs import BlobStore
@@ -40,12 +49,66 @@ class SolveCancelled(Exception):
     """Raised in a running solve's progress callback once its row is no longer running."""
 
 
+TransientJobError = (OperationalError,)
+"""Database errors that say nothing about the job (the server restarted, the connection
+dropped): the job is retried, not marked failed."""
+
+
+def is_transient(error: BaseException) -> bool:
+    """Whether `error` is a transient database error (`TransientJobError`), or an invalidated
+    connection."""
+    return isinstance(error, TransientJobError) or (
+        isinstance(error, DBAPIError) and error.connection_invalidated
+    )
+
+
 @dataclass(frozen=True)
 class JobContext:
-    """What every job needs: sessions of the service's database and the blob folder."""
+    """What every job needs: sessions of the service's database, the blob folder, and the
+    lease its worker holds on a running row (renewed every third of it)."""
 
     session_factory: sessionmaker[Session]
     blob_store: BlobStore
+    lease_s: float = job_rows.DEFAULT_LEASE_S
+
+
+@contextmanager
+def holding_lease(context: JobContext, model: Any, row_id: int) -> Iterator[None]:
+    """Renew the lease of the running row now and every `lease_s / 3` seconds until the block
+    ends, on a thread of its own (it keeps going while a kernel holds the solve's thread)."""
+    stop = threading.Event()
+
+    def renew() -> bool:
+        try:
+            with context.session_factory() as db_session:
+                running = job_rows.renew_lease(db_session, model, row_id, context.lease_s)
+                db_session.commit()
+            return running
+        except Exception:
+            logger.warning("could not renew the lease of %s %d", model.__name__, row_id)
+            return True
+
+    renew()
+
+    def beat() -> None:
+        while not stop.wait(context.lease_s / 3.0) and renew():
+            pass
+
+    thread = threading.Thread(target=beat, name=f"pacinglab-lease-{row_id}", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
+
+
+def _give_back(context: JobContext, model: Any, row_id: int) -> None:
+    """After a transient error: put the row back in the queue if the database answers (if it
+    does not, its lease expires and a reaper does it)."""
+    with suppress(Exception), context.session_factory() as db_session:
+        job_rows.release(db_session, model, row_id)
+        db_session.commit()
 
 
 def internal_failure_reason(what: str, error: BaseException) -> str:
@@ -64,23 +127,32 @@ def run_lab_test(context: JobContext, test_id: int) -> str | None:
     if not claimed:
         return None
     try:
-        with context.session_factory() as db_session:
+        with holding_lease(context, LabTest, test_id), context.session_factory() as db_session:
             result = labtests_service.analyse(
                 db_session=db_session, blob_store=context.blob_store, test_id=test_id
             )
-    except InputError as error:
-        return _fail(context, LabTest, test_id, str(error), "lab test")
-    except NotFound:
-        return None
     except Exception as error:
-        logger.exception("analysis of lab test %d failed", test_id)
-        return _fail(
-            context, LabTest, test_id, internal_failure_reason("analysis", error), "lab test"
-        )
+        if is_transient(error):
+            _give_back(context, LabTest, test_id)
+            raise
+        return _lab_test_failed(context, test_id, error)
     with context.session_factory() as db_session:
-        labtests_service.record_result(db_session=db_session, test_id=test_id, result=result)
+        try:
+            labtests_service.record_result(db_session=db_session, test_id=test_id, result=result)
+        except NotFound:
+            return None
         db_session.commit()
     return "done"
+
+
+def _lab_test_failed(context: JobContext, test_id: int, error: Exception) -> str | None:
+    """Record why an analysis failed: the user's file, or an internal error."""
+    if isinstance(error, InputError):
+        return _fail(context, LabTest, test_id, str(error), "lab test")
+    if isinstance(error, NotFound):
+        return None
+    logger.error("analysis of lab test %d failed", test_id, exc_info=error)
+    return _fail(context, LabTest, test_id, internal_failure_reason("analysis", error), "lab test")
 
 
 def _fail(context: JobContext, model: Any, row_id: int, reason: str, what: str) -> str | None:
@@ -103,21 +175,17 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
     if not claimed:
         return None
     try:
-        with context.session_factory() as db_session:
+        with holding_lease(context, Solve, solve_id), context.session_factory() as db_session:
             result = solves_service.compute(
                 db_session=db_session,
                 solve_id=solve_id,
                 progress=_progress_writer(context, solve_id),
             )
-    except SolveCancelled:
-        return "cancelled" if _is_cancelled(context, solve_id) else None
-    except InputError as error:
-        return _fail(context, Solve, solve_id, str(error), "solve")
-    except NotFound as error:
-        return _fail(context, Solve, solve_id, str(error), "solve")
     except Exception as error:
-        logger.exception("solve %d failed", solve_id)
-        return _fail(context, Solve, solve_id, internal_failure_reason("solve", error), "solve")
+        if is_transient(error):
+            _give_back(context, Solve, solve_id)
+            raise
+        return _solve_failed(context, solve_id, error)
     with context.session_factory() as db_session:
         try:
             solves_service.record_result(db_session=db_session, solve_id=solve_id, result=result)
@@ -127,6 +195,16 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
     return "done"
 
 
+def _solve_failed(context: JobContext, solve_id: int, error: Exception) -> str | None:
+    """What a solve that stopped early ends as: cancelled, or failed with its reason."""
+    if isinstance(error, SolveCancelled):
+        return "cancelled" if _is_cancelled(context, solve_id) else None
+    if isinstance(error, InputError | NotFound):
+        return _fail(context, Solve, solve_id, str(error), "solve")
+    logger.error("solve %d failed", solve_id, exc_info=error)
+    return _fail(context, Solve, solve_id, internal_failure_reason("solve", error), "solve")
+
+
 def _is_cancelled(context: JobContext, solve_id: int) -> bool:
     with context.session_factory() as db_session:
         row = db_session.get(Solve, solve_id)
@@ -134,8 +212,9 @@ def _is_cancelled(context: JobContext, solve_id: int) -> bool:
 
 
 def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], None]:
-    """A callback that writes progress (0–1) to the solve, moved 1 % and 0.25 s after the last,
-    and at every call raises SolveCancelled once the solve is no longer running."""
+    """A callback that writes progress (0–1) to the solve, moved 1 % and 0.25 s after the last
+    (renewing its lease with it), and at every call raises SolveCancelled once the solve is no
+    longer running."""
     last = {"progress": 0.0, "time_s": float("-inf")}
 
     def write(progress: float) -> None:
@@ -148,7 +227,7 @@ def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], No
                 last["progress"], last["time_s"] = progress, now
                 running = solves_service.set_progress(
                     db_session=db_session, solve_id=solve_id, progress=progress
-                )
+                ) and job_rows.renew_lease(db_session, Solve, solve_id, context.lease_s)
                 db_session.commit()
         if not running:
             raise SolveCancelled(f"solve {solve_id} is no longer running")

@@ -20,6 +20,7 @@ from pacinglab.db.changes import SQLiteChangeWatch, change_watch
 from pacinglab.db.engine import make_engine, make_session_factory
 from pacinglab.db.job_rows import requeue_interrupted
 from pacinglab.jobs.queue import JobQueue, ThreadJobQueue
+from pacinglab.jobs.reaper import Reaper, reap
 from pacinglab.jobs.runner import JobContext, run_job
 from pacinglab.labtests import service as labtests_service
 from pacinglab.labtests.models import LabTest
@@ -39,13 +40,20 @@ class Runtime:
     blob_store: BlobStore
     job_queue: JobQueue
     change_watch: SQLiteChangeWatch | None = field(default=None)
+    reaper: Reaper | None = field(default=None)
 
     @property
     def job_context(self) -> JobContext:
-        return JobContext(session_factory=self.session_factory, blob_store=self.blob_store)
+        return JobContext(
+            session_factory=self.session_factory,
+            blob_store=self.blob_store,
+            lease_s=self.settings.job_lease_s,
+        )
 
     def close(self) -> None:
         """Let running jobs finish, then release the database connections."""
+        if self.reaper is not None:
+            self.reaper.stop()
         if isinstance(self.job_queue, ThreadJobQueue):
             self.job_queue.shutdown(wait=True)
         if self.change_watch is not None:
@@ -58,11 +66,20 @@ def start_runtime(
 ) -> Runtime:
     """Connect to the (migrated) database and start the job queue.
 
-    Without `job_queue`, a `ThreadJobQueue` of `settings.workers` threads runs the jobs in
-    this process. With `recover`, jobs left queued or running by a stopped process are
-    enqueued again (an embedded queue is the only worker of its database).
+    Without `job_queue`, the jobs go to the Celery workers of `settings.broker_url` where it is
+    set (`pacinglab.jobs.celery_queue`), and otherwise to a `ThreadJobQueue` of
+    `settings.workers` threads of this process. With `recover`, jobs a stopped process left are
+    enqueued again now, and a reaper (`pacinglab.jobs.reaper`) does it every
+    `settings.reaper_interval_s`: on SQLite with the embedded queue (the only worker of its
+    database) every running and queued job at start; otherwise the running jobs whose lease
+    expired, and every queued one (embedded) or those queued longer than
+    `settings.requeue_after_s` (Celery, whose broker keeps the others).
     """
     engine = make_engine(settings.url)
+    if job_queue is None and settings.broker_url is not None:
+        from pacinglab.jobs.celery_queue import celery_queue_of
+
+        job_queue = celery_queue_of(settings)[1]
     queue = job_queue or ThreadJobQueue(workers=settings.workers)
     session_factory = make_session_factory(engine, job_queue=queue)
     blob_store = BlobStore(settings.blob_dir)
@@ -74,7 +91,21 @@ def start_runtime(
         # import: here, at start, rather than in the first solve a user waits for
         importlib.import_module("pacinglab.solver.solve")
     if recover:
-        recover_interrupted(session_factory, queue)
+        embedded = isinstance(queue, ThreadJobQueue)
+        if embedded and engine.dialect.name == "sqlite":
+            recover_interrupted(session_factory, queue)
+        else:
+            reap(
+                session_factory,
+                queue,
+                requeue_after_s=0.0 if embedded else settings.requeue_after_s,
+            )
+        runtime.reaper = Reaper(
+            session_factory,
+            queue,
+            interval_s=settings.reaper_interval_s,
+            requeue_after_s=settings.requeue_after_s,
+        ).start()
     return runtime
 
 

@@ -203,10 +203,11 @@ def analyse(*, db_session: Session, blob_store: BlobStore, test_id: int) -> dict
 
 
 def record_result(*, db_session: Session, test_id: int, result: dict[str, Any]) -> LabTest:
-    """Store a finished analysis: status done, the result and its warnings."""
-    test = db_session.get(LabTest, test_id)
-    if test is None:
-        raise NotFound(f"no lab test {test_id}")
+    """Store a finished analysis: status done, the result and its warnings. Only over a
+    running row: NotFound when it was deleted, or queued again for another worker meanwhile."""
+    test = db_session.get(LabTest, test_id, with_for_update=True)
+    if test is None or test.status != "running":
+        raise NotFound(f"no running lab test {test_id}")
     test.status, test.result, test.error = "done", result, None
     test.warnings = list(result.get("warnings", []))
     test.finished_at = utc_now()
