@@ -1,0 +1,310 @@
+"""Fault tests of the Celery job queue with real processes: `pacinglab worker` subprocesses
+on a PostgreSQL schema and a Redis queue of this test's own (loopback only).
+
+- a worker killed with SIGKILL mid-solve: its lease expires, another worker's reaper queues the
+  solve again, and it completes there; every job completes exactly once;
+- Redis losing its queued tasks (FLUSHDB of the test's Redis database, the stand-in for a
+  restart without persistence): the reaper enqueues the still-queued rows again from the
+  database, and they complete.
+
+Each test prints a row of the table `fault | submitted | completed | lost | duplicated`: a job
+is completed when its row is done with a result, lost when it is not done by the deadline, and
+duplicated when more than one worker log reports it done. Skipped, saying why, when PostgreSQL
+(`PACINGLAB_TEST_POSTGRES_URL`) or Redis (`PACINGLAB_TEST_REDIS_URL`, default database 15,
+which the tests flush) cannot be reached.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from collections import Counter
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sqlalchemy import create_engine, select, text
+
+from pacinglab.athletes import service as athletes_service
+from pacinglab.courses import service as courses_service
+from pacinglab.db.revision import upgrade_to_head
+from pacinglab.jobs.celery_queue import celery_queue_of
+from pacinglab.jobs.runtime import Runtime, start_runtime
+from pacinglab.settings import Settings
+from pacinglab.solves import service as solves_service
+from pacinglab.solves.models import Solve
+from pacinglab.users import service as users_service
+
+from databases import POSTGRES_URL, _postgres_unreachable
+
+REDIS_URL = os.environ.get("PACINGLAB_TEST_REDIS_URL", "redis://127.0.0.1:6379/15")
+LEASE_S = 3.0
+"""The test workers' lease: a killed worker's solve is queued again about 3 s after it died."""
+JOB_DEADLINE_S = 45.0
+BACKEND = Path(__file__).resolve().parents[2] / "backend"
+DONE_LINE = re.compile(r"succeeded in [0-9.e-]+s: '(\w+) (\d+) done'")
+FAULT_TABLE: list[tuple[str, int, int, int, int]] = []
+
+
+def _redis_unreachable() -> str | None:
+    import redis
+
+    try:
+        redis.Redis.from_url(REDIS_URL, socket_connect_timeout=2).ping()
+    except Exception as error:
+        return f"Redis at {REDIS_URL} is not reachable ({type(error).__name__})"
+    return None
+
+
+@pytest.fixture
+def settings(tmp_path: Path) -> Iterator[Settings]:
+    """Settings of a PostgreSQL schema and a Redis queue of this test's own, migrated."""
+    reason = _postgres_unreachable() or _redis_unreachable()
+    if reason is not None:
+        pytest.skip(reason)
+    schema = f"test_{uuid.uuid4().hex[:16]}"
+    admin = create_engine(POSTGRES_URL)
+    with admin.begin() as connection:
+        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
+    separator = "&" if "?" in POSTGRES_URL else "?"
+    values = {
+        "PACINGLAB_DATABASE_URL": f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}",
+        "PACINGLAB_DATA_DIR": str(tmp_path / "data"),
+        "PACINGLAB_BROKER_URL": REDIS_URL,
+        "PACINGLAB_JOB_QUEUE": f"pacinglab-{schema}",
+        "PACINGLAB_JOB_LEASE_S": str(LEASE_S),
+        "PACINGLAB_REAPER_INTERVAL_S": "0.5",
+        "PACINGLAB_REQUEUE_AFTER_S": "2",
+    }
+    settings = Settings(**{key.removeprefix("PACINGLAB_").lower(): v for key, v in values.items()})
+    upgrade_to_head(settings)
+    try:
+        yield settings
+    finally:
+        _flush_redis()
+        with admin.begin() as connection:
+            connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))
+        admin.dispose()
+
+
+def _flush_redis() -> None:
+    import redis
+
+    redis.Redis.from_url(REDIS_URL).flushdb()
+
+
+def _environment(settings: Settings) -> dict[str, str]:
+    return {
+        **os.environ,
+        "PYTHONPATH": str(BACKEND),
+        "PACINGLAB_DATABASE_URL": settings.url,
+        "PACINGLAB_DATA_DIR": str(settings.data_dir),
+        "PACINGLAB_BROKER_URL": str(settings.broker_url),
+        "PACINGLAB_JOB_QUEUE": settings.job_queue,
+        "PACINGLAB_JOB_LEASE_S": str(settings.job_lease_s),
+        "PACINGLAB_REAPER_INTERVAL_S": str(settings.reaper_interval_s),
+        "PACINGLAB_REQUEUE_AFTER_S": str(settings.requeue_after_s),
+    }
+
+
+@dataclass
+class Workers:
+    """`pacinglab worker` processes of one test, each in its own process group."""
+
+    settings: Settings
+    log_dir: Path
+    processes: list[subprocess.Popen[bytes]]
+
+    def start(self) -> subprocess.Popen[bytes]:
+        log = (self.log_dir / f"worker-{len(self.processes)}.log").open("wb")
+        process = subprocess.Popen(
+            [sys.executable, "-m", "pacinglab.cli", "worker", "--concurrency", "1"],
+            env=_environment(self.settings),
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        self.processes.append(process)
+        return process
+
+    def kill(self, process: subprocess.Popen[bytes]) -> None:
+        """SIGKILL the worker and its pool process: no chance to clean up."""
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait(timeout=10)
+
+    def done_reports(self) -> Counter[tuple[str, int]]:
+        """How many times the workers' logs report each job done."""
+        reports: Counter[tuple[str, int]] = Counter()
+        for log in sorted(self.log_dir.glob("worker-*.log")):
+            for kind, row_id in DONE_LINE.findall(log.read_text(errors="replace")):
+                reports[kind, int(row_id)] += 1
+        return reports
+
+    def stop_all(self) -> None:
+        """A warm shutdown of the workers still running (SIGTERM to the main process)."""
+        for process in self.processes:
+            if process.poll() is None:
+                process.terminate()
+        for process in self.processes:
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+
+
+@pytest.fixture
+def workers(settings: Settings, tmp_path: Path) -> Iterator[Workers]:
+    running = Workers(settings, tmp_path, [])
+    try:
+        yield running
+    finally:
+        running.stop_all()
+        for log in sorted(tmp_path.glob("worker-*.log")):
+            print(f"--- {log.name} (last lines)")
+            print("\n".join(log.read_text(errors="replace").splitlines()[-15:]))
+
+
+@pytest.fixture
+def runtime(settings: Settings) -> Iterator[Runtime]:
+    """The service's side: sessions whose committed solves go to the Celery queue."""
+    _, queue = celery_queue_of(settings)
+    running = start_runtime(settings, job_queue=queue, recover=False)
+    try:
+        yield running
+    finally:
+        running.close()
+
+
+def rolling_course_csv(length_m: float) -> bytes:
+    """A course of `length_m` with rolling hills of 15 m every 2 km (steps of 50 m)."""
+    distance_m = np.arange(0.0, length_m + 1.0, 50.0)
+    elevation_m = 100.0 + 15.0 * np.sin(2.0 * np.pi * distance_m / 2_000.0)
+    rows = [f"{d:.1f},{e:.3f}" for d, e in zip(distance_m, elevation_m, strict=True)]
+    return ("distance_m,elevation_m\n" + "\n".join(rows) + "\n").encode()
+
+
+def submit_solves(runtime: Runtime, count: int, *, length_m: float, preset: str) -> list[int]:
+    """`count` solves of Table II subject 14 on a rolling course, committed (so enqueued)."""
+    with runtime.session_factory() as db_session:
+        coach = users_service.create(
+            db_session=db_session,
+            email="coach@example.org",
+            password="correct horse battery staple",
+            role="coach",
+        )
+        athlete = athletes_service.create(
+            db_session=db_session,
+            user=coach,
+            name="Sub 14",
+            profile={
+                "cp_w": 242.0,
+                "awc_j": 7841.0,
+                "recovery_a": 0.0772,
+                "recovery_b_w": 222.5,
+                "alpha_per_s": 0.0441,
+            },
+        )
+        course = courses_service.create(
+            db_session=db_session,
+            blob_store=runtime.blob_store,
+            user=coach,
+            filename="rolling.csv",
+            data=rolling_course_csv(length_m),
+        )
+        db_session.commit()
+        solve_ids = []
+        for _ in range(count):
+            row = solves_service.create(
+                db_session=db_session,
+                user=coach,
+                athlete_id=athlete.id,
+                course_id=course.id,
+                options={"preset": preset},
+            )
+            db_session.commit()
+            solve_ids.append(row.id)
+    return solve_ids
+
+
+def wait_until(condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{what} did not happen within {timeout_s:.0f} s")
+        time.sleep(0.2)
+
+
+def statuses(runtime: Runtime, solve_ids: list[int]) -> dict[int, tuple[str, float, bool]]:
+    """Each solve's status, progress and whether it has a result."""
+    with runtime.session_factory() as db_session:
+        rows = db_session.execute(
+            select(Solve.id, Solve.status, Solve.progress, Solve.result.is_not(None)).where(
+                Solve.id.in_(solve_ids)
+            )
+        ).all()
+    return {row_id: (status, progress, has_result) for row_id, status, progress, has_result in rows}
+
+
+def record(fault: str, solve_ids: list[int], runtime: Runtime, workers: Workers) -> tuple[int, int]:
+    """Print the table row of this fault; returns (completed, duplicated)."""
+    now = statuses(runtime, solve_ids)
+    completed = sum(1 for status, _, has_result in now.values() if status == "done" and has_result)
+    reports = workers.done_reports()
+    duplicated = sum(1 for row_id in solve_ids if reports["solve", row_id] > 1)
+    lost = len(solve_ids) - completed
+    FAULT_TABLE.append((fault, len(solve_ids), completed, lost, duplicated))
+    print("\nfault | submitted | completed | lost | duplicated")
+    for row in FAULT_TABLE:
+        print(" | ".join(str(value) for value in row))
+    return completed, duplicated
+
+
+def all_done(runtime: Runtime, solve_ids: list[int]) -> Callable[[], bool]:
+    return lambda: all(status == "done" for status, _, _ in statuses(runtime, solve_ids).values())
+
+
+def test_a_worker_killed_mid_solve_leaves_it_to_another(
+    settings: Settings, runtime: Runtime, workers: Workers
+) -> None:
+    first = workers.start()
+    solve_ids = submit_solves(runtime, 3, length_m=20_000.0, preset="default")
+    victim = solve_ids[0]
+
+    def victim_in_progress() -> bool:
+        status, progress, _ = statuses(runtime, [victim])[victim]
+        return status == "running" and progress > 0.0
+
+    wait_until(victim_in_progress, 30.0, f"solve {victim} running with progress on worker 0")
+    workers.kill(first)
+    assert statuses(runtime, [victim])[victim][0] == "running"  # the dead worker's claim stays
+    workers.start()
+    wait_until(all_done(runtime, solve_ids), JOB_DEADLINE_S, "every solve done")
+    completed, duplicated = record("worker SIGKILL mid-solve", solve_ids, runtime, workers)
+    assert (completed, duplicated) == (3, 0)
+    reports = workers.done_reports()
+    assert reports["solve", victim] == 1  # done once, by the second worker
+    assert f"solve {victim} done" not in (workers.log_dir / "worker-0.log").read_text()
+
+
+def test_queued_jobs_the_broker_lost_are_enqueued_again(
+    settings: Settings, runtime: Runtime, workers: Workers
+) -> None:
+    solve_ids = submit_solves(runtime, 3, length_m=4_000.0, preset="default")
+    import redis
+
+    broker = redis.Redis.from_url(REDIS_URL)
+    assert broker.llen(settings.job_queue) == 3  # the three tasks wait in Redis
+    broker.flushdb()  # Redis restarted without its data: the tasks are gone
+    assert broker.llen(settings.job_queue) == 0
+    workers.start()
+    wait_until(all_done(runtime, solve_ids), JOB_DEADLINE_S, "every solve done")
+    completed, duplicated = record("Redis lost queued tasks", solve_ids, runtime, workers)
+    assert (completed, duplicated) == (3, 0)
