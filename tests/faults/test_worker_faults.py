@@ -267,8 +267,18 @@ def record(fault: str, solve_ids: list[int], runtime: Runtime, workers: Workers)
     return completed, duplicated
 
 
-def all_done(runtime: Runtime, solve_ids: list[int]) -> Callable[[], bool]:
-    return lambda: all(status == "done" for status, _, _ in statuses(runtime, solve_ids).values())
+def wait_and_record(fault: str, solve_ids: list[int], runtime: Runtime, workers: Workers):
+    """Wait until every solve is done (JOB_DEADLINE_S), then record the table row, also when
+    some were lost; returns (completed, duplicated)."""
+
+    def all_done() -> bool:
+        return all(status == "done" for status, _, _ in statuses(runtime, solve_ids).values())
+
+    try:
+        wait_until(all_done, JOB_DEADLINE_S, "every solve done")
+    finally:
+        counts = record(fault, solve_ids, runtime, workers)
+    return counts
 
 
 def test_a_worker_killed_mid_solve_leaves_it_to_another(
@@ -286,8 +296,7 @@ def test_a_worker_killed_mid_solve_leaves_it_to_another(
     workers.kill(first)
     assert statuses(runtime, [victim])[victim][0] == "running"  # the dead worker's claim stays
     workers.start()
-    wait_until(all_done(runtime, solve_ids), JOB_DEADLINE_S, "every solve done")
-    completed, duplicated = record("worker SIGKILL mid-solve", solve_ids, runtime, workers)
+    completed, duplicated = wait_and_record("worker SIGKILL mid-solve", solve_ids, runtime, workers)
     assert (completed, duplicated) == (3, 0)
     reports = workers.done_reports()
     assert reports["solve", victim] == 1  # done once, by the second worker
@@ -305,6 +314,5 @@ def test_queued_jobs_the_broker_lost_are_enqueued_again(
     broker.flushdb()  # Redis restarted without its data: the tasks are gone
     assert broker.llen(settings.job_queue) == 0
     workers.start()
-    wait_until(all_done(runtime, solve_ids), JOB_DEADLINE_S, "every solve done")
-    completed, duplicated = record("Redis lost queued tasks", solve_ids, runtime, workers)
+    completed, duplicated = wait_and_record("Redis lost queued tasks", solve_ids, runtime, workers)
     assert (completed, duplicated) == (3, 0)

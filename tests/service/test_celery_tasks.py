@@ -1,0 +1,92 @@
+"""The Celery task of `pacinglab.jobs.celery_queue`, run eagerly (no broker, no worker): it
+re-reads the row, runs a job once, retries a transient database error with back-off and
+never the job's own failure. Real workers and Redis are in tests/faults."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from datetime import timedelta
+
+import pytest
+from sqlalchemy.exc import OperationalError
+
+from pacinglab.db import upgrade_database
+from pacinglab.db.base import utc_now
+from pacinglab.jobs import celery_queue
+from pacinglab.jobs.celery_queue import RETRY_BASE_S, TASK_NAME, make_celery
+from pacinglab.settings import Settings
+from service.test_job_leases import claim, queue_solves, row, set_columns
+
+
+@pytest.fixture
+def app(settings: Settings, monkeypatch: pytest.MonkeyPatch) -> Iterator:
+    """An eager Celery app on the test's migrated database."""
+    upgrade_database(settings)
+    monkeypatch.setattr(celery_queue, "_worker_context", {})
+    broker_settings = settings.model_copy(update={"broker_url": "memory://"})
+    app = make_celery(broker_settings)
+    app.conf.task_always_eager = True
+    yield app
+
+
+def test_the_task_is_acked_late_and_requeued_when_its_worker_is_lost(app) -> None:
+    task = app.tasks[TASK_NAME]
+    assert (task.acks_late, task.reject_on_worker_lost) == (True, True)
+    assert app.conf.broker_transport_options["visibility_timeout"] == 6 * 3600
+
+
+def test_the_task_runs_a_job_once_and_takes_over_a_dead_workers_row(app, recorded_runtime) -> None:
+    """Done once, then skipped (the row is done); a row left running by a worker whose lease
+    expired is queued again by the task itself and done; a row that is gone is skipped."""
+    runtime, _ = recorded_runtime
+    first, second = queue_solves(runtime, 2)
+    task = app.tasks[TASK_NAME]
+    assert task.apply(args=("solve", first)).get() == f"solve {first} done"
+    assert task.apply(args=("solve", first)).get() == f"solve {first} skipped"
+    claim(runtime, second)
+    alive = task.apply(args=("solve", second)).get()
+    assert alive == f"solve {second} skipped"  # its worker's lease still runs: left alone
+    set_columns(runtime, second, lease_until=utc_now() - timedelta(seconds=1))
+    assert task.apply(args=("solve", second)).get() == f"solve {second} done"
+    assert row(runtime, second).status == "done"
+    assert task.apply(args=("solve", 999)).get() == "solve 999 skipped"
+
+
+def test_a_transient_database_error_is_retried_and_a_failure_is_not(
+    app, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls: list[int] = []
+    delays: list[float] = []
+    outcomes = iter(["error", "error", "done"])
+
+    def flaky_run_job(context, kind, row_id):
+        calls.append(row_id)
+        if next(outcomes) == "error":
+            raise OperationalError("SELECT 1", {}, Exception("server closed the connection"))
+        return "done"
+
+    task = app.tasks[TASK_NAME]
+    original_retry = task.retry
+
+    def recording_retry(*args, **kwargs):
+        delays.append(kwargs["countdown"])
+        return original_retry(*args, **kwargs)
+
+    monkeypatch.setattr(celery_queue, "run_job", flaky_run_job)
+    monkeypatch.setattr(task, "retry", recording_retry)
+    assert task.apply(args=("solve", 7)).get() == "solve 7 done"
+    assert calls == [7, 7, 7]
+    assert delays == [RETRY_BASE_S, 2 * RETRY_BASE_S]  # doubled at each retry
+
+    calls.clear()
+    monkeypatch.setattr(celery_queue, "run_job", lambda context, kind, row_id: "failed")
+    assert task.apply(args=("solve", 8)).get() == "solve 8 failed"  # stored on the row, once
+    failing = ValueError("a bug")
+
+    def broken_run_job(context, kind, row_id):
+        calls.append(row_id)
+        raise failing
+
+    monkeypatch.setattr(celery_queue, "run_job", broken_run_job)
+    result = task.apply(args=("solve", 9))
+    assert result.failed() and result.result is failing and calls == [9]  # not retried
