@@ -91,8 +91,9 @@ class Settings(BaseSettings):
         if self.broker_url is not None and not self.broker_url.startswith(
             ("redis://", "rediss://", "memory://")
         ):
+            scheme = self.broker_url.partition("://")[0] if "://" in self.broker_url else "no"
             raise ValueError(
-                f"PACINGLAB_BROKER_URL {self.broker_url!r} is not a Redis URL; use "
+                f"PACINGLAB_BROKER_URL has {scheme!r} where a Redis URL needs redis://; use "
                 "redis://HOST:6379/0, or unset it to run the jobs in the service's own threads"
             )
         if self.database_url is None:

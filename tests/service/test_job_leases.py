@@ -171,6 +171,6 @@ def test_two_processes_on_one_database_run_each_job_once(settings: Settings) -> 
 
 
 def test_a_broker_url_that_is_not_redis_is_refused(tmp_path) -> None:
-    with pytest.raises(ValidationError, match="PACINGLAB_BROKER_URL 'amqp://x' is not a Redis"):
+    with pytest.raises(ValidationError, match="PACINGLAB_BROKER_URL has 'amqp' where a Redis"):
         Settings(data_dir=tmp_path, broker_url="amqp://x")
     assert Settings(data_dir=tmp_path).broker_url is None  # unset: the embedded queue

@@ -18,7 +18,7 @@ def _cmd_worker(args: argparse.Namespace) -> int:
     from celery.signals import worker_ready, worker_shutdown
 
     from pacinglab.db.engine import make_engine, make_session_factory
-    from pacinglab.db.revision import current_revision, head_revision, shown_url
+    from pacinglab.db.revision import current_revision, has_database, head_revision, shown_url
     from pacinglab.jobs.celery_queue import celery_queue_of
     from pacinglab.jobs.reaper import Reaper, reap
 
@@ -28,10 +28,10 @@ def _cmd_worker(args: argparse.Namespace) -> int:
     if settings.broker_url is None:
         raise InputError(
             "PACINGLAB_BROKER_URL is not set; set it to the Redis the service uses "
-            "(redis://127.0.0.1:6379/0): without it the service runs its jobs itself"
+            "(redis://127.0.0.1:6379/0); without it the service runs its jobs itself"
         )
     where = shown_url(settings.url)
-    if current_revision(settings) != head_revision(settings):
+    if not has_database(settings) or current_revision(settings) != head_revision(settings):
         raise InputError(
             f"the database {where} is not migrated to the newest revision; run "
             "`pacinglab db upgrade` (or start `pacinglab serve`, which does) first"
