@@ -316,3 +316,50 @@ def test_queued_jobs_the_broker_lost_are_enqueued_again(
     workers.start()
     completed, duplicated = wait_and_record("Redis lost queued tasks", solve_ids, runtime, workers)
     assert (completed, duplicated) == (3, 0)
+
+
+def pool_process_of(worker: subprocess.Popen[bytes]) -> int:
+    """The pid of the worker's one pool process (its child)."""
+    children = Path(f"/proc/{worker.pid}/task/{worker.pid}/children")
+    if not children.exists():
+        pytest.skip("no /proc/PID/task/PID/children on this system to find the pool process")
+    wait_until(lambda: children.read_text().split() != [], 30.0, "the worker's pool process")
+    return int(children.read_text().split()[0])
+
+
+def test_a_pool_process_killed_mid_solve_is_replaced_and_the_solve_rerun(
+    settings: Settings, runtime: Runtime, workers: Workers
+) -> None:
+    """SIGKILL of the process running the solve, not of the worker: the worker forks a new
+    pool process, rejects the lost task back to the queue (`task_reject_on_worker_lost`),
+    and once the dead process's lease has expired the solve runs again, once."""
+    worker = workers.start()
+    solve_ids = submit_solves(runtime, 2, length_m=20_000.0, preset="default")
+    victim = solve_ids[0]
+
+    def victim_in_progress() -> bool:
+        status, progress, _ = statuses(runtime, [victim])[victim]
+        return status == "running" and progress > 0.0
+
+    wait_until(victim_in_progress, 30.0, f"solve {victim} running with progress")
+    os.kill(pool_process_of(worker), signal.SIGKILL)
+    completed, duplicated = wait_and_record(
+        "pool process SIGKILL mid-solve", solve_ids, runtime, workers
+    )
+    assert (completed, duplicated) == (2, 0)
+    assert worker.poll() is None  # the worker itself went on
+    assert "WorkerLostError" in (workers.log_dir / "worker-0.log").read_text()
+
+
+def test_two_workers_share_the_queue_and_run_each_job_once(
+    settings: Settings, runtime: Runtime, workers: Workers
+) -> None:
+    workers.start()
+    workers.start()
+    solve_ids = submit_solves(runtime, 6, length_m=4_000.0, preset="default")
+    completed, duplicated = wait_and_record(
+        "none: two workers on one queue", solve_ids, runtime, workers
+    )
+    assert (completed, duplicated) == (6, 0)
+    logs = [log.read_text() for log in sorted(workers.log_dir.glob("worker-*.log"))]
+    assert all(DONE_LINE.search(log) for log in logs)  # both took a share

@@ -223,6 +223,13 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         url = f"http://{f'[{host}]' if ':' in host else host}:{port}"
         print(f"PacingLab {__version__} serving {url} (API docs {url}/docs); Ctrl-C stops it")
         print(f"  database {shown_url(settings.url)}, uploads in {settings.blob_dir}")
+        if settings.broker_url is None:
+            print(f"  jobs run on {settings.workers} threads of this process")
+        else:
+            print(
+                f"  jobs go to `pacinglab worker` processes: queue {settings.job_queue!r} of "
+                f"{shown_url(settings.broker_url)}"
+            )
         if settings.secret_key == DEVELOPMENT_SECRET_KEY and host not in ("127.0.0.1", "::1"):
             print(
                 "  warning: reachable beyond this machine with the published development secret; "
