@@ -191,12 +191,15 @@ def rolling_course_csv(length_m: float) -> bytes:
     return ("distance_m,elevation_m\n" + "\n".join(rows) + "\n").encode()
 
 
-def submit_solves(runtime: Runtime, count: int, *, length_m: float, preset: str) -> list[int]:
-    """`count` solves of Table II subject 14 on a rolling course, committed (so enqueued)."""
+def submit_solves(
+    runtime: Runtime, count: int, *, length_m: float, preset: str, email: str = "coach@x.org"
+) -> list[int]:
+    """`count` solves of Table II subject 14 on a rolling course, committed (so enqueued),
+    asked for by a new coach `email`."""
     with runtime.session_factory() as db_session:
         coach = users_service.create(
             db_session=db_session,
-            email="coach@example.org",
+            email=email,
             password="correct horse battery staple",
             role="coach",
         )
@@ -313,9 +316,11 @@ def test_queued_jobs_the_broker_lost_are_enqueued_again(
     assert broker.llen(settings.job_queue) == 3  # the three tasks wait in Redis
     broker.flushdb()  # Redis restarted without its data: the tasks are gone
     assert broker.llen(settings.job_queue) == 0
+    solve_ids += submit_solves(runtime, 1, length_m=4_000.0, preset="default", email="b@x.org")
+    assert broker.llen(settings.job_queue) == 1  # the service sends to the emptied Redis
     workers.start()
     completed, duplicated = wait_and_record("Redis lost queued tasks", solve_ids, runtime, workers)
-    assert (completed, duplicated) == (3, 0)
+    assert (completed, duplicated) == (4, 0)
 
 
 def pool_process_of(worker: subprocess.Popen[bytes]) -> int:

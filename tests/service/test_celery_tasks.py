@@ -90,3 +90,23 @@ def test_a_transient_database_error_is_retried_and_a_failure_is_not(
     monkeypatch.setattr(celery_queue, "run_job", broken_run_job)
     result = task.apply(args=("solve", 9))
     assert result.failed() and result.result is failing and calls == [9]  # not retried
+
+
+def test_with_a_broker_url_the_service_sends_its_jobs_to_celery(settings: Settings) -> None:
+    """`PACINGLAB_BROKER_URL` set: the runtime's queue is Celery's, and a committed solve is a
+    message on the broker's queue (the in-memory transport stands in for Redis)."""
+    from pacinglab.jobs.celery_queue import CeleryJobQueue
+    from pacinglab.jobs.runtime import start_runtime
+
+    upgrade_database(settings)
+    broker_settings = settings.model_copy(update={"broker_url": "memory://"})
+    runtime = start_runtime(broker_settings)
+    try:
+        assert isinstance(runtime.job_queue, CeleryJobQueue)
+        (solve_id,) = queue_solves(runtime, 1)
+        with runtime.job_queue.app.connection_for_write() as connection:
+            message = connection.SimpleQueue(broker_settings.job_queue).get(timeout=5)
+        assert message.headers["task"] == TASK_NAME
+        assert message.headers["argsrepr"] == repr(("solve", solve_id))
+    finally:
+        runtime.close()

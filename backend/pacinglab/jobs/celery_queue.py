@@ -108,16 +108,20 @@ class CeleryJobQueue:
         self._app = app
         self._queue = Queue(queue_name)
 
+    @property
+    def app(self) -> Celery:
+        """The Celery app the tasks are sent with."""
+        return self._app
+
     def enqueue(self, kind: str, row_id: int) -> None:
-        """Send the task; the queue is declared with it, so that a broker that lost its state
-        (Redis restarted empty) routes it still. A broker that cannot be reached is logged:
-        the row stays queued and the reaper enqueues it again later."""
+        """Send the task. A broker that cannot be reached is logged, not raised (the request
+        that made the job has committed): the row stays queued and the reaper enqueues it
+        again later."""
         try:
             self._app.send_task(
                 TASK_NAME,
                 args=(kind, row_id),
                 queue=self._queue,
-                declare=[self._queue],
                 retry_policy={"max_retries": 3, "interval_start": 0.2, "interval_step": 0.5},
             )
         except Exception:
