@@ -368,3 +368,68 @@ def test_two_workers_share_the_queue_and_run_each_job_once(
     assert (completed, duplicated) == (6, 0)
     logs = [log.read_text() for log in sorted(workers.log_dir.glob("worker-*.log"))]
     assert all(DONE_LINE.search(log) for log in logs)  # both took a share
+
+
+CLAIM_LOG = """
+CREATE TABLE claim_log (solve_id integer NOT NULL);
+CREATE FUNCTION log_claim() RETURNS trigger LANGUAGE plpgsql AS $$
+BEGIN
+    IF NEW.status = 'running' AND OLD.status <> 'running' THEN
+        INSERT INTO claim_log VALUES (NEW.id);
+    END IF;
+    RETURN NEW;
+END $$;
+CREATE TRIGGER solves_claimed AFTER UPDATE ON solves FOR EACH ROW EXECUTE FUNCTION log_claim();
+"""
+"""Every claim of a solve (queued → running) as a row of claim_log, written by PostgreSQL."""
+
+
+def test_two_serve_processes_on_one_database_run_each_job_once(
+    settings: Settings, tmp_path: Path
+) -> None:
+    """Two `pacinglab serve` processes with their embedded queues, both given all six queued
+    solves at start-up: each solve is claimed once (the database's own log of claims)."""
+    from pacinglab.jobs.queue import RecordingJobQueue
+
+    local = start_runtime(settings, job_queue=RecordingJobQueue(), recover=False)
+    try:
+        solve_ids = submit_solves(local, 6, length_m=4_000.0, preset="default")
+        with local.engine.begin() as connection:
+            connection.exec_driver_sql(CLAIM_LOG)
+        environment = _environment(settings)
+        del environment["PACINGLAB_BROKER_URL"]  # the embedded queue
+        servers = []
+        for index in range(2):
+            log = (tmp_path / f"serve-{index}.log").open("wb")
+            servers.append(
+                subprocess.Popen(
+                    [sys.executable, "-m", "pacinglab.cli", "serve", "--port", "0"],
+                    env=environment,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                )
+            )
+        try:
+
+            def all_done() -> bool:
+                done = [s for s, _, _ in statuses(local, solve_ids).values() if s == "done"]
+                return len(done) == len(solve_ids)
+
+            wait_until(all_done, JOB_DEADLINE_S, "every solve done")
+        finally:
+            for server in servers:
+                server.send_signal(signal.SIGINT)
+            for server in servers:
+                server.wait(timeout=30)
+        with local.session_factory() as db_session:
+            claims = Counter(db_session.scalars(text("SELECT solve_id FROM claim_log")))
+    finally:
+        local.close()
+    duplicated = sum(1 for row_id in solve_ids if claims[row_id] > 1)
+    FAULT_TABLE.append(("none: two serve processes", len(solve_ids), len(solve_ids), 0, duplicated))
+    print("\nfault | submitted | completed | lost | duplicated")
+    for row in FAULT_TABLE:
+        print(" | ".join(str(value) for value in row))
+    assert claims == Counter(solve_ids)  # each claimed exactly once
+    for index in range(2):  # both servers ran, each given every job at its start
+        assert "serving http://" in (tmp_path / f"serve-{index}.log").read_text()
