@@ -75,7 +75,8 @@ class JobContext:
 @contextmanager
 def holding_lease(context: JobContext, model: Any, row_id: int) -> Iterator[None]:
     """Renew the lease of the running row now and every `lease_s / 3` seconds until the block
-    ends, on a thread of its own (it keeps going while a kernel holds the solve's thread)."""
+    ends, on a thread of its own. The solver's Numba kernels hold the GIL while they run, so
+    the thread waits out a DP sweep; the solve's progress reports renew it between sweeps."""
     stop = threading.Event()
 
     def renew() -> bool:
