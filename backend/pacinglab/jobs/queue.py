@@ -1,8 +1,9 @@
 """The job queue interface and its embedded implementation, a thread pool.
 
 A job is a kind (`"labtest"`, `"solve"`) and a row id; the row's status column is the source of
-truth, so enqueueing a job twice, or for a finished row, is harmless. A Celery + Redis queue
-can stand behind the same `enqueue` later.
+truth, so enqueueing a job twice, or for a finished row, is harmless. The Celery + Redis queue
+(`pacinglab.jobs.celery_queue.CeleryJobQueue`, with `PACINGLAB_BROKER_URL`) stands behind the
+same `enqueue`.
 """
 
 from __future__ import annotations
