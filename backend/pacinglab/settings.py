@@ -12,6 +12,17 @@
 - `PACINGLAB_MAX_QUEUED_PER_COACH`: the most solves and lab tests one coach may have queued
   (not yet running) at once (default 200); a submission that would pass it is refused whole
   with 429 and `Retry-After`.
+- `PACINGLAB_BROKER_URL`: a Redis URL (`redis://127.0.0.1:6379/0`) to run the jobs on Celery
+  workers (`pacinglab worker`) instead of the embedded threads; unset: the embedded queue.
+- `PACINGLAB_JOB_QUEUE`: the broker's queue name (default `pacinglab`).
+- `PACINGLAB_BROKER_VISIBILITY_TIMEOUT_S`: how long the broker waits for a worker to finish a
+  task before handing it to another (default 6 h; longer than the longest solve).
+- `PACINGLAB_JOB_LEASE_S`: a running job's lease, renewed by its worker every third of it;
+  a job whose lease expired (its worker died) is queued again (default 60 s).
+- `PACINGLAB_REAPER_INTERVAL_S`: how often each process looks for expired leases and lost
+  queued jobs (default 15 s).
+- `PACINGLAB_REQUEUE_AFTER_S`: a job queued this long without a worker taking it is enqueued
+  again, in case the broker lost it (default 300 s).
 - `PACINGLAB_READ_CACHE`: answer repeated GETs from memory while the database is unchanged
   (default true; SQLite only, see `pacinglab.api.read_cache`).
 """
@@ -72,9 +83,23 @@ class Settings(BaseSettings):
     workers: int = Field(default=2, ge=1, le=64)
     max_queued_per_coach: int = Field(default=200, ge=1)
     read_cache: bool = True
+    broker_url: str | None = None
+    job_queue: str = Field(default="pacinglab", min_length=1, max_length=200)
+    broker_visibility_timeout_s: int = Field(default=6 * 3600, gt=0)
+    job_lease_s: float = Field(default=60.0, ge=1.0)
+    reaper_interval_s: float = Field(default=15.0, gt=0.0)
+    requeue_after_s: float = Field(default=300.0, gt=0.0)
 
     @model_validator(mode="after")
     def _check(self) -> Settings:
+        if self.broker_url is not None and not self.broker_url.startswith(
+            ("redis://", "rediss://", "memory://")
+        ):
+            scheme = self.broker_url.partition("://")[0] if "://" in self.broker_url else "no"
+            raise ValueError(
+                f"PACINGLAB_BROKER_URL has {scheme!r} where a Redis URL needs redis://; use "
+                "redis://HOST:6379/0, or unset it to run the jobs in the service's own threads"
+            )
         if self.database_url is None:
             self.database_url = f"sqlite:///{self.data_dir / 'pacinglab.db'}"
         if self.env != "development":
