@@ -61,8 +61,12 @@ def flood_then_one(owner_of) -> list[tuple[str, int]]:
 def test_another_coachs_job_runs_within_the_next_two() -> None:
     owners = {row_id: 1 for row_id in range(50)} | {1_000: 2}
     ran = flood_then_one(lambda kind, row_id: owners[row_id])
-    # job 0 was running; then coach 1's next (1), then coach 2's turn: third overall
-    assert [row_id for _, row_id in ran[:4]] == [0, 1, 1_000, 2]
+    # job 0 ran first; coach 2's job is second or third: second where the worker took job 0
+    # only after coach 2 had enqueued (the turn then passes to coach 2), third where it took
+    # job 0 at once (coach 1's line emptied, and it rejoined ahead of coach 2 with job 1)
+    order = [row_id for _, row_id in ran]
+    assert order[0] == 0 and order.index(1_000) in (1, 2), order[:4]
+    assert [row_id for row_id in order if row_id != 1_000][:4] == [0, 1, 2, 3]
     assert sorted(row_id for _, row_id in ran) == [*range(50), 1_000]  # every job ran once
 
 
