@@ -19,6 +19,7 @@ class Solve(JobRow, Base):
     stays explained by its inputs after the profile changes. `batch_id` groups the solves of
     one batch request. `progress` runs from 0 to 1 while running. A queued or running solve
     may be cancelled (`status` cancelled); the row stays, without a result.
+    `rerun_of_solve_id` names the solve this one solves again (`pacinglab.solves.reruns`).
     """
 
     __tablename__ = "solves"
@@ -36,6 +37,7 @@ class Solve(JobRow, Base):
     options: Mapped[dict[str, Any]] = mapped_column(JSON)
     athlete_profile: Mapped[dict[str, Any]] = mapped_column(JSON)
     progress: Mapped[float] = mapped_column(Float, default=0.0)
+    rerun_of_solve_id: Mapped[int | None] = mapped_column(Integer, index=True)
 
     @property
     def total_time_s(self) -> float | None:

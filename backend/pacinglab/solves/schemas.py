@@ -102,6 +102,11 @@ class SolveSummary(BaseModel):
         description="The earlier done solve of the same request whose result this one copied "
         "instead of solving again; null for a solve that ran.",
     )
+    rerun_of_solve_id: int | None = Field(
+        default=None,
+        description="The solve this one solves again (`POST /solves/{id}/rerun`) with today's "
+        "solver and athlete profile; null for a solve asked for afresh.",
+    )
     error: str | None
     created_at: datetime
     started_at: datetime | None
@@ -171,3 +176,39 @@ class StrategiesRead(BaseModel):
     strategies: list[StrategySeries]
     km_splits: list[KmSplitRead]
     notes: list[str]
+
+
+class RerunSide(BaseModel):
+    """One of the two solves of `GET /solves/{id}/changes`."""
+
+    solve_id: int
+    status: CancellableJobStatus
+    total_time_s: float | None = Field(description="Its finish time once done, s.")
+    solver_version: str | None = Field(description="The solver that solved it, once done.")
+
+
+class ProfileChange(BaseModel):
+    """An athlete profile key whose value differs between the original and the rerun."""
+
+    key: str
+    old: Any
+    new: Any
+
+
+class SolveChangesRead(BaseModel):
+    """A rerun beside its original (`pacinglab.solves.reruns.changes_of`)."""
+
+    solve_id: int
+    rerun_of_solve_id: int
+    original: RerunSide
+    rerun: RerunSide
+    difference_s: float | None = Field(
+        description="The rerun's finish time minus the original's, s; null until both are done."
+    )
+    solver_version_changed: bool | None = Field(
+        description="Whether the two were solved by different solver versions; null until "
+        "both are done."
+    )
+    profile_changes: list[ProfileChange] = Field(
+        description="The athlete profile keys whose values differ, old → new."
+    )

@@ -68,6 +68,7 @@ def create(
     options: dict[str, Any] | None = None,
     batch_id: str | None = None,
     max_queued: int | None = None,
+    rerun_of_solve_id: int | None = None,
 ) -> Solve:
     """Queue a solve of the athlete on the course (enqueued once the transaction commits).
 
@@ -80,7 +81,7 @@ def create(
     A request identical to a done solve the user can see (`find_reusable`) is not solved
     again: the new row is done at once with a copy of that solve's result (`reuse`). Otherwise
     QueueFull when the user would have more than `max_queued` solves and lab tests queued
-    (None: no limit).
+    (None: no limit). A rerun (`rerun_of_solve_id`, `pacinglab.solves.reruns`) always runs.
     """
     athlete = athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="ask for solves"
@@ -98,8 +99,11 @@ def create(
         status="queued",
         progress=0.0,
         created_by_id=user.id,
+        rerun_of_solve_id=rerun_of_solve_id,
     )
-    earlier = find_reusable(db_session=db_session, user=user, row=row, request=request)
+    earlier = None
+    if rerun_of_solve_id is None:
+        earlier = find_reusable(db_session=db_session, user=user, row=row, request=request)
     if earlier is not None:
         reuse(row, earlier)
     db_session.add(row)
@@ -245,6 +249,12 @@ def delete(*, db_session: Session, user: User, solve_id: int) -> None:
     """Delete a solve (the athlete's coach only)."""
     row = get(db_session=db_session, user=user, solve_id=solve_id)
     athletes_service.require_coach(user, "delete solves")
+    db_session.execute(
+        update(Solve)
+        .where(Solve.rerun_of_solve_id == solve_id)
+        .values(rerun_of_solve_id=None)
+        .execution_options(synchronize_session=False)
+    )
     db_session.delete(row)
     db_session.flush()
 

@@ -28,7 +28,8 @@ from pacinglab.solves import service as solves_service
 from pacinglab.solves.comparison import compare_with_ride
 from pacinglab.solves.exports import PLAN_COLUMNS, PLAN_FORMATS, plan_csv, plan_steps
 from pacinglab.solves.plans import segment_plan_file
-from pacinglab.solves.schemas import SolveRead, SolveSummary, StrategiesRead
+from pacinglab.solves.reruns import changes_of, rerun
+from pacinglab.solves.schemas import SolveChangesRead, SolveRead, SolveSummary, StrategiesRead
 from pacinglab.solves.strategies import strategies_of
 
 router = APIRouter(
@@ -136,6 +137,56 @@ def create_batch(
         batch_id=rows[0].batch_id or "",
         solves=[SolveSummary.model_validate(row) for row in rows],
     )
+
+
+@router.post(
+    "/{solve_id}/rerun",
+    response_model=SolveRead,
+    status_code=status.HTTP_202_ACCEPTED,
+    responses={
+        **located(202, "the new solve, its progress and result"),
+        **error_responses(403, 404, 409, 422, 429),
+    },
+    summary="Solve a done solve again",
+)
+def rerun_solve(
+    solve_id: SolveId,
+    user: CurrentUser,
+    db_session: SessionDep,
+    settings: SettingsDep,
+    response: Response,
+) -> SolveRead:
+    """Queue a new solve of a done solve's recorded request with today's solver version and
+    the athlete's current profile; the course version (the same course row, whose profile
+    must still be the one solved) and the options stay the recorded ones. The new solve's
+    `rerun_of_solve_id` names the original; it always runs, even when nothing changed (it is
+    never answered with a copy of an identical done solve). Coaches only, as for a new solve.
+    409 when the original is not done (it has no recorded request) or its course's profile
+    changed; 422 when a recorded option no longer fits the current profile; 429 as for
+    `POST /solves`. `GET /solves/{id}/changes` sets the two side by side."""
+    row = rerun(
+        db_session=db_session,
+        user=user,
+        solve_id=solve_id,
+        max_queued=settings.max_queued_per_coach,
+    )
+    set_location(response, f"/solves/{row.id}")
+    return SolveRead.model_validate(row)
+
+
+@router.get(
+    "/{solve_id}/changes",
+    response_model=SolveChangesRead,
+    responses={**NOT_MODIFIED, **error_responses(404, 422)},
+    summary="A rerun beside the solve it solved again",
+)
+def read_changes(solve_id: SolveId, user: CurrentUser, db_session: SessionDep) -> SolveChangesRead:
+    """A rerun and its original side by side: the finish time of each, the difference
+    (rerun − original, s; null until both are done), each one's solver version and whether it
+    changed, and every athlete profile key whose value differs (old → new). 404 for a solve
+    that is not a rerun."""
+    document = changes_of(db_session=db_session, user=user, solve_id=solve_id)
+    return SolveChangesRead.model_validate(document)
 
 
 @router.get(
