@@ -5,6 +5,7 @@ import { duration, number, when, withUnit } from "../format.js";
 import { draw, elevationRange, elevationTraces } from "../plot.js";
 import { fact } from "./courses.js";
 import { courseLabel, quantity, statusTag } from "./parts.js";
+import { rerunChanges, rerunControl } from "./reruns.js";
 
 const POLL_MS = 1000;
 
@@ -78,9 +79,11 @@ export async function solvePage({ user, id }) {
       fact("Preset", result.preset),
       fact("Solved", when(solve.finished_at)),
     ),
+    solve.rerun_of_solve_id ? rerunChanges(solve) : null,
     planDownloads(solve, course),
     h("form", { class: "form narrow", onsubmit: (event) => event.preventDefault() }, rideChoice),
     analysis,
+    isCoach ? rerunControl(solve) : null,
     isCoach ? deleteControl(solve) : null,
   );
   await drawAnalysis(analysis, solve, course, "", rideChoice);
