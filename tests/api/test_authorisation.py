@@ -45,8 +45,8 @@ class Case:
 
 
 def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
-    """The owner's athlete (linked to the athlete's account), course, 3MT, ride and solve,
-    all done."""
+    """The owner's athlete (linked to the athlete's account), course, 3MT, ride, solve and a
+    rerun of it, all done."""
     owner = make_person(runtime, "owner@example.org")
     other = make_person(runtime, "other@example.org")
     headers = owner.headers
@@ -79,6 +79,8 @@ def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
         headers=headers,
     ).json()
     assert wait_until(client, f"{API}/solves/{solve['id']}", headers)["status"] == "done"
+    rerun = client.post(f"{API}/solves/{solve['id']}/rerun", headers=headers).json()
+    assert wait_until(client, f"{API}/solves/{rerun['id']}", headers)["status"] == "done"
     return {
         "people": {"nobody": None, "other": other, "athlete": athlete, "owner": owner},
         "athlete": athlete_row["id"],
@@ -86,6 +88,7 @@ def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
         "test": tests["3mt"]["id"],
         "ride": tests["ride"]["id"],
         "solve": solve["id"],
+        "rerun": rerun["id"],
         "token": spare.id,
     }
 
@@ -179,6 +182,13 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             "GET",
             "/solves/{solve_id}/strategies",
             f"/solves/{s}/strategies?ride_test_id={r}",
+            (401, 404, 200, 200),
+        ),
+        Case("POST", "/solves/{solve_id}/rerun", f"/solves/{s}/rerun", (401, 404, 403, 202)),
+        Case(
+            "GET",
+            "/solves/{solve_id}/changes",
+            f"/solves/{world['rerun']}/changes",
             (401, 404, 200, 200),
         ),
         # a wrong current password, so that everyone's credentials last for the rest

@@ -55,7 +55,7 @@ def test_solve_again_after_a_cp_change_shows_both_times(coach_page, site: Site):
 
     page.goto(f"/solves/{original['id']}")
     page.get_by_role("button", name="Solve again").click()
-    page.wait_for_url(re.compile(r".*/solves/(?!%d$)\d+$" % original["id"]))
+    page.wait_for_url(re.compile(rf".*/solves/(?!{original['id']}$)\d+$"))
     rerun_id = int(page.url.rsplit("/", 1)[1])
     rerun = _done(site, headers, rerun_id)
     assert rerun["rerun_of_solve_id"] == original["id"]
