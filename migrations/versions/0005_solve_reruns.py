@@ -1,6 +1,6 @@
 """Solve reruns: a solve may be the rerun of an earlier one (`rerun_of_solve_id`).
 
-Revision ID: 0002_solve_reruns
+Revision ID: 0005_solve_reruns
 Revises: 0004_job_leases
 Create Date: 2026-12-15
 """
@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0002_solve_reruns"
+revision: str = "0005_solve_reruns"
 down_revision: str | None = "0004_job_leases"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
