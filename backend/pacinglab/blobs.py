@@ -10,13 +10,21 @@ never disagree.
 The row is added idempotently (`insert_blob_row`: `INSERT … ON CONFLICT DO NOTHING` on SQLite
 and PostgreSQL): when several uploads of the same new file run at once, each transaction either
 adds the row or, once the first has committed, finds it there; none fails on the primary key.
+
+A process killed between writing a file and committing its row leaves the file with no row (and
+one killed mid-write, a `.<digest>.*.tmp` file). `BlobStore.sweep` removes both when the service
+starts, once they are older than a grace period: another process's upload in flight writes (or
+touches, when the bytes are there already) its file within that period before it commits, so
+the sweep never removes a file that a transaction about to commit refers to.
 """
 
 from __future__ import annotations
 
 import hashlib
 import logging
+import os
 import threading
+import time
 from collections import Counter
 from datetime import datetime
 from pathlib import Path
@@ -95,6 +103,7 @@ class BlobStore:
         sha256 = hashlib.sha256(data).hexdigest()
         target = self.path(sha256)
         if target.is_file():
+            os.utime(target)  # fresh again: a sweep leaves it to the upload in flight
             return sha256
         target.parent.mkdir(parents=True, exist_ok=True)
         write_atomically(target, data)
@@ -151,3 +160,21 @@ class BlobStore:
             return []
         known = set(db_session.scalars(select(Blob.sha256)).all())
         return sorted(on_disk - known - set(self._in_flight))
+
+    def sweep(self, db_session: Session, *, older_than_s: float) -> int:
+        """Remove the files no `blobs` row lists and the temporary files of interrupted writes,
+        when last written more than `older_than_s` ago; returns how many were removed."""
+        cutoff = time.time() - older_than_s
+        with self._lock:
+            temporary = [p for p in self.root.glob("??/.*.tmp") if p.is_file()]
+            candidates = [self.path(sha256) for sha256 in self.orphans(db_session)]
+            removed = 0
+            for path in temporary + candidates:
+                try:
+                    if path.stat().st_mtime < cutoff:
+                        path.unlink()
+                        removed += 1
+                        logger.info("removed %s, a file of an upload that never committed", path)
+                except FileNotFoundError:
+                    continue
+        return removed

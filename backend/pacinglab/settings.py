@@ -89,6 +89,7 @@ class Settings(BaseSettings):
     job_lease_s: float = Field(default=60.0, ge=1.0)
     reaper_interval_s: float = Field(default=15.0, gt=0.0)
     requeue_after_s: float = Field(default=300.0, gt=0.0)
+    blob_sweep_after_s: float = Field(default=600.0, ge=0.0)
 
     @model_validator(mode="after")
     def _check(self) -> Settings:

@@ -12,7 +12,9 @@ Service errors map to statuses here, in one place: `InputError` 422 (its `Upload
 `body` (`["body", "options", "w0_j"]`).
 A database too busy to answer in time (SQLite's "database is locked" after its busy timeout;
 PostgreSQL's lock, statement-timeout, serialization and deadlock failures) is a 503 with
-`Retry-After`: nothing was written, and the same request can be sent again.
+`Retry-After`: nothing was written, and the same request can be sent again. So is a lost
+database connection (the server restarted or ended the session, SQLSTATE class 08 or 57P01–03):
+the pool drops it, checks the next one before use (`pool_pre_ping`), and the next request runs.
 A 405 lists in `Allow` every method the API documents on the path, not only those of one of its
 routes. A path whose id segment is not a whole number (`GET /solves/batch`, `/athletes/abc`)
 names no resource: it is answered as if no route had matched, 405 where another route has that
@@ -56,6 +58,9 @@ _HTTP_METHODS = frozenset({"GET", "PUT", "POST", "DELETE", "OPTIONS", "HEAD", "P
 _POSTGRES_BUSY = frozenset({"55P03", "57014", "40001", "40P01"})
 """lock_not_available, query_canceled (a statement or lock timeout), serialization_failure,
 deadlock_detected."""
+_POSTGRES_GONE = frozenset({"57P01", "57P02", "57P03"})
+"""admin_shutdown (`pg_terminate_backend`), crash_shutdown, cannot_connect_now; and class 08,
+connection exceptions."""
 
 
 class ValidationIssue(BaseModel):
@@ -316,8 +321,26 @@ def database_busy(error: DBAPIError) -> bool:
     return any(text in message for text in _SQLITE_BUSY)
 
 
+def database_connection_lost(error: DBAPIError) -> bool:
+    """Whether a database error says the connection was lost (closed, terminated, refused)."""
+    original = error.orig
+    code = getattr(original, "sqlstate", None) or getattr(original, "pgcode", None) or ""
+    return bool(error.connection_invalidated) or code in _POSTGRES_GONE or code.startswith("08")
+
+
 async def _database_error(request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, DBAPIError)
+    if database_connection_lost(error):
+        logger.warning(
+            "database connection lost on %s %s: %s", request.method, request.url.path, error.orig
+        )
+        return problem_response(
+            503,
+            f"the connection to the database was lost; the request may not have been applied: "
+            f"send it again in {RETRY_AFTER_S} s",
+            slug="database-unavailable",
+            headers={"Retry-After": str(RETRY_AFTER_S)},
+        )
     if not database_busy(error):
         return await _unhandled(request, error)
     logger.warning("database busy on %s %s: %s", request.method, request.url.path, error.orig)

@@ -73,7 +73,9 @@ def start_runtime(
     `settings.reaper_interval_s`: on SQLite with the embedded queue (the only worker of its
     database) every running and queued job at start; otherwise the running jobs whose lease
     expired, and every queued one (embedded) or those queued longer than
-    `settings.requeue_after_s` (Celery, whose broker keeps the others).
+    `settings.requeue_after_s` (Celery, whose broker keeps the others); and the files of
+    uploads that never committed, older than `settings.blob_sweep_after_s`, are removed
+    (`BlobStore.sweep`).
     """
     engine = make_engine(settings.url)
     if job_queue is None and settings.broker_url is not None:
@@ -94,6 +96,8 @@ def start_runtime(
         # import: here, at start, rather than in the first solve a user waits for
         importlib.import_module("pacinglab.solver.solve")
     if recover:
+        with session_factory() as db_session:
+            blob_store.sweep(db_session, older_than_s=settings.blob_sweep_after_s)
         embedded = isinstance(queue, ThreadJobQueue)
         if embedded and engine.dialect.name == "sqlite":
             recover_interrupted(session_factory, queue)
