@@ -8,7 +8,7 @@ dropped at the end).
     bytes) and batch solves (a 2 km course, `default` preset with 200 m steps). Printed:
     requests/s, p50/p99 latency and errors, per kind; two workers of one Numba thread run the
     solves meanwhile.
-(b) solve throughput: 12 solves of the same size (a 4 km course, `default` preset) but each
+(b) solve throughput: 12 solves of the same size (a 20 km course, `default` preset) but each
     of its own athlete (CP 242 W + 0.5 W × i, so no request is answered by reusing an
     identical one), from submit to the last done, with one worker of one Numba thread, two
     workers of one thread each (`NUMBA_NUM_THREADS=1`; target ≥ 1.7× the one worker on 2 cores)
@@ -57,6 +57,7 @@ REDIS_URL = os.environ.get("PACINGLAB_TEST_REDIS_URL", "redis://127.0.0.1:6379/1
 BACKEND = Path(__file__).resolve().parents[1] / "backend"
 SUB_14 = {"cp_w": 242.0, "awc_j": 7841.0, "recovery_a": 0.0772, "recovery_b_w": 222.5}
 THROUGHPUT_SOLVES = 12
+THROUGHPUT_COURSE_M = 20_000.0
 SPEED_UP_TARGET = 1.7
 LOAD_OPTIONS = {"preset": "default", "step_m": 200.0}
 THROUGHPUT_OPTIONS = {"preset": "default"}
@@ -312,8 +313,18 @@ def solve_throughput(
                 "options": THROUGHPUT_OPTIONS,
             },
         ).raise_for_status()
-        solve_ids = [solve["id"] for solve in batch.json()["solves"]]
-        wait_all_done(client, solve_ids, DRAIN_TIMEOUT_S)
+        batch_id = batch.json()["batch_id"]
+        deadline = time.monotonic() + DRAIN_TIMEOUT_S
+        while time.monotonic() < deadline:  # one request a poll, not one per solve
+            answer = client.get("/solves", params={"batch_id": batch_id, "limit": 100})
+            states = [solve["status"] for solve in answer.raise_for_status().json()["items"]]
+            if "failed" in states:
+                raise SystemExit(f"a solve of batch {batch_id} failed")
+            if states.count("done") == THROUGHPUT_SOLVES:
+                break
+            time.sleep(0.1)
+        else:
+            raise SystemExit(f"batch {batch_id} not done in {DRAIN_TIMEOUT_S:.0f} s")
         return THROUGHPUT_SOLVES / (time.perf_counter() - started)
     finally:
         deployment.stop_workers()
@@ -340,7 +351,7 @@ def main() -> None:
                         "/athletes", json={"name": f"a{index}", "profile": profile}
                     )
                     ids["athletes"].append(athlete.raise_for_status().json()["id"])
-                for length_m, key in ((2_000.0, "small"), (4_000.0, "throughput")):
+                for length_m, key in ((2_000.0, "small"), (THROUGHPUT_COURSE_M, "throughput")):
                     course = client.post(
                         "/courses",
                         files={"file": (f"{key}.csv", course_csv(length_m), "text/csv")},
@@ -355,7 +366,7 @@ def main() -> None:
                     while queued_or_running(client) and time.monotonic() < deadline:
                         time.sleep(1.0)
                 deployment.stop_workers()
-                print(f"(b) {THROUGHPUT_SOLVES} distinct solves, 4 km course, default preset")
+                print(f"(b) {THROUGHPUT_SOLVES} distinct solves, 20 km course, default preset")
                 rates = {}
                 for workers, threads in ((1, 1), (2, 1), (1, 2)):
                     rate = solve_throughput(
