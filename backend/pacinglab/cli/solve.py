@@ -14,10 +14,17 @@ from pacinglab.text import clock_text, write_atomically
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
+    from pacinglab.physics.wind import feels_like_of_plan, has_wind
+
     course = read_course_file(args.course, args.smoothing_m)
     request = ride_request(args, course)
     solution = request.solve()
     document = solution.to_dict()
+    if has_wind(request.conditions):
+        wind = feels_like_of_plan(
+            course, request.rider, request.conditions, solution.distance_m, solution.time_s
+        )
+        document["wind"] = wind.to_dict()
     if args.output:
         write_atomically(args.output, json.dumps(jsonable(document), allow_nan=False) + "\n")
     if args.json:
@@ -50,6 +57,14 @@ def _cmd_solve(args: argparse.Namespace) -> int:
               f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
     if solution.constraint:
         print_lines(_constraint_lines(solution.constraint))
+    if "wind" in document:
+        summary = document["wind"]["summary"]
+        strongest = summary["strongest_headwind"]
+        print(
+            f"wind: strongest headwind {strongest['headwind_mps']:+.1f} m/s from "
+            f"{strongest['from_m'] / 1000:.2f} to {strongest['to_m'] / 1000:.2f} km; climbing "
+            f"{summary['climbing_m']:.0f} m, feels like {summary['feels_like_climbing_m']:.0f} m"
+        )
     print_lines(solution.notes, "note: ")
     if args.output:
         print(f"wrote {args.output}")
