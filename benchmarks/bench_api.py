@@ -44,7 +44,8 @@ from typing import Any
 import httpx
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
+BACKEND = Path(__file__).resolve().parents[1] / "backend"
+sys.path.insert(0, str(BACKEND))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from pacinglab.blobs import BlobStore
@@ -95,8 +96,10 @@ def seed(data_dir: Path) -> tuple[str, int, int]:
 def start_server(
     data_dir: Path, log: Path, *, read_cache: bool = True, access_log: bool = True
 ) -> tuple[subprocess.Popen[bytes], str]:
-    """`pacinglab serve` on a free loopback port; the process and its base URL once it answers."""
+    """`pacinglab serve` of this tree on a free loopback port; the process and its base URL once
+    it answers."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("PACINGLAB_")}
+    env["PYTHONPATH"] = os.pathsep.join([str(BACKEND), env.get("PYTHONPATH", "")]).rstrip(":")
     env["PACINGLAB_DATA_DIR"] = str(data_dir)
     env["PACINGLAB_READ_CACHE"] = "true" if read_cache else "false"
     command = [sys.executable, "-m", "pacinglab.cli", "serve", "--host", "127.0.0.1"]

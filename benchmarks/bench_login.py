@@ -24,11 +24,8 @@ Run: .venv/bin/python benchmarks/bench_login.py
 from __future__ import annotations
 
 import os
-import re
 import secrets
-import signal
 import statistics
-import subprocess
 import sys
 import tempfile
 import threading
@@ -44,6 +41,9 @@ sys.path.insert(0, str(BACKEND))
 from pacinglab.db import make_engine, make_session_factory, transaction, upgrade_database
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_api import start_server, stop_server
 
 BURST = 40
 BURST_REPEATS = 3
@@ -75,42 +75,6 @@ def seed(data_dir: Path) -> tuple[list[str], str]:
     finally:
         engine.dispose()
     return emails, token
-
-
-def start_server(data_dir: Path, log: Path) -> tuple[subprocess.Popen[bytes], str]:
-    """`pacinglab serve` of this tree on a free loopback port, once it answers."""
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PACINGLAB_")}
-    env["PACINGLAB_DATA_DIR"] = str(data_dir)
-    env["PYTHONPATH"] = os.pathsep.join([str(BACKEND), env.get("PYTHONPATH", "")]).rstrip(":")
-    command = [sys.executable, "-m", "pacinglab.cli", "serve", "--host", "127.0.0.1"]
-    command += ["--port", "0", "--no-access-log"]
-    with log.open("w") as stream:
-        server = subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
-    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
-    while time.monotonic() < deadline:
-        if server.poll() is not None:
-            raise SystemExit(f"the server stopped at start:\n{log.read_text()}")
-        match = re.search(r"serving (http://\S+)", log.read_text())
-        if match:
-            try:
-                if httpx.get(f"{match.group(1)}/healthz", timeout=5).status_code == 200:
-                    return server, match.group(1)
-            except httpx.TransportError:
-                pass
-        time.sleep(0.05)
-    stop_server(server)
-    raise SystemExit(f"the server did not answer in {SERVER_START_TIMEOUT_S:.0f} s")
-
-
-def stop_server(server: subprocess.Popen[bytes]) -> None:
-    """Ctrl-C, then a kill if it has not stopped within 30 s."""
-    if server.poll() is None:
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
 
 
 def probe_once(client: httpx.Client, url: str, token: str) -> float:
@@ -176,7 +140,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="pacinglab-bench-login-") as folder:
         data_dir = Path(folder) / "data"
         emails, token = seed(data_dir)
-        server, url = start_server(data_dir, Path(folder) / "server.log")
+        server, url = start_server(data_dir, Path(folder) / "server.log", access_log=False)
         try:
             with httpx.Client(timeout=REQUEST_TIMEOUT_S) as prober:
                 for _ in range(10):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import uuid
 from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 
@@ -39,6 +40,15 @@ def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str
     if request.param == "sqlite":
         yield f"sqlite:///{tmp_path / 'pacinglab.db'}"
         return
+    with postgres_schema() as (_, url):
+        yield url
+
+
+@contextmanager
+def postgres_schema() -> Iterator[tuple[str, str]]:
+    """A PostgreSQL schema of its own, dropped at the end: its name and the URL whose
+    `search_path` is it (more query parameters join it with `&`). Skips, with the reason,
+    where no server is reachable."""
     reason = _postgres_unreachable()
     if reason is not None:
         pytest.skip(reason)
@@ -48,7 +58,7 @@ def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str
         connection.execute(text(f'CREATE SCHEMA "{schema}"'))
     separator = "&" if "?" in POSTGRES_URL else "?"
     try:
-        yield f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}"
+        yield schema, f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}"
     finally:
         with admin.begin() as connection:
             connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))

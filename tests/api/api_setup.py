@@ -121,3 +121,39 @@ def wait_until(
             return document
         assert time.monotonic() < deadline, f"{url} is still {document['status']}"
         time.sleep(POLL_S)
+
+
+def add_athlete(client, person, **profile) -> int:
+    answer = client.post(
+        f"{API}/athletes",
+        json={"name": "Sub 14", "profile": {**SUBJECT_14, **profile}},
+        headers=person.headers,
+    )
+    assert answer.status_code == 201, answer.text
+    return answer.json()["id"]
+
+
+def add_course(client, person) -> int:
+    answer = client.post(
+        f"{API}/courses",
+        files={"file": ("hill.csv", course_csv(), "text/csv")},
+        data={"name": "Hill 2 km"},
+        headers=person.headers,
+    )
+    assert answer.status_code == 201, answer.text
+    return answer.json()["id"]
+
+
+def count_solve_runs(monkeypatch) -> list[int]:
+    """The ids of the solves whose job runs from now on, in order (the real job, counted)."""
+    from pacinglab.jobs import runner
+
+    runs: list[int] = []
+    solve = runner.JOB_FUNCTIONS["solve"]
+
+    def counted(context, solve_id):
+        runs.append(solve_id)
+        return solve(context, solve_id)
+
+    monkeypatch.setitem(runner.JOB_FUNCTIONS, "solve", counted)
+    return runs

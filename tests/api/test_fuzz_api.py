@@ -18,7 +18,6 @@ the same requests every run, about 15 s of CPU per database.
 
 from __future__ import annotations
 
-import uuid
 import warnings
 from collections.abc import Iterator
 from typing import Any
@@ -35,7 +34,6 @@ from schemathesis.specs.openapi.checks import (
     response_schema_conformance,
     status_code_conformance,
 )
-from sqlalchemy import create_engine, text
 
 from pacinglab.api import create_app
 from pacinglab.settings import Settings
@@ -50,7 +48,7 @@ from .api_setup import (
     upload_test,
     wait_until,
 )
-from databases import POSTGRES_URL, _postgres_unreachable
+from databases import postgres_schema
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # the test client warns of its httpx transport
@@ -77,20 +75,8 @@ def module_database(
     if request.param == "sqlite":
         yield f"sqlite:///{tmp_path_factory.mktemp('fuzz-db') / 'pacinglab.db'}"
         return
-    reason = _postgres_unreachable()
-    if reason is not None:
-        pytest.skip(reason)
-    schema = f"test_{uuid.uuid4().hex[:16]}"
-    admin = create_engine(POSTGRES_URL)
-    with admin.begin() as connection:
-        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
-    separator = "&" if "?" in POSTGRES_URL else "?"
-    try:
-        yield f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}"
-    finally:
-        with admin.begin() as connection:
-            connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))
-        admin.dispose()
+    with postgres_schema() as (_, url):
+        yield url
 
 
 @pytest.fixture(scope="module")

@@ -13,10 +13,17 @@ from pacinglab.jobs.runtime import job_owner
 from pacinglab.settings import Settings
 from pacinglab.solves import service as solves_service
 
-from .api_setup import make_person, three_minute_test_fit, upload_test, wait_until
+from .api_setup import (
+    add_athlete,
+    add_course,
+    count_solve_runs,
+    make_person,
+    three_minute_test_fit,
+    upload_test,
+    wait_until,
+)
 from .conftest import MAX_UPLOAD_BYTES
 from .test_problems import assert_problem
-from .test_solve_requests import add_athlete, add_course
 
 API = "/api/v1"
 LIMIT = 3
@@ -86,14 +93,7 @@ def test_the_queue_limit_refuses_the_next_submission_whole(recorded_client, tmp_
 
 
 def test_identical_requests_reuse_the_done_result(client, runtime, monkeypatch) -> None:
-    runs: list[int] = []
-    solve = runner.JOB_FUNCTIONS["solve"]
-
-    def counted(context, solve_id):
-        runs.append(solve_id)
-        return solve(context, solve_id)
-
-    monkeypatch.setitem(runner.JOB_FUNCTIONS, "solve", counted)
+    runs = count_solve_runs(monkeypatch)
     coach = make_person(runtime, "coach@example.org")
     athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
     options = {"preset": "paper", "temperature_c": 25.0}

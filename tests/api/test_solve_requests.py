@@ -3,32 +3,11 @@ option, whatever the solve job would refuse; nothing is queued."""
 
 from __future__ import annotations
 
-from .api_setup import SUBJECT_14, course_csv, make_person
+from .api_setup import SUBJECT_14, add_athlete, add_course, make_person
 from .test_problems import assert_problem
 
 API = "/api/v1"
 AWC_J = SUBJECT_14["awc_j"]  # 7841 J, Table II subject 14
-
-
-def add_athlete(client, person, **profile) -> int:
-    answer = client.post(
-        f"{API}/athletes",
-        json={"name": "Sub 14", "profile": {**SUBJECT_14, **profile}},
-        headers=person.headers,
-    )
-    assert answer.status_code == 201, answer.text
-    return answer.json()["id"]
-
-
-def add_course(client, person) -> int:
-    answer = client.post(
-        f"{API}/courses",
-        files={"file": ("hill.csv", course_csv(), "text/csv")},
-        data={"name": "Hill 2 km"},
-        headers=person.headers,
-    )
-    assert answer.status_code == 201, answer.text
-    return answer.json()["id"]
 
 
 BAD_OPTIONS = [

@@ -4,36 +4,25 @@ solver and the athlete's current profile, always running the DP, and
 
 from __future__ import annotations
 
-from pacinglab.jobs import runner
-
-from .api_setup import SUBJECT_14, course_csv, invite_person, make_person, wait_until
+from .api_setup import (
+    SUBJECT_14,
+    add_athlete,
+    add_course,
+    count_solve_runs,
+    invite_person,
+    make_person,
+    wait_until,
+)
 
 API = "/api/v1"
 COARSE = {"preset": "paper", "temperature_c": 25.0}
 RAISED_CP_W = 262.0
 
 
-def add_pair(client, headers) -> tuple[int, int]:
-    athlete = client.post(
-        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
-    ).json()
-    course = client.post(
-        f"{API}/courses", files={"file": ("c.csv", course_csv())}, headers=headers
-    ).json()
-    return athlete["id"], course["id"]
-
-
 def test_a_rerun_solves_again_with_the_current_profile(client, runtime, monkeypatch) -> None:
-    runs: list[int] = []
-    solve = runner.JOB_FUNCTIONS["solve"]
-
-    def counted(context, solve_id):
-        runs.append(solve_id)
-        return solve(context, solve_id)
-
-    monkeypatch.setitem(runner.JOB_FUNCTIONS, "solve", counted)
+    runs = count_solve_runs(monkeypatch)
     coach = make_person(runtime, "coach@example.org")
-    athlete_id, course_id = add_pair(client, coach.headers)
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
     asked = client.post(
         f"{API}/solves",
         json={"athlete_id": athlete_id, "course_id": course_id, "options": COARSE},
@@ -92,7 +81,7 @@ def test_a_rerun_is_refused_before_the_solve_is_done_and_to_others(recorded_clie
     runtime = client.app.state.runtime
     coach = make_person(runtime, "coach@example.org")
     other = make_person(runtime, "other@example.org")
-    athlete_id, course_id = add_pair(client, coach.headers)
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
     queued = client.post(
         f"{API}/solves",
         json={"athlete_id": athlete_id, "course_id": course_id},

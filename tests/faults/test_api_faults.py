@@ -22,7 +22,6 @@ import subprocess
 import sys
 import threading
 import time
-import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -38,7 +37,7 @@ from pacinglab.db.revision import upgrade_to_head
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
 
-from databases import POSTGRES_URL, _postgres_unreachable
+from databases import POSTGRES_URL, postgres_schema
 from synthetic import synthetic_three_minute_test
 
 BACKEND = Path(__file__).resolve().parents[2] / "backend"
@@ -51,26 +50,11 @@ SERVER_START_S = 60.0
 @pytest.fixture
 def settings(tmp_path: Path) -> Iterator[Settings]:
     """Settings of a PostgreSQL schema of this test's own, migrated; files sweep at once."""
-    reason = _postgres_unreachable()
-    if reason is not None:
-        pytest.skip(reason)
-    schema = f"test_{uuid.uuid4().hex[:16]}"
-    admin = create_engine(POSTGRES_URL)
-    with admin.begin() as connection:
-        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
-    separator = "&" if "?" in POSTGRES_URL else "?"
-    url = (
-        f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}"
-        f"&application_name={APPLICATION}-{schema}"
-    )
-    settings = Settings(database_url=url, data_dir=tmp_path / "data", blob_sweep_after_s=0.0)
-    upgrade_to_head(settings)
-    try:
+    with postgres_schema() as (schema, url):
+        url += f"&application_name={APPLICATION}-{schema}"
+        settings = Settings(database_url=url, data_dir=tmp_path / "data", blob_sweep_after_s=0.0)
+        upgrade_to_head(settings)
         yield settings
-    finally:
-        with admin.begin() as connection:
-            connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))
-        admin.dispose()
 
 
 class Server:

@@ -22,7 +22,6 @@ import signal
 import subprocess
 import sys
 import time
-import uuid
 from collections import Counter
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from sqlalchemy import create_engine, select, text
+from sqlalchemy import select, text
 
 from pacinglab.athletes import service as athletes_service
 from pacinglab.courses import service as courses_service
@@ -42,7 +41,7 @@ from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.users import service as users_service
 
-from databases import POSTGRES_URL, _postgres_unreachable
+from databases import postgres_schema
 
 REDIS_URL = os.environ.get("PACINGLAB_TEST_REDIS_URL", "redis://127.0.0.1:6379/15")
 LEASE_S = 3.0
@@ -66,32 +65,27 @@ def _redis_unreachable() -> str | None:
 @pytest.fixture
 def settings(tmp_path: Path) -> Iterator[Settings]:
     """Settings of a PostgreSQL schema and a Redis queue of this test's own, migrated."""
-    reason = _postgres_unreachable() or _redis_unreachable()
+    reason = _redis_unreachable()
     if reason is not None:
         pytest.skip(reason)
-    schema = f"test_{uuid.uuid4().hex[:16]}"
-    admin = create_engine(POSTGRES_URL)
-    with admin.begin() as connection:
-        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
-    separator = "&" if "?" in POSTGRES_URL else "?"
-    values = {
-        "PACINGLAB_DATABASE_URL": f"{POSTGRES_URL}{separator}options=-csearch_path%3D{schema}",
-        "PACINGLAB_DATA_DIR": str(tmp_path / "data"),
-        "PACINGLAB_BROKER_URL": REDIS_URL,
-        "PACINGLAB_JOB_QUEUE": f"pacinglab-{schema}",
-        "PACINGLAB_JOB_LEASE_S": str(LEASE_S),
-        "PACINGLAB_REAPER_INTERVAL_S": "0.5",
-        "PACINGLAB_REQUEUE_AFTER_S": "2",
-    }
-    settings = Settings(**{key.removeprefix("PACINGLAB_").lower(): v for key, v in values.items()})
-    upgrade_to_head(settings)
-    try:
-        yield settings
-    finally:
-        _flush_redis()
-        with admin.begin() as connection:
-            connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))
-        admin.dispose()
+    with postgres_schema() as (schema, url):
+        values = {
+            "PACINGLAB_DATABASE_URL": url,
+            "PACINGLAB_DATA_DIR": str(tmp_path / "data"),
+            "PACINGLAB_BROKER_URL": REDIS_URL,
+            "PACINGLAB_JOB_QUEUE": f"pacinglab-{schema}",
+            "PACINGLAB_JOB_LEASE_S": str(LEASE_S),
+            "PACINGLAB_REAPER_INTERVAL_S": "0.5",
+            "PACINGLAB_REQUEUE_AFTER_S": "2",
+        }
+        settings = Settings(
+            **{key.removeprefix("PACINGLAB_").lower(): v for key, v in values.items()}
+        )
+        upgrade_to_head(settings)
+        try:
+            yield settings
+        finally:
+            _flush_redis()
 
 
 def _flush_redis() -> None:

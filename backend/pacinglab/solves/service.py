@@ -284,9 +284,19 @@ def cancel(*, db_session: Session, user: User, solve_id: int) -> Solve:
     return row
 
 
-def is_unfinished(*, db_session: Session, user: User, solve_id: int) -> bool:
-    """Whether a solve `user` can see is still queued or running (NotFound otherwise)."""
-    return get(db_session=db_session, user=user, solve_id=solve_id).status in ("queued", "running")
+def cancel_or_delete(
+    *, db_session: Session, user: User, solve_id: int, remove: bool, cancel_only: bool
+) -> None:
+    """`DELETE /solves/{id}`: cancel a queued or running solve (`cancel`), delete a finished
+    one (`delete`); `cancel_only` never deletes, `remove` always does."""
+    if remove:
+        delete(db_session=db_session, user=user, solve_id=solve_id)
+        return
+    row = get(db_session=db_session, user=user, solve_id=solve_id)
+    if cancel_only or row.status in ("queued", "running"):
+        cancel(db_session=db_session, user=user, solve_id=solve_id)
+    else:
+        delete(db_session=db_session, user=user, solve_id=solve_id)
 
 
 def is_running(*, db_session: Session, solve_id: int) -> bool:

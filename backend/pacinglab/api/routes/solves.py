@@ -43,19 +43,8 @@ CSV_MEDIA_TYPE = "text/csv"
 FTP_HEADER = "PacingLab-FTP"
 """The header of a ZWO or MRC plan saying which FTP its fractions refer to: FTP = CP."""
 
-PlanFormatName = Literal[
-    "csv",
-    "json",
-    "segments-csv",
-    "segments-json",
-    "fit",
-    "fitcourse",
-    "gpx",
-    "zwo",
-    "erg",
-    "mrc",
-    "html",
-]
+PlanFormatName = Literal[tuple(entry["format"] for entry in PLAN_FORMATS)]  # type: ignore[valid-type]
+"""The `?format=` names: those `plan_formats` lists (`pacinglab.solves.exports.PLAN_FORMATS`)."""
 _FORMAT_LIST = "; ".join(
     f"`{entry['format']}` {entry['label']} ({entry['media_type']})" for entry in PLAN_FORMATS
 )
@@ -394,12 +383,7 @@ def cancel_solve(
     `cancel_only=true` a finished solve is never deleted: a done or failed one answers 409
     (nothing left to cancel: a Cancel button pressed as the solve finishes keeps its plan), a
     cancelled one 204 again. With `remove=true` the solve is deleted in any state."""
-    if remove:
-        solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
-    elif cancel_only or solves_service.is_unfinished(
-        db_session=db_session, user=user, solve_id=solve_id
-    ):
-        solves_service.cancel(db_session=db_session, user=user, solve_id=solve_id)
-    else:
-        solves_service.delete(db_session=db_session, user=user, solve_id=solve_id)
+    solves_service.cancel_or_delete(
+        db_session=db_session, user=user, solve_id=solve_id, remove=remove, cancel_only=cancel_only
+    )
     return Response(status_code=status.HTTP_204_NO_CONTENT)
