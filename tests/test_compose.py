@@ -16,8 +16,6 @@ yaml = pytest.importorskip("yaml")
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPOSE = ROOT / "docker-compose.yml"
-PENDING_SETTINGS = {"broker_url"}
-"""Variables of the queue backend whose settings arrive with it (`pacinglab worker`)."""
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +62,7 @@ def test_the_data_lives_in_volumes_shared_by_the_api_and_the_workers(compose) ->
 
 def test_the_environment_is_what_the_settings_read(compose) -> None:
     services = compose["services"]
-    fields = set(Settings.model_fields) | PENDING_SETTINGS
+    fields = set(Settings.model_fields)
     for name in ("api", "worker"):
         environment = services[name]["environment"]
         names = {key.removeprefix("PACINGLAB_").lower() for key in environment}
@@ -80,7 +78,7 @@ def test_the_environment_is_what_the_settings_read(compose) -> None:
         key.removeprefix("PACINGLAB_").lower(): re.sub(r"\$\{[A-Z_]+:-([^}]*)\}", r"\1", value)
         for key, value in services["api"]["environment"].items()
     }
-    settings = Settings(**{k: v for k, v in defaults.items() if k in Settings.model_fields})
+    settings = Settings(**defaults)
     assert settings.max_queued_per_coach == 200
     assert settings.url.startswith("postgresql+psycopg://pacinglab:pacinglab@postgres")
 
