@@ -597,6 +597,12 @@ def test_nothing_scrolls_sideways_at_375_px(coach_page, site: Site):
         wait_until_drawn(page)
         width = page.evaluate("document.documentElement.scrollWidth")
         assert width <= PHONE["width"], f"{path} is {width} px wide at {PHONE['width']} px"
+    # nor does the per-km table hide a column behind its own scroll bar (the modes wrap)
+    page.goto(f"/solves/{site.solve_id}")
+    table = page.locator(".km-table")
+    table.wait_for()
+    hidden = table.evaluate("(el) => el.scrollWidth - el.parentElement.clientWidth")
+    assert hidden <= 0, f"the per-km table runs {hidden} px past its box at {PHONE['width']} px"
 
 
 def test_the_api_documentation_draws_from_local_files(page, site: Site):
