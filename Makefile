@@ -33,12 +33,12 @@ run: install
 	$(BIN)/pacinglab serve --host $(HOST) --port $(PORT)
 
 lint: install
-	$(BIN)/ruff check backend tests benchmarks
-	$(BIN)/ruff format --check backend tests benchmarks
+	$(BIN)/ruff check backend tests benchmarks migrations
+	$(BIN)/ruff format --check backend tests benchmarks migrations
 
 format: install
-	$(BIN)/ruff format backend tests benchmarks
-	$(BIN)/ruff check --fix backend tests benchmarks
+	$(BIN)/ruff format backend tests benchmarks migrations
+	$(BIN)/ruff check --fix backend tests benchmarks migrations
 
 # Debian's Chromium for the browser tests (tests/browser), installed where it is missing; as
 # root with apt-get only: elsewhere the browser tests skip and say why.

@@ -287,3 +287,19 @@ def test_wbal_on_a_real_hilly_ride(shared_data, tmp_path, cli):
     # one value per second of the 1 Hz grid plus the start (w_j[0] is the full tank)
     last_record_s = int(read_activity(ride).time_s[-1])
     assert len(document["models"]["paper"]["time_s"]) == last_record_s + 2
+
+
+def test_info_on_a_course_file_points_to_course_info(tmp_path, cli):
+    # A course CSV (distance and elevation, no time) is not a ride: `info` keeps the reader's
+    # own reason and names the command that reads it; a file that is neither gets no pointer.
+    course = tmp_path / "course.csv"
+    course.write_text("distance_m,elevation_m\n0,100\n500,105\n1000,103\n")
+    code, _, err = cli("info", course)
+    assert code == 2
+    assert "no time column" in err
+    assert f"pacinglab course info {course}" in err
+    neither = tmp_path / "neither.csv"
+    neither.write_text("colour,size\nred,3\n")
+    code, _, err = cli("info", neither)
+    assert code == 2
+    assert "course info" not in err

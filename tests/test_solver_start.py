@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from pacinglab.athlete import load_athlete, physiology_of, rider_of
+from pacinglab.errors import InputError
 from pacinglab.io.courses import read_course
 from pacinglab.io.plans import parse_power_plan
 from pacinglab.physics.course import Course
@@ -64,6 +65,15 @@ def test_every_start_speed_solves_and_a_faster_start_finishes_sooner(kind):
     # 0.1 → 1 m/s: 39 J, about 0.1 s at ~450 W; 1 → 5 m/s: over a second (module docstring)
     assert by_speed[0.1] - by_speed[1.0] > RESOLUTION * by_speed[1.0]
     assert by_speed[1.0] - by_speed[5.0] > 1.0
+
+
+def test_the_solver_takes_the_start_speeds_the_request_takes():
+    # One range for v0 (pacinglab.ranges, 0.1–30 m/s): the core solve refuses what the CLI and
+    # the API refuse, naming the highest; 30 m/s itself solves.
+    course = generated_course("flat", 2000.0)
+    assert solve(course, RIDER, SUB_14, v0_mps=30.0).speed_mps[0] == 30.0
+    with pytest.raises(InputError, match="at most 30 m/s"):
+        solve(course, RIDER, SUB_14, v0_mps=35.0)
 
 
 def test_a_standing_start_below_the_stall_speed_is_ridden_on_a_dead_flat_road():

@@ -42,7 +42,9 @@ def upgrade() -> None:
 
 
 def downgrade() -> None:
-    op.execute("UPDATE solves SET status = 'failed', error = 'cancelled' WHERE status = 'cancelled'")
+    op.execute(
+        "UPDATE solves SET status = 'failed', error = 'cancelled' WHERE status = 'cancelled'"
+    )
     with op.batch_alter_table("solves") as batch:
         batch.drop_constraint("ck_solves_status", type_="check")
         batch.create_check_constraint("ck_solves_status", JOB_STATUS_CHECK)

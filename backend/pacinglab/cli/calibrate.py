@@ -29,10 +29,30 @@ def _read_power_1hz(path: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]
     return time_s, power_w, series.repairs
 
 
+def _course_hint(path: str, error: InputError) -> InputError | None:
+    """`error` of a file `info` cannot read as an activity, with a pointer to `course info`
+    when the file reads as a course (a course CSV has distance and elevation, no time); None
+    when it does not."""
+    from pacinglab.io.courses import read_course
+
+    try:
+        read_course(path)
+    except InputError:
+        return None
+    return InputError(
+        f"{error}. It reads as a course: `pacinglab info` summarises rides and tests; for a "
+        f"course run `pacinglab course info {path}`"
+    )
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     from pacinglab.io import read_activity, summarise_activity
 
-    summary = summarise_activity(read_activity(args.file)).to_dict()
+    try:
+        activity = read_activity(args.file)
+    except InputError as error:
+        raise _course_hint(args.file, error) or error from None
+    summary = summarise_activity(activity).to_dict()
     if args.json:
         print_json(summary)
         return EXIT_OK

@@ -69,6 +69,7 @@ from pacinglab.physics.dynamics import (
 )
 from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_physiology
 from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, simulate
+from pacinglab.ranges import RANGES
 from pacinglab.solver.dp import (
     FEASIBLE_BELOW_S,
     INFEASIBLE_S,
@@ -497,8 +498,12 @@ def _problem(
     speed0 = float(v0_mps)
     if not (math.isfinite(speed0) and speed0 > 0):
         raise InputError(f"start speed is {speed0} m/s; give a positive speed (e.g. 1 m/s)")
-    if speed0 > 40.0:
-        raise InputError(f"start speed is {speed0} m/s; a bicycle speed is below 40 m/s")
+    highest_mps = RANGES["v0_mps"][1]
+    if speed0 > highest_mps:
+        raise InputError(
+            f"start speed is {speed0} m/s; give at most {highest_mps:g} m/s "
+            f"({highest_mps * 3.6:g} km/h)"
+        )
     awc_j = float(physiology.awc_j)
     w_start = awc_j if w0_j is None else float(w0_j)
     if not (math.isfinite(w_start) and 0.0 <= w_start <= awc_j):
