@@ -135,6 +135,9 @@ def test_the_athlete_page_shows_the_profile_and_saves_an_edit(coach_page, site: 
     assert "7,841 J" in profile.locator("tr", has_text="AWC").inner_text()
     assert "0.0441 1/s" in profile.locator("tr", has_text="alpha").first.inner_text()
     assert "entered by hand" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
+    # The seed gives no gas-exchange threshold: a value never set says so, not "by hand".
+    p_get_row = profile.locator("tr", has_text="P_GET").inner_text()
+    assert "not set" in p_get_row and "by hand" not in p_get_row
     assert page.get_by_label("Test kind").input_value() == "3mt"
     assert page.get_by_role("button", name="Upload").is_visible()
     screenshot(page, "athlete")

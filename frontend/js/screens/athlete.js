@@ -56,10 +56,11 @@ function profileTable(profile, history) {
     ["", "Value", "Where it came from"],
     PROFILE_KEYS.map(({ key, label, unit, digits }) => {
       const change = latest.get(key);
+      const unset = profile[key] === null || profile[key] === undefined;
       return [
         label,
         quantity(profile[key], unit, digits),
-        change ? origin(change) : "the default",
+        unset ? "not set" : change ? origin(change) : "the default",
       ];
     }),
   );
