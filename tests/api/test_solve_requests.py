@@ -100,6 +100,7 @@ def test_a_solve_stores_its_options_as_validated(recorded_client) -> None:
     assert answer.status_code == 202, answer.text
     # every option named, those not given at their defaults
     defaults = {"trainer": False, "step_m": None, "v_nodes": None, "w_nodes": None, "u_nodes": None,
-                "reserve_j": None, "max_avg_power_w": None, "target_time_s": None}  # fmt: skip
+                "reserve_j": None, "max_avg_power_w": None, "target_time_s": None,
+                "insights": False}  # fmt: skip
     assert answer.json()["options"] == {**options, **defaults}
     assert queue.jobs == [("solve", answer.json()["id"])]

@@ -65,10 +65,23 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             f"{strongest['from_m'] / 1000:.2f} to {strongest['to_m'] / 1000:.2f} km; climbing "
             f"{summary['climbing_m']:.0f} m, feels like {summary['feels_like_climbing_m']:.0f} m"
         )
+    if solution.insights is not None:
+        print_lines(_insight_lines(solution.insights))
     print_lines(solution.notes, "note: ")
     if args.output:
         print(f"wrote {args.output}")
     return EXIT_OK
+
+
+def _insight_lines(insights: Any) -> list[str]:
+    """Where watts matter most: the km where 1 W more saves the most and the value of W'."""
+    lines = ["where watts matter most (1 W more held over the km saves):"]
+    ends_m = insights.km_end_m
+    for start_m, end_m, saved_s in zip(insights.km_start_m, ends_m, insights.s_per_w, strict=True):
+        lines.append(f"  {start_m / 1000:5.1f}-{end_m / 1000:4.1f} km  {saved_s:6.2f} s per W")
+    start_s = insights.s_per_kj[0]
+    lines.append(f"1 kJ more W' at the start saves {start_s:.2f} s")
+    return lines
 
 
 def _constraint_lines(constraint: dict[str, Any]) -> list[str]:
@@ -206,6 +219,12 @@ def register(commands: Any) -> None:
     solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")
     solve_parser.add_argument("--w-nodes", type=int, help="W' balance nodes (overrides preset)")
     solve_parser.add_argument("--u-nodes", type=int, help="power nodes (overrides preset)")
+    solve_parser.add_argument(
+        "--insights",
+        action="store_true",
+        help="also the seconds saved per extra kJ of W' along the course and per extra watt "
+        "held over each km, from the DP's cost-to-go (the JSON's insights object)",
+    )
     solve_parser.add_argument("--json", action="store_true", help="print the solution JSON")
     solve_parser.add_argument(
         "-o", "--output", metavar="RESULT_JSON", help="write the solution JSON (versioned format)"

@@ -67,6 +67,7 @@ __all__ = [
     "backward_paper",
     "backward_rk4",
     "forward_rk4",
+    "marginal_values",
 ]
 
 INFEASIBLE_S = 1.0e30
@@ -88,13 +89,16 @@ without alpha the tank is the only limit, and the written plan must not empty it
 
 class CoursePieces(NamedTuple):
     """The course pieces of every step (`PreparedCourse`): (N, K) lengths, resistances, ½ρCdA
-    and headwinds, and how many of the K columns each step uses."""
+    and headwinds, how many of the K columns each step uses, and (N) a power added at the
+    pedals on each step that costs no W' (0 for a real ride; the check of
+    `pacinglab.solver.insights` re-solves with ±5 W over one kilometre)."""
 
     length_m: np.ndarray
     resistance_n: np.ndarray
     drag_kg_m: np.ndarray
     headwind_mps: np.ndarray
     count: np.ndarray
+    extra_power_w: np.ndarray
 
 
 class SpeedGrid(NamedTuple):
@@ -211,10 +215,11 @@ def _advance(
 @njit(cache=True)
 def _advance_packed(speed_mps, power_w, step, pieces, rider, numerics):
     """`_advance` over one step, given the step's pieces (`CoursePieces`), the rider
-    (`RiderNumbers`) and the numerics (`Numerics`) as the tuples the kernels carry."""
+    (`RiderNumbers`) and the numerics (`Numerics`) as the tuples the kernels carry; the step's
+    `extra_power_w` moves the bicycle on top of `power_w`."""
     return _advance(
         speed_mps,
-        power_w,
+        power_w + pieces.extra_power_w[step],
         step,
         pieces.length_m,
         pieces.resistance_n,
@@ -469,7 +474,7 @@ def _fill_table(
     hold = (
         speed_mps * (hold_resistance_n[step] + step_drag_kg_m[step] * air * abs(air)) / efficiency
     )
-    table_power_w[n_grid + 1] = max(hold, 0.0)
+    table_power_w[n_grid + 1] = max(hold - pieces.extra_power_w[step], 0.0)
     for n in range(n_grid + 2):
         table_speed_mps[n], table_time_s[n] = _advance_packed(
             speed_mps, table_power_w[n], step, pieces, rider, numerics
@@ -632,6 +637,103 @@ def forward_rk4(
         out_w_j[step + 1] = min(max(w + rate * step_time, 0.0), awc_j)
         out_time_s[step + 1] = out_time_s[step] + step_time
     return n_steps
+
+
+# ---------------------------------------------------------------- marginal values
+
+
+@njit(cache=True)
+def _slope_in_w(cost_s, speed_mps, w_j, grid):
+    """∂J/∂w (s/J) of the bilinear J at (v, w): the centred difference over ±Δw where both lie
+    on the grid, one-sided from below at the top of the grid (a full tank) and from above at
+    its bottom; NaN where J is infeasible on every side."""
+    n_w = cost_s.shape[1]
+    h = grid.w_spacing_j
+    top = (n_w - 1) * h
+    here = _interpolate(cost_s, speed_mps, w_j, grid.v_low_mps, grid.v_spacing_mps, h)
+    below = INFEASIBLE_S
+    above = INFEASIBLE_S
+    if w_j - h >= -1e-9:
+        below = _interpolate(cost_s, speed_mps, w_j - h, grid.v_low_mps, grid.v_spacing_mps, h)
+    if w_j + h <= top + 1e-9:
+        above = _interpolate(cost_s, speed_mps, w_j + h, grid.v_low_mps, grid.v_spacing_mps, h)
+    if below < FEASIBLE_BELOW_S and above < FEASIBLE_BELOW_S:
+        return (above - below) / (2.0 * h)
+    if here < FEASIBLE_BELOW_S and below < FEASIBLE_BELOW_S:
+        return (here - below) / h
+    if here < FEASIBLE_BELOW_S and above < FEASIBLE_BELOW_S:
+        return (above - here) / h
+    return math.nan
+
+
+@njit(cache=True)
+def _step_cost_with_extra(speed_mps, w_j, power_w, extra_w, step, cost_next, grid_next, pieces,
+                          rider, physiology, numerics):  # fmt: skip
+    """Δt·(1 + μ·u) + J_{k+1}(v_{k+1}, w_{k+1}) of power u on step k with `extra_w` more moving
+    the bicycle (Eq. 9) and none of it spent from W' (Eq. 10 at u); INFEASIBLE_S where J_{k+1}
+    is."""
+    p = physiology
+    end_speed, step_time = _advance_packed(speed_mps, power_w + extra_w, step, pieces, rider,
+                                           numerics)  # fmt: skip
+    if end_speed < 0.0:
+        return INFEASIBLE_S
+    rate = energy_rate_from_power_w(power_w, p.cp_w, p.recovery_a, p.recovery_b_w)
+    w_end = min(max(w_j + rate * step_time, 0.0), p.awc_j)
+    future = _interpolate(cost_next, end_speed, w_end, grid_next.v_low_mps,
+                          grid_next.v_spacing_mps, grid_next.w_spacing_j)  # fmt: skip
+    if future >= FEASIBLE_BELOW_S:
+        return INFEASIBLE_S
+    return step_time * (1.0 + numerics.work_weight_s_per_j * power_w) + future
+
+
+@njit(cache=True)
+def marginal_values(
+    cost_s,
+    v_low_mps,
+    v_spacing_mps,
+    w_spacing_j,
+    path_power_w,
+    path_speed_mps,
+    path_w_j,
+    extra_w,
+    pieces,
+    rider,
+    physiology,
+    numerics,
+    out_s_per_j,
+    out_s_per_w,
+):
+    """The marginal values of the DP along its forward path, from the cost-to-go `cost_s` of
+    the backward sweep (N + 1, n_v, n_w) and the path's N powers and N + 1 states.
+
+    `out_s_per_j[k]` = ∂J_k/∂w at (v_k, w_k), s/J (`_slope_in_w`): the value of a joule of W'
+    at edge k with every later choice re-optimised, the co-state λ₃ of the paper's Eq. (20)
+    in the DP's units (negative: more energy, less time).
+
+    `out_s_per_w[k]` = ∂J_k/∂e at (v_k, w_k) for a power e that moves the bicycle on step k
+    at no cost in W', s/W: by the envelope theorem (the later choices re-optimised change J
+    only to second order) it is the derivative of Δt_k·(1 + μ·u_k) + J_{k+1}(v_{k+1}, w_{k+1})
+    at the path's u_k, taken as the centred difference over e = ±`extra_w`; NaN where J_{k+1}
+    is infeasible on both sides."""
+    n_steps = path_power_w.size
+    for step in range(n_steps):
+        grid = SpeedGrid(v_low_mps[step], v_spacing_mps[step], w_spacing_j)
+        speed, w = path_speed_mps[step], path_w_j[step]
+        out_s_per_j[step] = _slope_in_w(cost_s[step], speed, w, grid)
+        grid_next = SpeedGrid(v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
+        u = path_power_w[step]
+        more = _step_cost_with_extra(speed, w, u, extra_w, step, cost_s[step + 1], grid_next,
+                                     pieces, rider, physiology, numerics)  # fmt: skip
+        less = _step_cost_with_extra(speed, w, u, -extra_w, step, cost_s[step + 1], grid_next,
+                                     pieces, rider, physiology, numerics)  # fmt: skip
+        here = _step_cost_with_extra(speed, w, u, 0.0, step, cost_s[step + 1], grid_next,
+                                     pieces, rider, physiology, numerics)  # fmt: skip
+        if more < FEASIBLE_BELOW_S and less < FEASIBLE_BELOW_S:
+            out_s_per_w[step] = (more - less) / (2.0 * extra_w)
+        elif more < FEASIBLE_BELOW_S and here < FEASIBLE_BELOW_S:
+            out_s_per_w[step] = (more - here) / extra_w
+        else:
+            out_s_per_w[step] = math.nan
 
 
 # ---------------------------------------------------------------- the paper's scheme

@@ -22,7 +22,9 @@ The options, in the user's words:
 * the plan's constraints (`pacinglab.solver.solve.solve`): `reserve_j` (finish with at least
   this W' balance, 0 up to the athlete's AWC), `max_avg_power_w` (the fastest plan whose
   average power is at most this) or `target_time_s` (the plan with the least work that
-  finishes within this; not with `max_avg_power_w`).
+  finishes within this; not with `max_avg_power_w`);
+* what the solution carries besides the plan: `insights` (the marginal values of W' and of
+  power along the course, `pacinglab.solver.insights`; false unless asked for).
 
 `solve()` returns the `PacingSolution` with its provenance: the course's identity (id, name,
 length and a SHA-256 fingerprint of its profile), the athlete profile, the options as
@@ -90,6 +92,7 @@ class SolveRequest:
     reserve_j: float | None = None
     max_avg_power_w: float | None = None
     target_time_s: float | None = None
+    insights: bool = False
     course_id: int | None = None
 
     @classmethod
@@ -144,8 +147,11 @@ class SolveRequest:
             if getattr(self, name) is not None:
                 _check_number(name, getattr(self, name))
         _check_number("wheel_inertia_kg_m2", self.wheel_inertia_kg_m2)
-        if not isinstance(self.trainer, bool):
-            raise FieldError(f"trainer = {self.trainer!r} is not true or false", loc=("trainer",))
+        for name in ("trainer", "insights"):
+            if not isinstance(getattr(self, name), bool):
+                raise FieldError(
+                    f"{name} = {getattr(self, name)!r} is not true or false", loc=(name,)
+                )
         if self.preset not in PRESETS:
             raise FieldError(
                 f"preset = {self.preset!r} is not one of {', '.join(PRESETS)}", loc=("preset",)
@@ -303,6 +309,7 @@ class SolveRequest:
             self.physiology,
             conditions=self.conditions,
             progress=progress,
+            insights=self.insights,
             **self.solver_options(),
         )
         return dataclasses.replace(

@@ -30,6 +30,9 @@ counts from the re-plan's start, and `start.elapsed_s` is the time already ridde
 `provenance` (present when the solve came from a `pacinglab.solver.request.SolveRequest`) says
 what was solved, so that the solve can be run again and compared. `constraint` is present only
 when the solve had one (a finish reserve, a cap on the average power or a target time).
+`insights` is present when asked for (`pacinglab.solver.insights`): `distance_m` the N step
+starts and `s_per_kj` the seconds saved per extra kJ of W' available there, `km_start_m` the
+start of each kilometre and `s_per_w` the seconds saved if the rider could hold 1 W more over it.
 `pacinglab solve` adds a `wind` object where a wind is given (`pacinglab.physics.wind`,
 docs/solver.md); `from_dict` ignores it.
 """
@@ -43,6 +46,7 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.physics.splits import at_whole_km
+from pacinglab.solver.insights import Insights
 
 FORMAT_NAME = "pacinglab.solution"
 FORMAT_VERSION = 1
@@ -85,6 +89,7 @@ class PacingSolution:
     compile_s: float = 0.0
     provenance: dict[str, Any] = field(default_factory=dict)
     constraint: dict[str, Any] = field(default_factory=dict)
+    insights: Insights | None = None
 
     def km_splits(self) -> list[KmSplit]:
         """The plan at every whole kilometre after its start, and at the finish.
@@ -139,6 +144,7 @@ class PacingSolution:
             "notes": list(self.notes),
             **({"provenance": dict(self.provenance)} if self.provenance else {}),
             **({"constraint": dict(self.constraint)} if self.constraint else {}),
+            **({"insights": self.insights.to_dict()} if self.insights is not None else {}),
         }
 
     @classmethod
@@ -179,6 +185,11 @@ class PacingSolution:
             compile_s=float(document.get("compile_s") or 0.0),
             provenance=dict(document.get("provenance") or {}),
             constraint=dict(document.get("constraint") or {}),
+            insights=(
+                Insights.from_dict(document["insights"], float(document["distance_m"][-1]))
+                if document.get("insights")
+                else None
+            ),
         )
 
 

@@ -158,7 +158,8 @@ class PreparedCourse:
     `edges_m` (N + 1) are the step edges on the whole course; `piece_*` (N, K) the pieces of
     each step between course points (length, resistance, ½ρCdA, headwind) and `piece_count`
     (N) how many there are; `step_*` (N) their length-weighted means (the paper's single grade
-    per step and the speed-holding power of Eq. 33).
+    per step and the speed-holding power of Eq. 33); `extra_power_w` (N, None: 0) a power that
+    moves the bicycle on each step at no cost in W' (`pacinglab.solver.insights`).
     """
 
     edges_m: np.ndarray
@@ -171,6 +172,7 @@ class PreparedCourse:
     step_drag_kg_m: np.ndarray
     step_headwind_mps: np.ndarray
     wind_ignored: bool
+    extra_power_w: np.ndarray | None = None
 
 
 def _course_edges(course_m: np.ndarray, step_m: float) -> np.ndarray:
@@ -381,6 +383,7 @@ def solve(
     max_avg_power_w: float | None = None,
     target_time_s: float | None = None,
     progress: Callable[[float], None] | None = None,
+    insights: bool = False,
 ) -> PacingSolution:
     """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
 
@@ -403,13 +406,16 @@ def solve(
 
     The last two minimise t_f + μ·W with the multiplier μ found by a bracketing search; they
     cannot be combined with each other.
+
+    `insights`: the solution also carries the marginal values of W' and of power along the
+    plan, read from the cost-to-go (`pacinglab.solver.insights`).
     """
     return solve_with_warm_start(
         course, rider, physiology, conditions=conditions, preset=preset, step_m=step_m,
         v_nodes=v_nodes, w_nodes=w_nodes, u_nodes=u_nodes, v0_mps=v0_mps, w0_j=w0_j,
         from_distance_m=from_distance_m, from_speed_mps=from_speed_mps, reserve_j=reserve_j,
         max_avg_power_w=max_avg_power_w,
-        target_time_s=target_time_s, progress=progress,
+        target_time_s=target_time_s, progress=progress, insights=insights,
     )[0]  # fmt: skip
 
 
@@ -433,6 +439,7 @@ def solve_with_warm_start(
     target_time_s: float | None = None,
     progress: Callable[[float], None] | None = None,
     warm_start: WarmStart | None = None,
+    insights: bool = False,
 ) -> tuple[PacingSolution, WarmStart]:
     """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
     when given, and the `WarmStart` of this solution for the next one."""
@@ -473,6 +480,8 @@ def solve_with_warm_start(
             "fastest_time_s": fastest_s,
         }
     solution = _solution(problem, plan, preset, notes, constraint, started, compile_s)
+    if insights:
+        solution = replace(solution, insights=_insights(problem, plan))
     report(1.0)
     low, spacing = plan.grid_bands
     return solution, WarmStart(plan.path.speed_mps.copy(), low.copy(), spacing.copy())
@@ -862,6 +871,18 @@ def _solution(problem, plan, preset, notes, constraint, started, compile_s) -> P
     )
 
 
+def _insights(problem: _Problem, plan: _Plan) -> Any:
+    """The marginal values along the plan's DP path (`pacinglab.solver.insights`)."""
+    from pacinglab.solver.insights import insights_along
+
+    path, bands, prepared = plan.path, plan.bands, problem.prepared
+    return insights_along(
+        prepared.edges_m, plan.cost, bands.v_low_mps, bands.v_spacing_mps, problem.w_spacing_j,
+        path.power_w, path.speed_mps, path.w_j, _pieces(prepared), problem.bike, problem.athlete,
+        Numerics(problem.grid.max_substep_m, STALL_SPEED_MPS, plan.work_weight_s_per_j),
+    )  # fmt: skip
+
+
 def _paper_powers(grid: SolverGrid) -> np.ndarray:
     return np.linspace(0.0, grid.paper_u_max_w, grid.u_nodes)
 
@@ -1004,6 +1025,11 @@ def _pieces(prepared: PreparedCourse) -> CoursePieces:
         drag_kg_m=prepared.piece_drag_kg_m,
         headwind_mps=prepared.piece_headwind_mps,
         count=prepared.piece_count,
+        extra_power_w=(
+            np.zeros(prepared.piece_count.size)
+            if prepared.extra_power_w is None
+            else prepared.extra_power_w
+        ),
     )
 
 

@@ -49,7 +49,8 @@ def _solve_a_small_course() -> None:
     rider = Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004)
     physiology = Physiology(cp_w=242.0, awc_j=7841.0, alpha_per_s=0.0441)
     for preset in ("default", "paper"):
-        solve(course, rider, physiology, preset=preset, step_m=200.0, v_nodes=4, w_nodes=4)
+        solve(course, rider, physiology, preset=preset, step_m=200.0, v_nodes=4, w_nodes=4,
+              insights=preset == "default")  # fmt: skip
     simulate(course, rider, physiology, constant_power_plan(course, 250.0))
 
 

@@ -31,9 +31,10 @@ class SolveOptions(BaseModel):
     The day (`temperature_c`, wind, trainer), the rider on the day (`max_power_w`,
     `wheel_inertia_kg_m2`), the grid (`preset`: paper, default or fine, the solver's
     `PRESETS`, and its overrides) and the start (`v0_mps`, `w0_j`, `from_distance_m`,
-    `elapsed_s`), and the plan's constraints (`reserve_j`, `max_avg_power_w` or
-    `target_time_s`). Null means not given: the default. Every value is checked when the solve is
-    asked for: a bad one is answered 422, never a failed job.
+    `elapsed_s`), the plan's constraints (`reserve_j`, `max_avg_power_w` or
+    `target_time_s`) and whether the solution carries its `insights`. Null means not given:
+    the default. Every value is checked when the solve is asked for: a bad one is answered
+    422, never a failed job.
     """
 
     model_config = ConfigDict(extra="forbid")
@@ -79,6 +80,11 @@ class SolveOptions(BaseModel):
     )
     target_time_s: float | None = _ranged(
         "target_time_s", None, "the plan with the least work that finishes within this, s"
+    )
+    insights: bool = Field(
+        default=False,
+        description="the solution also carries `insights`: the seconds saved per extra kJ of W' "
+        "at each step start and per extra watt held over each km, from the DP's cost-to-go",
     )
 
 
