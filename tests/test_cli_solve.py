@@ -189,3 +189,24 @@ def test_every_solve_flag_that_changes_the_problem_is_an_api_option() -> None:
     # how the course file is cleaned: the API's is the course's own (`smoothing_m` on upload)
     exempt.add("smoothing_m")
     assert flags - exempt == set(OPTION_NAMES)
+
+
+def test_insights_say_where_a_watt_saves_the_most(cli, course, athlete):
+    code, out, err = cli("solve", "--course", course, "--athlete", athlete, "--insights", "--json")
+    assert code == 0, err
+    document = json.loads(out)
+    insights = document["insights"]
+    assert insights["distance_m"] == document["distance_m"][:-1]
+    assert len(insights["s_per_kj"]) == len(document["power_w"])
+    assert insights["km_start_m"] == [0.0, 1000.0, 2000.0]
+    # the 4 % km is ridden at about half the speed of the flat ones: a watt there pushes with
+    # about twice the force for about twice as long, so it saves the most time
+    flat_before, climb, flat_after = insights["s_per_w"]
+    assert climb > 1.5 * max(flat_before, flat_after) > 0.0
+    code, out, err = cli("solve", "--course", course, "--athlete", athlete, "--insights")
+    assert code == 0, err
+    assert "where watts matter most (1 W more held over the km saves):" in out
+    assert f"\n  {'km 1.0–2.0':<14} {climb:6.2f} s per W\n" in out
+    assert f"1 kJ more W' at the start saves {insights['s_per_kj'][0]:.2f} s" in out
+    code, out, _ = cli("solve", "--course", course, "--athlete", athlete, "--json")
+    assert "insights" not in json.loads(out)

@@ -28,9 +28,9 @@ from pacinglab.solver.insights import dp_time_with_extra_power, km_segments, ste
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.solve import solve
-from plan_courses import PLAN_RIDER, plan_course
 
 from conftest import TABLE_II
+from plan_courses import PLAN_RIDER, plan_course
 
 SUB_14 = Physiology(**TABLE_II[14])
 RELATIVE = 0.05

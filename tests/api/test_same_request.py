@@ -24,6 +24,7 @@ REQUESTS = [
         "max_power_w": 600.0, "wheel_inertia_kg_m2": 0.14, "preset": "default",
         "step_m": 80.0, "v_nodes": 21, "w_nodes": 25, "u_nodes": 25, "v0_mps": 2.0,
         "w0_j": 6_000.0, "from_distance_m": 400.0, "elapsed_s": 45.0, "reserve_j": 1_500.0,
+        "insights": True,
     },
     {"trainer": True, "trainer_resistance_n": 20.0, "preset": "paper", "v0_mps": 0.5},
 ]  # fmt: skip
@@ -98,5 +99,8 @@ def test_the_cli_and_the_api_solve_the_same_problem(
     assert by_api["provenance"]["options"] == by_cli["provenance"]["options"]
     assert by_api["provenance"]["course"]["sha256"] == by_cli["provenance"]["course"]["sha256"]
     assert by_api["start"] == by_cli["start"]
+    assert by_api.get("insights") == by_cli.get("insights")
+    if options.get("insights"):  # from the re-plan point, then every whole km
+        assert by_api["insights"]["km_start_m"] == [400.0, 1000.0]
     # the wind was felt: the course has headings
     assert not any("wind was left out" in note for note in by_api["notes"])

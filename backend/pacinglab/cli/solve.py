@@ -66,7 +66,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             f"{summary['climbing_m']:.0f} m, feels like {summary['feels_like_climbing_m']:.0f} m"
         )
     if solution.insights is not None:
-        print_lines(_insight_lines(solution.insights))
+        print("\n".join(_insight_lines(solution.insights)))
     print_lines(solution.notes, "note: ")
     if args.output:
         print(f"wrote {args.output}")
@@ -78,7 +78,8 @@ def _insight_lines(insights: Any) -> list[str]:
     lines = ["where watts matter most (1 W more held over the km saves):"]
     ends_m = insights.km_end_m
     for start_m, end_m, saved_s in zip(insights.km_start_m, ends_m, insights.s_per_w, strict=True):
-        lines.append(f"  {start_m / 1000:5.1f}-{end_m / 1000:4.1f} km  {saved_s:6.2f} s per W")
+        where = f"km {start_m / 1000:.1f}–{end_m / 1000:.1f}"
+        lines.append(f"  {where:<14} {saved_s:6.2f} s per W")
     start_s = insights.s_per_kj[0]
     lines.append(f"1 kJ more W' at the start saves {start_s:.2f} s")
     return lines
