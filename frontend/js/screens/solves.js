@@ -140,7 +140,12 @@ async function drawAnalysis(area, solve, course, rideId, rideChoice) {
     group.textContent = error.detail;
     return drawAnalysis(area, solve, course, "", rideChoice);
   }
-  const chart = h("div", { class: "chart chart-stack", role: "img", "aria-label": "Elevation, power, speed, W' balance and mode against distance" });
+  const insights = solve.result.insights || null;
+  const chart = h("div", {
+    class: insights ? "chart chart-stack chart-stack-insights" : "chart chart-stack",
+    role: "img",
+    "aria-label": `Elevation${insights ? ", where watts matter most" : ""}, power, speed, W' balance and mode against distance`,
+  });
   area.replaceChildren(h(
     "div",
     null,
@@ -149,12 +154,13 @@ async function drawAnalysis(area, solve, course, rideId, rideChoice) {
     strategies.strategies.flatMap((s) => s.warnings).map((warning) => h("p", { class: "warning-text", role: "note" }, warning)),
     strategies.notes.map((note) => h("p", { class: "hint" }, note)),
     h("h2", null, "The plan"),
+    insights ? insightsKey(insights, solve.result.distance_m[solve.result.distance_m.length - 1] / 1000) : null,
     chart,
     h("h2", null, "Kilometre by kilometre"),
     kmTable(strategies.km_splits),
     comparison ? lostSection(comparison) : null,
   ));
-  await draw(chart, planTraces(solve.result, course, strategies), stackedLayout(course));
+  await draw(chart, planTraces(solve.result, course, strategies), stackedLayout(course, insights));
   if (comparison) await draw(area.querySelector(".chart-lost"), lostTraces(comparison), lostLayout());
 }
 
@@ -404,7 +410,65 @@ function planTraces(result, course, strategies) {
     line(result.w_j.map((w) => w / 1000), km, "y4", "W' balance", "#4c2c92", "kJ", 2),
     ...strategies.strategies.filter((s) => s.name in STRATEGY_STYLE).flatMap((s) => strategyTraces(s, line)),
     ...modeBars.map((bar) => ({ ...bar, legendgroup: "mode" })),
+    ...(result.insights ? [insightsBand(result.insights, km[km.length - 1])] : []),
   ].map((trace) => ({ ...trace, xaxis: "x" }));
+}
+
+// Where watts matter most (the solution's `insights`): one bar per kilometre under the
+// elevation, darker where 1 W more held over that km saves more time.
+const WATT_COLORSCALE = [
+  [0, "#fff7bc"],
+  [0.5, "#fd8d3c"],
+  [1, "#7f2704"],
+];
+
+function wattEnds(insights, finishKm) {
+  const starts = insights.km_start_m.map((d) => d / 1000);
+  return starts.map((start, i) => [start, i + 1 < starts.length ? starts[i + 1] : finishKm]);
+}
+
+function insightsBand(insights, finishKm) {
+  const ends = wattEnds(insights, finishKm);
+  const saved = insights.s_per_w.map((value) => (value === null ? 0 : value));
+  return {
+    x: ends.map(([a, b]) => (a + b) / 2),
+    y: ends.map(() => 1),
+    width: ends.map(([a, b]) => b - a),
+    customdata: saved,
+    yaxis: "y6",
+    type: "bar",
+    name: "Where watts matter most",
+    marker: { color: saved, colorscale: WATT_COLORSCALE, cmin: 0, cmax: Math.max(...saved, 1e-9), line: { width: 0 } },
+    hovertemplate: "1 W more over this km saves %{customdata:.2f} s<extra>Where watts matter most</extra>",
+    showlegend: false,
+  };
+}
+
+// What the band means, in words, with its colour scale and the value of W' at the start.
+function insightsKey(insights, finishKm) {
+  const saved = insights.s_per_w.filter((value) => value !== null);
+  const most = Math.max(...saved);
+  const [from, to] = wattEnds(insights, finishKm)[insights.s_per_w.indexOf(most)];
+  const start = insights.s_per_kj[0];
+  return h(
+    "div",
+    { class: "insights-key" },
+    h(
+      "p",
+      null,
+      h("strong", null, "Where watts matter most. "),
+      "The band under the elevation shows how many seconds the athlete would save by holding 1 watt more over each kilometre: the darker, the more a watt is worth there. ",
+      `A watt is worth most from ${km(1000 * from)} to ${km(1000 * to)} km: ${number(most, 2)} s.`,
+      start === null ? null : ` 1 kJ more W' (anaerobic capacity) at the start would save ${number(start, 1)} s.`,
+    ),
+    h(
+      "p",
+      { class: "insights-scale", "aria-hidden": "true" },
+      h("span", null, "0 s"),
+      h("span", { class: "insights-gradient" }),
+      h("span", null, `${number(most, 2)} s saved per watt`),
+    ),
+  );
 }
 
 // Another strategy (the best constant power, a self-paced ride) on the power, speed and W'
@@ -425,8 +489,17 @@ function strategyTraces(strategy, line) {
   }));
 }
 
-function stackedLayout(course) {
+function stackedLayout(course, insights = null) {
   const axis = (title, domain) => ({ title: { text: title }, domain, zeroline: false, fixedrange: true });
+  const band = insights
+    ? {
+        height: 820,
+        yaxis: { ...axis("Elevation (m)", [0.84, 1]), range: elevationRange(course.elevation_m) },
+        yaxis2: axis("Power (W)", [0.55, 0.75]),
+        // a horizontal label: the band is too thin for an axis title
+        yaxis6: { domain: [0.78, 0.82], fixedrange: true, range: [0, 1], tickvals: [0.5], ticktext: ["s per W"], ticks: "", tickfont: { size: 11 } },
+      }
+    : {};
   return {
     height: 760,
     barmode: "overlay",
@@ -440,6 +513,7 @@ function stackedLayout(course) {
     yaxis3: axis("Speed (km/h)", [0.3, 0.53]),
     yaxis4: axis("W' (kJ)", [0.08, 0.28]),
     yaxis5: { domain: [0, 0.05], showticklabels: false, fixedrange: true, range: [0, 1], title: { text: "Mode" } },
+    ...band,
   };
 }
 
@@ -489,6 +563,13 @@ export async function newSolvePage() {
     select({ name: "athlete_id", label: "Athlete", options: athletes.map((a) => [String(a.id), a.name]), value: given.get("athlete_id") }),
     select({ name: "course_id", label: "Course", options: courses.map((c) => [String(c.id), courseLabel(c)]), value: given.get("course_id") }),
     select({ name: "preset", label: "Preset", options: PRESETS, value: "default" }),
+    select({
+      name: "insights",
+      label: "Where watts matter most",
+      hint: "Also how many seconds 1 W more over each kilometre, and 1 kJ more W', would save along the course.",
+      options: [["false", "No"], ["true", "Yes, show it under the elevation"]],
+      value: "false",
+    }),
     field({ name: "v0_mps", label: "Start speed (m/s)", hint: "Empty: 1 m/s, a rolling start; 0.1 for a standing start.", inputmode: "decimal", width: "short" }),
     h(
       "fieldset",
@@ -503,7 +584,7 @@ export async function newSolvePage() {
     button("Start the solve"),
   );
   onSubmit(form, async (data) => {
-    const options = { preset: data.get("preset"), trainer: data.get("trainer") === "true" };
+    const options = { preset: data.get("preset"), trainer: data.get("trainer") === "true", insights: data.get("insights") === "true" };
     for (const name of NUMBER_OPTIONS) {
       const value = numberOrText(data.get(name));
       if (value !== undefined) options[name] = value;
