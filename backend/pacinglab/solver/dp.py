@@ -40,6 +40,11 @@ Two transition schemes:
   group, or the lowest at or above CP (where Eq. 10 jumps). The kernel evaluates only those,
   about 2·n_v of the n_u powers, and returns exactly the brute-force value function.
 
+The marginal values of a solved plan (`marginal_values`, `pacinglab.solver.insights`) are read
+from the same cost-to-go along the forward path: its slope in w (the co-state λ₃ of Eq. 20)
+and, by the envelope theorem, each step's cost's derivative in a power that moves the bicycle
+at no cost in W' (`CoursePieces.extra_power_w`, 0 in every solve of a real ride).
+
 Infeasible states (the tank empty, the speed below the stall floor, or below a step's speed
 grid) carry the cost `INFEASIBLE_S`, a finite number, so that no NaN can arise.
 """
