@@ -210,3 +210,7 @@ def test_insights_say_where_a_watt_saves_the_most(cli, course, athlete):
     assert f"1 kJ more W' at the start saves {insights['s_per_kj'][0]:.2f} s" in out
     code, out, _ = cli("solve", "--course", course, "--athlete", athlete, "--json")
     assert "insights" not in json.loads(out)
+    code, _, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--insights", "--preset", "paper"
+    )
+    assert code == 2 and "ask for insights with the default or fine preset" in err

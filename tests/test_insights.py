@@ -22,7 +22,7 @@ import json
 import numpy as np
 import pytest
 
-from pacinglab.errors import FieldError
+from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.parameters import Physiology
 from pacinglab.solver.insights import dp_time_with_extra_power, km_segments, step_shares
 from pacinglab.solver.request import SolveRequest
@@ -149,3 +149,9 @@ def test_the_option_is_true_or_false(hilly) -> None:
         SolveRequest.from_options(course, athlete, {"insights": "yes"}).validate()
     request = SolveRequest.from_options(course, athlete, {"insights": True}).validate()
     assert request.options()["insights"] is True
+    # the paper's nearest-node grid has a cost-to-go with steps in W', no slope to read
+    with pytest.raises(FieldError, match="insights = true with preset = 'paper'") as refused:
+        SolveRequest.from_options(course, athlete, {"insights": True, "preset": "paper"}).validate()
+    assert refused.value.loc == ("insights",)
+    with pytest.raises(InputError, match="insights need the default or fine preset"):
+        solve(course, PLAN_RIDER, SUB_14, preset="paper", insights=True)

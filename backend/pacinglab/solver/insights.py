@@ -17,9 +17,10 @@ forward path (v_k, w_k, u_k), in one pass of `pacinglab.solver.dp.marginal_value
   step's cost, Δt_k + J_{k+1}(v_{k+1}, w_{k+1}), at the path's power (the re-optimised later
   choices change J only to second order): a centred difference over ±`EXTRA_POWER_W`.
 
-With a cap on the average power or a target time, J is the cost t + μ·W the plan minimises
-(`pacinglab.solver.solve`), at the multiplier μ found: the values are then in that cost's
-seconds, the bound held by μ rather than searched again.
+The `paper` preset has none: its next state is rounded to the nearest node, so its J has steps
+in w rather than a slope. With a cap on the average power or a target time, J is the cost
+t + μ·W the plan minimises (`pacinglab.solver.solve`), at the multiplier μ found: the values
+are then in that cost's seconds, the bound held by μ rather than searched again.
 
 `dp_time_with_extra_power` and `solve`'s start options are the re-solves the values are
 checked against (finite differences, `tests/test_insights.py`, `benchmarks/bench_insights.py`).
@@ -142,10 +143,10 @@ def insights_along(
     )
     starts, ends = km_segments(edges_m)
     shares = [step_shares(edges_m, a, b) for a, b in zip(starts, ends, strict=True)]
-    saved_per_w = -np.array([float(np.dot(share, s_per_w_step)) for share in shares])
+    saved_per_w = 0.0 - np.array([float(np.dot(share, s_per_w_step)) for share in shares])
     return Insights(
         distance_m=edges_m[:-1].copy(),
-        s_per_kj=-1000.0 * s_per_j,
+        s_per_kj=0.0 - 1000.0 * s_per_j,  # 0.0 - x: no -0.0 where J is flat
         km_start_m=starts,
         km_end_m=ends,
         s_per_w=saved_per_w,

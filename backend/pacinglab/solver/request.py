@@ -156,6 +156,13 @@ class SolveRequest:
             raise FieldError(
                 f"preset = {self.preset!r} is not one of {', '.join(PRESETS)}", loc=("preset",)
             )
+        if self.insights and PRESETS[self.preset].scheme == "paper":
+            raise FieldError(
+                "insights = true with preset = 'paper': the paper's grid rounds each next state "
+                "to the nearest node, so its cost-to-go has steps in W', not a slope to read; "
+                "ask for insights with the default or fine preset",
+                loc=("insights",),
+            )
         if self.step_m is not None:
             _check_number("step_m", self.step_m)
         for name in NODE_OPTIONS:

@@ -450,6 +450,11 @@ def solve_with_warm_start(
         course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes,
         v0_mps if from_speed_mps is None else from_speed_mps, w0_j, from_distance_m, reserve_j,
     )  # fmt: skip
+    if insights and problem.grid.scheme == "paper":
+        raise InputError(
+            "insights need the default or fine preset: the paper's grid rounds each next state "
+            "to the nearest node, so its cost-to-go has steps in W', not a slope to read"
+        )
     if max_avg_power_w is not None and target_time_s is not None:
         raise InputError(
             "give either a cap on the average power or a target time, not both: the first asks "
