@@ -29,6 +29,7 @@ BAD_OPTIONS = [
     ({"max_avg_power_w": 10}, "max_avg_power_w", "max_avg_power_w = 10 is outside 30–2500 W"),
     ({"target_time_s": -60}, "target_time_s", "target_time_s = -60 is outside 10–172800 s"),
     ({"max_avg_power_w": 200, "target_time_s": 600}, "target_time_s", "do not go together"),
+    ({"insights": True, "preset": "paper"}, "insights", "insights = true with preset = 'paper'"),
 ]  # fmt: skip
 
 
