@@ -87,6 +87,7 @@ class Settings(BaseSettings):
     job_queue: str = Field(default="pacinglab", min_length=1, max_length=200)
     broker_visibility_timeout_s: int = Field(default=6 * 3600, gt=0)
     job_lease_s: float = Field(default=60.0, ge=1.0)
+    job_max_attempts: int = Field(default=3, ge=1, le=100)
     reaper_interval_s: float = Field(default=15.0, gt=0.0)
     requeue_after_s: float = Field(default=300.0, gt=0.0)
     blob_sweep_after_s: float = Field(default=600.0, ge=0.0)

@@ -36,19 +36,25 @@ def test_the_task_is_acked_late_and_requeued_when_its_worker_is_lost(app) -> Non
 
 
 def test_the_task_runs_a_job_once_and_takes_over_a_dead_workers_row(app, recorded_runtime) -> None:
-    """Done once, then skipped (the row is done); a row left running by a worker whose lease
-    expired is queued again by the task itself and done; a row that is gone is skipped."""
+    """A task is a wake-up: it runs the queued job whose turn it is (here the oldest, one
+    coach), whichever row it names, and is skipped when none is queued; a row left running by
+    a worker whose lease expired is queued again by its task and done; a row that is gone is
+    skipped."""
     runtime, _ = recorded_runtime
-    first, second = queue_solves(runtime, 2)
+    first, second, third = queue_solves(runtime, 3)
     task = app.tasks[TASK_NAME]
     assert task.apply(args=("solve", first)).get() == f"solve {first} done"
+    claim(runtime, third)  # a live worker runs the third
+    # first is done: its task, delivered again, runs the next queued one
+    assert task.apply(args=("solve", first)).get() == f"solve {second} done"
     assert task.apply(args=("solve", first)).get() == f"solve {first} skipped"
-    claim(runtime, second)
-    alive = task.apply(args=("solve", second)).get()
-    assert alive == f"solve {second} skipped"  # its worker's lease still runs: left alone
-    set_columns(runtime, second, lease_until=utc_now() - timedelta(seconds=1))
-    assert task.apply(args=("solve", second)).get() == f"solve {second} done"
-    assert row(runtime, second).status == "done"
+    alive = task.apply(args=("solve", third)).get()
+    assert alive == f"solve {third} skipped"  # its worker's lease still runs: left alone
+    set_columns(runtime, third, lease_until=utc_now() - timedelta(seconds=1))
+    assert task.apply(args=("solve", third)).get() == f"solve {third} done"
+    assert [row(runtime, solve_id).status for solve_id in (first, second, third)] == ["done"] * 3
+    # one claim each, and the third's two (the live worker's, then the task's after it died)
+    assert [row(runtime, solve_id).attempts for solve_id in (first, second, third)] == [1, 1, 2]
     assert task.apply(args=("solve", 999)).get() == "solve 999 skipped"
 
 
@@ -59,11 +65,11 @@ def test_a_transient_database_error_is_retried_and_a_failure_is_not(
     delays: list[float] = []
     outcomes = iter(["error", "error", "done"])
 
-    def flaky_run_job(context, kind, row_id):
-        calls.append(row_id)
+    def flaky_run_next_job(context):
+        calls.append(7)
         if next(outcomes) == "error":
             raise OperationalError("SELECT 1", {}, Exception("server closed the connection"))
-        return "done"
+        return "solve", 7, "done"
 
     task = app.tasks[TASK_NAME]
     original_retry = task.retry
@@ -72,22 +78,22 @@ def test_a_transient_database_error_is_retried_and_a_failure_is_not(
         delays.append(kwargs["countdown"])
         return original_retry(*args, **kwargs)
 
-    monkeypatch.setattr(celery_queue, "run_job", flaky_run_job)
+    monkeypatch.setattr(celery_queue, "run_next_job", flaky_run_next_job)
     monkeypatch.setattr(task, "retry", recording_retry)
     assert task.apply(args=("solve", 7)).get() == "solve 7 done"
     assert calls == [7, 7, 7]
     assert delays == [RETRY_BASE_S, 2 * RETRY_BASE_S]  # doubled at each retry
 
     calls.clear()
-    monkeypatch.setattr(celery_queue, "run_job", lambda context, kind, row_id: "failed")
+    monkeypatch.setattr(celery_queue, "run_next_job", lambda context: ("solve", 8, "failed"))
     assert task.apply(args=("solve", 8)).get() == "solve 8 failed"  # stored on the row, once
     failing = ValueError("a bug")
 
-    def broken_run_job(context, kind, row_id):
-        calls.append(row_id)
+    def broken_run_next_job(context):
+        calls.append(9)
         raise failing
 
-    monkeypatch.setattr(celery_queue, "run_job", broken_run_job)
+    monkeypatch.setattr(celery_queue, "run_next_job", broken_run_next_job)
     result = task.apply(args=("solve", 9))
     assert result.failed() and result.result is failing and calls == [9]  # not retried
 

@@ -101,3 +101,24 @@ def accept(*, db_session: Session, token: str, password_hash: str) -> User:
     row.accepted_at = utc_now()
     db_session.flush()
     return user
+
+
+def delete_used_and_expired(*, db_session: Session, limit: int) -> int:
+    """Delete at most `limit` invitations that were used and have expired since (the reaper's
+    periodic clean-up; an unused expired one stays, so that its link still says it expired);
+    how many."""
+    ids = list(
+        db_session.scalars(
+            select(AthleteInvitation.id)
+            .where(
+                AthleteInvitation.accepted_at.is_not(None),
+                AthleteInvitation.expires_at <= utc_now(),
+            )
+            .order_by(AthleteInvitation.id)
+            .limit(limit)
+        )
+    )
+    if not ids:
+        return 0
+    result = db_session.execute(delete(AthleteInvitation).where(AthleteInvitation.id.in_(ids)))
+    return int(result.rowcount or 0)

@@ -44,12 +44,18 @@ def _cmd_worker(args: argparse.Namespace) -> int:
         queue,
         interval_s=settings.reaper_interval_s,
         requeue_after_s=settings.requeue_after_s,
+        max_attempts=settings.job_max_attempts,
     )
 
     @worker_ready.connect(weak=False)
     def _start_reaper(**_: Any) -> None:
         # after the pool's processes are forked: the reaper's thread stays in this one
-        reap(session_factory, queue, requeue_after_s=settings.requeue_after_s)
+        reap(
+            session_factory,
+            queue,
+            requeue_after_s=settings.requeue_after_s,
+            max_attempts=settings.job_max_attempts,
+        )
         reaper.start()
 
     @worker_shutdown.connect(weak=False)

@@ -1,10 +1,15 @@
 """Jobs on Celery workers with a Redis broker (`PACINGLAB_BROKER_URL`), behind `JobQueue`.
 
-A task carries only the job's kind and row id. It is idempotent because the row is the source
-of truth: the task re-reads it, claims it only while it is queued (a running row whose
-worker died, its lease expired, is queued again first), and writes a result only over the
-row it is running (`pacinglab.jobs.runner`). So a task delivered twice, or one enqueued again
-by the reaper, does nothing the second time.
+A task carries only the job's kind and row id, and is a wake-up: the worker that receives it
+claims the queued job whose turn it is in the database (`pacinglab.jobs.runner.run_next_job`:
+round-robin across the coaches who asked, the one served least recently first), which need
+not be the row the task names. So 2,000 tasks of one coach ahead of another coach's one in
+Redis do not hold that one back: it is the next job started. There are at least as many
+tasks as queued jobs (one per job, and the reaper's re-sends), each claims at most one job,
+and a claim is one conditional UPDATE, so every job runs once; a task that finds no queued
+job does nothing. Before claiming, the task's own row, if its lease expired (its worker
+died), is queued again, or failed once it has lost its worker `PACINGLAB_JOB_MAX_ATTEMPTS`
+times. A result is written only over the row being run (`pacinglab.jobs.runner`).
 
 - `acks_late` with `task_reject_on_worker_lost`: a task is removed from the broker only once it
   has returned; a worker killed mid-job leaves it to be delivered again.
@@ -26,7 +31,7 @@ from kombu import Queue
 
 from pacinglab.db import job_rows
 from pacinglab.db.engine import make_engine, make_session_factory
-from pacinglab.jobs.runner import JobContext, is_transient, run_job
+from pacinglab.jobs.runner import JobContext, is_transient, run_next_job
 from pacinglab.settings import Settings
 
 logger = logging.getLogger(__name__)
@@ -80,25 +85,30 @@ def _context_of(app: Celery) -> JobContext:
 
 
 def _run_job_task(task: Task, kind: str, row_id: int) -> str:
-    """Run job `kind` on row `row_id` (see the module docstring); returns
-    `"<kind> <id> <outcome>"` for the worker's log, the outcome `skipped` when the row was not
-    there to claim."""
+    """Woken by job `kind` on row `row_id`, run the job whose turn it is (see the module
+    docstring); returns `"<kind> <id> <outcome>"` of the job it ran, for the worker's log, or
+    `"<kind> <row_id> skipped"` when no job was queued."""
     from pacinglab.jobs.reaper import JOB_MODELS
 
     context = _context_of(task.app)
+    settings: Settings = task.app.conf.pacinglab_settings
     try:
         model = dict(JOB_MODELS)[kind]
         with context.session_factory() as db_session:
+            job_rows.fail_exhausted(db_session, model, settings.job_max_attempts, [row_id])
             job_rows.requeue_expired(db_session, model, [row_id])
             db_session.commit()
-        outcome = run_job(context, kind, row_id)
+        ran = run_next_job(context)
     except Exception as error:
         if not is_transient(error):
             raise
         delay_s = min(RETRY_BASE_S * 2**task.request.retries, RETRY_MAX_S)
         logger.warning("job %s %d: database unavailable, retrying in %.0f s", kind, row_id, delay_s)
         raise task.retry(exc=error, countdown=delay_s) from error
-    return f"{kind} {row_id} {outcome or 'skipped'}"
+    if ran is None:
+        return f"{kind} {row_id} skipped"
+    ran_kind, ran_id, outcome = ran
+    return f"{ran_kind} {ran_id} {outcome or 'skipped'}"
 
 
 class CeleryJobQueue:

@@ -9,13 +9,23 @@ asking for one, B's job is at most the second to start (A's, then B's, then A's 
 with n owners waiting each waits at most n - 1 other jobs between two of theirs.
 
 Plain data, no threads and no database: the embedded queue (`pacinglab.jobs.queue`) holds
-one under its lock, and a broker's dispatcher can hold one the same way.
+one under its lock.
+
+The Celery workers share no memory, so their turns are kept in the database instead: each
+user's `jobs_served_at`, written when one of their jobs starts. `turn_order` is the same rule
+read from there: the owner served least recently goes first, and one never served before any
+other (in the rotation above a newcomer waits behind the owners already waiting; either way a
+single job behind a flood of another owner's is at most the second to start). A worker given
+any task claims the first queued job of the first owner in that order
+(`pacinglab.db.job_rows.claim_next`).
 """
 
 from __future__ import annotations
 
 from collections import OrderedDict, deque
-from collections.abc import Hashable
+from collections.abc import Hashable, Iterable
+from dataclasses import dataclass
+from datetime import datetime
 from typing import Generic, TypeVar
 
 Item = TypeVar("Item")
@@ -56,3 +66,27 @@ class RoundRobin(Generic[Item]):
     def owners(self) -> list[Hashable]:
         """The owners with items waiting, in the order of their next turns."""
         return list(self._lines)
+
+
+@dataclass(frozen=True)
+class Waiting:
+    """An owner with jobs waiting: when one of their jobs last started (None: never) and when
+    their oldest waiting job was asked for."""
+
+    owner: Hashable
+    served_at: datetime | None
+    first_waiting_at: datetime
+
+
+def turn_order(waiting: Iterable[Waiting]) -> list[Hashable]:
+    """The owners in the order of their turns: never served first, then the one served least
+    recently; between equals, the one whose oldest job has waited longest."""
+    ordered = sorted(
+        waiting,
+        key=lambda entry: (
+            entry.served_at is not None,
+            entry.served_at or entry.first_waiting_at,
+            entry.first_waiting_at,
+        ),
+    )
+    return [entry.owner for entry in ordered]

@@ -127,6 +127,12 @@ def run_lab_test(context: JobContext, test_id: int) -> str | None:
         db_session.commit()
     if not claimed:
         return None
+    return run_claimed_lab_test(context, test_id)
+
+
+def run_claimed_lab_test(context: JobContext, test_id: int) -> str | None:
+    """Analyse a lab test this worker has claimed (running); its final status, or None when
+    it was deleted meanwhile."""
     try:
         with holding_lease(context, LabTest, test_id), context.session_factory() as db_session:
             result = labtests_service.analyse(
@@ -175,6 +181,12 @@ def run_solve(context: JobContext, solve_id: int) -> str | None:
         db_session.commit()
     if not claimed:
         return None
+    return run_claimed_solve(context, solve_id)
+
+
+def run_claimed_solve(context: JobContext, solve_id: int) -> str | None:
+    """Solve a stored pacing problem this worker has claimed (running); its final status, or
+    None when it was deleted meanwhile."""
     try:
         with holding_lease(context, Solve, solve_id), context.session_factory() as db_session:
             result = solves_service.compute(
@@ -240,6 +252,39 @@ JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
     labtests_service.JOB_KIND: run_lab_test,
     solves_service.JOB_KIND: run_solve,
 }
+
+
+CLAIMED_JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
+    labtests_service.JOB_KIND: run_claimed_lab_test,
+    solves_service.JOB_KIND: run_claimed_solve,
+}
+
+JOB_CLAIMERS = (
+    (
+        labtests_service.JOB_KIND,
+        LabTest,
+        lambda db_session, row_id: labtests_service.claim(db_session=db_session, test_id=row_id),
+    ),
+    (
+        solves_service.JOB_KIND,
+        Solve,
+        lambda db_session, row_id: solves_service.claim(db_session=db_session, solve_id=row_id),
+    ),
+)
+"""Each job kind, its model and the service function that claims one of its rows."""
+
+
+def run_next_job(context: JobContext) -> tuple[str, int, str | None] | None:
+    """Claim the queued job whose turn it is (`job_rows.claim_next`: round-robin across the
+    users who asked, each one's oldest first) and run it; its kind, row id and final status,
+    or None when no job was left to claim."""
+    with context.session_factory() as db_session:
+        claimed = job_rows.claim_next(db_session, JOB_CLAIMERS)
+        db_session.commit()
+    if claimed is None:
+        return None
+    kind, row_id = claimed
+    return kind, row_id, CLAIMED_JOB_FUNCTIONS[kind](context, row_id)
 
 
 def run_job(context: JobContext, kind: str, row_id: int) -> str | None:

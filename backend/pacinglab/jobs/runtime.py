@@ -18,7 +18,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from pacinglab.blobs import BlobStore
 from pacinglab.db.changes import SQLiteChangeWatch, change_watch
 from pacinglab.db.engine import make_engine, make_session_factory
-from pacinglab.db.job_rows import owner_of, requeue_interrupted
+from pacinglab.db.job_rows import DEFAULT_MAX_ATTEMPTS, owner_of, requeue_interrupted
 from pacinglab.jobs.queue import JobQueue, ThreadJobQueue
 from pacinglab.jobs.reaper import Reaper, reap
 from pacinglab.jobs.runner import JobContext, run_job
@@ -100,18 +100,20 @@ def start_runtime(
             blob_store.sweep(db_session, older_than_s=settings.blob_sweep_after_s)
         embedded = isinstance(queue, ThreadJobQueue)
         if embedded and engine.dialect.name == "sqlite":
-            recover_interrupted(session_factory, queue)
+            recover_interrupted(session_factory, queue, max_attempts=settings.job_max_attempts)
         else:
             reap(
                 session_factory,
                 queue,
                 requeue_after_s=0.0 if embedded else settings.requeue_after_s,
+                max_attempts=settings.job_max_attempts,
             )
         runtime.reaper = Reaper(
             session_factory,
             queue,
             interval_s=settings.reaper_interval_s,
             requeue_after_s=settings.requeue_after_s,
+            max_attempts=settings.job_max_attempts,
         ).start()
     return runtime
 
@@ -128,13 +130,21 @@ def job_owner(session_factory: sessionmaker[Session], kind: str, row_id: int) ->
         return owner_of(db_session, model, row_id)
 
 
-def recover_interrupted(session_factory: sessionmaker[Session], job_queue: JobQueue) -> int:
-    """Queue again the lab tests and solves a stopped worker left running, and enqueue every
-    queued one; returns how many jobs were enqueued."""
+def recover_interrupted(
+    session_factory: sessionmaker[Session],
+    job_queue: JobQueue,
+    *,
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS,
+) -> int:
+    """Queue again the lab tests and solves a stopped worker left running (failing those it
+    stopped on `max_attempts` times), and enqueue every queued one; returns how many jobs
+    were enqueued."""
     jobs: list[tuple[str, int]] = []
     with session_factory() as db_session:
         for kind, model in ((labtests_service.JOB_KIND, LabTest), (solves_service.JOB_KIND, Solve)):
-            jobs.extend((kind, row_id) for row_id in requeue_interrupted(db_session, model))
+            jobs.extend(
+                (kind, row_id) for row_id in requeue_interrupted(db_session, model, max_attempts)
+            )
         db_session.commit()
     for kind, row_id in jobs:
         job_queue.enqueue(kind, row_id)

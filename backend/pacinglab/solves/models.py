@@ -20,6 +20,8 @@ class Solve(JobRow, Base):
     one batch request. `progress` runs from 0 to 1 while running. A queued or running solve
     may be cancelled (`status` cancelled); the row stays, without a result.
     `rerun_of_solve_id` names the solve this one solves again (`pacinglab.solves.reruns`).
+    `request_key` is the SHA-256 of the request (`pacinglab.solves.service.request_key`), by
+    which an identical done solve is found; NULL for solves asked for before it existed.
     """
 
     __tablename__ = "solves"
@@ -38,6 +40,7 @@ class Solve(JobRow, Base):
     athlete_profile: Mapped[dict[str, Any]] = mapped_column(JSON)
     progress: Mapped[float] = mapped_column(Float, default=0.0)
     rerun_of_solve_id: Mapped[int | None] = mapped_column(Integer, index=True)
+    request_key: Mapped[str | None] = mapped_column(String(64), index=True)
 
     @property
     def total_time_s(self) -> float | None:

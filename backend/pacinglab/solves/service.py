@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 import uuid
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -101,6 +103,12 @@ def create(
         created_by_id=user.id,
         rerun_of_solve_id=rerun_of_solve_id,
     )
+    row.request_key = request_key(
+        course_id=course.id,
+        course_sha256=course_fingerprint(request.course),
+        athlete_profile=row.athlete_profile,
+        options=row.options,
+    )
     earlier = None
     if rerun_of_solve_id is None:
         earlier = find_reusable(db_session=db_session, user=user, row=row, request=request)
@@ -116,34 +124,82 @@ def create(
     return row
 
 
+def request_key(
+    *,
+    course_id: int,
+    course_sha256: str,
+    athlete_profile: dict[str, Any],
+    options: dict[str, Any],
+    solver_version: str = SOLVER_VERSION,
+) -> str:
+    """The SHA-256 (hex) of a solve's request in canonical JSON (keys sorted, no spaces): the
+    course row and its profile's fingerprint (`course_fingerprint`), the athlete profile
+    snapshot, the options as validated and stored, and the solver version. Two requests with
+    one key solve the same problem (`find_reusable`)."""
+    canonical = json.dumps(
+        {
+            "course_id": course_id,
+            "course_sha256": course_sha256,
+            "athlete_profile": athlete_profile,
+            "options": options,
+            "solver_version": solver_version,
+        },
+        sort_keys=True,
+        separators=(",", ":"),
+        allow_nan=False,
+    )
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
 def find_reusable(
     *, db_session: Session, user: User, row: Solve, request: SolveRequest
 ) -> Solve | None:
     """The newest done solve `user` can see that solved the same problem as the unsaved `row`
     of `request`: the same course row whose profile has the same fingerprint
     (`course_fingerprint`), the same athlete profile snapshot, the same options as validated,
-    and the same solver version (`SOLVER_VERSION`); None when there is none."""
+    and the same solver version (`SOLVER_VERSION`); None when there is none.
+
+    Looked up by `row.request_key` (an indexed column), its result's provenance checked (a
+    solve queued under one solver version may have run under the next). Solves asked for
+    before request keys existed (NULL) are compared column by column, as before."""
+    visible = Solve.athlete_id.in_(athletes_service.visible_athlete_ids(user))
+    fingerprint = course_fingerprint(request.course)
+    if row.request_key is not None:
+        keyed = db_session.scalars(
+            select(Solve)
+            .where(Solve.request_key == row.request_key, Solve.status == "done", visible)
+            .order_by(Solve.id.desc())
+        )
+        for earlier in keyed:
+            if _solved_with(earlier, fingerprint):
+                return earlier
     candidates = db_session.execute(
         select(Solve.id, Solve.options, Solve.athlete_profile)
         .where(
             Solve.course_id == row.course_id,
             Solve.status == "done",
-            Solve.athlete_id.in_(athletes_service.visible_athlete_ids(user)),
+            Solve.request_key.is_(None),
+            visible,
         )
         .order_by(Solve.id.desc())
     ).all()
-    fingerprint = course_fingerprint(request.course)
     for solve_id, options, athlete_profile in candidates:
         if options != row.options or athlete_profile != row.athlete_profile:
             continue
         earlier = db_session.get(Solve, solve_id)
-        provenance = (earlier.result or {}).get("provenance", {}) if earlier else {}
-        if (
-            provenance.get("solver_version") == SOLVER_VERSION
-            and provenance.get("course", {}).get("sha256") == fingerprint
-        ):
+        if earlier is not None and _solved_with(earlier, fingerprint):
             return earlier
     return None
+
+
+def _solved_with(earlier: Solve, fingerprint: str) -> bool:
+    """Whether a done solve's result was computed by this solver version on the course
+    profile of `fingerprint` (its provenance)."""
+    provenance = (earlier.result or {}).get("provenance", {})
+    return (
+        provenance.get("solver_version") == SOLVER_VERSION
+        and provenance.get("course", {}).get("sha256") == fingerprint
+    )
 
 
 def reuse(row: Solve, earlier: Solve) -> None:

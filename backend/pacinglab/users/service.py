@@ -186,6 +186,22 @@ def start_session(
     return row
 
 
+def delete_expired_sessions(*, db_session: Session, limit: int) -> int:
+    """Delete at most `limit` expired browser sessions of any user, oldest expiry first (the
+    reaper's periodic clean-up, in small batches that hold their locks briefly); how many."""
+    expired = (
+        select(BrowserSession.id)
+        .where(BrowserSession.expires_at <= utc_now())
+        .order_by(BrowserSession.expires_at)
+        .limit(limit)
+    )
+    ids = list(db_session.scalars(expired))
+    if not ids:
+        return 0
+    result = db_session.execute(delete(BrowserSession).where(BrowserSession.id.in_(ids)))
+    return int(result.rowcount or 0)
+
+
 def session_user(*, db_session: Session, id_hash: str) -> tuple[User, BrowserSession] | None:
     """The user and the session with this id hash, None when there is none or it expired."""
     found = db_session.execute(
