@@ -364,6 +364,36 @@ def test_two_workers_share_the_queue_and_run_each_job_once(
     assert all(DONE_LINE.search(log) for log in logs)  # both took a share
 
 
+def test_one_worker_serves_a_second_coach_before_the_first_coachs_flood(
+    settings: Settings, runtime: Runtime, workers: Workers
+) -> None:
+    """Coach A asks for 12 solves, then coach B for one, and one worker starts: Redis hands
+    it A's 12 tasks first, but each task is a wake-up that claims the job whose turn it is in
+    the database (round-robin across coaches), so B's solve is the second done, not the 13th;
+    and every job is still done once."""
+    a_ids = submit_solves(runtime, 12, length_m=2_000.0, preset="default", email="a@x.org")
+    (b_id,) = submit_solves(runtime, 1, length_m=2_000.0, preset="default", email="b@x.org")
+    import redis
+
+    assert redis.Redis.from_url(REDIS_URL).llen(settings.job_queue) == 13  # A's tasks first
+    workers.start()
+    solve_ids = [*a_ids, b_id]
+    completed, duplicated = wait_and_record(
+        "none: coach B's 1 solve behind coach A's 12, one worker", solve_ids, runtime, workers
+    )
+    assert (completed, duplicated) == (13, 0)
+    with runtime.session_factory() as db_session:
+        finished = list(
+            db_session.scalars(
+                select(Solve.id).where(Solve.id.in_(solve_ids)).order_by(Solve.finished_at)
+            )
+        )
+    position = finished.index(b_id) + 1
+    print(f"coach B's solve was done as number {position} of {len(finished)}")
+    assert position == 2  # after A's first (both never served: A's job is older), not 13th
+    assert finished[0] == a_ids[0] and finished[2:] == a_ids[1:]  # A's in order
+
+
 CLAIM_LOG = """
 CREATE TABLE claim_log (solve_id integer NOT NULL);
 CREATE FUNCTION log_claim() RETURNS trigger LANGUAGE plpgsql AS $$
