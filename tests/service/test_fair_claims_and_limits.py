@@ -13,7 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 from datetime import UTC, datetime, timedelta
 
 import pytest
-from sqlalchemy import func, select, update
+from sqlalchemy import func, inspect, select, update
 
 from pacinglab.athletes import invitations
 from pacinglab.athletes import service as athletes_service
@@ -459,3 +459,58 @@ def test_the_reaper_loop_removes_expired_sessions(recorded_runtime) -> None:
     finally:
         reaper.stop()
     assert sessions_left(runtime) == [f"{coach.id:08d}{2:056d}"]
+
+
+# --- migration 0006 -------------------------------------------------------------------------
+
+
+def test_0006_keeps_the_rows_of_0005_both_ways(settings: Settings) -> None:
+    """A database of revision 0005 with a coach and a done solve, upgraded: the solve has 0
+    attempts and no request key (so it is matched the old way), the coach was never served;
+    downgraded again, every row is still there (the columns go, not the tables)."""
+    from alembic import command
+    from sqlalchemy import text
+
+    from pacinglab.db import upgrade_database
+    from pacinglab.db.engine import make_engine
+    from pacinglab.db.migrate import alembic_config
+
+    upgrade_database(settings, revision="0005_solve_reruns")
+    engine = make_engine(settings.url)
+    stamp = "2026-12-01 00:00:00+00:00"
+    rows = (
+        "INSERT INTO users (id, email, password_hash, role, created_at) "
+        "VALUES (1, 'c@example.org', 'x', 'coach', :t)",
+        "INSERT INTO blobs (sha256, size_bytes, created_at) VALUES ('ab', 1, :t)",
+        "INSERT INTO courses (id, owner_id, name, filename, blob_sha256, length_m, climbing_m, "
+        "summary, profile, created_at) VALUES (1, 1, 'c', 'c.csv', 'ab', 1000, 10, '{}', '{}', :t)",
+        "INSERT INTO athletes (id, coach_id, name, profile, created_at, updated_at) "
+        "VALUES (1, 1, 'a', '{}', :t, :t)",
+        "INSERT INTO browser_sessions (id, user_id, id_hash, csrf_token, created_at, expires_at) "
+        "VALUES (1, 1, 'h', 'x', :t, :t)",
+        "INSERT INTO solves (id, athlete_id, course_id, options, athlete_profile, progress, "
+        "status, created_by_id, created_at) VALUES (1, 1, 1, '{}', '{}', 1, 'done', 1, :t)",
+    )
+    with engine.begin() as connection:
+        for statement in rows:
+            connection.execute(text(statement), {"t": stamp})
+    engine.dispose()
+    upgrade_database(settings)
+    engine = make_engine(settings.url)
+    with engine.connect() as connection:
+        solve = connection.execute(text("SELECT attempts, request_key FROM solves")).one()
+        assert tuple(solve) == (0, None)
+        served = connection.execute(text("SELECT jobs_served_at FROM users")).scalar_one()
+        assert served is None
+    engine.dispose()
+    command.downgrade(alembic_config(settings.url), "0005_solve_reruns")
+    engine = make_engine(settings.url)
+    with engine.connect() as connection:
+        counts = [
+            connection.execute(text(f"SELECT count(*) FROM {table}")).scalar_one()
+            for table in ("users", "courses", "athletes", "browser_sessions", "solves")
+        ]
+        columns = {column["name"] for column in inspect(connection).get_columns("solves")}
+    engine.dispose()
+    assert counts == [1, 1, 1, 1, 1]
+    assert {"attempts", "request_key"} & columns == set()
