@@ -165,9 +165,7 @@ def claim_next(
                 select(User.id, User.jobs_served_at).where(User.id.in_(owners))
             ).all()
         )
-        waiting = [
-            Waiting(owner, served.get(owner), first_queued[owner]) for owner in first_queued
-        ]
+        waiting = [Waiting(owner, served.get(owner), first_queued[owner]) for owner in first_queued]
         for owner in turn_order(waiting):
             found = _oldest_queued(db_session, claimers, owner)
             if found is None:
@@ -186,23 +184,28 @@ def _oldest_queued(
     claimers: Sequence[tuple[str, Any, Callable[[Session, int], bool]]],
     owner: int | None,
 ) -> tuple[str, Callable[[Session, int], bool], int] | None:
-    """The oldest queued row of `owner`, of any kind, not locked by another claim."""
-    found: list[tuple[datetime, int, str, Callable[[Session, int], bool]]] = []
+    """The oldest queued row of `owner`, of any kind, not locked by another claim; locked
+    (PostgreSQL) for this transaction. Only the row returned is locked: a row locked and then
+    not claimed would make another worker pass it by."""
+    firsts = []
     for kind, model, claim in claimers:
         who = model.created_by_id.is_(None) if owner is None else model.created_by_id == owner
-        row = db_session.execute(
-            select(model.created_at, model.id)
+        first = db_session.scalar(
+            select(func.min(model.created_at)).where(model.status == "queued", who)
+        )
+        if first is not None:
+            firsts.append((first, kind, model, claim, who))
+    for _, kind, model, claim, who in sorted(firsts, key=lambda entry: entry[0]):
+        row_id = db_session.scalar(
+            select(model.id)
             .where(model.status == "queued", who)
             .order_by(model.created_at, model.id)
             .limit(1)
             .with_for_update(skip_locked=True)
-        ).first()
-        if row is not None:
-            found.append((row[0], row[1], kind, claim))
-    if not found:
-        return None
-    _, row_id, kind, claim = min(found, key=lambda item: (item[0], item[1]))
-    return kind, claim, row_id
+        )
+        if row_id is not None:
+            return kind, claim, row_id
+    return None
 
 
 def renew_lease(db_session: Session, model: Any, row_id: int, lease_s: float) -> bool:
