@@ -302,11 +302,23 @@ def test_without_the_lock_postgresql_lets_concurrent_submissions_past(
         pytest.skip("SQLite's single writer serialises the submissions without the lock")
     runtime, _ = recorded_runtime
     coach_with_solves(runtime, "a@x.org", 3)
-    slow_count(monkeypatch)
+    # Every count waits until all 8 have flushed their row, and no submission commits before
+    # all have counted (barriers, not a sleep: on a loaded machine one submission's validation
+    # can outlast another's whole transaction): each counts 3 + its own = 4, none refused.
+    counted = job_rows.queued_count
+    all_flushed, all_counted = threading.Barrier(8), threading.Barrier(8)
+
+    def after_all_flushed(db_session, user_id):
+        all_flushed.wait(30.0)
+        queued = counted(db_session, user_id)
+        all_counted.wait(30.0)
+        return queued
+
+    monkeypatch.setattr(job_rows, "queued_count", after_all_flushed)
     monkeypatch.setattr(job_rows, "lock_user_queue", lambda db_session, user_id: None)
     outcome = submit_at_once(runtime, 8, limit=5)
-    assert outcome["queued"] > 2
-    assert queued_of(runtime) > 5
+    assert outcome == Counter({"queued": 8})
+    assert queued_of(runtime) == 11
 
 
 # --- the request key ------------------------------------------------------------------------
