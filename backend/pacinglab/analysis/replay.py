@@ -140,7 +140,7 @@ def replay_ride(
         if series.altitude_m is None:
             raise InputError("the ride has no elevation channel, so CdA and Crr cannot be fitted")
         fit = virtual_elevation.fit_cda_crr(
-            series.time_s, series.power_w, _speed(series), series.altitude_m, rider
+            series.time_s, series.power_w, speed_channel(series), series.altitude_m, rider
         )
         rider = dataclasses.replace(rider, cda_m2=fit.cda_m2, crr=fit.crr)
 
@@ -209,7 +209,7 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(changes[::2], changes[1::2], strict=True)]
 
 
-def _speed(series: ActivitySeries) -> np.ndarray:
+def speed_channel(series: ActivitySeries) -> np.ndarray:
     """The speed channel, or speed from the distance channel where there is none."""
     if series.speed_mps is not None and np.isfinite(series.speed_mps).any():
         return series.speed_mps
