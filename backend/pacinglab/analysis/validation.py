@@ -34,7 +34,7 @@ accounts for; added in this order, so that they sum to the error with the remain
 - *braking*: where the rider coasts (power ≤ `COAST_POWER_W`) and slows by more than
   `BRAKE_MIN_MPS2` beyond what gravity, rolling and drag explain, the energy lost,
 
-      E_brake = −(η·P·dt − m·g·Δh − m·g·Crr·Δs − ½·ρ·CdA·v̄³·dt − ½·m_eff·(v₁² − v₀²)),
+      E_brake = η·P·dt − m·g·Δh − m·g·Crr·Δs − ½·ρ·CdA·v̄³·dt − ½·m_eff·(v₁² − v₀²),
 
   Δh from the course's cleaned elevation (the one the simulator rides). It is put back into
   the replay as a resisting force E_brake / Δs on the course section where it happened (as
@@ -246,11 +246,13 @@ def validate_ride(
     conditions: Conditions = Conditions(),
     fit_on: str = "alternate-km",
     mass_range_kg: float = MASS_RANGE_KG,
+    fit_cda_crr: bool = True,
 ) -> ValidationReport:
     """Fit on one part, replay per km, take the error apart (module docstring).
 
     `course` is the ride's own course (`pacinglab.io.courses.read_course` of the ride file);
-    `rider` gives the mass and, in trainer mode, the Crr. The conditions' wind is not used:
+    `rider` gives the mass and, in trainer mode or with `fit_cda_crr` False (CdA and Crr
+    known, e.g. from a track session), CdA and Crr; the parts are then only reported apart. The conditions' wind is not used:
     the replay is calm, and the wind is what the report measures.
     """
     if fit_on not in FIT_PARTS:
@@ -265,16 +267,19 @@ def validate_ride(
     trainer = conditions.trainer
     calm = Conditions(trainer=trainer, trainer_resistance_n=conditions.trainer_resistance_n)
     ride = _Ride.of(series, course)
-    part = _parts(ride, course.length_m, None if trainer else fit_on)
+    fitting = fit_cda_crr and not trainer
+    part = _parts(ride, course.length_m, fit_on if fitting else None)
     notes: list[str] = []
 
     fit, wind = None, None
-    if not trainer:
+    if not trainer and series.altitude_m is None:
+        raise InputError("the ride has no elevation channel, so its error cannot be taken apart")
+    if fitting:
         if series.altitude_m is None:
             raise InputError("the ride has no elevation channel, so CdA and Crr cannot be fitted")
         fit = _fit(series, part, rider)
         rider = dataclasses.replace(rider, cda_m2=fit.cda_m2, crr=fit.crr)
-    else:
+    elif trainer:
         notes.append(
             "trainer mode: the trainer's own model (no drag, no push downhill, its constant "
             "resistance) with the athlete's Crr; nothing fitted, every km checked; no wind, "
@@ -297,7 +302,9 @@ def validate_ride(
         moving = ~ride.paused[first : last + 1]
         actual = float(ride.dt[first : last + 1][moving].sum())
         stopped = float(
-            ride.dt[first : last + 1][moving & (ride.speed[first : last + 1] < STOP_SPEED_MPS)].sum()
+            ride.dt[first : last + 1][
+                moving & (ride.speed[first : last + 1] < STOP_SPEED_MPS)
+            ].sum()
         )
         predicted = _replay_km(ride, course, rider, physiology, calm, first, last)
         braking_s = wind_s = 0.0
@@ -344,7 +351,7 @@ def validate_ride(
     sensitivity = {}
     for sign in (-1.0, 1.0):
         heavier = dataclasses.replace(rider, mass_kg=rider.mass_kg + sign * mass_range_kg)
-        if not trainer:
+        if fitting:
             refit = _fit(series, part, heavier)
             heavier = dataclasses.replace(heavier, cda_m2=refit.cda_m2, crr=refit.crr)
         sensitivity[sign] = [
@@ -369,7 +376,7 @@ def validate_ride(
     }
     return ValidationReport(
         mode="trainer" if trainer else "road",
-        fit_on=None if trainer else fit_on,
+        fit_on=fit_on if fitting else None,
         mass_kg=rider.mass_kg,
         cda_m2=rider.cda_m2,
         crr=rider.crr,
@@ -513,14 +520,12 @@ def _braking_j(ride: _Ride, course: Course, rider: Rider) -> np.ndarray:
         & (v0 >= STOP_SPEED_MPS)
         & (v1 < v0)
         & (distance > MIN_PROGRESS_M)
-        & (-residual > rider.effective_mass_kg * BRAKE_MIN_MPS2 * distance)
+        & (residual > rider.effective_mass_kg * BRAKE_MIN_MPS2 * distance)
     )
-    return np.where(braking, -residual, 0.0)
+    return np.where(braking, residual, 0.0)
 
 
-def _braked_course(
-    course: Course, rider: Rider, ride: _Ride, braking_j: np.ndarray
-) -> Course:
+def _braked_course(course: Course, rider: Rider, ride: _Ride, braking_j: np.ndarray) -> Course:
     """The course with each section's brake energy as extra rolling resistance there:
     Crr + E_brake / (Δs·m·g·cos θ)."""
     middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:])
@@ -566,9 +571,7 @@ def _fit_wind(
     windows = _windows(usable, virtual_elevation.WINDOW_S)
     if len(windows) < 6:
         return None, f"{len(windows)} windows of pedalling in the fit part; the wind needs 6"
-    turning = 1.0 - float(
-        np.hypot(np.cos(heading[usable]).mean(), np.sin(heading[usable]).mean())
-    )
+    turning = 1.0 - float(np.hypot(np.cos(heading[usable]).mean(), np.sin(heading[usable]).mean()))
     if turning < MIN_TURNING:
         return None, "the fit part rides in one direction, so wind and CdA cannot be told apart"
     y = np.array([np.nansum(y_step[w]) for w in windows])
@@ -627,7 +630,9 @@ def _summary(
     chosen = [i for i, km in enumerate(kms) if km.part == name and km.predicted_s is not None]
     heavier = [sensitivity[1.0][i] for i in chosen]
     lighter = [sensitivity[-1.0][i] for i in chosen]
-    both = [(h, l) for h, l in zip(heavier, lighter, strict=True) if h is not None and l is not None]
+    both = [
+        (h, l) for h, l in zip(heavier, lighter, strict=True) if h is not None and l is not None
+    ]
     per_kg = sum(h - l for h, l in both) / (2.0 * mass_range_kg) if both else math.nan
     return PartSummary(
         part=name,

@@ -25,6 +25,7 @@ from pacinglab.cli import (
     protocol,
     ride,
     solve,
+    validate,
     whatif,
     worker,
 )
@@ -37,6 +38,7 @@ COMMAND_GROUPS = (
     calibrate,
     courses,
     ride,
+    validate,
     solve,
     whatif,
     plan,
