@@ -730,6 +730,19 @@ def test_the_comparison_s_json_gives_each_km_s_times_powers_and_grade():
     # 250 W for 100 s and 200 W for 125 s: SD 50 W·√(100·125)/225 = 24.8 W (time-weighted)
     assert document.pop("power_sd_w") == pytest.approx([0.0, 50.0 * math.sqrt(12500.0) / 225.0])
     assert document.pop("time_lost_per_km_s") == pytest.approx([0.0, 25.0])
+    # Fig. 10's numbers: 25 s over 2 km; CV = SD over the mean (250·100 + 200·125)/225 W;
+    # VI of the even plan 1; of the ride at most that of its two powers without the 30 s
+    # rolling mean, ((100·250⁴ + 125·200⁴)/225)^¼ / 222.2 = 1.0186, and above 1
+    assert document.pop("mean_time_lost_per_km_s") == pytest.approx(12.5)
+    mean_w = (250.0 * 100.0 + 200.0 * 125.0) / 225.0
+    assert document.pop("power_cv") == pytest.approx(
+        [0.0, 50.0 * math.sqrt(12500.0) / 225.0 / mean_w]
+    )
+    plan_vi, ride_vi = document.pop("variability_index")
+    assert plan_vi == pytest.approx(1.0)
+    assert 1.0 < ride_vi < ((100 * 250.0**4 + 125 * 200.0**4) / 225) ** 0.25 / mean_w
+    assert document.pop("w_left_j") == [None, None]  # neither trace has a W' balance
+    assert document.pop("mode") == "road"
     assert document == {
         "labels": ["plan", "ride"],
         "start_m": 0.0,

@@ -13,9 +13,9 @@ from pacinglab.errors import InputError
 from pacinglab.physics.course import course_from_track
 from pacinglab.physics.parameters import GRAVITY_M_S2, Conditions
 from pacinglab.physics.simulate import PowerPlan, simulate
+from test_replay import PHYSIOLOGY, RIDER, SMOOTHING_M, recorded
 
 from synthetic_rides import simulated_ride
-from test_replay import PHYSIOLOGY, RIDER, SMOOTHING_M, recorded
 from writers import write_fit
 
 WRONG = dataclasses.replace(RIDER, cda_m2=0.40, crr=0.004)
@@ -102,8 +102,10 @@ def test_a_stop_is_counted_as_stopped_time_and_explains_the_error():
         np.concatenate([time_s[~later], stop, time_s[later] + 180.0]),
         np.concatenate([power_w[~later], np.zeros(stop.size), power_w[later]]),
         np.concatenate([speed_mps[~later], np.zeros(stop.size), speed_mps[later]]),
-        np.concatenate([altitude_m[~later], np.full(stop.size, altitude_m[600]), altitude_m[later]]),
-        np.concatenate([distance_m[~later], np.full(stop.size, distance_m[600]), distance_m[later]]),
+        np.concatenate([altitude_m[~later], np.full(stop.size, altitude_m[600]),
+                        altitude_m[later]]),
+        np.concatenate([distance_m[~later], np.full(stop.size, distance_m[600]),
+                        distance_m[later]]),
     )  # fmt: skip
     report = validate_ride(ride, _course(ride), RIDER, PHYSIOLOGY, fit_cda_crr=False)
     # 180 s standing plus the step into it (the 601st second moves from 8 m/s to 0)
@@ -225,7 +227,7 @@ def test_cli_validate_prints_the_table_and_json(cli, tmp_path, athlete):
 
 
 def test_cli_validate_refuses_a_ride_without_power(cli, tmp_path, athlete):
-    time_s, _, speed_mps, altitude_m, distance_m = simulated_ride(RIDER, duration_s=300)
+    time_s, _, _, altitude_m, distance_m = simulated_ride(RIDER, duration_s=300)
     path = write_fit(
         tmp_path / "nopower.fit",
         time_s,

@@ -38,6 +38,12 @@ from pacinglab.text import clock_text
 KM_M = 1000.0
 """The splits of the comparison (m)."""
 
+NP_WINDOW_S = 30
+"""The rolling average of normalised power (s): NP = (mean of the 30 s rolling mean⁴)^¼."""
+
+MODES = ("road", "trainer")
+"""A comparison on the road, or on a trainer (the recorded speed the trainer's virtual one)."""
+
 GRID_M = 100.0
 """Spacing of the common grid for the plots (m), the paper's Δs (Section VII)."""
 
@@ -122,6 +128,13 @@ class RideComparison:
     ride's 100 m mean powers (the paper: 7.2 W lower for the optimum than for Sub 14's ride).
     `notes` say what was done to the rides' data, `warnings` what could not be checked (a ride
     without positions matched to the course by its length only), each led by the ride's label.
+
+    The numbers of the paper's Fig. 10, each a pair (reference, other): `power_cv` the
+    coefficient of variation of the 100 m mean powers (`power_sd_w` over their time-weighted
+    mean), `variability_index` normalised power over average power (NP from the power on a 1 s
+    clock, `NP_WINDOW_S` rolling mean, fourth-power mean; 1.0 for an even ride), and
+    `w_left_j` the W' balance at the finish (Eq. 10; the optimum finishes empty, a self-paced
+    ride that held back does not). `mode` is `road` or `trainer` (`MODES`).
     """
 
     labels: tuple[str, str]
@@ -136,11 +149,34 @@ class RideComparison:
     grid: ComparisonGrid
     notes: tuple[str, ...] = field(default_factory=tuple)
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    power_cv: tuple[float | None, float | None] = (None, None)
+    variability_index: tuple[float | None, float | None] = (None, None)
+    w_left_j: tuple[float | None, float | None] = (None, None)
+    mode: str = "road"
 
     @property
     def time_lost_per_km_s(self) -> np.ndarray:
         """Time lost in each kilometre (s)."""
         return np.array([km.time_lost_s for km in self.kms])
+
+    @property
+    def mean_time_lost_per_km_s(self) -> float:
+        """The total time lost over the compared kilometres (s per km of 1000 m)."""
+        return self.time_difference_s / ((self.end_m - self.start_m) / KM_M)
+
+    def fig10_line(self) -> str:
+        """The paper's Fig. 10 numbers in one line."""
+        reference, other = self.labels
+
+        def pair(values: tuple[float | None, float | None], spec: str) -> str:
+            a, b = (("–" if v is None else format(v, spec)) for v in values)
+            return f"{a} vs {b}"
+
+        return (
+            f"{other} vs {reference} ({self.mode}): {self.mean_time_lost_per_km_s:+.1f} s per km; "
+            f"power CV {pair(self.power_cv, '.3f')}, VI {pair(self.variability_index, '.3f')}; "
+            f"W' left at the finish {pair(self.w_left_j, '.0f')} J"
+        )
 
     def summary_lines(self) -> list[str]:
         """The comparison in a few lines of text."""
@@ -170,6 +206,11 @@ class RideComparison:
             "most_lost_km": self.most_lost_km,
             "kms": [km.to_dict() for km in self.kms],
             "power_sd_w": [_number(value) for value in self.power_sd_w],
+            "mean_time_lost_per_km_s": self.mean_time_lost_per_km_s,
+            "power_cv": [_number(value) for value in self.power_cv],
+            "variability_index": [_number(value) for value in self.variability_index],
+            "w_left_j": [_number(value) for value in self.w_left_j],
+            "mode": self.mode,
             "grid": self.grid.to_dict(),
             "notes": list(self.notes),
             "warnings": list(self.warnings),
@@ -182,6 +223,7 @@ def compare_rides(
     *,
     labels: Sequence[str] = ("optimal", "self-paced"),
     course: Course | None = None,
+    mode: str = "road",
 ) -> RideComparison:
     """Compare two rides of one course over the reference's range (module docstring).
 
@@ -190,8 +232,11 @@ def compare_rides(
     from 12.3 km has its marks at 13.3, 14.3, ... km). `most_lost_km` is the kilometre with the
     largest time lost, the smallest gain when the other ride is faster everywhere. With
     `course`, the grid carries the elevation and the reasons name the terrain (climb, descent
-    or flat, by `reasons.CLIMB_GRADE`).
+    or flat, by `reasons.CLIMB_GRADE`). `mode` (`MODES`) says whether the rides are on the
+    road or on a trainer; it labels the comparison (the rides are mapped before they come here).
     """
+    if mode not in MODES:
+        raise InputError(f"mode {mode!r}? give one of: {', '.join(MODES)}")
     if len(labels) != 2 or not all(isinstance(label, str) and label for label in labels):
         raise InputError("give two labels, one for each ride: (reference, other)")
     label_pair = (str(labels[0]), str(labels[1]))
@@ -302,7 +347,46 @@ def compare_rides(
         ),
         notes=tuple(notes),
         warnings=tuple(warnings),
+        power_cv=(_power_cv(ref_at), _power_cv(other_at)),
+        variability_index=(_variability_index(reference), _variability_index(other)),
+        w_left_j=(_w_left_j(reference), _w_left_j(other)),
+        mode=mode,
     )
+
+
+def _power_cv(ride: GridRide) -> float | None:
+    """The 100 m mean powers' time-weighted standard deviation over their mean."""
+    sd = _power_sd(ride)
+    if sd is None:
+        return None
+    mean = float(np.sum(ride.power_w * ride.cell_s) / np.sum(ride.cell_s))
+    return sd / mean if mean > 0 else None
+
+
+def _variability_index(trace: RideTrace) -> float | None:
+    """Normalised power over average power, from the power on a 1 s clock (module constants).
+
+    The trace's power is constant between its points; each whole second takes the power of
+    the interval its middle falls in. A ride shorter than the rolling window has none.
+    """
+    if trace.power_w is None:
+        return None
+    clock = np.arange(0.5, trace.total_time_s, 1.0) + trace.time_s[0]
+    if clock.size < NP_WINDOW_S:
+        return None
+    index = np.clip(
+        np.searchsorted(trace.time_s, clock, side="right") - 1, 0, trace.power_w.size - 1
+    )
+    power = trace.power_w[index]
+    average = float(power.mean())
+    if average <= 0:
+        return None
+    rolling = np.convolve(power, np.full(NP_WINDOW_S, 1.0 / NP_WINDOW_S), mode="valid")
+    return float(np.mean(rolling**4) ** 0.25) / average
+
+
+def _w_left_j(trace: RideTrace) -> float | None:
+    return None if trace.w_j is None else float(trace.w_j[-1])
 
 
 def _marks(start_m: float, end_m: float, step_m: float) -> np.ndarray:

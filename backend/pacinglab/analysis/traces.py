@@ -3,6 +3,7 @@ a recording, and the same ride on a common distance grid (`GridRide`) for the co
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -120,6 +121,7 @@ class RideTrace:
         *,
         physiology: Physiology | None = None,
         w0_j: float | None = None,
+        trainer: bool = False,
     ) -> RideTrace:
         """A recorded ride of `course`, mapped onto it by distance.
 
@@ -138,8 +140,22 @@ class RideTrace:
         Eq. (10) exactly for that piecewise-constant power, from `w0_j` (AWC when None), capped
         at AWC and not clipped at 0 (a negative balance means the ride held more than the
         model allows); a pause refills it at the 0 W rate, CP − b.
+
+        `trainer`: a ride on a trainer, whose speed and distance are the trainer's virtual
+        ones (no wind, no braking); it is mapped onto the course by its distance channel, and
+        its positions (virtual, or none) are not checked against the course's.
         """
-        warnings = _check_follows(series, course)
+        notes = []
+        virtual = series.distance_m is not None and np.isfinite(series.distance_m).sum() >= 2
+        if trainer and virtual:
+            series = dataclasses.replace(series, latitude_deg=None, longitude_deg=None)
+            notes.append(
+                "trainer mode: mapped onto the course by the trainer's own distance (its "
+                "virtual speed); positions not used"
+            )
+            warnings: tuple[str, ...] = ()
+        else:
+            warnings = _check_follows(series, course)
         _check_coverage(series, course)
         start_m = float(course.distance_m[0])
         along_m = start_m + distance_along(series, course.length_m)
@@ -151,7 +167,6 @@ class RideTrace:
             power = np.nan_to_num(np.asarray(series.power_w[1:], dtype=np.float64), nan=0.0)
             power = np.maximum(np.where(paused, 0.0, power), 0.0)
         w_j = None
-        notes = []
         if physiology is not None and power is None:
             notes.append("the ride has no power, so its W' balance is unknown")
         elif physiology is not None:

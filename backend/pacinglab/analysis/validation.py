@@ -91,6 +91,11 @@ BRAKE_MIN_MPS2 = 0.3
 """A coasting rider slowing by more than this beyond gravity, rolling and drag is braking; the
 1 Hz speed and the cleaned elevation explain less than this on a steady coast."""
 
+BRAKE_SCALES = (1.0, 0.5, 0.25)
+"""Shares of a kilometre's brake energy tried in turn: where the model reaches a hairpin
+slower than the rider did, the whole of the rider's braking stops it dead, so less is put
+back, and the report says how much (`ValidationKm.braking_used`)."""
+
 MASS_RANGE_KG = 5.0
 """The mass of rider and bike is known to about this (kg): a bathroom scale and a guessed
 bike, bottles, clothes."""
@@ -126,7 +131,9 @@ class WindFit:
 class ValidationKm:
     """One kilometre (the last may be shorter): its part, actual and predicted time (s), and
     the parts of the error (s, the sign of the error they account for). `predicted_s` is None
-    where the calm replay stalls; such kilometres are left out of every total."""
+    where the calm replay stalls; such kilometres are left out of every total. `braking_j` is
+    the brake energy found in the kilometre, `braking_used` the share of it put back into the
+    replay (`BRAKE_SCALES`: less where the whole of it stalls the model)."""
 
     number: int
     start_m: float
@@ -138,6 +145,7 @@ class ValidationKm:
     braking_s: float
     wind_s: float
     braking_j: float
+    braking_used: float = 1.0
 
     @property
     def error_s(self) -> float | None:
@@ -252,8 +260,8 @@ def validate_ride(
 
     `course` is the ride's own course (`pacinglab.io.courses.read_course` of the ride file);
     `rider` gives the mass and, in trainer mode or with `fit_cda_crr` False (CdA and Crr
-    known, e.g. from a track session), CdA and Crr; the parts are then only reported apart. The conditions' wind is not used:
-    the replay is calm, and the wind is what the report measures.
+    known, e.g. from a track session), CdA and Crr; every km is then checked. The conditions'
+    wind is not used: the replay is calm, and the wind is what the report measures.
     """
     if fit_on not in FIT_PARTS:
         raise InputError(f"fit on {fit_on!r}? give one of: {', '.join(FIT_PARTS)}")
@@ -287,7 +295,9 @@ def validate_ride(
         )
 
     braking_j = np.zeros(ride.dt.size) if trainer else _braking_j(ride, course, rider)
-    braked = _braked_course(course, rider, ride, braking_j)
+    braked = {
+        scale: _braked_course(course, rider, ride, scale * braking_j) for scale in BRAKE_SCALES
+    }
     if not trainer and course.heading_deg is not None:
         wind, why = _fit_wind(series, ride, course, part, rider)
         if wind is None:
@@ -307,21 +317,23 @@ def validate_ride(
             ].sum()
         )
         predicted = _replay_km(ride, course, rider, physiology, calm, first, last)
-        braking_s = wind_s = 0.0
+        braking_s = wind_s = used = 0.0
         if predicted is not None and not trainer:
-            with_brakes = _replay_km(ride, braked, rider, physiology, calm, first, last)
-            if with_brakes is not None:
-                braking_s = predicted - with_brakes
-                if wind is not None:
-                    windy = dataclasses.replace(
-                        calm, wind_speed_mps=wind.speed_mps, wind_from_deg=wind.from_deg
-                    )
-                    windy_rider = dataclasses.replace(rider, cda_m2=wind.cda_m2)
-                    with_wind = _replay_km(
-                        ride, braked, windy_rider, physiology, windy, first, last
-                    )
-                    if with_wind is not None:
-                        wind_s = with_brakes - with_wind
+            for scale in BRAKE_SCALES if braking_j[first : last + 1].any() else (1.0,):
+                with_brakes = _replay_km(ride, braked[scale], rider, physiology, calm, first, last)
+                if with_brakes is not None:
+                    braking_s, used = predicted - with_brakes, scale
+                    break
+            if used and wind is not None:
+                windy = dataclasses.replace(
+                    calm, wind_speed_mps=wind.speed_mps, wind_from_deg=wind.from_deg
+                )
+                windy_rider = dataclasses.replace(rider, cda_m2=wind.cda_m2)
+                with_wind = _replay_km(
+                    ride, braked[used], windy_rider, physiology, windy, first, last
+                )
+                if with_wind is not None:
+                    wind_s = with_brakes - with_wind
         kms.append(
             ValidationKm(
                 number=number,
@@ -334,13 +346,22 @@ def validate_ride(
                 braking_s=braking_s,
                 wind_s=wind_s,
                 braking_j=float(braking_j[first : last + 1].sum()),
+                braking_used=used,
             )
+        )
+    reduced = [km for km in kms if km.predicted_s is not None and km.braking_used < 1.0
+               and km.braking_j > 0]  # fmt: skip
+    if reduced:
+        notes.append(
+            f"in {len(reduced)} km the whole of the brake energy found stalls the model (it "
+            "reaches the corner slower than the rider did): part of it, or none, was put back, "
+            "so braking is underestimated there"
         )
     stalled = sum(km.predicted_s is None for km in kms)
     if stalled:
         notes.append(
-            f"the replay stalls in {stalled} of {len(kms)} km (the recorded power cannot hold "
-            "the speed on a climb at this mass): they are left out of the totals"
+            f"the replay stalls in {stalled} of {len(kms)} km (the recorded power, or a dropout of "
+            "it, cannot hold the speed on a climb at this mass): they are left out of the totals"
         )
     if not any(km.part == CHECK and km.predicted_s is not None for km in kms):
         raise InputError(
@@ -428,17 +449,14 @@ def _parts(ride: _Ride, length_m: float, fit_on: str | None) -> np.ndarray:
     middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:]) - ride.along_m[0]
     if fit_on is None:
         return np.full(middle.size, CHECK)
-    if fit_on == "first-half":
-        in_fit = middle < 0.5 * length_m
-    else:
-        in_fit = _km_index(ride) % 2 == 0
+    in_fit = middle < 0.5 * length_m if fit_on == "first-half" else _km_index(ride) % 2 == 0
     return np.where(in_fit, FIT, CHECK)
 
 
 def _km_index(ride: _Ride) -> np.ndarray:
     """Each recording step's kilometre (0-based), by the distance at its middle."""
     middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:]) - ride.along_m[0]
-    last = max(int(math.ceil((ride.along_m[-1] - ride.along_m[0]) / KM_M)) - 1, 0)
+    last = max((math.ceil((ride.along_m[-1] - ride.along_m[0]) / KM_M)) - 1, 0)
     return np.minimum((middle // KM_M).astype(int), last)
 
 
@@ -478,7 +496,38 @@ def _replay_km(
     first: int,
     last: int,
 ) -> float | None:
-    """The simulator's time over recording steps first..last (s), None if it stalls."""
+    """The simulator's time over recording steps first..last (s), None if it stalls.
+
+    The steps are ridden in runs between stops (steps slower than `STOP_SPEED_MPS` or paused),
+    each from the recorded speed at its start: the model cannot know that the rider will stop,
+    and a stop's time is the stops' part of the error, not the model's. A run after a stop
+    starts at the speed of its first step (the recorded speed at its start is the stop's)."""
+    moving = ~ride.paused[first : last + 1] & (ride.speed[first : last + 1] >= STOP_SPEED_MPS)
+    total_s = 0.0
+    for run_first, run_last in _runs(moving):
+        start = first + run_first
+        v0 = ride.sample_speed[start] if run_first == 0 else ride.speed[start]
+        ridden = _ride_steps(
+            ride, course, rider, physiology, conditions, start, first + run_last, float(v0)
+        )
+        if ridden is None:
+            return None
+        total_s += ridden
+    return total_s
+
+
+def _ride_steps(
+    ride: _Ride,
+    course: Course,
+    rider: Rider,
+    physiology: Physiology,
+    conditions: Conditions,
+    first: int,
+    last: int,
+    v0_mps: float,
+) -> float | None:
+    """The simulator's time over consecutive moving steps first..last from `v0_mps` (at least
+    1 m/s, a rolling start) (s), None if it stalls."""
     steps = np.arange(first, last + 1)
     kept = steps[ride.progress[steps] > MIN_PROGRESS_M]
     start_m, end_m = float(ride.along_m[first]), float(ride.along_m[last + 1])
@@ -486,17 +535,23 @@ def _replay_km(
         return 0.0
     edges = np.concatenate(([start_m], ride.along_m[kept + 1])) - start_m
     edges[-1] = end_m - start_m
-    power = np.where(ride.paused[kept], 0.0, ride.power[kept])
     result = simulate(
         course_section(course, start_m, end_m),
         rider,
         physiology,
-        PowerPlan(distance_m=edges, power_w=power),
+        PowerPlan(distance_m=edges, power_w=ride.power[kept]),
         conditions=conditions,
-        v0_mps=max(float(ride.sample_speed[first]), 1.0),
+        v0_mps=max(v0_mps, 1.0),
         enforce_power_limit=False,
     )
     return None if result.stalled_at_m is not None else float(result.total_time_s)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True values."""
+    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
+    changes = np.flatnonzero(np.diff(padded))
+    return [(int(a), int(b) - 1) for a, b in zip(changes[::2], changes[1::2], strict=True)]
 
 
 def _braking_j(ride: _Ride, course: Course, rider: Rider) -> np.ndarray:
@@ -630,10 +685,9 @@ def _summary(
     chosen = [i for i, km in enumerate(kms) if km.part == name and km.predicted_s is not None]
     heavier = [sensitivity[1.0][i] for i in chosen]
     lighter = [sensitivity[-1.0][i] for i in chosen]
-    both = [
-        (h, l) for h, l in zip(heavier, lighter, strict=True) if h is not None and l is not None
-    ]
-    per_kg = sum(h - l for h, l in both) / (2.0 * mass_range_kg) if both else math.nan
+    pairs = zip(heavier, lighter, strict=True)
+    both = [(up, down) for up, down in pairs if up is not None and down is not None]
+    per_kg = sum(up - down for up, down in both) / (2.0 * mass_range_kg) if both else math.nan
     return PartSummary(
         part=name,
         kms=len(chosen),

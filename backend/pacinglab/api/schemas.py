@@ -90,6 +90,21 @@ class RideComparisonRead(BaseModel):
     most_lost_km: int
     kms: list[dict[str, Any]]
     power_sd_w: list[float | None]
+    mean_time_lost_per_km_s: float | None = Field(
+        default=None, description="Total time lost over the compared km, per km (Fig. 10)."
+    )
+    power_cv: list[float | None] = Field(
+        default_factory=list,
+        description="Coefficient of variation of each ride's 100 m mean powers (plan, ride).",
+    )
+    variability_index: list[float | None] = Field(
+        default_factory=list,
+        description="Normalised over average power of each ride (1.0 for an even ride).",
+    )
+    w_left_j: list[float | None] = Field(
+        default_factory=list, description="W' balance of each ride at the finish (Eq. 10)."
+    )
+    mode: str = Field(default="road", description="road, or trainer (the solve's trainer option).")
     grid: dict[str, Any]
     notes: list[str]
     warnings: list[str]

@@ -120,8 +120,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     request = ride_request(args, course)
     rider, physiology, conditions = request.rider, request.physiology, request.conditions
     recorded = None
+    mode = "trainer" if conditions.trainer else "road"
     if args.ride:
-        recorded = RideTrace.from_recording(read_activity(args.ride), course, physiology=physiology)
+        recorded = RideTrace.from_recording(
+            read_activity(args.ride), course, physiology=physiology, trainer=conditions.trainer
+        )
     optimal = request.solve()
     constant = best_constant_power(course, rider, physiology, conditions=conditions)
     reference = RideTrace.from_solution(optimal)
@@ -131,11 +134,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             RideTrace.from_simulation(constant.simulation),
             labels=("optimal", "constant-power"),
             course=course,
+            mode=mode,
         )
     }
     if recorded is not None:
         comparisons["self-paced"] = compare_rides(
-            reference, recorded, labels=("optimal", "self-paced"), course=course
+            reference, recorded, labels=("optimal", "self-paced"), course=course, mode=mode
         )
     if args.json:
         print_json(
@@ -154,6 +158,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     for name, comparison in comparisons.items():
         print(f"\n{name} against the optimal:")
         print_lines(comparison.summary_lines())
+        print_lines([comparison.fig10_line()])
     return EXIT_OK
 
 
@@ -215,7 +220,8 @@ def register(commands: Any) -> None:
         commands,
         "compare",
         "The optimal plan against the best constant power and, with --ride, a self-paced ride on "
-        "the same course: the time lost per km and why (the paper's Fig. 10).",
+        "the same course: the time lost per km and why, power variability and W' left at the "
+        "finish (the paper's Fig. 10); --trainer for a trainer ride, mapped by its distance.",
         "pacinglab compare --course stage.gpx --athlete athlete.json --ride my-ride.fit",
         _cmd_compare,
     )

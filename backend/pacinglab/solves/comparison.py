@@ -54,9 +54,19 @@ def compare_with_ride(
     )
     solution = PacingSolution.from_dict(solve.result, source=f"the result of solve {solve_id}")
     comparison = compare_rides(
-        RideTrace.from_solution(solution), recorded, labels=LABELS, course=course
+        RideTrace.from_solution(solution),
+        recorded,
+        labels=LABELS,
+        course=course,
+        mode="trainer" if on_trainer(solve) else "road",
     )
     return comparison.to_dict()
+
+
+def on_trainer(solve: Solve) -> bool:
+    """Whether the solve was solved for a trainer (its `trainer` option): a ride compared with
+    it is then a trainer ride, mapped onto the course by the trainer's distance."""
+    return bool((solve.options or {}).get("trainer", False))
 
 
 def recorded_ride(
@@ -85,7 +95,9 @@ def recorded_ride(
     profile = parse_athlete(solve.athlete_profile, source=f"athlete profile of solve {solve.id}")
     series = read_activity_bytes(blob_store.read(test.blob_sha256), test.filename)
     try:
-        return RideTrace.from_recording(series, course, physiology=physiology_of(profile))
+        return RideTrace.from_recording(
+            series, course, physiology=physiology_of(profile), trainer=on_trainer(solve)
+        )
     except InputError as error:
         raise InputError(
             f"lab test {ride_test_id} ({test.filename}) is not a ride of course "
