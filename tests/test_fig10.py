@@ -1,0 +1,87 @@
+"""The paper's Fig. 10 numbers for a ride on its own course (`pacinglab compare --course RIDE
+--ride RIDE`): time lost per km against the optimum, power variability, W' left at the finish,
+on the road and in trainer mode."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pacinglab.analysis.traces import RideTrace
+from pacinglab.errors import InputError
+
+from course_rides import COURSE, SUB_14, recorded_ride, ride_distance_m
+from synthetic_rides import simulated_ride
+from test_replay import RIDER
+from writers import write_fit
+
+
+def _ride_file(tmp_path):
+    """20 minutes of the model's own ride (30 s steps of 180-400 W) on rolling waves."""
+    time_s, power_w, speed_mps, altitude_m, distance_m = simulated_ride(RIDER, duration_s=1200)
+    return write_fit(
+        tmp_path / "ride.fit",
+        time_s,
+        power_w,
+        latitude_deg=np.zeros_like(distance_m),
+        longitude_deg=distance_m / 111_319.490793,
+        altitude_m=altitude_m,
+        speed_mps=speed_mps,
+        distance_m=distance_m,
+    ), power_w
+
+
+STRONG = {"cp_w": 300.0, "awc_j": 20_000.0, "mass_kg": 70.0, "bike_mass_kg": 8.0,
+          "cda_m2": 0.30, "crr": 0.005}  # fmt: skip
+"""The ride's own rider (78 kg, CdA 0.30, Crr 0.005), strong enough that its uneven 290 W
+average is below what the optimum of CP 300 W and 20 kJ of W' rides."""
+
+
+@pytest.mark.parametrize("trainer", [False, True])
+def test_a_ride_on_its_own_course_gives_the_fig10_numbers(cli, tmp_path, trainer):
+    path, power_w = _ride_file(tmp_path)
+    athlete = tmp_path / "athlete.json"
+    athlete.write_text(json.dumps(STRONG))
+    flags = ["--trainer"] if trainer else []
+    code, out, err = cli(
+        "compare", "--course", path, "--athlete", athlete, "--ride", path, "--preset", "paper",
+        "--json", *flags,
+    )  # fmt: skip
+    assert code == 0, err
+    self_paced = json.loads(out)["comparisons"]["self-paced"]
+    assert self_paced["mode"] == ("trainer" if trainer else "road")
+    # the optimum is faster, by the mean loss per km times the km
+    km = (self_paced["end_m"] - self_paced["start_m"]) / 1000.0
+    assert self_paced["time_difference_s"] > 0
+    assert self_paced["mean_time_lost_per_km_s"] * km == pytest.approx(
+        self_paced["time_difference_s"]
+    )
+    # the ride's power steps every 30 s between 180 and 400 W: its VI is above 1 and at most
+    # that of the steps themselves without the 30 s rolling mean, (mean P⁴)^¼ / mean P
+    steps = power_w[1:]
+    bound = float(np.mean(steps**4) ** 0.25 / steps.mean())
+    assert 1.0 < self_paced["variability_index"][1] <= bound + 1e-9
+    # 100 m means of the power vary less than the power itself (the law of total variance):
+    # 0 < CV ≤ SD/mean of the 1 s powers
+    assert 0.0 < self_paced["power_cv"][1] <= float(steps.std() / steps.mean()) + 1e-9
+    # the optimum ends within 10 % of empty (paper grid)
+    assert self_paced["w_left_j"][0] < 0.1 * STRONG["awc_j"]
+    code, out, err = cli(
+        "compare", "--course", path, "--athlete", athlete, "--ride", path, "--preset", "paper",
+        *flags,
+    )  # fmt: skip
+    assert code == 0, err
+    assert "s per km; power CV" in out and "W' left at the finish" in out
+
+
+def test_trainer_mode_maps_a_ride_with_virtual_positions_by_its_distance():
+    # 5 km north of the course: on the road the positions refuse it, on a trainer its own
+    # distance maps it, and its time is the ride's
+    moved = recorded_ride(COURSE, north_m=5_000.0)
+    with_distance = type(moved)(**{**moved.__dict__, "distance_m": ride_distance_m(moved)})
+    with pytest.raises(InputError, match="does not follow the course"):
+        RideTrace.from_recording(with_distance, COURSE, physiology=SUB_14)
+    trace = RideTrace.from_recording(with_distance, COURSE, physiology=SUB_14, trainer=True)
+    assert trace.warnings == ()
+    assert any("trainer mode" in note for note in trace.notes)
+    assert trace.total_time_s == pytest.approx(moved.time_s[-1], abs=1.0)
