@@ -9,10 +9,10 @@ import pytest
 
 from pacinglab.analysis.traces import RideTrace
 from pacinglab.errors import InputError
+from test_replay import RIDER
 
 from course_rides import COURSE, SUB_14, recorded_ride, ride_distance_m
 from synthetic_rides import simulated_ride
-from test_replay import RIDER
 from writers import write_fit
 
 
