@@ -52,6 +52,7 @@ def _row(name: str, report) -> str:
         clock_text(check.actual_s),
         clock_text(check.predicted_s),
         f"{check.error_s:+.0f} s ({check.error_pct:+.1f} %)",
+        f"{check.moving_error_pct:+.1f} %",
         f"{check.stops_s:+.0f} s ({_pct(check.stops_s, check.error_s)})",
         f"{check.braking_s:+.0f} s ({_pct(check.braking_s, check.error_s)})",
         wind,
@@ -87,9 +88,9 @@ def main() -> int:
         return 2
     rider = Rider(mass_kg=args.mass_kg, cda_m2=0.32, crr=0.004)
     summary = [
-        "| ride | km checked | CdA m² / Crr | actual | predicted | error | stops | braking "
-        "| wind | mass | unexplained |",
-        "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| ride | km checked | CdA m² / Crr | actual | predicted | error | error on moving time "
+        "| stops | braking | wind | mass | unexplained |",
+        "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     details, skipped = [], []
     started = time.perf_counter()
@@ -99,9 +100,7 @@ def main() -> int:
             if series.power_w is None:
                 skipped.append(f"{path.name}: no power")
                 continue
-            report = validate_ride(
-                series, read_course(path), rider, PHYSIOLOGY, fit_on=args.fit_on
-            )
+            report = validate_ride(series, read_course(path), rider, PHYSIOLOGY, fit_on=args.fit_on)
         except InputError as error:
             skipped.append(f"{path.name}: {error}")
             continue

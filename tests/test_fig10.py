@@ -85,3 +85,54 @@ def test_trainer_mode_maps_a_ride_with_virtual_positions_by_its_distance():
     assert trace.warnings == ()
     assert any("trainer mode" in note for note in trace.notes)
     assert trace.total_time_s == pytest.approx(moved.time_s[-1], abs=1.0)
+
+
+def test_a_self_paced_trainer_ride_has_the_shape_of_the_paper_s_fig10(cli, tmp_path, athlete):
+    # The paper's CompuTrainer ride (34:08 against 27:41): an uneven ride that went out hard,
+    # rode below CP after, and finished with W' refilled, where the optimum finishes empty.
+    # Here: Sub 14 (CP 242 W) at 300 W for the first km, 225 W after, on the trainer (the
+    # simulator in trainer mode), recorded at 1 Hz with the trainer's distance, no positions.
+    from pacinglab.physics.parameters import Conditions, Rider
+    from pacinglab.physics.simulate import PowerPlan, simulate
+
+    from course_rides import write_course
+
+    rider = Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004)  # the athlete fixture's 62 + 8 kg
+    plan = PowerPlan(distance_m=np.array([0.0, 1000.0, COURSE.length_m]),
+                     power_w=np.array([300.0, 225.0]))  # fmt: skip
+    ridden = simulate(COURSE, rider, SUB_14, plan, conditions=Conditions(trainer=True))
+    time_s = np.arange(0.0, np.floor(ridden.total_time_s) + 1.0)
+    time_s = np.append(time_s, ridden.total_time_s) if time_s[-1] < ridden.total_time_s else time_s
+    distance_m = np.interp(time_s, ridden.time_s, ridden.distance_m)
+    middle = np.concatenate(([0.0], 0.5 * (distance_m[1:] + distance_m[:-1])))
+    ride = write_fit(
+        tmp_path / "trainer.fit",
+        time_s,
+        np.where(middle < 1000.0, 300.0, 225.0),
+        distance_m=distance_m,
+        speed_mps=np.interp(time_s, ridden.time_s, ridden.speed_mps),
+    )
+    course = write_course(tmp_path / "winding.geojson")
+    code, out, err = cli(
+        "compare", "--course", course, "--athlete", athlete, "--ride", ride, "--trainer",
+        "--preset", "paper", "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    fig10 = json.loads(out)["comparisons"]["self-paced"]
+    assert fig10["mode"] == "trainer"
+    awc_j = SUB_14.awc_j
+    plan_left, ride_left = fig10["w_left_j"]
+    # the optimum finishes (nearly) empty; the ride drained at 300 − CP for the first km and
+    # refilled at CP − (a·225 + b) after (Eq. 10 with Sub 14's recovery model): to within the
+    # one recording step that straddles 1 km (75 W·1 s)
+    first_s = float(np.interp(1000.0, ridden.distance_m, ridden.time_s))
+    refill_w = SUB_14.cp_w - (SUB_14.recovery_a * 225.0 + SUB_14.recovery_b_w)
+    expected_j = awc_j - (300.0 - SUB_14.cp_w) * first_s
+    expected_j = min(awc_j, expected_j + refill_w * (ridden.total_time_s - first_s))
+    assert plan_left < 0.1 * awc_j < expected_j
+    assert ride_left == pytest.approx(expected_j, abs=100.0)
+    # slower overall, and the time goes after the first km, where the ride is below CP
+    lost = np.array(fig10["time_lost_per_km_s"])
+    assert fig10["time_difference_s"] > 0 and lost[1:].sum() > lost[0]
+    # two powers: its 100 m means vary (CV > 0) and its VI is above 1
+    assert fig10["power_cv"][1] > 0.05 and fig10["variability_index"][1] > 1.0

@@ -181,6 +181,16 @@ class PartSummary:
         return 100.0 * self.error_s / self.actual_s if self.actual_s > 0 else math.nan
 
     @property
+    def moving_error_s(self) -> float:
+        """The error with the stops taken out: predicted against the moving time (s)."""
+        return self.error_s - self.stops_s
+
+    @property
+    def moving_error_pct(self) -> float:
+        moving_s = self.actual_s + self.stops_s
+        return 100.0 * self.moving_error_s / moving_s if moving_s > 0 else math.nan
+
+    @property
     def unexplained_s(self) -> float:
         return self.error_s - self.stops_s - self.braking_s - self.wind_s
 
@@ -198,6 +208,8 @@ class PartSummary:
         document.update(
             error_s=self.error_s,
             error_pct=self.error_pct,
+            moving_error_s=self.moving_error_s,
+            moving_error_pct=self.moving_error_pct,
             unexplained_s=self.unexplained_s,
             mass_s=self.mass_s,
             shares_pct={

@@ -67,7 +67,8 @@ def report_lines(report: Any) -> list[str]:
         lines.append(
             f"{summary.part} part: {summary.kms} km, actual {clock_text(summary.actual_s)}, "
             f"predicted {clock_text(summary.predicted_s)} ({summary.error_s:+.0f} s, "
-            f"{summary.error_pct:+.1f} %)"
+            f"{summary.error_pct:+.1f} %); against the moving time {summary.moving_error_s:+.0f} s "
+            f"({summary.moving_error_pct:+.1f} %)"
         )
         parts = [
             ("stops", summary.stops_s),
