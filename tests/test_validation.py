@@ -263,3 +263,59 @@ def test_the_ardennes_ride_validates_and_its_error_is_taken_apart(shared_data):
     assert check.braking_s < 0.0
     # the ride has positions and turns: a wind is fitted, below a gale
     assert report.wind is not None and report.wind.speed_mps < 15.0
+
+
+def _windy_loop_ride():
+    """Two laps of a 1 km-radius circle (12.6 km, rolling ±10 m) in a 3 m/s wind from the west,
+    power in 250 m steps of 180-400 W: the simulator's ride as a 1 Hz recorder sees it."""
+    from pacinglab.io.series import ActivitySeries
+
+    theta = np.linspace(0.0, 4.0 * np.pi, 2001)
+    latitude = 45.0 + 1000.0 / 111_132.0 * np.sin(theta)
+    longitude = 5.0 + 1000.0 / (111_320.0 * np.cos(np.radians(45.0))) * np.cos(theta)
+    elevation = 200.0 + 10.0 * np.sin(2.0 * np.pi * 1000.0 * theta / 1500.0)
+    loop = course_from_track(
+        elevation_m=elevation, latitude_deg=latitude, longitude_deg=longitude, smoothing_m=5.0
+    )
+    edges = np.append(np.arange(0.0, loop.length_m, 250.0), loop.length_m)
+    power = np.random.default_rng(4).uniform(180.0, 400.0, edges.size - 1)
+    ridden = simulate(
+        loop,
+        RIDER,
+        PHYSIOLOGY,
+        PowerPlan(distance_m=edges, power_w=power),
+        conditions=Conditions(wind_speed_mps=3.0, wind_from_deg=270.0),
+        v0_mps=8.0,
+        enforce_power_limit=False,
+    )
+    time_s = np.arange(0.0, np.floor(ridden.total_time_s) + 1.0)
+    distance_m = np.interp(time_s, ridden.time_s, ridden.distance_m)
+    middle = np.concatenate(([0.0], 0.5 * (distance_m[1:] + distance_m[:-1])))
+    step = np.clip(np.searchsorted(edges, middle, side="right") - 1, 0, power.size - 1)
+    return ActivitySeries(
+        time_s=time_s,
+        power_w=power[step],
+        source_format="fit",
+        speed_mps=np.interp(time_s, ridden.time_s, ridden.speed_mps),
+        distance_m=distance_m,
+        latitude_deg=np.interp(distance_m, loop.track_distance_m, loop.track_latitude_deg),
+        longitude_deg=np.interp(distance_m, loop.track_distance_m, loop.track_longitude_deg),
+        altitude_m=np.interp(distance_m, loop.distance_m, loop.elevation_m),
+    )
+
+
+def test_the_wind_of_a_loop_ride_is_fitted_and_the_calm_fit_reads_it_as_cda():
+    # 20 minutes at one mean speed do not separate CdA from Crr: Crr is held, at the true one
+    ride = _windy_loop_ride()
+    start = dataclasses.replace(RIDER, cda_m2=0.40)
+    report = validate_ride(ride, _course(ride), start, PHYSIOLOGY)
+    # a steady wind round a circle averages to extra drag: the calm fit takes it as CdA
+    assert report.cda_m2 > 0.31
+    # the wind fit finds the wind (to a few % in speed and degrees) and the true CdA
+    wind = report.wind
+    assert wind is not None
+    assert wind.speed_mps == pytest.approx(3.0, abs=0.1)
+    assert wind.from_deg == pytest.approx(270.0, abs=3.0)
+    assert wind.cda_m2 == pytest.approx(0.30, rel=0.01)
+    # and with it the check part is explained to the model's accuracy
+    assert abs(report.check.unexplained_s) < TIME_TOLERANCE * report.check.actual_s
