@@ -351,7 +351,7 @@ def validate_ride(
                 number=number,
                 start_m=start_m,
                 end_m=end_m,
-                part=km_part,
+                part=str(km_part),
                 actual_s=actual,
                 stopped_s=stopped,
                 predicted_s=predicted,
