@@ -51,6 +51,7 @@ def report_lines(report: Any) -> list[str]:
             f"fitted on {report.fit_on} ({fit.method}): CdA {fit.cda_m2:.3f} ± {fit.cda_se_m2:.3f} "
             f"m², Crr {fit.crr:.4f}, mass {report.mass_kg:g} kg (assumed)"
         )
+        lines += [f"warning: {warning}" for warning in fit.warnings]
     else:
         lines.append(
             f"CdA {report.cda_m2:.3f} m², Crr {report.crr:.4f}, mass {report.mass_kg:g} kg"
