@@ -164,7 +164,12 @@ def test_trainer_mode_fits_nothing_and_has_no_wind_or_brakes(synthetic):
 
 def test_a_ride_along_one_road_cannot_measure_the_wind(synthetic):
     ride, course = synthetic  # due east along the equator
-    report = validate_ride(ride, course, RIDER, PHYSIOLOGY)
+    given = Conditions(wind_speed_mps=5.0, wind_from_deg=90.0)
+    report = validate_ride(ride, course, RIDER, PHYSIOLOGY, conditions=given)
+    # the wind given is not ridden: the replay is as calm as without it
+    calm = validate_ride(ride, course, RIDER, PHYSIOLOGY)
+    assert report.check.predicted_s == calm.check.predicted_s
+    assert any("wind given is not used" in note for note in report.notes)
     assert report.wind is None
     assert any("one direction" in note for note in report.notes)
     # the sensitivity instead: 1 m/s against the rider at ~8 m/s raises the drag by ~25 %

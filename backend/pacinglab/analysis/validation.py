@@ -290,6 +290,8 @@ def validate_ride(
     fitting = fit_cda_crr and not trainer
     part = _parts(ride, course.length_m, fit_on if fitting else None)
     notes: list[str] = []
+    if conditions.wind_speed_mps or conditions.headwind_mps:
+        notes.append("the wind given is not used: the replay is calm, and the wind is measured")
 
     fit, wind = None, None
     if not trainer and series.altitude_m is None:
