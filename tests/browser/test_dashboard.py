@@ -479,6 +479,18 @@ def test_a_chosen_ride_is_compared_with_the_optimum_per_km(coach_page, site: Sit
     warnings = page.locator(".strategies .warning-text").all_inner_texts()
     assert warnings == ridden_strategy["warnings"]
     assert f"finishes at {ridden_strategy['w_finish_j'] / 1000:.1f} kJ" in warnings[0]
+    # the paper's Fig. 10 numbers, as the API computes them (backend/pacinglab/analysis)
+    compared = httpx.get(
+        f"{site.base_url}/api/v1/solves/{site.solve_id}/compare",
+        params={"ride_test_id": uploaded.json()["id"]},
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()
+    fig10 = page.locator(".fig10-table")
+    lost_row = fig10.locator("tr", has_text="Time lost per km").inner_text()
+    assert f"{compared['mean_time_lost_per_km_s']:.1f} s" in lost_row
+    w_row = fig10.locator("tr", has_text="W' left at the finish").locator("td").all_inner_texts()
+    assert w_row == [f"{w / 1000:.1f} kJ" for w in compared["w_left_j"]]
+    assert float(w_row[1].split()[0]) < 0  # the ride's tank below empty, as the warning says
     screenshot(page, "solve-ride")
 
 

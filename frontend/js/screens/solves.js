@@ -244,6 +244,7 @@ function lostSection(comparison) {
       `The ride took ${duration(comparison.other_time_s)}, ${number(Math.abs(behind), 0)} s ${behind >= 0 ? "more" : "less"} than the optimal plan's ${duration(comparison.reference_time_s)}.`,
     ),
     comparison.warnings.map((warning) => h("p", { class: "hint" }, warning)),
+    fig10Table(comparison),
     h("div", { class: "chart chart-lost", role: "img", "aria-label": "Time lost per kilometre against the optimum" }),
     h(
       "ol",
@@ -263,6 +264,28 @@ function lostSection(comparison) {
           h("p", { class: "km-reason" }, row.reason),
         ),
       ),
+    ),
+  ];
+}
+
+// The paper's Fig. 10 numbers side by side: time lost per km, how evenly each ride spread its
+// power (variability index, coefficient of variation) and the W' left at the finish.
+function fig10Table(comparison) {
+  const [planned, ridden] = comparison.labels.map((label) => label.charAt(0).toUpperCase() + label.slice(1));
+  const pair = (values, format) => (values || []).slice(0, 2).map((value) => (value === null || value === undefined ? "–" : format(value)));
+  const rows = [
+    ["Time lost per km", "–", comparison.mean_time_lost_per_km_s === null || comparison.mean_time_lost_per_km_s === undefined ? "–" : `${number(comparison.mean_time_lost_per_km_s, 1)} s`],
+    ["Variability index (NP ÷ average power)", ...pair(comparison.variability_index, (v) => number(v, 2))],
+    ["Power variation (CV of 100 m powers)", ...pair(comparison.power_cv, (v) => `${number(100 * v, 0)} %`)],
+    ["W' left at the finish", ...pair(comparison.w_left_j, (v) => withUnit(v / 1000, "kJ", 1))],
+  ].filter((row) => row.length === 3);
+  return [
+    h(
+      "table",
+      { class: "fig10-table" },
+      h("caption", null, comparison.mode === "trainer" ? "The ride against the plan, on the trainer (the ride placed by its own distance)" : "The ride against the plan"),
+      h("thead", null, h("tr", null, h("td", null), h("th", { scope: "col" }, planned), h("th", { scope: "col" }, ridden))),
+      h("tbody", null, rows.map(([name, a, b]) => h("tr", null, h("th", { scope: "row" }, name), h("td", { class: "number" }, a), h("td", { class: "number" }, b)))),
     ),
   ];
 }
