@@ -3,8 +3,9 @@
 The service runs on a fresh database (SQLite, and PostgreSQL where a server is reachable)
 seeded through the API with one of each thing a
 path can name: a coach (whose API token authenticates every request), an athlete, a course, a
-fitted 3MT lab test and a done solve. Requests are generated from the document (valid input,
-`GenerationMode.POSITIVE`, and invalid input, `NEGATIVE`); the path ids are the seeded ones, so
+fitted 3MT lab test, a done solve and a done what-if run. Requests are generated from the
+document (valid input, `GenerationMode.POSITIVE`, and invalid input, `NEGATIVE`); the path ids
+are the seeded ones, so
 the operations answer from real rows rather than 404 alone. DELETE operations and the two that
 end the token (signing out everywhere, changing the password) keep their generated ids and
 bodies and run last, so they cannot take the rows or the token away from the others.
@@ -116,12 +117,25 @@ def seeded(
         )
         assert solve.status_code == 202, solve.text
         assert wait_until(client, solve.headers["location"], headers)["status"] == "done"
+        whatif = client.post(
+            f"{API}/solves/whatif",
+            json={
+                "athlete_id": athlete_id,
+                "course_id": course.json()["id"],
+                "options": {"preset": "paper"},
+                "vary": ["cda_m2=-2%"],
+            },
+            headers=headers,
+        )
+        assert whatif.status_code == 202, whatif.text
+        assert wait_until(client, whatif.headers["location"], headers)["status"] == "done"
         ids = {
             "athlete_id": athlete_id,
             "course_id": course.json()["id"],
             "test_id": test.json()["id"],
             "solve_id": solve.json()["id"],
             "token_id": coach.token_id,
+            "whatif_id": whatif.json()["id"],
             "name": "3mt",  # a test protocol's name
         }
         yield {"client": client, "headers": headers, "ids": ids, "coach_id": coach.user_id}

@@ -34,6 +34,7 @@ CourseId = Annotated[int, _path_id("course")]
 LabTestId = Annotated[int, _path_id("lab test")]
 SolveId = Annotated[int, _path_id("solve")]
 TokenId = Annotated[int, _path_id("token")]
+WhatIfId = Annotated[int, _path_id("what-if run")]
 
 
 def id_query(description: str) -> Any:

@@ -1,5 +1,5 @@
 """Request and answer bodies of the HTTP API that are not a domain's own: the service's index
-and health, and the bodies of the solve routes."""
+and health, and the bodies of the solve and what-if routes."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.api.params import RowId
+from pacinglab.solver.whatif import DEFAULT_CHANGES, WHAT_IF_KEYS
 from pacinglab.solves.schemas import SolveOptions, SolveSummary
 
 
@@ -53,6 +54,53 @@ class SolveBatchRead(BaseModel):
 
     batch_id: str
     solves: list[SolveSummary]
+
+
+MAX_WHATIF_CHANGES = 50
+"""The most changes one what-if run may have: each is a solve of its own."""
+
+_KEYS = ", ".join(WHAT_IF_KEYS)
+_DEFAULTS = ", ".join(DEFAULT_CHANGES)
+
+
+class WhatIfChange(BaseModel):
+    """One change as an object: `{"parameter": "cda_m2", "change": "-2%"}` is `cda_m2=-2%`."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    parameter: str = Field(description=f"An athlete-file key or headwind_mps: {_KEYS}.")
+    change: str = Field(
+        description="A percentage (-2%, +5%) or an absolute step in the key's unit (-1)."
+    )
+
+    def spec(self) -> str:
+        """The change as `KEY=CHANGE`."""
+        return f"{self.parameter}={self.change}"
+
+
+class WhatIfCreate(BaseModel):
+    """A what-if table of one athlete on one course: the base solve, with `options` as for
+    `POST /solves`, and one solve per change."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    athlete_id: RowId
+    course_id: RowId
+    options: SolveOptions = Field(default_factory=SolveOptions)
+    vary: list[str | WhatIfChange] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_WHATIF_CHANGES,
+        description="The changes, each `KEY=CHANGE` as `pacinglab whatif --vary` takes it "
+        f"(`cda_m2=-2%`, `mass_kg=-1`, `headwind_mps=+1`) or an object; KEY one of {_KEYS}. "
+        f"Null or left out: {_DEFAULTS}.",
+    )
+
+    def changes(self) -> list[str] | None:
+        """The changes as `KEY=CHANGE` strings; None for the default table."""
+        if self.vary is None:
+            return None
+        return [item if isinstance(item, str) else item.spec() for item in self.vary]
 
 
 class PlanStep(BaseModel):

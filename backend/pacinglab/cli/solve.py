@@ -14,17 +14,10 @@ from pacinglab.text import clock_text, write_atomically
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    from pacinglab.physics.wind import feels_like_of_plan, has_wind
-
     course = read_course_file(args.course, args.smoothing_m)
     request = ride_request(args, course)
     solution = request.solve()
-    document = solution.to_dict()
-    if has_wind(request.conditions):
-        wind = feels_like_of_plan(
-            course, request.rider, request.conditions, solution.distance_m, solution.time_s
-        )
-        document["wind"] = wind.to_dict()
+    document = request.solution_document(solution)
     if args.output:
         write_atomically(args.output, json.dumps(jsonable(document), allow_nan=False) + "\n")
     if args.json:

@@ -14,6 +14,7 @@ def load_models() -> MetaData:
     import pacinglab.courses.models
     import pacinglab.labtests.models
     import pacinglab.solves.models
-    import pacinglab.users.models  # noqa: F401
+    import pacinglab.users.models
+    import pacinglab.whatifs.models  # noqa: F401
 
     return Base.metadata

@@ -26,10 +26,16 @@ from pacinglab.labtests import service as labtests_service
 from pacinglab.labtests.models import LabTest
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
+from pacinglab.whatifs import service as whatifs_service
+from pacinglab.whatifs.models import WhatIfRun
 
 logger = logging.getLogger(__name__)
 
-JOB_MODELS = ((labtests_service.JOB_KIND, LabTest), (solves_service.JOB_KIND, Solve))
+JOB_MODELS = (
+    (labtests_service.JOB_KIND, LabTest),
+    (solves_service.JOB_KIND, Solve),
+    (whatifs_service.JOB_KIND, WhatIfRun),
+)
 
 
 @dataclass(frozen=True)

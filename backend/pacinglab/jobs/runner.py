@@ -35,6 +35,8 @@ from pacinglab.labtests.models import LabTest
 from pacinglab.services_errors import NotFound
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
+from pacinglab.whatifs import service as whatifs_service
+from pacinglab.whatifs.models import WhatIfRun
 
 logger = logging.getLogger(__name__)
 
@@ -236,9 +238,61 @@ def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], No
     return write
 
 
+def run_whatif(context: JobContext, whatif_id: int) -> str | None:
+    """Solve a stored what-if run's base and each changed problem
+    (`whatifs_service.compute`), writing `rows_done` to the row after each; returns the final
+    status, or None when it was not queued. Cancelled like a solve: the progress callback
+    raises `SolveCancelled` after the row under way once the run is no longer running."""
+    with context.session_factory() as db_session:
+        claimed = whatifs_service.claim(db_session=db_session, whatif_id=whatif_id)
+        db_session.commit()
+    if not claimed:
+        return None
+
+    def rows_solved(rows_done: int, _rows_total: int) -> None:
+        with context.session_factory() as db_session:
+            running = whatifs_service.set_progress(
+                db_session=db_session, whatif_id=whatif_id, rows_done=rows_done
+            ) and job_rows.renew_lease(db_session, WhatIfRun, whatif_id, context.lease_s)
+            db_session.commit()
+        if not running:
+            raise SolveCancelled(f"what-if run {whatif_id} is no longer running")
+
+    try:
+        with holding_lease(context, WhatIfRun, whatif_id), context.session_factory() as session:
+            result = whatifs_service.compute(
+                db_session=session, whatif_id=whatif_id, progress=rows_solved
+            )
+    except Exception as error:
+        if is_transient(error):
+            _give_back(context, WhatIfRun, whatif_id)
+            raise
+        if isinstance(error, SolveCancelled):
+            return _cancelled_or_none(context, WhatIfRun, whatif_id)
+        if isinstance(error, InputError | NotFound):
+            return _fail(context, WhatIfRun, whatif_id, str(error), "what-if run")
+        logger.error("what-if run %d failed", whatif_id, exc_info=error)
+        reason = internal_failure_reason("what-if run", error)
+        return _fail(context, WhatIfRun, whatif_id, reason, "what-if run")
+    with context.session_factory() as db_session:
+        try:
+            whatifs_service.record_result(db_session=db_session, whatif_id=whatif_id, result=result)
+        except NotFound:
+            return _cancelled_or_none(context, WhatIfRun, whatif_id)
+        db_session.commit()
+    return "done"
+
+
+def _cancelled_or_none(context: JobContext, model: Any, row_id: int) -> str | None:
+    with context.session_factory() as db_session:
+        row = db_session.get(model, row_id)
+        return "cancelled" if row is not None and row.status == "cancelled" else None
+
+
 JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
     labtests_service.JOB_KIND: run_lab_test,
     solves_service.JOB_KIND: run_solve,
+    whatifs_service.JOB_KIND: run_whatif,
 }
 
 

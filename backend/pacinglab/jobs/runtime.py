@@ -27,6 +27,8 @@ from pacinglab.labtests.models import LabTest
 from pacinglab.settings import Settings
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
+from pacinglab.whatifs import service as whatifs_service
+from pacinglab.whatifs.models import WhatIfRun
 
 
 @dataclass
@@ -116,7 +118,11 @@ def start_runtime(
     return runtime
 
 
-JOB_MODELS = {labtests_service.JOB_KIND: LabTest, solves_service.JOB_KIND: Solve}
+JOB_MODELS = {
+    labtests_service.JOB_KIND: LabTest,
+    solves_service.JOB_KIND: Solve,
+    whatifs_service.JOB_KIND: WhatIfRun,
+}
 
 
 def job_owner(session_factory: sessionmaker[Session], kind: str, row_id: int) -> int | None:
@@ -129,11 +135,11 @@ def job_owner(session_factory: sessionmaker[Session], kind: str, row_id: int) ->
 
 
 def recover_interrupted(session_factory: sessionmaker[Session], job_queue: JobQueue) -> int:
-    """Queue again the lab tests and solves a stopped worker left running, and enqueue every
-    queued one; returns how many jobs were enqueued."""
+    """Queue again the lab tests, solves and what-if runs a stopped worker left running, and
+    enqueue every queued one; returns how many jobs were enqueued."""
     jobs: list[tuple[str, int]] = []
     with session_factory() as db_session:
-        for kind, model in ((labtests_service.JOB_KIND, LabTest), (solves_service.JOB_KIND, Solve)):
+        for kind, model in JOB_MODELS.items():
             jobs.extend((kind, row_id) for row_id in requeue_interrupted(db_session, model))
         db_session.commit()
     for kind, row_id in jobs:

@@ -311,6 +311,21 @@ class SolveRequest:
             provenance=self.provenance(),
         )
 
+    def solution_document(self, solution: PacingSolution) -> dict[str, Any]:
+        """The JSON document of `solution`, a solve of this request (`PacingSolution.to_dict()`),
+        with the `wind` object where the day has a wind (`pacinglab.physics.wind`: the headwind,
+        grade and feels-like grade of each step at its mean speed, the feels-like elevation at
+        the step edges, and a summary), as `pacinglab solve --json` and the API both give it."""
+        from pacinglab.physics.wind import feels_like_of_plan, has_wind
+
+        document = solution.to_dict()
+        if has_wind(self.conditions):
+            wind = feels_like_of_plan(
+                self.course, self.rider, self.conditions, solution.distance_m, solution.time_s
+            )
+            document["wind"] = wind.to_dict()
+        return document
+
     def provenance(self) -> dict[str, Any]:
         """What this request solves, JSON-ready: enough to solve it again and compare."""
         return {

@@ -30,8 +30,8 @@ counts from the re-plan's start, and `start.elapsed_s` is the time already ridde
 `provenance` (present when the solve came from a `pacinglab.solver.request.SolveRequest`) says
 what was solved, so that the solve can be run again and compared. `constraint` is present only
 when the solve had one (a finish reserve, a cap on the average power or a target time).
-`pacinglab solve` adds a `wind` object where a wind is given (`pacinglab.physics.wind`,
-docs/solver.md); `from_dict` ignores it.
+`SolveRequest.solution_document` (`pacinglab solve` and the API's solves) adds a `wind` object
+where a wind is given (`pacinglab.physics.wind`, docs/solver.md); `from_dict` ignores it.
 """
 
 from __future__ import annotations

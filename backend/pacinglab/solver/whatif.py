@@ -24,14 +24,16 @@ import dataclasses
 import math
 import re
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pacinglab.athlete import ATHLETE_NUMBERS, parse_athlete
 from pacinglab.errors import InputError
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.solve import WarmStart, solve_with_warm_start
+
+if TYPE_CHECKING:
+    from pacinglab.solver.solve import WarmStart
 
 HEADWIND = "headwind_mps"
 
@@ -197,17 +199,50 @@ def changed_problem(request: SolveRequest, change: Change) -> tuple[SolveRequest
     return changed, conditions, value
 
 
-def what_if(request: SolveRequest, changes: Sequence[str] = DEFAULT_CHANGES) -> WhatIfTable:
+class ChangeError(InputError):
+    """A change that cannot be made; `index` is its place in the list of changes."""
+
+    def __init__(self, message: str, *, index: int) -> None:
+        super().__init__(message)
+        self.index = index
+
+
+def check_changes(
+    request: SolveRequest, changes: Sequence[str]
+) -> list[tuple[Change, tuple[SolveRequest, Any, float]]]:
+    """Every change (`KEY=CHANGE`) parsed and made on `request`, before anything is solved:
+    each with its changed problem (`changed_problem`). A `ChangeError` (an InputError) names
+    the first bad one by its index in `changes`."""
+    checked = []
+    for index, spec in enumerate(changes):
+        try:
+            change = parse_change(spec)
+            checked.append((change, changed_problem(request, change)))
+        except InputError as error:
+            raise ChangeError(str(error), index=index) from None
+    return checked
+
+
+def what_if(
+    request: SolveRequest,
+    changes: Sequence[str] = DEFAULT_CHANGES,
+    progress: Callable[[int, int], None] | None = None,
+) -> WhatIfTable:
     """The base solve of `request` and one warm-started solve per change (`KEY=CHANGE`, see
-    `parse_change`); every change is checked before anything is solved."""
+    `parse_change`); every change is checked before anything is solved (`check_changes`).
+
+    `progress(done, total)`, when given, is called after the base solve (`done` 0) and after
+    each row (`done` the rows solved so far, `total` the number of changes); an exception it
+    raises stops the table there."""
     request.validate()
-    parsed = [parse_change(spec) for spec in changes]
-    problems = [changed_problem(request, change) for change in parsed]
+    checked = check_changes(request, changes)
     started = time.perf_counter()
     base, warm = _solve(request, request.conditions, None)
     base_solve_s = time.perf_counter() - started
+    if progress is not None:
+        progress(0, len(checked))
     rows = []
-    for change, (changed, conditions, value) in zip(parsed, problems, strict=True):
+    for change, (changed, conditions, value) in checked:
         solution, _ = _solve(changed, conditions, warm)
         rows.append(
             WhatIfRow(
@@ -218,6 +253,8 @@ def what_if(request: SolveRequest, changes: Sequence[str] = DEFAULT_CHANGES) -> 
                 delta_s=solution.total_time_s - base.total_time_s,
             )
         )
+        if progress is not None:
+            progress(len(rows), len(checked))
     return WhatIfTable(
         base_time_s=base.total_time_s,
         rows=tuple(rows),
@@ -227,6 +264,8 @@ def what_if(request: SolveRequest, changes: Sequence[str] = DEFAULT_CHANGES) -> 
 
 
 def _solve(request: SolveRequest, conditions: Any, warm: WarmStart | None) -> tuple[Any, Any]:
+    from pacinglab.solver.solve import solve_with_warm_start  # the Numba kernels load here
+
     solution, warm_start = solve_with_warm_start(
         request.course,
         request.rider,

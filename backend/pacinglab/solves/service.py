@@ -334,13 +334,14 @@ def request_of(*, db_session: Session, solve_id: int) -> SolveRequest:
 def compute(
     *, db_session: Session, solve_id: int, progress: Callable[[float], None] | None = None
 ) -> dict[str, Any]:
-    """The solution document of a stored solve (`PacingSolution.to_dict()`, with its
-    provenance), reporting progress from 0 to 1. The session's read transaction ends before
+    """The solution document of a stored solve (`SolveRequest.solution_document`: with its
+    provenance, and the `wind` object where the solve has a wind), reporting progress from 0
+    to 1. The session's read transaction ends before
     the solve starts, so that a long solve holds no database snapshot. InputError for a course
     the athlete cannot finish (naming where)."""
     request = request_of(db_session=db_session, solve_id=solve_id)
     db_session.rollback()
-    return request.solve(progress).to_dict()
+    return request.solution_document(request.solve(progress))
 
 
 def set_progress(*, db_session: Session, solve_id: int, progress: float) -> bool:

@@ -13,10 +13,12 @@ from pacinglab.api.routes import (
     solves,
     tokens,
     users,
+    whatifs,
 )
 
 api_router = APIRouter(prefix=API_PREFIX, route_class=ETagRoute)
-for module in (auth, users, tokens, athletes, invitations, labtests, courses, solves):
+# what-ifs before solves: `/solves/whatif` is a literal path beside `/solves/{solve_id}`
+for module in (auth, users, tokens, athletes, invitations, labtests, courses, whatifs, solves):
     api_router.include_router(module.router)
 
 __all__ = ["API_PREFIX", "api_router"]
