@@ -29,6 +29,8 @@ from .api_setup import (
 
 API = "/api/v1"
 CALLERS = ("nobody", "other", "athlete", "owner")
+WHATIF = {"options": {"preset": "paper"}, "vary": ["cda_m2=-2%"]}
+"""A what-if run of one row on the paper grid: quick to solve."""
 
 
 @dataclass(frozen=True)
@@ -45,8 +47,8 @@ class Case:
 
 
 def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
-    """The owner's athlete (linked to the athlete's account), course, 3MT, ride, solve and a
-    rerun of it, all done."""
+    """The owner's athlete (linked to the athlete's account), course, 3MT, ride, solve, a
+    rerun of it and a what-if run, all done."""
     owner = make_person(runtime, "owner@example.org")
     other = make_person(runtime, "other@example.org")
     headers = owner.headers
@@ -81,6 +83,12 @@ def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
     assert wait_until(client, f"{API}/solves/{solve['id']}", headers)["status"] == "done"
     rerun = client.post(f"{API}/solves/{solve['id']}/rerun", headers=headers).json()
     assert wait_until(client, f"{API}/solves/{rerun['id']}", headers)["status"] == "done"
+    whatif = client.post(
+        f"{API}/solves/whatif",
+        json={**WHATIF, "athlete_id": athlete_row["id"], "course_id": course["id"]},
+        headers=headers,
+    ).json()
+    assert wait_until(client, f"{API}/solves/whatif/{whatif['id']}", headers)["status"] == "done"
     return {
         "people": {"nobody": None, "other": other, "athlete": athlete, "owner": owner},
         "athlete": athlete_row["id"],
@@ -90,6 +98,7 @@ def make_world(client, runtime: Runtime, tmp_path: Path) -> dict[str, Any]:
         "solve": solve["id"],
         "rerun": rerun["id"],
         "token": spare.id,
+        "whatif": whatif["id"],
     }
 
 
@@ -98,6 +107,7 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
     a, c, s = world["athlete"], world["course"], world["solve"]
     t, r = world["test"], world["ride"]
     pair = {"athlete_id": a, "course_id": c}
+    whatif = {**WHATIF, **pair}
     new_athlete = {"name": "New", "profile": SUBJECT_14}
     return [
         Case("GET", "/users/me", "/users/me", (401, 200, 200, 200)),
@@ -191,6 +201,13 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             f"/solves/{world['rerun']}/changes",
             (401, 404, 200, 200),
         ),
+        Case("POST", "/solves/whatif", "/solves/whatif", (401, 404, 403, 202), json=whatif),
+        Case(
+            "GET",
+            "/solves/whatif/{whatif_id}",
+            f"/solves/whatif/{world['whatif']}",
+            (401, 404, 200, 200),
+        ),
         # a wrong current password, so that everyone's credentials last for the rest
         Case(
             "POST",
@@ -217,6 +234,12 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
         ),
         Case("POST", "/auth/logout", "/auth/logout", (401, 204, 204, 204)),
         Case("DELETE", "/solves/{solve_id}", f"/solves/{s}?remove=true", (401, 404, 403, 204)),
+        Case(
+            "DELETE",
+            "/solves/whatif/{whatif_id}",
+            f"/solves/whatif/{world['whatif']}",
+            (401, 404, 403, 204),
+        ),
         # the batch's solve still uses the course
         Case("DELETE", "/courses/{course_id}", f"/courses/{c}", (401, 404, 403, 409)),
         Case("DELETE", "/tests/{test_id}", f"/tests/{t}", (401, 404, 403, 204)),

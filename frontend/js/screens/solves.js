@@ -149,12 +149,13 @@ async function drawAnalysis(area, solve, course, rideId, rideChoice) {
     strategies.strategies.flatMap((s) => s.warnings).map((warning) => h("p", { class: "warning-text", role: "note" }, warning)),
     strategies.notes.map((note) => h("p", { class: "hint" }, note)),
     h("h2", null, "The plan"),
+    solve.result.wind ? windSummary(solve.result.wind) : null,
     chart,
     h("h2", null, "Kilometre by kilometre"),
     kmTable(strategies.km_splits),
     comparison ? lostSection(comparison) : null,
   ));
-  await draw(chart, planTraces(solve.result, course, strategies), stackedLayout(course));
+  await draw(chart, planTraces(solve.result, course, strategies), stackedLayout(course, solve.result.wind));
   if (comparison) await draw(area.querySelector(".chart-lost"), lostTraces(comparison), lostLayout());
 }
 
@@ -398,13 +399,53 @@ function planTraces(result, course, strategies) {
     };
   });
   return [
-    ...elevationTraces(course.distance_m, course.elevation_m, { yaxis: "y", showscale: false }),
+    ...elevationPanel(result, course),
     line([...result.power_w, result.power_w[result.power_w.length - 1]], km, "y2", "Optimal power", "#b2182b", "W", 0),
     line(result.speed_mps.map((v) => v * 3.6), km, "y3", "Speed", "#1d70b8", "km/h", 1),
     line(result.w_j.map((w) => w / 1000), km, "y4", "W' balance", "#4c2c92", "kJ", 2),
     ...strategies.strategies.filter((s) => s.name in STRATEGY_STYLE).flatMap((s) => strategyTraces(s, line)),
     ...modeBars.map((bar) => ({ ...bar, legendgroup: "mode" })),
   ].map((trace) => ({ ...trace, xaxis: "x" }));
+}
+
+// The elevation panel: the course's profile and, with a wind, the profile it feels like at the
+// plan's speed (the solution's `wind.feels_like_elevation_m`, one value per step edge), dashed,
+// both in the legend.
+function elevationPanel(result, course) {
+  const { wind } = result;
+  const [profile, grade] = elevationTraces(course.distance_m, course.elevation_m, { yaxis: "y", showscale: false, legend: Boolean(wind) });
+  if (!wind) return [profile, grade];
+  return [
+    { ...profile, name: "Elevation", legendgroup: "elevation" },
+    grade,
+    {
+      x: wind.distance_m.map((d) => d / 1000),
+      y: wind.feels_like_elevation_m,
+      yaxis: "y",
+      type: "scatter",
+      mode: "lines",
+      line: { color: "#0b0c0c", width: 1.5, dash: "dash" },
+      name: "Feels like, with the wind",
+      legendgroup: "elevation",
+      hovertemplate: "%{y:.0f} m<extra>Feels like</extra>",
+    },
+  ];
+}
+
+// What the wind does to the course, in words, under the chart's title.
+function windSummary(wind) {
+  const { strongest_headwind: strongest, climbing_m: climbing, feels_like_climbing_m: felt, wind_ignored: ignored } = wind.summary;
+  if (ignored) {
+    return h("p", { class: "hint wind-summary" }, "This course has no positions, so the wind's direction along it is unknown: the feels-like profile is the course's own.");
+  }
+  const blows = strongest.headwind_mps >= 0 ? "headwind" : "tailwind";
+  return h(
+    "p",
+    { class: "wind-summary" },
+    `With the wind, the ${number(climbing, 0)} m of climbing feel like ${number(felt, 0)} m (the dashed line). `,
+    `Strongest ${blows}: ${number(Math.abs(strongest.headwind_mps), 1)} m/s from km ${number(strongest.from_m / 1000, 1)} to ${number(strongest.to_m / 1000, 1)}, `,
+    `where the ${number(100 * strongest.grade, 1)} % grade feels like ${number(100 * strongest.feels_like_grade, 1)} %.`,
+  );
 }
 
 // Another strategy (the best constant power, a self-paced ride) on the power, speed and W'
@@ -425,7 +466,8 @@ function strategyTraces(strategy, line) {
   }));
 }
 
-function stackedLayout(course) {
+function stackedLayout(course, wind) {
+  const elevations = wind ? [...course.elevation_m, ...wind.feels_like_elevation_m] : course.elevation_m;
   const axis = (title, domain) => ({ title: { text: title }, domain, zeroline: false, fixedrange: true });
   return {
     height: 760,
@@ -435,7 +477,7 @@ function stackedLayout(course) {
     legend: { orientation: "h", y: -0.1 },
     margin: { l: 60, r: 20, t: 10, b: 70 },
     xaxis: { title: { text: "Distance (km)" }, anchor: "y5", showspikes: true, spikemode: "across", spikethickness: 1 },
-    yaxis: { ...axis("Elevation (m)", [0.8, 1]), range: elevationRange(course.elevation_m) },
+    yaxis: { ...axis("Elevation (m)", [0.8, 1]), range: elevationRange(elevations) },
     yaxis2: axis("Power (W)", [0.55, 0.78]),
     yaxis3: axis("Speed (km/h)", [0.3, 0.53]),
     yaxis4: axis("W' (kJ)", [0.08, 0.28]),
