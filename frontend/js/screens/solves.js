@@ -6,6 +6,7 @@ import { draw, elevationRange, elevationTraces } from "../plot.js";
 import { fact } from "./courses.js";
 import { courseLabel, quantity, statusTag } from "./parts.js";
 import { rerunChanges, rerunControl } from "./reruns.js";
+import { whatIfSection } from "./whatifs.js";
 
 const POLL_MS = 1000;
 
@@ -83,6 +84,7 @@ export async function solvePage({ user, id }) {
     planDownloads(solve, course),
     h("form", { class: "form narrow", onsubmit: (event) => event.preventDefault() }, rideChoice),
     analysis,
+    isCoach ? whatIfSection(solve) : null,
     isCoach ? rerunControl(solve) : null,
     isCoach ? deleteControl(solve) : null,
   );
