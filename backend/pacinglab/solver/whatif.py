@@ -93,7 +93,7 @@ def parse_change(spec: str) -> Change:
     if not sep or key not in WHAT_IF_KEYS:
         what = f"unknown key {key!r}" if sep else f"{spec!r} is not KEY=CHANGE"
         raise InputError(
-            f"what-if {what}; the keys are {', '.join(WHAT_IF_KEYS)} (e.g. --vary cda_m2=-2%)"
+            f"what-if {what}; the keys are {', '.join(WHAT_IF_KEYS)} (e.g. cda_m2=-2%)"
         )
     match = _CHANGE.match(change)
     if match is None:
@@ -183,8 +183,8 @@ def changed_problem(request: SolveRequest, change: Change) -> tuple[SolveRequest
         return request, dataclasses.replace(conditions, headwind_mps=value), value
     if change.parameter == "air_density_kg_m3" and request.temperature_c is not None:
         raise InputError(
-            "what-if air_density_kg_m3: the air density comes from the temperature here "
-            "(--temperature-c); vary it without the temperature"
+            "what-if air_density_kg_m3: the air density comes from the air temperature given "
+            "here (temperature_c); vary it without a temperature"
         )
     current = getattr(request.athlete, change.parameter)
     if current is None:
