@@ -47,8 +47,9 @@ def test_a_whatif_table_from_the_solve_page(coach_page, site: Site):
 
     changes.fill("cda_m2=-2%, headwind_mps=+1")
     with page.expect_response(
-        lambda answer: answer.url.endswith("/api/v1/solves/whatif")
-        and answer.request.method == "POST"
+        lambda answer: (
+            answer.url.endswith("/api/v1/solves/whatif") and answer.request.method == "POST"
+        )
     ) as posted:
         section.get_by_role("button", name="Run the what-ifs").click()
     run = posted.value.json()
