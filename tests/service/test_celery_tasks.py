@@ -10,11 +10,16 @@ from datetime import timedelta
 import pytest
 from sqlalchemy.exc import OperationalError
 
+from pacinglab.athletes import service as athletes_service
 from pacinglab.db import upgrade_database
 from pacinglab.db.base import utc_now
 from pacinglab.jobs import celery_queue
 from pacinglab.jobs.celery_queue import RETRY_BASE_S, TASK_NAME, make_celery
 from pacinglab.settings import Settings
+from pacinglab.whatifs import service as whatifs_service
+from pacinglab.whatifs.models import WhatIfRun
+from service.service_setup import SUBJECT_14, make_user
+from service.test_courses_and_solves import add_course, tiny_course_csv
 from service.test_job_leases import claim, queue_solves, row, set_columns
 
 
@@ -110,3 +115,31 @@ def test_with_a_broker_url_the_service_sends_its_jobs_to_celery(settings: Settin
         assert message.headers["argsrepr"] == repr(("solve", solve_id))
     finally:
         runtime.close()
+
+
+def test_the_task_runs_a_whatif_run_like_a_solve(app, recorded_runtime) -> None:
+    """A what-if run goes through the same task: done once with every row, then skipped."""
+    runtime, queue = recorded_runtime
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athlete = athletes_service.create(
+            db_session=db_session, user=coach, name="A", profile=SUBJECT_14
+        )
+        course = add_course(runtime, db_session, coach, tiny_course_csv())
+        run = whatifs_service.create(
+            db_session=db_session,
+            user=coach,
+            athlete_id=athlete.id,
+            course_id=course.id,
+            options={"preset": "paper"},
+            vary=["cda_m2=-2%", "headwind_mps=+1"],
+        )
+        db_session.commit()
+    assert queue.jobs == [("whatif", run.id)]
+    task = app.tasks[TASK_NAME]
+    assert task.apply(args=("whatif", run.id)).get() == f"whatif {run.id} done"
+    assert task.apply(args=("whatif", run.id)).get() == f"whatif {run.id} skipped"
+    with runtime.session_factory() as db_session:
+        done = db_session.get(WhatIfRun, run.id)
+        assert (done.status, done.rows_done, done.progress) == ("done", 2, 1.0)
+        assert [row["change"] for row in done.result["rows"]] == ["-2%", "+1"]
