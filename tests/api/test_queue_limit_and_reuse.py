@@ -73,7 +73,9 @@ def test_the_queue_limit_refuses_the_next_submission_whole(recorded_client, tmp_
     # the third fits exactly; the fourth is one too many
     assert ask(client, coach, athlete_id, course_id, temperature_c=12.0).is_success
     refused = ask(client, coach, athlete_id, course_id, temperature_c=13.0)
-    assert_problem(refused, 429, "you have 3 solves and lab tests queued and may have at most 3")
+    assert_problem(
+        refused, 429, "you have 3 solves, what-if runs and lab tests queued and may have at most 3"
+    )
     assert refused.headers["Retry-After"] == str(QUEUE_FULL_RETRY_AFTER_S)
     # lab tests count in the same queue
     upload = upload_test(

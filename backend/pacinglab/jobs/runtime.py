@@ -27,6 +27,8 @@ from pacinglab.labtests.models import LabTest
 from pacinglab.settings import Settings
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
+from pacinglab.whatifs import service as whatifs_service
+from pacinglab.whatifs.models import WhatIfRun
 
 
 @dataclass
@@ -118,7 +120,11 @@ def start_runtime(
     return runtime
 
 
-JOB_MODELS = {labtests_service.JOB_KIND: LabTest, solves_service.JOB_KIND: Solve}
+JOB_MODELS = {
+    labtests_service.JOB_KIND: LabTest,
+    solves_service.JOB_KIND: Solve,
+    whatifs_service.JOB_KIND: WhatIfRun,
+}
 
 
 def job_owner(session_factory: sessionmaker[Session], kind: str, row_id: int) -> int | None:
@@ -136,12 +142,12 @@ def recover_interrupted(
     *,
     max_attempts: int = DEFAULT_MAX_ATTEMPTS,
 ) -> int:
-    """Queue again the lab tests and solves a stopped worker left running (failing those it
-    stopped on `max_attempts` times), and enqueue every queued one; returns how many jobs
-    were enqueued."""
+    """Queue again the lab tests, solves and what-if runs a stopped worker left running
+    (failing those it stopped on `max_attempts` times), and enqueue every queued one; returns
+    how many jobs were enqueued."""
     jobs: list[tuple[str, int]] = []
     with session_factory() as db_session:
-        for kind, model in ((labtests_service.JOB_KIND, LabTest), (solves_service.JOB_KIND, Solve)):
+        for kind, model in JOB_MODELS.items():
             jobs.extend(
                 (kind, row_id) for row_id in requeue_interrupted(db_session, model, max_attempts)
             )

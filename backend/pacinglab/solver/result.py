@@ -33,8 +33,8 @@ when the solve had one (a finish reserve, a cap on the average power or a target
 `insights` is present when asked for (`pacinglab.solver.insights`): `distance_m` the N step
 starts and `s_per_kj` the seconds saved per extra kJ of W' available there, `km_start_m` the
 start of each kilometre and `s_per_w` the seconds saved if the rider could hold 1 W more over it.
-`pacinglab solve` adds a `wind` object where a wind is given (`pacinglab.physics.wind`,
-docs/solver.md); `from_dict` ignores it.
+`SolveRequest.solution_document` (`pacinglab solve` and the API's solves) adds a `wind` object
+where a wind is given (`pacinglab.physics.wind`, docs/solver.md); `from_dict` ignores it.
 """
 
 from __future__ import annotations

@@ -82,7 +82,7 @@ def create(
 
     A request identical to a done solve the user can see (`find_reusable`) is not solved
     again: the new row is done at once with a copy of that solve's result (`reuse`). Otherwise
-    QueueFull when the user would have more than `max_queued` solves and lab tests queued
+    QueueFull when the user would have more than `max_queued` solves, what-if runs and lab tests queued
     (None: no limit). A rerun (`rerun_of_solve_id`, `pacinglab.solves.reruns`) always runs.
     """
     athlete = athletes_service.get_for_change(
@@ -390,13 +390,14 @@ def request_of(*, db_session: Session, solve_id: int) -> SolveRequest:
 def compute(
     *, db_session: Session, solve_id: int, progress: Callable[[float], None] | None = None
 ) -> dict[str, Any]:
-    """The solution document of a stored solve (`PacingSolution.to_dict()`, with its
-    provenance), reporting progress from 0 to 1. The session's read transaction ends before
+    """The solution document of a stored solve (`SolveRequest.solution_document`: with its
+    provenance, and the `wind` object where the solve has a wind), reporting progress from 0
+    to 1. The session's read transaction ends before
     the solve starts, so that a long solve holds no database snapshot. InputError for a course
     the athlete cannot finish (naming where)."""
     request = request_of(db_session=db_session, solve_id=solve_id)
     db_session.rollback()
-    return request.solve(progress).to_dict()
+    return request.solution_document(request.solve(progress))
 
 
 def set_progress(*, db_session: Session, solve_id: int, progress: float) -> bool:

@@ -88,7 +88,7 @@ def create_solve(
     done solve you can see (same course version, athlete profile, options and solver
     version) is answered done at once with a copy of its result, whose
     `provenance.reused_from_solve_id` names it. 429 with `Retry-After` when you already have
-    `PACINGLAB_MAX_QUEUED_PER_COACH` solves and lab tests queued."""
+    `PACINGLAB_MAX_QUEUED_PER_COACH` solves, what-if runs and lab tests queued."""
     row = solves_service.create(
         db_session=db_session,
         user=user,
