@@ -55,7 +55,8 @@ def create(
     max_queued: int | None = None,
 ) -> LabTest:
     """Store an upload for the athlete and queue its analysis (after the transaction commits);
-    QueueFull when the user would have more than `max_queued` solves, what-if runs and lab tests queued.
+    QueueFull when the user would have more than `max_queued` jobs queued (solves, what-if
+    runs, lab tests).
 
     Only the athlete's coach may upload (Forbidden otherwise). InputError for an unknown kind
     or an empty file, UploadTooLarge for one over `max_upload_bytes`; a file that cannot be
