@@ -451,7 +451,7 @@ def require_queue_room(
     if queued > limit:
         raise QueueFull(
             f"you have {queued - added} solves, what-if runs and lab tests queued and may have "
-            f"at most {limit}; {what} would make {queued}. Nothing was queued: wait for some to start "
-            f"(or cancel some) and send the request again in {QUEUE_FULL_RETRY_AFTER_S} s",
+            f"at most {limit}; {what} would make {queued}. Nothing was queued: wait for some to "
+            f"start (or cancel some) and send the request again in {QUEUE_FULL_RETRY_AFTER_S} s",
             retry_after_s=QUEUE_FULL_RETRY_AFTER_S,
         )

@@ -83,7 +83,8 @@ def create(
     A request identical to a done solve the user can see (`find_reusable`) is not solved
     again: the new row is done at once with a copy of that solve's result (`reuse`). Otherwise
     QueueFull when the user would have more than `max_queued` jobs queued (solves, what-if
-    runs, lab tests; None: no limit). A rerun (`rerun_of_solve_id`, `pacinglab.solves.reruns`) always runs.
+    runs, lab tests; None: no limit). A rerun (`rerun_of_solve_id`,
+    `pacinglab.solves.reruns`) always runs.
     """
     athlete = athletes_service.get_for_change(
         db_session=db_session, user=user, athlete_id=athlete_id, action="ask for solves"
