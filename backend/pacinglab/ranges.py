@@ -32,6 +32,9 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "elapsed_s": (0.0, 86400.0, "s"),
     "power_w": (0.0, 2500.0, "W"),
     "max_power_w": (50.0, 2500.0, "W"),
+    # the road's speed limits: a corner's grip and the spin-out speed (top gear, top cadence)
+    "lateral_accel_mps2": (0.5, 12.0, "m/s²"),
+    "spin_out_mps": (5.0, 40.0, "m/s"),
     # a course's cleaning: the Gaussian σ of the elevation smoothing (0: the profile as given)
     "smoothing_m": (0.0, 500.0, "m"),
     # a constrained plan (the finish reserve is checked against the athlete's AWC)

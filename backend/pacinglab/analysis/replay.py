@@ -8,7 +8,9 @@ the ride by the virtual-elevation method (`pacinglab.physics.virtual_elevation`)
 
 What the replay cannot know, and so counts against the prediction: braking (the model rides
 every descent and corner at the speed the power gives), wind (taken as calm), drafting, and
-time stopped (the moving time leaves out intervals without progress).
+time stopped (the moving time leaves out intervals without progress). With `speed_limits`
+(`pacinglab.physics.descents.speed_limits` of the ride's course) the model brakes for the
+corners of the ride's own positions and stops pushing at the spin-out speed.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from pacinglab.errors import InputError
 from pacinglab.io.series import PAUSE_S, ActivitySeries
 from pacinglab.physics import virtual_elevation
 from pacinglab.physics.course import Course, course_section
+from pacinglab.physics.descents import SpeedLimits
 from pacinglab.physics.dynamics import recovery_coefficients
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, simulate
@@ -123,8 +126,10 @@ def replay_ride(
     *,
     conditions: Conditions = Conditions(),
     fit_cda_crr: bool = False,
+    speed_limits: SpeedLimits | None = None,
 ) -> ReplayReport:
-    """Ride the recorded power on the ride's course and compare the times (module docstring)."""
+    """Ride the recorded power on the ride's course and compare the times (module docstring);
+    `speed_limits` (on `course`'s distance) caps the model's speed in the corners."""
     if series.power_w is None:
         raise InputError("the ride has no power, so there is nothing to replay")
     along_m = distance_along(series, course.length_m)
@@ -166,6 +171,9 @@ def replay_ride(
             v0_mps=max(float(speed[first]), STOP_SPEED_MPS),
             w0_j=float(np.clip(w_j, 0.0, physiology.awc_j)),
             enforce_power_limit=False,
+            speed_limits=None
+            if speed_limits is None
+            else dataclasses.replace(speed_limits, distance_m=speed_limits.distance_m - start_m),
         )
         limited += len(result.violations)
         predicted = None if result.stalled_at_m is not None else float(result.total_time_s)
@@ -188,7 +196,13 @@ def replay_ride(
             f"the recorded power exceeds the athlete's power limit (Eq. 5) in {limited} places: "
             "the calibration may underrate the athlete"
         )
-    notes.append("braking and wind are not modelled: descents and corners come out faster")
+    if speed_limits is None or not speed_limits.capped:
+        notes.append("braking and wind are not modelled: descents and corners come out faster")
+    else:
+        notes.append(
+            f"corners are braked for at {speed_limits.lateral_accel_mps2:g} m/s² of grip; wind "
+            "is not modelled"
+        )
     return ReplayReport(
         actual_moving_time_s=sum(s.actual_s for s in compared),
         actual_elapsed_s=float(series.duration_s),

@@ -10,6 +10,7 @@ from pacinglab.cli.courses import read_course_file
 from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.cli.ride import add_ride_options, ride_request
+from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.text import clock_text, write_atomically
 
 
@@ -57,6 +58,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
               f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
     if solution.constraint:
         print_lines(_constraint_lines(solution.constraint))
+    if solution.speed_limits:
+        print_lines(_speed_limit_lines(solution.speed_limits))
     if "wind" in document:
         summary = document["wind"]["summary"]
         strongest = summary["strongest_headwind"]
@@ -157,6 +160,40 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _grip_or_off(text: str) -> float | None:
+    """--lateral-accel-mps2: a number, or off (no corner limits)."""
+    if text.strip().lower() in ("off", "none", "null"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of m/s² or off") from None
+
+
+def _speed_limit_lines(record: dict[str, Any]) -> list[str]:
+    """The finish with and without the speed limits, and where they bind."""
+    with_s, without_s = record["time_s"], record["time_without_s"]
+    lines = []
+    if without_s is not None:
+        lines.append(
+            f"speed limits: finish {clock_text(with_s)} with them, {clock_text(without_s)} "
+            f"without ({with_s - without_s:+.1f} s)"
+        )
+    binding = record["binding"]
+    if binding:
+        tightest = min(binding, key=lambda stretch: stretch["cap_mps"])
+        lines.append(
+            f"the corner caps bind on {len(binding)} stretches; the tightest "
+            f"{3.6 * tightest['cap_mps']:.0f} km/h at {tightest['from_m'] / 1000:.2f} km"
+        )
+    if record["spin_out_mps"] is not None:
+        lines.append(
+            f"spun out (at or above {3.6 * record['spin_out_mps']:.0f} km/h) over "
+            f"{record['spin_out_m'] / 1000:.2f} km"
+        )
+    return lines
+
+
 def register(commands: Any) -> None:
     """Add the solve commands to the `pacinglab` command tree."""
     solve_parser = add_command(
@@ -201,6 +238,19 @@ def register(commands: Any) -> None:
         "--target-time-s",
         type=float,
         help="the plan with the least work (lowest average power) that finishes within this, s",
+    )
+    solve_parser.add_argument(
+        "--lateral-accel-mps2",
+        type=_grip_or_off,
+        default=DEFAULT_LATERAL_ACCEL_MPS2,
+        metavar="A|off",
+        help="the grip of a corner, m/s²: corner speed limits from the course's positions and "
+        f"braking into them (default {DEFAULT_LATERAL_ACCEL_MPS2:g}; off: none)",
+    )
+    solve_parser.add_argument(
+        "--spin-out-mps",
+        type=float,
+        help="the speed at the top gear and cadence, m/s: pedalling adds no propulsion above it",
     )
     solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
     solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")

@@ -24,6 +24,13 @@ the limit held it is also where the ride was cut to it (`limited`). With
 `enforce_power_limit=False` the plan is ridden as given, W' may fall below 0, and only the
 violations are reported.
 
+With `speed_limits` (`pacinglab.physics.descents`) each interval between breakpoints has a
+speed cap, the least along it: the rider entering it faster brakes to the cap at once (the
+braking into a corner is in the caps of the intervals before it), and at the cap the speed
+stays there while the road and the power would speed it up (dv/ds = min(f₂/v, 0); the braking
+dissipates the excess). Above the spin-out speed the pedal power adds no propulsion
+(`propulsive_power_w`); the energy balance still counts the power pedalled.
+
 A rider whose speed falls below `stall_speed_mps` while slowing down has stalled (a climb the
 power cannot hold, or coasting to a stop): the simulation stops there, located to round-off,
 and reports where; the distance-domain equations are singular at v = 0 and are never taken there.
@@ -40,6 +47,7 @@ from numba import njit
 
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
+from pacinglab.physics.descents import SpeedLimits, propulsive_power_w
 from pacinglab.physics.dynamics import (
     STILL_AIR,
     acceleration_from_forces_mps2,
@@ -231,6 +239,7 @@ def simulate(
     enforce_power_limit: bool = True,
     rtol: float = 1e-8,
     stall_speed_mps: float = STALL_SPEED_MPS,
+    speed_limits: SpeedLimits | None = None,
 ) -> SimulationResult:
     """Ride `plan` over `course` from speed `v0_mps` and energy `w0_j` (AWC when None).
 
@@ -239,7 +248,8 @@ def simulate(
     plan edge; w follows Eq. (10) exactly (see the module docstring). With
     `enforce_power_limit` (the default) the pedal power is min(plan, CP + alpha·w, max_power)
     (Eq. 5); with False the plan is ridden as given. Either way the stretches where the plan
-    asks for more than the limit are reported.
+    asks for more than the limit are reported. `speed_limits` (None: none) caps the speed by
+    braking and fades the propulsion out at the spin-out speed (module docstring).
     """
     forces = section_forces(course, rider, conditions)
     check_physiology(physiology)
@@ -287,6 +297,16 @@ def simulate(
         resistance_n=np.ascontiguousarray(forces.resistance_n[section]),
         drag_kg_m=np.ascontiguousarray(forces.drag_factor_kg_m[section]),
         headwind_mps=np.ascontiguousarray(forces.headwind_mps[section]),
+        cap_mps=(
+            np.full(m, math.inf)
+            if speed_limits is None
+            else np.ascontiguousarray(speed_limits.caps_between(breakpoints))
+        ),
+        spin_out_mps=(
+            math.inf
+            if speed_limits is None or speed_limits.spin_out_mps is None
+            else float(speed_limits.spin_out_mps)
+        ),
     )
     out = RideBuffers(
         distance_m=np.empty(m + 1),
@@ -372,15 +392,21 @@ def _breakpoints(
 
 @njit(cache=True)
 def _derivatives(t, v, params):
-    """dt/ds = 1/v and dv/ds = f₂/v; in limited mode u = CP + alpha·w*·exp(−alpha·(t − t*))."""
-    (power_w, limited, cp_w, alpha, w_switch, t_switch, efficiency, mass, resist, drag, wind) = (
-        params
-    )
+    """dt/ds = 1/v and dv/ds = f₂/v; in limited mode u = CP + alpha·w*·exp(−alpha·(t − t*));
+    at the speed cap no acceleration (the rider brakes), above spin-out no propulsion."""
+    (
+        power_w, limited, cp_w, alpha, w_switch, t_switch, efficiency, mass, resist, drag, wind,
+        cap_mps, spin_out_mps,
+    ) = params  # fmt: skip
     if limited:
         w_j = w_switch * math.exp(-alpha * (t - t_switch))
         power_w = power_available_from_w(w_j, cp_w, alpha, math.inf)
     inverse_v = 1.0 / v
-    acceleration = acceleration_from_forces_mps2(power_w, v, efficiency, mass, resist, drag, wind)
+    acceleration = acceleration_from_forces_mps2(
+        propulsive_power_w(power_w, v, spin_out_mps), v, efficiency, mass, resist, drag, wind
+    )
+    if v >= cap_mps and acceleration > 0.0:
+        acceleration = 0.0
     return inverse_v, acceleration * inverse_v
 
 
@@ -464,14 +490,16 @@ def _available_w(w_j, in_limit, cp_w, alpha, peak_w):
 
 
 class RideSections(NamedTuple):
-    """The m intervals between breakpoints (m + 1 of them), with the plan's power and the
-    forces of Eq. (9) on each."""
+    """The m intervals between breakpoints (m + 1 of them), with the plan's power, the forces
+    of Eq. (9) and the speed cap (∞: none) on each, and the spin-out speed (∞: none)."""
 
     breakpoints_m: np.ndarray
     planned_w: np.ndarray
     resistance_n: np.ndarray
     drag_kg_m: np.ndarray
     headwind_mps: np.ndarray
+    cap_mps: np.ndarray
+    spin_out_mps: float
 
 
 class RideBuffers(NamedTuple):
@@ -500,6 +528,7 @@ def _ride(sections, rider, physiology, enforce, v0, w0, rtol, stall_speed, out):
         sections.drag_kg_m,
         sections.headwind_mps,
     )
+    cap_mps, spin_out_mps = sections.cap_mps, sections.spin_out_mps
     efficiency, effective_mass_kg = rider.efficiency, rider.effective_mass_kg
     cp_w, awc_j = physiology.cp_w, physiology.awc_j
     recovery_a, recovery_b = physiology.recovery_a, physiology.recovery_b_w
@@ -563,7 +592,11 @@ def _ride(sections, rider, physiology, enforce, v0, w0, rtol, stall_speed, out):
             resistance_n[i],
             drag_factor[i],
             headwind[i],
+            cap_mps[i],
+            spin_out_mps,
         )
+        if v > cap_mps[i]:
+            v = cap_mps[i]  # braked to the interval's cap before it
         k1t, k1v = _derivatives(0.0, v, params)
         evaluations += 1
         s = 0.0
@@ -609,6 +642,10 @@ def _ride(sections, rider, physiology, enforce, v0, w0, rtol, stall_speed, out):
             v = v1
             k1t = k7t
             k1v = k7v
+            if v > cap_mps[i]:  # the step crossed the cap: braked to it
+                v = cap_mps[i]
+                k1t, k1v = _derivatives(t, v, params)
+                evaluations += 1
             h = h_next
             if stall_here:
                 stalled = True
@@ -634,6 +671,8 @@ def _ride(sections, rider, physiology, enforce, v0, w0, rtol, stall_speed, out):
                         resistance_n[i],
                         drag_factor[i],
                         headwind[i],
+                        cap_mps[i],
+                        spin_out_mps,
                     )
                     k1t, k1v = _derivatives(t, v, params)
                     evaluations += 1

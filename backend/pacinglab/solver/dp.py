@@ -52,6 +52,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
+from pacinglab.physics.descents import SPIN_OUT_TAPER_MPS, propulsive_power_w
 from pacinglab.physics.dynamics import (
     PhysiologyNumbers,
     RiderNumbers,
@@ -87,14 +88,16 @@ without alpha the tank is the only limit, and the written plan must not empty it
 
 
 class CoursePieces(NamedTuple):
-    """The course pieces of every step (`PreparedCourse`): (N, K) lengths, resistances, ½ρCdA
-    and headwinds, and how many of the K columns each step uses."""
+    """The course pieces of every step (`PreparedCourse`): (N, K) lengths, resistances, ½ρCdA,
+    headwinds and speed caps (∞: none; `pacinglab.physics.descents`), and how many of the K
+    columns each step uses."""
 
     length_m: np.ndarray
     resistance_n: np.ndarray
     drag_kg_m: np.ndarray
     headwind_mps: np.ndarray
     count: np.ndarray
+    cap_mps: np.ndarray
 
 
 class SpeedGrid(NamedTuple):
@@ -108,11 +111,13 @@ class SpeedGrid(NamedTuple):
 class Numerics(NamedTuple):
     """The RK4 transition's longest sub-step, the stall floor of the speed and the weight μ of
     the work in the cost (s/J): each step costs Δt·(1 + μ·u), Σ = t_f + μ·W (0: the minimum
-    time of Eq. 38; a positive μ is the Lagrange multiplier of a work or average-power bound)."""
+    time of Eq. 38; a positive μ is the Lagrange multiplier of a work or average-power bound);
+    the spin-out speed above which pedalling adds no propulsion (∞: none)."""
 
     max_substep_m: float
     floor_mps: float
     work_weight_s_per_j: float = 0.0
+    spin_out_mps: float = math.inf
 
 
 _GOLDEN = 0.6180339887498949
@@ -140,11 +145,17 @@ def _advance(
     effective_mass_kg,
     max_substep_m,
     floor_mps,
+    piece_cap_mps,
+    spin_out_mps,
 ):
     """RK4 in distance over step `step` at constant power: returns (v at the step's end, Δt).
 
     v = −1 marks a stall: the speed below `floor_mps` while slowing down (the simulator's
-    rule), so a standing start below the floor that accelerates is ridden, not refused."""
+    rule), so a standing start below the floor that accelerates is ridden, not refused.
+    A piece's speed cap is kept by braking: the speed entering it above the cap falls to the
+    cap, a sub-step ending above it ends at it, and at the cap with the road still
+    accelerating the rider rides the rest of the piece at the cap. The propulsion fades out
+    at the spin-out speed (`propulsive_power_w`)."""
     v = speed_mps
     t = 0.0
     for p in range(piece_count[step]):
@@ -152,24 +163,34 @@ def _advance(
         resist = piece_resistance_n[step, p]
         drag = piece_drag_kg_m[step, p]
         wind = piece_headwind_mps[step, p]
+        cap = piece_cap_mps[step, p]
+        if v > cap:
+            v = cap
         done = 0.0
         while length - done > 1e-9:
             k1v = (
                 acceleration_from_forces_mps2(
-                    power_w, v, efficiency, effective_mass_kg, resist, drag, wind
+                    propulsive_power_w(power_w, v, spin_out_mps),
+                    v, efficiency, effective_mass_kg, resist, drag, wind,
                 )
                 / v
-            )
+            )  # fmt: skip
             if v < floor_mps and k1v < 0.0:
                 return -1.0, t
+            if v >= cap and k1v >= 0.0:
+                t += (length - done) / v
+                break
             h = min(length - done, max_substep_m)
             if abs(k1v) * h > _MAX_RELATIVE_SPEED_CHANGE * v:
                 h = max(_MAX_RELATIVE_SPEED_CHANGE * v / abs(k1v), _MIN_SUBSTEP_M)
             # |∂(dv/ds)/∂v|·h ≤ 1 keeps RK4 stable near the slow equilibrium of a climb.
+            pushed_w = propulsive_power_w(power_w, v, spin_out_mps)
             stiffness = (
-                abs(-2.0 * efficiency * power_w / (v * v * v) + resist / (v * v) - drag)
+                abs(-2.0 * efficiency * pushed_w / (v * v * v) + resist / (v * v) - drag)
                 / effective_mass_kg
             )
+            if pushed_w != power_w:  # fading out: d(propulsion)/dv = −u/taper
+                stiffness += efficiency * power_w / (SPIN_OUT_TAPER_MPS * v * v) / effective_mass_kg
             if stiffness * h > _MAX_STIFFNESS_STEP:
                 h = max(_MAX_STIFFNESS_STEP / stiffness, _MIN_SUBSTEP_M)
             h = min(h, length - done)
@@ -178,7 +199,13 @@ def _advance(
                 return -1.0, t
             k2v = (
                 acceleration_from_forces_mps2(
-                    power_w, v2, efficiency, effective_mass_kg, resist, drag, wind
+                    propulsive_power_w(power_w, v2, spin_out_mps),
+                    v2,
+                    efficiency,
+                    effective_mass_kg,
+                    resist,
+                    drag,
+                    wind,
                 )
                 / v2
             )
@@ -187,7 +214,13 @@ def _advance(
                 return -1.0, t
             k3v = (
                 acceleration_from_forces_mps2(
-                    power_w, v3, efficiency, effective_mass_kg, resist, drag, wind
+                    propulsive_power_w(power_w, v3, spin_out_mps),
+                    v3,
+                    efficiency,
+                    effective_mass_kg,
+                    resist,
+                    drag,
+                    wind,
                 )
                 / v3
             )
@@ -196,7 +229,13 @@ def _advance(
                 return -1.0, t
             k4v = (
                 acceleration_from_forces_mps2(
-                    power_w, v4, efficiency, effective_mass_kg, resist, drag, wind
+                    propulsive_power_w(power_w, v4, spin_out_mps),
+                    v4,
+                    efficiency,
+                    effective_mass_kg,
+                    resist,
+                    drag,
+                    wind,
                 )
                 / v4
             )
@@ -204,6 +243,8 @@ def _advance(
             v = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
             if v <= 0.0:
                 return -1.0, t
+            if v > cap:
+                v = cap
             done += h
     return v, t
 
@@ -225,6 +266,8 @@ def _advance_packed(speed_mps, power_w, step, pieces, rider, numerics):
         rider.effective_mass_kg,
         numerics.max_substep_m,
         numerics.floor_mps,
+        pieces.cap_mps,
+        numerics.spin_out_mps,
     )
 
 

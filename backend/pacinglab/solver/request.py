@@ -22,7 +22,11 @@ The options, in the user's words:
 * the plan's constraints (`pacinglab.solver.solve.solve`): `reserve_j` (finish with at least
   this W' balance, 0 up to the athlete's AWC), `max_avg_power_w` (the fastest plan whose
   average power is at most this) or `target_time_s` (the plan with the least work that
-  finishes within this; not with `max_avg_power_w`).
+  finishes within this; not with `max_avg_power_w`);
+* the road's speed limits (`pacinglab.physics.descents`): `lateral_accel_mps2`, the grip of a
+  corner (the documented `DEFAULT_LATERAL_ACCEL_MPS2`, on for courses with positions; None,
+  JSON null, turns the corner caps off: the one option whose None is not the default), and
+  `spin_out_mps`, the speed above which pedalling adds no propulsion (off unless given).
 
 `solve()` returns the `PacingSolution` with its provenance: the course's identity (id, name,
 length and a SHA-256 fingerprint of its profile), the athlete profile, the options as
@@ -45,6 +49,7 @@ from pacinglab import __version__
 from pacinglab.athlete import AthleteProfile, parse_athlete, physiology_of, rider_of
 from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
+from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2, SpeedLimits, speed_limits
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physiology, Rider
 from pacinglab.ranges import RANGES, range_message, range_text
 from pacinglab.solver.result import PacingSolution
@@ -90,6 +95,8 @@ class SolveRequest:
     reserve_j: float | None = None
     max_avg_power_w: float | None = None
     target_time_s: float | None = None
+    lateral_accel_mps2: float | None = DEFAULT_LATERAL_ACCEL_MPS2
+    spin_out_mps: float | None = None
     course_id: int | None = None
 
     @classmethod
@@ -102,7 +109,8 @@ class SolveRequest:
         course_id: int | None = None,
     ) -> SolveRequest:
         """The request of `options` (keys of `OPTION_NAMES`; a None value means not given,
-        the default). FieldError for an unknown key, with the closest known one."""
+        the default, except for `NONE_MEANS_OFF`: off). FieldError for an unknown key, with the
+        closest known one."""
         given = dict(options or {})
         for key in given:
             if key not in OPTION_NAMES:
@@ -112,7 +120,9 @@ class SolveRequest:
                     f"unknown solve option {key!r}{hint} (known: {', '.join(OPTION_NAMES)})",
                     loc=(str(key),),
                 )
-        values = {key: value for key, value in given.items() if value is not None}
+        values = {
+            key: value for key, value in given.items() if value is not None or key in NONE_MEANS_OFF
+        }
         return cls(course=course, athlete=athlete, course_id=course_id, **values)
 
     @classmethod
@@ -163,6 +173,9 @@ class SolveRequest:
         self._check_start_energy()
         self._check_start_point()
         self._check_constraints()
+        for name in (*NONE_MEANS_OFF, "spin_out_mps"):
+            if getattr(self, name) is not None:
+                _check_number(name, getattr(self, name))
         return self
 
     def _check_constraints(self) -> None:
@@ -266,6 +279,12 @@ class SolveRequest:
         """The W' balance at the start: `w0_j`, or the athlete's AWC (a full tank)."""
         return float(self.athlete.awc_j if self.w0_j is None else self.w0_j)
 
+    @property
+    def speed_limits(self) -> SpeedLimits | None:
+        """The corner caps (from the course's positions, at `lateral_accel_mps2`) and the
+        spin-out speed; None when neither applies."""
+        return speed_limits(self.course, self.lateral_accel_mps2, self.spin_out_mps)
+
     def grid_overrides(self) -> dict[str, float | int]:
         """The grid options given, which override the preset's."""
         given = {name: getattr(self, name) for name in GRID_OPTIONS}
@@ -282,6 +301,7 @@ class SolveRequest:
             "reserve_j": self.reserve_j,
             "max_avg_power_w": self.max_avg_power_w,
             "target_time_s": self.target_time_s,
+            "speed_limits": self.speed_limits,
             **self.grid_overrides(),
         }
 
@@ -293,22 +313,39 @@ class SolveRequest:
 
     def solve(self, progress: Callable[[float], None] | None = None) -> PacingSolution:
         """Validate and solve (`pacinglab.solver.solve.solve`); the solution's `start` also
-        records `elapsed_s`, and its `provenance` what was solved."""
+        records `elapsed_s`, and its `provenance` what was solved. With speed limits the same
+        request is solved again without them, and `speed_limits.time_without_s` is its finish."""
         from pacinglab.solver.solve import solve
 
         self.validate()
+        options = self.solver_options()
+        limited = options["speed_limits"] is not None
         solution = solve(
             self.course,
             self.rider,
             self.physiology,
             conditions=self.conditions,
-            progress=progress,
-            **self.solver_options(),
+            progress=_share(progress, 0.5) if limited and progress else progress,
+            **options,
         )
+        limits_record = dict(solution.speed_limits)
+        if limited:
+            without = solve(
+                self.course,
+                self.rider,
+                self.physiology,
+                conditions=self.conditions,
+                progress=_share(progress, 0.5, 0.5) if progress else None,
+                **{**options, "speed_limits": None},
+            )
+            limits_record["time_without_s"] = without.total_time_s
+            if progress:
+                progress(1.0)
         return dataclasses.replace(
             solution,
             start={**solution.start, "elapsed_s": float(self.elapsed_s)},
             provenance=self.provenance(),
+            speed_limits=limits_record,
         )
 
     def provenance(self) -> dict[str, Any]:
@@ -325,6 +362,17 @@ class SolveRequest:
             "athlete": self.athlete.model_dump(),
             "options": self.options(),
         }
+
+
+NONE_MEANS_OFF = ("lateral_accel_mps2",)
+"""Options whose None (JSON null) turns something off rather than asking for the default."""
+
+
+def _share(
+    progress: Callable[[float], None], width: float, start: float = 0.0
+) -> Callable[[float], None]:
+    """`progress` for one of several solves: its fractions mapped onto [start, start + width]."""
+    return lambda fraction: progress(start + width * fraction)
 
 
 OPTION_NAMES: tuple[str, ...] = tuple(

@@ -22,14 +22,21 @@ The JSON document, which the pacing-plan exports read:
       "constraint": {"reserve_j", "max_avg_power_w", "target_time_s": the bounds asked for (null:
                      none), "reserve_left_j", "average_power_w", "work_j", "finish_time_s": what
                      the plan achieves, "fastest_time_s": the time of the fastest plan (μ = 0),
-                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken}
+                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken},
+      "speed_limits": {"lateral_accel_mps2", "braking_mps2", "spin_out_mps" (null: off),
+                     "curvature_window_m", "time_s": the finish with the limits,
+                     "time_without_s": the finish of the same request without them (null when
+                     not solved), "cap_mps": [N caps, the least on each step, null: none],
+                     "binding": [{"from_m", "to_m", "cap_mps"}: where the plan rides at a cap],
+                     "spin_out_m": the distance ridden at or above spin-out less its taper}
     }
 
 `distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300; `time_s`
 counts from the re-plan's start, and `start.elapsed_s` is the time already ridden to it.
 `provenance` (present when the solve came from a `pacinglab.solver.request.SolveRequest`) says
 what was solved, so that the solve can be run again and compared. `constraint` is present only
-when the solve had one (a finish reserve, a cap on the average power or a target time).
+when the solve had one (a finish reserve, a cap on the average power or a target time);
+`speed_limits` only when the solve had speed limits (`pacinglab.physics.descents`).
 `pacinglab solve` adds a `wind` object where a wind is given (`pacinglab.physics.wind`,
 docs/solver.md); `from_dict` ignores it.
 """
@@ -85,6 +92,7 @@ class PacingSolution:
     compile_s: float = 0.0
     provenance: dict[str, Any] = field(default_factory=dict)
     constraint: dict[str, Any] = field(default_factory=dict)
+    speed_limits: dict[str, Any] = field(default_factory=dict)
 
     def km_splits(self) -> list[KmSplit]:
         """The plan at every whole kilometre after its start, and at the finish.
@@ -139,6 +147,7 @@ class PacingSolution:
             "notes": list(self.notes),
             **({"provenance": dict(self.provenance)} if self.provenance else {}),
             **({"constraint": dict(self.constraint)} if self.constraint else {}),
+            **({"speed_limits": dict(self.speed_limits)} if self.speed_limits else {}),
         }
 
     @classmethod
@@ -179,6 +188,7 @@ class PacingSolution:
             compile_s=float(document.get("compile_s") or 0.0),
             provenance=dict(document.get("provenance") or {}),
             constraint=dict(document.get("constraint") or {}),
+            speed_limits=dict(document.get("speed_limits") or {}),
         )
 
 

@@ -57,6 +57,7 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
+from pacinglab.physics.descents import CURVATURE_HALF_WINDOW_M, SPIN_OUT_TAPER_MPS, SpeedLimits
 from pacinglab.physics.dynamics import (
     STILL_AIR,
     PhysiologyNumbers,
@@ -156,9 +157,11 @@ class PreparedCourse:
     """The course cut into DP steps, with the forces of Eq. (9) on every piece.
 
     `edges_m` (N + 1) are the step edges on the whole course; `piece_*` (N, K) the pieces of
-    each step between course points (length, resistance, ½ρCdA, headwind) and `piece_count`
-    (N) how many there are; `step_*` (N) their length-weighted means (the paper's single grade
-    per step and the speed-holding power of Eq. 33).
+    each step between course points (length, resistance, ½ρCdA, headwind, speed cap) and
+    `piece_count` (N) how many there are; `step_*` (N) their length-weighted means (the paper's
+    single grade per step and the speed-holding power of Eq. 33). `piece_cap_mps` (N, K) and
+    `edge_cap_mps` (N + 1: the cap the speed arriving at each edge keeps, ∞ at the start) are
+    ∞ without speed limits; `spin_out_mps` the spin-out speed (∞: none).
     """
 
     edges_m: np.ndarray
@@ -171,6 +174,9 @@ class PreparedCourse:
     step_drag_kg_m: np.ndarray
     step_headwind_mps: np.ndarray
     wind_ignored: bool
+    piece_cap_mps: np.ndarray | None = None
+    edge_cap_mps: np.ndarray | None = None
+    spin_out_mps: float = math.inf
 
 
 def _course_edges(course_m: np.ndarray, step_m: float) -> np.ndarray:
@@ -192,13 +198,15 @@ def prepare(
     conditions: Conditions = STILL_AIR,
     step_m: float = 100.0,
     start_m: float = 0.0,
+    speed_limits: SpeedLimits | None = None,
 ) -> PreparedCourse:
     """Step edges and piece forces of `course` from `start_m`.
 
     The edges are those of the whole course (about `step_m` apart, each moved onto a course
     point within a quarter step), so that a re-plan from an edge sees the same steps; a re-plan
     from between two edges starts a step there and drops the next edge when it is within a
-    quarter step.
+    quarter step. `speed_limits` (`pacinglab.physics.descents`) gives each piece its speed cap,
+    the least along it, and the spin-out speed.
     """
     step_m, start_m = float(step_m), float(start_m)
     forces = section_forces(course, rider, conditions)
@@ -229,6 +237,13 @@ def prepare(
     drag[owner, column] = forces.drag_factor_kg_m[section]
     wind[owner, column] = forces.headwind_mps[section]
     step_length = length.sum(axis=1)
+    cap = np.full(shape, np.inf)
+    spin_out_mps = math.inf
+    if speed_limits is not None:
+        cap[owner, column] = speed_limits.caps_between(cuts)
+        if speed_limits.spin_out_mps is not None:
+            spin_out_mps = speed_limits.spin_out_mps
+    arriving = cap[np.arange(n_steps), counts - 1]
     return PreparedCourse(
         edges_m=edges,
         piece_length_m=length,
@@ -240,6 +255,9 @@ def prepare(
         step_drag_kg_m=(drag * length).sum(axis=1) / step_length,
         step_headwind_mps=(wind * length).sum(axis=1) / step_length,
         wind_ignored=forces.wind_ignored,
+        piece_cap_mps=cap,
+        edge_cap_mps=np.concatenate(([np.inf], arriving)),
+        spin_out_mps=spin_out_mps,
     )
 
 
@@ -332,6 +350,7 @@ class _Problem(NamedTuple):
     w_spacing_j: float
     w_nodes: int
     reserve_node: int
+    speed_limits: SpeedLimits | None = None
 
 
 class _Plan(NamedTuple):
@@ -381,6 +400,7 @@ def solve(
     max_avg_power_w: float | None = None,
     target_time_s: float | None = None,
     progress: Callable[[float], None] | None = None,
+    speed_limits: SpeedLimits | None = None,
 ) -> PacingSolution:
     """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
 
@@ -403,13 +423,18 @@ def solve(
 
     The last two minimise t_f + μ·W with the multiplier μ found by a bracketing search; they
     cannot be combined with each other.
+
+    `speed_limits` (`pacinglab.physics.descents.speed_limits`): a speed cap per position
+    (corners and braking into them) that the DP's transitions and the replay keep by braking,
+    and a spin-out speed above which the power adds no propulsion; the solution's
+    `speed_limits` records the caps along the steps and where they bind.
     """
     return solve_with_warm_start(
         course, rider, physiology, conditions=conditions, preset=preset, step_m=step_m,
         v_nodes=v_nodes, w_nodes=w_nodes, u_nodes=u_nodes, v0_mps=v0_mps, w0_j=w0_j,
         from_distance_m=from_distance_m, from_speed_mps=from_speed_mps, reserve_j=reserve_j,
         max_avg_power_w=max_avg_power_w,
-        target_time_s=target_time_s, progress=progress,
+        target_time_s=target_time_s, progress=progress, speed_limits=speed_limits,
     )[0]  # fmt: skip
 
 
@@ -433,6 +458,7 @@ def solve_with_warm_start(
     target_time_s: float | None = None,
     progress: Callable[[float], None] | None = None,
     warm_start: WarmStart | None = None,
+    speed_limits: SpeedLimits | None = None,
 ) -> tuple[PacingSolution, WarmStart]:
     """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
     when given, and the `WarmStart` of this solution for the next one."""
@@ -442,6 +468,7 @@ def solve_with_warm_start(
     problem = _problem(
         course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes,
         v0_mps if from_speed_mps is None else from_speed_mps, w0_j, from_distance_m, reserve_j,
+        speed_limits,
     )  # fmt: skip
     if max_avg_power_w is not None and target_time_s is not None:
         raise InputError(
@@ -480,7 +507,7 @@ def solve_with_warm_start(
 
 def _problem(
     course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes, v0_mps,
-    w0_j, from_distance_m, reserve_j,
+    w0_j, from_distance_m, reserve_j, speed_limits=None,
 ) -> _Problem:  # fmt: skip
     """Check the options and prepare the course: InputError for what the solver cannot take."""
     grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
@@ -507,7 +534,7 @@ def _problem(
         raise InputError(
             f"finish reserve is {reserve_j} J; give a W' reserve between 0 and AWC ({awc_j:g} J)"
         )
-    prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m))
+    prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m), speed_limits)
     w_spacing, n_w, reserve_node = _energy_grid(awc_j, grid.w_nodes, reserve_j)
     return _Problem(
         course=course,
@@ -531,6 +558,7 @@ def _problem(
         w_spacing_j=w_spacing,
         w_nodes=n_w,
         reserve_node=reserve_node,
+        speed_limits=speed_limits,
     )
 
 
@@ -592,7 +620,7 @@ def _plan(
         cost = _solve_rk4(problem, bands, work_weight)
         path = _forward(problem, bands, cost, work_weight)
         sweeps += 1
-        touching = _touching_band(path, bands)
+        touching = _touching_band(path, bands, prepared.edge_cap_mps)
         stopped = path.reached < path.power_w.size
         if not touching.any() or attempt == MAX_BAND_WIDENINGS or stopped:
             break
@@ -628,6 +656,7 @@ def _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, notes
             w0_j=problem.w_start,
             start_distance_m=problem.from_distance_m,
             enforce_power_limit=True,
+            speed_limits=problem.speed_limits,
         )
         edge_time = _at_edges(replay, problem.prepared.edges_m)[2]
     whole = (grid_bands[0], grid_bands[1])
@@ -859,7 +888,53 @@ def _solution(problem, plan, preset, notes, constraint, started, compile_s) -> P
         notes=tuple(notes),
         compile_s=compile_s,
         constraint=constraint,
+        speed_limits=_speed_limits_record(problem, plan),
     )
+
+
+BINDING_FRACTION = 1e-3
+"""The replay rides at a cap where its speed is within this fraction of it."""
+
+
+def _speed_limits_record(problem: _Problem, plan: _Plan) -> dict[str, Any]:
+    """The solution's `speed_limits` (`pacinglab.solver.result`): the limits, the least cap on
+    each step, the stretches of the replay at a cap and the distance spun out; {} without
+    limits. `time_without_s` is the request's to fill (`SolveRequest.solve`)."""
+    limits = problem.speed_limits
+    if limits is None:
+        return {}
+    prepared, replay = problem.prepared, plan.replay
+    step_cap = np.where(
+        np.arange(prepared.piece_cap_mps.shape[1]) < prepared.piece_count[:, None],
+        prepared.piece_cap_mps,
+        np.inf,
+    ).min(axis=1)
+    caps = limits.caps_between(replay.distance_m)
+    speed = replay.speed_mps[1:]
+    at_cap = speed >= caps * (1.0 - BINDING_FRACTION)
+    binding = []
+    for k in np.flatnonzero(at_cap):
+        start, end = float(replay.distance_m[k]), float(replay.distance_m[k + 1])
+        if binding and abs(binding[-1]["to_m"] - start) < 1e-6:
+            binding[-1]["to_m"] = end
+            binding[-1]["cap_mps"] = min(binding[-1]["cap_mps"], float(caps[k]))
+        else:
+            binding.append({"from_m": start, "to_m": end, "cap_mps": float(caps[k])})
+    spun_m = 0.0
+    if limits.spin_out_mps is not None:
+        fast = speed >= limits.spin_out_mps - SPIN_OUT_TAPER_MPS
+        spun_m = float(np.diff(replay.distance_m)[fast].sum())
+    return {
+        "lateral_accel_mps2": limits.lateral_accel_mps2,
+        "braking_mps2": limits.braking_mps2,
+        "spin_out_mps": limits.spin_out_mps,
+        "curvature_window_m": 2.0 * CURVATURE_HALF_WINDOW_M,
+        "time_s": plan.total_time_s,
+        "time_without_s": None,
+        "cap_mps": [float(c) if math.isfinite(c) else None for c in step_cap],
+        "binding": binding,
+        "spin_out_m": spun_m,
+    }
 
 
 def _paper_powers(grid: SolverGrid) -> np.ndarray:
@@ -922,7 +997,7 @@ def _solve_rk4(problem: _Problem, bands, work_weight: float) -> np.ndarray:
         _pieces(prepared),
         problem.bike,
         problem.athlete,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight)),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight), prepared.spin_out_mps),
     )
     return cost
 
@@ -991,6 +1066,9 @@ def _speed_band(
     half = 0.5 * (high - low) * widen
     low = np.maximum(STALL_SPEED_MPS, centre - half)
     high = centre + half
+    # no node above the speed cap an edge is reached at, and room below it to slow into it
+    high = np.minimum(high, prepared.edge_cap_mps)
+    low = np.maximum(STALL_SPEED_MPS, np.minimum(low, LOW_SPEED_FACTOR * prepared.edge_cap_mps))
     low[0] = min(low[0], speed0)
     high[0] = max(high[0], speed0)
     high = np.maximum(high, low + 1.0)
@@ -1004,6 +1082,7 @@ def _pieces(prepared: PreparedCourse) -> CoursePieces:
         drag_kg_m=prepared.piece_drag_kg_m,
         headwind_mps=prepared.piece_headwind_mps,
         count=prepared.piece_count,
+        cap_mps=prepared.piece_cap_mps,
     )
 
 
@@ -1049,7 +1128,7 @@ def _forward(
         _pieces(prepared),
         problem.bike,
         problem.athlete,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight)),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight), prepared.spin_out_mps),
         power,
         speed,
         w,
@@ -1075,12 +1154,14 @@ def _touching_near_band(
     return touching
 
 
-def _touching_band(path: ForwardPath, bands: SpeedBand) -> np.ndarray:
-    """Edges (after the start) where the forward path lies within half a node of its band."""
+def _touching_band(path: ForwardPath, bands: SpeedBand, edge_cap_mps: np.ndarray) -> np.ndarray:
+    """Edges (after the start) where the forward path lies within half a node of its band (the
+    top of a band at the edge's speed cap does not count: no speed lies above it)."""
     speed = path.speed_mps
     low, spacing = bands.v_low_mps, bands.v_spacing_mps
     high = low + spacing * (bands.nodes - 1)
-    touching = (speed < low + 0.5 * spacing) | (speed > high - 0.5 * spacing)
+    below_cap = high < edge_cap_mps * (1.0 - 1e-9)
+    touching = (speed < low + 0.5 * spacing) | ((speed > high - 0.5 * spacing) & below_cap)
     touching[0] = False
     return touching
 

@@ -8,6 +8,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.db.job_rows import CancellableJobStatus
+from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
 from pacinglab.solves.exports import PLAN_FORMATS
@@ -31,9 +32,11 @@ class SolveOptions(BaseModel):
     The day (`temperature_c`, wind, trainer), the rider on the day (`max_power_w`,
     `wheel_inertia_kg_m2`), the grid (`preset`: paper, default or fine, the solver's
     `PRESETS`, and its overrides) and the start (`v0_mps`, `w0_j`, `from_distance_m`,
-    `elapsed_s`), and the plan's constraints (`reserve_j`, `max_avg_power_w` or
-    `target_time_s`). Null means not given: the default. Every value is checked when the solve is
-    asked for: a bad one is answered 422, never a failed job.
+    `elapsed_s`), the plan's constraints (`reserve_j`, `max_avg_power_w` or `target_time_s`)
+    and the road's speed limits (`lateral_accel_mps2`, on by default for a course with
+    positions, and `spin_out_mps`). Null means not given: the default, except for
+    `lateral_accel_mps2`, where null turns the corner limits off. Every value is checked when
+    the solve is asked for: a bad one is answered 422, never a failed job.
     """
 
     model_config = ConfigDict(extra="forbid")
@@ -79,6 +82,18 @@ class SolveOptions(BaseModel):
     )
     target_time_s: float | None = _ranged(
         "target_time_s", None, "the plan with the least work that finishes within this, s"
+    )
+    lateral_accel_mps2: float | None = _ranged(
+        "lateral_accel_mps2",
+        DEFAULT_LATERAL_ACCEL_MPS2,
+        "the grip of a corner, m/s²: corner speed limits sqrt(a·R) from the course's positions "
+        f"and braking into them (default {DEFAULT_LATERAL_ACCEL_MPS2:g}; null: off)",
+    )
+    spin_out_mps: float | None = _ranged(
+        "spin_out_mps",
+        None,
+        "the speed at the top gear and cadence, m/s: pedalling adds no propulsion above it "
+        "(null: off)",
     )
 
 
