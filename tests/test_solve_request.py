@@ -48,7 +48,7 @@ def test_the_option_names_are_the_cli_flags_and_the_api_keys() -> None:
         "temperature_c", "wind_speed_mps", "wind_from_deg", "max_power_w",
         "wheel_inertia_kg_m2", "trainer", "trainer_resistance_n", "preset", "step_m",
         "v_nodes", "w_nodes", "u_nodes", "v0_mps", "w0_j", "from_distance_m", "elapsed_s",
-        "reserve_j", "max_avg_power_w", "target_time_s",
+        "reserve_j", "max_avg_power_w", "target_time_s", "lateral_accel_mps2", "spin_out_mps",
     )  # fmt: skip
     assert tuple(SolveOptions.model_fields) == OPTION_NAMES
 
