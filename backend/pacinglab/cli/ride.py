@@ -25,12 +25,6 @@ def ride_request(args: argparse.Namespace, course: Any) -> Any:
     return SolveRequest.from_options(course, load_athlete(args.athlete), options).validate()
 
 
-def ride_setup(args: argparse.Namespace, course: Any) -> tuple[Any, Any, Any]:
-    """Rider, physiology and conditions from the athlete file and the ride flags."""
-    request = ride_request(args, course)
-    return request.rider, request.physiology, request.conditions
-
-
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from pacinglab.io.plans import read_power_plan
     from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
@@ -57,6 +51,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         v0_mps=request.v0_mps,
         w0_j=request.start_w_j,
         enforce_power_limit=args.enforce_power_limit,
+        speed_limits=request.speed_limits,
     )
     if args.json:
         print_json(result.to_dict())
@@ -98,9 +93,15 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     series = read_activity(args.file)
     course = read_course(args.file)
-    rider, physiology, conditions = ride_setup(args, course)
+    request = ride_request(args, course)
     report = replay_ride(
-        series, course, rider, physiology, conditions=conditions, fit_cda_crr=args.fit_cda_crr
+        series,
+        course,
+        request.rider,
+        request.physiology,
+        conditions=request.conditions,
+        fit_cda_crr=args.fit_cda_crr,
+        speed_limits=request.speed_limits,
     )
     if args.json:
         print_json(report.to_dict())
@@ -142,6 +143,7 @@ def register(commands: Any) -> None:
         action="store_false",
         help="ride the plan as given, even beyond the power limit and below W' = 0",
     )
+    add_speed_limit_options(sim, None)
     sim.add_argument("--json", action="store_true", help="print JSON")
 
     replay = add_command(
@@ -157,7 +159,37 @@ def register(commands: Any) -> None:
     replay.add_argument(
         "--fit-cda-crr", action="store_true", help="fit CdA and Crr to the ride, then replay"
     )
+    add_speed_limit_options(replay, None)
     replay.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _grip_or_off(text: str) -> float | None:
+    """--lateral-accel-mps2: a number, or off (no corner limits)."""
+    if text.strip().lower() in ("off", "none", "null"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of m/s² or off") from None
+
+
+def add_speed_limit_options(parser: argparse.ArgumentParser, grip: float | None) -> None:
+    """--lateral-accel-mps2 (default `grip`; None: off unless given) and --spin-out-mps, the
+    road's speed limits (`pacinglab.physics.descents`)."""
+    default = "off" if grip is None else f"{grip:g}"
+    parser.add_argument(
+        "--lateral-accel-mps2",
+        type=_grip_or_off,
+        default=grip,
+        metavar="A|off",
+        help="the grip of a corner, m/s²: corner speed limits sqrt(a·R) from the course's "
+        f"positions and braking into them (default {default}; off: none)",
+    )
+    parser.add_argument(
+        "--spin-out-mps",
+        type=float,
+        help="the speed at the top gear and cadence, m/s: pedalling adds no propulsion above it",
+    )
 
 
 def add_ride_options(parser: argparse.ArgumentParser, *, course: bool = False) -> None:

@@ -9,7 +9,7 @@ from typing import Any
 from pacinglab.cli.courses import read_course_file
 from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
-from pacinglab.cli.ride import add_ride_options, ride_request
+from pacinglab.cli.ride import add_ride_options, add_speed_limit_options, ride_request
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.text import clock_text, write_atomically
 
@@ -160,16 +160,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _grip_or_off(text: str) -> float | None:
-    """--lateral-accel-mps2: a number, or off (no corner limits)."""
-    if text.strip().lower() in ("off", "none", "null"):
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of m/s² or off") from None
-
-
 def _speed_limit_lines(record: dict[str, Any]) -> list[str]:
     """The finish with and without the speed limits, and where they bind."""
     with_s, without_s = record["time_s"], record["time_without_s"]
@@ -239,19 +229,7 @@ def register(commands: Any) -> None:
         type=float,
         help="the plan with the least work (lowest average power) that finishes within this, s",
     )
-    solve_parser.add_argument(
-        "--lateral-accel-mps2",
-        type=_grip_or_off,
-        default=DEFAULT_LATERAL_ACCEL_MPS2,
-        metavar="A|off",
-        help="the grip of a corner, m/s²: corner speed limits from the course's positions and "
-        f"braking into them (default {DEFAULT_LATERAL_ACCEL_MPS2:g}; off: none)",
-    )
-    solve_parser.add_argument(
-        "--spin-out-mps",
-        type=float,
-        help="the speed at the top gear and cadence, m/s: pedalling adds no propulsion above it",
-    )
+    add_speed_limit_options(solve_parser, DEFAULT_LATERAL_ACCEL_MPS2)
     solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
     solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")
     solve_parser.add_argument("--w-nodes", type=int, help="W' balance nodes (overrides preset)")
