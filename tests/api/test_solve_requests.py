@@ -29,6 +29,8 @@ BAD_OPTIONS = [
     ({"max_avg_power_w": 10}, "max_avg_power_w", "max_avg_power_w = 10 is outside 30–2500 W"),
     ({"target_time_s": -60}, "target_time_s", "target_time_s = -60 is outside 10–172800 s"),
     ({"max_avg_power_w": 200, "target_time_s": 600}, "target_time_s", "do not go together"),
+    ({"lateral_accel_mps2": 40}, "lateral_accel_mps2", "lateral_accel_mps2 = 40 is outside 0.5–12"),
+    ({"spin_out_mps": 2}, "spin_out_mps", "spin_out_mps = 2 is outside 5–40 m/s"),
 ]  # fmt: skip
 
 
@@ -100,6 +102,7 @@ def test_a_solve_stores_its_options_as_validated(recorded_client) -> None:
     assert answer.status_code == 202, answer.text
     # every option named, those not given at their defaults
     defaults = {"trainer": False, "step_m": None, "v_nodes": None, "w_nodes": None, "u_nodes": None,
-                "reserve_j": None, "max_avg_power_w": None, "target_time_s": None}  # fmt: skip
+                "reserve_j": None, "max_avg_power_w": None, "target_time_s": None,
+                "lateral_accel_mps2": 4.0, "spin_out_mps": None}  # fmt: skip
     assert answer.json()["options"] == {**options, **defaults}
     assert queue.jobs == [("solve", answer.json()["id"])]
