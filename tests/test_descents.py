@@ -28,9 +28,11 @@ from pacinglab.physics.descents import (
     spin_out_speed_mps,
     turn_radius_m,
 )
-from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
+from pacinglab.physics.dynamics import rider_numbers
+from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, constant_power_plan, simulate
+from pacinglab.solver.dp import Numerics, _advance_packed
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.solve import solve
+from pacinglab.solver.solve import _pieces, prepare, solve
 from pacinglab.solves.schemas import SolveOptions
 from test_solver import RIDER, SUB_14
 
@@ -245,6 +247,24 @@ def test_the_plan_keeps_every_cap_and_loses_time_to_the_hairpin() -> None:
     assert 3.0 < capped.total_time_s - free.total_time_s < 30.0
     assert capped.dp_time_s == pytest.approx(capped.total_time_s, rel=0.005)
     assert not any("widened" in note for note in capped.notes)
+
+
+def test_no_dp_transition_ends_above_the_cap() -> None:
+    # The DP's own transition (RK4 through the step's pieces) from every speed of 1–25 m/s at
+    # powers of 0–1000 W ends each step at most at the cap it arrives under: braking is always
+    # allowed, so no state is lost for being too fast, and none lands above a cap.
+    course = hairpin_descent()
+    limits = speed_limits(course, spin_out_mps=16.0)
+    prepared = prepare(course, RIDER, step_m=100.0, speed_limits=limits)
+    pieces, rider = _pieces(prepared), rider_numbers(RIDER)
+    numerics = Numerics(25.0, STALL_SPEED_MPS, 0.0, prepared.spin_out_mps)
+    assert prepared.edge_cap_mps.min() < 8.0
+    for step in range(prepared.piece_count.size):
+        for speed in np.linspace(1.0, 25.0, 13):
+            for power_w in (0.0, 250.0, 1000.0):
+                end, elapsed = _advance_packed(speed, power_w, step, pieces, rider, numerics)
+                assert 0.0 < end <= prepared.edge_cap_mps[step + 1] * (1.0 + 1e-12)
+                assert elapsed > 0.0
 
 
 def test_the_plan_on_a_circle_at_the_cap_takes_length_over_cap() -> None:

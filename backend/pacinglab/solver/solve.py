@@ -40,6 +40,12 @@ A warm start (`WarmStart`: a nearby solution's path and speed grid, as for the w
 `pacinglab.solver.whatif` and the search's later μ) sweeps a narrow band of speed nodes around
 that path, widening it where the new path leaves it.
 
+Speed limits (`pacinglab.physics.descents`: corner caps from the course's curvature with
+braking into them, and a spin-out speed) are a cap on every course piece that the RK4
+transitions keep by braking, so every reached state is at most the cap and none is refused for
+being too fast; each edge's speed band stops at the cap it is reached under. The replay keeps
+the same caps, and the solution's `speed_limits` records them and where they bind.
+
 Course preprocessing (step edges, the forces on every piece) is made for each solve; the
 kernels are compiled once (`cache=True`; `pacinglab.solver.warmup` fills the cache at install
 and reports the compile time apart from the solve time).
