@@ -178,8 +178,8 @@ def _speed_limit_lines(record: dict[str, Any]) -> list[str]:
         )
     if record["spin_out_mps"] is not None:
         lines.append(
-            f"spun out (at or above {3.6 * record['spin_out_mps']:.0f} km/h) over "
-            f"{record['spin_out_m'] / 1000:.2f} km"
+            f"spun out (within 0.5 m/s of {3.6 * record['spin_out_mps']:.0f} km/h or above) "
+            f"over {record['spin_out_m'] / 1000:.2f} km"
         )
     return lines
 
