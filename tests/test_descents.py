@@ -21,6 +21,7 @@ from pacinglab.physics.descents import (
     DEFAULT_BRAKING_MPS2,
     DEFAULT_LATERAL_ACCEL_MPS2,
     EARTH_RADIUS_M,
+    MIN_TURN_RADIUS_M,
     SPIN_OUT_TAPER_MPS,
     braking_cap_mps,
     propulsive_power_w,
@@ -98,6 +99,19 @@ def test_a_circle_gives_its_radius_and_a_straight_none() -> None:
     x, _ = path([(500.0, 0.0)])
     straight = course_of_path(x * 0 + 1.0, x, np.zeros(x.size), 5.0)  # due north
     assert np.all(speed_limits(straight).cap_mps == math.inf)
+
+
+def test_an_out_and_back_turnaround_is_the_tightest_turn() -> None:
+    # 1 km north and straight back down the same line: the positions fold onto one line, which
+    # no circle passes through; the turn is a U-turn of MIN_TURN_RADIUS_M.
+    y = np.r_[np.arange(0.0, 1000.0, 5.0), np.arange(1000.0, -1.0, -5.0)]
+    course = course_of_path(np.zeros(y.size), y, np.zeros(y.size), 5.0)
+    limits = speed_limits(course)
+    turn = int(np.argmin(limits.radius_m))
+    assert course.distance_m[turn] == pytest.approx(1000.0, abs=15.0)
+    assert limits.radius_m[turn] == MIN_TURN_RADIUS_M
+    assert limits.cap_mps[turn] == pytest.approx(math.sqrt(4.0 * 3.0))
+    assert np.sum(limits.radius_m < math.inf) <= 7  # only the points whose window folds
 
 
 def test_the_window_keeps_gps_noise_from_making_hairpins() -> None:

@@ -24,7 +24,9 @@ circle through the positions at s − h, s and s + h along the track (h = `CURVA
 point makes a straight road read as a corner of R ≈ h²/(2·1 m) ≈ 110 m (v_corner ≈ 21 m/s at the
 default grip), where three points 5 m apart would read R ≈ 12 m. The window costs resolution on
 the tightest hairpins (R below h, about 15 m, reads larger), which the conservative default grip
-below allows for. Straight roads (collinear points) have R = ∞ and no cap.
+below allows for. Straight roads (collinear points) have R = ∞ and no cap; a road that turns back
+on itself (an out-and-back course's turnaround: collinear points folding back) has the tightest
+radius, `MIN_TURN_RADIUS_M` (3 m, a U-turn across two lanes), the least of any corner.
 
 **The spin-out speed** is the speed at the athlete's top gear and highest cadence,
 v = cadence/60 · chainring/cog · wheel circumference (`spin_out_speed_mps`: 53×11 at 120 rpm on
@@ -62,6 +64,10 @@ CURVATURE_HALF_WINDOW_M = 15.0
 
 SPIN_OUT_TAPER_MPS = 0.5
 """The propulsive power fades from the pedal power to 0 over this speed below spin-out (m/s)."""
+
+MIN_TURN_RADIUS_M = 3.0
+"""The tightest turn a road allows (m): a U-turn across two lanes, and the radius of an
+out-and-back course's turnaround, where the positions fold back onto a line."""
 
 EARTH_RADIUS_M = 6371008.8
 """The mean Earth radius (IUGG), for the local plane of the curvature."""
@@ -119,7 +125,9 @@ def turn_radius_m(
     """The turn radius at the distances `at_m` of a track (positions at `distance_m`): the
     circumradius R = abc/(4·area) of the positions at s − h, s, s + h (h = `half_window_m`,
     interpolated along the track, clipped to its ends) in the local east–north plane of the
-    middle one (module docstring). ∞ where the three are collinear or coincide."""
+    middle one (module docstring). ∞ where the three are collinear or coincide, on a straight;
+    at least `MIN_TURN_RADIUS_M`, which is also the radius where the road turns back on itself
+    (an out-and-back course's turn: the three collinear, both ends on one side)."""
     distance = np.asarray(distance_m, dtype=np.float64)
     at = np.asarray(at_m, dtype=np.float64)
     lat = np.asarray(latitude_deg, dtype=np.float64)
@@ -145,7 +153,10 @@ def turn_radius_m(
     with np.errstate(divide="ignore", invalid="ignore"):
         radius = a * b * c / (2.0 * twice_area)
     flat = (twice_area <= 1e-9 * np.maximum(a * c, 1e-12)) | ~np.isfinite(radius)
-    return np.where(flat, np.inf, radius)
+    # collinear with both ends on one side of the middle: the road turns back (a U-turn)
+    turned_back = flat & (xa * xc + ya * yc > 0.0)
+    radius = np.where(flat, np.inf, radius)
+    return np.maximum(np.where(turned_back, MIN_TURN_RADIUS_M, radius), MIN_TURN_RADIUS_M)
 
 
 def braking_cap_mps(
