@@ -74,7 +74,7 @@ def ardennes_replay() -> None:
     series, course = read_activity(str(path)), read_course(str(path))
     profile = parse_athlete(SUBJECT_14)
     rider, physiology = rider_of(profile), physiology_of(profile)
-    print("\nreplay of the Ardennes ride (its power on its own course, athlete defaults)")
+    print("\nreplay of the Ardennes ride (its power on its own course; 62 kg, default CdA, Crr)")
     for label, limits in (
         ("without limits", None),
         (f"corners at {DEFAULT_LATERAL_ACCEL_MPS2:g} m/s²", speed_limits(course)),
