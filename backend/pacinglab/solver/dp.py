@@ -200,45 +200,30 @@ def _advance(
             k2v = (
                 acceleration_from_forces_mps2(
                     propulsive_power_w(power_w, v2, spin_out_mps),
-                    v2,
-                    efficiency,
-                    effective_mass_kg,
-                    resist,
-                    drag,
-                    wind,
+                    v2, efficiency, effective_mass_kg, resist, drag, wind,
                 )
                 / v2
-            )
+            )  # fmt: skip
             v3 = v + 0.5 * h * k2v
             if v3 <= 0.0:
                 return -1.0, t
             k3v = (
                 acceleration_from_forces_mps2(
                     propulsive_power_w(power_w, v3, spin_out_mps),
-                    v3,
-                    efficiency,
-                    effective_mass_kg,
-                    resist,
-                    drag,
-                    wind,
+                    v3, efficiency, effective_mass_kg, resist, drag, wind,
                 )
                 / v3
-            )
+            )  # fmt: skip
             v4 = v + h * k3v
             if v4 <= 0.0:
                 return -1.0, t
             k4v = (
                 acceleration_from_forces_mps2(
                     propulsive_power_w(power_w, v4, spin_out_mps),
-                    v4,
-                    efficiency,
-                    effective_mass_kg,
-                    resist,
-                    drag,
-                    wind,
+                    v4, efficiency, effective_mass_kg, resist, drag, wind,
                 )
                 / v4
-            )
+            )  # fmt: skip
             t += h / 6.0 * (1.0 / v + 2.0 / v2 + 2.0 / v3 + 1.0 / v4)
             v = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
             if v <= 0.0:
