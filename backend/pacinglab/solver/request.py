@@ -314,7 +314,8 @@ class SolveRequest:
     def solve(self, progress: Callable[[float], None] | None = None) -> PacingSolution:
         """Validate and solve (`pacinglab.solver.solve.solve`); the solution's `start` also
         records `elapsed_s`, and its `provenance` what was solved. With speed limits the same
-        request is solved again without them, and `speed_limits.time_without_s` is its finish."""
+        request is solved again without them: `speed_limits.time_without_s` is its finish, and
+        `solve_time_s` counts both solves."""
         from pacinglab.solver.solve import solve
 
         self.validate()
@@ -329,6 +330,7 @@ class SolveRequest:
             **options,
         )
         limits_record = dict(solution.speed_limits)
+        solve_time_s = solution.solve_time_s
         if limited:
             without = solve(
                 self.course,
@@ -339,6 +341,7 @@ class SolveRequest:
                 **{**options, "speed_limits": None},
             )
             limits_record["time_without_s"] = without.total_time_s
+            solve_time_s += without.solve_time_s
             if progress:
                 progress(1.0)
         return dataclasses.replace(
@@ -346,6 +349,7 @@ class SolveRequest:
             start={**solution.start, "elapsed_s": float(self.elapsed_s)},
             provenance=self.provenance(),
             speed_limits=limits_record,
+            solve_time_s=solve_time_s,
         )
 
     def provenance(self) -> dict[str, Any]:
