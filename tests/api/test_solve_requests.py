@@ -30,6 +30,8 @@ BAD_OPTIONS = [
     ({"target_time_s": -60}, "target_time_s", "target_time_s = -60 is outside 10–172800 s"),
     ({"max_avg_power_w": 200, "target_time_s": 600}, "target_time_s", "do not go together"),
     ({"insights": True, "preset": "paper"}, "insights", "insights = true with preset = 'paper'"),
+    ({"lateral_accel_mps2": 40}, "lateral_accel_mps2", "lateral_accel_mps2 = 40 is outside 0.5–12"),
+    ({"spin_out_mps": 2}, "spin_out_mps", "spin_out_mps = 2 is outside 5–40 m/s"),
 ]  # fmt: skip
 
 
@@ -102,6 +104,6 @@ def test_a_solve_stores_its_options_as_validated(recorded_client) -> None:
     # every option named, those not given at their defaults
     defaults = {"trainer": False, "step_m": None, "v_nodes": None, "w_nodes": None, "u_nodes": None,
                 "reserve_j": None, "max_avg_power_w": None, "target_time_s": None,
-                "insights": False}  # fmt: skip
+                "insights": False, "lateral_accel_mps2": 4.0, "spin_out_mps": None}  # fmt: skip
     assert answer.json()["options"] == {**options, **defaults}
     assert queue.jobs == [("solve", answer.json()["id"])]

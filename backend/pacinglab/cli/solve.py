@@ -9,7 +9,8 @@ from typing import Any
 from pacinglab.cli.courses import read_course_file
 from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
-from pacinglab.cli.ride import add_ride_options, ride_request
+from pacinglab.cli.ride import add_ride_options, add_speed_limit_options, ride_request
+from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.text import clock_text, write_atomically
 
 
@@ -50,6 +51,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
               f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
     if solution.constraint:
         print_lines(_constraint_lines(solution.constraint))
+    if solution.speed_limits:
+        print_lines(_speed_limit_lines(solution.speed_limits))
     if "wind" in document:
         summary = document["wind"]["summary"]
         strongest = summary["strongest_headwind"]
@@ -169,6 +172,30 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _speed_limit_lines(record: dict[str, Any]) -> list[str]:
+    """The finish with and without the speed limits, and where they bind."""
+    with_s, without_s = record["time_s"], record["time_without_s"]
+    lines = []
+    if without_s is not None:
+        lines.append(
+            f"speed limits: finish {clock_text(with_s)} with them, {clock_text(without_s)} "
+            f"without ({with_s - without_s:+.1f} s)"
+        )
+    binding = record["binding"]
+    if binding:
+        tightest = min(binding, key=lambda stretch: stretch["cap_mps"])
+        lines.append(
+            f"the corner caps bind on {len(binding)} stretches; the tightest "
+            f"{3.6 * tightest['cap_mps']:.0f} km/h at {tightest['from_m'] / 1000:.2f} km"
+        )
+    if record["spin_out_mps"] is not None:
+        lines.append(
+            f"spun out (within 0.5 m/s of {3.6 * record['spin_out_mps']:.0f} km/h or above) "
+            f"over {record['spin_out_m'] / 1000:.2f} km"
+        )
+    return lines
+
+
 def register(commands: Any) -> None:
     """Add the solve commands to the `pacinglab` command tree."""
     solve_parser = add_command(
@@ -214,6 +241,7 @@ def register(commands: Any) -> None:
         type=float,
         help="the plan with the least work (lowest average power) that finishes within this, s",
     )
+    add_speed_limit_options(solve_parser, DEFAULT_LATERAL_ACCEL_MPS2)
     solve_parser.add_argument("--step-m", type=float, help="DP step length, m (overrides preset)")
     solve_parser.add_argument("--v-nodes", type=int, help="speed nodes (overrides preset)")
     solve_parser.add_argument("--w-nodes", type=int, help="W' balance nodes (overrides preset)")

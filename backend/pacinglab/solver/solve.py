@@ -40,6 +40,12 @@ A warm start (`WarmStart`: a nearby solution's path and speed grid, as for the w
 `pacinglab.solver.whatif` and the search's later μ) sweeps a narrow band of speed nodes around
 that path, widening it where the new path leaves it.
 
+Speed limits (`pacinglab.physics.descents`: corner caps from the course's curvature with
+braking into them, and a spin-out speed) are a cap on every course piece that the RK4
+transitions keep by braking, so every reached state is at most the cap and none is refused for
+being too fast; each edge's speed band stops at the cap it is reached under. The replay keeps
+the same caps, and the solution's `speed_limits` records them and where they bind.
+
 Course preprocessing (step edges, the forces on every piece) is made for each solve; the
 kernels are compiled once (`cache=True`; `pacinglab.solver.warmup` fills the cache at install
 and reports the compile time apart from the solve time).
@@ -57,6 +63,7 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
+from pacinglab.physics.descents import CURVATURE_HALF_WINDOW_M, SPIN_OUT_TAPER_MPS, SpeedLimits
 from pacinglab.physics.dynamics import (
     STILL_AIR,
     PhysiologyNumbers,
@@ -157,10 +164,13 @@ class PreparedCourse:
     """The course cut into DP steps, with the forces of Eq. (9) on every piece.
 
     `edges_m` (N + 1) are the step edges on the whole course; `piece_*` (N, K) the pieces of
-    each step between course points (length, resistance, ½ρCdA, headwind) and `piece_count`
-    (N) how many there are; `step_*` (N) their length-weighted means (the paper's single grade
-    per step and the speed-holding power of Eq. 33); `extra_power_w` (N, None: 0) a power that
-    moves the bicycle on each step at no cost in W' (`pacinglab.solver.insights`).
+    each step between course points (length, resistance, ½ρCdA, headwind, speed cap) and
+    `piece_count` (N) how many there are; `step_*` (N) their length-weighted means (the paper's
+    single grade per step and the speed-holding power of Eq. 33). `piece_cap_mps` (N, K) and
+    `edge_cap_mps` (N + 1: the cap the speed arriving at each edge keeps, ∞ at the start) are
+    ∞ without speed limits; `spin_out_mps` the spin-out speed (∞: none). `extra_power_w` (N,
+    None: 0) a power that moves the bicycle on each step at no cost in W'
+    (`pacinglab.solver.insights`).
     """
 
     edges_m: np.ndarray
@@ -174,6 +184,9 @@ class PreparedCourse:
     step_headwind_mps: np.ndarray
     wind_ignored: bool
     extra_power_w: np.ndarray | None = None
+    piece_cap_mps: np.ndarray | None = None
+    edge_cap_mps: np.ndarray | None = None
+    spin_out_mps: float = math.inf
 
 
 def _course_edges(course_m: np.ndarray, step_m: float) -> np.ndarray:
@@ -195,13 +208,15 @@ def prepare(
     conditions: Conditions = STILL_AIR,
     step_m: float = 100.0,
     start_m: float = 0.0,
+    speed_limits: SpeedLimits | None = None,
 ) -> PreparedCourse:
     """Step edges and piece forces of `course` from `start_m`.
 
     The edges are those of the whole course (about `step_m` apart, each moved onto a course
     point within a quarter step), so that a re-plan from an edge sees the same steps; a re-plan
     from between two edges starts a step there and drops the next edge when it is within a
-    quarter step.
+    quarter step. `speed_limits` (`pacinglab.physics.descents`) gives each piece its speed cap,
+    the least along it, and the spin-out speed.
     """
     step_m, start_m = float(step_m), float(start_m)
     forces = section_forces(course, rider, conditions)
@@ -232,6 +247,13 @@ def prepare(
     drag[owner, column] = forces.drag_factor_kg_m[section]
     wind[owner, column] = forces.headwind_mps[section]
     step_length = length.sum(axis=1)
+    cap = np.full(shape, np.inf)
+    spin_out_mps = math.inf
+    if speed_limits is not None:
+        cap[owner, column] = speed_limits.caps_between(cuts)
+        if speed_limits.spin_out_mps is not None:
+            spin_out_mps = speed_limits.spin_out_mps
+    arriving = cap[np.arange(n_steps), counts - 1]
     return PreparedCourse(
         edges_m=edges,
         piece_length_m=length,
@@ -243,6 +265,9 @@ def prepare(
         step_drag_kg_m=(drag * length).sum(axis=1) / step_length,
         step_headwind_mps=(wind * length).sum(axis=1) / step_length,
         wind_ignored=forces.wind_ignored,
+        piece_cap_mps=cap,
+        edge_cap_mps=np.concatenate(([np.inf], arriving)),
+        spin_out_mps=spin_out_mps,
     )
 
 
@@ -335,6 +360,7 @@ class _Problem(NamedTuple):
     w_spacing_j: float
     w_nodes: int
     reserve_node: int
+    speed_limits: SpeedLimits | None = None
 
 
 class _Plan(NamedTuple):
@@ -385,6 +411,7 @@ def solve(
     target_time_s: float | None = None,
     progress: Callable[[float], None] | None = None,
     insights: bool = False,
+    speed_limits: SpeedLimits | None = None,
 ) -> PacingSolution:
     """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
 
@@ -410,6 +437,10 @@ def solve(
 
     `insights`: the solution also carries the marginal values of W' and of power along the
     plan, read from the cost-to-go (`pacinglab.solver.insights`).
+    `speed_limits` (`pacinglab.physics.descents.speed_limits`): a speed cap per position
+    (corners and braking into them) that the DP's transitions and the replay keep by braking,
+    and a spin-out speed above which the power adds no propulsion; the solution's
+    `speed_limits` records the caps along the steps and where they bind.
     """
     return solve_with_warm_start(
         course, rider, physiology, conditions=conditions, preset=preset, step_m=step_m,
@@ -417,6 +448,7 @@ def solve(
         from_distance_m=from_distance_m, from_speed_mps=from_speed_mps, reserve_j=reserve_j,
         max_avg_power_w=max_avg_power_w,
         target_time_s=target_time_s, progress=progress, insights=insights,
+        speed_limits=speed_limits,
     )[0]  # fmt: skip
 
 
@@ -441,6 +473,7 @@ def solve_with_warm_start(
     progress: Callable[[float], None] | None = None,
     warm_start: WarmStart | None = None,
     insights: bool = False,
+    speed_limits: SpeedLimits | None = None,
 ) -> tuple[PacingSolution, WarmStart]:
     """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
     when given, and the `WarmStart` of this solution for the next one."""
@@ -450,6 +483,7 @@ def solve_with_warm_start(
     problem = _problem(
         course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes,
         v0_mps if from_speed_mps is None else from_speed_mps, w0_j, from_distance_m, reserve_j,
+        speed_limits,
     )  # fmt: skip
     if insights and problem.grid.scheme == "paper":
         raise InputError(
@@ -495,7 +529,7 @@ def solve_with_warm_start(
 
 def _problem(
     course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes, v0_mps,
-    w0_j, from_distance_m, reserve_j,
+    w0_j, from_distance_m, reserve_j, speed_limits=None,
 ) -> _Problem:  # fmt: skip
     """Check the options and prepare the course: InputError for what the solver cannot take."""
     grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
@@ -526,7 +560,7 @@ def _problem(
         raise InputError(
             f"finish reserve is {reserve_j} J; give a W' reserve between 0 and AWC ({awc_j:g} J)"
         )
-    prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m))
+    prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m), speed_limits)
     w_spacing, n_w, reserve_node = _energy_grid(awc_j, grid.w_nodes, reserve_j)
     return _Problem(
         course=course,
@@ -550,6 +584,7 @@ def _problem(
         w_spacing_j=w_spacing,
         w_nodes=n_w,
         reserve_node=reserve_node,
+        speed_limits=speed_limits,
     )
 
 
@@ -611,7 +646,7 @@ def _plan(
         cost = _solve_rk4(problem, bands, work_weight)
         path = _forward(problem, bands, cost, work_weight)
         sweeps += 1
-        touching = _touching_band(path, bands)
+        touching = _touching_band(path, bands, prepared.edge_cap_mps)
         stopped = path.reached < path.power_w.size
         if not touching.any() or attempt == MAX_BAND_WIDENINGS or stopped:
             break
@@ -647,6 +682,7 @@ def _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, notes
             w0_j=problem.w_start,
             start_distance_m=problem.from_distance_m,
             enforce_power_limit=True,
+            speed_limits=problem.speed_limits,
         )
         edge_time = _at_edges(replay, problem.prepared.edges_m)[2]
     whole = (grid_bands[0], grid_bands[1])
@@ -878,6 +914,7 @@ def _solution(problem, plan, preset, notes, constraint, started, compile_s) -> P
         notes=tuple(notes),
         compile_s=compile_s,
         constraint=constraint,
+        speed_limits=_speed_limits_record(problem, plan),
     )
 
 
@@ -891,6 +928,51 @@ def _insights(problem: _Problem, plan: _Plan) -> Any:
         path.power_w, path.speed_mps, path.w_j, _pieces(prepared), problem.bike, problem.athlete,
         Numerics(problem.grid.max_substep_m, STALL_SPEED_MPS, plan.work_weight_s_per_j),
     )  # fmt: skip
+
+
+BINDING_FRACTION = 1e-3
+"""The replay rides at a cap where its speed is within this fraction of it."""
+
+
+def _speed_limits_record(problem: _Problem, plan: _Plan) -> dict[str, Any]:
+    """The solution's `speed_limits` (`pacinglab.solver.result`): the limits, the least cap on
+    each step, the stretches of the replay at a cap and the distance spun out; {} without
+    limits. `time_without_s` is the request's to fill (`SolveRequest.solve`)."""
+    limits = problem.speed_limits
+    if limits is None:
+        return {}
+    prepared, replay = problem.prepared, plan.replay
+    step_cap = np.where(
+        np.arange(prepared.piece_cap_mps.shape[1]) < prepared.piece_count[:, None],
+        prepared.piece_cap_mps,
+        np.inf,
+    ).min(axis=1)
+    caps = limits.caps_between(replay.distance_m)
+    speed = replay.speed_mps[1:]
+    at_cap = speed >= caps * (1.0 - BINDING_FRACTION)
+    binding = []
+    for k in np.flatnonzero(at_cap):
+        start, end = float(replay.distance_m[k]), float(replay.distance_m[k + 1])
+        if binding and abs(binding[-1]["to_m"] - start) < 1e-6:
+            binding[-1]["to_m"] = end
+            binding[-1]["cap_mps"] = min(binding[-1]["cap_mps"], float(caps[k]))
+        else:
+            binding.append({"from_m": start, "to_m": end, "cap_mps": float(caps[k])})
+    spun_m = 0.0
+    if limits.spin_out_mps is not None:
+        fast = speed >= limits.spin_out_mps - SPIN_OUT_TAPER_MPS
+        spun_m = float(np.diff(replay.distance_m)[fast].sum())
+    return {
+        "lateral_accel_mps2": limits.lateral_accel_mps2,
+        "braking_mps2": limits.braking_mps2,
+        "spin_out_mps": limits.spin_out_mps,
+        "curvature_window_m": 2.0 * CURVATURE_HALF_WINDOW_M,
+        "time_s": plan.total_time_s,
+        "time_without_s": None,
+        "cap_mps": [float(c) if math.isfinite(c) else None for c in step_cap],
+        "binding": binding,
+        "spin_out_m": spun_m,
+    }
 
 
 def _paper_powers(grid: SolverGrid) -> np.ndarray:
@@ -953,7 +1035,7 @@ def _solve_rk4(problem: _Problem, bands, work_weight: float) -> np.ndarray:
         _pieces(prepared),
         problem.bike,
         problem.athlete,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight)),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight), prepared.spin_out_mps),
     )
     return cost
 
@@ -1022,6 +1104,9 @@ def _speed_band(
     half = 0.5 * (high - low) * widen
     low = np.maximum(STALL_SPEED_MPS, centre - half)
     high = centre + half
+    # no node above the speed cap an edge is reached at, and room below it to slow into it
+    high = np.minimum(high, prepared.edge_cap_mps)
+    low = np.maximum(STALL_SPEED_MPS, np.minimum(low, LOW_SPEED_FACTOR * prepared.edge_cap_mps))
     low[0] = min(low[0], speed0)
     high[0] = max(high[0], speed0)
     high = np.maximum(high, low + 1.0)
@@ -1040,6 +1125,7 @@ def _pieces(prepared: PreparedCourse) -> CoursePieces:
             if prepared.extra_power_w is None
             else prepared.extra_power_w
         ),
+        cap_mps=prepared.piece_cap_mps,
     )
 
 
@@ -1085,7 +1171,7 @@ def _forward(
         _pieces(prepared),
         problem.bike,
         problem.athlete,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight)),
+        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight), prepared.spin_out_mps),
         power,
         speed,
         w,
@@ -1111,12 +1197,14 @@ def _touching_near_band(
     return touching
 
 
-def _touching_band(path: ForwardPath, bands: SpeedBand) -> np.ndarray:
-    """Edges (after the start) where the forward path lies within half a node of its band."""
+def _touching_band(path: ForwardPath, bands: SpeedBand, edge_cap_mps: np.ndarray) -> np.ndarray:
+    """Edges (after the start) where the forward path lies within half a node of its band (the
+    top of a band at the edge's speed cap does not count: no speed lies above it)."""
     speed = path.speed_mps
     low, spacing = bands.v_low_mps, bands.v_spacing_mps
     high = low + spacing * (bands.nodes - 1)
-    touching = (speed < low + 0.5 * spacing) | (speed > high - 0.5 * spacing)
+    below_cap = high < edge_cap_mps * (1.0 - 1e-9)
+    touching = (speed < low + 0.5 * spacing) | ((speed > high - 0.5 * spacing) & below_cap)
     touching[0] = False
     return touching
 
