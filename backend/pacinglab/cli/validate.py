@@ -8,7 +8,7 @@ from typing import Any
 
 from pacinglab.cli.output import EXIT_OK, fmt, print_json, print_lines
 from pacinglab.cli.parser import add_command
-from pacinglab.cli.ride import add_ride_options, ride_setup
+from pacinglab.cli.ride import add_ride_options, ride_request
 from pacinglab.text import clock_text
 
 FIT_PARTS = ("alternate-km", "first-half")
@@ -24,7 +24,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     series = read_activity(args.file)
     course = read_course(args.file)
-    rider, physiology, conditions = ride_setup(args, course)
+    request = ride_request(args, course)
+    rider, physiology, conditions = request.rider, request.physiology, request.conditions
     report = validate_ride(
         series,
         course,
