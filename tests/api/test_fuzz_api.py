@@ -228,25 +228,50 @@ def test_every_operation_answers_as_documented(signed_in: dict[str, Any]) -> Non
     assert not failures, f"{len(failures)} answers failed the checks:\n{shown}"
 
 
-METHODS = ("GET", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
+METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
 
 
 def test_a_method_a_path_lacks_is_405_listing_all_its_methods(signed_in: dict[str, Any]) -> None:
     """RFC 9110 §15.5.6: a 405 carries `Allow` with the methods the resource has. Each
     documented path, at the seeded ids, is sent every method it does not document; `Allow`
-    must name exactly the methods the document gives the path (before, only those of one of
-    its routes: `PUT /athletes/1` said `Allow: GET`, and `GET /solves/batch` was a 422 about
-    solve "batch")."""
+    must name exactly the methods the document gives the path, and HEAD where it gives GET
+    (HTTP implies HEAD wherever GET is; the document lists GET alone). Before, `Allow` named
+    only those of one of its routes: `PUT /athletes/1` said `Allow: GET`, and
+    `GET /solves/batch` was a 422 about solve "batch"."""
     client, headers, ids = signed_in["client"], signed_in["headers"], signed_in["ids"]
     wrong: list[str] = []
     for template, item in client.app.openapi()["paths"].items():
         documented = sorted(method.upper() for method in item)
+        allowed = sorted({*documented, "HEAD"} if "GET" in documented else documented)
         path = template.format(**ids)
         for method in METHODS:
-            if method in documented:
+            if method in allowed:
                 continue
             answer = client.request(method, path, headers=headers)
             allow = answer.headers.get("allow", "")
-            if answer.status_code != 405 or allow != ", ".join(documented):
+            if answer.status_code != 405 or allow != ", ".join(allowed):
                 wrong.append(f"{method} {path}: {answer.status_code}, Allow: {allow!r}")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_head_answers_every_get_as_get_does_without_a_body(signed_in: dict[str, Any]) -> None:
+    """RFC 9110 §9.3.2: HEAD is GET without the content. Every documented GET path, at the
+    seeded ids, answers HEAD with GET's status and headers (its media type, length, ETag,
+    security headers) and an empty body; the date and the per-request headers aside."""
+    client, headers, ids = signed_in["client"], signed_in["headers"], signed_in["ids"]
+    per_request = {"date", "x-request-id"}
+    wrong: list[str] = []
+    for template, item in client.app.openapi()["paths"].items():
+        if "get" not in item:
+            continue
+        path = template.format(**ids)
+        got = client.get(path, headers=headers)
+        head = client.head(path, headers=headers)
+        got_headers = {k: v for k, v in got.headers.items() if k not in per_request}
+        head_headers = {k: v for k, v in head.headers.items() if k not in per_request}
+        if head.status_code != got.status_code or head_headers != got_headers or head.content:
+            wrong.append(
+                f"HEAD {path}: {head.status_code} {head_headers} {len(head.content)} bytes; "
+                f"GET: {got.status_code} {got_headers}"
+            )
     assert not wrong, "\n".join(wrong)

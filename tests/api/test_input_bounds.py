@@ -101,7 +101,7 @@ def test_a_wrong_method_lists_every_method_of_the_path(client) -> None:
     coach = make_person(client.app.state.runtime, "coach@example.org")
     answer = client.put(f"{API}/athletes/1", headers=coach.headers)
     assert_problem(answer, 405)
-    assert answer.headers["allow"] == "DELETE, GET, PATCH"
+    assert answer.headers["allow"] == "DELETE, GET, HEAD, PATCH"
 
 
 def test_ten_concurrent_uploads_of_one_new_file_are_all_stored(

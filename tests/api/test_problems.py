@@ -83,7 +83,8 @@ def test_errors_are_problem_documents(client, runtime: Runtime) -> None:
     )
     assert_problem(client.get(f"{API}/no/such/route"), 404, "no route /api/v1/no/such/route")
     not_allowed = assert_problem(client.put(f"{API}/athletes", headers=coach.headers), 405)
-    assert not_allowed["detail"] == "PUT is not allowed on /api/v1/athletes; it allows GET, POST"
+    allows = "it allows GET, HEAD, POST"  # HEAD wherever GET is
+    assert not_allowed["detail"] == f"PUT is not allowed on /api/v1/athletes; {allows}"
 
     # a profile value out of range: the service's words; a missing field: the field named
     out_of_range = client.patch(

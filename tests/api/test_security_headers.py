@@ -65,3 +65,33 @@ def test_production_adds_strict_transport_security(tmp_path: Path, path: str):
         answer = client.get(path)
     assert answer.headers["strict-transport-security"] == "max-age=31536000; includeSubDomains"
     assert answer.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
+
+
+@pytest.mark.parametrize("path", [*PATHS, "/boom"])
+def test_head_answers_as_get_with_the_security_headers_and_no_body(
+    development: TestClient, path: str
+):
+    """HEAD on the API, pages, static files and problems: GET's status and headers, no body."""
+    got, head = development.get(path), development.head(path)
+    assert head.status_code == got.status_code != 405
+    assert head.content == b""
+    without_date = {k: v for k, v in got.headers.items() if k != "date"}
+    assert {k: v for k, v in head.headers.items() if k != "date"} == without_date
+    assert head.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
+    assert head.headers["x-content-type-options"] == "nosniff"
+    assert head.headers["referrer-policy"] == "no-referrer"
+
+
+def test_head_on_a_path_without_get_is_405_naming_head_in_its_words(development: TestClient):
+    answer = development.head("/api/v1/auth/login")  # POST only
+    assert answer.status_code == 405
+    assert answer.headers["allow"] == "POST"
+    assert answer.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
+    assert answer.content == b""
+
+
+def test_a_405_on_a_get_path_names_head_beside_get(development: TestClient):
+    answer = development.post("/healthz")
+    assert answer.status_code == 405
+    assert answer.headers["allow"] == "GET, HEAD"
+    assert answer.json()["detail"] == "POST is not allowed on /healthz; it allows GET, HEAD"

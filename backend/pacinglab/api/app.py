@@ -5,7 +5,8 @@ runtime (engine, sessions, blob folder, job queue); on stop it lets running jobs
 releases the database. It serves the API under `/api/v1`, its documentation at `/docs`
 (Swagger UI) and `/redoc`, `/healthz`, and the dashboard: its page at `/` and its other
 bookmarkable paths, its files from `frontend/` at `/static` (`pacinglab.api.pages`), every
-answer with the security headers (`pacinglab.api.security`). Passwords are hashed in an
+answer with the security headers (`pacinglab.api.security`), and HEAD wherever GET is
+(`pacinglab.api.head`). Passwords are hashed in an
 executor of their own (`app.state.password_hashing`) and sign-ins throttled
 (`app.state.login_throttle`). Repeated GETs are answered from
 memory while the database is unchanged (`pacinglab.api.read_cache`; `app.state.read_cache`,
@@ -29,6 +30,7 @@ from starlette.types import ASGIApp
 
 from pacinglab import __version__
 from pacinglab.api.hashing import PasswordHashing
+from pacinglab.api.head import HeadAsGetMiddleware
 from pacinglab.api.openapi import install_openapi
 from pacinglab.api.pages import install_pages
 from pacinglab.api.problems import error_responses, install_problem_handlers
@@ -56,11 +58,13 @@ send an API token as `Authorization: Bearer <token>`. Errors are RFC 9457 proble
 
 class PacingLabApp(FastAPI):
     """The FastAPI application, wrapped whole in `SecurityHeadersMiddleware`: outside the
-    handler of unhandled errors too, so a 500 carries the headers like every other answer."""
+    handler of unhandled errors too, so a 500 carries the headers like every other answer;
+    inside it `HeadAsGetMiddleware` answers HEAD on every GET route."""
 
     def build_middleware_stack(self) -> ASGIApp:
         return SecurityHeadersMiddleware(
-            super().build_middleware_stack(), production=self.state.settings.production
+            HeadAsGetMiddleware(super().build_middleware_stack(), router=self.router),
+            production=self.state.settings.production,
         )
 
 

@@ -16,9 +16,10 @@ PostgreSQL's lock, statement-timeout, serialization and deadlock failures) is a 
 database connection (the server restarted or ended the session, SQLSTATE class 08 or 57P01–03):
 the pool drops it, checks the next one before use (`pool_pre_ping`), and the next request runs.
 A 405 lists in `Allow` every method the API documents on the path, not only those of one of its
-routes. A path whose id segment is not a whole number (`GET /solves/batch`, `/athletes/abc`)
-names no resource: it is answered as if no route had matched, 405 where another route has that
-path (`Allow: POST` for /solves/batch), 404 otherwise, never a 422 about the id.
+routes, and HEAD wherever GET is (`pacinglab.api.head` answers it). A path whose id segment
+is not a whole number (`GET /solves/batch`, `/athletes/abc`) names no resource: it is answered
+as if no route had matched, 405 where another route has that path (`Allow: POST` for
+/solves/batch), 404 otherwise, never a 422 about the id.
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
@@ -37,6 +38,7 @@ from pydantic import BaseModel, Field
 from sqlalchemy.exc import DBAPIError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from pacinglab.api.head import requested_method
 from pacinglab.errors import FieldError, InputError, UploadTooLarge
 from pacinglab.services_errors import (
     AuthenticationFailed,
@@ -194,7 +196,7 @@ async def _http_exception(request: Request, error: Exception) -> JSONResponse:
         if allowed:
             headers = {**(headers or {}), "Allow": ", ".join(allowed)}
         if detail == "Method Not Allowed":
-            detail = f"{request.method} is not allowed on {request.url.path}"
+            detail = f"{requested_method(request.scope)} is not allowed on {request.url.path}"
             if allowed:
                 detail += f"; it allows {', '.join(allowed)}"
     return problem_response(error.status_code, detail, headers=headers)
@@ -237,13 +239,15 @@ def _path_templates(app: Any) -> list[_PathTemplate]:
 
 
 def allowed_methods(request: Request) -> list[str]:
-    """Every method the API documents on the request's path, sorted (`/solves/batch` has POST
-    only: "batch" is no solve id)."""
+    """Every method the API documents on the request's path, and HEAD where GET is, sorted
+    (`/solves/batch` has POST only: "batch" is no solve id)."""
     path = request.scope["path"]
     methods: set[str] = set()
     for template in _path_templates(request.app):
         if template.pattern.match(path):
             methods |= template.methods
+    if "GET" in methods:
+        methods.add("HEAD")
     return sorted(methods)
 
 
@@ -259,7 +263,8 @@ def _no_such_path(request: Request, issues: list[dict[str, Any]]) -> JSONRespons
     if allowed:
         return problem_response(
             405,
-            f"{request.method} is not allowed on {path}; it allows {', '.join(allowed)}",
+            f"{requested_method(request.scope)} is not allowed on {path}; "
+            f"it allows {', '.join(allowed)}",
             headers={"Allow": ", ".join(allowed)},
         )
     return problem_response(
