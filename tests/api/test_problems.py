@@ -114,6 +114,51 @@ def test_errors_are_problem_documents(client, runtime: Runtime) -> None:
     assert_problem(bad_json, 422)
 
 
+def test_a_body_that_is_not_json_says_what_is_wrong_and_what_to_do(client, runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    as_json = {**coach.headers, "Content-Type": "application/json"}
+    # the 14th character (index 13) is the `"` opening the second key, where a comma belongs:
+    # Python's json module says "Expecting ',' delimiter: line 1 column 14 (char 13)"
+    bad_json = client.post(
+        f"{API}/athletes", content=b'{"name": "X" "profile": {}}', headers=as_json
+    )
+    problem = assert_problem(
+        bad_json,
+        422,
+        "the request body is not valid JSON: Expecting ',' delimiter at line 1, column 14 "
+        "(character 13); send one JSON object",
+    )
+    assert problem["errors"] == [
+        {"loc": ["body", 13], "msg": problem["detail"], "type": "json_invalid"}
+    ]
+    # the second line's 3rd character: lines and columns count from 1
+    two_lines = client.post(f"{API}/athletes", content=b'{"name": "X",\n  ]', headers=as_json)
+    assert_problem(
+        two_lines, 422, "Expecting property name enclosed in double quotes at line 2, column 3"
+    )
+    # 0xe9 is é in Latin-1, not UTF-8: the framework's 400, with the byte and where it is
+    latin_1 = client.post(
+        f"{API}/athletes", content='{"name": "Zoé"}'.encode("latin-1"), headers=as_json
+    )
+    assert_problem(
+        latin_1, 400, "the request body is not UTF-8 text: byte 0xe9 at position 12 is not UTF-8"
+    )
+    as_text = {**coach.headers, "Content-Type": "text/plain; charset=utf-8"}
+    text = client.post(f"{API}/athletes", content=b'{"name": "X"}', headers=as_text)
+    problem = assert_problem(
+        text,
+        422,
+        "the request body came with Content-Type text/plain, and this route reads JSON; send "
+        "the body as JSON with the header Content-Type: application/json",
+    )
+    assert problem["errors"][0]["loc"] == ["body"]
+    untyped = client.post(f"{API}/athletes", content=b'{"name": "X"}', headers=coach.headers)
+    assert_problem(untyped, 422, "the request body came with no Content-Type")
+    # a JSON body with a JSON media type but the wrong fields keeps the field-by-field words
+    missing = client.post(f"{API}/athletes", content=b"{}", headers=as_json)
+    assert_problem(missing, 422, "body.name: Field required")
+
+
 def test_a_test_that_is_not_done_is_a_conflict(recorded_client, tmp_path: Path) -> None:
     client, queue = recorded_client
     coach = make_person(client.app.state.runtime, "coach@example.org")

@@ -20,6 +20,8 @@ routes, and HEAD wherever GET is (`pacinglab.api.head` answers it). A path whose
 is not a whole number (`GET /solves/batch`, `/athletes/abc`) names no resource: it is answered
 as if no route had matched, 405 where another route has that path (`Allow: POST` for
 /solves/batch), 404 otherwise, never a 422 about the id.
+A JSON body that cannot be read (not JSON, not UTF-8, sent as another media type) keeps the
+framework's status with words of our own (`pacinglab.api.body_errors`).
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
@@ -38,6 +40,11 @@ from pydantic import BaseModel, Field
 from sqlalchemy.exc import DBAPIError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from pacinglab.api.body_errors import (
+    invalid_json_detail,
+    unreadable_body_detail,
+    wrong_content_type_detail,
+)
 from pacinglab.api.head import requested_method
 from pacinglab.errors import FieldError, InputError, UploadTooLarge
 from pacinglab.services_errors import (
@@ -189,7 +196,10 @@ async def _http_exception(request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, StarletteHTTPException)
     detail = error.detail if isinstance(error.detail, str) else str(error.detail)
     headers = dict(error.headers) if error.headers else None
-    if error.status_code == 404 and detail == "Not Found":
+    unreadable = unreadable_body_detail(error)
+    if unreadable is not None:
+        detail = unreadable
+    elif error.status_code == 404 and detail == "Not Found":
         detail = f"no route {request.url.path}; the API is under /api/v1 (see /docs)"
     elif error.status_code == 405:
         allowed = allowed_methods(request)
@@ -274,11 +284,19 @@ def _no_such_path(request: Request, issues: list[dict[str, Any]]) -> JSONRespons
 
 async def _validation_error(request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, RequestValidationError)
-    issues = [_issue(e) for e in error.errors()]
+    raw = list(error.errors())
+    issues = [_issue(e) for e in raw]
     not_a_path = _no_such_path(request, issues)
     if not_a_path is not None:
         return not_a_path
-    return problem_response(422, _validation_detail(issues), slug="validation-error", errors=issues)
+    detail = wrong_content_type_detail(request, raw)
+    for issue, found in zip(issues, raw, strict=True):
+        if found.get("type") == "json_invalid":
+            detail = issue["msg"] = invalid_json_detail(found, error.body)
+    if detail is not None and len(issues) == 1:
+        issues[0]["msg"] = detail
+    detail = detail or _validation_detail(issues)
+    return problem_response(422, detail, slug="validation-error", errors=issues)
 
 
 async def _problem(_request: Request, error: Exception) -> JSONResponse:
