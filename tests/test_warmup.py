@@ -62,3 +62,36 @@ def test_the_cli_prints_compile_time_beside_solve_time(cli, tmp_path, athlete):
     assert code == 0, err
     document = json.loads(out)
     assert document["compile_s"] >= 0.0 and document["solve_time_s"] > 0.0
+
+
+CACHE_STATS = """
+import json
+import numba
+from pacinglab.physics import simulate
+from pacinglab.solver import dp
+from pacinglab.solver.warmup import ensure_kernels_compiled
+ensure_kernels_compiled()
+entries = {"backward_rk4": dp.backward_rk4, "forward_rk4": dp.forward_rk4,
+           "backward_paper": dp.backward_paper, "_ride": simulate._ride}
+stats = {name: [sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values())]
+         for name, k in entries.items()}
+kernels = [value for module in (dp, simulate) for value in vars(module).values()
+           if isinstance(value, numba.core.registry.CPUDispatcher)]
+flags = [[k.__name__, bool(k.targetoptions.get("nogil")), type(k._cache).__name__]
+         for k in kernels]
+print(json.dumps({"stats": stats, "flags": flags}))
+"""
+
+
+def test_the_kernels_release_the_gil_and_a_new_process_loads_them_from_the_cache():
+    # the warm-up (as `make install` runs it) fills the cache; a second process then loads
+    # each kernel Python calls from it (hits, no misses: compiling again would be a miss),
+    # so `nogil=True` left the cache working; and every kernel releases the GIL while it runs
+    # (`benchmarks/bench_gil.py` measures what that gives other threads)
+    assert _python("-m", "pacinglab.solver.warmup").returncode == 0
+    done = _python("-c", CACHE_STATS)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["stats"] == {name: [1, 0] for name in report["stats"]}, report["stats"]
+    assert len(report["flags"]) >= 10
+    assert all(nogil and cache == "FunctionCache" for _, nogil, cache in report["flags"]), report

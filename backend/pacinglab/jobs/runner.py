@@ -75,8 +75,9 @@ class JobContext:
 @contextmanager
 def holding_lease(context: JobContext, model: Any, row_id: int) -> Iterator[None]:
     """Renew the lease of the running row now and every `lease_s / 3` seconds until the block
-    ends, on a thread of its own. The solver's Numba kernels hold the GIL while they run, so
-    the thread waits out a DP sweep; the solve's progress reports renew it between sweeps."""
+    ends, on a thread of its own. The solver's Numba kernels release the GIL while they run
+    (`nogil=True`), so the thread renews on time during a DP sweep too; the solve's progress
+    reports also renew it between sweeps."""
     stop = threading.Event()
 
     def renew() -> bool:

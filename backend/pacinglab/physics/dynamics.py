@@ -122,7 +122,7 @@ def rider_numbers(rider: Rider) -> RiderNumbers:
 # ---------------------------------------------------------------- scalar Numba kernels
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def resistance_from_grade_n(
     grade: float, mass_kg: float, crr: float, trainer: bool, trainer_resistance_n: float
 ) -> float:
@@ -140,14 +140,14 @@ def resistance_from_grade_n(
     return mass_kg * GRAVITY_M_S2 * (sin_theta + crr * cos_theta)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def drag_force_n(speed_mps: float, drag_factor_kg_m: float, headwind_mps: float) -> float:
     """Aerodynamic drag ½ρ·CdA·v_air·|v_air| with v_air = v + headwind (negative: a push)."""
     air_speed = speed_mps + headwind_mps
     return drag_factor_kg_m * air_speed * abs(air_speed)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def acceleration_from_forces_mps2(
     power_w: float,
     speed_mps: float,
@@ -165,7 +165,7 @@ def acceleration_from_forces_mps2(
     ) / effective_mass_kg
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def steady_speed_from_forces_mps(
     power_w: float,
     efficiency: float,

@@ -370,7 +370,7 @@ def _breakpoints(
 # ---------------------------------------------------------------- Numba kernels
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _derivatives(t, v, params):
     """dt/ds = 1/v and dv/ds = f₂/v; in limited mode u = CP + alpha·w*·exp(−alpha·(t − t*))."""
     (power_w, limited, cp_w, alpha, w_switch, t_switch, efficiency, mass, resist, drag, wind) = (
@@ -384,7 +384,7 @@ def _derivatives(t, v, params):
     return inverse_v, acceleration * inverse_v
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _dopri_step(h, t0, v0, k1t, k1v, params, rtol, atol):
     """One Dormand–Prince 5(4) step of length h; returns t, v, derivatives there, error norm."""
     bad = (math.nan, math.nan, math.nan, math.nan, math.inf)
@@ -425,7 +425,7 @@ def _dopri_step(h, t0, v0, k1t, k1v, params, rtol, atol):
     return t1, v1, k7t, k7v, error
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _land(h, t1, v1, k7t, k7v, t0, v0, k1t, k1v, params, rtol, atol, on_time, target):
     """Shorten an accepted step (length h, ending at t1, v1) so that it ends where t (on_time)
     or v reaches `target`: Newton on the step length, with dt/ds = 1/v and dv/ds = f₂/v at the
@@ -452,7 +452,7 @@ def _land(h, t1, v1, k7t, k7v, t0, v0, k1t, k1v, params, rtol, atol, on_time, ta
     return h, t1, v1, k7t, k7v, evaluations
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _available_w(w_j, in_limit, cp_w, alpha, peak_w):
     """Eq. (5), min(CP + alpha·w, peak); without alpha CP once the tank is empty, else the
     peak."""
@@ -488,7 +488,7 @@ class RideBuffers(NamedTuple):
     counters: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ride(sections, rider, physiology, enforce, v0, w0, rtol, stall_speed, out):
     """Ride every interval between breakpoints; see the module docstring for the method.
 

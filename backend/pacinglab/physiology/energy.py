@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def energy_rate_from_power_w(
     power_w: float, cp_w: float, recovery_a: float, recovery_b_w: float
 ) -> float:
@@ -29,7 +29,7 @@ def energy_rate_from_power_w(
     return cp_w - (recovery_a * power_w + recovery_b_w)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def energy_rates_from_power_w(
     power_w: np.ndarray, cp_w: float, recovery_a: float, recovery_b_w: float
 ) -> np.ndarray:
@@ -40,7 +40,7 @@ def energy_rates_from_power_w(
     return rates
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def energy_rate_capped_w(
     power_w: float,
     w_j: float,
@@ -56,7 +56,7 @@ def energy_rate_capped_w(
     return rate
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def power_available_from_w(
     w_j: float, cp_w: float, alpha_per_s: float, max_power_w: float
 ) -> float:

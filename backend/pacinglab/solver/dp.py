@@ -126,7 +126,7 @@ about 7e-6 m; the sub-steps then grow geometrically with the speed."""
 # ---------------------------------------------------------------- transitions
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _advance(
     speed_mps,
     power_w,
@@ -208,7 +208,7 @@ def _advance(
     return v, t
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _advance_packed(speed_mps, power_w, step, pieces, rider, numerics):
     """`_advance` over one step, given the step's pieces (`CoursePieces`), the rider
     (`RiderNumbers`) and the numerics (`Numerics`) as the tuples the kernels carry."""
@@ -228,7 +228,7 @@ def _advance_packed(speed_mps, power_w, step, pieces, rider, numerics):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _interpolate(cost_s, speed_mps, w_j, v_low_mps, v_spacing_mps, w_spacing_j):
     """J at (v, w), bilinear on the grid; infeasible below the speed grid, clamped above it and
     in w. A cell with an infeasible corner of positive weight is infeasible."""
@@ -258,7 +258,7 @@ def _interpolate(cost_s, speed_mps, w_j, v_low_mps, v_spacing_mps, w_spacing_j):
     return (1.0 - fx) * ((1.0 - fy) * c00 + fy * c01) + fx * ((1.0 - fy) * c10 + fy * c11)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology):
     """w at the step's end and whether u is admissible there: u ≤ max power, Eq. (10) with
     w ≤ AWC, a step that spends W' ending with at least `reserve_j`, and above CP
@@ -280,7 +280,7 @@ def _outcome(power_w, w_j, end_speed_mps, step_time_s, physiology):
     return w_end, True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _q_value(
     power_w, w_j, end_speed_mps, step_time_s, cost_next, grid_next, physiology, work_weight
 ):
@@ -302,7 +302,7 @@ def _q_value(
     return step_time_s * (1.0 + work_weight * power_w) + future
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, numerics):
     """The largest admissible power at (v, w): min(max_power, u) with u the limit of Eq. (5) at
     the step's end less the margin m, u = CP + alpha·w_{k+1} − m with w_{k+1} = w − (u − CP)·Δt,
@@ -329,7 +329,7 @@ def _top_power(speed_mps, w_j, step, step_length_m, pieces, rider, physiology, n
     return power_w * (1.0 - 1e-10)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _local_best(
     speed_mps,
     w_j,
@@ -411,7 +411,7 @@ bound keeps the whole plan within 0.1 % of the DP's own optimum (on a flat road 
 costs 0.04 %)."""
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _steadier(
     previous_w,
     u,
@@ -442,7 +442,7 @@ def _steadier(
     return u, q, step_time, end_speed
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _fill_table(
     speed_mps,
     step,
@@ -476,7 +476,7 @@ def _fill_table(
         )
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, nogil=True)
 def backward_rk4(
     cost_s,
     v_low_mps,
@@ -543,7 +543,7 @@ def backward_rk4(
                 cost_s[step, i, j] = q
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def forward_rk4(
     speed_mps,
     w_j,
@@ -637,7 +637,7 @@ def forward_rk4(
 # ---------------------------------------------------------------- the paper's scheme
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, nogil=True)
 def backward_paper(
     cost_s,
     speed_nodes_mps,
