@@ -106,6 +106,31 @@ def test_the_cap_holds_and_the_plan_beats_constant_power_at_the_cap(course, fast
     assert times == sorted(times)  # a lower cap never makes the plan faster
 
 
+@pytest.mark.parametrize("options", [{"max_avg_power_w": 220.0}, {"target_time_s": 257.0}])
+def test_the_coarse_search_starts_the_fine_one_near_its_multiplier(course, options) -> None:
+    # μ prices the work in the problem itself, so a coarser grid's plan of the same bound has
+    # nearly the same μ: within 10 % (1–6 % on this course). The search for μ runs on that grid
+    # first (steps twice as long, 9 speed, 9 W' and 17 power nodes), then on the fine grid from
+    # there
+    plan = solve(course, RIDER, SUB_14, **options)
+    coarse = solve(course, RIDER, SUB_14, step_m=200.0, v_nodes=9, w_nodes=9, u_nodes=17,
+                   **options)  # fmt: skip
+    fine_mu = plan.constraint["work_weight_s_per_j"]
+    assert coarse.constraint["work_weight_s_per_j"] == pytest.approx(fine_mu, rel=0.1)
+    assert plan.constraint["coarse_sweeps"] >= 1
+    if "max_avg_power_w" in options:
+        # 4 sweeps of the fine grid (the fastest plan's among them; 3 on the narrow bands of
+        # the search) where the search from the first guess alone took 5
+        assert plan.constraint["sweeps"] == 4
+
+
+def test_the_paper_grid_searches_on_its_own_grid_alone(course) -> None:
+    plan = solve(course, RIDER, SUB_14, preset="paper", max_avg_power_w=240.0)
+    assert plan.constraint["coarse_sweeps"] == 0
+    achieved = plan.constraint["average_power_w"]
+    assert 240.0 - AVERAGE_POWER_TOLERANCE_W <= achieved <= 240.0
+
+
 # ---------------------------------------------------------------- the target time
 
 

@@ -22,7 +22,8 @@ The JSON document, which the pacing-plan exports read:
       "constraint": {"reserve_j", "max_avg_power_w", "target_time_s": the bounds asked for (null:
                      none), "reserve_left_j", "average_power_w", "work_j", "finish_time_s": what
                      the plan achieves, "fastest_time_s": the time of the fastest plan (μ = 0),
-                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken}
+                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken,
+                     "coarse_sweeps": those of the search's coarse grid, about 1/15 each}
     }
 
 `distance_m` counts from the course start, so a re-plan from 12.3 km starts at 12300; `time_s`

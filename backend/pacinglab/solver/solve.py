@@ -347,6 +347,7 @@ class _Plan(NamedTuple):
     work_weight_s_per_j: float
     sweeps: int
     notes: tuple[str, ...]
+    coarse_sweeps: int = 0
 
     @property
     def total_time_s(self) -> float:
@@ -470,6 +471,7 @@ def solve_with_warm_start(
             "target_time_s": None if target_time_s is None else float(target_time_s),
             "work_weight_s_per_j": plan.work_weight_s_per_j,
             "sweeps": plan.sweeps,
+            "coarse_sweeps": plan.coarse_sweeps,
             "fastest_time_s": fastest_s,
         }
     solution = _solution(problem, plan, preset, notes, constraint, started, compile_s)
@@ -723,9 +725,9 @@ x = P·(1 + 0.02/(P₀/P − 1)); the closer P is to P₀, the more x exceeds P 
 courses x/P − 1 ≈ 0.012–0.03 divided by P₀/P − 1)."""
 
 
-SEARCH_SPEED_NODES = 8
-"""Speed nodes of the warm-started sweeps of the search for μ: its steps move the path more than
-a what-if's small change does."""
+SEARCH_SPEED_NODES = 6
+"""Speed nodes of the warm-started sweeps of the search for μ (two either side of the path's
+cell): its steps move the path more than a what-if's small change does."""
 
 
 def _first_price_w(wanted_w: float, fastest_w: float) -> float:
@@ -747,33 +749,119 @@ def _search_multiplier(
 
     x is the power that μ prices: on a flat road t + μ·W is least riding steadily at P = x
     (t ∝ P^(−1/3), W = P·t), so the bound is met near x = the average power wanted. The search
-    starts at `start_w` and steps by a power-law model (`rescaled`, `PRICE_EXPONENT`), then by
-    the secant through the last two plans until the bound is bracketed, then by regula falsi
-    (Illinois), all in log x, aiming at the middle of the window. The first μ is swept on the
-    whole band, each later one on a narrow band around the last plan (`WarmStart`). Returns the
-    plan within tolerance, the best feasible one after `MAX_MULTIPLIER_SWEEPS` (with a note),
-    or None when none was feasible."""
-    sweeps = free.sweeps
+    runs twice. First on a coarse grid (`_coarse_problem`: a sweep costs about 1/15 of one on
+    the `default` grid) from `start_w`, to `COARSE_TOLERANCE` times the tolerance; then on the
+    problem's own grid from the coarse search's x, each sweep on a narrow band around a path
+    already near it: the coarse plan's speeds at this grid's edges for the first (on
+    `COARSE_PATH_SPEED_NODES`), the last plan's for the others (`SEARCH_SPEED_NODES`). Until the
+    bound is bracketed the coarse search steps by a power-law model (`rescaled`,
+    `PRICE_EXPONENT`), then by the secant through its last two plans, and the fine search by
+    the slope of the gap in log x that the coarse search's last two plans measured; then both
+    by regula falsi (Illinois), all in log x, aiming at the middle of the window. Without a
+    coarse answer (the `paper` scheme) the fine search starts at `start_w` on the whole band,
+    as the coarse one does. Returns the plan within tolerance, the best feasible one after
+    `MAX_MULTIPLIER_SWEEPS` fine sweeps (with a note), or None when none was feasible."""
+    coarse = _coarse_problem(problem)
+    coarse_sweeps, warm, slope = 0, None, None
+    if coarse is not None:
+        found, coarse_sweeps, seen = _search_on(
+            coarse, gap, rescaled, start_w, tolerance=COARSE_TOLERANCE * tolerance, warm=None,
+            slope=None,
+        )  # fmt: skip
+        if found is not None:
+            start_w = 0.5 / found.work_weight_s_per_j
+            speed = _at_edges(found.replay, problem.prepared.edges_m)[0]
+            warm = WarmStart(speed, *free.grid_bands)
+            if len(seen) >= 2 and seen[-1][0] != seen[-2][0]:
+                slope = (seen[-1][1] - seen[-2][1]) / (seen[-1][0] - seen[-2][0])
+    found, sweeps, _ = _search_on(
+        problem, gap, rescaled, start_w, tolerance=tolerance, warm=warm, slope=slope
+    )
+    if found is None:
+        return None
+    return found._replace(sweeps=free.sweeps + sweeps, coarse_sweeps=coarse_sweeps)
+
+
+COARSE_STEP_FACTOR = 2.0
+COARSE_NODES = {"v_nodes": 9, "w_nodes": 9, "u_nodes": 17}
+"""The grid of the first search for μ: steps twice as long, 9 speed, 9 W' and 17 power nodes
+(at most the problem's own). On the generated courses its μ is within about 5 % of the
+`default` grid's, so the fine search starts near the answer and on a narrow band."""
+
+
+COARSE_TOLERANCE = 3.0
+"""The coarse search stops within this many times the tolerance: its μ is only where the fine
+search starts, a few per cent from the fine grid's own."""
+
+COARSE_PATH_SPEED_NODES = 10
+"""Speed nodes of the first sweep of the fine search, around the coarse plan's path: that path
+is within a node of the fine one at most edges, but two or three nodes off at a few (the start,
+the finish, the crests)."""
+
+MAX_SLOPE_STEP = 0.3
+"""The largest step in log x that the coarse search's slope may take (a factor of 1.35)."""
+
+
+def _coarse_problem(problem: _Problem) -> _Problem | None:
+    """The problem on the coarse grid of `COARSE_NODES`; None for the `paper` scheme, or where
+    the coarse grid cannot take the problem."""
+    grid = problem.grid
+    if grid.scheme == "paper":
+        return None
+    nodes = {name: min(count, getattr(grid, name)) for name, count in COARSE_NODES.items()}
+    coarse = replace(grid, step_m=grid.step_m * COARSE_STEP_FACTOR, **nodes)
+    reserve_j = None
+    if problem.reserve_node > 0:
+        reserve_j = problem.reserve_node * problem.w_spacing_j - FINISH_RESERVE_MARGIN_J
+    try:
+        prepared = prepare(problem.course, problem.rider, problem.conditions, coarse.step_m,
+                           problem.from_distance_m)  # fmt: skip
+    except InputError:
+        return None
+    w_spacing, n_w, reserve_node = _energy_grid(problem.physiology.awc_j, coarse.w_nodes, reserve_j)
+    return problem._replace(
+        grid=coarse,
+        prepared=prepared,
+        power_grid=_power_grid(coarse, problem.physiology, prepared, problem.rider),
+        w_spacing_j=w_spacing,
+        w_nodes=n_w,
+        reserve_node=reserve_node,
+    )
+
+
+def _search_on(
+    problem: _Problem,
+    gap: Callable[[_Plan], float],
+    rescaled: Callable[[float, _Plan], float],
+    start_w: float,
+    *,
+    tolerance: float,
+    warm: WarmStart | None,
+    slope: float | None,
+) -> tuple[_Plan | None, int, list[tuple[float, float]]]:
+    """One search of `_search_multiplier` on `problem`'s grid, its first sweep on a narrow band
+    around `warm` (the whole band when None), stepping by `slope` (the gap per unit of log x)
+    when given: the plan found, the sweeps taken, and the (log x, gap) of each plan."""
+    sweeps = 0
     feasible: tuple[float, float, _Plan] | None = None
     infeasible: tuple[float, float] | None = None
     kept = 0
     price_w = start_w
-    last = free
     seen: list[tuple[float, float]] = []
+    nodes = SEARCH_SPEED_NODES if warm is None else COARSE_PATH_SPEED_NODES
     for _ in range(MAX_MULTIPLIER_SWEEPS):
-        # the first μ moves the path far from the fastest plan's: the whole band at once
-        warm = None if last is free else _warm_start_of(last)
-        plan = _plan(problem, 0.5 / price_w, warm, SEARCH_SPEED_NODES)
+        plan = _plan(problem, 0.5 / price_w, warm, nodes)
+        nodes = SEARCH_SPEED_NODES
         sweeps += plan.sweeps
         if plan.replay is None or not plan.replay.finished:
             price_w *= 1.5  # crawling until it stalls: too much weight on the work
             continue
-        last = plan
+        warm = _warm_start_of(plan)
         raw = gap(plan)
-        if -tolerance <= raw <= 0.0:
-            return plan._replace(sweeps=sweeps)
         value = raw + 0.5 * tolerance  # aim at the middle of the window
         seen.append((math.log(price_w), value))
+        if -tolerance <= raw <= 0.0:
+            return plan, sweeps, seen
         if value <= 0.0:
             if feasible is not None and kept == -1 and infeasible is not None:
                 infeasible = (infeasible[0], 0.5 * infeasible[1])
@@ -784,7 +872,13 @@ def _search_multiplier(
             infeasible, kept = (math.log(price_w), value), 1
         if feasible is None or infeasible is None:
             model = math.log(rescaled(price_w, plan))
-            if len(seen) >= 2 and seen[-1][1] != seen[-2][1]:
+            if slope is not None and slope * (model - seen[-1][0]) * value < 0:
+                # the coarse search's slope, where it agrees with the model's direction: the
+                # fine plans' gaps jump by about the window's width between near x, too much
+                # for a secant through two of them
+                step = -value / slope
+                model = seen[-1][0] + math.copysign(min(abs(step), MAX_SLOPE_STEP), step)
+            elif len(seen) >= 2 and seen[-1][1] != seen[-2][1]:
                 (x_0, g_0), (x_1, g_1) = seen[-2], seen[-1]
                 secant = x_1 - g_1 * (x_1 - x_0) / (g_1 - g_0)
                 step = secant - x_1
@@ -796,13 +890,13 @@ def _search_multiplier(
         (x_ok, g_ok, _), (x_bad, g_bad) = feasible, infeasible
         price_w = math.exp(x_ok + (x_bad - x_ok) * (-g_ok) / (g_bad - g_ok))
     if feasible is None:
-        return None
+        return None, sweeps, seen
     best = feasible[2]
     stopped = (
         f"the search for the multiplier stopped after {MAX_MULTIPLIER_SWEEPS} sweeps "
         f"{abs(gap(best)):.1f} from the bound"
     )
-    return best._replace(sweeps=sweeps, notes=(*best.notes, stopped))
+    return best._replace(notes=(*best.notes, stopped)), sweeps, seen
 
 
 def _warm_start_of(plan: _Plan) -> WarmStart:
