@@ -124,6 +124,17 @@ def test_the_coarse_search_starts_the_fine_one_near_its_multiplier(course, optio
         assert plan.constraint["sweeps"] == 4
 
 
+def test_a_cap_no_plan_can_keep_to_is_refused_after_both_searches() -> None:
+    # 2 km at 8 %: the solver's speeds there start at half the steady speed at CP
+    # (`LOW_SPEED_FACTOR`; 242 W holds about 3.9 m/s, so 1.9 m/s), and holding 1.9 m/s takes
+    # 1.9 × 70 × 9.81 × (0.08 + 0.004) = 110 W at the wheel: no plan of the DP averages 60 W.
+    # The coarse search finds none, the fine one then none either, and the cap is refused
+    distance_m = np.arange(0.0, 2001.0, 25.0)
+    climb = Course(distance_m, 0.08 * distance_m)
+    with pytest.raises(InputError, match="no plan finishes this course at an average of 60 W"):
+        solve(climb, RIDER, SUB_14, max_avg_power_w=60.0)
+
+
 def test_the_paper_grid_searches_on_its_own_grid_alone(course) -> None:
     plan = solve(course, RIDER, SUB_14, preset="paper", max_avg_power_w=240.0)
     assert plan.constraint["coarse_sweeps"] == 0
