@@ -50,7 +50,7 @@ def wrong_content_type_detail(request: Request, issues: list[dict[str, Any]]) ->
     sent = request.headers.get("content-type")
     if sent and _is_json(sent):
         return None
-    came = f"Content-Type {_media_type(sent)}" if sent else "no Content-Type"
+    came = f"Content-Type {sent.split(';', 1)[0].strip()}" if sent else "no Content-Type"
     return (
         f"the request body came with {came}, and this route reads JSON; send the body as JSON "
         f"with the header Content-Type: {JSON_TYPE}"
@@ -75,16 +75,11 @@ def unreadable_body_detail(error: HTTPException) -> str | None:
     )
 
 
-def _media_type(content_type: str) -> str:
-    """The media type of a `Content-Type` header, without its parameters, lower case."""
-    message = Message()
-    message["content-type"] = content_type
-    return message.get_content_type()
-
-
 def _is_json(content_type: str) -> bool:
     """JSON as the framework reads it: application/json or application/*+json."""
-    media_type = _media_type(content_type)
+    message = Message()
+    message["content-type"] = content_type
+    media_type = message.get_content_type()
     return media_type == JSON_TYPE or (
         media_type.startswith("application/") and media_type.endswith("+json")
     )
