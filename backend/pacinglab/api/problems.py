@@ -16,9 +16,12 @@ PostgreSQL's lock, statement-timeout, serialization and deadlock failures) is a 
 database connection (the server restarted or ended the session, SQLSTATE class 08 or 57P01–03):
 the pool drops it, checks the next one before use (`pool_pre_ping`), and the next request runs.
 A 405 lists in `Allow` every method the API documents on the path, not only those of one of its
-routes. A path whose id segment is not a whole number (`GET /solves/batch`, `/athletes/abc`)
-names no resource: it is answered as if no route had matched, 405 where another route has that
-path (`Allow: POST` for /solves/batch), 404 otherwise, never a 422 about the id.
+routes, and HEAD wherever GET is (`pacinglab.api.head` answers it). A path whose id segment
+is not a whole number (`GET /solves/batch`, `/athletes/abc`) names no resource: it is answered
+as if no route had matched, 405 where another route has that path (`Allow: POST` for
+/solves/batch), 404 otherwise, never a 422 about the id.
+A JSON body that cannot be read (not JSON, not UTF-8, sent as another media type) keeps the
+framework's status with words of our own (`pacinglab.api.body_errors`).
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
@@ -37,6 +40,12 @@ from pydantic import BaseModel, Field
 from sqlalchemy.exc import DBAPIError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from pacinglab.api.body_errors import (
+    invalid_json_detail,
+    unreadable_body_detail,
+    wrong_content_type_detail,
+)
+from pacinglab.api.head import requested_method
 from pacinglab.errors import FieldError, InputError, UploadTooLarge
 from pacinglab.services_errors import (
     AuthenticationFailed,
@@ -187,14 +196,17 @@ async def _http_exception(request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, StarletteHTTPException)
     detail = error.detail if isinstance(error.detail, str) else str(error.detail)
     headers = dict(error.headers) if error.headers else None
-    if error.status_code == 404 and detail == "Not Found":
+    unreadable = unreadable_body_detail(error)
+    if unreadable is not None:
+        detail = unreadable
+    elif error.status_code == 404 and detail == "Not Found":
         detail = f"no route {request.url.path}; the API is under /api/v1 (see /docs)"
     elif error.status_code == 405:
         allowed = allowed_methods(request)
         if allowed:
             headers = {**(headers or {}), "Allow": ", ".join(allowed)}
         if detail == "Method Not Allowed":
-            detail = f"{request.method} is not allowed on {request.url.path}"
+            detail = f"{requested_method(request.scope)} is not allowed on {request.url.path}"
             if allowed:
                 detail += f"; it allows {', '.join(allowed)}"
     return problem_response(error.status_code, detail, headers=headers)
@@ -237,13 +249,15 @@ def _path_templates(app: Any) -> list[_PathTemplate]:
 
 
 def allowed_methods(request: Request) -> list[str]:
-    """Every method the API documents on the request's path, sorted (`/solves/batch` has POST
-    only: "batch" is no solve id)."""
+    """Every method the API documents on the request's path, and HEAD where GET is, sorted
+    (`/solves/batch` has POST only: "batch" is no solve id)."""
     path = request.scope["path"]
     methods: set[str] = set()
     for template in _path_templates(request.app):
         if template.pattern.match(path):
             methods |= template.methods
+    if "GET" in methods:
+        methods.add("HEAD")
     return sorted(methods)
 
 
@@ -259,7 +273,8 @@ def _no_such_path(request: Request, issues: list[dict[str, Any]]) -> JSONRespons
     if allowed:
         return problem_response(
             405,
-            f"{request.method} is not allowed on {path}; it allows {', '.join(allowed)}",
+            f"{requested_method(request.scope)} is not allowed on {path}; "
+            f"it allows {', '.join(allowed)}",
             headers={"Allow": ", ".join(allowed)},
         )
     return problem_response(
@@ -269,11 +284,19 @@ def _no_such_path(request: Request, issues: list[dict[str, Any]]) -> JSONRespons
 
 async def _validation_error(request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, RequestValidationError)
-    issues = [_issue(e) for e in error.errors()]
+    raw = list(error.errors())
+    issues = [_issue(e) for e in raw]
     not_a_path = _no_such_path(request, issues)
     if not_a_path is not None:
         return not_a_path
-    return problem_response(422, _validation_detail(issues), slug="validation-error", errors=issues)
+    detail = wrong_content_type_detail(request, raw)
+    for issue, found in zip(issues, raw, strict=True):
+        if found.get("type") == "json_invalid":
+            detail = issue["msg"] = invalid_json_detail(found, error.body)
+    if detail is not None and len(issues) == 1:
+        issues[0]["msg"] = detail
+    detail = detail or _validation_detail(issues)
+    return problem_response(422, detail, slug="validation-error", errors=issues)
 
 
 async def _problem(_request: Request, error: Exception) -> JSONResponse:

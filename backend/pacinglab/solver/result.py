@@ -22,7 +22,8 @@ The JSON document, which the pacing-plan exports read:
       "constraint": {"reserve_j", "max_avg_power_w", "target_time_s": the bounds asked for (null:
                      none), "reserve_left_j", "average_power_w", "work_j", "finish_time_s": what
                      the plan achieves, "fastest_time_s": the time of the fastest plan (μ = 0),
-                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken},
+                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken,
+                     "coarse_sweeps": those of the search's coarse grid, about 1/15 each}
       "speed_limits": {"lateral_accel_mps2", "braking_mps2", "spin_out_mps" (null: off),
                      "curvature_window_m", "time_s": the finish with the limits,
                      "time_without_s": the finish of the same request without them (null when
