@@ -220,7 +220,7 @@ def spin_out_speed_mps(
     return cadence_rpm / 60.0 * chainring_teeth / cog_teeth * wheel_circumference_m
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def propulsive_power_w(power_w: float, speed_mps: float, spin_out_mps: float) -> float:
     """The pedal power that propels at `speed_mps` (module docstring): all of it below
     v_spin − `SPIN_OUT_TAPER_MPS`, fading linearly to 0 at v_spin and above (∞: all of it)."""

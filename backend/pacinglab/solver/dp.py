@@ -675,7 +675,7 @@ def forward_rk4(
 # ---------------------------------------------------------------- marginal values
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _slope_in_w(cost_s, speed_mps, w_j, grid):
     """∂J/∂w (s/J) of the bilinear J at (v, w): the centred difference over ±Δw where both lie
     on the grid, one-sided from below at the top of the grid (a full tank) and from above at
@@ -699,7 +699,7 @@ def _slope_in_w(cost_s, speed_mps, w_j, grid):
     return math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _step_cost_with_extra(speed_mps, w_j, power_w, extra_w, step, cost_next, grid_next, pieces,
                           rider, physiology, numerics):  # fmt: skip
     """Δt·(1 + μ·u) + J_{k+1}(v_{k+1}, w_{k+1}) of power u on step k with `extra_w` more moving
@@ -719,7 +719,7 @@ def _step_cost_with_extra(speed_mps, w_j, power_w, extra_w, step, cost_next, gri
     return step_time * (1.0 + numerics.work_weight_s_per_j * power_w) + future
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def marginal_values(
     cost_s,
     v_low_mps,
