@@ -11,6 +11,7 @@ from pacinglab.cli.courses import add_smoothing_option, read_course_file
 from pacinglab.cli.output import EXIT_OK, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
+from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.physics.splits import at_whole_km
 from pacinglab.text import clock_text
 
@@ -143,7 +144,7 @@ def register(commands: Any) -> None:
         action="store_false",
         help="ride the plan as given, even beyond the power limit and below W' = 0",
     )
-    add_speed_limit_options(sim, None)
+    add_speed_limit_options(sim, DEFAULT_LATERAL_ACCEL_MPS2)
     sim.add_argument("--json", action="store_true", help="print JSON")
 
     replay = add_command(
