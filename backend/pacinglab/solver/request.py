@@ -326,44 +326,27 @@ class SolveRequest:
 
     def solve(self, progress: Callable[[float], None] | None = None) -> PacingSolution:
         """Validate and solve (`pacinglab.solver.solve.solve`); the solution's `start` also
-        records `elapsed_s`, and its `provenance` what was solved. With speed limits the same
-        request is solved again without them: `speed_limits.time_without_s` is its finish, and
-        `solve_time_s` counts both solves."""
+        records `elapsed_s`, and its `provenance` what was solved. With speed limits
+        `speed_limits.time_without_s` is the finish of the same request without them: one solve
+        when the plan without them keeps every cap (it is then the plan with them), two when a
+        cap binds (`solve_time_s` counts both)."""
         from pacinglab.solver.solve import solve
 
         self.validate()
-        options = self.solver_options()
-        limited = options["speed_limits"] is not None
         solution = solve(
             self.course,
             self.rider,
             self.physiology,
             conditions=self.conditions,
-            progress=_share(progress, 0.5) if limited and progress else progress,
+            progress=progress,
             insights=self.insights,
-            **options,
+            time_without_limits=True,
+            **self.solver_options(),
         )
-        limits_record = dict(solution.speed_limits)
-        solve_time_s = solution.solve_time_s
-        if limited:
-            without = solve(
-                self.course,
-                self.rider,
-                self.physiology,
-                conditions=self.conditions,
-                progress=_share(progress, 0.5, 0.5) if progress else None,
-                **{**options, "speed_limits": None},
-            )
-            limits_record["time_without_s"] = without.total_time_s
-            solve_time_s += without.solve_time_s
-            if progress:
-                progress(1.0)
         return dataclasses.replace(
             solution,
             start={**solution.start, "elapsed_s": float(self.elapsed_s)},
             provenance=self.provenance(),
-            speed_limits=limits_record,
-            solve_time_s=solve_time_s,
         )
 
     def solution_document(self, solution: PacingSolution) -> dict[str, Any]:
@@ -399,13 +382,6 @@ class SolveRequest:
 
 NONE_MEANS_OFF = ("lateral_accel_mps2",)
 """Options whose None (JSON null) turns something off rather than asking for the default."""
-
-
-def _share(
-    progress: Callable[[float], None], width: float, start: float = 0.0
-) -> Callable[[float], None]:
-    """`progress` for one of several solves: its fractions mapped onto [start, start + width]."""
-    return lambda fraction: progress(start + width * fraction)
 
 
 OPTION_NAMES: tuple[str, ...] = tuple(

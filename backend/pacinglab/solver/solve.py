@@ -412,6 +412,7 @@ def solve(
     progress: Callable[[float], None] | None = None,
     insights: bool = False,
     speed_limits: SpeedLimits | None = None,
+    time_without_limits: bool = False,
 ) -> PacingSolution:
     """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
 
@@ -441,6 +442,12 @@ def solve(
     (corners and braking into them) that the DP's transitions and the replay keep by braking,
     and a spin-out speed above which the power adds no propulsion; the solution's
     `speed_limits` records the caps along the steps and where they bind.
+    `time_without_limits` (with `speed_limits`): also the finish without them
+    (`speed_limits.time_without_s`). The problem is solved without the limits first; when that
+    plan keeps every cap (`keeps_speed_limits`) it is the plan with them too (the limited
+    problem's plans are among the unlimited one's, and this one is the best of those), so one
+    solve gives both; otherwise the limited problem is solved as well and `solve_time_s`
+    counts both solves.
     """
     return solve_with_warm_start(
         course, rider, physiology, conditions=conditions, preset=preset, step_m=step_m,
@@ -448,7 +455,7 @@ def solve(
         from_distance_m=from_distance_m, from_speed_mps=from_speed_mps, reserve_j=reserve_j,
         max_avg_power_w=max_avg_power_w,
         target_time_s=target_time_s, progress=progress, insights=insights,
-        speed_limits=speed_limits,
+        speed_limits=speed_limits, time_without_limits=time_without_limits,
     )[0]  # fmt: skip
 
 
@@ -474,6 +481,7 @@ def solve_with_warm_start(
     warm_start: WarmStart | None = None,
     insights: bool = False,
     speed_limits: SpeedLimits | None = None,
+    time_without_limits: bool = False,
 ) -> tuple[PacingSolution, WarmStart]:
     """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
     when given, and the `WarmStart` of this solution for the next one."""
@@ -495,11 +503,58 @@ def solve_with_warm_start(
             "give either a cap on the average power or a target time, not both: the first asks "
             "for the fastest plan, the second for the least work"
         )
+    bounds = (reserve_j, max_avg_power_w, target_time_s)
+    time_without_s = None
+    if time_without_limits and speed_limits is not None:
+        free_problem = problem._replace(
+            prepared=prepare(course, rider, conditions, problem.grid.step_m,
+                             float(from_distance_m)),
+            speed_limits=None,
+        )  # fmt: skip
+        plan, notes, constraint = _solved(free_problem, bounds, _shared(report, 0.5), warm_start)
+        time_without_s = plan.total_time_s
+        if not keeps_speed_limits(plan.replay, speed_limits):
+            warm = _capped_warm_start(problem, plan)
+            plan, notes, constraint = _solved(
+                problem, bounds, _shared(report, 0.5, 0.5), warm, LIMITED_SPEED_NODES
+            )
+    else:
+        plan, notes, constraint = _solved(problem, bounds, report, warm_start)
+    solution = _solution(problem, plan, preset, notes, constraint, started, compile_s)
+    if time_without_s is not None:
+        solution = replace(
+            solution, speed_limits={**solution.speed_limits, "time_without_s": time_without_s}
+        )
+    if insights:
+        solution = replace(solution, insights=_insights(problem, plan))
+    report(1.0)
+    low, spacing = plan.grid_bands
+    return solution, WarmStart(plan.path.speed_mps.copy(), low.copy(), spacing.copy())
+
+
+def _shared(
+    report: Callable[[float], None], width: float, start: float = 0.0
+) -> Callable[[float], None]:
+    """`report` for one of two solves: its fractions mapped onto [start, start + width]."""
+    return lambda fraction: report(start + width * fraction)
+
+
+def _solved(
+    problem: _Problem,
+    bounds: tuple[float | None, float | None, float | None],
+    report: Callable[[float], None],
+    warm_start: WarmStart | None,
+    near_nodes: int = NEAR_SPEED_NODES,
+) -> tuple[_Plan, list[str], dict[str, Any]]:
+    """The plan of `problem` under its `bounds` (reserve, average power cap, target time), the
+    notes of its solve and the solution's `constraint` record ({} without bounds); a warm start
+    sweeps `near_nodes` speed nodes first (`_plan`)."""
+    reserve_j, max_avg_power_w, target_time_s = bounds
     report(PROGRESS_PREPARED)
     notes: list[str] = []
     if problem.prepared.wind_ignored:
         notes.append("the course has no heading, so the wind was left out")
-    plan = _plan(problem, 0.0, warm_start)
+    plan = _plan(problem, 0.0, warm_start, near_nodes)
     _refuse_unfinished(problem, plan)
     report(PROGRESS_SWEPT if max_avg_power_w is None and target_time_s is None else 0.3)
     fastest_s = plan.total_time_s
@@ -510,7 +565,7 @@ def solve_with_warm_start(
     report(PROGRESS_SWEPT)
     notes.extend(plan.notes)
     constraint: dict[str, Any] = {}
-    if reserve_j is not None or max_avg_power_w is not None or target_time_s is not None:
+    if any(bound is not None for bound in bounds):
         constraint = {
             "reserve_j": None if reserve_j is None else float(reserve_j),
             "max_avg_power_w": None if max_avg_power_w is None else float(max_avg_power_w),
@@ -519,12 +574,49 @@ def solve_with_warm_start(
             "sweeps": plan.sweeps,
             "fastest_time_s": fastest_s,
         }
-    solution = _solution(problem, plan, preset, notes, constraint, started, compile_s)
-    if insights:
-        solution = replace(solution, insights=_insights(problem, plan))
-    report(1.0)
-    low, spacing = plan.grid_bands
-    return solution, WarmStart(plan.path.speed_mps.copy(), low.copy(), spacing.copy())
+    return plan, notes, constraint
+
+
+LIMITED_SPEED_NODES = 8
+"""Speed nodes of the first warm-started sweep of a limited solve after the plan without the
+limits rode above a cap: braking for the corners and accelerating out of them move the path
+further from that plan's than a what-if's small change does."""
+
+CAP_KEPT_FRACTION = 1e-9
+"""A replay keeps a cap where its speed is at most the cap times 1 + this (float rounding)."""
+
+
+def keeps_speed_limits(replay: Any, limits: SpeedLimits) -> bool:
+    """True when a replay ridden without `limits` never goes above their caps nor into the
+    spin-out taper: the same ride with them then brakes nowhere and pedals at full propulsion,
+    so it is the same ride. The replay's speeds at its breakpoints are checked against the cap
+    of each interval between them (the simulator's caps, `caps_between`): the speed within an
+    interval moves monotonically between its ends (one power, one grade)."""
+    distance, speed = replay.distance_m, replay.speed_mps
+    caps = limits.caps_between(distance) * (1.0 + CAP_KEPT_FRACTION)
+    if np.any(speed[:-1] > caps) or np.any(speed[1:] > caps):
+        return False
+    if limits.spin_out_mps is None:
+        return True
+    return bool(speed.max() <= limits.spin_out_mps - SPIN_OUT_TAPER_MPS)
+
+
+def _capped_warm_start(problem: _Problem, free: _Plan) -> WarmStart | None:
+    """The limited solve's start from the plan without limits that rode above a cap: the
+    limited problem's own speed grid (`_speed_band`, its nodes stopping at the caps), and the
+    free plan's speeds at the edges kept inside it (at most each edge's cap). The warm-started
+    sweeps widen around the new path where it leaves the narrow band, then take the whole
+    grid (`_plan`). None for the paper's grid, which has no warm start."""
+    if problem.grid.scheme == "paper":
+        return None
+    bands = _speed_band(problem.prepared, problem.grid, problem.rider, problem.physiology,
+                        problem.power_grid[-1], problem.speed0,
+                        np.ones(problem.prepared.edges_m.size))  # fmt: skip
+    high = bands.v_low_mps + bands.v_spacing_mps * (bands.nodes - 1)
+    braked = _replayed(problem, free.path, bands, bands, free.cost, 0.0, 0, ()).replay
+    speed = _at_edges(braked, problem.prepared.edges_m)[0]
+    speed = np.clip(speed, bands.v_low_mps, high)
+    return WarmStart(speed, bands.v_low_mps, bands.v_spacing_mps)
 
 
 def _problem(

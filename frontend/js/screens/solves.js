@@ -158,12 +158,14 @@ async function drawAnalysis(area, solve, course, rideId, rideChoice) {
     h("h2", null, "The plan"),
     insights ? insightsKey(insights, solve.result.distance_m[solve.result.distance_m.length - 1] / 1000) : null,
     solve.result.wind ? windSummary(solve.result.wind) : null,
+    solve.result.speed_limits ? speedLimitsSummary(solve.result.speed_limits) : null,
     chart,
     h("h2", null, "Kilometre by kilometre"),
     kmTable(strategies.km_splits),
     comparison ? lostSection(comparison) : null,
   ));
-  await draw(chart, planTraces(solve.result, course, strategies), stackedLayout(course, insights, solve.result.wind));
+  const traces = planTraces(solve.result, course, strategies);
+  await draw(chart, traces, stackedLayout(course, insights, solve.result.wind, speedTop(traces)));
   if (comparison) await draw(area.querySelector(".chart-lost"), lostTraces(comparison), lostLayout());
 }
 
@@ -433,6 +435,7 @@ function planTraces(result, course, strategies) {
     ...elevationPanel(result, course),
     line([...result.power_w, result.power_w[result.power_w.length - 1]], km, "y2", "Optimal power", "#b2182b", "W", 0),
     line(result.speed_mps.map((v) => v * 3.6), km, "y3", "Speed", "#1d70b8", "km/h", 1),
+    ...(result.speed_limits && result.speed_limits.cap_mps.some((v) => v !== null) ? [capTrace(result.speed_limits, km)] : []),
     line(result.w_j.map((w) => w / 1000), km, "y4", "W' balance", "#4c2c92", "kJ", 2),
     ...strategies.strategies.filter((s) => s.name in STRATEGY_STYLE).flatMap((s) => strategyTraces(s, line)),
     ...modeBars.map((bar) => ({ ...bar, legendgroup: "mode" })),
@@ -555,7 +558,43 @@ function strategyTraces(strategy, line) {
   }));
 }
 
-function stackedLayout(course, insights = null, wind = null) {
+// The corner speed limits (the solution's `speed_limits`), in words: what they cost at the finish.
+function speedLimitsSummary(limits) {
+  const { time_s: withS, time_without_s: withoutS, lateral_accel_mps2: grip } = limits;
+  const what = grip === null ? "the spin-out speed" : "the corners";
+  if (withoutS === null || withoutS === undefined) return null;
+  const cost = withS - withoutS;
+  const text = Math.round(cost) >= 1
+    ? `${what[0].toUpperCase()}${what.slice(1)} cost ${duration(cost)}: ${duration(withS)} with them, ${duration(withoutS)} without.`
+    : `${what[0].toUpperCase()}${what.slice(1)} cost nothing here: the plan stays below every limit and finishes in ${duration(withS)}.`;
+  const gripText = grip === null ? "" : ` Corners are taken at up to ${number(grip, 1)} m/s² of grip (the grey line on the speed panel).`;
+  return h("p", { class: "speed-limits-summary" }, text + gripText);
+}
+
+// The least speed cap of each step (null: none), a thin grey step line on the speed panel.
+function capTrace(limits, km) {
+  const capKmh = limits.cap_mps.map((v) => (v === null ? null : v * 3.6));
+  return {
+    x: km,
+    y: [...capKmh, capKmh[capKmh.length - 1]],
+    yaxis: "y3",
+    type: "scatter",
+    mode: "lines",
+    line: { color: "#6f777b", width: 1, shape: "hv" },
+    name: "Corner speed limit",
+    hovertemplate: "%{y:.1f} km/h<extra>Corner speed limit</extra>",
+  };
+}
+
+// The top of the speed panel when a speed limit is drawn: room above the fastest speed ridden,
+// so that the caps far from any corner (hundreds of km/h) do not flatten the speeds.
+function speedTop(traces) {
+  if (!traces.some((t) => t.name === "Corner speed limit")) return null;
+  const speeds = traces.filter((t) => t.yaxis === "y3" && t.name !== "Corner speed limit").flatMap((t) => t.y);
+  return 1.25 * Math.max(...speeds);
+}
+
+function stackedLayout(course, insights = null, wind = null, speedTopKmh = null) {
   const elevations = wind ? [...course.elevation_m, ...wind.feels_like_elevation_m] : course.elevation_m;
   const axis = (title, domain) => ({ title: { text: title }, domain, zeroline: false, fixedrange: true });
   const band = insights
@@ -577,7 +616,7 @@ function stackedLayout(course, insights = null, wind = null) {
     xaxis: { title: { text: "Distance (km)" }, anchor: "y5", showspikes: true, spikemode: "across", spikethickness: 1 },
     yaxis: { ...axis("Elevation (m)", [0.8, 1]), range: elevationRange(elevations) },
     yaxis2: axis("Power (W)", [0.55, 0.78]),
-    yaxis3: axis("Speed (km/h)", [0.3, 0.53]),
+    yaxis3: speedTopKmh ? { ...axis("Speed (km/h)", [0.3, 0.53]), range: [0, speedTopKmh] } : axis("Speed (km/h)", [0.3, 0.53]),
     yaxis4: axis("W' (kJ)", [0.08, 0.28]),
     yaxis5: { domain: [0, 0.05], showticklabels: false, fixedrange: true, range: [0, 1], title: { text: "Mode" } },
     ...band,
