@@ -291,6 +291,21 @@ def test_the_plan_on_a_circle_at_the_cap_takes_length_over_cap() -> None:
     assert plan.speed_mps.max() <= cap * (1.0 + 1e-9)
 
 
+def test_the_paper_sweep_keeps_the_cap_on_a_circle() -> None:
+    # The paper's backward sweep rides a node above a step's cap at the cap and ends no step
+    # above the cap it arrives under: on the circle at a 10 m/s cap its own estimate of the
+    # finish is length/cap, give or take the speed node below the cap that the nearest-node
+    # rounding lands on (nodes 0.513 m/s apart). Without the caps in its sweep it planned
+    # ~12 m/s, some 20 % faster than the replay can ride.
+    course = circle_course(25.0, laps=4.0, spacing_m=5.0)
+    limits = speed_limits(course)
+    cap = float(np.median(limits.cap_mps))
+    plan = solve(course, RIDER, SUB_14, v0_mps=cap, speed_limits=limits, preset="paper")
+    spacing = (16.0 - 0.1) / 31
+    assert course.length_m / cap <= plan.dp_time_s <= course.length_m / (cap - spacing)
+    assert plan.total_time_s == pytest.approx(course.length_m / cap, rel=1e-6)
+
+
 def test_off_is_todays_solve_bit_for_bit() -> None:
     # Figures of the solver before the speed limits existed (commit e624d80), on the winding
     # 5 km course with positions: no limits, and limits whose caps are all infinite, give them.

@@ -785,6 +785,9 @@ def backward_paper(
     rider,
     physiology,
     work_weight_s_per_j,
+    step_cap_mps,
+    arrive_cap_mps,
+    spin_out_mps,
 ):
     """Backward sweep of Section VII: Euler (Eq. 35-37), nearest node, fixed grids.
 
@@ -794,7 +797,13 @@ def backward_paper(
     paper), a step whose Euler speed is ≤ 0 or that empties the tank is excluded, and the limit
     u ≤ CP + alpha·w is checked at the step's start. Only the powers that can be optimal are
     evaluated (module docstring: the lowest power of a group also does the least work);
-    `power_nodes_w` must increase."""
+    `power_nodes_w` must increase.
+
+    Speed limits as the RK4 transition keeps them, in the Euler step's one piece: a speed node
+    above the step's least cap (`step_cap_mps`, N; ∞: none) rides the step at that cap (braked
+    to it), the next speed is at most the cap the next edge is reached under
+    (`arrive_cap_mps`, N), and above `spin_out_mps` (∞: none) the power propels as
+    `propulsive_power_w` says."""
     n_edges, n_v, n_w = cost_s.shape
     n_u = power_nodes_w.size
     efficiency, effective_mass_kg = rider.efficiency, rider.effective_mass_kg
@@ -806,7 +815,7 @@ def backward_paper(
     w_spacing = max((w_nodes_j[n_w - 1] - w_nodes_j[0]) / (n_w - 1), 1e-12)
     for step in range(n_edges - 2, -1, -1):
         for i in prange(n_v):
-            speed = speed_nodes_mps[i]
+            speed = min(speed_nodes_mps[i], step_cap_mps[step])
             step_time = step_length_m[step] / speed
             next_index = np.empty(n_u, dtype=np.int64)
             w_change = np.empty(n_u)
@@ -815,7 +824,7 @@ def backward_paper(
             for n in range(n_u):
                 u = power_nodes_w[n]
                 end_speed = speed + step_time * acceleration_from_forces_mps2(
-                    u,
+                    propulsive_power_w(u, speed, spin_out_mps),
                     speed,
                     efficiency,
                     effective_mass_kg,
@@ -823,6 +832,7 @@ def backward_paper(
                     step_drag_kg_m[step],
                     step_headwind_mps[step],
                 )
+                end_speed = min(end_speed, arrive_cap_mps[step])
                 if end_speed <= 0.0:
                     next_index[n] = -1
                 else:

@@ -1033,12 +1033,8 @@ def _speed_limits_record(problem: _Problem, plan: _Plan) -> dict[str, Any]:
     limits = problem.speed_limits
     if limits is None:
         return {}
-    prepared, replay = problem.prepared, plan.replay
-    step_cap = np.where(
-        np.arange(prepared.piece_cap_mps.shape[1]) < prepared.piece_count[:, None],
-        prepared.piece_cap_mps,
-        np.inf,
-    ).min(axis=1)
+    replay = plan.replay
+    step_cap = _step_caps(problem.prepared)
     caps = limits.caps_between(replay.distance_m)
     speed = replay.speed_mps[1:]
     at_cap = speed >= caps * (1.0 - BINDING_FRACTION)
@@ -1102,8 +1098,19 @@ def _solve_paper(
         rider_numbers,
         physiology_numbers,
         float(work_weight),
+        _step_caps(prepared),
+        prepared.edge_cap_mps[1:].copy(),
+        float(prepared.spin_out_mps),
     )
     return cost
+
+
+def _step_caps(prepared: PreparedCourse) -> np.ndarray:
+    """The least cap of each step's pieces (∞: none)."""
+    if prepared.piece_cap_mps is None:
+        return np.full(prepared.piece_count.size, np.inf)
+    used = np.arange(prepared.piece_cap_mps.shape[1]) < prepared.piece_count[:, None]
+    return np.where(used, prepared.piece_cap_mps, np.inf).min(axis=1)
 
 
 def _solve_rk4(problem: _Problem, bands, work_weight: float) -> np.ndarray:
