@@ -45,6 +45,9 @@ braking into them, and a spin-out speed) are a cap on every course piece that th
 transitions keep by braking, so every reached state is at most the cap and none is refused for
 being too fast; each edge's speed band stops at the cap it is reached under. The replay keeps
 the same caps, and the solution's `speed_limits` records them and where they bind.
+`time_without_limits` also gives the finish without the limits: the unlimited problem is
+solved first, and its plan, when its replay keeps every cap, is the limited problem's plan too
+(one solve); else the limited problem is solved again, warm-started from that plan.
 
 Course preprocessing (step edges, the forces on every piece) is made for each solve; the
 kernels are compiled once (`cache=True`; `pacinglab.solver.warmup` fills the cache at install
