@@ -152,3 +152,23 @@ def test_a_ride_keeps_the_limits_only_below_every_cap_and_the_spin_out_taper() -
     assert not keeps_speed_limits(ride, limits(fastest * 0.999))
     assert keeps_speed_limits(ride, limits(math.inf, fastest + SPIN_OUT_TAPER_MPS + 0.01))
     assert not keeps_speed_limits(ride, limits(math.inf, fastest + SPIN_OUT_TAPER_MPS - 0.01))
+
+
+def test_the_best_constant_power_keeps_the_corner_limits_the_optimum_keeps() -> None:
+    # A constant power is one plan of the limited problem, so the optimum (the least time over
+    # them all) finishes no later, within the DP's accuracy; ridden without the caps it would
+    # take the hairpin at full speed and appear faster than the optimum.
+    from pacinglab.solver.baselines import best_constant_power
+
+    request = _request(hairpin_descent())
+    limits = request.speed_limits
+    optimal = request.solve()
+    limited = best_constant_power(
+        request.course, request.rider, request.physiology, speed_limits=limits
+    )
+    free = best_constant_power(request.course, request.rider, request.physiology)
+    replay = limited.simulation
+    caps = limits.caps_between(replay.distance_m)
+    assert np.all(replay.speed_mps[1:] <= caps * (1.0 + 1e-9))
+    assert optimal.total_time_s <= replay.total_time_s * (1.0 + DP_ACCURACY)
+    assert free.simulation.total_time_s < optimal.total_time_s  # what the strategies showed

@@ -136,7 +136,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             read_activity(args.ride), course, physiology=physiology, trainer=conditions.trainer
         )
     optimal = request.solve()
-    constant = best_constant_power(course, rider, physiology, conditions=conditions)
+    constant = best_constant_power(
+        course, rider, physiology, conditions=conditions, speed_limits=request.speed_limits
+    )
     reference = RideTrace.from_solution(optimal)
     comparisons = {
         "constant-power": compare_rides(

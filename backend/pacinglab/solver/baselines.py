@@ -46,6 +46,7 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
+from pacinglab.physics.descents import SpeedLimits
 from pacinglab.physics.dynamics import STILL_AIR, power_limit_w
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import SimulationResult, constant_power_plan, simulate
@@ -114,8 +115,13 @@ def best_constant_power(
     v0_mps: float = 1.0,
     w0_j: float | None = None,
     tolerance_w: float = POWER_TOLERANCE_W,
+    speed_limits: SpeedLimits | None = None,
 ) -> ConstantPowerBaseline:
     """The highest constant pedal power that rides `course` within Eq. (5) and Eq. (10).
+
+    `speed_limits` (`pacinglab.physics.descents`): the corner caps and spin-out the optimal plan
+    keeps, kept by this ride too (braking where it would go faster), so the two compare on one
+    road.
 
     Bisection on the accurate simulator (`simulate`, plan ridden as given) between a feasible
     and an infeasible power until they are `tolerance_w` apart (module docstring). The upper
@@ -140,6 +146,7 @@ def best_constant_power(
             v0_mps=v0_mps,
             w0_j=w0_j,
             enforce_power_limit=False,
+            speed_limits=speed_limits,
         )
 
     cap_w = power_limit_w(w_start_j, physiology)

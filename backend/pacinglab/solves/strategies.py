@@ -72,6 +72,7 @@ def strategies_of(
                 conditions=request.conditions,
                 v0_mps=request.v0_mps,
                 w0_j=request.w0_j,
+                speed_limits=request.speed_limits,
             )
             traces["constant-power"] = RideTrace.from_simulation(baseline.simulation)
         except InputError as error:
