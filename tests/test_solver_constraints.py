@@ -13,6 +13,7 @@ from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import constant_power_plan, simulate
+from pacinglab.solver import solve as solve_module
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.solve import (
@@ -179,6 +180,79 @@ def test_a_target_faster_than_the_optimum_is_refused_saying_the_optimum(course, 
 def test_a_cap_and_a_target_together_are_refused(course) -> None:
     with pytest.raises(InputError, match="either a cap on the average power or a target time"):
         solve(course, RIDER, SUB_14, max_avg_power_w=220.0, target_time_s=600.0)
+
+
+# ---------------------------------------------------------------- the fastest plan of a bound
+
+
+def steep_climb() -> Course:
+    """6 km: 1.5 km flat, 1 km at 12 %, 1 km flat, 700 m down at 8 %, 1.8 km flat; the plan
+    surges into the climb and out of it, far from steady riding."""
+    distance_m = np.arange(0.0, 6001.0, 25.0)
+    grade = np.where((distance_m > 1500) & (distance_m <= 2500), 0.12, 0.0)
+    grade = np.where((distance_m > 3500) & (distance_m <= 4200), -0.08, grade)
+    return Course(distance_m, np.r_[0.0, np.cumsum(grade[1:] * 25.0)], name="steep")
+
+
+FASTEST_AGREEMENT = 5e-4
+"""The fastest plan of a bound, swept on 10 speed nodes around the coarse grid's path, against
+the whole band's: a narrow band changes the cost-to-go only through the nodes at its edges,
+more than two nodes from the path, so it may move the plan by a fraction of the DP's own 0.1 %
+(`STEADY_TOLERANCE`); half of it is asked for (on these courses the plans are the same)."""
+
+
+@pytest.mark.parametrize("which", ["hills", "steep"])
+def test_a_bounds_fastest_plan_is_swept_on_a_narrow_band_and_is_the_unconstrained_one(
+    which, course, fastest, monkeypatch
+) -> None:
+    if which == "steep":
+        course = steep_climb()
+        fastest = solve(course, RIDER, SUB_14)
+    average_w = work_j(fastest) / fastest.total_time_s
+    swept: list[tuple[float, int, int]] = []
+    plan_of = solve_module._plan
+
+    def recorded(problem, work_weight, warm_start, *args):
+        plan = plan_of(problem, work_weight, warm_start, *args)
+        swept.append((work_weight, problem.grid.v_nodes, plan.bands.nodes))
+        return plan
+
+    monkeypatch.setattr(solve_module, "_plan", recorded)
+    cap_w = round(average_w - 10.0)
+    plan = solve(course, RIDER, SUB_14, max_avg_power_w=cap_w)
+    # μ = 0 on the coarse grid's 9 speed nodes, then on 10 of the default grid's 25: the whole
+    # band is never swept
+    assert [entry for entry in swept if entry[0] == 0.0] == [(0.0, 9, 9), (0.0, 25, 10)]
+    assert all(nodes < 25 for _, grid_nodes, nodes in swept if grid_nodes == 25)
+    fastest_s = plan.constraint["fastest_time_s"]
+    assert fastest_s == pytest.approx(fastest.total_time_s, rel=FASTEST_AGREEMENT)
+    assert cap_w - AVERAGE_POWER_TOLERANCE_W <= plan.constraint["average_power_w"] <= cap_w
+    assert plan.total_time_s > fastest.total_time_s  # the cap binds
+
+
+@pytest.mark.parametrize("which", ["hills", "steep"])
+def test_a_target_just_above_the_fastest_time_is_met_and_one_just_below_refused(
+    which, course, fastest
+) -> None:
+    if which == "steep":
+        course = steep_climb()
+        fastest = solve(course, RIDER, SUB_14)
+    fastest_s = fastest.total_time_s
+    tolerance_s = max(TARGET_TIME_TOLERANCE_S, 1e-3 * fastest_s)
+    # within the tolerance above or below: the fastest plan itself, the unconstrained solve's
+    for target_s in (fastest_s + 0.5 * tolerance_s, fastest_s - 0.5 * tolerance_s):
+        plan = solve(course, RIDER, SUB_14, target_time_s=target_s)
+        np.testing.assert_array_equal(plan.power_w, fastest.power_w)
+        assert plan.constraint["fastest_time_s"] == fastest_s
+    # 2 s above: a plan with less work that finishes within it
+    target_s = fastest_s + 2.0
+    plan = solve(course, RIDER, SUB_14, target_time_s=target_s)
+    assert target_s - tolerance_s <= plan.total_time_s <= target_s
+    assert plan.constraint["work_j"] < work_j(fastest)
+    assert plan.constraint["fastest_time_s"] == pytest.approx(fastest_s, rel=FASTEST_AGREEMENT)
+    # twice the tolerance below: refused, naming the fastest time
+    with pytest.raises(InputError, match=rf"faster than the fastest plan.*\({fastest_s:.1f} s\)"):
+        solve(course, RIDER, SUB_14, target_time_s=fastest_s - 2.0 * tolerance_s)
 
 
 # ---------------------------------------------------------------- the request and the document

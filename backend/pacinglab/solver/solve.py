@@ -500,7 +500,11 @@ def solve_with_warm_start(
     notes: list[str] = []
     if problem.prepared.wind_ignored:
         notes.append("the course has no heading, so the wind was left out")
-    plan = _plan(problem, 0.0, warm_start)
+    bounded = max_avg_power_w is not None or target_time_s is not None
+    if bounded and warm_start is None:
+        plan = _fastest_for_bound(problem)
+    else:
+        plan = _plan(problem, 0.0, warm_start)
     _refuse_unfinished(problem, plan)
     report(PROGRESS_SWEPT if max_avg_power_w is None and target_time_s is None else 0.3)
     fastest_s = plan.total_time_s
@@ -721,7 +725,10 @@ def _capped_average_power(problem: _Problem, free: _Plan, cap_w: float) -> _Plan
     Exact by Everett's theorem: the plan minimises t + μ·W, so no plan with t' < t has
     W' ≤ W, and none with t' < t has an average W'/t' ≤ W/t (that would give W' < W)."""
     if free.average_power_w <= cap_w:
-        return free
+        whole = _whole_band_fastest(problem, free)
+        if whole.average_power_w <= cap_w:
+            return whole
+        free = whole
 
     def excess(plan: _Plan) -> float:
         return plan.average_power_w - cap_w
@@ -745,8 +752,10 @@ def _least_work_within(problem: _Problem, free: _Plan, target_s: float) -> _Plan
     t(μ) ≤ T (to within `TARGET_TIME_TOLERANCE_S`). InputError when T is faster than the
     unconstrained optimum t(0). Exact as `_capped_average_power` is: no plan with t' ≤ t has
     less work."""
-    fastest_s = free.total_time_s
     tolerance = max(TARGET_TIME_TOLERANCE_S, TARGET_TIME_TOLERANCE_FRACTION * target_s)
+    if target_s <= free.total_time_s + tolerance:
+        free = _whole_band_fastest(problem, free)
+    fastest_s = free.total_time_s
     if target_s < fastest_s - tolerance:
         raise InputError(
             f"target time {clock_text(target_s)} ({target_s:.1f} s) is faster than the fastest "
@@ -834,7 +843,48 @@ def _search_multiplier(
     )
     if found is None:
         return None
-    return found._replace(sweeps=free.sweeps + sweeps, coarse_sweeps=coarse_sweeps)
+    return found._replace(
+        sweeps=free.sweeps + sweeps, coarse_sweeps=free.coarse_sweeps + coarse_sweeps
+    )
+
+
+def _fastest_for_bound(problem: _Problem) -> _Plan:
+    """The fastest plan (μ = 0) of a problem with a cap or a target, on a narrow band: first on
+    the coarse grid (`_coarse_problem`, about 1/15 of a sweep), then on the problem's own grid
+    on `COARSE_PATH_SPEED_NODES` around the coarse plan's path (its replay's speeds at this
+    grid's edges), widened where the path leaves that band as the search's sweeps are: about
+    0.4 of a whole sweep. The whole band's sweep instead (`_plan` without a warm start) where
+    there is no coarse grid, where the coarse plan does not finish, or where the fine path
+    comes within half a node of the whole band's own edge (where the whole band would be
+    widened). The bound's decision and `fastest_time_s` come from this plan; a slack bound,
+    or a target refused, sweeps the whole band too (`_whole_band_fastest`)."""
+    coarse = _coarse_problem(problem)
+    if coarse is None:
+        return _plan(problem, 0.0, None)
+    rough = _plan(coarse, 0.0, None)
+    if rough.replay is None or not rough.replay.finished:
+        return _plan(problem, 0.0, None)
+    prepared = problem.prepared
+    unwidened = np.ones(prepared.edges_m.size)
+    whole = _speed_band(prepared, problem.grid, problem.rider, problem.physiology,
+                        problem.power_grid[-1], problem.speed0, unwidened)  # fmt: skip
+    speed = _at_edges(rough.replay, prepared.edges_m)[0]
+    warm = WarmStart(speed, whole.v_low_mps, whole.v_spacing_mps)
+    plan = _plan(problem, 0.0, warm, COARSE_PATH_SPEED_NODES)
+    if plan.replay is None or _touching_band(plan.path, whole, prepared.edge_cap_mps).any():
+        return _plan(problem, 0.0, None)._replace(coarse_sweeps=rough.sweeps)
+    return plan._replace(coarse_sweeps=rough.sweeps)
+
+
+def _whole_band_fastest(problem: _Problem, free: _Plan) -> _Plan:
+    """The fastest plan on the whole band, as the unconstrained solve finds it, where `free`
+    was found on a narrow one around a coarse plan (`_fastest_for_bound`; it carries that
+    plan's coarse sweeps): a slack bound then returns the very plan of the solve without it,
+    and a target refused names its very time. A what-if's warm-started plan is kept."""
+    if free.coarse_sweeps == 0 or free.bands.nodes == problem.grid.v_nodes:
+        return free
+    whole = _plan(problem, 0.0, None)
+    return whole._replace(sweeps=free.sweeps + whole.sweeps, coarse_sweeps=free.coarse_sweeps)
 
 
 COARSE_STEP_FACTOR = 2.0
