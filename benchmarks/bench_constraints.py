@@ -1,9 +1,10 @@
 """Constrained plans against the unconstrained solve on a generated 25 km course: the wall time
 of each (the best of three), in the same process, and their ratio (a finish reserve, a cap on
-the average power, a target time), with the sweeps each took on the solve's grid and on the
-coarse grid of the search for μ (about 1/15 of a sweep each). Beside it, the ratio of the
-process's CPU time (the best of three too): with one Numba thread that is the work each solve
-does, which a loaded machine disturbs far less than the wall time of parallel sweeps.
+the average power that binds and one that does not, a target time), with the sweeps each took
+on the solve's grid and on the coarse grid of the search for μ (about 1/15 of a sweep each).
+Beside it, the ratio of the process's CPU time (the best of three too): with one Numba thread
+that is the work each solve does, which a loaded machine disturbs far less than the wall time
+of parallel sweeps.
 
 Run: PYTHONPATH=backend .venv/bin/python benchmarks/bench_constraints.py
      (NUMBA_NUM_THREADS=1 for the work ratio on a shared machine)
@@ -49,6 +50,7 @@ def main() -> None:
     cases = {
         "reserve_j=2000": {"reserve_j": 2000.0},
         f"max_avg_power_w={average_w - 10:.0f}": {"max_avg_power_w": round(average_w - 10)},
+        f"max_avg_power_w={average_w + 10:.0f}": {"max_avg_power_w": round(average_w + 10)},
         f"target_time_s={base.total_time_s * 1.03:.0f}": {
             "target_time_s": round(base.total_time_s * 1.03)
         },

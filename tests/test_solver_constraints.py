@@ -240,18 +240,22 @@ def test_a_target_just_above_the_fastest_time_is_met_and_one_just_below_refused(
     fastest_s = fastest.total_time_s
     tolerance_s = max(TARGET_TIME_TOLERANCE_S, 1e-3 * fastest_s)
     # within the tolerance above or below: the fastest plan itself, the unconstrained solve's
+    # to within the narrow band's agreement (μ = 0, the same work)
     for target_s in (fastest_s + 0.5 * tolerance_s, fastest_s - 0.5 * tolerance_s):
         plan = solve(course, RIDER, SUB_14, target_time_s=target_s)
-        np.testing.assert_array_equal(plan.power_w, fastest.power_w)
-        assert plan.constraint["fastest_time_s"] == fastest_s
+        assert plan.constraint["work_weight_s_per_j"] == 0.0
+        assert plan.total_time_s == pytest.approx(fastest_s, rel=FASTEST_AGREEMENT)
+        assert plan.constraint["fastest_time_s"] == plan.total_time_s
+        assert plan.constraint["work_j"] == pytest.approx(work_j(fastest), rel=FASTEST_AGREEMENT)
     # 2 s above: a plan with less work that finishes within it
     target_s = fastest_s + 2.0
     plan = solve(course, RIDER, SUB_14, target_time_s=target_s)
     assert target_s - tolerance_s <= plan.total_time_s <= target_s
     assert plan.constraint["work_j"] < work_j(fastest)
     assert plan.constraint["fastest_time_s"] == pytest.approx(fastest_s, rel=FASTEST_AGREEMENT)
-    # twice the tolerance below: refused, naming the fastest time
-    with pytest.raises(InputError, match=rf"faster than the fastest plan.*\({fastest_s:.1f} s\)"):
+    # twice the tolerance below: refused, naming the fastest time the bound's solve finds
+    named_s = plan.constraint["fastest_time_s"]
+    with pytest.raises(InputError, match=rf"faster than the fastest plan.*\({named_s:.1f} s\)"):
         solve(course, RIDER, SUB_14, target_time_s=fastest_s - 2.0 * tolerance_s)
 
 

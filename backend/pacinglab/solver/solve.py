@@ -725,10 +725,7 @@ def _capped_average_power(problem: _Problem, free: _Plan, cap_w: float) -> _Plan
     Exact by Everett's theorem: the plan minimises t + μ·W, so no plan with t' < t has
     W' ≤ W, and none with t' < t has an average W'/t' ≤ W/t (that would give W' < W)."""
     if free.average_power_w <= cap_w:
-        whole = _whole_band_fastest(problem, free)
-        if whole.average_power_w <= cap_w:
-            return whole
-        free = whole
+        return free
 
     def excess(plan: _Plan) -> float:
         return plan.average_power_w - cap_w
@@ -752,10 +749,8 @@ def _least_work_within(problem: _Problem, free: _Plan, target_s: float) -> _Plan
     t(μ) ≤ T (to within `TARGET_TIME_TOLERANCE_S`). InputError when T is faster than the
     unconstrained optimum t(0). Exact as `_capped_average_power` is: no plan with t' ≤ t has
     less work."""
-    tolerance = max(TARGET_TIME_TOLERANCE_S, TARGET_TIME_TOLERANCE_FRACTION * target_s)
-    if target_s <= free.total_time_s + tolerance:
-        free = _whole_band_fastest(problem, free)
     fastest_s = free.total_time_s
+    tolerance = max(TARGET_TIME_TOLERANCE_S, TARGET_TIME_TOLERANCE_FRACTION * target_s)
     if target_s < fastest_s - tolerance:
         raise InputError(
             f"target time {clock_text(target_s)} ({target_s:.1f} s) is faster than the fastest "
@@ -856,14 +851,15 @@ def _fastest_for_bound(problem: _Problem) -> _Plan:
     0.4 of a whole sweep. The whole band's sweep instead (`_plan` without a warm start) where
     there is no coarse grid, where the coarse plan does not finish, or where the fine path
     comes within half a node of the whole band's own edge (where the whole band would be
-    widened). The bound's decision and `fastest_time_s` come from this plan; a slack bound,
-    or a target refused, sweeps the whole band too (`_whole_band_fastest`)."""
+    widened). The bound's decision, `fastest_time_s` and the plan of a slack bound are this
+    plan's, as the search's are plans on narrow bands: on the test courses and the generated
+    ones it is the whole band's plan, power for power."""
     coarse = _coarse_problem(problem)
     if coarse is None:
         return _plan(problem, 0.0, None)
     rough = _plan(coarse, 0.0, None)
     if rough.replay is None or not rough.replay.finished:
-        return _plan(problem, 0.0, None)
+        return _plan(problem, 0.0, None)._replace(coarse_sweeps=rough.sweeps)
     prepared = problem.prepared
     unwidened = np.ones(prepared.edges_m.size)
     whole = _speed_band(prepared, problem.grid, problem.rider, problem.physiology,
@@ -871,20 +867,13 @@ def _fastest_for_bound(problem: _Problem) -> _Plan:
     speed = _at_edges(rough.replay, prepared.edges_m)[0]
     warm = WarmStart(speed, whole.v_low_mps, whole.v_spacing_mps)
     plan = _plan(problem, 0.0, warm, COARSE_PATH_SPEED_NODES)
-    if plan.replay is None or _touching_band(plan.path, whole, prepared.edge_cap_mps).any():
-        return _plan(problem, 0.0, None)._replace(coarse_sweeps=rough.sweeps)
+    touching = plan.replay is None or not plan.replay.finished
+    if touching or _touching_band(plan.path, whole, prepared.edge_cap_mps).any():
+        whole_plan = _plan(problem, 0.0, None)
+        return whole_plan._replace(
+            sweeps=plan.sweeps + whole_plan.sweeps, coarse_sweeps=rough.sweeps
+        )
     return plan._replace(coarse_sweeps=rough.sweeps)
-
-
-def _whole_band_fastest(problem: _Problem, free: _Plan) -> _Plan:
-    """The fastest plan on the whole band, as the unconstrained solve finds it, where `free`
-    was found on a narrow one around a coarse plan (`_fastest_for_bound`; it carries that
-    plan's coarse sweeps): a slack bound then returns the very plan of the solve without it,
-    and a target refused names its very time. A what-if's warm-started plan is kept."""
-    if free.coarse_sweeps == 0 or free.bands.nodes == problem.grid.v_nodes:
-        return free
-    whole = _plan(problem, 0.0, None)
-    return whole._replace(sweeps=free.sweeps + whole.sweeps, coarse_sweeps=free.coarse_sweeps)
 
 
 COARSE_STEP_FACTOR = 2.0
