@@ -558,7 +558,11 @@ def _solved(
     notes: list[str] = []
     if problem.prepared.wind_ignored:
         notes.append("the course has no heading, so the wind was left out")
-    plan = _plan(problem, 0.0, warm_start, near_nodes)
+    bounded = max_avg_power_w is not None or target_time_s is not None
+    if bounded and warm_start is None:
+        plan = _fastest_for_bound(problem)
+    else:
+        plan = _plan(problem, 0.0, warm_start, near_nodes)
     _refuse_unfinished(problem, plan)
     report(PROGRESS_SWEPT if max_avg_power_w is None and target_time_s is None else 0.3)
     fastest_s = plan.total_time_s
@@ -929,7 +933,42 @@ def _search_multiplier(
     )
     if found is None:
         return None
-    return found._replace(sweeps=free.sweeps + sweeps, coarse_sweeps=coarse_sweeps)
+    return found._replace(
+        sweeps=free.sweeps + sweeps, coarse_sweeps=free.coarse_sweeps + coarse_sweeps
+    )
+
+
+def _fastest_for_bound(problem: _Problem) -> _Plan:
+    """The fastest plan (μ = 0) of a problem with a cap or a target, on a narrow band: first on
+    the coarse grid (`_coarse_problem`, about 1/15 of a sweep), then on the problem's own grid
+    on `COARSE_PATH_SPEED_NODES` around the coarse plan's path (its replay's speeds at this
+    grid's edges), widened where the path leaves that band as the search's sweeps are: about
+    0.4 of a whole sweep. The whole band's sweep instead (`_plan` without a warm start) where
+    there is no coarse grid, where the coarse plan does not finish, or where the fine path
+    comes within half a node of the whole band's own edge (where the whole band would be
+    widened). The bound's decision, `fastest_time_s` and the plan of a slack bound are this
+    plan's, as the search's are plans on narrow bands: on the test courses and the generated
+    ones it is the whole band's plan, power for power."""
+    coarse = _coarse_problem(problem)
+    if coarse is None:
+        return _plan(problem, 0.0, None)
+    rough = _plan(coarse, 0.0, None)
+    if rough.replay is None or not rough.replay.finished:
+        return _plan(problem, 0.0, None)._replace(coarse_sweeps=rough.sweeps)
+    prepared = problem.prepared
+    unwidened = np.ones(prepared.edges_m.size)
+    whole = _speed_band(prepared, problem.grid, problem.rider, problem.physiology,
+                        problem.power_grid[-1], problem.speed0, unwidened)  # fmt: skip
+    speed = _at_edges(rough.replay, prepared.edges_m)[0]
+    warm = WarmStart(speed, whole.v_low_mps, whole.v_spacing_mps)
+    plan = _plan(problem, 0.0, warm, COARSE_PATH_SPEED_NODES)
+    touching = plan.replay is None or not plan.replay.finished
+    if touching or _touching_band(plan.path, whole, prepared.edge_cap_mps).any():
+        whole_plan = _plan(problem, 0.0, None)
+        return whole_plan._replace(
+            sweeps=plan.sweeps + whole_plan.sweeps, coarse_sweeps=rough.sweeps
+        )
+    return plan._replace(coarse_sweeps=rough.sweeps)
 
 
 COARSE_STEP_FACTOR = 2.0
@@ -965,7 +1004,7 @@ def _coarse_problem(problem: _Problem) -> _Problem | None:
         reserve_j = problem.reserve_node * problem.w_spacing_j - FINISH_RESERVE_MARGIN_J
     try:
         prepared = prepare(problem.course, problem.rider, problem.conditions, coarse.step_m,
-                           problem.from_distance_m)  # fmt: skip
+                           problem.from_distance_m, problem.speed_limits)  # fmt: skip
     except InputError:
         return None
     w_spacing, n_w, reserve_node = _energy_grid(problem.physiology.awc_j, coarse.w_nodes, reserve_j)
