@@ -10,9 +10,10 @@ dropped at the end).
     solves meanwhile.
 (b) solve throughput: 12 solves of the same size (a 20 km course, `default` preset) but each
     of its own athlete (CP 242 W + 0.5 W × i, so no request is answered by reusing an
-    identical one), from submit to the last done, with one worker of one Numba thread, two
-    workers of one thread each (`NUMBA_NUM_THREADS=1`; target ≥ 1.7× the one worker on 2 cores)
-    and one worker of two threads.
+    identical one), from the rows' creation to the last one stored (the server's timestamps;
+    the client asks once a second, so as not to take CPU from the workers), with one worker of
+    one Numba thread, two workers of one thread each (`NUMBA_NUM_THREADS=1`; target ≥ 1.7× the
+    one worker on 2 cores) and one worker of two threads.
 
     PYTHONPATH=backend python benchmarks/bench_load.py [--seconds 20] [--clients 50 200]
 
@@ -38,6 +39,7 @@ import tempfile
 import time
 import uuid
 from collections import defaultdict
+from datetime import datetime
 from pathlib import Path
 
 import httpx
@@ -57,6 +59,9 @@ REDIS_URL = os.environ.get("PACINGLAB_TEST_REDIS_URL", "redis://127.0.0.1:6379/1
 BACKEND = Path(__file__).resolve().parents[1] / "backend"
 SUB_14 = {"cp_w": 242.0, "awc_j": 7841.0, "recovery_a": 0.0772, "recovery_b_w": 222.5}
 THROUGHPUT_SOLVES = 12
+POLL_S = 1.0
+"""How often the throughput phase asks whether its batch is done: seldom, so that the client
+takes no CPU from the workers it measures (the time comes from the rows' own timestamps)."""
 THROUGHPUT_COURSE_M = 20_000.0
 SPEED_UP_TARGET = 1.7
 LOAD_OPTIONS = {"preset": "default", "step_m": 200.0}
@@ -305,7 +310,6 @@ def solve_throughput(
                 "/athletes", json={"name": f"t{index}", "profile": SUB_14 | {"cp_w": cp_w}}
             ).raise_for_status()
             athlete_ids.append(athlete.json()["id"])
-        started = time.perf_counter()
         batch = client.post(
             "/solves/batch",
             json={
@@ -316,16 +320,20 @@ def solve_throughput(
         batch_id = batch.json()["batch_id"]
         deadline = time.monotonic() + DRAIN_TIMEOUT_S
         while time.monotonic() < deadline:  # one request a poll, not one per solve
+            time.sleep(POLL_S)
             answer = client.get("/solves", params={"batch_id": batch_id, "limit": 100})
-            states = [solve["status"] for solve in answer.raise_for_status().json()["items"]]
+            items = answer.raise_for_status().json()["items"]
+            states = [solve["status"] for solve in items]
             if "failed" in states:
                 raise SystemExit(f"a solve of batch {batch_id} failed")
             if states.count("done") == THROUGHPUT_SOLVES:
                 break
-            time.sleep(0.1)
         else:
             raise SystemExit(f"batch {batch_id} not done in {DRAIN_TIMEOUT_S:.0f} s")
-        return THROUGHPUT_SOLVES / (time.perf_counter() - started)
+        # the server's own clock: from the batch's rows written to its last solve stored
+        created = min(datetime.fromisoformat(solve["created_at"]) for solve in items)
+        finished = max(datetime.fromisoformat(solve["finished_at"]) for solve in items)
+        return THROUGHPUT_SOLVES / (finished - created).total_seconds()
     finally:
         deployment.stop_workers()
 
