@@ -381,10 +381,17 @@ def request_of(*, db_session: Session, solve_id: int) -> SolveRequest:
     row = db_session.get(Solve, solve_id)
     if row is None:
         raise NotFound(f"no solve {solve_id}")
+    return stored_request(db_session=db_session, row=row, what=f"solve {solve_id}")
+
+
+def stored_request(*, db_session: Session, row: Any, what: str) -> SolveRequest:
+    """The request a stored job row asked for (a solve, a what-if run: its `course_id`,
+    `athlete_profile` snapshot and `options`), its course rebuilt from the stored profile;
+    NotFound naming `what` when the course was deleted."""
     course_row = db_session.get(Course, row.course_id)
     if course_row is None:
-        raise NotFound(f"solve {solve_id}: its course was deleted")
-    profile = parse_athlete(row.athlete_profile, source=f"athlete profile of solve {solve_id}")
+        raise NotFound(f"{what}: its course was deleted")
+    profile = parse_athlete(row.athlete_profile, source=f"athlete profile of {what}")
     return request_for(course=course_row, profile=profile, options=row.options)
 
 

@@ -15,10 +15,8 @@ from typing import Any
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import parse_athlete
 from pacinglab.athletes import service as athletes_service
 from pacinglab.courses import service as courses_service
-from pacinglab.courses.models import Course
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
 from pacinglab.db.job_rows import claim_queued, require_queue_room
@@ -138,11 +136,9 @@ def request_of(*, db_session: Session, whatif_id: int) -> tuple[SolveRequest, li
     row = db_session.get(WhatIfRun, whatif_id)
     if row is None:
         raise NotFound(f"no what-if run {whatif_id}")
-    course_row = db_session.get(Course, row.course_id)
-    if course_row is None:
-        raise NotFound(f"what-if run {whatif_id}: its course was deleted")
-    profile = parse_athlete(row.athlete_profile, source=f"athlete profile of what-if {whatif_id}")
-    request = solves_service.request_for(course=course_row, profile=profile, options=row.options)
+    request = solves_service.stored_request(
+        db_session=db_session, row=row, what=f"what-if run {whatif_id}"
+    )
     return request, list(row.vary)
 
 
@@ -159,12 +155,6 @@ def compute(
     db_session.rollback()
     table = what_if(request, changes, progress)
     return {**table.to_dict(), "worth": table.worth_lines(base_values(request))}
-
-
-def is_running(*, db_session: Session, whatif_id: int) -> bool:
-    """Whether the run is still running: False once it is cancelled (or deleted)."""
-    status = db_session.scalar(select(WhatIfRun.status).where(WhatIfRun.id == whatif_id))
-    return status == "running"
 
 
 def set_progress(*, db_session: Session, whatif_id: int, rows_done: int) -> bool:
