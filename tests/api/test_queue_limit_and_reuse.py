@@ -153,7 +153,7 @@ def test_a_batch_reuses_its_done_solves_and_queues_the_rest(recorded_client) -> 
     coach = make_person(runtime, "coach@example.org")
     athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
     first = ask(client, coach, athlete_id, course_id).json()
-    assert runner.run_solve(runtime.job_context, first["id"]) == "done"
+    assert runner.run_job(runtime.job_context, "solve", first["id"]) == "done"
     other_course = add_course(client, coach)
     pairs = [{"athlete_id": athlete_id, "course_id": c} for c in (course_id, other_course)]
     answer = client.post(f"{API}/solves/batch", json={"pairs": pairs}, headers=coach.headers)

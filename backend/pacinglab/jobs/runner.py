@@ -123,16 +123,6 @@ def internal_failure_reason(what: str, error: BaseException) -> str:
     )
 
 
-def run_lab_test(context: JobContext, test_id: int) -> str | None:
-    """Analyse one lab test; returns its final status, or None when it was not queued."""
-    with context.session_factory() as db_session:
-        claimed = labtests_service.claim(db_session=db_session, test_id=test_id)
-        db_session.commit()
-    if not claimed:
-        return None
-    return run_claimed_lab_test(context, test_id)
-
-
 def run_claimed_lab_test(context: JobContext, test_id: int) -> str | None:
     """Analyse a lab test this worker has claimed (running); its final status, or None when
     it was deleted meanwhile."""
@@ -176,17 +166,6 @@ def _fail(context: JobContext, model: Any, row_id: int, reason: str, what: str) 
     return "failed"
 
 
-def run_solve(context: JobContext, solve_id: int) -> str | None:
-    """Solve one stored pacing problem (`solves_service.compute`), writing progress to the
-    row; returns the final status, or None when it was not queued."""
-    with context.session_factory() as db_session:
-        claimed = solves_service.claim(db_session=db_session, solve_id=solve_id)
-        db_session.commit()
-    if not claimed:
-        return None
-    return run_claimed_solve(context, solve_id)
-
-
 def run_claimed_solve(context: JobContext, solve_id: int) -> str | None:
     """Solve a stored pacing problem this worker has claimed (running); its final status, or
     None when it was deleted meanwhile."""
@@ -206,7 +185,7 @@ def run_claimed_solve(context: JobContext, solve_id: int) -> str | None:
         try:
             solves_service.record_result(db_session=db_session, solve_id=solve_id, result=result)
         except NotFound:
-            return "cancelled" if _is_cancelled(context, solve_id) else None
+            return _cancelled_or_none(context, Solve, solve_id)
         db_session.commit()
     return "done"
 
@@ -214,17 +193,11 @@ def run_claimed_solve(context: JobContext, solve_id: int) -> str | None:
 def _solve_failed(context: JobContext, solve_id: int, error: Exception) -> str | None:
     """What a solve that stopped early ends as: cancelled, or failed with its reason."""
     if isinstance(error, SolveCancelled):
-        return "cancelled" if _is_cancelled(context, solve_id) else None
+        return _cancelled_or_none(context, Solve, solve_id)
     if isinstance(error, InputError | NotFound):
         return _fail(context, Solve, solve_id, str(error), "solve")
     logger.error("solve %d failed", solve_id, exc_info=error)
     return _fail(context, Solve, solve_id, internal_failure_reason("solve", error), "solve")
-
-
-def _is_cancelled(context: JobContext, solve_id: int) -> bool:
-    with context.session_factory() as db_session:
-        row = db_session.get(Solve, solve_id)
-        return row is not None and row.status == "cancelled"
 
 
 def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], None]:
@@ -251,22 +224,11 @@ def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], No
     return write
 
 
-def run_whatif(context: JobContext, whatif_id: int) -> str | None:
-    """Solve a stored what-if run's base and each changed problem
-    (`whatifs_service.compute`), writing `rows_done` to the row after each; returns the final
-    status, or None when it was not queued. Cancelled like a solve: the progress callback
-    raises `SolveCancelled` after the row under way once the run is no longer running."""
-    with context.session_factory() as db_session:
-        claimed = whatifs_service.claim(db_session=db_session, whatif_id=whatif_id)
-        db_session.commit()
-    if not claimed:
-        return None
-    return run_claimed_whatif(context, whatif_id)
-
-
 def run_claimed_whatif(context: JobContext, whatif_id: int) -> str | None:
-    """Run a what-if run this worker has claimed (running); its final status, or None when it
-    was deleted meanwhile."""
+    """Solve a claimed what-if run's base and each changed problem (`whatifs_service.compute`),
+    writing `rows_done` to the row after each; its final status, or None when it was deleted
+    meanwhile. Cancelled like a solve: the progress callback raises `SolveCancelled` after the
+    row under way once the run is no longer running."""
 
     def rows_solved(rows_done: int, _rows_total: int) -> None:
         with context.session_factory() as db_session:
@@ -308,13 +270,6 @@ def _cancelled_or_none(context: JobContext, model: Any, row_id: int) -> str | No
         return "cancelled" if row is not None and row.status == "cancelled" else None
 
 
-JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
-    labtests_service.JOB_KIND: run_lab_test,
-    solves_service.JOB_KIND: run_solve,
-    whatifs_service.JOB_KIND: run_whatif,
-}
-
-
 CLAIMED_JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
     labtests_service.JOB_KIND: run_claimed_lab_test,
     solves_service.JOB_KIND: run_claimed_solve,
@@ -339,6 +294,27 @@ JOB_CLAIMERS = (
     ),
 )
 """Each job kind, its model and the service function that claims one of its rows."""
+
+
+def _claiming(
+    claim: Callable[[Session, int], bool], run_claimed: Callable[[JobContext, int], str | None]
+) -> Callable[[JobContext, int], str | None]:
+    """The job function of one kind: claim row `row_id` (only while it is queued), then run
+    it; None when it was not queued."""
+
+    def run(context: JobContext, row_id: int) -> str | None:
+        with context.session_factory() as db_session:
+            claimed = claim(db_session, row_id)
+            db_session.commit()
+        return run_claimed(context, row_id) if claimed else None
+
+    return run
+
+
+JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
+    kind: _claiming(claim, CLAIMED_JOB_FUNCTIONS[kind]) for kind, _model, claim in JOB_CLAIMERS
+}
+"""Each job kind's function of `run_job`: the row given, claimed and run."""
 
 
 def run_next_job(context: JobContext) -> tuple[str, int, str | None] | None:
