@@ -65,3 +65,28 @@ def test_every_option_is_refused_next_to_its_field_then_taken(coach_page, site: 
     }
     assert (options["elapsed_s"], options["step_m"]) == (1000.0, 200.0)
     assert (options["v_nodes"], options["w_nodes"], options["u_nodes"]) == (21, 25, 25)
+    # the corner limits were left on: the default grip stored (docs/solver.md, 4 m/s²)
+    assert (options["lateral_accel_mps2"], options["spin_out_mps"]) == (4.0, None)
+
+
+def test_the_bounds_and_the_corner_limits_are_refused_or_taken(coach_page, site: Site):
+    page = coach_page
+    page.goto("/solves/new")
+    page.get_by_label("Athlete").select_option(label="Subject 14 (Table II)")
+    # the ranges of backend/pacinglab/ranges.py, named next to the field
+    assert "0.5–12" in refusal(page, "Corner grip (m/s²)", "40", "lateral_accel_mps2")
+    assert "5–40" in refusal(page, "Spin-out speed (m/s)", "2", "spin_out_mps")
+    assert "30–2500" in refusal(page, "Average power cap (W)", "5", "max_avg_power_w")
+    page.get_by_label("W' left at the finish (J)", exact=True).fill("1000")
+    page.get_by_label("Spin-out speed (m/s)", exact=True).fill("20")
+    page.get_by_label("Corner speed limits").select_option("off")
+    page.get_by_role("button", name="Start the solve").click()
+    page.wait_for_url(re.compile(r"/solves/\d+$"))
+    solve_id = int(page.url.rsplit("/", 1)[1])
+    options = httpx.get(
+        f"{site.base_url}/api/v1/solves/{solve_id}",
+        headers={"Authorization": f"Bearer {site.token}"},
+    ).json()["options"]
+    # "Off" sends null, the one option whose null is not the default
+    assert (options["reserve_j"], options["spin_out_mps"]) == (1000.0, 20.0)
+    assert options["lateral_accel_mps2"] is None

@@ -647,13 +647,24 @@ const START = [
   ["from_distance_m", "Re-plan from (m)", "Distance from the course start to plan from. Empty: the start."],
   ["elapsed_s", "Time already ridden (s)", "The clock at the re-plan point, 0–86400 s, so times read from the course start. Empty: 0."],
 ];
+// The plan's bounds (each a constraint of the same DP; a cap and a target cannot be combined).
+const BOUNDS = [
+  ["reserve_j", "W' left at the finish (J)", "At least this much W' at the line, e.g. for a triathlon's run. Empty: none."],
+  ["max_avg_power_w", "Average power cap (W)", "The fastest plan whose average power is at most this. Empty: none."],
+  ["target_time_s", "Target time (s)", "The plan with the least work that finishes within this. Empty: as fast as possible."],
+];
+// The road's speed limits (pacinglab.physics.descents), for courses with positions.
+const ROAD = [
+  ["lateral_accel_mps2", "Corner grip (m/s²)", "Corner speed limits sqrt(grip × radius), 0.5–12 m/s². Empty: 4."],
+  ["spin_out_mps", "Spin-out speed (m/s)", "Top gear at top cadence: pedalling adds nothing above it, 5–40 m/s. Empty: none."],
+];
 const GRID = [
   ["step_m", "Step length (m)", "1–5000 m. Empty: the preset's."],
   ["v_nodes", "Speed nodes", "2–2000. Empty: the preset's."],
   ["w_nodes", "W' balance nodes", "2–2000. Empty: the preset's."],
   ["u_nodes", "Power nodes", "2–2000. Empty: the preset's."],
 ];
-const NUMBER_OPTIONS = ["v0_mps", ...[...CONDITIONS, ...RIDER, ...START, ...GRID].map(([name]) => name)];
+const NUMBER_OPTIONS = ["v0_mps", ...[...CONDITIONS, ...RIDER, ...ROAD, ...START, ...BOUNDS, ...GRID].map(([name]) => name)];
 
 function numberFields(fields) {
   return fields.map(([name, label, hint]) => field({ name, label, hint, inputmode: "decimal", width: "short" }));
@@ -685,6 +696,20 @@ export async function newSolvePage() {
       select({ name: "trainer", label: "Where", options: [["false", "On the road"], ["true", "On a trainer (no drag, no push downhill)"]], value: "false" }),
       numberFields(RIDER),
     ),
+    h(
+      "fieldset",
+      { class: "fieldset" },
+      h("legend", null, "Corners and top speed"),
+      select({
+        name: "corner_limits",
+        label: "Corner speed limits",
+        hint: "From the course's positions: the rider brakes into each corner. A course without positions has none.",
+        options: [["on", "On"], ["off", "Off: ride every corner at full speed"]],
+        value: "on",
+      }),
+      numberFields(ROAD),
+    ),
+    h("fieldset", { class: "fieldset" }, h("legend", null, "The plan's bounds"), numberFields(BOUNDS)),
     h("fieldset", { class: "fieldset" }, h("legend", null, "The start, or a re-plan from mid-course"), numberFields(START)),
     h("fieldset", { class: "fieldset" }, h("legend", null, "The grid (overrides of the preset)"), numberFields(GRID)),
     button("Start the solve"),
@@ -695,6 +720,7 @@ export async function newSolvePage() {
       const value = numberOrText(data.get(name));
       if (value !== undefined) options[name] = value;
     }
+    if (data.get("corner_limits") === "off") options.lateral_accel_mps2 = null; // null: off
     const solve = await api("/solves", {
       method: "POST",
       json: {
