@@ -63,8 +63,12 @@ def test_a_whatif_table_from_the_solve_page(coach_page, site: Site):
     for shown, row in zip(cells, result["rows"], strict=True):
         sign = "−" if row["delta_s"] < 0 else "+"
         delta = f"{sign}{abs(row['delta_s']):.1f} s"
-        assert shown[0:2] == [row["parameter"], row["change"]]
+        assert shown[1] == row["change"]
         assert shown[3:] == [_clock(row["total_time_s"]), delta]
+    # each key in words with its unit (frontend/js/profile.js), the key under it to type
+    assert [cell[0] for cell in cells] == ["Drag area (CdA)cda_m2", "Headwindheadwind_mps"]
+    # the demo athlete's CdA 0.32 m² less 2 %, and 0 + 1 m/s of headwind
+    assert [cell[2] for cell in cells] == ["0.3136 m²", "1 m/s"]
     # less drag is faster, a headwind slower
     assert cells[0][4].startswith("−") and cells[1][4].startswith("+")
     assert section.locator(".whatif-base").text_content() == _clock(result["base_time_s"])

@@ -2,9 +2,22 @@ import { api } from "../api.js";
 import { h, table } from "../dom.js";
 import { button, field, onSubmit } from "../forms.js";
 import { duration, number } from "../format.js";
+import { PROFILE_KEYS } from "../profile.js";
 import { statusTag } from "./parts.js";
 
 const POLL_MS = 1000;
+
+// The what-if keys that are not profile keys (backend/pacinglab/solver/whatif.py), as the
+// profile's own are shown (profile.js): what each is and its unit.
+const OTHER_KEYS = [
+  { key: "headwind_mps", label: "Headwind", unit: "m/s" },
+  { key: "air_density_kg_m3", label: "Air density", unit: "kg/m³" },
+  { key: "drivetrain_efficiency", label: "Drivetrain efficiency", unit: "" },
+];
+
+function described(key) {
+  return [...PROFILE_KEYS, ...OTHER_KEYS].find((entry) => entry.key === key) || { key, label: key, unit: "" };
+}
 
 // What small changes are worth (the coach, on a done solve's page): the what-if table of the
 // solve's athlete, course and options (`POST /solves/whatif`), its rows as they are solved,
@@ -58,13 +71,17 @@ async function follow(area, run) {
   const rows = table(
     null,
     ["Parameter", "Change", "Value", "Time", "Gain/loss"],
-    result.rows.map((row) => [
-      h("span", { class: "whatif-parameter" }, row.parameter),
+    result.rows.map((row) => {
+      const { label, unit } = described(row.parameter);
+      const value = Number(row.value.toPrecision(5)).toString();
+      return [
+      h("span", { class: "whatif-parameter" }, label, h("br"), h("small", { class: "hint whatif-key" }, row.parameter)),
       h("span", { class: "number" }, row.change),
-      h("span", { class: "number" }, Number(row.value.toPrecision(5)).toString()),
+      h("span", { class: "number" }, unit ? `${value} ${unit}` : value),
       h("span", { class: "number" }, duration(row.total_time_s)),
       h("span", { class: "number whatif-delta" }, `${row.delta_s > 0 ? "+" : row.delta_s < 0 ? "−" : ""}${number(Math.abs(row.delta_s), 1)} s`),
-    ]),
+      ];
+    }),
   );
   rows.querySelector("table").classList.add("whatif-table");
   area.replaceChildren(
