@@ -172,3 +172,24 @@ def test_the_best_constant_power_keeps_the_corner_limits_the_optimum_keeps() -> 
     assert np.all(replay.speed_mps[1:] <= caps * (1.0 + 1e-9))
     assert optimal.total_time_s <= replay.total_time_s * (1.0 + DP_ACCURACY)
     assert free.simulation.total_time_s < optimal.total_time_s  # what the strategies showed
+
+
+def test_a_request_computes_its_speed_limits_once(monkeypatch) -> None:
+    # the curvature and the braking pass run once however often the solve, the baseline and
+    # the replay of one request ask for the limits
+    import pacinglab.solver.request as requests
+
+    computed = []
+    compute = requests.speed_limits
+
+    def counting(*args, **kwargs):
+        computed.append(args)
+        return compute(*args, **kwargs)
+
+    monkeypatch.setattr(requests, "speed_limits", counting)
+    request = _request(hairpin_descent())
+    limits = request.speed_limits
+    assert limits is not None and limits.capped
+    assert request.solver_options()["speed_limits"] is limits
+    assert request.speed_limits is limits
+    assert len(computed) == 1

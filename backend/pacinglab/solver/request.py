@@ -43,6 +43,7 @@ import hashlib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -292,10 +293,11 @@ class SolveRequest:
         """The W' balance at the start: `w0_j`, or the athlete's AWC (a full tank)."""
         return float(self.athlete.awc_j if self.w0_j is None else self.w0_j)
 
-    @property
+    @cached_property
     def speed_limits(self) -> SpeedLimits | None:
         """The corner caps (from the course's positions, at `lateral_accel_mps2`) and the
-        spin-out speed; None when neither applies."""
+        spin-out speed; None when neither applies. Computed once per request (the curvature
+        and the braking pass over every point), however many solves and replays ask."""
         return speed_limits(self.course, self.lateral_accel_mps2, self.spin_out_mps)
 
     def grid_overrides(self) -> dict[str, float | int]:
