@@ -186,10 +186,10 @@ class PreparedCourse:
     step_drag_kg_m: np.ndarray
     step_headwind_mps: np.ndarray
     wind_ignored: bool
+    piece_cap_mps: np.ndarray
+    edge_cap_mps: np.ndarray
+    spin_out_mps: float
     extra_power_w: np.ndarray | None = None
-    piece_cap_mps: np.ndarray | None = None
-    edge_cap_mps: np.ndarray | None = None
-    spin_out_mps: float = math.inf
 
 
 def _course_edges(course_m: np.ndarray, step_m: float) -> np.ndarray:
@@ -1243,8 +1243,6 @@ def _solve_paper(
 
 def _step_caps(prepared: PreparedCourse) -> np.ndarray:
     """The least cap of each step's pieces (∞: none)."""
-    if prepared.piece_cap_mps is None:
-        return np.full(prepared.piece_count.size, np.inf)
     used = np.arange(prepared.piece_cap_mps.shape[1]) < prepared.piece_count[:, None]
     return np.where(used, prepared.piece_cap_mps, np.inf).min(axis=1)
 
