@@ -13,12 +13,12 @@ kilometres. The rider and bike are assumed at `--mass-kg` (the files do not say)
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
 
-from pacinglab.analysis.validation import FIT_PARTS, validate_ride
+from pacinglab.analysis.validation import FIT_PARTS, MASS_RANGE_KG, validate_ride
+from pacinglab.cli.output import fmt
 from pacinglab.errors import InputError
 from pacinglab.io import read_activity
 from pacinglab.io.courses import read_course
@@ -30,14 +30,14 @@ PHYSIOLOGY = Physiology(cp_w=250.0, awc_j=20_000.0)
 """Only the W' balance uses it, and the replay rides the recorded power as given."""
 
 
-def _pct(part: float, whole: float) -> str:
-    return "–" if whole == 0 or not math.isfinite(part) else f"{100.0 * part / whole:+.0f} %"
+def _pct(summary, seconds: float) -> str:
+    return fmt(summary.share_pct(seconds), "+.0f", " %")
 
 
 def _row(name: str, report) -> str:
     check = report.check
     wind = (
-        f"{check.wind_s:+.0f} s ({_pct(check.wind_s, check.error_s)})"
+        f"{check.wind_s:+.0f} s ({_pct(check, check.wind_s)})"
         if report.wind is not None
         else (
             "not measured"
@@ -53,11 +53,11 @@ def _row(name: str, report) -> str:
         clock_text(check.predicted_s),
         f"{check.error_s:+.0f} s ({check.error_pct:+.1f} %)",
         f"{check.moving_error_pct:+.1f} %",
-        f"{check.stops_s:+.0f} s ({_pct(check.stops_s, check.error_s)})",
-        f"{check.braking_s:+.0f} s ({_pct(check.braking_s, check.error_s)})",
+        f"{check.stops_s:+.0f} s ({_pct(check, check.stops_s)})",
+        f"{check.braking_s:+.0f} s ({_pct(check, check.braking_s)})",
         wind,
         f"{check.mass_s_per_kg:+.1f} s/kg (±{check.mass_s:.0f} s)",
-        f"{check.unexplained_s:+.0f} s ({_pct(check.unexplained_s, check.error_s)})",
+        f"{check.unexplained_s:+.0f} s ({_pct(check, check.unexplained_s)})",
     ]
     return "| " + " | ".join(cells) + " |"
 
@@ -121,8 +121,9 @@ def main() -> int:
             )
         details += ["", *_km_table(report)]
     lines = [
-        f"Fit on {args.fit_on}, rider and bike {args.mass_kg:g} kg (assumed, ±5 kg), "
-        f"calm replay; {time.perf_counter() - started:.0f} s on a loaded 2-core machine.",
+        f"Fit on {args.fit_on}, rider and bike {args.mass_kg:g} kg (assumed, "
+        f"±{MASS_RANGE_KG:g} kg), calm replay; {time.perf_counter() - started:.0f} s on a loaded "
+        "2-core machine.",
         "",
         *summary,
         "",
