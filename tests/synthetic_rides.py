@@ -4,6 +4,10 @@ import numpy as np
 
 from pacinglab.physics.parameters import GRAVITY_M_S2, Rider
 
+from writers import write_fit
+
+METRES_PER_DEGREE = 111_319.490793  # along the equator of WGS84: 2π·6378137 m / 360
+
 HILLS_M = (15.0, 8.0)
 
 
@@ -54,3 +58,36 @@ def simulated_ride(
             v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
         out.append((second + 1.0, p, v, elevation_m(s, hills_m), s))
     return tuple(np.array(column) for column in zip(*out, strict=True))
+
+
+def with_stop(time_s, power_w, speed_mps, altitude_m, distance_m, after_s=600, stop_s=180):
+    """The 1 Hz ride with the rider standing `stop_s` seconds after `after_s`, recorder running:
+    the samples keep coming at 0 W and 0 m/s, the distance does not grow, and the ride goes on
+    from where it stopped. Returns time, power, speed, altitude, distance."""
+    stop = np.arange(after_s + 1.0, after_s + 1.0 + stop_s)
+    later = time_s > after_s
+
+    def held(channel, value):
+        return np.concatenate([channel[~later], np.full(stop.size, value), channel[later]])
+
+    return (
+        np.concatenate([time_s[~later], stop, time_s[later] + stop_s]),
+        held(power_w, 0.0),
+        held(speed_mps, 0.0),
+        held(altitude_m, altitude_m[after_s]),
+        held(distance_m, distance_m[after_s]),
+    )
+
+
+def write_ride_fit(path, time_s, power_w, speed_mps, altitude_m, distance_m):
+    """The simulated ride as a FIT file recorded eastwards along the equator."""
+    return write_fit(
+        path,
+        time_s,
+        power_w,
+        latitude_deg=np.zeros_like(distance_m),
+        longitude_deg=distance_m / METRES_PER_DEGREE,
+        altitude_m=altitude_m,
+        speed_mps=speed_mps,
+        distance_m=distance_m,
+    )

@@ -12,23 +12,14 @@ from pacinglab.errors import InputError
 from test_replay import RIDER
 
 from course_rides import COURSE, SUB_14, recorded_ride, ride_distance_m
-from synthetic_rides import simulated_ride
+from synthetic_rides import simulated_ride, write_ride_fit
 from writers import write_fit
 
 
 def _ride_file(tmp_path):
     """20 minutes of the model's own ride (30 s steps of 180-400 W) on rolling waves."""
-    time_s, power_w, speed_mps, altitude_m, distance_m = simulated_ride(RIDER, duration_s=1200)
-    return write_fit(
-        tmp_path / "ride.fit",
-        time_s,
-        power_w,
-        latitude_deg=np.zeros_like(distance_m),
-        longitude_deg=distance_m / 111_319.490793,
-        altitude_m=altitude_m,
-        speed_mps=speed_mps,
-        distance_m=distance_m,
-    ), power_w
+    ride = simulated_ride(RIDER, duration_s=1200)
+    return write_ride_fit(tmp_path / "ride.fit", *ride), ride[1]
 
 
 STRONG = {"cp_w": 300.0, "awc_j": 20_000.0, "mass_kg": 70.0, "bike_mass_kg": 8.0,

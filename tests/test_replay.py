@@ -10,11 +10,10 @@ from pacinglab.physics.course import course_from_track
 from pacinglab.physics.parameters import Physiology, Rider
 
 from conftest import TABLE_II
-from synthetic_rides import simulated_ride
+from synthetic_rides import METRES_PER_DEGREE, simulated_ride, with_stop
 
 RIDER = Rider(mass_kg=78.0, cda_m2=0.30, crr=0.005)
 PHYSIOLOGY = Physiology(**{k: TABLE_II[14][k] for k in ("cp_w", "awc_j", "alpha_per_s")})
-METRES_PER_DEGREE = 111_319.490793  # along the equator of WGS84: 2π·6378137 m / 360
 SMOOTHING_M = 5.0  # the recorded elevation is exact: keep the course's hills at full height
 
 
@@ -67,22 +66,9 @@ def test_fitted_cda_and_crr_are_those_of_the_ride():
 
 
 def test_a_stop_splits_the_ride_and_is_not_counted():
-    time_s, power_w, speed_mps, altitude_m, distance_m = simulated_ride(RIDER, duration_s=1200)
     # the rider stands 3 minutes at a junction after 10 minutes: the samples keep coming, the
     # distance does not grow, and the ride goes on from where it stopped
-    stop = np.arange(601.0, 781.0)
-    later = time_s > 600
-    ride = recorded(
-        np.concatenate([time_s[~later], stop, time_s[later] + 180.0]),
-        np.concatenate([power_w[~later], np.zeros(stop.size), power_w[later]]),
-        np.concatenate([speed_mps[~later], np.zeros(stop.size), speed_mps[later]]),
-        np.concatenate(
-            [altitude_m[~later], np.full(stop.size, altitude_m[600]), altitude_m[later]]
-        ),
-        np.concatenate(
-            [distance_m[~later], np.full(stop.size, distance_m[600]), distance_m[later]]
-        ),
-    )
+    ride = recorded(*with_stop(*simulated_ride(RIDER, duration_s=1200)))
     course = course_from_track(
         elevation_m=ride.altitude_m,
         latitude_deg=ride.latitude_deg,

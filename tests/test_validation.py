@@ -15,7 +15,7 @@ from pacinglab.physics.parameters import GRAVITY_M_S2, Conditions
 from pacinglab.physics.simulate import PowerPlan, simulate
 from test_replay import PHYSIOLOGY, RIDER, SMOOTHING_M, recorded
 
-from synthetic_rides import simulated_ride
+from synthetic_rides import simulated_ride, with_stop, write_ride_fit
 from writers import write_fit
 
 WRONG = dataclasses.replace(RIDER, cda_m2=0.40, crr=0.004)
@@ -94,19 +94,8 @@ def test_a_wrong_cda_held_shows_in_the_check_part():
 
 
 def test_a_stop_is_counted_as_stopped_time_and_explains_the_error():
-    time_s, power_w, speed_mps, altitude_m, distance_m = simulated_ride(RIDER, duration_s=1200)
     # the rider stands 3 minutes at a junction after 10 minutes, recorder running
-    stop = np.arange(601.0, 781.0)
-    later = time_s > 600
-    ride = recorded(
-        np.concatenate([time_s[~later], stop, time_s[later] + 180.0]),
-        np.concatenate([power_w[~later], np.zeros(stop.size), power_w[later]]),
-        np.concatenate([speed_mps[~later], np.zeros(stop.size), speed_mps[later]]),
-        np.concatenate([altitude_m[~later], np.full(stop.size, altitude_m[600]),
-                        altitude_m[later]]),
-        np.concatenate([distance_m[~later], np.full(stop.size, distance_m[600]),
-                        distance_m[later]]),
-    )  # fmt: skip
+    ride = recorded(*with_stop(*simulated_ride(RIDER, duration_s=1200)))
     report = validate_ride(ride, _course(ride), RIDER, PHYSIOLOGY, fit_cda_crr=False)
     # 180 s standing plus the step into it (the 601st second moves from 8 m/s to 0)
     assert report.check.stops_s == pytest.approx(-180.0, abs=1.0)
@@ -203,17 +192,7 @@ def test_cli_names_match_the_core():
 
 
 def _ride_file(tmp_path):
-    time_s, power_w, speed_mps, altitude_m, distance_m = simulated_ride(RIDER, duration_s=900)
-    return write_fit(
-        tmp_path / "ride.fit",
-        time_s,
-        power_w,
-        latitude_deg=np.zeros_like(distance_m),
-        longitude_deg=distance_m / 111_319.490793,
-        altitude_m=altitude_m,
-        speed_mps=speed_mps,
-        distance_m=distance_m,
-    )
+    return write_ride_fit(tmp_path / "ride.fit", *simulated_ride(RIDER, duration_s=900))
 
 
 def test_cli_validate_prints_the_table_and_json(cli, tmp_path, athlete):
