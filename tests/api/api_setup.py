@@ -13,6 +13,7 @@ from pacinglab.jobs.runtime import Runtime
 from pacinglab.users import service as users_service
 from service.service_setup import PASSWORD, SUBJECT_14, make_user
 
+from course_rides import write_course
 from synthetic import synthetic_three_minute_test
 from writers import write_csv, write_fit
 
@@ -142,6 +143,35 @@ def add_course(client, person) -> int:
     )
     assert answer.status_code == 201, answer.text
     return answer.json()["id"]
+
+
+def add_winding_course(client, person, tmp_path: Path) -> int:
+    """The winding 5 km course of course_rides, uploaded as GeoJSON."""
+    answer = client.post(
+        f"{API}/courses",
+        files={
+            "file": (
+                "winding.geojson",
+                write_course(tmp_path / "winding.geojson").read_bytes(),
+                "application/geo+json",
+            )
+        },
+        headers=person.headers,
+    )
+    assert answer.status_code == 201, answer.text
+    return answer.json()["id"]
+
+
+def solve_done(client, person, athlete_id: int, course_id: int, options: dict) -> dict:
+    """The solve of the athlete on the course with these options, waited for until done."""
+    solve = client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete_id, "course_id": course_id, "options": options},
+        headers=person.headers,
+    )
+    done = wait_until(client, solve.headers["location"], person.headers)
+    assert done["status"] == "done", done["error"]
+    return done
 
 
 def count_solve_runs(monkeypatch) -> list[int]:

@@ -9,8 +9,8 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, make_person, wait_until
-from course_rides import COURSE, recorded_ride, ride_distance_m, write_course
+from .api_setup import SUBJECT_14, add_athlete, add_winding_course, make_person, solve_done
+from course_rides import COURSE, recorded_ride, ride_distance_m
 from writers import write_csv
 
 API = "/api/v1"
@@ -21,30 +21,10 @@ def test_fig10_numbers_and_a_trainer_ride_mapped_by_its_distance(
 ) -> None:
     coach = make_person(runtime, "coach@example.org")
     headers = coach.headers
-    athlete = client.post(
-        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
-    ).json()
-    course_file = write_course(tmp_path / "winding.geojson").read_bytes()
-    course = client.post(
-        f"{API}/courses",
-        files={"file": ("winding.geojson", course_file, "application/geo+json")},
-        headers=headers,
-    )
-    assert course.status_code == 201, course.text
-
-    def solved(options: dict) -> dict:
-        solve = client.post(
-            f"{API}/solves",
-            json={"athlete_id": athlete["id"], "course_id": course.json()["id"],
-                  "options": options},
-            headers=headers,
-        )  # fmt: skip
-        done = wait_until(client, solve.headers["location"], headers)
-        assert done["status"] == "done", done["error"]
-        return done
-
-    road = solved({"preset": "paper"})
-    trainer = solved({"preset": "paper", "trainer": True})
+    athlete_id = add_athlete(client, coach)
+    course_id = add_winding_course(client, coach, tmp_path)
+    road = solve_done(client, coach, athlete_id, course_id, {"preset": "paper"})
+    trainer = solve_done(client, coach, athlete_id, course_id, {"preset": "paper", "trainer": True})
 
     # the ride of the course at 250 W, its positions 50 km north (a virtual world's), with the
     # distance the trainer counted
@@ -58,7 +38,7 @@ def test_fig10_numbers_and_a_trainer_ride_mapped_by_its_distance(
         longitude_deg=moved.longitude_deg,
     )
     ride = client.post(
-        f"{API}/athletes/{athlete['id']}/tests",
+        f"{API}/athletes/{athlete_id}/tests",
         files={"file": ("trainer.csv", ride_file.read_bytes(), "text/csv")},
         data={"kind": "ride"},
         headers=headers,

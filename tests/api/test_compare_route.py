@@ -7,8 +7,8 @@ from pathlib import Path
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, make_person, wait_until
-from course_rides import COURSE, off_course_km, recorded_ride, ride_distance_m, write_course
+from .api_setup import add_athlete, add_winding_course, make_person, solve_done
+from course_rides import COURSE, off_course_km, recorded_ride, ride_distance_m
 from writers import write_csv, write_gpx
 
 API = "/api/v1"
@@ -19,31 +19,13 @@ def test_a_ride_off_the_course_is_refused_and_one_without_positions_warned(
 ) -> None:
     coach = make_person(runtime, "coach@example.org")
     headers = coach.headers
-    athlete = client.post(
-        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
-    ).json()
-    course_file = write_course(tmp_path / "winding.geojson").read_bytes()
-    course = client.post(
-        f"{API}/courses",
-        files={"file": ("winding.geojson", course_file, "application/geo+json")},
-        headers=headers,
-    )
-    assert course.status_code == 201, course.text
-    solve = client.post(
-        f"{API}/solves",
-        json={
-            "athlete_id": athlete["id"],
-            "course_id": course.json()["id"],
-            "options": {"preset": "paper"},
-        },
-        headers=headers,
-    )
-    done = wait_until(client, solve.headers["location"], headers)
-    assert done["status"] == "done", done["error"]
+    athlete_id = add_athlete(client, coach)
+    course_id = add_winding_course(client, coach, tmp_path)
+    done = solve_done(client, coach, athlete_id, course_id, {"preset": "paper"})
 
     def compare(name: str, data: bytes) -> dict:
         ride = client.post(
-            f"{API}/athletes/{athlete['id']}/tests",
+            f"{API}/athletes/{athlete_id}/tests",
             files={"file": (name, data, "application/octet-stream")},
             data={"kind": "ride"},
             headers=headers,
