@@ -637,7 +637,7 @@ def _fit_wind(
     middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:])
     section = np.clip(np.searchsorted(course.distance_m, middle) - 1, 0, course.points - 2)
     heading = np.radians(np.asarray(course.heading_deg, dtype=float)[section])
-    windows = _windows(usable, virtual_elevation.WINDOW_S)
+    windows = virtual_elevation.pedalling_windows(usable)
     if len(windows) < 6:
         return None, f"{len(windows)} windows of pedalling in the fit part; the wind needs 6"
     turning = 1.0 - float(np.hypot(np.cos(heading[usable]).mean(), np.sin(heading[usable]).mean()))
@@ -675,19 +675,6 @@ def _fit_wind(
         )
     from_deg = float(np.degrees(np.arctan2(east, north)) % 360.0)
     return WindFit(speed_mps, from_deg, speed_se, float(cda), len(windows)), ""
-
-
-def _windows(usable: np.ndarray, size: int) -> list[slice]:
-    """Consecutive runs of `size` usable recording steps, as in the virtual-elevation fit."""
-    windows, index = [], 0
-    while index + size <= usable.size:
-        window = slice(index, index + size)
-        if usable[window].all():
-            windows.append(window)
-            index += size
-        else:
-            index += int(np.argmin(usable[window])) + 1
-    return windows
 
 
 def _summary(

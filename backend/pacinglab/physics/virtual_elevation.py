@@ -128,21 +128,10 @@ def fit_cda_crr(
     aero = rider.air_density_kg_m3 * v_mean**3 * dt / (2.0 * m * g)
     climb = np.diff(altitude_m)
 
-    rows = []
-    index = 0
-    while index + WINDOW_S <= usable.size:
-        window = slice(index, index + WINDOW_S)
-        if usable[window].all():
-            rows.append(
-                (
-                    climb[window].sum() - explained[window].sum(),
-                    rolling[window].sum(),
-                    aero[window].sum(),
-                )
-            )
-            index += WINDOW_S
-        else:
-            index += int(np.argmin(usable[window])) + 1  # past the first unusable interval
+    rows = [
+        (climb[window].sum() - explained[window].sum(), rolling[window].sum(), aero[window].sum())
+        for window in pedalling_windows(usable)
+    ]
     if len(rows) < 3:
         raise InputError(
             f"the ride has {len(rows)} windows of {WINDOW_S} s of continuous pedalling above "
@@ -188,6 +177,20 @@ def fit_cda_crr(
         method=method,
         warnings=tuple(warnings),
     )
+
+
+def pedalling_windows(usable: np.ndarray, size: int = WINDOW_S) -> list[slice]:
+    """Consecutive, non-overlapping runs of `size` usable recording steps, from the start: a
+    window with an unusable step moves on past the first one."""
+    windows, index = [], 0
+    while index + size <= usable.size:
+        window = slice(index, index + size)
+        if usable[window].all():
+            windows.append(window)
+            index += size
+        else:
+            index += int(np.argmin(usable[window])) + 1
+    return windows
 
 
 def _robust_fit(design: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
