@@ -153,7 +153,7 @@ def replay_ride(
     refill_w = max(energy_rate_from_power_w(0.0, physiology.cp_w, a, b), 0.0) * (a > 0)
     stretches, notes = [], []
     w_j, last_end_s, limited = physiology.awc_j, 0.0, 0
-    for first, last in _runs(moving):
+    for first, last in true_runs(moving):
         if series.time_s[last + 1] - series.time_s[first] < MIN_STRETCH_S:
             continue
         start_m, end_m = float(along_m[first]), float(along_m[last + 1])
@@ -216,7 +216,7 @@ def replay_ride(
     )
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) index of each run of True values."""
     padded = np.concatenate(([False], mask, [False])).astype(np.int8)
     changes = np.flatnonzero(np.diff(padded))

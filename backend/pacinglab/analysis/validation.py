@@ -68,7 +68,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from pacinglab.analysis.recording import distance_along
-from pacinglab.analysis.replay import speed_channel
+from pacinglab.analysis.replay import speed_channel, true_runs
 from pacinglab.errors import InputError
 from pacinglab.io.series import PAUSE_S, ActivitySeries
 from pacinglab.physics import virtual_elevation
@@ -518,7 +518,7 @@ def _replay_km(
     starts at the speed of its first step (the recorded speed at its start is the stop's)."""
     moving = ~ride.paused[first : last + 1] & (ride.speed[first : last + 1] >= STOP_SPEED_MPS)
     total_s = 0.0
-    for run_first, run_last in _runs(moving):
+    for run_first, run_last in true_runs(moving):
         start = first + run_first
         v0 = ride.sample_speed[start] if run_first == 0 else ride.speed[start]
         ridden = _ride_steps(
@@ -559,13 +559,6 @@ def _ride_steps(
         enforce_power_limit=False,
     )
     return None if result.stalled_at_m is not None else float(result.total_time_s)
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) index of each run of True values."""
-    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
-    changes = np.flatnonzero(np.diff(padded))
-    return [(int(a), int(b) - 1) for a, b in zip(changes[::2], changes[1::2], strict=True)]
 
 
 def _braking_j(ride: _Ride, course: Course, rider: Rider) -> np.ndarray:
