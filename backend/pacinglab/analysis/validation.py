@@ -428,7 +428,8 @@ def validate_ride(
 @dataclass(frozen=True)
 class _Ride:
     """The recording on its course: per sample the distance along it and the speed channel;
-    per recording step its length in time, progress, ground speed, power and pause flag."""
+    per recording step its length in time, progress, ground speed, power, pause flag and the
+    course section its middle lies in."""
 
     time_s: np.ndarray
     along_m: np.ndarray
@@ -438,6 +439,7 @@ class _Ride:
     speed: np.ndarray
     power: np.ndarray
     paused: np.ndarray
+    section: np.ndarray
 
     @classmethod
     def of(cls, series: ActivitySeries, course: Course) -> _Ride:
@@ -455,7 +457,9 @@ class _Ride:
             sample_speed = np.full(time_s.size, np.nan)
         ground = np.concatenate((speed[:1], speed))
         sample_speed = np.where(np.isfinite(sample_speed), sample_speed, ground)
-        return cls(time_s, along, sample_speed, dt, progress, speed, power, paused)
+        middle = 0.5 * (along[:-1] + along[1:])
+        section = np.clip(np.searchsorted(course.distance_m, middle) - 1, 0, course.points - 2)
+        return cls(time_s, along, sample_speed, dt, progress, speed, power, paused, section)
 
 
 def _parts(ride: _Ride, length_m: float, fit_on: str | None) -> np.ndarray:
@@ -590,9 +594,7 @@ def _braking_j(ride: _Ride, course: Course, rider: Rider) -> np.ndarray:
 def _braked_course(course: Course, rider: Rider, ride: _Ride, braking_j: np.ndarray) -> Course:
     """The course with each section's brake energy as extra rolling resistance there:
     Crr + E_brake / (Δs·m·g·cos θ)."""
-    middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:])
-    section = np.clip(np.searchsorted(course.distance_m, middle) - 1, 0, course.points - 2)
-    energy = np.bincount(section, weights=braking_j, minlength=course.points - 1)
+    energy = np.bincount(ride.section, weights=braking_j, minlength=course.points - 1)
     cos_theta = np.cos(np.arctan(course.grade))
     base = np.full(course.points - 1, rider.crr) if course.crr is None else course.crr
     extra = energy / (np.diff(course.distance_m) * rider.mass_kg * GRAVITY_M_S2 * cos_theta)
@@ -627,9 +629,7 @@ def _fit_wind(
         - 0.5 * rider.effective_mass_kg * (np.nan_to_num(v1) ** 2 - np.nan_to_num(v0) ** 2)
     ) / (m * g)
     y_step = np.diff(altitude) - explained + rider.crr * v_mean * dt
-    middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:])
-    section = np.clip(np.searchsorted(course.distance_m, middle) - 1, 0, course.points - 2)
-    heading = np.radians(np.asarray(course.heading_deg, dtype=float)[section])
+    heading = np.radians(np.asarray(course.heading_deg, dtype=float)[ride.section])
     windows = virtual_elevation.pedalling_windows(usable)
     if len(windows) < 6:
         return None, f"{len(windows)} windows of pedalling in the fit part; the wind needs 6"
