@@ -68,7 +68,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from pacinglab.analysis.recording import distance_along
-from pacinglab.analysis.replay import speed_channel
+from pacinglab.analysis.replay import speed_channel, true_runs
 from pacinglab.errors import InputError
 from pacinglab.io.series import PAUSE_S, ActivitySeries
 from pacinglab.physics import virtual_elevation
@@ -428,7 +428,8 @@ def validate_ride(
 @dataclass(frozen=True)
 class _Ride:
     """The recording on its course: per sample the distance along it and the speed channel;
-    per recording step its length in time, progress, ground speed, power and pause flag."""
+    per recording step its length in time, progress, ground speed, power, pause flag and the
+    course section its middle lies in."""
 
     time_s: np.ndarray
     along_m: np.ndarray
@@ -438,6 +439,7 @@ class _Ride:
     speed: np.ndarray
     power: np.ndarray
     paused: np.ndarray
+    section: np.ndarray
 
     @classmethod
     def of(cls, series: ActivitySeries, course: Course) -> _Ride:
@@ -455,7 +457,9 @@ class _Ride:
             sample_speed = np.full(time_s.size, np.nan)
         ground = np.concatenate((speed[:1], speed))
         sample_speed = np.where(np.isfinite(sample_speed), sample_speed, ground)
-        return cls(time_s, along, sample_speed, dt, progress, speed, power, paused)
+        middle = 0.5 * (along[:-1] + along[1:])
+        section = np.clip(np.searchsorted(course.distance_m, middle) - 1, 0, course.points - 2)
+        return cls(time_s, along, sample_speed, dt, progress, speed, power, paused, section)
 
 
 def _parts(ride: _Ride, length_m: float, fit_on: str | None) -> np.ndarray:
@@ -518,7 +522,7 @@ def _replay_km(
     starts at the speed of its first step (the recorded speed at its start is the stop's)."""
     moving = ~ride.paused[first : last + 1] & (ride.speed[first : last + 1] >= STOP_SPEED_MPS)
     total_s = 0.0
-    for run_first, run_last in _runs(moving):
+    for run_first, run_last in true_runs(moving):
         start = first + run_first
         v0 = ride.sample_speed[start] if run_first == 0 else ride.speed[start]
         ridden = _ride_steps(
@@ -561,13 +565,6 @@ def _ride_steps(
     return None if result.stalled_at_m is not None else float(result.total_time_s)
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) index of each run of True values."""
-    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
-    changes = np.flatnonzero(np.diff(padded))
-    return [(int(a), int(b) - 1) for a, b in zip(changes[::2], changes[1::2], strict=True)]
-
-
 def _braking_j(ride: _Ride, course: Course, rider: Rider) -> np.ndarray:
     """Energy taken by the brakes over each recording step (J, ≥ 0; module docstring)."""
     m, g = rider.mass_kg, GRAVITY_M_S2
@@ -597,9 +594,7 @@ def _braking_j(ride: _Ride, course: Course, rider: Rider) -> np.ndarray:
 def _braked_course(course: Course, rider: Rider, ride: _Ride, braking_j: np.ndarray) -> Course:
     """The course with each section's brake energy as extra rolling resistance there:
     Crr + E_brake / (Δs·m·g·cos θ)."""
-    middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:])
-    section = np.clip(np.searchsorted(course.distance_m, middle) - 1, 0, course.points - 2)
-    energy = np.bincount(section, weights=braking_j, minlength=course.points - 1)
+    energy = np.bincount(ride.section, weights=braking_j, minlength=course.points - 1)
     cos_theta = np.cos(np.arctan(course.grade))
     base = np.full(course.points - 1, rider.crr) if course.crr is None else course.crr
     extra = energy / (np.diff(course.distance_m) * rider.mass_kg * GRAVITY_M_S2 * cos_theta)
@@ -634,10 +629,8 @@ def _fit_wind(
         - 0.5 * rider.effective_mass_kg * (np.nan_to_num(v1) ** 2 - np.nan_to_num(v0) ** 2)
     ) / (m * g)
     y_step = np.diff(altitude) - explained + rider.crr * v_mean * dt
-    middle = 0.5 * (ride.along_m[:-1] + ride.along_m[1:])
-    section = np.clip(np.searchsorted(course.distance_m, middle) - 1, 0, course.points - 2)
-    heading = np.radians(np.asarray(course.heading_deg, dtype=float)[section])
-    windows = _windows(usable, virtual_elevation.WINDOW_S)
+    heading = np.radians(np.asarray(course.heading_deg, dtype=float)[ride.section])
+    windows = virtual_elevation.pedalling_windows(usable)
     if len(windows) < 6:
         return None, f"{len(windows)} windows of pedalling in the fit part; the wind needs 6"
     turning = 1.0 - float(np.hypot(np.cos(heading[usable]).mean(), np.sin(heading[usable]).mean()))
@@ -675,19 +668,6 @@ def _fit_wind(
         )
     from_deg = float(np.degrees(np.arctan2(east, north)) % 360.0)
     return WindFit(speed_mps, from_deg, speed_se, float(cda), len(windows)), ""
-
-
-def _windows(usable: np.ndarray, size: int) -> list[slice]:
-    """Consecutive runs of `size` usable recording steps, as in the virtual-elevation fit."""
-    windows, index = [], 0
-    while index + size <= usable.size:
-        window = slice(index, index + size)
-        if usable[window].all():
-            windows.append(window)
-            index += size
-        else:
-            index += int(np.argmin(usable[window])) + 1
-    return windows
 
 
 def _summary(
