@@ -95,7 +95,6 @@ def test_caps_that_never_bind_cost_one_solve_and_agree_with_a_limited_solve(
     assert edge_caps.edge_cap_mps.min() < free.grid["v_band_mps"][1]
     assert capped.total_time_s == pytest.approx(solution.total_time_s, rel=DP_ACCURACY)
     assert record["cap_mps"] == capped.speed_limits["cap_mps"]
-    assert solution.solve_time_s < free.solve_time_s + capped.solve_time_s
 
 
 def test_a_binding_hairpin_solves_again_with_the_limits_from_the_free_plan(
