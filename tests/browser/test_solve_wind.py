@@ -59,6 +59,12 @@ def test_the_feels_like_elevation_is_drawn_dashed_beside_the_elevation(
         "dash: t.line && t.line.dash, x: t.x, y: t.y}))"
     )
     felt = next(trace for trace in traces if trace["name"] == FEELS_LIKE)
+    # its gentle bends cap the speed far above every speed ridden (more than 1.25 × the
+    # fastest): no cap line is drawn, named in the legend or pointed to in the words
+    caps = [cap for cap in solve["result"]["speed_limits"]["cap_mps"] if cap is not None]
+    assert caps and min(caps) > 1.25 * max(solve["result"]["speed_mps"])
+    assert "Corner speed limit" not in [trace["name"] for trace in traces]
+    assert "grey line" not in page.locator(".speed-limits-summary").inner_text()
     # the API's numbers as they are, on the elevation panel, dashed
     assert (felt["yaxis"], felt["dash"]) == ("y", "dash")
     assert felt["y"] == wind["feels_like_elevation_m"]

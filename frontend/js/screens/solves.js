@@ -158,7 +158,7 @@ async function drawAnalysis(area, solve, course, rideId, rideChoice) {
     h("h2", null, "The plan"),
     insights ? insightsKey(insights, solve.result.distance_m[solve.result.distance_m.length - 1] / 1000) : null,
     solve.result.wind ? windSummary(solve.result.wind) : null,
-    solve.result.speed_limits ? speedLimitsSummary(solve.result.speed_limits) : null,
+    solve.result.speed_limits ? speedLimitsSummary(solve.result.speed_limits, capsShown(solve.result)) : null,
     chart,
     h("h2", null, "Kilometre by kilometre"),
     kmTable(strategies.km_splits),
@@ -435,7 +435,7 @@ function planTraces(result, course, strategies) {
     ...elevationPanel(result, course),
     line([...result.power_w, result.power_w[result.power_w.length - 1]], km, "y2", "Optimal power", "#b2182b", "W", 0),
     line(result.speed_mps.map((v) => v * 3.6), km, "y3", "Speed", "#1d70b8", "km/h", 1),
-    ...(result.speed_limits && result.speed_limits.cap_mps.some((v) => v !== null) ? [capTrace(result.speed_limits, km)] : []),
+    ...(capsShown(result) ? [capTrace(result.speed_limits, km)] : []),
     line(result.w_j.map((w) => w / 1000), km, "y4", "W' balance", "#4c2c92", "kJ", 2),
     ...strategies.strategies.filter((s) => s.name in STRATEGY_STYLE).flatMap((s) => strategyTraces(s, line)),
     ...modeBars.map((bar) => ({ ...bar, legendgroup: "mode" })),
@@ -559,7 +559,7 @@ function strategyTraces(strategy, line) {
 }
 
 // The corner speed limits (the solution's `speed_limits`), in words: what they cost at the finish.
-function speedLimitsSummary(limits) {
+function speedLimitsSummary(limits, drawn) {
   const { time_s: withS, time_without_s: withoutS, lateral_accel_mps2: grip } = limits;
   const what = grip === null ? "the spin-out speed" : "the corners";
   if (withoutS === null || withoutS === undefined) return null;
@@ -567,8 +567,19 @@ function speedLimitsSummary(limits) {
   const text = Math.round(cost) >= 1
     ? `${what[0].toUpperCase()}${what.slice(1)} cost ${duration(cost)}: ${duration(withS)} with them, ${duration(withoutS)} without.`
     : `${what[0].toUpperCase()}${what.slice(1)} cost nothing here: the plan stays below every limit and finishes in ${duration(withS)}.`;
-  const gripText = grip === null ? "" : ` Corners are taken at up to ${number(grip, 1)} m/s² of grip (the grey line on the speed panel).`;
+  const gripText = grip === null ? "" : ` Corners are taken at up to ${number(grip, 1)} m/s² of grip${drawn ? " (the grey line on the speed panel)" : ""}.`;
   return h("p", { class: "speed-limits-summary" }, text + gripText);
+}
+
+// Room above the fastest speed ridden at the top of the speed panel when a cap is drawn.
+const SPEED_HEADROOM = 1.25;
+
+// Whether a cap falls inside the speed panel (at most SPEED_HEADROOM × the plan's fastest
+// speed): caps far above every speed ridden are not drawn, nor named in the legend.
+function capsShown(result) {
+  if (!result.speed_limits) return false;
+  const top = SPEED_HEADROOM * Math.max(...result.speed_mps);
+  return result.speed_limits.cap_mps.some((v) => v !== null && v <= top);
 }
 
 // The least speed cap of each step (null: none), a thin grey step line on the speed panel.
@@ -591,7 +602,7 @@ function capTrace(limits, km) {
 function speedTop(traces) {
   if (!traces.some((t) => t.name === "Corner speed limit")) return null;
   const speeds = traces.filter((t) => t.yaxis === "y3" && t.name !== "Corner speed limit").flatMap((t) => t.y);
-  return 1.25 * Math.max(...speeds);
+  return SPEED_HEADROOM * Math.max(...speeds);
 }
 
 function stackedLayout(course, insights = null, wind = null, speedTopKmh = null) {
