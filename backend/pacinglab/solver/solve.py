@@ -380,6 +380,7 @@ class _Plan(NamedTuple):
     sweeps: int
     notes: tuple[str, ...]
     coarse_sweeps: int = 0
+    mixture: dict[str, Any] | None = None
 
     @property
     def total_time_s(self) -> float:
@@ -515,15 +516,30 @@ def solve_with_warm_start(
                              float(from_distance_m)),
             speed_limits=None,
         )  # fmt: skip
-        plan, notes, constraint = _solved(free_problem, bounds, _shared(report, 0.5), warm_start)
-        time_without_s = plan.total_time_s
-        if not keeps_speed_limits(plan.replay, speed_limits):
-            warm = _capped_warm_start(problem, plan)
-            plan, notes, constraint = _solved(
+        try:
+            plan, notes, constraint, free_fastest = _solved(
+                free_problem, bounds, _shared(report, 0.5), warm_start
+            )
+            time_without_s = plan.total_time_s
+            kept = keeps_speed_limits(plan.replay, speed_limits)
+        except _FasterThanFastest as refused:
+            # the target beats the fastest plan without the limits, so the limited one's too:
+            # the refusal names the fastest plan of the problem asked, with its limits
+            free_fastest, kept = (
+                refused.fastest,
+                keeps_speed_limits(refused.fastest.replay, speed_limits),
+            )
+            if kept:
+                raise
+        if not kept:
+            # the limited problem's fastest plan from the free fastest one, as an unbounded
+            # solve starts it: one fastest time, whatever the bound
+            warm = _capped_warm_start(problem, free_fastest)
+            plan, notes, constraint, _ = _solved(
                 problem, bounds, _shared(report, 0.5, 0.5), warm, LIMITED_SPEED_NODES
             )
     else:
-        plan, notes, constraint = _solved(problem, bounds, report, warm_start)
+        plan, notes, constraint, _ = _solved(problem, bounds, report, warm_start)
     solution = _solution(problem, plan, preset, notes, constraint, started, compile_s)
     if time_without_s is not None:
         solution = replace(
@@ -549,10 +565,11 @@ def _solved(
     report: Callable[[float], None],
     warm_start: WarmStart | None,
     near_nodes: int = NEAR_SPEED_NODES,
-) -> tuple[_Plan, list[str], dict[str, Any]]:
+) -> tuple[_Plan, list[str], dict[str, Any], _Plan]:
     """The plan of `problem` under its `bounds` (reserve, average power cap, target time), the
-    notes of its solve and the solution's `constraint` record ({} without bounds); a warm start
-    sweeps `near_nodes` speed nodes first (`_plan`)."""
+    notes of its solve, the solution's `constraint` record ({} without bounds) and the fastest
+    plan (μ = 0) the bounds were judged by; a warm start sweeps `near_nodes` speed nodes first
+    (`_plan`). `_FasterThanFastest` (an InputError) for a target faster than that plan."""
     reserve_j, max_avg_power_w, target_time_s = bounds
     report(PROGRESS_PREPARED)
     notes: list[str] = []
@@ -565,6 +582,7 @@ def _solved(
         plan = _plan(problem, 0.0, warm_start, near_nodes)
     _refuse_unfinished(problem, plan)
     report(PROGRESS_SWEPT if max_avg_power_w is None and target_time_s is None else 0.3)
+    fastest = plan
     fastest_s = plan.total_time_s
     if max_avg_power_w is not None:
         plan = _capped_average_power(problem, plan, float(max_avg_power_w))
@@ -579,11 +597,18 @@ def _solved(
             "max_avg_power_w": None if max_avg_power_w is None else float(max_avg_power_w),
             "target_time_s": None if target_time_s is None else float(target_time_s),
             "work_weight_s_per_j": plan.work_weight_s_per_j,
+            "method": "fastest" if plan.work_weight_s_per_j == 0.0 else "multiplier",
             "sweeps": plan.sweeps,
             "coarse_sweeps": plan.coarse_sweeps,
             "fastest_time_s": fastest_s,
         }
-    return plan, notes, constraint
+        if plan.mixture is not None:
+            constraint.update(
+                work_weight_s_per_j=plan.mixture["work_weight_s_per_j"],
+                method="mixture",
+                mixture=plan.mixture,
+            )
+    return plan, notes, constraint, fastest
 
 
 LIMITED_SPEED_NODES = 8
@@ -818,7 +843,10 @@ def _capped_average_power(problem: _Problem, free: _Plan, cap_w: float) -> _Plan
     keeps to it (the bound is slack, μ = 0); else the least μ whose plan keeps to it.
 
     Exact by Everett's theorem: the plan minimises t + μ·W, so no plan with t' < t has
-    W' ≤ W, and none with t' < t has an average W'/t' ≤ W/t (that would give W' < W)."""
+    W' ≤ W, and none with t' < t has an average W'/t' ≤ W/t (that would give W' < W). Where
+    the average of the plan of μ jumps past the cap's window, the mixture of the plans either
+    side (`_mixture`); a plan that still averages more than `AVERAGE_POWER_TOLERANCE_W` below
+    the cap says so in its notes."""
     if free.average_power_w <= cap_w:
         return free
 
@@ -828,29 +856,49 @@ def _capped_average_power(problem: _Problem, free: _Plan, cap_w: float) -> _Plan
     def rescaled(price_w: float, plan: _Plan) -> float:  # the average grows as x^β
         return price_w * (cap_w / max(plan.average_power_w, 1.0)) ** (1.0 / PRICE_EXPONENT)
 
+    def finish_s(plan: _Plan) -> float:
+        return plan.total_time_s
+
     start_w = _first_price_w(cap_w, free.average_power_w)
     found = _search_multiplier(problem, free, excess, rescaled, start_w,
-                               tolerance=AVERAGE_POWER_TOLERANCE_W)  # fmt: skip
+                               tolerance=AVERAGE_POWER_TOLERANCE_W, objective=finish_s)  # fmt: skip
     if found is None:
         raise InputError(
             f"no plan finishes this course at an average of {cap_w:g} W or less; the least "
             "work that finishes needs more (raise --max-avg-power-w)"
         )
+    below_w = -excess(found)
+    if below_w > AVERAGE_POWER_TOLERANCE_W:
+        found = found._replace(notes=(*found.notes, (
+            f"the plan averages {below_w:.1f} W below the cap: the DP's grid found no plan "
+            "nearer to it (the average of the plan of each multiplier jumps there)"
+        )))  # fmt: skip
     return found
+
+
+class _FasterThanFastest(InputError):
+    """A target time faster than the fastest plan (`fastest`, the plan it was judged by)."""
+
+    def __init__(self, message: str, fastest: _Plan) -> None:
+        super().__init__(message)
+        self.fastest = fastest
 
 
 def _least_work_within(problem: _Problem, free: _Plan, target_s: float) -> _Plan:
     """The plan with the least work that finishes within `target_s`: the largest μ whose plan
     t(μ) ≤ T (to within `TARGET_TIME_TOLERANCE_S`). InputError when T is faster than the
-    unconstrained optimum t(0). Exact as `_capped_average_power` is: no plan with t' ≤ t has
-    less work."""
+    unconstrained optimum t(0) (`_FasterThanFastest`, carrying that plan). Exact as
+    `_capped_average_power` is: no plan with t' ≤ t has less work. Where the finish of the plan
+    of μ jumps past the window, the mixture of the plans either side (`_mixture`); a plan that
+    still finishes more than the tolerance early says so in its notes."""
     fastest_s = free.total_time_s
     tolerance = max(TARGET_TIME_TOLERANCE_S, TARGET_TIME_TOLERANCE_FRACTION * target_s)
     if target_s < fastest_s - tolerance:
-        raise InputError(
+        raise _FasterThanFastest(
             f"target time {clock_text(target_s)} ({target_s:.1f} s) is faster than the fastest "
             f"plan on this course, {clock_text(fastest_s)} ({fastest_s:.1f} s); give at least "
-            f"{math.ceil(fastest_s)} s"
+            f"{math.ceil(fastest_s)} s",
+            free,
         )
     if target_s <= fastest_s + tolerance:
         return free
@@ -863,9 +911,22 @@ def _least_work_within(problem: _Problem, free: _Plan, target_s: float) -> _Plan
 
     # steady riding: the average power that finishes at T is P·(t_fastest/T)³
     wanted_w = free.average_power_w * (fastest_s / target_s) ** 3
+
+    def work_j(plan: _Plan) -> float:
+        return plan.work_j
+
     start_w = _first_price_w(wanted_w, free.average_power_w)
-    found = _search_multiplier(problem, free, late, rescaled, start_w, tolerance=tolerance)
-    return free if found is None else found
+    found = _search_multiplier(problem, free, late, rescaled, start_w, tolerance=tolerance,
+                               objective=work_j)  # fmt: skip
+    if found is None:  # the fastest plan is among the candidates and finishes in time
+        found = free
+    early_s = -late(found)
+    if early_s > tolerance:
+        found = found._replace(notes=(*found.notes, (
+            f"the plan finishes {early_s:.1f} s before the target: the DP's grid found no plan "
+            "nearer to it (the finish of the plan of each multiplier jumps there)"
+        )))  # fmt: skip
+    return found
 
 
 PRICE_EXPONENT = 0.35
@@ -897,9 +958,10 @@ def _search_multiplier(
     start_w: float,
     *,
     tolerance: float,
+    objective: Callable[[_Plan], float],
 ) -> _Plan | None:
     """The plan of the multiplier μ = 1/(2·x) where `gap` crosses 0 from above, on its
-    feasible side (−tolerance ≤ gap ≤ 0).
+    feasible side (−tolerance ≤ gap ≤ 0), or else the mixture of two plans that is.
 
     x is the power that μ prices: on a flat road t + μ·W is least riding steadily at P = x
     (t ∝ P^(−1/3), W = P·t), so the bound is met near x = the average power wanted. The search
@@ -910,32 +972,177 @@ def _search_multiplier(
     `COARSE_PATH_SPEED_NODES`), the last plan's for the others (`SEARCH_SPEED_NODES`). Until the
     bound is bracketed the coarse search steps by a power-law model (`rescaled`,
     `PRICE_EXPONENT`), then by the secant through its last two plans, and the fine search by
-    the slope of the gap in log x that the coarse search's last two plans measured; then both
-    by regula falsi (Illinois), all in log x, aiming at the middle of the window. Without a
-    coarse answer (the `paper` scheme) the fine search starts at `start_w` on the whole band,
-    as the coarse one does. Returns the plan within tolerance, the best feasible one after
-    `MAX_MULTIPLIER_SWEEPS` fine sweeps (with a note), or None when none was feasible."""
+    the slope of the gap in log x that the coarse search's last two plans measured, each step
+    at least `MIN_PRICE_STEP`; then both by regula falsi (Illinois), all in log x, aiming at
+    the middle of the window, until the bracket is narrower than `MIN_PRICE_BRACKET`. Without
+    a coarse answer (the `paper` scheme) the fine search starts at `start_w` on the whole band,
+    as the coarse one does.
+
+    The finish (and the work) of the plan of μ jumps as μ changes: t + μ·W is flat along the
+    plans that are optimal for nearby bounds (the gap between two of them is of second order
+    in their difference), so the DP's own error, about 0.1 % of the time, picks among plans
+    seconds apart, and no μ may give a plan within the window. Then the answer is the mixture
+    of two plans found (`_mixture`), one on each side of the bound, or the best plan found on
+    its feasible side (`objective` least: the work for a target, the time for a cap) where no
+    mixture beats it. None when no plan found keeps to the bound."""
     coarse = _coarse_problem(problem)
     coarse_sweeps, warm, slope = 0, None, None
     if coarse is not None:
-        found, coarse_sweeps, seen = _search_on(
+        found, coarse_sweeps, seen, tried = _search_on(
             coarse, gap, rescaled, start_w, tolerance=COARSE_TOLERANCE * tolerance, warm=None,
             slope=None,
         )  # fmt: skip
+        found = found or _nearest_feasible(tried, gap)
         if found is not None:
             start_w = 0.5 / found.work_weight_s_per_j
             speed = _at_edges(found.replay, problem.prepared.edges_m)[0]
             warm = WarmStart(speed, *free.grid_bands)
             if len(seen) >= 2 and seen[-1][0] != seen[-2][0]:
                 slope = (seen[-1][1] - seen[-2][1]) / (seen[-1][0] - seen[-2][0])
-    found, sweeps, _ = _search_on(
+    found, sweeps, _, tried = _search_on(
         problem, gap, rescaled, start_w, tolerance=tolerance, warm=warm, slope=slope
     )
+    if found is None:
+        found = _mixture(problem, [free, *tried], gap, objective, tolerance)
     if found is None:
         return None
     return found._replace(
         sweeps=free.sweeps + sweeps, coarse_sweeps=free.coarse_sweeps + coarse_sweeps
     )
+
+
+MIN_PRICE_STEP = 0.01
+"""The least step in log x (1 %) of the search before the bound is bracketed: the finish of the
+plan of μ is flat between its jumps, and a shorter step (a slope measured across a jump is
+steep) would sweep the same plan again."""
+
+MIN_PRICE_BRACKET = 0.005
+"""The search stops once its bracket is narrower than this in log x (0.5 %): the plans either
+side of a jump of the finish stay where they are however close their μ, and what lies between
+them is their mixture (`_mixture`)."""
+
+MIXTURE_ITERATIONS = 8
+"""Replays the search for the mixture's share may take (regula falsi on the share)."""
+
+
+def _nearest_feasible(plans: list[_Plan], gap: Callable[[_Plan], float]) -> _Plan | None:
+    """The plan on the bound's feasible side (gap ≤ 0) nearest to it; None when none is."""
+    feasible = [plan for plan in plans if gap(plan) <= 0.0]
+    return max(feasible, key=gap) if feasible else None
+
+
+def _mixture(
+    problem: _Problem,
+    plans: list[_Plan],
+    gap: Callable[[_Plan], float],
+    objective: Callable[[_Plan], float],
+    tolerance: float,
+) -> _Plan | None:
+    """The best plan on the bound's feasible side that `plans` (each finished and replayed)
+    give: a mixture of two of them, or one.
+
+    Every plan found is a point (t, W) a rider can ride. Where a feasible plan a (gap ≤ 0) and
+    an infeasible one b (gap > 0, a better `objective`) lie either side of the bound, the
+    mixture u_k(λ) = (1 − λ)·u_k^a + λ·u_k^b of their powers rides between them: on the flat
+    at a steady power between theirs, which is itself the least work for its time, and on a
+    course, for two plans of nearby μ, near the segment from a to b, whose points every
+    μ-plan's convex hull of (t, W) holds (the multiplier prices any point of it no worse than
+    its ends). The pair chosen is the one whose segment, cut where the gap (interpolated
+    linearly) is 0, has the best objective; λ is then found by regula falsi on the mixture's
+    replayed gap, aiming at the middle of the window (`MIXTURE_ITERATIONS` replays at most).
+    The mixture is kept where it beats the best feasible plan; its `mixture` records the two
+    plans' multipliers, λ and the segment's own multiplier |Δt/ΔW|. None when no plan is
+    feasible."""
+    plans = [plan for plan in plans if plan.replay is not None and plan.replay.finished]
+    feasible = [plan for plan in plans if gap(plan) <= 0.0]
+    if not feasible:
+        return None
+    best = min(feasible, key=objective)
+    pair, pair_value = None, objective(best)
+    for a in feasible:
+        for b in plans:
+            gap_a, gap_b = gap(a), gap(b)
+            if gap_b <= 0.0 or objective(b) >= objective(a):
+                continue
+            share = -gap_a / (gap_b - gap_a)
+            value = (1.0 - share) * objective(a) + share * objective(b)
+            if value < pair_value:
+                pair, pair_value = (a, b), value
+    if pair is None:
+        return best
+    a, b = pair
+    low, gap_low = 0.0, gap(a) + 0.5 * tolerance
+    high, gap_high = 1.0, gap(b) + 0.5 * tolerance
+    kept, mixed = 0, None
+    share = -gap_low / (gap_high - gap_low)
+    for _ in range(MIXTURE_ITERATIONS):
+        plan = _mixed(problem, a, b, share)
+        if plan.replay is None or not plan.replay.finished:
+            break
+        raw = gap(plan)
+        if raw <= 0.0 and (mixed is None or objective(plan) < objective(mixed)):
+            mixed = plan
+        if -tolerance <= raw <= 0.0:
+            break
+        value = raw + 0.5 * tolerance
+        if value <= 0.0:
+            if kept == -1:
+                gap_high *= 0.5
+            low, gap_low, kept = share, value, -1
+        else:
+            if kept == 1:
+                gap_low *= 0.5
+            high, gap_high, kept = share, value, 1
+        share = low + (high - low) * (-gap_low) / (gap_high - gap_low)
+    if mixed is None or objective(mixed) >= objective(best):
+        return best
+    return mixed
+
+
+def _mixed(problem: _Problem, a: _Plan, b: _Plan, share: float) -> _Plan:
+    """The plan of the powers (1 − share)·u^a + share·u^b, replayed. Its DP states and estimate
+    of the finish are the same mixture of theirs; its cost-to-go, bands and multiplier those of
+    the plan with the larger share (for the insights)."""
+    near = a if share <= 0.5 else b
+    path_a, path_b = a.path, b.path
+
+    def mix(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+        return (1.0 - share) * first + share * second
+
+    def dp_time_s(plan: _Plan) -> float:
+        path = plan.path
+        work = float(np.sum(path.power_w * np.diff(path.time_s)))
+        return float(path.cost_s[0]) - plan.work_weight_s_per_j * work
+
+    power, elapsed = mix(path_a.power_w, path_b.power_w), mix(path_a.time_s, path_b.time_s)
+    cost = np.zeros(elapsed.size)
+    cost[0] = mix(dp_time_s(a), dp_time_s(b)) + near.work_weight_s_per_j * float(
+        np.sum(power * np.diff(elapsed))
+    )
+    path = ForwardPath(power, mix(path_a.speed_mps, path_b.speed_mps),
+                       mix(path_a.w_j, path_b.w_j), elapsed, cost, power.size)  # fmt: skip
+    plan = _replayed(problem, path, near.bands, near.grid_bands, near.cost,
+                     near.work_weight_s_per_j, 0, near.notes)  # fmt: skip
+    if plan.replay is None or not plan.replay.finished:
+        return plan
+    work_a, work_b = a.work_j, b.work_j
+    segment = abs(b.total_time_s - a.total_time_s) / max(abs(work_a - work_b), 1e-9)
+    return plan._replace(
+        mixture={
+            "share": float(share),
+            "work_weights_s_per_j": [a.work_weight_s_per_j, b.work_weight_s_per_j],
+            "finish_times_s": [a.total_time_s, b.total_time_s],
+            "average_powers_w": [a.average_power_w, b.average_power_w],
+            "work_weight_s_per_j": float(segment),
+        },
+        notes=(*near.notes, (
+            f"the plan mixes two plans of the DP, {100 * (1 - share):.0f} % of one's power and "
+            f"{100 * share:.0f} % of the other's at every step (finishing in "
+            f"{a.total_time_s:.1f} s at {a.average_power_w:.1f} W and {b.total_time_s:.1f} s "
+            f"at {b.average_power_w:.1f} W): between their multipliers the finish of the plan "
+            "of each multiplier jumps past the bound on the DP's grid"
+        )),
+    )  # fmt: skip
 
 
 def _fastest_for_bound(problem: _Problem) -> _Plan:
@@ -1027,16 +1234,19 @@ def _search_on(
     tolerance: float,
     warm: WarmStart | None,
     slope: float | None,
-) -> tuple[_Plan | None, int, list[tuple[float, float]]]:
+) -> tuple[_Plan | None, int, list[tuple[float, float]], list[_Plan]]:
     """One search of `_search_multiplier` on `problem`'s grid, its first sweep on a narrow band
     around `warm` (the whole band when None), stepping by `slope` (the gap per unit of log x)
-    when given: the plan found, the sweeps taken, and the (log x, gap) of each plan."""
+    when given: the plan found within the window (None when none was, after
+    `MAX_MULTIPLIER_SWEEPS` sweeps or once the bracket is narrower than `MIN_PRICE_BRACKET`),
+    the sweeps taken, the (log x, gap) of each plan and the plans that finished."""
     sweeps = 0
-    feasible: tuple[float, float, _Plan] | None = None
+    feasible: tuple[float, float] | None = None
     infeasible: tuple[float, float] | None = None
     kept = 0
     price_w = start_w
     seen: list[tuple[float, float]] = []
+    tried: list[_Plan] = []
     nodes = SEARCH_SPEED_NODES if warm is None else COARSE_PATH_SPEED_NODES
     for _ in range(MAX_MULTIPLIER_SWEEPS):
         plan = _plan(problem, 0.5 / price_w, warm, nodes)
@@ -1045,22 +1255,23 @@ def _search_on(
         if plan.replay is None or not plan.replay.finished:
             price_w *= 1.5  # crawling until it stalls: too much weight on the work
             continue
+        tried.append(plan)
         warm = _warm_start_of(plan)
         raw = gap(plan)
         value = raw + 0.5 * tolerance  # aim at the middle of the window
         seen.append((math.log(price_w), value))
         if -tolerance <= raw <= 0.0:
-            return plan, sweeps, seen
+            return plan, sweeps, seen, tried
         if value <= 0.0:
             if feasible is not None and kept == -1 and infeasible is not None:
                 infeasible = (infeasible[0], 0.5 * infeasible[1])
-            feasible, kept = (math.log(price_w), value, plan), -1
+            feasible, kept = (math.log(price_w), value), -1
         else:
             if infeasible is not None and kept == 1 and feasible is not None:
-                feasible = (feasible[0], 0.5 * feasible[1], feasible[2])
+                feasible = (feasible[0], 0.5 * feasible[1])
             infeasible, kept = (math.log(price_w), value), 1
         if feasible is None or infeasible is None:
-            model = math.log(rescaled(price_w, plan))
+            model = towards = math.log(rescaled(price_w, plan))
             if slope is not None and slope * (model - seen[-1][0]) * value < 0:
                 # the coarse search's slope, where it agrees with the model's direction: the
                 # fine plans' gaps jump by about the window's width between near x, too much
@@ -1074,18 +1285,18 @@ def _search_on(
                 # at least the model's step in its direction, at most four times the last
                 if (model - x_1) * step > 0.0 and abs(step) < 4.0 * abs(x_1 - x_0):
                     model = x_1 + (step if abs(step) > abs(model - x_1) else model - x_1)
+            step = model - seen[-1][0]
+            if abs(step) < MIN_PRICE_STEP:
+                # a slope across a jump of the gap is steep: step at least past the plan's own
+                direction = step if step != 0.0 else towards - seen[-1][0]
+                model = seen[-1][0] + math.copysign(MIN_PRICE_STEP, direction)
             price_w = math.exp(model)
             continue
-        (x_ok, g_ok, _), (x_bad, g_bad) = feasible, infeasible
+        (x_ok, g_ok), (x_bad, g_bad) = feasible, infeasible
+        if abs(x_bad - x_ok) < MIN_PRICE_BRACKET:
+            break
         price_w = math.exp(x_ok + (x_bad - x_ok) * (-g_ok) / (g_bad - g_ok))
-    if feasible is None:
-        return None, sweeps, seen
-    best = feasible[2]
-    stopped = (
-        f"the search for the multiplier stopped after {MAX_MULTIPLIER_SWEEPS} sweeps "
-        f"{abs(gap(best)):.1f} from the bound"
-    )
-    return best._replace(notes=(*best.notes, stopped)), sweeps, seen
+    return None, sweeps, seen, tried
 
 
 def _warm_start_of(plan: _Plan) -> WarmStart:
