@@ -21,13 +21,13 @@ import numpy as np
 from garmin_fit_sdk import Decoder, Stream
 
 from pacinglab.physics.parameters import Physiology
-from pacinglab.plans import PlanRide, default_segment_count, segment_solution
+from pacinglab.plans import default_segment_count, segment_solution
 from pacinglab.plans.files import SEGMENT_FORMAT_NAMES, plan_file
 from pacinglab.solver.solve import solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from plan_courses import KINDS, PLAN_RIDER, plan_course
+from plan_courses import KINDS, PLAN_RIDER, plan_course, plan_problem
 from timing import best_of
 
 SUB_14 = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=222.5,
@@ -36,7 +36,7 @@ METRES_PER_DEGREE = 111195.0
 
 
 def build_all(solution, course) -> dict[str, str | bytes]:
-    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
+    plan = segment_solution(solution, plan_problem(course, SUB_14))
     return {name: plan_file(name, plan, course) for name in SEGMENT_FORMAT_NAMES}
 
 
@@ -54,9 +54,9 @@ def main() -> None:
     print(f"40 km rolling plan, {default_segment_count(40000.0)} segments at most, "
           f"{solution.power_w.size} steps: segmentation and all {len(files)} formats in "
           f"{1000 * seconds:.0f} ms (best of {repeats})")  # fmt: skip
-    ride = PlanRide(course, PLAN_RIDER)
-    plan = segment_solution(solution, SUB_14, ride=ride)
-    alone = best_of(repeats, lambda: segment_solution(solution, SUB_14, ride=ride))
+    ride = plan_problem(course, SUB_14)
+    plan = segment_solution(solution, ride)
+    alone = best_of(repeats, lambda: segment_solution(solution, ride))
     print(f"  segmentation alone {1000 * alone:.0f} ms; each file (KiB, ms):")
     for name, text in files.items():
         each = best_of(repeats, lambda name=name: plan_file(name, plan, course))
@@ -84,8 +84,7 @@ def main() -> None:
         solution = solve(course, PLAN_RIDER, SUB_14)
         default = default_segment_count(20000.0)
         for count in (default, default // 2):
-            plan = segment_solution(solution, SUB_14, segments=count,
-                                    ride=PlanRide(course, PLAN_RIDER))  # fmt: skip
+            plan = segment_solution(solution, plan_problem(course, SUB_14), segments=count)
             cost = plan.cost
             print(f"{course.name:<14} {count:>3} {len(plan.segments):>4} {cost.cost_s:>7.2f} "
                   f"{cost.cost_percent:>7.3f} {cost.min_w_j:>9.0f}")  # fmt: skip

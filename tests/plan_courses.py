@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from pacinglab.physics.course import Course
-from pacinglab.physics.parameters import Rider
+from pacinglab.physics.parameters import Physiology, Rider
 
 SECTION_M = 25.0
 PLAN_RIDER = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
@@ -32,3 +32,26 @@ def plan_course(kind: str, length_m: float = 20000.0) -> Course:
     distance = np.arange(grade.size + 1) * SECTION_M
     elevation = np.r_[0.0, np.cumsum(grade * SECTION_M)]
     return Course(distance_m=distance, elevation_m=elevation, name=f"{kind} {length_m / 1000:g} km")
+
+
+def plan_problem(
+    course: Course,
+    physiology: Physiology,
+    *,
+    rider: Rider = PLAN_RIDER,
+    distance_m: float | None = None,
+    speed_mps: float = 1.0,
+    w_j: float | None = None,
+):
+    """The pacing problem that `solve(course, rider, physiology)` solves on `course` (still air,
+    no speed limits; by default a rolling start at 1 m/s with a full tank from the course start),
+    to ride a plan on as the solve solved it."""
+    from pacinglab.physics.dynamics import STILL_AIR
+    from pacinglab.solver.problem import PacingProblem, RiderState
+
+    start = RiderState(
+        distance_m=float(course.distance_m[0]) if distance_m is None else distance_m,
+        speed_mps=speed_mps,
+        w_j=physiology.awc_j if w_j is None else w_j,
+    )
+    return PacingProblem(course, rider, physiology, STILL_AIR, None, start, name=course.name)

@@ -65,7 +65,8 @@ def test_with_the_course_the_plan_is_ridden_and_its_cost_printed(cli, solved, tm
     rows = list(csv.DictReader(out.open()))
     assert len(rows) <= 4
     assert float(rows[-1]["end_m"]) == 5000.0
-    assert "ridden in the simulator:" in stdout and "against the full solution" in stdout
+    assert "ridden in the simulator on the solve's problem:" in stdout
+    assert "against the full solution" in stdout
 
 
 def test_the_step_formats_are_the_solutions_steps(cli, solved, tmp_path):

@@ -12,12 +12,12 @@ from garmin_fit_sdk import Decoder, Stream
 
 from pacinglab.errors import InputError
 from pacinglab.physics.parameters import Physiology
-from pacinglab.plans import PlanRide, segment_solution
+from pacinglab.plans import segment_solution
 from pacinglab.plans.fit import fit_course_bytes, fit_workout_bytes
 from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
-from plan_courses import PLAN_RIDER, plan_course
+from plan_courses import PLAN_RIDER, plan_course, plan_problem
 
 SUB_14 = Physiology(**TABLE_II[14])
 METRES_PER_DEGREE = 111195.0
@@ -28,7 +28,7 @@ METRES_PER_DEGREE = 111195.0
 def plan():
     course = plan_course("hilly", 8000.0)
     solution = solve(course, PLAN_RIDER, SUB_14)
-    return segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER), name="hilly 8 km")
+    return segment_solution(solution, plan_problem(course, SUB_14), name="hilly 8 km")
 
 
 def decoded(data: bytes) -> dict:
@@ -79,7 +79,7 @@ def test_the_fit_course_decodes_with_the_route_and_a_cue_at_each_segment():
         flat, latitude_deg=latitude, longitude_deg=np.full(latitude.size, 7.0)
     )
     solution = solve(course, PLAN_RIDER, SUB_14)
-    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER), name="rolling")
+    plan = segment_solution(solution, plan_problem(course, SUB_14), name="rolling")
     created = datetime(2026, 5, 1, 8, 0, tzinfo=UTC)
     messages = decoded(fit_course_bytes(plan, course, created=created))
     assert messages["file_id_mesgs"][0]["type"] == "course"

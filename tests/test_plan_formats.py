@@ -16,7 +16,7 @@ import pytest
 from pacinglab.errors import InputError
 from pacinglab.io.plans import parse_power_plan
 from pacinglab.physics.parameters import Physiology
-from pacinglab.plans import PlanRide, segment_solution
+from pacinglab.plans import segment_solution
 from pacinglab.plans.formats import (
     erg_text,
     gpx_text,
@@ -29,7 +29,7 @@ from pacinglab.plans.segments import SEGMENT_COLUMNS
 from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
-from plan_courses import PLAN_RIDER, plan_course
+from plan_courses import PLAN_RIDER, plan_course, plan_problem
 
 SUB_14 = Physiology(**TABLE_II[14])
 METRES_PER_DEGREE = 111195.0
@@ -48,9 +48,7 @@ def course():
 @pytest.fixture(scope="module")
 def plan(course):
     solution = solve(course, PLAN_RIDER, SUB_14)
-    return segment_solution(
-        solution, SUB_14, ride=PlanRide(course, PLAN_RIDER), name="rolling 6 km"
-    )
+    return segment_solution(solution, plan_problem(course, SUB_14), name="rolling 6 km")
 
 
 def read_trainer_file(text: str) -> dict:

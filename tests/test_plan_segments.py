@@ -11,11 +11,11 @@ import pytest
 from pacinglab.errors import InputError
 from pacinglab.physics.parameters import Physiology
 from pacinglab.physics.simulate import simulate
-from pacinglab.plans import PlanRide, best_breakpoints, default_segment_count, segment_solution
+from pacinglab.plans import best_breakpoints, default_segment_count, segment_solution
 from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
-from plan_courses import KINDS, PLAN_RIDER, plan_course
+from plan_courses import KINDS, PLAN_RIDER, plan_course, plan_problem
 
 SUB_14 = Physiology(**TABLE_II[14])
 LENGTH_M = 20000.0
@@ -97,7 +97,7 @@ def solved():
 def test_segmented_plan_costs_little_and_stays_within_the_limit(solved, kind, share, limit_percent):
     course, solution = solved[kind]
     count = int(default_segment_count(LENGTH_M) * share)
-    plan = segment_solution(solution, SUB_14, segments=count, ride=PlanRide(course, PLAN_RIDER))
+    plan = segment_solution(solution, plan_problem(course, SUB_14), segments=count)
     assert len(plan.segments) <= count
     assert plan.cost.cost_percent <= limit_percent
     # Ridden again, independently, exactly at the targets: never over the limit, W' ≥ 0.
@@ -147,7 +147,7 @@ def test_targets_never_ask_more_than_the_limit_on_the_solutions_balance(solved):
 
 def test_climb_cues_name_the_power_and_the_top(solved):
     course, solution = solved["steep"]
-    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
+    plan = segment_solution(solution, plan_problem(course, SUB_14))
     # The course climbs 8 % from 0 to 1 km, 3 to 4 km, …: a segment ending at a top says so,
     # one followed by more of the climb says where it ends.
     tops = [s for s in plan.segments if s.kind == "climb" and s.end_m % 3000.0 == 1000.0]
@@ -173,7 +173,8 @@ def test_a_replan_from_mid_course_is_segmented_from_its_start(solved):
     course, _ = solved["rolling"]
     solution = solve(course, PLAN_RIDER, SUB_14, from_distance_m=5000.0, from_speed_mps=10.0,
                      w0_j=4000.0)  # fmt: skip
-    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER))
+    problem = plan_problem(course, SUB_14, distance_m=5000.0, speed_mps=10.0, w_j=4000.0)
+    plan = segment_solution(solution, problem)
     assert plan.start_m == 5000.0 and plan.end_m == LENGTH_M
     assert len(plan.segments) <= default_segment_count(15000.0) == 25
     assert plan.total_time_s == pytest.approx(plan.cost.total_time_s)

@@ -9,11 +9,11 @@ from html.parser import HTMLParser
 import pytest
 
 from pacinglab.physics.parameters import Physiology
-from pacinglab.plans import PlanRide, segment_solution
+from pacinglab.plans import segment_solution
 from pacinglab.plans.sheet import sheet_html
 
 from conftest import TABLE_II
-from plan_courses import PLAN_RIDER, plan_course
+from plan_courses import PLAN_RIDER, plan_course, plan_problem
 
 SUB_14 = Physiology(**TABLE_II[14])
 MM_TO_PT = 72.0 / 25.4
@@ -57,7 +57,7 @@ def plan_and_course():
 
     course = plan_course("hilly", 8000.0)
     solution = solve(course, PLAN_RIDER, SUB_14)
-    plan = segment_solution(solution, SUB_14, ride=PlanRide(course, PLAN_RIDER), name="hilly")
+    plan = segment_solution(solution, plan_problem(course, SUB_14), name="hilly")
     return plan, course
 
 

@@ -49,33 +49,42 @@ def read_solution_document(path: Path) -> dict[str, Any]:
     return document
 
 
-def _physiology_and_ride(args: argparse.Namespace, provenance: dict[str, Any]) -> tuple[Any, Any]:
-    """The athlete's physiology (the solve's recorded athlete, or --athlete) and, with --course,
-    what the simulator needs to ride the plan."""
-    from pacinglab.athlete import load_athlete, physiology_of, rider_of
+def _problem_or_physiology(args: argparse.Namespace, solution: Any) -> Any:
+    """What the plan is ridden on: with --course, the solve's own problem (its recorded athlete
+    and options, or --athlete with the recorded options, on the course given: the corner caps,
+    the day and the start the solve kept); without it, only the athlete's physiology (the
+    plan's times are then the solution's)."""
+    from pacinglab.athlete import load_athlete, parse_athlete, physiology_of
     from pacinglab.io.courses import read_course
-    from pacinglab.plans import PlanRide
     from pacinglab.solver.request import SolveRequest
 
-    course = read_course(args.course) if args.course else None
-    if provenance and course is not None and not args.athlete:
-        request = SolveRequest.from_provenance(course, provenance)
-        return request.physiology, PlanRide(course, request.rider, request.conditions)
+    provenance = solution.provenance
     if args.athlete:
         athlete = load_athlete(args.athlete)
     elif provenance:
-        from pacinglab.athlete import parse_athlete
-
         athlete = parse_athlete(provenance["athlete"], source="the solve's recorded athlete")
     else:
         raise InputError(
             f"{args.solve} does not record the athlete it was solved for; give --athlete "
             "ATHLETE_JSON (the athlete file of the solve)"
         )
-    cap_w = (provenance.get("options") or {}).get("max_power_w")
-    physiology = physiology_of(athlete, max_power_w=cap_w)
-    ride = None if course is None else PlanRide(course, rider_of(athlete))
-    return physiology, ride
+    options = dict((provenance or {}).get("options") or {})
+    if not args.course:
+        return physiology_of(athlete, max_power_w=options.get("max_power_w"))
+    course = read_course(args.course)
+    if provenance:
+        if not args.athlete:
+            return SolveRequest.from_provenance(course, provenance).problem
+        SolveRequest.from_provenance(course, provenance)  # the course must be the one solved
+    else:
+        start = solution.start
+        options = {
+            "from_distance_m": float(start["distance_m"]),
+            "v0_mps": float(start["v_mps"]),
+            "w0_j": float(start["w_j"]),
+            "elapsed_s": float(start.get("elapsed_s", 0.0)),
+        }
+    return SolveRequest.from_options(course, athlete, options).problem
 
 
 def _step_file(fmt: str, document: dict[str, Any]) -> str:
@@ -115,21 +124,22 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         write_atomically(args.output, _step_file(args.format, document))
         print(f"wrote {args.output}: {solution.power_w.size} steps ({args.format})")
         return EXIT_OK
-    physiology, ride = _physiology_and_ride(args, solution.provenance)
+    problem = _problem_or_physiology(args, solution)
     course_name = (solution.provenance.get("course") or {}).get("name") or ""
-    plan = segment_solution(solution, physiology, segments=args.segments, ride=ride,
-                            name=course_name)  # fmt: skip
-    write_atomically(args.output, plan_file(args.format, plan, ride.course if ride else None))
+    plan = segment_solution(solution, problem, segments=args.segments, name=course_name)
+    course = getattr(problem, "course", None)
+    write_atomically(args.output, plan_file(args.format, plan, course))
     print(
-        f"wrote {args.output}: {len(plan.segments)} segments ({args.format}), predicted "
-        f"{clock_text(plan.total_time_s)}"
+        f"wrote {args.output}: {len(plan.segments)} segments ({args.format}), "
+        f"{plan.length_m / 1000:.1f} km (km {plan.start_m / 1000:.1f}–{plan.end_m / 1000:.1f}), "
+        f"predicted {plan.finish_statement()}"
     )
     if plan.cost is not None:
         cost = plan.cost
         print(
-            f"ridden in the simulator: {clock_text(cost.total_time_s)}, {cost.cost_s:+.1f} s "
-            f"({cost.cost_percent:+.2f} %) against the full solution; lowest W' "
-            f"{cost.min_w_j:.0f} J"
+            f"ridden in the simulator on the solve's problem: {clock_text(cost.total_time_s)}, "
+            f"{cost.cost_s:+.1f} s ({cost.cost_percent:+.2f} %) against the full solution; "
+            f"lowest W' {cost.min_w_j:.0f} J"
         )
     else:
         print("  note: give --course COURSE to ride the plan in the simulator and see its cost")

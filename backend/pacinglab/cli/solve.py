@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
 from typing import Any
 
 from pacinglab.cli.courses import read_course_file
@@ -49,10 +50,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     else:
         print(f"finish {clock_text(ridden_s + total_s)} from the course start ({total_s:.1f} s "
               f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
+    clock = _clock_of(request, replan)
     if solution.constraint:
-        print_lines(_constraint_lines(solution.constraint))
+        print_lines(_constraint_lines(solution.constraint, clock))
     if solution.speed_limits:
-        print_lines(_speed_limit_lines(solution.speed_limits))
+        print_lines(_speed_limit_lines(solution.speed_limits, clock))
     if "wind" in document:
         summary = document["wind"]["summary"]
         strongest = summary["strongest_headwind"]
@@ -81,24 +83,44 @@ def _insight_lines(insights: Any) -> list[str]:
     return lines
 
 
-def _constraint_lines(constraint: dict[str, Any]) -> list[str]:
-    """What the plan was held to and what it achieves."""
+def _clock_of(request: Any, replan: bool) -> Callable[[float], str]:
+    """How a time of the solution (seconds from its start) is shown: a plain clock on a whole
+    course; on a re-plan, named by its clock — from the course start where the time already
+    ridden is known (`--elapsed-s`), else from the re-plan point."""
+    if not replan:
+        return clock_text
+    elapsed_s = float(request.elapsed_s)
+    if elapsed_s > 0:
+        return lambda seconds: f"{clock_text(elapsed_s + seconds)} from the course start"
+    where = f"{request.from_distance_m / 1000:.2f} km"
+    return lambda seconds: f"{clock_text(seconds)} from {where}"
+
+
+def _constraint_lines(
+    constraint: dict[str, Any], clock: Callable[[float], str] = clock_text
+) -> list[str]:
+    """What the plan was held to and what it achieves, each time on the re-plan's `clock`
+    (the target is the time for what is left)."""
     held = []
     if constraint["reserve_j"] is not None:
         held.append(f"a W' reserve of {constraint['reserve_j']:.0f} J at the finish")
     if constraint["max_avg_power_w"] is not None:
         held.append(f"an average power of at most {constraint['max_avg_power_w']:.0f} W")
     if constraint["target_time_s"] is not None:
-        held.append(f"the least work within {clock_text(constraint['target_time_s'])}")
+        held.append(
+            f"the least work within {clock_text(constraint['target_time_s'])} for what is left"
+            if clock is not clock_text
+            else f"the least work within {clock_text(constraint['target_time_s'])}"
+        )
     lines = [f"plan held to {' and '.join(held)}"]
     lines.append(
-        f"achieved: finish {clock_text(constraint['finish_time_s'])}, average power "
+        f"achieved: finish {clock(constraint['finish_time_s'])}, average power "
         f"{constraint['average_power_w']:.1f} W, W' left {constraint['reserve_left_j']:.0f} J"
     )
     if constraint["max_avg_power_w"] is not None or constraint["target_time_s"] is not None:
         lost = constraint["finish_time_s"] - constraint["fastest_time_s"]
         lines.append(
-            f"{lost:+.1f} s against the fastest plan ({clock_text(constraint['fastest_time_s'])}); "
+            f"{lost:+.1f} s against the fastest plan ({clock(constraint['fastest_time_s'])}); "
             f"μ = {constraint['work_weight_s_per_j']:.3g} s/J after {constraint['sweeps']} sweeps"
         )
     return lines
@@ -174,13 +196,16 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _speed_limit_lines(record: dict[str, Any]) -> list[str]:
-    """The finish with and without the speed limits, and where they bind."""
+def _speed_limit_lines(
+    record: dict[str, Any], clock: Callable[[float], str] = clock_text
+) -> list[str]:
+    """The finish with and without the speed limits (on the re-plan's `clock`), and where they
+    bind."""
     with_s, without_s = record["time_s"], record["time_without_s"]
     lines = []
     if without_s is not None:
         lines.append(
-            f"speed limits: finish {clock_text(with_s)} with them, {clock_text(without_s)} "
+            f"speed limits: finish {clock(with_s)} with them, {clock(without_s)} "
             f"without ({with_s - without_s:+.1f} s)"
         )
     binding = record["binding"]

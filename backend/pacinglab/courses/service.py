@@ -57,7 +57,8 @@ def profile_document(course: RoadCourse) -> dict[str, Any]:
 
 
 def road_course(row: Course) -> RoadCourse:
-    """The `pacinglab.physics.course.Course` a stored course was made from."""
+    """The `pacinglab.physics.course.Course` a stored course was made from, named as its owner
+    named it (the row's name: plans, sheets and workouts carry it), not as its file did."""
     profile = row.profile
     arrays = {
         name: None if profile.get(name) is None else np.asarray(profile[name], dtype=float)
@@ -66,7 +67,7 @@ def road_course(row: Course) -> RoadCourse:
     raw = profile.get("raw_climbing_m")
     return RoadCourse(
         **arrays,
-        name=profile.get("name") or row.name,
+        name=row.name or profile.get("name") or "",
         raw_climbing_m=float("nan") if raw is None else float(raw),
         repairs=tuple(profile.get("repairs") or ()),
     )

@@ -7,7 +7,6 @@ Pure core: NumPy and the standard library; `pacinglab.plans.segments` chooses th
 
 from pacinglab.plans.segments import (
     PlanCost,
-    PlanRide,
     Segment,
     SegmentPlan,
     best_breakpoints,
@@ -17,7 +16,6 @@ from pacinglab.plans.segments import (
 
 __all__ = [
     "PlanCost",
-    "PlanRide",
     "Segment",
     "SegmentPlan",
     "best_breakpoints",

@@ -16,8 +16,9 @@ the order of Garmin's course-file recipe:
 * `file_id`: type `course`; `course`: its name and sport `cycling`;
 * one `lap` over the whole plan (start and end positions, time, distance);
 * `event` timer start; one `record` per track point of the plan's stretch of the course, with
-  its position (semicircles, 2³¹/180° per degree), distance from the plan's start (the
-  profile's scale 100: cm on the wire), altitude (scale 5, offset 500) and the time the plan
+  its position (semicircles, 2³¹/180° per degree), its course distance (a re-plan's
+  records start where the re-plan does, as its cues' kilometres do; the profile's scale 100: cm
+  on the wire), altitude (scale 5, offset 500) and the time the plan
   predicts there (each segment ridden at its expected mean speed);
 * one `course_point` at every segment start, type `generic`, with the cue as its name;
 * `event` timer stop.
@@ -191,7 +192,7 @@ def fit_course_bytes(
                 "timestamp": start_fit + round(float(clock_s[j])),
                 "position_lat": semicircles(lat[j]),
                 "position_long": semicircles(lon[j]),
-                "distance": float(at_m[j] - plan.start_m),
+                "distance": float(at_m[j]),
                 "altitude": float(ele[j]),
             }
         )
@@ -204,7 +205,7 @@ def fit_course_bytes(
                 "timestamp": start_fit + round(started_s),
                 "position_lat": semicircles(float(np.interp(segment.start_m, track_m, latitude))),
                 "position_long": semicircles(float(np.interp(segment.start_m, track_m, longitude))),
-                "distance": float(segment.start_m - plan.start_m),
+                "distance": float(segment.start_m),
                 "type": "generic",
                 "name": _fit_string(segment.cue),
             }

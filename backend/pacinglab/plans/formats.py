@@ -10,7 +10,8 @@
 * `mrc_text`: the same in percent of FTP (`MINUTES PERCENT`); the header states `FTP`.
 * `zwo_text`: a Zwift workout, one `SteadyState` per segment (Duration in s, Power as a
   fraction of FTP) with its cue as a `textevent`.
-* `gpx_text`: the course as a GPX 1.1 track and one waypoint per segment start with its cue.
+* `gpx_text`: the plan's stretch of the course (a re-plan's remainder only) as a GPX 1.1 track
+  and one waypoint per segment start with its cue.
 
 The trainer formats run on time, so they use the segments' predicted times; the powers of ZWO
 and MRC are fractions of the device's FTP, written with FTP = CP, which every file's
@@ -52,11 +53,14 @@ def ftp_statement(plan: SegmentPlan) -> str:
 
 
 def description(plan: SegmentPlan) -> str:
-    """One line describing the plan, for the trainer files' descriptions."""
+    """One line describing the plan, for every file's description: the segments, the stretch
+    of course they cover (a re-plan's remainder only, in course distances), both finishes and
+    their difference (`SegmentPlan.finish_statement`) and the FTP statement."""
     name = plan.name or "pacing plan"
     return (
-        f"{name}: {len(plan.segments)} segments, {plan.end_m / 1000:.1f} km in "
-        f"{plan.total_time_s / 60:.1f} min predicted. {ftp_statement(plan)}."
+        f"{name}: {len(plan.segments)} segments, {plan.length_m / 1000:.1f} km "
+        f"(km {plan.start_m / 1000:.1f}–{plan.end_m / 1000:.1f}); predicted "
+        f"{plan.finish_statement()}. {ftp_statement(plan)}."
     )
 
 
@@ -233,6 +237,11 @@ def gpx_text(plan: SegmentPlan, course: Course) -> str:
     track = ET.SubElement(root, f"{tag}trk")
     ET.SubElement(track, f"{tag}name").text = course.name or "course"
     points = ET.SubElement(track, f"{tag}trkseg")
+    inside = (track_m > plan.start_m) & (track_m < plan.end_m)
+    at_m = np.concatenate(([plan.start_m], track_m[inside], [plan.end_m]))
+    latitude, longitude, elevation = (
+        np.interp(at_m, track_m, values) for values in (latitude, longitude, elevation)
+    )
     for lat, lon, ele in zip(latitude, longitude, elevation, strict=True):
         point = ET.SubElement(points, f"{tag}trkpt", lat=f"{lat:.7f}", lon=f"{lon:.7f}")
         ET.SubElement(point, f"{tag}ele").text = f"{ele:.2f}"

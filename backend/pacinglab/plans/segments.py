@@ -24,11 +24,13 @@ seconds above CP that take a standing or rolling start up to speed.
 
 The targets stay feasible. Each is at most the power limit min(CP + alpha·w, max_power)
 (Eq. 5) anywhere along the segment, less `LIMIT_MARGIN_W`, with w the solution's W' balance;
-given the course (`PlanRide`), the plan is then ridden in the accurate simulator
-(`pacinglab.physics.simulate.simulate`) as given, and every segment where it would ask more
-than the limit is lowered to the limit there, until the ride is within the limit everywhere
-(W' ≥ 0). That ride gives the segments' expected speeds and times and the plan's cost: its
-finish time against the full solution's (`PlanCost`).
+given the solve's problem (`pacinglab.solver.problem.PacingProblem`: its course, rider, day,
+corner caps and start state), the plan is then ridden on that problem in the accurate simulator
+(`PacingProblem.ride`) as given, and every segment where it would ask more than the limit is
+lowered to the limit there, until the ride is within the limit everywhere (W' ≥ 0). That ride
+gives the segments' expected speeds and times and the plan's cost: its finish time against the
+full solution's (`PlanCost`), on the same road, so that no plan beats the optimum it simplifies
+by more than the solver's stated accuracy.
 """
 
 from __future__ import annotations
@@ -41,10 +43,12 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
-from pacinglab.physics.dynamics import STILL_AIR, power_limit_w
-from pacinglab.physics.parameters import Conditions, Physiology, Rider
-from pacinglab.physics.simulate import PowerPlan, SimulationResult, simulate
+from pacinglab.physics.dynamics import power_limit_w
+from pacinglab.physics.parameters import Physiology
+from pacinglab.physics.simulate import PowerPlan, SimulationResult
+from pacinglab.solver.problem import PacingProblem
 from pacinglab.solver.result import PacingSolution
+from pacinglab.text import clock_text
 
 SEGMENT_LENGTH_M = 600.0
 """The default plan has about one segment per this distance."""
@@ -149,20 +153,13 @@ class PlanCost:
 
 
 @dataclass(frozen=True)
-class PlanRide:
-    """What the simulator needs to ride a plan: the solved course, the rider, the day."""
-
-    course: Course
-    rider: Rider
-    conditions: Conditions = STILL_AIR
-
-
-@dataclass(frozen=True)
 class SegmentPlan:
     """A plan of segments, with what the exports write about it.
 
     `critical_power_w` is the athlete's CP, which the trainer formats (ZWO, MRC) take as FTP;
-    `total_time_s` the predicted time of the whole plan; `cost` present when it was ridden.
+    `total_time_s` the predicted time of the whole plan (from its start); `solution_time_s` the
+    full solution's; `cost` present when it was ridden on the solve's problem. `elapsed_s` is the
+    time already ridden to the plan's start (a re-plan's), which puts its clock on the course's.
     """
 
     segments: tuple[Segment, ...]
@@ -171,6 +168,8 @@ class SegmentPlan:
     name: str = ""
     cost: PlanCost | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    solution_time_s: float | None = None
+    elapsed_s: float = 0.0
 
     @property
     def start_m(self) -> float:
@@ -179,6 +178,40 @@ class SegmentPlan:
     @property
     def end_m(self) -> float:
         return self.segments[-1].end_m
+
+    @property
+    def length_m(self) -> float:
+        """What the plan covers (m): the course from its start to the finish."""
+        return self.end_m - self.start_m
+
+    @property
+    def is_replan(self) -> bool:
+        """True when the plan starts after the course start (a re-plan's remainder)."""
+        return self.elapsed_s > 0.0 or self.start_m > 0.0
+
+    def finish_statement(self) -> str:
+        """Both finishes, named by their clocks, and their difference: what every plan file
+        says of its time, e.g. "0:46:10 riding this plan, 0:46:04 the full solution
+        (+6.2 s, +0.22 %)"; a re-plan adds where it starts and the course clock."""
+        where = ""
+        if self.is_replan:
+            where = (
+                f" from km {self.start_m / 1000:.1f} (finish "
+                f"{clock_text(self.elapsed_s + self.total_time_s)} from the course start)"
+            )
+        if self.cost is None:
+            return (
+                f"{clock_text(self.total_time_s)}{where}: the full solution's times at the "
+                "segments' edges (the plan was not ridden: give the course to ride it)"
+            )
+        text = f"{clock_text(self.total_time_s)} riding this plan{where}"
+        if self.solution_time_s is not None:
+            gap_s = self.total_time_s - self.solution_time_s
+            text += (
+                f", {clock_text(self.solution_time_s)} the full solution ({gap_s:+.1f} s, "
+                f"{100.0 * gap_s / self.solution_time_s:+.2f} %)"
+            )
+        return text
 
     def power_plan(self) -> PowerPlan:
         """The targets as a simulator plan."""
@@ -196,6 +229,11 @@ class SegmentPlan:
             "segments": [segment.to_dict() for segment in self.segments],
             "cost": None if self.cost is None else self.cost.to_dict(),
             "notes": list(self.notes),
+            "solution_time_s": self.solution_time_s,
+            "start_m": self.start_m,
+            "end_m": self.end_m,
+            "elapsed_s": self.elapsed_s,
+            "finish": self.finish_statement(),
         }
 
 
@@ -264,19 +302,27 @@ def best_breakpoints(
 
 def segment_solution(
     solution: PacingSolution,
-    physiology: Physiology,
+    problem: PacingProblem | Physiology,
     *,
     segments: int | None = None,
-    ride: PlanRide | None = None,
-    name: str = "",
+    name: str | None = None,
 ) -> SegmentPlan:
     """The solution merged into at most `segments` segments (default: `default_segment_count`).
 
     Breakpoints by `best_breakpoints`, the start its own segment, targets within the power
-    limit (module docstring). Given `ride`, the plan is ridden in the simulator: targets are
-    lowered where it would go over the limit, and the speeds, times and `cost` come from that
-    ride; otherwise speeds and times are the solution's at the segments' edges.
+    limit (module docstring). Given the solve's `problem` (a `PacingProblem`), the plan is
+    ridden on it in the simulator: targets are lowered where it would go over the limit, and
+    the speeds, times and `cost` come from that ride. Given only the athlete's `Physiology`
+    (no course at hand), speeds and times are the solution's at the segments' edges. `name`
+    (default: the problem's) is what the files call the plan. InputError when the solution does
+    not start where the problem does.
     """
+    ride = problem if isinstance(problem, PacingProblem) else None
+    physiology = problem.physiology if ride is not None else problem
+    if ride is not None:
+        _check_same_start(solution, ride)
+    if name is None:
+        name = ride.name if ride is not None else ""
     edges_m = np.asarray(solution.distance_m, dtype=np.float64)
     steps = int(solution.power_w.size)
     if steps < 1:
@@ -354,7 +400,22 @@ def segment_solution(
         name=name,
         cost=cost,
         notes=tuple(notes),
+        solution_time_s=float(solution.total_time_s),
+        elapsed_s=float(solution.start.get("elapsed_s", 0.0)),
     )
+
+
+def _check_same_start(solution: PacingSolution, problem: PacingProblem) -> None:
+    """InputError unless the solution starts where the problem does (a plan is ridden on the
+    problem that was solved, from its start)."""
+    start = solution.start
+    solved_m = float(start["distance_m"])
+    if abs(solved_m - problem.start.distance_m) > 0.5:
+        raise InputError(
+            f"the solution starts at {solved_m / 1000:.2f} km and the problem to ride its plan "
+            f"on at {problem.start.distance_m / 1000:.2f} km; give the course and options the "
+            "solve was made with"
+        )
 
 
 def cue_text(
@@ -401,28 +462,15 @@ def _power_plan(edges_m: np.ndarray, power_w: np.ndarray) -> PowerPlan:
     return PowerPlan(distance_m=edges_m, power_w=power_w)
 
 
-def _ride(
-    solution: PacingSolution, physiology: Physiology, ride: PlanRide, plan: PowerPlan
-) -> SimulationResult:
-    """The plan ridden as given from the solution's start state."""
-    start = solution.start
-    return simulate(
-        ride.course,
-        ride.rider,
-        physiology,
-        plan,
-        conditions=ride.conditions,
-        v0_mps=float(start["v_mps"]),
-        w0_j=float(start["w_j"]),
-        start_distance_m=float(start["distance_m"]),
-        enforce_power_limit=False,
-    )
+def _ride(ride: PacingProblem, plan: PowerPlan) -> SimulationResult:
+    """The plan ridden as given on the solve's problem, from its start state."""
+    return ride.ride(plan, enforce_power_limit=False)
 
 
 def _feasible_powers(
     solution: PacingSolution,
     physiology: Physiology,
-    ride: PlanRide,
+    ride: PacingProblem,
     cut_m: np.ndarray,
     power_w: np.ndarray,
 ) -> tuple[np.ndarray, SimulationResult]:
@@ -441,14 +489,14 @@ def _feasible_powers(
 def _within_limit(
     solution: PacingSolution,
     physiology: Physiology,
-    ride: PlanRide,
+    ride: PacingProblem,
     cut_m: np.ndarray,
     power_w: np.ndarray,
 ) -> tuple[np.ndarray, SimulationResult]:
     """Lower each segment the simulated ride takes over the limit to the limit there, less the
     margin, until none does (at most `MAX_FEASIBILITY_PASSES` rides)."""
     power = power_w.copy()
-    result = _ride(solution, physiology, ride, _power_plan(cut_m, power))
+    result = _ride(ride, _power_plan(cut_m, power))
     for _ in range(MAX_FEASIBILITY_PASSES):
         if not result.violations and result.finished:
             break
@@ -457,14 +505,14 @@ def _within_limit(
             last = int(np.searchsorted(cut_m, stretch.end_m, side="left")) - 1
             for j in range(max(first, 0), min(last, power.size - 1) + 1):
                 power[j] = max(0.0, min(power[j], stretch.worst_available_w - LIMIT_MARGIN_W))
-        result = _ride(solution, physiology, ride, _power_plan(cut_m, power))
+        result = _ride(ride, _power_plan(cut_m, power))
     return power, result
 
 
 def _spend_what_is_left(
     solution: PacingSolution,
     physiology: Physiology,
-    ride: PlanRide,
+    ride: PacingProblem,
     cut_m: np.ndarray,
     power_w: np.ndarray,
     result: SimulationResult,

@@ -184,7 +184,7 @@ tr {{ page-break-inside: avoid; break-inside: avoid; }}
 <header>
 <h1>{name}</h1>
 <p>CP {plan.critical_power_w:.0f} W · {len(plan.segments)} segments ·
-{(plan.end_m - plan.start_m) / 1000:.1f} km · predicted {clock_text(plan.total_time_s)}</p>
+{plan.length_m / 1000:.1f} km · predicted {html.escape(plan.finish_statement())}</p>
 </header>
 {profile_svg(plan, course)}
 <table>

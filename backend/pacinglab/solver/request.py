@@ -55,6 +55,7 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2, SpeedLimits, speed_limits
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physiology, Rider
 from pacinglab.ranges import RANGES, range_message, range_text
+from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.result import PacingSolution
 
 SOLVER_VERSION = __version__
@@ -299,6 +300,29 @@ class SolveRequest:
         spin-out speed; None when neither applies. Computed once per request (the curvature
         and the braking pass over every point), however many solves and replays ask."""
         return speed_limits(self.course, self.lateral_accel_mps2, self.spin_out_mps)
+
+    @cached_property
+    def problem(self) -> PacingProblem:
+        """The one pacing problem of this request (`pacinglab.solver.problem`), validated once
+        and prepared once: the course, the rider and the day, the physiology, the speed limits
+        and the start state. The plan builder, the sheet and the plan files ride on it, so that
+        every figure of one solve comes from the problem that was solved. FieldError as
+        `validate()`."""
+        self.validate()
+        return PacingProblem(
+            course=self.course,
+            rider=self.rider,
+            physiology=self.physiology,
+            conditions=self.conditions,
+            speed_limits=self.speed_limits,
+            start=RiderState(
+                distance_m=float(self.from_distance_m),
+                speed_mps=float(self.v0_mps),
+                w_j=self.start_w_j,
+                elapsed_s=float(self.elapsed_s),
+            ),
+            name=self.course.name,
+        )
 
     def grid_overrides(self) -> dict[str, float | int]:
         """The grid options given, which override the preset's."""

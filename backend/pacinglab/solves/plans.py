@@ -1,6 +1,7 @@
 """A done solve's plan as a file to ride: the solution merged into segments
-(`pacinglab.plans.segment_solution`), ridden in the simulator on the solve's course, rider and
-day, and written in one of the segment formats (`pacinglab.plans.files`)."""
+(`pacinglab.plans.segment_solution`), ridden in the simulator on the solve's problem (its course,
+rider, day, corner caps and start), and written in one of the segment formats
+(`pacinglab.plans.files`)."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ def segment_plan_file(
     """The segmented plan of a done solve in format `fmt`, at most `segments` segments
     (default: about one per 0.6 km). NotFound when `user` cannot see the solve, Conflict while
     it is not done, InputError for a bad count or a course the format cannot draw."""
-    from pacinglab.plans import PlanRide, segment_solution
+    from pacinglab.plans import segment_solution
     from pacinglab.solver.result import PacingSolution
 
     entry = file_format(fmt)
@@ -37,12 +38,6 @@ def segment_plan_file(
     )
     request = solves_service.request_of(db_session=db_session, solve_id=solve_id)
     solution = PacingSolution.from_dict(row.result, source=f"the result of solve {solve_id}")
-    plan = segment_solution(
-        solution,
-        request.physiology,
-        segments=segments,
-        ride=PlanRide(request.course, request.rider, request.conditions),
-        name=request.course.name,
-    )
+    plan = segment_solution(solution, request.problem, segments=segments)
     body = plan_file(fmt, plan, request.course, created=row.finished_at)
     return PlanDownload(body, entry, ftp_note(plan) if entry.ftp_is_cp else None)
