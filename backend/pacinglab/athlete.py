@@ -6,7 +6,9 @@ refused by name ("cda_m2 = 3.2 is outside 0.1–1.0 m²; did you mean 0.32?").
 Physiology (the paper's Table II and Eq. 3–5): `cp_w` critical power, `awc_j` anaerobic work
 capacity, `alpha_per_s` the slope of the max-power model Pmax = alpha·w + CP (Eq. 5),
 `recovery_a` and `recovery_b_w` the recovery model P_adj = a·P + b (Eq. 4). The calibration
-parameters alpha, a and b may be null until a 3MT or interval tests have been fitted.
+parameters alpha, a and b may be null until a 3MT or interval tests have been fitted. Beside a
+fitted value its standard error (`cp_se_w`, `awc_se_j`, `alpha_se_per_s`, `recovery_a_se`,
+`recovery_b_se_w`; null for a value typed in) gives the solve's finish band.
 `p_get_w`, the power at the gas exchange threshold of a ramp test with gas exchange (Section
 IV), is optional: the interval tests' recovery powers are 0.9·P_GET and midway between P_GET
 and CP (`pacinglab.plans.protocols`).
@@ -61,6 +63,11 @@ class AthleteProfile(BaseModel):
     crr: float = 0.004
     drivetrain_efficiency: float = 1.0
     air_density_kg_m3: float = 1.225
+    cp_se_w: float | None = None
+    awc_se_j: float | None = None
+    alpha_se_per_s: float | None = None
+    recovery_a_se: float | None = None
+    recovery_b_se_w: float | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -133,6 +140,23 @@ def physiology_of(profile: AthleteProfile, *, max_power_w: float | None = None) 
 
 ATHLETE_NUMBERS: tuple[str, ...] = tuple(k for k in AthleteProfile.model_fields if k != "name")
 """The numeric keys of the athlete file, each with a range in `pacinglab.ranges.RANGES`."""
+
+STANDARD_ERRORS: dict[str, str] = {
+    "cp_w": "cp_se_w",
+    "awc_j": "awc_se_j",
+    "alpha_per_s": "alpha_se_per_s",
+    "recovery_a": "recovery_a_se",
+    "recovery_b_w": "recovery_b_se_w",
+}
+"""The fitted values and the key of each one's standard error, stored beside it by the fit
+that set it (the 3MT: CP, AWC, alpha; the interval tests: a, b) and cleared when the value is
+typed in (`pacinglab.athletes.service.set_parameters`); the finish band reads them
+(`pacinglab.solver.uncertainty`)."""
+
+MODEL_NUMBERS: tuple[str, ...] = tuple(
+    key for key in ATHLETE_NUMBERS if key not in STANDARD_ERRORS.values()
+)
+"""The athlete file's numbers the models use (not the standard errors)."""
 
 
 def parse_athlete(

@@ -22,6 +22,16 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "crr": (0.001, 0.03, ""),
     "drivetrain_efficiency": (0.8, 1.0, ""),
     "air_density_kg_m3": (0.8, 1.4, "kg/m³"),
+    # the calibration's standard errors beside the fitted values (none for a value typed in)
+    "cp_se_w": (0.0, 200.0, "W"),
+    "awc_se_j": (0.0, 30000.0, "J"),
+    "alpha_se_per_s": (0.0, 0.5, "1/s"),
+    "recovery_a_se": (0.0, 1.0, ""),
+    "recovery_b_se_w": (0.0, 300.0, "W"),
+    # the rider's stated uncertainties on the day, for the finish band
+    "cda_sd_pct": (0.0, 50.0, "%"),
+    "mass_sd_kg": (0.0, 20.0, "kg"),
+    "crr_sd_pct": (0.0, 100.0, "%"),
     # a ride's conditions and start state
     "wind_speed_mps": (0.0, 30.0, "m/s"),
     "wind_from_deg": (0.0, 360.0, "°"),

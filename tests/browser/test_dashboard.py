@@ -371,6 +371,9 @@ def test_a_done_solve_draws_its_charts_strategies_and_km_table(coach_page, site:
     solve = _solve(site)
     minutes, seconds = divmod(round(solve["result"]["total_time_s"]), 60)
     assert finish.inner_text() == f"{minutes}:{seconds:02d}"
+    low, high = (divmod(round(x), 60) for x in solve["result"]["finish_band_s"])
+    band = page.locator(".finish-band").inner_text()
+    assert band.strip() == f"({low[0]}:{low[1]:02d}–{high[0]}:{high[1]:02d})"
     page.locator(".chart-stack .main-svg").first.wait_for(timeout=60_000)
     traces = page.evaluate(
         "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.x.length])"

@@ -45,6 +45,11 @@ class AthleteProfileChanges(BaseModel):
     crr: float | None = None
     drivetrain_efficiency: float | None = None
     air_density_kg_m3: float | None = None
+    cp_se_w: float | None = None
+    awc_se_j: float | None = None
+    alpha_se_per_s: float | None = None
+    recovery_a_se: float | None = None
+    recovery_b_se_w: float | None = None
 
 
 class AthleteRead(BaseModel):

@@ -12,7 +12,7 @@ from typing import Any
 from sqlalchemy import Select, select
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import ATHLETE_NUMBERS, AthleteProfile, parse_athlete
+from pacinglab.athlete import ATHLETE_NUMBERS, STANDARD_ERRORS, AthleteProfile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
@@ -123,8 +123,13 @@ def set_parameters(
     lab_test_id: int | None = None,
 ) -> Athlete:
     """Merge `values` into the athlete's profile after validating the result, and add a
-    history entry per changed number (source `lab_test` when `lab_test_id` is given)."""
+    history entry per changed number (source `lab_test` when `lab_test_id` is given). A fitted
+    value changed without its standard error (typed in) loses the one stored beside it."""
     merged = {**athlete.profile, **values}
+    for key, se_key in STANDARD_ERRORS.items():
+        typed_in = key in values and se_key not in values
+        if typed_in and values[key] != athlete.profile.get(key):
+            merged[se_key] = None  # a value typed in has no standard error
     if values.get("name"):
         athlete.name = str(values["name"]).strip()
     merged["name"] = athlete.name

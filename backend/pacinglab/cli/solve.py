@@ -42,13 +42,19 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             f"{','.join(split.modes)}"
         )
     total_s = solution.total_time_s
+    band = ""
+    if solution.finish_band_s is not None:
+        shift_s = ridden_s if replan and args.elapsed_s is not None else 0.0
+        low_s, high_s = (shift_s + x for x in solution.finish_band_s)
+        band = f" ({clock_text(low_s)}–{clock_text(high_s)} at ±1σ)"
     if not replan:
-        print(f"finish {clock_text(total_s)} ({total_s:.1f} s)")
+        print(f"finish {clock_text(total_s)}{band} ({total_s:.1f} s)")
     elif args.elapsed_s is None:
-        print(f"finish {clock_text(total_s)} after the re-plan point ({total_s:.1f} s from "
+        print(f"finish {clock_text(total_s)}{band} after the re-plan point ({total_s:.1f} s from "
               f"{request.from_distance_m / 1000:.2f} km)")  # fmt: skip
     else:
-        print(f"finish {clock_text(ridden_s + total_s)} from the course start ({total_s:.1f} s "
+        finish = clock_text(ridden_s + total_s)
+        print(f"finish {finish}{band} from the course start ({total_s:.1f} s "
               f"from {request.from_distance_m / 1000:.2f} km)")  # fmt: skip
     clock = _clock_of(request, replan)
     if solution.constraint:

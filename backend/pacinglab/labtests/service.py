@@ -17,6 +17,7 @@ Analyses by kind (each reads the file with `pacinglab.io.read_activity_bytes`, t
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -274,6 +275,17 @@ def detail(test: LabTest) -> LabTestDetail:
     return answer.model_copy(update={"fit": fit, "quality": quality})
 
 
+def _standard_errors(fit: dict[str, Any], keys: tuple[str, ...]) -> dict[str, float | None]:
+    """The standard errors a stored fit records under `keys` (None where it has none, an old
+    result's or a non-finite one), to store beside the fitted values."""
+    found: dict[str, float | None] = {}
+    for key in keys:
+        value = fit.get(key)
+        finite = isinstance(value, int | float) and math.isfinite(value) and value >= 0.0
+        found[key] = float(value) if finite else None
+    return found
+
+
 def fitted_parameters(test: LabTest) -> dict[str, float]:
     """The profile values a done test gives; InputError when it gives none."""
     result = test.result or {}
@@ -285,13 +297,15 @@ def fitted_parameters(test: LabTest) -> dict[str, float]:
                 f"lab test {test.id} cannot be applied: its file is not a 3-minute all-out test "
                 f"({'; '.join(refusals)}); upload a 3MT and apply that"
             )
-        return {"cp_w": fit["cp_w"], "awc_j": fit["awc_j"], "alpha_per_s": fit["alpha_per_s"]}
+        values = {"cp_w": fit["cp_w"], "awc_j": fit["awc_j"], "alpha_per_s": fit["alpha_per_s"]}
+        return {**values, **_standard_errors(fit, ("cp_se_w", "awc_se_j", "alpha_se_per_s"))}
     if test.kind == "interval":
         recovery = result.get("recovery_fit") or {}
         if recovery.get("recovery_a") is None or recovery.get("recovery_b_w") is None:
             reason = recovery.get("reason") or "the recovery fit found no line"
             raise InputError(f"lab test {test.id} has no recovery model to apply: {reason}")
-        return {"recovery_a": recovery["recovery_a"], "recovery_b_w": recovery["recovery_b_w"]}
+        values = {"recovery_a": recovery["recovery_a"], "recovery_b_w": recovery["recovery_b_w"]}
+        return {**values, **_standard_errors(recovery, ("recovery_a_se", "recovery_b_se_w"))}
     raise InputError(
         f"lab test {test.id} is a ride: it has a summary and a W' balance but no parameters "
         "to apply; upload a 3MT or interval tests to calibrate the athlete"

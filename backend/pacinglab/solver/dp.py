@@ -769,6 +769,44 @@ def marginal_values(
             out_s_per_w[step] = math.nan
 
 
+@njit(cache=True, nogil=True)
+def path_step_costs(
+    cost_s,
+    v_low_mps,
+    v_spacing_mps,
+    w_spacing_j,
+    path_power_w,
+    path_speed_mps,
+    path_w_j,
+    power_delta_w,
+    pieces,
+    rider,
+    physiology,
+    numerics,
+    out_cost_s,
+):
+    """Q_k = Δt_k·(1 + μ·u) + J_{k+1}(v_{k+1}, w_{k+1}) of every step k of a forward path, the
+    path's state (v_k, w_k) and power u = u_k + `power_delta_w` (spent from W', Eq. 10), on the
+    given course pieces, rider and physiology but the cost-to-go `cost_s` (N + 1, n_v, n_w) of
+    the backward sweep as it was: `out_cost_s[k]`, INFEASIBLE_S where J_{k+1} is.
+
+    The sensitivities of the finish to a model parameter θ read these by the envelope theorem:
+    dJ_0/dθ = Σ_k ∂Q_k/∂θ with the path held (`pacinglab.solver.uncertainty`)."""
+    n_steps = path_power_w.size
+    for step in range(n_steps):
+        grid_next = SpeedGrid(v_low_mps[step + 1], v_spacing_mps[step + 1], w_spacing_j)
+        out_cost_s[step] = _step_cost_with_extra(
+            path_speed_mps[step], path_w_j[step], path_power_w[step] + power_delta_w, 0.0, step,
+            cost_s[step + 1], grid_next, pieces, rider, physiology, numerics,
+        )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def slope_in_w_at(cost_s, speed_mps, w_j, v_low_mps, v_spacing_mps, w_spacing_j):
+    """∂J/∂w (s/J) of one edge's cost-to-go at (v, w) (`_slope_in_w`)."""
+    return _slope_in_w(cost_s, speed_mps, w_j, SpeedGrid(v_low_mps, v_spacing_mps, w_spacing_j))
+
+
 # ---------------------------------------------------------------- the paper's scheme
 
 

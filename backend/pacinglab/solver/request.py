@@ -25,6 +25,8 @@ The options, in the user's words:
   finishes within this; not with `max_avg_power_w`);
 * what the solution carries besides the plan: `insights` (the marginal values of W' and of
   power along the course, `pacinglab.solver.insights`; false unless asked for).
+* the finish band's rider uncertainties (`pacinglab.solver.uncertainty`): `cda_sd_pct`
+  (default 3), `mass_sd_kg` (1) and `crr_sd_pct` (10), one standard deviation each;
 * the road's speed limits (`pacinglab.physics.descents`): `lateral_accel_mps2`, the grip of a
   corner (the documented `DEFAULT_LATERAL_ACCEL_MPS2`, on for courses with positions; None,
   JSON null, turns the corner caps off: the one option whose None is not the default), and
@@ -57,6 +59,13 @@ from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physi
 from pacinglab.ranges import RANGES, range_message, range_text
 from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.result import PacingSolution
+from pacinglab.solver.uncertainty import (
+    DEFAULT_CDA_SD_PCT,
+    DEFAULT_CRR_SD_PCT,
+    DEFAULT_MASS_SD_KG,
+    Uncertainties,
+    uncertainties_of,
+)
 
 SOLVER_VERSION = __version__
 """The version recorded in every solution's provenance: the package's."""
@@ -102,6 +111,9 @@ class SolveRequest:
     insights: bool = False
     lateral_accel_mps2: float | None = DEFAULT_LATERAL_ACCEL_MPS2
     spin_out_mps: float | None = None
+    cda_sd_pct: float = DEFAULT_CDA_SD_PCT
+    mass_sd_kg: float = DEFAULT_MASS_SD_KG
+    crr_sd_pct: float = DEFAULT_CRR_SD_PCT
     course_id: int | None = None
 
     @classmethod
@@ -191,6 +203,8 @@ class SolveRequest:
         for name in (*NONE_MEANS_OFF, "spin_out_mps"):
             if getattr(self, name) is not None:
                 _check_number(name, getattr(self, name))
+        for name in UNCERTAINTY_OPTIONS:
+            _check_number(name, getattr(self, name))
         return self
 
     def _check_constraints(self) -> None:
@@ -324,6 +338,19 @@ class SolveRequest:
             name=self.course.name,
         )
 
+    @property
+    def uncertainties(self) -> Uncertainties:
+        """The standard deviations of the finish band (`pacinglab.solver.uncertainty`): the
+        profile's standard errors and the rider's stated `cda_sd_pct`, `mass_sd_kg`,
+        `crr_sd_pct`."""
+        return uncertainties_of(
+            self.athlete,
+            self.rider,
+            cda_sd_pct=self.cda_sd_pct,
+            mass_sd_kg=self.mass_sd_kg,
+            crr_sd_pct=self.crr_sd_pct,
+        )
+
     def grid_overrides(self) -> dict[str, float | int]:
         """The grid options given, which override the preset's."""
         given = {name: getattr(self, name) for name in GRID_OPTIONS}
@@ -367,6 +394,7 @@ class SolveRequest:
             progress=progress,
             insights=self.insights,
             time_without_limits=True,
+            uncertainties=self.uncertainties,
             **self.solver_options(),
         )
         return dataclasses.replace(
@@ -405,6 +433,9 @@ class SolveRequest:
             "options": self.options(),
         }
 
+
+UNCERTAINTY_OPTIONS = ("cda_sd_pct", "mass_sd_kg", "crr_sd_pct")
+"""The rider's stated uncertainties, for the solution's `finish_band_s`."""
 
 NONE_MEANS_OFF = ("lateral_accel_mps2",)
 """Options whose None (JSON null) turns something off rather than asking for the default."""

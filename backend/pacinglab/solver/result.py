@@ -41,6 +41,10 @@ when the solve had one (a finish reserve, a cap on the average power or a target
 `insights` is present when asked for (`pacinglab.solver.insights`): `distance_m` the N step
 starts and `s_per_kj` the seconds saved per extra kJ of W' available there, `km_start_m` the
 start of each kilometre and `s_per_w` the seconds saved if the rider could hold 1 W more over it.
+`finish_band_s` [low, high] is the finish ± 1σ from the calibration's standard errors and the
+rider's stated uncertainties, and `finish_uncertainty` {"sigma_s", "terms": [{"parameter",
+"value", "sd", "unit", "s_per_unit", "seconds"}]} what it is made of (`pacinglab.solver.
+uncertainty`); both absent where the solve has no band (the paper's grid, a bounded plan).
 `SolveRequest.solution_document` (`pacinglab solve` and the API's solves) adds a `wind` object
 where a wind is given (`pacinglab.physics.wind`, docs/solver.md); `from_dict` ignores it.
 """
@@ -99,6 +103,8 @@ class PacingSolution:
     constraint: dict[str, Any] = field(default_factory=dict)
     insights: Insights | None = None
     speed_limits: dict[str, Any] = field(default_factory=dict)
+    finish_band_s: tuple[float, float] | None = None
+    finish_uncertainty: dict[str, Any] = field(default_factory=dict)
 
     def km_splits(self) -> list[KmSplit]:
         """The plan at every whole kilometre after its start, and at the finish.
@@ -155,6 +161,14 @@ class PacingSolution:
             **({"constraint": dict(self.constraint)} if self.constraint else {}),
             **({"insights": self.insights.to_dict()} if self.insights is not None else {}),
             **({"speed_limits": dict(self.speed_limits)} if self.speed_limits else {}),
+            **(
+                {
+                    "finish_band_s": list(self.finish_band_s),
+                    "finish_uncertainty": dict(self.finish_uncertainty),
+                }
+                if self.finish_band_s is not None
+                else {}
+            ),
         }
 
     @classmethod
@@ -201,6 +215,12 @@ class PacingSolution:
                 else None
             ),
             speed_limits=dict(document.get("speed_limits") or {}),
+            finish_band_s=(
+                (float(document["finish_band_s"][0]), float(document["finish_band_s"][1]))
+                if document.get("finish_band_s")
+                else None
+            ),
+            finish_uncertainty=dict(document.get("finish_uncertainty") or {}),
         )
 
 

@@ -92,6 +92,14 @@ from pacinglab.solver.dp import (
     forward_rk4,
 )
 from pacinglab.solver.result import PacingSolution
+from pacinglab.solver.uncertainty import (
+    PHYSIOLOGY_PARAMETERS,
+    RIDER_PARAMETERS,
+    PathCosts,
+    Uncertainties,
+    band_of,
+    sensitivities,
+)
 from pacinglab.solver.warmup import ensure_kernels_compiled
 from pacinglab.text import clock_text
 
@@ -417,6 +425,7 @@ def solve(
     insights: bool = False,
     speed_limits: SpeedLimits | None = None,
     time_without_limits: bool = False,
+    uncertainties: Uncertainties | None = None,
 ) -> PacingSolution:
     """The minimum-time pacing plan over `course` (Eq. 11-12) by dynamic programming.
 
@@ -446,6 +455,10 @@ def solve(
     (corners and braking into them) that the DP's transitions and the replay keep by braking,
     and a spin-out speed above which the power adds no propulsion; the solution's
     `speed_limits` records the caps along the steps and where they bind.
+    `uncertainties` (`pacinglab.solver.uncertainty`): the solution also carries its
+    `finish_band_s`, the finish ± 1σ propagated from these standard deviations at first order
+    with the sensitivities read from this solve's cost-to-go (none on the paper's grid, nor for
+    a plan held to an average power or a target time, whose finish is held by the bound).
     `time_without_limits` (with `speed_limits`): also the finish without them
     (`speed_limits.time_without_s`). The problem is solved without the limits first; when that
     plan keeps every cap (`keeps_speed_limits`) it is the plan with them too (the limited
@@ -460,6 +473,7 @@ def solve(
         max_avg_power_w=max_avg_power_w,
         target_time_s=target_time_s, progress=progress, insights=insights,
         speed_limits=speed_limits, time_without_limits=time_without_limits,
+        uncertainties=uncertainties,
     )[0]  # fmt: skip
 
 
@@ -486,6 +500,7 @@ def solve_with_warm_start(
     insights: bool = False,
     speed_limits: SpeedLimits | None = None,
     time_without_limits: bool = False,
+    uncertainties: Uncertainties | None = None,
 ) -> tuple[PacingSolution, WarmStart]:
     """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
     when given, and the `WarmStart` of this solution for the next one."""
@@ -531,6 +546,8 @@ def solve_with_warm_start(
         )
     if insights:
         solution = replace(solution, insights=_insights(problem, plan))
+    if uncertainties is not None:
+        solution = _with_finish_band(solution, problem, plan, uncertainties, w0_j is None)
     report(1.0)
     low, spacing = plan.grid_bands
     return solution, WarmStart(plan.path.speed_mps.copy(), low.copy(), spacing.copy())
@@ -1156,6 +1173,59 @@ def _insights(problem: _Problem, plan: _Plan) -> Any:
         path.power_w, path.speed_mps, path.w_j, _pieces(prepared), problem.bike, problem.athlete,
         Numerics(problem.grid.max_substep_m, STALL_SPEED_MPS, plan.work_weight_s_per_j),
     )  # fmt: skip
+
+
+def _with_finish_band(
+    solution: PacingSolution,
+    problem: _Problem,
+    plan: _Plan,
+    uncertainties: Uncertainties,
+    full_tank_start: bool,
+) -> PacingSolution:
+    """The solution with its `finish_band_s` (`pacinglab.solver.uncertainty`), or a note saying
+    why it has none."""
+    if problem.grid.scheme == "paper":
+        note = "no finish band on the paper's grid: its cost-to-go has steps, not slopes to read"
+        return replace(solution, notes=(*solution.notes, note))
+    if plan.work_weight_s_per_j > 0.0:
+        note = (
+            "no finish band: the plan is held to an average power or a target time, which holds "
+            "its finish; the band is that of the fastest plan"
+        )
+        return replace(solution, notes=(*solution.notes, note))
+    path, bands, prepared = plan.path, plan.bands, problem.prepared
+
+    def pieces_of(rider: Rider) -> CoursePieces:
+        changed = prepare(problem.course, rider, problem.conditions, problem.grid.step_m,
+                          problem.from_distance_m, problem.speed_limits)  # fmt: skip
+        return _pieces(replace(changed, extra_power_w=prepared.extra_power_w))
+
+    costs = PathCosts(
+        cost_s=plan.cost,
+        v_low_mps=np.ascontiguousarray(bands.v_low_mps, dtype=np.float64),
+        v_spacing_mps=np.ascontiguousarray(bands.v_spacing_mps, dtype=np.float64),
+        w_spacing_j=problem.w_spacing_j,
+        power_w=path.power_w,
+        speed_mps=path.speed_mps,
+        w_j=path.w_j,
+        numerics=Numerics(
+            problem.grid.max_substep_m,
+            STALL_SPEED_MPS,
+            plan.work_weight_s_per_j,
+            prepared.spin_out_mps,
+        ),
+        physiology=problem.athlete,
+        rider=problem.rider,
+        rider_numbers_of=rider_numbers,
+        pieces_of=pieces_of,
+        full_tank_start=full_tank_start,
+    )
+    values = {name: float(getattr(problem.athlete, name)) for name in PHYSIOLOGY_PARAMETERS}
+    values.update({name: float(getattr(problem.rider, name)) for name in RIDER_PARAMETERS})
+    band = band_of(solution.total_time_s, values, sensitivities(costs), uncertainties)
+    return replace(
+        solution, finish_band_s=(band.low_s, band.high_s), finish_uncertainty=band.to_dict()
+    )
 
 
 BINDING_FRACTION = 1e-3

@@ -28,7 +28,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from pacinglab.athlete import ATHLETE_NUMBERS, parse_athlete
+from pacinglab.athlete import MODEL_NUMBERS, parse_athlete
 from pacinglab.errors import InputError
 from pacinglab.solver.request import SolveRequest
 
@@ -38,7 +38,7 @@ if TYPE_CHECKING:
 HEADWIND = "headwind_mps"
 
 WHAT_IF_KEYS: tuple[str, ...] = (
-    *(key for key in ATHLETE_NUMBERS if key != "p_get_w"),
+    *(key for key in MODEL_NUMBERS if key != "p_get_w"),
     HEADWIND,
 )
 """The keys a what-if can change: every number of the athlete file the solver uses (not

@@ -11,6 +11,11 @@ from pacinglab.db.job_rows import CancellableJobStatus
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
+from pacinglab.solver.uncertainty import (
+    DEFAULT_CDA_SD_PCT,
+    DEFAULT_CRR_SD_PCT,
+    DEFAULT_MASS_SD_KG,
+)
 from pacinglab.solves.exports import PLAN_FORMATS
 
 
@@ -100,6 +105,22 @@ class SolveOptions(BaseModel):
         None,
         "the speed at the top gear and cadence, m/s: pedalling adds no propulsion above it "
         "(null: off)",
+    )
+    cda_sd_pct: float = _ranged(
+        "cda_sd_pct",
+        DEFAULT_CDA_SD_PCT,
+        "the uncertainty of the drag area on the day, % of CdA (one standard deviation), for "
+        "the solution's finish_band_s",
+    )
+    mass_sd_kg: float = _ranged(
+        "mass_sd_kg",
+        DEFAULT_MASS_SD_KG,
+        "the uncertainty of rider and bike mass on the day, kg (one standard deviation)",
+    )
+    crr_sd_pct: float = _ranged(
+        "crr_sd_pct",
+        DEFAULT_CRR_SD_PCT,
+        "the uncertainty of the rolling resistance, % of Crr (one standard deviation)",
     )
 
 

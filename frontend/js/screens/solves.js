@@ -75,7 +75,7 @@ export async function solvePage({ user, id }) {
     h(
       "dl",
       { class: "facts" },
-      fact("Finish time", h("span", { class: "number finish-time" }, duration(result.total_time_s))),
+      fact("Finish time", finishFacts(result)),
       fact("W' left at the finish", quantity(result.w_j[result.w_j.length - 1] / 1000, "kJ", 1)),
       fact("Preset", result.preset),
       fact("Solved", when(solve.finished_at)),
@@ -89,6 +89,22 @@ export async function solvePage({ user, id }) {
     isCoach ? deleteControl(solve) : null,
   );
   await drawAnalysis(analysis, solve, course, "", rideChoice);
+}
+
+// The finish, its band at ±1σ (the calibration's standard errors and the rider's stated
+// uncertainties) and, for a re-plan, which clock it is on.
+function finishFacts(result) {
+  const start = result.start || {};
+  const band = result.finish_band_s;
+  const replan = start.distance_m > 0;
+  const elapsed = start.elapsed_s || 0;
+  return [
+    h("span", { class: "number finish-time" }, duration(result.total_time_s)),
+    band ? h("span", { class: "number finish-band", title: "±1σ from the calibration's standard errors and the rider's stated uncertainties" }, ` (${duration(band[0])}–${duration(band[1])})`) : null,
+    replan
+      ? h("span", { class: "finish-clock" }, ` from km ${number(start.distance_m / 1000, 1)}` + (elapsed > 0 ? `; ${duration(elapsed + result.total_time_s)} from the course start` : ""))
+      : null,
+  ];
 }
 
 // The plan in each of the solve's formats; those that draw the route (`needs_positions`) only
