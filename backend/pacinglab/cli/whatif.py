@@ -35,6 +35,7 @@ def _cmd_whatif(args: argparse.Namespace) -> int:
             f"{clock_text(row.total_time_s):>9} {row.delta_s:>+11.1f}"
         )
     print_lines(table.worth_lines(base_values(request)))
+    print_lines(table.notes(), "note: ")
     return EXIT_OK
 
 

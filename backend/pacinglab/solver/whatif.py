@@ -132,6 +132,7 @@ class WhatIfTable:
     rows: tuple[WhatIfRow, ...]
     base_solve_s: float
     table_s: float
+    resolution_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -139,7 +140,41 @@ class WhatIfTable:
             "rows": [row.to_dict() for row in self.rows],
             "base_solve_s": self.base_solve_s,
             "table_s": self.table_s,
+            "resolution_s": self.resolution_s,
+            "notes": self.notes(),
         }
+
+    def notes(self) -> list[str]:
+        """A note for each pair of opposite changes (`cp_w=-2%`, `cp_w=+2%`) whose differences
+        are lopsided beyond the solve's resolution (`resolution_s`): |Δ₊ + Δ₋| above it, where a
+        smooth finish time would give Δ₊ ≈ −Δ₋ for small steps."""
+        notes = []
+        by_change = {(row.parameter, parse_change(f"{row.parameter}={row.change}")): row
+                     for row in self.rows}  # fmt: skip
+        for (parameter, change), row in by_change.items():
+            if change.amount <= 0:
+                continue
+            opposite = next(
+                (
+                    other
+                    for (name, c), other in by_change.items()
+                    if name == parameter and c.relative == change.relative
+                    and c.amount == -change.amount
+                ),
+                None,
+            )  # fmt: skip
+            if opposite is None or self.resolution_s <= 0.0:
+                continue
+            lopsided_s = abs(row.delta_s + opposite.delta_s)
+            if lopsided_s > self.resolution_s:
+                notes.append(
+                    f"{parameter}={opposite.change} and {parameter}={row.change} are lopsided "
+                    f"({opposite.delta_s:+.1f} s, {row.delta_s:+.1f} s: {lopsided_s:.1f} s apart "
+                    f"from mirror images) beyond the solve's resolution of "
+                    f"{self.resolution_s:.1f} s (|dp_time_s − total_time_s| + 0.2 % of the "
+                    "finish); read them as a range, not a slope, or ask for the fine preset"
+                )
+        return notes
 
     def worth_lines(self, base_values: dict[str, float]) -> list[str]:
         """What one step of each parameter (`WORTH_STEPS`) is worth, in the direction that
@@ -260,6 +295,20 @@ def what_if(
         rows=tuple(rows),
         base_solve_s=base_solve_s,
         table_s=time.perf_counter() - started,
+        resolution_s=resolution_s(base),
+    )
+
+
+RESOLUTION_FRACTION = 0.002
+"""The `default` preset's stated accuracy, a fraction of the finish (docs/solver.md)."""
+
+
+def resolution_s(solution: Any) -> float:
+    """The resolution of a solve's finish, s: |dp_time_s − total_time_s| (the DP's own estimate
+    against the accurate replay) + 0.2 % of the finish. Two solves closer than this are the
+    same to the DP."""
+    return abs(solution.dp_time_s - solution.total_time_s) + RESOLUTION_FRACTION * abs(
+        solution.total_time_s
     )
 
 

@@ -35,6 +35,15 @@ class WhatIfResult(BaseModel):
     )
     base_solve_s: float = Field(description="Wall time of the base solve, s.")
     table_s: float = Field(description="Wall time of the whole table, s.")
+    resolution_s: float = Field(
+        default=0.0,
+        description="The base solve's resolution, s: |dp_time_s − total_time_s| + 0.2 % of the "
+        "finish; differences smaller than this are the DP's grid, not the change.",
+    )
+    notes: list[str] = Field(
+        default_factory=list,
+        description="Pairs of opposite changes lopsided beyond the resolution, in words.",
+    )
 
 
 class WhatIfRead(BaseModel):
