@@ -12,7 +12,7 @@ from typing import Any
 from sqlalchemy import Select, select
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import ATHLETE_NUMBERS, STANDARD_ERRORS, AthleteProfile, parse_athlete
+from pacinglab.athlete import MODEL_NUMBERS, STANDARD_ERRORS, AthleteProfile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
@@ -193,7 +193,7 @@ def _record(
     user: User | None,
     lab_test_id: int | None = None,
 ) -> None:
-    for key in ATHLETE_NUMBERS:
+    for key in MODEL_NUMBERS:  # the standard errors beside them are not history of their own
         if key in values:
             db_session.add(
                 ParameterChange(
