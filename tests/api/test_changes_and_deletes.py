@@ -98,3 +98,32 @@ def test_a_course_is_renamed_and_deleted_once_no_solve_uses_it(client, runtime: 
     assert client.delete(url, headers=headers).status_code == 204
     assert client.get(url, headers=headers).status_code == 404
     assert client.get(f"{API}/courses", headers=headers).json()["total"] == 0
+
+
+def test_a_deleted_solves_page_never_shows_another_solve(recorded_client) -> None:
+    """Solve 3 deleted, the next solve is 4, and a bookmarked /solves/3 stays gone (404)
+    instead of showing the new solve, whoever's it is; the same for an athlete."""
+    client, _queue = recorded_client
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    headers = coach.headers
+    athlete_id = new_athlete(client, headers)
+    course_id = client.post(
+        f"{API}/courses", files={"file": ("c.csv", course_csv())}, headers=headers
+    ).json()["id"]
+
+    def ask(preset: str) -> int:
+        options = {"preset": preset}
+        body = {"athlete_id": athlete_id, "course_id": course_id, "options": options}
+        answer = client.post(f"{API}/solves", json=body, headers=headers)
+        assert answer.status_code == 202, answer.text
+        return answer.json()["id"]
+
+    assert [ask("paper"), ask("default"), ask("fine")] == [1, 2, 3]
+    assert client.delete(f"{API}/solves/3?remove=true", headers=headers).status_code == 204
+    assert ask("fine") == 4
+    assert client.get(f"{API}/solves/3", headers=headers).status_code == 404
+
+    other = new_athlete(client, headers)
+    assert client.delete(f"{API}/athletes/{other}", headers=headers).status_code == 204
+    assert new_athlete(client, headers) == other + 1
+    assert client.get(f"{API}/athletes/{other}", headers=headers).status_code == 404

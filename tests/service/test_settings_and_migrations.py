@@ -162,3 +162,137 @@ def test_0002_keeps_the_courses_of_0001_and_lets_a_solve_be_cancelled(settings: 
     with pytest.raises(IntegrityError), engine.begin() as connection:
         connection.execute(text("UPDATE solves SET status = 'stopped' WHERE id = 1"))
     engine.dispose()
+
+
+STAMP = "2026-12-01 00:00:00+00:00"
+ROWS_0007 = {
+    "users": "INSERT INTO users (email, password_hash, role, created_at) "
+    "VALUES ('u' || :n || '@example.org', 'x', 'coach', :t)",
+    "api_tokens": "INSERT INTO api_tokens (user_id, name, token_hash, created_at, revoked) "
+    "VALUES (1, 'ci', 'token' || :n, :t, false)",
+    "browser_sessions": "INSERT INTO browser_sessions "
+    "(user_id, id_hash, csrf_token, created_at, expires_at) VALUES (1, 's' || :n, 'c', :t, :t)",
+    "athletes": "INSERT INTO athletes (coach_id, name, profile, created_at, updated_at) "
+    "VALUES (1, 'a' || :n, '{}', :t, :t)",
+    "courses": "INSERT INTO courses (owner_id, name, filename, blob_sha256, length_m, "
+    "climbing_m, summary, profile, created_at) "
+    "VALUES (1, 'c' || :n, 'c.csv', 'ab', 1000, 10, '{}', '{}', :t)",
+    "lab_tests": "INSERT INTO lab_tests (athlete_id, kind, filename, blob_sha256, status, "
+    "warnings, created_at) VALUES (1, '3mt', 't' || :n, 'ab', 'done', '[]', :t)",
+    "athlete_parameter_history": "INSERT INTO athlete_parameter_history "
+    "(athlete_id, key, value, source, lab_test_id, created_at) "
+    "VALUES (1, 'cp_w', :n, 'lab_test', 1, :t)",
+    "athlete_invitations": "INSERT INTO athlete_invitations "
+    "(athlete_id, email, token_hash, created_at, expires_at) "
+    "VALUES (1, 'a@example.org', 'i' || :n, :t, :t)",
+    "solves": "INSERT INTO solves (athlete_id, course_id, options, athlete_profile, progress, "
+    "status, created_at) VALUES (1, 1, '{}', '{}', 0, 'queued', :t)",
+    "whatif_runs": "INSERT INTO whatif_runs (athlete_id, course_id, options, vary, "
+    "athlete_profile, progress, rows_done, rows_total, status, created_at) "
+    "VALUES (1, 1, '{}', '[]', '{}', 0, 0, 1, 'queued', :t)",
+}
+"""A row of each table with an integer id, as schema 0007 has it (no id given: the database
+gives it), in an order that makes each row's parents first: users 1, athletes 1, courses 1 and
+lab test 1 are the parents of the others."""
+
+
+def _add_row(connection, table: str, n: int) -> int:
+    """Add a row to `table` (values made distinct by `n`); its id."""
+    connection.execute(text(ROWS_0007[table]), {"n": str(n), "t": STAMP})
+    return connection.execute(text(f"SELECT max(id) FROM {table}")).scalar_one()
+
+
+def _schema_of(connection, table: str) -> dict:
+    """What a table is, as reflected: columns, foreign keys, indexes, unique and check
+    constraints (the primary key is `id` throughout)."""
+    inspector = inspect(connection)
+    return {
+        "columns": [
+            (c["name"], str(c["type"]), c["nullable"], c["default"])
+            for c in inspector.get_columns(table)
+        ],
+        "foreign_keys": sorted(
+            (
+                fk["name"],
+                tuple(fk["constrained_columns"]),
+                fk["referred_table"],
+                tuple(fk["referred_columns"]),
+                fk["options"].get("ondelete"),
+            )
+            for fk in inspector.get_foreign_keys(table)
+        ),
+        "indexes": sorted(
+            (ix["name"], tuple(ix["column_names"]), bool(ix["unique"]))
+            for ix in inspector.get_indexes(table)
+        ),
+        "unique": sorted(
+            (uq["name"], tuple(uq["column_names"]))
+            for uq in inspector.get_unique_constraints(table)
+        ),
+        "checks": sorted(
+            (ck["name"], ck["sqltext"]) for ck in inspector.get_check_constraints(table)
+        ),
+        "primary_key": inspector.get_pk_constraint(table)["constrained_columns"],
+    }
+
+
+def test_0008_keeps_every_row_and_never_gives_an_id_again(settings: Settings) -> None:
+    """A database of schema 0007 with rows 1, 2 and 3 in every table with an integer id,
+    upgraded: every row, column, index, constraint and foreign key is there as before; the next
+    row of each table is 4, and once 4 is deleted the next is 5 (on SQLite the upgrade seeds
+    `sqlite_sequence` with the largest id, 3). The foreign keys still act on the rebuilt
+    tables: deleting lab test 1 clears it in the history (ON DELETE SET NULL), deleting user 1
+    deletes their athletes and courses (ON DELETE CASCADE). The downgrade keeps the rows and
+    gives back the tables of 0007."""
+    upgrade_database(settings, revision="0007_whatif_runs")
+    engine = make_engine(settings.url)
+    with engine.begin() as connection:
+        connection.execute(
+            text("INSERT INTO blobs (sha256, size_bytes, created_at) VALUES ('ab', 1, :t)"),
+            {"t": STAMP},
+        )
+        for table in ROWS_0007:
+            assert [_add_row(connection, table, n) for n in (1, 2, 3)] == [1, 2, 3]
+    with engine.connect() as connection:
+        rows = {
+            table: connection.execute(text(f"SELECT * FROM {table} ORDER BY id")).all()
+            for table in ROWS_0007
+        }
+        schemas = {table: _schema_of(connection, table) for table in ROWS_0007}
+    engine.dispose()
+
+    upgrade_database(settings)
+    engine = make_engine(settings.url)
+    with engine.begin() as connection:
+        for table in ROWS_0007:
+            kept = connection.execute(text(f"SELECT * FROM {table} ORDER BY id")).all()
+            assert kept == rows[table], table
+            assert _schema_of(connection, table) == schemas[table], table
+        if connection.dialect.name == "sqlite":
+            assert connection.exec_driver_sql("PRAGMA foreign_key_check").all() == []
+    with engine.begin() as connection:
+        for table in ROWS_0007:
+            assert _add_row(connection, table, 4) == 4, table
+            connection.execute(text(f"DELETE FROM {table} WHERE id = 4"))
+            assert _add_row(connection, table, 5) == 5, table
+    with engine.begin() as connection:
+        connection.execute(text("DELETE FROM lab_tests WHERE id = 1"))
+        cleared = text("SELECT count(*) FROM athlete_parameter_history WHERE lab_test_id IS NULL")
+        assert connection.execute(cleared).scalar_one() == 4
+        connection.execute(text("DELETE FROM users WHERE id = 1"))
+        assert connection.execute(text("SELECT count(*) FROM athletes")).scalar_one() == 0
+        assert connection.execute(text("SELECT count(*) FROM courses")).scalar_one() == 0
+        rows = {
+            table: connection.execute(text(f"SELECT * FROM {table} ORDER BY id")).all()
+            for table in ROWS_0007
+        }
+    engine.dispose()
+
+    command.downgrade(alembic_config(settings.url), "0007_whatif_runs")
+    engine = make_engine(settings.url)
+    with engine.connect() as connection:
+        for table in ROWS_0007:
+            kept = connection.execute(text(f"SELECT * FROM {table} ORDER BY id")).all()
+            assert kept == rows[table], table
+            assert _schema_of(connection, table) == schemas[table], table
+    engine.dispose()

@@ -16,7 +16,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base, UtcDateTime, utc_now
+from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base, UtcDateTime, utc_now
 
 PARAMETER_SOURCES = ("manual", "lab_test")
 
@@ -28,6 +28,7 @@ class Athlete(Base):
     """
 
     __tablename__ = "athletes"
+    __table_args__ = IDS_NEVER_GIVEN_AGAIN
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     coach_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"), index=True)
@@ -44,7 +45,10 @@ class ParameterChange(Base):
     """One value given to one profile key: by hand, or from a lab test (`lab_test_id`)."""
 
     __tablename__ = "athlete_parameter_history"
-    __table_args__ = (CheckConstraint("source IN ('manual', 'lab_test')", name="source"),)
+    __table_args__ = (
+        CheckConstraint("source IN ('manual', 'lab_test')", name="source"),
+        IDS_NEVER_GIVEN_AGAIN,
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     athlete_id: Mapped[int] = mapped_column(
@@ -64,6 +68,7 @@ class AthleteInvitation(Base):
     or until it is used (`accepted_at`)."""
 
     __tablename__ = "athlete_invitations"
+    __table_args__ = IDS_NEVER_GIVEN_AGAIN
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     athlete_id: Mapped[int] = mapped_column(

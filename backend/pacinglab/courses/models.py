@@ -8,7 +8,7 @@ from typing import Any
 from sqlalchemy import JSON, Float, ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base, UtcDateTime, utc_now
+from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base, UtcDateTime, utc_now
 
 
 class Course(Base):
@@ -23,6 +23,7 @@ class Course(Base):
     """
 
     __tablename__ = "courses"
+    __table_args__ = IDS_NEVER_GIVEN_AGAIN
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     owner_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"), index=True)

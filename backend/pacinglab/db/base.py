@@ -21,6 +21,12 @@ NAMING_CONVENTION = {
 }
 
 
+IDS_NEVER_GIVEN_AGAIN = {"sqlite_autoincrement": True}
+"""The table arguments of a model with an integer id: on SQLite, a new row's id is larger than
+any the table ever had (`AUTOINCREMENT`), never a deleted row's (migration
+`0008_ids_never_reused`); PostgreSQL's sequences never go back of themselves."""
+
+
 class Base(DeclarativeBase):
     """Base class of the ORM models."""
 

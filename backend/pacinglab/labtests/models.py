@@ -7,7 +7,7 @@ from datetime import datetime
 from sqlalchemy import JSON, CheckConstraint, ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base, UtcDateTime
+from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base, UtcDateTime
 from pacinglab.db.job_rows import JobRow, job_status_check
 
 LAB_TEST_KINDS = ("3mt", "interval", "ride")
@@ -25,6 +25,7 @@ class LabTest(JobRow, Base):
     __table_args__ = (
         CheckConstraint("kind IN ('3mt', 'interval', 'ride')", name="kind"),
         job_status_check(),
+        IDS_NEVER_GIVEN_AGAIN,
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)

@@ -7,7 +7,7 @@ from typing import Any
 from sqlalchemy import JSON, CheckConstraint, Float, ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base
+from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base
 from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, JobRow, job_status_check
 
 
@@ -28,6 +28,7 @@ class Solve(JobRow, Base):
     __table_args__ = (
         job_status_check(CANCELLABLE_JOB_STATUSES),
         CheckConstraint("progress >= 0 AND progress <= 1", name="progress"),
+        IDS_NEVER_GIVEN_AGAIN,
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)

@@ -7,7 +7,7 @@ from datetime import datetime
 from sqlalchemy import Boolean, CheckConstraint, ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
-from pacinglab.db.base import Base, UtcDateTime, utc_now
+from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base, UtcDateTime, utc_now
 
 ROLES = ("coach", "athlete")
 
@@ -16,7 +16,10 @@ class User(Base):
     """A person who signs in. `email` is stored in lower case, so it is unique ignoring case."""
 
     __tablename__ = "users"
-    __table_args__ = (CheckConstraint("role IN ('coach', 'athlete')", name="role"),)
+    __table_args__ = (
+        CheckConstraint("role IN ('coach', 'athlete')", name="role"),
+        IDS_NEVER_GIVEN_AGAIN,
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     email: Mapped[str] = mapped_column(String(320), unique=True)
@@ -36,6 +39,7 @@ class ApiToken(Base):
     """An API token. Only the SHA-256 of the token is kept; the token is shown once."""
 
     __tablename__ = "api_tokens"
+    __table_args__ = IDS_NEVER_GIVEN_AGAIN
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     user_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"), index=True)
@@ -55,6 +59,7 @@ class BrowserSession(Base):
     the row ends the session: sign-out, a password change, signing out everywhere."""
 
     __tablename__ = "browser_sessions"
+    __table_args__ = IDS_NEVER_GIVEN_AGAIN
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     user_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"), index=True)

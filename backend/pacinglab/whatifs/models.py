@@ -7,7 +7,7 @@ from typing import Any
 from sqlalchemy import JSON, CheckConstraint, Float, ForeignKey, Integer
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base
+from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base
 from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, JobRow, job_status_check
 
 
@@ -27,6 +27,7 @@ class WhatIfRun(JobRow, Base):
         job_status_check(CANCELLABLE_JOB_STATUSES),
         CheckConstraint("progress >= 0 AND progress <= 1", name="progress"),
         CheckConstraint("rows_done >= 0 AND rows_done <= rows_total", name="rows_done"),
+        IDS_NEVER_GIVEN_AGAIN,
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
