@@ -58,9 +58,9 @@ OLD_PREFIX = "_0008_old_"
 
 
 def upgrade() -> None:
-    connection = op.get_bind()
-    if connection.dialect.name != "sqlite":
+    if op.get_context().dialect.name != "sqlite":
         return
+    connection = _connection()
     _rebuild(connection, autoincrement=True)
     for table in TABLES:
         connection.execute(sa.text("DELETE FROM sqlite_sequence WHERE name = :t"), {"t": table})
@@ -74,10 +74,20 @@ def upgrade() -> None:
 
 
 def downgrade() -> None:
-    connection = op.get_bind()
-    if connection.dialect.name != "sqlite":
+    if op.get_context().dialect.name != "sqlite":
         return
-    _rebuild(connection, autoincrement=False)
+    _rebuild(_connection(), autoincrement=False)
+
+
+def _connection() -> sa.Connection:
+    """The database's connection; a refusal where SQL is only written (`--sql`): the rebuild
+    reads the tables it copies."""
+    if op.get_context().as_sql:
+        raise RuntimeError(
+            "0008_ids_never_reused rebuilds SQLite's tables from what it reads in them, so it "
+            "cannot be written as SQL; run it on the database: pacinglab db upgrade"
+        )
+    return op.get_bind()
 
 
 def _rebuild(connection: sa.Connection, *, autoincrement: bool) -> None:
