@@ -17,8 +17,9 @@ at the new names, from old table to old table), the new tables are made under th
 filled parents first, and the old ones dropped children first, when nothing refers to them.
 
 A later migration that copies one of these tables on SQLite (`batch_alter_table`) passes
-`table_kwargs={"sqlite_autoincrement": True}` to keep this, and must not drop a table other
-tables refer to, for the reason above.
+`table_kwargs={"sqlite_autoincrement": True}` to keep this, carries the table's
+`sqlite_sequence` over (the copy knows only the largest id left in it), and must not drop a
+table other tables refer to, for the reason above (`0009_default_values` does all three).
 
 The downgrade rebuilds the tables without `AUTOINCREMENT` (the same way): SQLite then gives
 deleted ids again, as before this revision.

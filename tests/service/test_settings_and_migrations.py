@@ -261,7 +261,7 @@ def test_0008_keeps_every_row_and_never_gives_an_id_again(settings: Settings) ->
         schemas = {table: _schema_of(connection, table) for table in ROWS_0007}
     engine.dispose()
 
-    upgrade_database(settings)
+    upgrade_database(settings, revision="0008_ids_never_reused")
     engine = make_engine(settings.url)
     with engine.begin() as connection:
         for table in ROWS_0007:
@@ -295,4 +295,80 @@ def test_0008_keeps_every_row_and_never_gives_an_id_again(settings: Settings) ->
             kept = connection.execute(text(f"SELECT * FROM {table} ORDER BY id")).all()
             assert kept == rows[table], table
             assert _schema_of(connection, table) == schemas[table], table
+    engine.dispose()
+
+
+HISTORY_0008 = [
+    (1, "cp_w", 300.0, "manual", None),
+    (1, "cda_m2", 0.25, "manual", None),
+    (1, "mass_kg", 70.0, "manual", None),
+    (1, "crr", 0.004, "manual", None),
+    (1, "p_get_w", None, "manual", None),
+    (1, "cda_m2", 0.32, "manual", None),
+    (1, "cp_w", 310.0, "lab_test", 1),
+    (2, "mass_kg", 70.0, "manual", None),
+]
+"""History entries as adding athletes 1 and 2 recorded them before 0009 (every number by hand):
+athlete 1 given cp_w 300 W and CdA 0.25 m², rider mass and Crr their defaults (70 kg, 0.004)
+and no P_GET; later CdA 0.32 m² by hand and CP from lab test 1."""
+
+
+def test_0009_marks_the_values_an_athlete_was_added_without_as_defaults(
+    settings: Settings,
+) -> None:
+    """Upgraded, the first entries whose value is the default (mass, Crr) and the one without a
+    value (P_GET) say `default`; the values given (CP, CdA 0.25), the later CdA by hand (it
+    may have been typed) and the lab test's stay. The copy of the table keeps the largest id it
+    gave: entry 8, deleted with athlete 2, is not given again."""
+    upgrade_database(settings, revision="0008_ids_never_reused")
+    engine = make_engine(settings.url)
+    with engine.begin() as connection:
+        connection.execute(
+            text("INSERT INTO blobs (sha256, size_bytes, created_at) VALUES ('ab', 1, :t)"),
+            {"t": STAMP},
+        )
+        for table in ("users", "athletes", "athletes", "lab_tests"):
+            _add_row(connection, table, 1)
+        for athlete_id, key, value, source, lab_test_id in HISTORY_0008:
+            connection.execute(
+                text(
+                    'INSERT INTO athlete_parameter_history (athlete_id, "key", value, source, '
+                    "lab_test_id, created_at) VALUES (:a, :k, :v, :s, :l, :t)"
+                ),
+                {"a": athlete_id, "k": key, "v": value, "s": source, "l": lab_test_id, "t": STAMP},
+            )
+        connection.execute(text("DELETE FROM athletes WHERE id = 2"))
+    engine.dispose()
+
+    upgrade_database(settings)
+    engine = make_engine(settings.url)
+    entries = text('SELECT id, "key", source FROM athlete_parameter_history ORDER BY id')
+    with engine.begin() as connection:
+        assert connection.execute(entries).all() == [
+            (1, "cp_w", "manual"),
+            (2, "cda_m2", "manual"),
+            (3, "mass_kg", "default"),
+            (4, "crr", "default"),
+            (5, "p_get_w", "default"),
+            (6, "cda_m2", "manual"),
+            (7, "cp_w", "lab_test"),
+        ]
+        connection.execute(
+            text(
+                'INSERT INTO athlete_parameter_history (athlete_id, "key", value, source, '
+                "created_at) VALUES (1, 'crr', 0.004, 'default', :t)"
+            ),
+            {"t": STAMP},
+        )
+        newest = text("SELECT max(id) FROM athlete_parameter_history")
+        assert connection.execute(newest).scalar_one() == 9
+    with pytest.raises(IntegrityError), engine.begin() as connection:
+        connection.execute(text("UPDATE athlete_parameter_history SET source = 'guessed'"))
+    engine.dispose()
+
+    command.downgrade(alembic_config(settings.url), "0008_ids_never_reused")
+    engine = make_engine(settings.url)
+    with engine.connect() as connection:
+        sources = text("SELECT DISTINCT source FROM athlete_parameter_history ORDER BY source")
+        assert connection.execute(sources).scalars().all() == ["lab_test", "manual"]
     engine.dispose()

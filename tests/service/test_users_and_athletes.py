@@ -81,7 +81,10 @@ def test_athlete_profile_is_validated_and_history_recorded(
     assert athlete.profile["cp_w"] == 242.0 and athlete.profile["mass_kg"] == 70.0
     history = athletes_service.history(db_session=db_session, user=coach, athlete_id=athlete.id)
     assert {entry.key for entry in history.items} >= set(SUBJECT_14)
-    assert {entry.source for entry in history.items} == {"manual"}
+    # the numbers given are by hand; those left out (mass, CdA, ...) took their default
+    sources = {entry.key: entry.source for entry in history.items}
+    assert {key for key, source in sources.items() if source == "manual"} == set(SUBJECT_14)
+    assert sources["mass_kg"] == sources["cda_m2"] == "default"
 
     athletes_service.update_profile(
         db_session=db_session, user=coach, athlete_id=athlete.id, changes={"cda_m2": 0.25}

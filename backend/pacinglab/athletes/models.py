@@ -18,7 +18,10 @@ from sqlalchemy.orm import Mapped, mapped_column
 
 from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base, UtcDateTime, utc_now
 
-PARAMETER_SOURCES = ("manual", "lab_test")
+PARAMETER_SOURCES = ("manual", "lab_test", "default")
+"""Where a profile value came from: typed in (`manual`), a lab test's fit (`lab_test`), or
+never given, the profile's default (`default`: the athlete was added without it, or it was
+emptied to go back to the default)."""
 
 
 class Athlete(Base):
@@ -42,11 +45,12 @@ class Athlete(Base):
 
 
 class ParameterChange(Base):
-    """One value given to one profile key: by hand, or from a lab test (`lab_test_id`)."""
+    """One value one profile key took: by hand, from a lab test (`lab_test_id`), or the
+    default, where none was given (`PARAMETER_SOURCES`)."""
 
     __tablename__ = "athlete_parameter_history"
     __table_args__ = (
-        CheckConstraint("source IN ('manual', 'lab_test')", name="source"),
+        CheckConstraint("source IN ('manual', 'lab_test', 'default')", name="source"),
         IDS_NEVER_GIVEN_AGAIN,
     )
 

@@ -7,6 +7,7 @@ an action the user's role does not allow on an athlete they can see is `Forbidde
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from typing import Any
 
 from sqlalchemy import Select, select
@@ -82,7 +83,8 @@ def create(
     name: str,
     profile: dict[str, Any],
 ) -> Athlete:
-    """A new athlete of coach `user`, with a validated profile and its first history entries.
+    """A new athlete of coach `user`, with a validated profile and its first history entries:
+    a number given is `manual`, one left out takes its default (or none) as `default`.
 
     Raises Forbidden for a non-coach, InputError naming the first bad profile field. The
     athlete's own account comes by invitation (`pacinglab.athletes.invitations`).
@@ -100,7 +102,10 @@ def create(
     athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
     db_session.add(athlete)
     db_session.flush()
-    _record(db_session, athlete, validated.model_dump(), source="manual", user=user)
+    not_given = {key for key in ATHLETE_NUMBERS if profile.get(key) is None}
+    _record(
+        db_session, athlete, validated.model_dump(), source="manual", user=user, defaults=not_given
+    )
     return athlete
 
 
@@ -123,7 +128,8 @@ def set_parameters(
     lab_test_id: int | None = None,
 ) -> Athlete:
     """Merge `values` into the athlete's profile after validating the result, and add a
-    history entry per changed number (source `lab_test` when `lab_test_id` is given)."""
+    history entry per changed number (source `lab_test` when `lab_test_id` is given, and
+    `default` for a number emptied, None, which goes back to its default)."""
     merged = {**athlete.profile, **values}
     if values.get("name"):
         athlete.name = str(values["name"]).strip()
@@ -139,7 +145,16 @@ def set_parameters(
     changed = {k: v for k, v in validated.items() if athlete.profile.get(k) != v}
     athlete.profile = validated
     source = "manual" if lab_test_id is None else "lab_test"
-    _record(db_session, athlete, changed, source=source, user=user, lab_test_id=lab_test_id)
+    emptied = {key for key, value in values.items() if value is None}
+    _record(
+        db_session,
+        athlete,
+        changed,
+        source=source,
+        user=user,
+        lab_test_id=lab_test_id,
+        defaults=emptied,
+    )
     db_session.flush()
     return athlete
 
@@ -187,16 +202,20 @@ def _record(
     source: str,
     user: User | None,
     lab_test_id: int | None = None,
+    defaults: Collection[str] = (),
 ) -> None:
+    """A history entry per number of `values`, from `source`; those of `defaults` were not
+    given and are the profile's default (source `default`, no lab test)."""
     for key in ATHLETE_NUMBERS:
         if key in values:
+            default = key in defaults
             db_session.add(
                 ParameterChange(
                     athlete_id=athlete.id,
                     key=key,
                     value=values[key],
-                    source=source,
-                    lab_test_id=lab_test_id,
+                    source="default" if default else source,
+                    lab_test_id=None if default else lab_test_id,
                     created_by_id=user.id if user is not None else None,
                 )
             )

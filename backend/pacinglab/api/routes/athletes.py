@@ -122,7 +122,9 @@ def read_history(
     page: PageDep,
     key: Annotated[str | None, Query(description="Only this profile key, e.g. cp_w.")] = None,
 ) -> Page[ParameterChangeRead]:
-    """Every value each profile number has had, newest first: by hand or from a lab test."""
+    """Every value each profile number has had, newest first, and where it came from
+    (`source`): `manual` typed in, `lab_test` a lab test's fit (`lab_test_id`), `default`
+    never given (the profile's default, or none)."""
     rows = athletes_service.history(
         db_session=db_session,
         user=user,
