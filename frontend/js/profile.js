@@ -20,9 +20,12 @@ export const PROFILE_KEYS = [
   { key: "crr", label: "Rolling resistance (Crr)", unit: "", digits: 4 },
 ];
 
+// Where a profile value came from (the history's `source`): typed in, a lab test's fit, or
+// never given (the profile's default).
 export const SOURCE_TEXT = {
   manual: "entered by hand",
   lab_test: "lab test",
+  default: "default",
 };
 
 export function labelOf(key) {

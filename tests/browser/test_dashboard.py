@@ -135,6 +135,11 @@ def test_the_athlete_page_shows_the_profile_and_saves_an_edit(coach_page, site: 
     assert "7,841 J" in profile.locator("tr", has_text="AWC").inner_text()
     assert "0.0441 1/s" in profile.locator("tr", has_text="alpha").first.inner_text()
     assert "entered by hand" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
+    # The seed gives no bike mass, CdA or Crr: each shows the profile's default
+    # (backend/pacinglab/athlete.py: 8 kg, 0.32 m², 0.004) and says it is the default.
+    for label, shown in (("Bike mass", "8.0 kg"), ("CdA", "0.320 m²"), ("Crr", "0.0040")):
+        row = profile.locator("tr", has_text=label).inner_text()
+        assert shown in row and "default" in row and "by hand" not in row, row
     # The seed gives no gas-exchange threshold: a value never set says so, not "by hand".
     p_get_row = profile.locator("tr", has_text="P_GET").inner_text()
     assert "not set" in p_get_row and "by hand" not in p_get_row

@@ -57,10 +57,12 @@ function profileTable(profile, history) {
     PROFILE_KEYS.map(({ key, label, unit, digits }) => {
       const change = latest.get(key);
       const unset = profile[key] === null || profile[key] === undefined;
+      // A default was never given: no one and no date to name.
+      const given = change && change.source !== "default";
       return [
         label,
         quantity(profile[key], unit, digits),
-        unset ? "not set" : change ? origin(change) : "the default",
+        unset ? "not set" : given ? origin(change) : SOURCE_TEXT.default,
       ];
     }),
   );
