@@ -135,6 +135,11 @@ def test_the_athlete_page_shows_the_profile_and_saves_an_edit(coach_page, site: 
     assert "7,841 J" in profile.locator("tr", has_text="AWC").inner_text()
     assert "0.0441 1/s" in profile.locator("tr", has_text="alpha").first.inner_text()
     assert "entered by hand" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
+    # The seed gives no bike mass, CdA or Crr: each shows the profile's default
+    # (backend/pacinglab/athlete.py: 8 kg, 0.32 m², 0.004) and says it is the default.
+    for label, shown in (("Bike mass", "8.0 kg"), ("CdA", "0.320 m²"), ("Crr", "0.0040")):
+        row = profile.locator("tr", has_text=label).inner_text()
+        assert shown in row and "default" in row and "by hand" not in row, row
     # The seed gives no gas-exchange threshold: a value never set says so, not "by hand".
     p_get_row = profile.locator("tr", has_text="P_GET").inner_text()
     assert "not set" in p_get_row and "by hand" not in p_get_row
@@ -371,6 +376,9 @@ def test_a_done_solve_draws_its_charts_strategies_and_km_table(coach_page, site:
     solve = _solve(site)
     minutes, seconds = divmod(round(solve["result"]["total_time_s"]), 60)
     assert finish.inner_text() == f"{minutes}:{seconds:02d}"
+    low, high = (divmod(round(x), 60) for x in solve["result"]["finish_band_s"])
+    band = page.locator(".finish-band").inner_text()
+    assert band.strip() == f"({low[0]}:{low[1]:02d}–{high[0]}:{high[1]:02d})"
     page.locator(".chart-stack .main-svg").first.wait_for(timeout=60_000)
     traces = page.evaluate(
         "document.querySelector('.chart-stack').data.map(t => [t.yaxis, t.name, t.x.length])"

@@ -16,9 +16,12 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import Mapped, mapped_column
 
-from pacinglab.db.base import Base, UtcDateTime, utc_now
+from pacinglab.db.base import IDS_NEVER_GIVEN_AGAIN, Base, UtcDateTime, utc_now
 
-PARAMETER_SOURCES = ("manual", "lab_test")
+PARAMETER_SOURCES = ("manual", "lab_test", "default")
+"""Where a profile value came from: typed in (`manual`), a lab test's fit (`lab_test`), or
+never given, the profile's default (`default`: the athlete was added without it, or it was
+emptied to go back to the default)."""
 
 
 class Athlete(Base):
@@ -28,6 +31,7 @@ class Athlete(Base):
     """
 
     __tablename__ = "athletes"
+    __table_args__ = IDS_NEVER_GIVEN_AGAIN
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     coach_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"), index=True)
@@ -41,10 +45,14 @@ class Athlete(Base):
 
 
 class ParameterChange(Base):
-    """One value given to one profile key: by hand, or from a lab test (`lab_test_id`)."""
+    """One value one profile key took: by hand, from a lab test (`lab_test_id`), or the
+    default, where none was given (`PARAMETER_SOURCES`)."""
 
     __tablename__ = "athlete_parameter_history"
-    __table_args__ = (CheckConstraint("source IN ('manual', 'lab_test')", name="source"),)
+    __table_args__ = (
+        CheckConstraint("source IN ('manual', 'lab_test', 'default')", name="source"),
+        IDS_NEVER_GIVEN_AGAIN,
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     athlete_id: Mapped[int] = mapped_column(
@@ -64,6 +72,7 @@ class AthleteInvitation(Base):
     or until it is used (`accepted_at`)."""
 
     __tablename__ = "athlete_invitations"
+    __table_args__ = IDS_NEVER_GIVEN_AGAIN
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     athlete_id: Mapped[int] = mapped_column(
