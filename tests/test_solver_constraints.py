@@ -247,10 +247,10 @@ def test_a_target_just_above_the_fastest_time_is_met_and_one_just_below_refused(
         assert plan.total_time_s == pytest.approx(fastest_s, rel=FASTEST_AGREEMENT)
         assert plan.constraint["fastest_time_s"] == plan.total_time_s
         assert plan.constraint["work_j"] == pytest.approx(work_j(fastest), rel=FASTEST_AGREEMENT)
-    # 2 s above: a plan with less work that finishes within it
+    # 2 s above: a plan with less work that finishes within it, to the target's own tolerance
     target_s = fastest_s + 2.0
     plan = solve(course, RIDER, SUB_14, target_time_s=target_s)
-    assert target_s - tolerance_s <= plan.total_time_s <= target_s
+    assert target_s - max(TARGET_TIME_TOLERANCE_S, 1e-3 * target_s) <= plan.total_time_s <= target_s
     assert plan.constraint["work_j"] < work_j(fastest)
     assert plan.constraint["fastest_time_s"] == pytest.approx(fastest_s, rel=FASTEST_AGREEMENT)
     # twice the tolerance below: refused, naming the fastest time the bound's solve finds

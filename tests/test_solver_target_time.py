@@ -14,9 +14,16 @@ import pytest
 from pacinglab.athlete import AthleteProfile, physiology_of, rider_of
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
+from pacinglab.physics.dynamics import STILL_AIR
 from pacinglab.physics.parameters import GRAVITY_M_S2
 from pacinglab.physics.simulate import constant_power_plan, simulate
-from pacinglab.solver.solve import AVERAGE_POWER_TOLERANCE_W, solve
+from pacinglab.solver import solve as solve_module
+from pacinglab.solver.solve import (
+    AVERAGE_POWER_TOLERANCE_W,
+    TARGET_TIME_TOLERANCE_FRACTION,
+    TARGET_TIME_TOLERANCE_S,
+    solve,
+)
 
 from conftest import TABLE_II
 
@@ -31,6 +38,11 @@ FLAT_M = 10_000.0
 DP_ACCURACY = 2e-3
 
 
+def target_tolerance_s(target_s: float) -> float:
+    """How early a plan for a target may finish: max(0.5 s, 0.1 % of T), the DP's accuracy."""
+    return max(TARGET_TIME_TOLERANCE_S, TARGET_TIME_TOLERANCE_FRACTION * target_s)
+
+
 @pytest.fixture(scope="module")
 def flat() -> Course:
     """10 km at 100 m, a point every 100 m."""
@@ -41,6 +53,19 @@ def flat() -> Course:
 @pytest.fixture(scope="module")
 def fastest(flat):
     return solve(flat, RIDER, SUB_14)
+
+
+@pytest.fixture(scope="module")
+def plan_for(flat):
+    """plan_for(T): the solve for target T on the flat, solved once for the module's tests."""
+    plans = {}
+
+    def plan(target_s: float):
+        if target_s not in plans:
+            plans[target_s] = solve(flat, RIDER, SUB_14, target_time_s=target_s)
+        return plans[target_s]
+
+    return plan
 
 
 def steady_power_w(speed_mps: float) -> float:
@@ -71,16 +96,21 @@ def constant_power_for_time_w(course: Course, time_s: float) -> float:
 
 
 @pytest.mark.parametrize("target_s", [1000.0, 1020.0, 1040.0])
-def test_a_target_on_the_flat_is_met_at_the_constant_power_it_takes(flat, fastest, target_s):
+def test_a_target_on_the_flat_is_met_at_the_constant_power_it_takes(
+    flat, fastest, plan_for, target_s
+):
     # The least work that covers 10 km in T on the flat lies between two answers one can write
     # down. Below: riding v = 10 km / T steadily from the gun, P = (½ρCdA·v² + Crr·m·g)·v
     # (the drag work ∫½ρCdA·v² ds at a given time is least at a constant speed, by Jensen's
     # inequality; the start at 1 m/s only adds to it): 226.6, 214.7 and 203.7 W for 1000,
     # 1020 and 1040 s. Above: one constant power that finishes at T from the rolling start
     # (the simulator's), 232.2, 219.9 and 208.6 W, a plan the optimum can only beat (to within
-    # the DP's accuracy). The finish lies within the DP's 0.2 % before T, never after it
-    plan = solve(flat, RIDER, SUB_14, target_time_s=target_s)
-    assert target_s * (1.0 - DP_ACCURACY) <= plan.total_time_s <= target_s
+    # the DP's accuracy). The finish lies within the target's tolerance before T (0.1 %),
+    # never after it; where no multiplier's plan does, the plan mixes two and says so
+    plan = plan_for(target_s)
+    assert target_s - target_tolerance_s(target_s) <= plan.total_time_s <= target_s
+    if plan.constraint["method"] == "mixture":
+        assert any("mixes two plans of the DP" in note for note in plan.notes), plan.notes
     average_w = plan.constraint["average_power_w"]
     analytic_w = steady_power_w(FLAT_M / target_s)
     assert analytic_w <= average_w <= constant_power_for_time_w(flat, target_s) * (1 + DP_ACCURACY)
@@ -88,6 +118,49 @@ def test_a_target_on_the_flat_is_met_at_the_constant_power_it_takes(flat, fastes
     # less work than the fastest plan, which spends its W' (243.4 kJ)
     fastest_work_j = float(np.sum(fastest.power_w * np.diff(fastest.time_s)))
     assert plan.constraint["work_j"] < fastest_work_j
+
+
+@pytest.fixture(scope="module")
+def multipliers_plans(flat):
+    """(finish, work) of the plan of each multiplier μ = 1/(2x) for x from 165 to 235 W, each
+    swept on the whole band: the plans a search for a target of 1000-1040 s chooses among."""
+    problem = solve_module._problem(flat, RIDER, SUB_14, STILL_AIR, "default", None, None, None,
+                                    None, 1.0, None, 0.0, None)  # fmt: skip
+    plans = [solve_module._plan(problem, 0.5 / x, None) for x in np.geomspace(165.0, 235.0, 9)]
+    return [(plan.total_time_s, plan.work_j) for plan in plans if plan.replay.finished]
+
+
+@pytest.mark.parametrize("target_s", [1000.0, 1020.0, 1040.0])
+def test_no_multipliers_plan_that_finishes_by_the_target_has_less_work(
+    plan_for, multipliers_plans, target_s
+):
+    # Every plan of a multiplier is a plan a rider can ride: the least-work plan for T has no
+    # more work than any of them that finishes by T (to within the DP's 0.1 %). The finish of
+    # the plan of μ jumps on the grid here (x = 190 W finishes in 1006 s, 195 W in 1026 s), so
+    # the plan of one μ may finish seconds early, with more work than needed
+    plan = plan_for(target_s)
+    in_time_j = [work_j for time_s, work_j in multipliers_plans if time_s <= target_s]
+    assert in_time_j, multipliers_plans
+    assert plan.constraint["work_j"] <= min(in_time_j) * (1.0 + 1e-3)
+
+
+def test_a_target_with_a_reserve_is_met_keeping_the_reserve(flat):
+    # a plan that mixes two plans' powers keeps the W' reserve each of them keeps
+    plan = solve(flat, RIDER, SUB_14, target_time_s=1020.0, reserve_j=3000.0)
+    assert 1020.0 - target_tolerance_s(1020.0) <= plan.total_time_s <= 1020.0
+    assert plan.constraint["reserve_left_j"] >= 3000.0
+
+
+@pytest.mark.parametrize("cap_w", [245.0, 248.0])
+def test_a_cap_just_below_the_fastest_plans_average_is_ridden_at_the_cap(flat, fastest, cap_w):
+    # The fastest plan averages 250.5 W, spending its W' above CP (242 W). A cap a few watts
+    # below it binds: the plan averages at the cap (to within 1 W), finishing between the
+    # fastest plan and one constant power at the cap from the rolling start (where the average
+    # of the plan of μ hardly moves as μ grows, the search must still step far enough)
+    plan = solve(flat, RIDER, SUB_14, max_avg_power_w=cap_w)
+    assert cap_w - AVERAGE_POWER_TOLERANCE_W <= plan.constraint["average_power_w"] <= cap_w
+    constant_s = constant_power_time_s(flat, cap_w)
+    assert fastest.total_time_s < plan.total_time_s <= constant_s * (1.0 + DP_ACCURACY)
 
 
 @pytest.mark.parametrize("cap_w", [200.0, 215.0, 230.0])

@@ -22,8 +22,13 @@ The JSON document, which the pacing-plan exports read:
       "constraint": {"reserve_j", "max_avg_power_w", "target_time_s": the bounds asked for (null:
                      none), "reserve_left_j", "average_power_w", "work_j", "finish_time_s": what
                      the plan achieves, "fastest_time_s": the time of the fastest plan (μ = 0),
-                     "work_weight_s_per_j": the multiplier μ found, "sweeps": DP sweeps taken,
-                     "coarse_sweeps": those of the search's coarse grid, about 1/15 each}
+                     "work_weight_s_per_j": the multiplier μ found, "method": "fastest" (the
+                     bound is slack), "multiplier" (the plan of μ) or "mixture" (two plans of
+                     the DP mixed where the finish of the plan of μ jumps past the bound; then
+                     "mixture": {"share", "work_weights_s_per_j", "finish_times_s",
+                     "average_powers_w" of both, "work_weight_s_per_j": the segment's |Δt/ΔW|}),
+                     "sweeps": DP sweeps taken, "coarse_sweeps": those of the search's coarse
+                     grid, about 1/15 each}
       "speed_limits": {"lateral_accel_mps2", "braking_mps2", "spin_out_mps" (null: off),
                      "curvature_window_m", "time_s": the finish with the limits,
                      "time_without_s": the finish of the same request without them (null when

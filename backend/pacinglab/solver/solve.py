@@ -988,9 +988,10 @@ def _search_multiplier(
     already near it: the coarse plan's speeds at this grid's edges for the first (on
     `COARSE_PATH_SPEED_NODES`), the last plan's for the others (`SEARCH_SPEED_NODES`). Until the
     bound is bracketed the coarse search steps by a power-law model (`rescaled`,
-    `PRICE_EXPONENT`), then by the secant through its last two plans, and the fine search by
-    the slope of the gap in log x that the coarse search's last two plans measured, each step
-    at least `MIN_PRICE_STEP`; then both by regula falsi (Illinois), all in log x, aiming at
+    `PRICE_EXPONENT`), then by the secant through its last two plans (at most four times the
+    last step; twice it where the same plan came again), and the fine search by the slope of
+    the gap in log x that the coarse search's last two plans measured, each step at least
+    `MIN_PRICE_STEP`; then both by regula falsi (Illinois), all in log x, aiming at
     the middle of the window, until the bracket is narrower than `MIN_PRICE_BRACKET`. Without
     a coarse answer (the `paper` scheme) the fine search starts at `start_w` on the whole band,
     as the coarse one does.
@@ -1097,7 +1098,8 @@ def _mixture(
         if plan.replay is None or not plan.replay.finished:
             break
         raw = gap(plan)
-        if raw <= 0.0 and (mixed is None or objective(plan) < objective(mixed)):
+        kept_reserve = _keeps_reserve(problem, plan)
+        if raw <= 0.0 and kept_reserve and (mixed is None or objective(plan) < objective(mixed)):
             mixed = plan
         if -tolerance <= raw <= 0.0:
             break
@@ -1114,6 +1116,16 @@ def _mixture(
     if mixed is None or objective(mixed) >= objective(best):
         return best
     return mixed
+
+
+def _keeps_reserve(problem: _Problem, plan: _Plan) -> bool:
+    """True when the plan's replay ends with at least the finish reserve asked for (always
+    without one): a mixture's W' at the finish is not held by the DP's terminal cost, as each
+    plan's is (`_terminal_cost`), since W' balance (Eq. 10) is not linear in the power."""
+    if problem.reserve_node == 0:
+        return True
+    reserve_j = problem.reserve_node * problem.w_spacing_j - FINISH_RESERVE_MARGIN_J
+    return bool(_at_edges(plan.replay, problem.prepared.edges_m)[1][-1] >= reserve_j)
 
 
 def _mixed(problem: _Problem, a: _Plan, b: _Plan, share: float) -> _Plan:
@@ -1295,12 +1307,14 @@ def _search_on(
                 # for a secant through two of them
                 step = -value / slope
                 model = seen[-1][0] + math.copysign(min(abs(step), MAX_SLOPE_STEP), step)
-            elif len(seen) >= 2 and seen[-1][1] != seen[-2][1]:
+            elif len(seen) >= 2 and seen[-1][0] != seen[-2][0]:
                 (x_0, g_0), (x_1, g_1) = seen[-2], seen[-1]
-                secant = x_1 - g_1 * (x_1 - x_0) / (g_1 - g_0)
-                step = secant - x_1
-                # at least the model's step in its direction, at most four times the last
-                if (model - x_1) * step > 0.0 and abs(step) < 4.0 * abs(x_1 - x_0):
+                # the secant's step; on a plateau of the gap (the same plan again) twice the last
+                step = -g_1 * (x_1 - x_0) / (g_1 - g_0) if g_1 != g_0 else 2.0 * (x_1 - x_0)
+                # at least the model's step in its direction, at most four times the last (a
+                # longer secant step, where the gap hardly moves, is cut to that, not dropped)
+                if (model - x_1) * step > 0.0:
+                    step = math.copysign(min(abs(step), 4.0 * abs(x_1 - x_0)), step)
                     model = x_1 + (step if abs(step) > abs(model - x_1) else model - x_1)
             step = model - seen[-1][0]
             if abs(step) < MIN_PRICE_STEP:
@@ -1398,7 +1412,7 @@ def _with_finish_band(
     if problem.grid.scheme == "paper":
         note = "no finish band on the paper's grid: its cost-to-go has steps, not slopes to read"
         return replace(solution, notes=(*solution.notes, note))
-    if plan.work_weight_s_per_j > 0.0:
+    if plan.work_weight_s_per_j > 0.0 or plan.mixture is not None:
         note = (
             "no finish band: the plan is held to an average power or a target time, which holds "
             "its finish; the band is that of the fastest plan"
