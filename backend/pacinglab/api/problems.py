@@ -47,6 +47,7 @@ from pacinglab.api.body_errors import (
 )
 from pacinglab.api.head import requested_method
 from pacinglab.errors import FieldError, InputError, UploadTooLarge
+from pacinglab.request_body import UNKNOWN_KEY
 from pacinglab.services_errors import (
     AuthenticationFailed,
     Conflict,
@@ -184,9 +185,11 @@ def _issue(error: dict[str, Any]) -> dict[str, Any]:
 
 
 def _validation_detail(issues: list[dict[str, Any]]) -> str:
+    """The first issue in words, an unknown key before any other: a misspelt key also makes
+    the key it stands for missing, and the unknown key's words name both."""
     if not issues:
         return "the request is invalid"
-    first = issues[0]
+    first = next((issue for issue in issues if issue["type"] == UNKNOWN_KEY), issues[0])
     where = ".".join(str(part) for part in first["loc"]) or "request"
     more = f" (and {len(issues) - 1} more)" if len(issues) > 1 else ""
     return f"{where}: {first['msg']}{more}"

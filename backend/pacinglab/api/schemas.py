@@ -8,6 +8,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.api.params import RowId
+from pacinglab.request_body import RequestBody
 from pacinglab.solver.whatif import DEFAULT_CHANGES, WHAT_IF_KEYS
 from pacinglab.solves.schemas import SolveOptions, SolveSummary
 
@@ -27,7 +28,7 @@ class ApiIndex(BaseModel):
     openapi: str
 
 
-class SolveCreate(BaseModel):
+class SolveCreate(RequestBody):
     """A solve of one athlete on one course."""
 
     athlete_id: RowId
@@ -35,14 +36,14 @@ class SolveCreate(BaseModel):
     options: SolveOptions = Field(default_factory=SolveOptions)
 
 
-class SolvePair(BaseModel):
+class SolvePair(RequestBody):
     """One (athlete, course) pair of a batch."""
 
     athlete_id: RowId
     course_id: RowId
 
 
-class SolveBatchCreate(BaseModel):
+class SolveBatchCreate(RequestBody):
     """Solves of several (athlete, course) pairs with the same options."""
 
     pairs: list[SolvePair] = Field(min_length=1)
@@ -63,10 +64,8 @@ _KEYS = ", ".join(WHAT_IF_KEYS)
 _DEFAULTS = ", ".join(DEFAULT_CHANGES)
 
 
-class WhatIfChange(BaseModel):
+class WhatIfChange(RequestBody):
     """One change as an object: `{"parameter": "cda_m2", "change": "-2%"}` is `cda_m2=-2%`."""
-
-    model_config = ConfigDict(extra="forbid")
 
     parameter: str = Field(description=f"An athlete-file key or headwind_mps: {_KEYS}.")
     change: str = Field(
@@ -78,11 +77,9 @@ class WhatIfChange(BaseModel):
         return f"{self.parameter}={self.change}"
 
 
-class WhatIfCreate(BaseModel):
+class WhatIfCreate(RequestBody):
     """A what-if table of one athlete on one course: the base solve, with `options` as for
     `POST /solves`, and one solve per change."""
-
-    model_config = ConfigDict(extra="forbid")
 
     athlete_id: RowId
     course_id: RowId

@@ -7,8 +7,10 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from pacinglab.request_body import RequestBody
 
-class AthleteCreate(BaseModel):
+
+class AthleteCreate(RequestBody):
     """A new athlete: a name and the athlete-file keys (validated by `parse_athlete`). The
     athlete's own account comes by invitation: `POST /athletes/{id}/invitations`."""
 
@@ -26,11 +28,9 @@ class AthleteCreate(BaseModel):
         return data
 
 
-class AthleteProfileChanges(BaseModel):
+class AthleteProfileChanges(RequestBody):
     """Profile keys to change (athlete.json keys); `null` clears an optional one. Keys left
     out keep their value; an unknown key is refused by name."""
-
-    model_config = ConfigDict(extra="allow")
 
     name: str | None = None
     cp_w: float | None = None

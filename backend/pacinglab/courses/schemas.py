@@ -7,6 +7,8 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from pacinglab.request_body import RequestBody
+
 
 class CourseRead(BaseModel):
     """A course without its profile arrays (see `CourseDetailRead`)."""
@@ -30,18 +32,14 @@ class CourseRead(BaseModel):
     created_at: datetime
 
 
-class CourseChanges(BaseModel):
+class CourseChanges(RequestBody):
     """A course's new name."""
-
-    model_config = ConfigDict(extra="forbid")
 
     name: str = Field(min_length=1, max_length=200, examples=["Monaco - Nice, 2024"])
 
 
-class CourseVersionCreate(BaseModel):
+class CourseVersionCreate(RequestBody):
     """A new version of a course: its original file cleaned with another smoothing."""
-
-    model_config = ConfigDict(extra="forbid")
 
     smoothing_m: float = Field(
         description="Gaussian σ of the elevation smoothing, 0–500 m; 0 takes the file's "

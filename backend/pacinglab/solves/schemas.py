@@ -11,6 +11,7 @@ from pacinglab.db.job_rows import CancellableJobStatus
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
+from pacinglab.request_body import RequestBody
 from pacinglab.solves.exports import PLAN_FORMATS
 
 
@@ -25,7 +26,7 @@ def _ranged(name: str, default: Any, description: str) -> Any:
     )
 
 
-class SolveOptions(BaseModel):
+class SolveOptions(RequestBody):
     """What to solve besides the athlete and the course: the options of
     `pacinglab.solver.request.SolveRequest`, with the names of `pacinglab solve`'s flags.
 
@@ -39,8 +40,6 @@ class SolveOptions(BaseModel):
     corner limits off. Every value is checked when the solve is asked for: a bad one is
     answered 422, never a failed job.
     """
-
-    model_config = ConfigDict(extra="forbid")
 
     temperature_c: float | None = _ranged(
         "temperature_c", None, "air temperature, °C: air density from it and the course's altitude"

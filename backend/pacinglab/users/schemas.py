@@ -7,10 +7,12 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from pacinglab.request_body import RequestBody
+
 Role = Literal["coach", "athlete"]
 
 
-class UserCreate(BaseModel):
+class UserCreate(RequestBody):
     """A new account."""
 
     email: str = Field(min_length=3, max_length=320)
@@ -50,18 +52,16 @@ class ApiTokenCreated(ApiTokenRead):
     token: str
 
 
-class LoginRequest(BaseModel):
+class LoginRequest(RequestBody):
     """Email and password of an account."""
 
     email: str = Field(min_length=3, max_length=320, examples=["coach@example.org"])
     password: str = Field(min_length=1, max_length=1024)
 
 
-class PasswordChange(BaseModel):
+class PasswordChange(RequestBody):
     """The current password, and the new one (at least 10 characters, not one character
     repeated, not one of the most commonly used passwords)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     current_password: str = Field(max_length=1024)
     new_password: str = Field(max_length=1024)
@@ -81,7 +81,7 @@ class LoginResponse(BaseModel):
     csrf_token: str
 
 
-class TokenCreate(BaseModel):
+class TokenCreate(RequestBody):
     """A name for a new API token, to recognise it in the list later, and optionally how many
     days it works (left out: until it is revoked)."""
 
@@ -89,10 +89,8 @@ class TokenCreate(BaseModel):
     expires_in_days: int | None = Field(default=None, ge=1, le=3650, examples=[90])
 
 
-class InvitationCreate(BaseModel):
+class InvitationCreate(RequestBody):
     """The email the athlete will sign in with."""
-
-    model_config = ConfigDict(extra="forbid")
 
     email: str = Field(min_length=3, max_length=320, examples=["rider@example.org"])
 
@@ -107,10 +105,8 @@ class InvitationCreated(BaseModel):
     email: str
 
 
-class InvitationAccept(BaseModel):
+class InvitationAccept(RequestBody):
     """The token of an invitation link (its last path segment) and the password to set."""
-
-    model_config = ConfigDict(extra="forbid")
 
     token: str = Field(min_length=1, max_length=200)
     password: str = Field(max_length=1024)
