@@ -167,3 +167,71 @@ def test_a_recorded_solve_refuses_another_course(course, profile) -> None:
     steeper = Course(course.distance_m, 2.0 * course.elevation_m)
     with pytest.raises(InputError, match="the course is not the one solved"):
         SolveRequest.from_provenance(steeper, provenance)
+
+
+METRES_PER_DEGREE = 111_319.490793  # of latitude, and of longitude on the equator
+
+
+@pytest.fixture
+def bent_course(course) -> Course:
+    """The same 2 km with positions on the equator: 1 km east, then a right-angle bend north."""
+    along_m = course.distance_m
+    east_m, north_m = np.minimum(along_m, 1_000.0), np.maximum(along_m - 1_000.0, 0.0)
+    return dataclasses.replace(
+        course,
+        latitude_deg=north_m / METRES_PER_DEGREE,
+        longitude_deg=east_m / METRES_PER_DEGREE,
+        heading_deg=np.where(along_m[1:] <= 1_000.0, 90.0, 0.0),
+    )
+
+
+def test_only_the_options_given_are_given(course, profile) -> None:
+    # None is "not given" (the default), except lateral_accel_mps2, whose None turns it off
+    request = request_of(course, profile, wind_speed_mps=2.0, v0_mps=None, lateral_accel_mps2=None)
+    assert request.given_options == {"wind_speed_mps", "lateral_accel_mps2"}
+    assert request_of(course, profile).given_options == frozenset()
+
+
+def test_an_option_with_no_effect_here_says_so(course, bent_course, profile) -> None:
+    # subject 14's power limit (Eq. 5) is at most CP + alpha·AWC = 242 + 0.0441·7841 = 588 W
+    cases = [
+        # (course, options, the start of each note, in order)
+        (course, {"lateral_accel_mps2": 4.0}, ["lateral_accel_mps2 = 4 m/s² has no effect: the "
+                                               "course has no positions"]),
+        (course, {"trainer_resistance_n": 20.0}, ["trainer_resistance_n = 20 N has no effect "
+                                                  "without trainer = true"]),
+        (course, {"wind_from_deg": 90.0}, ["wind_from_deg = 90° has no effect: wind_speed_mps "
+                                           "is 0"]),
+        (bent_course, {"trainer": True, "wind_speed_mps": 3.0, "wind_from_deg": 0.0,
+                       "temperature_c": 30.0},
+         ["wind_speed_mps = 3 m/s has no effect on a trainer",
+          "wind_from_deg = 0 ° has no effect on a trainer",
+          "temperature_c = 30 °C has no effect on a trainer"]),
+        (course, {"max_power_w": 600.0}, ["max_power_w = 600 W has no effect: the athlete's "
+                                          "power limit (Eq. 5, CP + alpha·AWC) is at most 588 W"]),
+    ]  # fmt: skip
+    for on, options, starts in cases:
+        notes = request_of(on, profile, **options).validate().ineffective_option_notes()
+        assert len(notes) == len(starts), (options, notes)
+        for note, start in zip(notes, starts, strict=True):
+            assert note.startswith(start), (options, note)
+
+
+def test_options_that_change_the_problem_give_no_note(course, bent_course, profile) -> None:
+    effective = [
+        (course, {}),  # nothing given
+        (course, {"lateral_accel_mps2": None}),  # off on a course without corners: as asked
+        (bent_course, {"lateral_accel_mps2": 4.0}),  # the bend is capped
+        (course, {"trainer": True, "trainer_resistance_n": 20.0, "wind_speed_mps": 0.0}),
+        (course, {"wind_speed_mps": 3.0, "wind_from_deg": 90.0}),  # the solver's own note
+        (bent_course, {"wind_speed_mps": 3.0, "wind_from_deg": 90.0, "temperature_c": 30.0}),
+        (course, {"max_power_w": 500.0}),  # below 588 W: it binds at a full tank
+        (course, {"from_distance_m": 500.0, "elapsed_s": 60.0}),
+    ]
+    for on, options in effective:
+        assert request_of(on, profile, **options).validate().ineffective_option_notes() == (), (
+            options
+        )
+    # without an alpha there is no Eq. (5) limit, so any cap binds
+    unlimited = parse_athlete({**TABLE_II[14], "alpha_per_s": None})
+    assert request_of(course, unlimited, max_power_w=2_000.0).ineffective_option_notes() == ()

@@ -102,6 +102,7 @@ class SolveRequest:
     lateral_accel_mps2: float | None = DEFAULT_LATERAL_ACCEL_MPS2
     spin_out_mps: float | None = None
     course_id: int | None = None
+    given_options: frozenset[str] = frozenset()
 
     @classmethod
     def from_options(
@@ -114,7 +115,8 @@ class SolveRequest:
     ) -> SolveRequest:
         """The request of `options` (keys of `OPTION_NAMES`; a None value means not given,
         the default, except for `NONE_MEANS_OFF`: off). FieldError for an unknown key, with the
-        closest known one."""
+        closest known one. The keys given with a value are the request's `given_options`
+        (`ineffective_option_notes` speaks of those only)."""
         given = dict(options or {})
         for key in given:
             if key not in OPTION_NAMES:
@@ -127,7 +129,13 @@ class SolveRequest:
         values = {
             key: value for key, value in given.items() if value is not None or key in NONE_MEANS_OFF
         }
-        return cls(course=course, athlete=athlete, course_id=course_id, **values)
+        return cls(
+            course=course,
+            athlete=athlete,
+            course_id=course_id,
+            given_options=frozenset(values),
+            **values,
+        )
 
     @classmethod
     def from_provenance(cls, course: Course, provenance: Mapping[str, Any]) -> SolveRequest:
@@ -300,6 +308,68 @@ class SolveRequest:
         and the braking pass over every point), however many solves and replays ask."""
         return speed_limits(self.course, self.lateral_accel_mps2, self.spin_out_mps)
 
+    def ineffective_option_notes(self) -> tuple[str, ...]:
+        """A note for each option given (`given_options`) that changes nothing on this course
+        with these other options, saying why:
+
+        * `lateral_accel_mps2` on a course without positions: no corners to cap the speed at
+          (`speed_limits` has no corner caps);
+        * `wind_speed_mps` (above 0), `wind_from_deg` and `temperature_c` on a trainer: there
+          is no air drag (Eq. 9 without its drag term), and the air density only enters it;
+        * `wind_from_deg` with no wind (`wind_speed_mps` 0): nothing blows from there;
+        * `trainer_resistance_n` without `trainer`: it replaces the drag on a trainer only;
+        * `max_power_w` at or above CP + alpha·AWC: the power limit of Eq. (5) never reaches
+          it (w ≤ AWC), so the cap never binds.
+
+        A wind on a course without headings is the solver's own note (the wind is left out).
+        """
+        given = self.given_options
+        notes = []
+        lateral = self.lateral_accel_mps2
+        if "lateral_accel_mps2" in given and lateral is not None and not self._has_corners():
+            notes.append(
+                f"lateral_accel_mps2 = {lateral:g} m/s² has no effect: the course has no "
+                "positions (latitude and longitude), so no corners cap the speed; a GPX, "
+                "TCX, FIT or GeoJSON course has them"
+            )
+        if self.trainer:
+            on_trainer = {
+                "wind_speed_mps": (self.wind_speed_mps, "m/s"),
+                "wind_from_deg": (self.wind_from_deg, "°"),
+                "temperature_c": (self.temperature_c, "°C"),
+            }
+            for name, (value, unit) in on_trainer.items():
+                if name in given and not (name == "wind_speed_mps" and value == 0):
+                    notes.append(
+                        f"{name} = {value:g} {unit} has no effect on a trainer: there is no air "
+                        "drag there (trainer = true)"
+                    )
+        else:
+            if "trainer_resistance_n" in given:
+                notes.append(
+                    f"trainer_resistance_n = {self.trainer_resistance_n:g} N has no effect "
+                    "without trainer = true: it stands for the drag on a trainer only"
+                )
+            if "wind_from_deg" in given and self.wind_speed_mps == 0:
+                notes.append(
+                    f"wind_from_deg = {self.wind_from_deg:g}° has no effect: wind_speed_mps is "
+                    "0, so no wind blows from there; give a wind speed too"
+                )
+        alpha = self.athlete.alpha_per_s
+        if "max_power_w" in given and self.max_power_w is not None and alpha is not None:
+            highest_w = self.athlete.cp_w + alpha * self.athlete.awc_j
+            if self.max_power_w >= highest_w:
+                notes.append(
+                    f"max_power_w = {self.max_power_w:g} W has no effect: the athlete's power "
+                    f"limit (Eq. 5, CP + alpha·AWC) is at most {highest_w:.0f} W"
+                )
+        return tuple(notes)
+
+    def _has_corners(self) -> bool:
+        """Whether the speed limits have corner caps (positions and a lateral limit)."""
+        limits = self.speed_limits
+        return limits is not None and limits.lateral_accel_mps2 is not None
+
     def grid_overrides(self) -> dict[str, float | int]:
         """The grid options given, which override the preset's."""
         given = {name: getattr(self, name) for name in GRID_OPTIONS}
@@ -348,6 +418,7 @@ class SolveRequest:
         return dataclasses.replace(
             solution,
             start={**solution.start, "elapsed_s": float(self.elapsed_s)},
+            notes=(*solution.notes, *self.ineffective_option_notes()),
             provenance=self.provenance(),
         )
 
@@ -389,10 +460,22 @@ NONE_MEANS_OFF = ("lateral_accel_mps2",)
 OPTION_NAMES: tuple[str, ...] = tuple(
     f.name
     for f in dataclasses.fields(SolveRequest)
-    if f.name not in ("course", "athlete", "course_id")
+    if f.name not in ("course", "athlete", "course_id", "given_options")
 )
 """The solve options, the same names as flags of `pacinglab solve` and keys of the API's
 `options`: temperature_c, wind_speed_mps, … , from_distance_m, elapsed_s."""
+
+
+OPTION_DEFAULTS: dict[str, Any] = {
+    f.name: f.default for f in dataclasses.fields(SolveRequest) if f.name in OPTION_NAMES
+}
+"""Each option's value when it is not given."""
+
+
+def changed_options(options: Mapping[str, Any]) -> dict[str, Any]:
+    """The options of a stored request (every name, with its value) away from their defaults:
+    those the request asked for, for `from_options` to count as given."""
+    return {key: value for key, value in options.items() if value != OPTION_DEFAULTS.get(key)}
 
 
 def course_fingerprint(course: Course) -> str:

@@ -23,7 +23,12 @@ from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, claim_queued, requir
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import Conflict, NotFound
-from pacinglab.solver.request import SOLVER_VERSION, SolveRequest, course_fingerprint
+from pacinglab.solver.request import (
+    SOLVER_VERSION,
+    SolveRequest,
+    changed_options,
+    course_fingerprint,
+)
 from pacinglab.solves.models import Solve
 from pacinglab.solves.schemas import SolveOptions
 from pacinglab.users.models import User
@@ -54,7 +59,7 @@ def request_for(
         return SolveRequest.from_options(
             courses_service.road_course(course),
             profile,
-            validated.model_dump(),
+            validated.model_dump(exclude_unset=True),
             course_id=course.id,
         ).validate()
     except FieldError as error:
@@ -387,12 +392,13 @@ def request_of(*, db_session: Session, solve_id: int) -> SolveRequest:
 def stored_request(*, db_session: Session, row: Any, what: str) -> SolveRequest:
     """The request a stored job row asked for (a solve, a what-if run: its `course_id`,
     `athlete_profile` snapshot and `options`), its course rebuilt from the stored profile;
-    NotFound naming `what` when the course was deleted."""
+    NotFound naming `what` when the course was deleted. The options are stored with every
+    name, so those away from their defaults count as given (`changed_options`)."""
     course_row = db_session.get(Course, row.course_id)
     if course_row is None:
         raise NotFound(f"{what}: its course was deleted")
     profile = parse_athlete(row.athlete_profile, source=f"athlete profile of {what}")
-    return request_for(course=course_row, profile=profile, options=row.options)
+    return request_for(course=course_row, profile=profile, options=changed_options(row.options))
 
 
 def compute(
