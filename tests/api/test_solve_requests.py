@@ -3,7 +3,7 @@ option, whatever the solve job would refuse; nothing is queued."""
 
 from __future__ import annotations
 
-from .api_setup import SUBJECT_14, add_athlete, add_course, make_person
+from .api_setup import SUBJECT_14, add_athlete, add_course, make_person, wait_until
 from .test_problems import assert_problem
 
 API = "/api/v1"
@@ -107,3 +107,83 @@ def test_a_solve_stores_its_options_as_validated(recorded_client) -> None:
                 "insights": False, "lateral_accel_mps2": 4.0, "spin_out_mps": None}  # fmt: skip
     assert answer.json()["options"] == {**options, **defaults}
     assert queue.jobs == [("solve", answer.json()["id"])]
+
+
+def test_a_pairs_own_options_are_merged_over_the_batchs(recorded_client) -> None:
+    client, queue = recorded_client
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
+    pair = {"athlete_id": athlete_id, "course_id": course_id}
+    answer = client.post(
+        f"{API}/solves/batch",
+        json={
+            "pairs": [
+                pair,
+                {**pair, "options": {"preset": "paper", "v0_mps": 0.1}},
+                {**pair, "options": {}},
+            ],
+            "options": {"preset": "fine", "wind_speed_mps": 2.0},
+        },
+        headers=coach.headers,
+    )
+    assert answer.status_code == 202, answer.text
+    stored = [solve["options"] for solve in answer.json()["solves"]]
+    # the batch's options for a pair without its own; the pair's keys win, the rest the batch's
+    assert [(o["preset"], o["wind_speed_mps"], o["v0_mps"]) for o in stored] == [
+        ("fine", 2.0, 1.0),
+        ("paper", 2.0, 0.1),
+        ("fine", 2.0, 1.0),
+    ]
+    assert len(queue.jobs) == 3
+
+
+def test_a_pairs_bad_option_is_named_under_the_pair(recorded_client) -> None:
+    client, queue = recorded_client
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    strong, weak = add_athlete(client, coach), add_athlete(client, coach, awc_j=5_000.0)
+    course_id = add_course(client, coach)
+    pairs = [
+        {"athlete_id": strong, "course_id": course_id, "options": {"w0_j": 6_000.0}},
+        {"athlete_id": weak, "course_id": course_id, "options": {"w0_j": 6_000.0}},
+    ]
+    # 6 kJ is within subject 14's 7841 J, above the second athlete's 5 kJ: pair 1's own option
+    answer = client.post(f"{API}/solves/batch", json={"pairs": pairs}, headers=coach.headers)
+    document = assert_problem(
+        answer,
+        422,
+        f"pairs[1] (athlete {weak} on course {course_id}): w0_j = 6000 J is outside 0–5000 J",
+    )
+    assert document["errors"][0]["loc"] == ["body", "pairs", 1, "options", "w0_j"]
+    # a misspelt key of a pair's options is refused by the schema, under the pair
+    pairs[1]["options"] = {"presett": "paper"}
+    answer = client.post(f"{API}/solves/batch", json={"pairs": pairs}, headers=coach.headers)
+    document = assert_problem(answer, 422, "did you mean preset?")
+    assert document["errors"][0]["loc"] == ["body", "pairs", 1, "options", "presett"]
+    assert queue.jobs == []
+
+
+def test_a_pairs_options_reach_its_solve_and_say_when_they_do_nothing(client, runtime) -> None:
+    coach = make_person(runtime, "coach@example.org")
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
+    pair = {"athlete_id": athlete_id, "course_id": course_id}
+    # the course is a CSV of distance and elevation: no positions, so no corners to cap
+    answer = client.post(
+        f"{API}/solves/batch",
+        json={"pairs": [pair, {**pair, "options": {"preset": "paper", "lateral_accel_mps2": 2.5}}]},
+        headers=coach.headers,
+    )
+    assert answer.status_code == 202, answer.text
+    base, own = (
+        wait_until(client, f"{API}/solves/{solve['id']}", coach.headers)
+        for solve in answer.json()["solves"]
+    )
+    assert (base["status"], own["status"]) == ("done", "done"), (base["error"], own["error"])
+    assert (base["result"]["preset"], own["result"]["preset"]) == ("default", "paper")
+    assert own["result"]["provenance"]["options"]["lateral_accel_mps2"] == 2.5
+    assert base["total_time_s"] != own["total_time_s"]  # another grid, another optimum
+    note = (
+        "lateral_accel_mps2 = 2.5 m/s² has no effect: the course has no positions (latitude "
+        "and longitude), so no corners cap the speed; a GPX, TCX, FIT or GeoJSON course has them"
+    )
+    assert note in own["result"]["notes"]
+    assert not any("lateral_accel_mps2" in line for line in base["result"]["notes"])

@@ -37,14 +37,25 @@ class SolveCreate(RequestBody):
 
 
 class SolvePair(RequestBody):
-    """One (athlete, course) pair of a batch."""
+    """One (athlete, course) pair of a batch, and the options of its solve that differ from
+    the batch's."""
 
     athlete_id: RowId
     course_id: RowId
+    options: SolveOptions | None = Field(
+        default=None,
+        description="Options of this pair's solve only, merged over the batch's `options`: "
+        "a key given here wins, a key left out is the batch's.",
+    )
+
+    def options_given(self) -> dict[str, Any]:
+        """The pair's own options: only the keys it gives."""
+        return {} if self.options is None else self.options.model_dump(exclude_unset=True)
 
 
 class SolveBatchCreate(RequestBody):
-    """Solves of several (athlete, course) pairs with the same options."""
+    """Solves of several (athlete, course) pairs with the same options, each pair's own
+    `options` merged over them."""
 
     pairs: list[SolvePair] = Field(min_length=1)
     options: SolveOptions = Field(default_factory=SolveOptions)

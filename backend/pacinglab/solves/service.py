@@ -225,31 +225,43 @@ def create_batch(
     user: User,
     pairs: Sequence[tuple[int, int]],
     options: dict[str, Any] | None = None,
+    pair_options: Sequence[dict[str, Any] | None] | None = None,
     max_queued: int | None = None,
 ) -> list[Solve]:
-    """Queue one solve per (athlete_id, course_id) pair, all with the same options and one
-    `batch_id`. Nothing is queued if any pair is refused (the caller rolls back), nor when
+    """Queue one solve per (athlete_id, course_id) pair, all with one `batch_id` and the
+    batch's `options`, each pair's own `pair_options` (one per pair, or None) merged over
+    them: a key of the pair's wins. Each pair is validated as the one request it makes; a
+    FieldError names the pair, its `loc` under `("pairs", index)` when the bad key is the
+    pair's own. Nothing is queued if any pair is refused (the caller rolls back), nor when
     the batch's solves to run (each one counts; those reused from done solves do not) would
     give the user more than `max_queued` solves and lab tests queued (QueueFull)."""
     if not pairs:
         raise InputError("a batch needs at least one (athlete, course) pair")
     if len(pairs) > MAX_BATCH_SOLVES:
         raise InputError(f"a batch has at most {MAX_BATCH_SOLVES} solves; got {len(pairs)}")
+    if pair_options is not None and len(pair_options) != len(pairs):
+        raise InputError(
+            f"a batch of {len(pairs)} pairs has {len(pair_options)} sets of pair options"
+        )
     batch_id = uuid.uuid4().hex
     rows = []
     for index, (athlete_id, course_id) in enumerate(pairs):
+        own = dict((pair_options or [None] * len(pairs))[index] or {})
         try:
             row = create(
                 db_session=db_session,
                 user=user,
                 athlete_id=athlete_id,
                 course_id=course_id,
-                options=options,
+                options={**(options or {}), **own},
                 batch_id=batch_id,
             )
         except FieldError as error:
             where = f"pairs[{index}] (athlete {athlete_id} on course {course_id})"
-            raise error.within(message=f"{where}: {error}") from None
+            message = f"{where}: {error}"
+            if error.loc[:1] == ("options",) and error.loc[1:2] and error.loc[1] in own:
+                raise error.within("pairs", index, message=message) from None
+            raise error.within(message=message) from None
         rows.append(row)
     added = sum(row.status == "queued" for row in rows)
     require_queue_room(

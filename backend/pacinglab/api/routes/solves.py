@@ -111,15 +111,20 @@ def create_solve(
 def create_batch(
     body: SolveBatchCreate, user: CurrentUser, db_session: SessionDep, settings: SettingsDep
 ) -> SolveBatchRead:
-    """Queue one solve per (athlete, course) pair, all with the same options and one
-    `batch_id` (list them with `GET /solves?batch_id=`). If any pair is refused, none is
-    queued; nor when its solves would take you past `PACINGLAB_MAX_QUEUED_PER_COACH` queued
-    solves and lab tests (429 with `Retry-After`; each solve counts)."""
+    """Queue one solve per (athlete, course) pair, all with one `batch_id` (list them with
+    `GET /solves?batch_id=`) and the batch's `options`, a pair's own `options` merged over
+    them (its keys win). Each pair is checked as the solve it asks for: a bad option of pair
+    1's own is a 422 whose `errors[0].loc` is `["body", "pairs", 1, "options", key]`, one of
+    the batch's that pair 1 cannot take is at `["body", "options", key]`, the detail naming the
+    pair. If any pair is refused, none is queued; nor when its solves would take you past
+    `PACINGLAB_MAX_QUEUED_PER_COACH` queued solves and lab tests (429 with `Retry-After`; each
+    solve counts)."""
     rows = solves_service.create_batch(
         db_session=db_session,
         user=user,
         pairs=[(pair.athlete_id, pair.course_id) for pair in body.pairs],
         options=body.options.model_dump(),
+        pair_options=[pair.options_given() for pair in body.pairs],
         max_queued=settings.max_queued_per_coach,
     )
     return SolveBatchRead(
