@@ -165,12 +165,13 @@ class RideComparison:
         return self.time_difference_s / ((self.end_m - self.start_m) / KM_M)
 
     def fig10_line(self) -> str:
-        """The paper's Fig. 10 numbers in one line."""
+        """The paper's Fig. 10 numbers in one line, each pair in the order of the line's
+        heading, `other vs reference` (the values are kept in the order of `labels`)."""
         reference, other = self.labels
 
         def pair(values: tuple[float | None, float | None], spec: str) -> str:
-            a, b = (("–" if v is None else format(v, spec)) for v in values)
-            return f"{a} vs {b}"
+            of_reference, of_other = (("–" if v is None else format(v, spec)) for v in values)
+            return f"{of_other} vs {of_reference}"
 
         return (
             f"{other} vs {reference} ({self.mode}): {self.mean_time_lost_per_km_s:+.1f} s per km; "
