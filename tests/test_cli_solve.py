@@ -214,3 +214,39 @@ def test_insights_say_where_a_watt_saves_the_most(cli, course, athlete):
         "solve", "--course", course, "--athlete", athlete, "--insights", "--preset", "paper"
     )
     assert code == 2 and "ask for insights with the default or fine preset" in err
+
+
+def test_compare_gives_each_fig10_figure_under_its_own_label(cli, course, athlete):
+    code, out, err = cli("compare", "--course", course, "--athlete", athlete, "--json")
+    assert code == 0, err
+    document = json.loads(out)
+    constant = document["comparisons"]["constant-power"]
+    assert constant["labels"] == ["optimal", "constant-power"]
+    optimal_w_j, constant_w_j = constant["w_left_j"]
+    # the optimum empties the tank; the best constant power finishes with W' left over
+    assert optimal_w_j == pytest.approx(document["optimal"]["w_j"][-1], abs=0.5)
+    assert optimal_w_j < constant_w_j
+    code, out, err = cli("compare", "--course", course, "--athlete", athlete)
+    assert code == 0, err
+    (line,) = [row for row in out.splitlines() if "constant-power vs optimal" in row]
+    cv_optimal, cv_constant = constant["power_cv"]
+    vi_optimal, vi_constant = constant["variability_index"]
+    assert f"power CV {cv_constant:.3f} vs {cv_optimal:.3f}" in line
+    assert f"VI {vi_constant:.3f} vs {vi_optimal:.3f}" in line
+    assert f"W' left at the finish {constant_w_j:.0f} vs {optimal_w_j:.0f} J" in line
+
+
+def test_solve_notes_an_option_with_no_effect_only_when_given(cli, course, athlete):
+    # the course is a CSV of distance and elevation: no positions, so no corners; the corner
+    # grip given at its default is still asked for, and says it does nothing here
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--lateral-accel-mps2", "4",
+        "--trainer-resistance-n", "15.5", "--wind-from-deg", "90",
+    )  # fmt: skip
+    assert code == 0, err
+    assert "note: lateral_accel_mps2 = 4 m/s² has no effect: the course has no positions" in out
+    assert "note: trainer_resistance_n = 15.5 N has no effect without trainer = true" in out
+    assert "note: wind_from_deg = 90° has no effect: wind_speed_mps is 0" in out
+    code, out, err = cli("solve", "--course", course, "--athlete", athlete, "--json")
+    assert code == 0, err
+    assert not any("has no effect" in note for note in json.loads(out)["notes"])

@@ -18,7 +18,9 @@ from pacinglab.text import clock_text
 
 def ride_request(args: argparse.Namespace, course: Any) -> Any:
     """The solve request of the athlete file and the ride flags, validated: the flags are the
-    options of `pacinglab.solver.request.SolveRequest`, the same names as the API's."""
+    options of `pacinglab.solver.request.SolveRequest`, the same names as the API's. A flag
+    left out is None (or absent), so the request takes its default and knows it was not given
+    (`SolveRequest.ineffective_option_notes`)."""
     from pacinglab.athlete import load_athlete
     from pacinglab.solver.request import OPTION_NAMES, SolveRequest
 
@@ -176,12 +178,13 @@ def _grip_or_off(text: str) -> float | None:
 
 def add_speed_limit_options(parser: argparse.ArgumentParser, grip: float | None) -> None:
     """--lateral-accel-mps2 (default `grip`; None: off unless given) and --spin-out-mps, the
-    road's speed limits (`pacinglab.physics.descents`)."""
+    road's speed limits (`pacinglab.physics.descents`). A flag left out is no option of the
+    request, which then takes its default (and counts it as not given)."""
     default = "off" if grip is None else f"{grip:g}"
     parser.add_argument(
         "--lateral-accel-mps2",
         type=_grip_or_off,
-        default=grip,
+        default=argparse.SUPPRESS if grip == DEFAULT_LATERAL_ACCEL_MPS2 else grip,
         metavar="A|off",
         help="the grip of a corner, m/s²: corner speed limits sqrt(a·R) from the course's "
         f"positions and braking into them (default {default}; off: none)",
@@ -200,9 +203,9 @@ def add_ride_options(parser: argparse.ArgumentParser, *, course: bool = False) -
         parser.add_argument("--course", required=True, metavar="COURSE")
         add_smoothing_option(parser)
     parser.add_argument("--athlete", required=True, metavar="ATHLETE_JSON", help="athlete file")
-    parser.add_argument("--wind-speed-mps", type=float, default=0.0, help="wind speed, m/s")
+    parser.add_argument("--wind-speed-mps", type=float, help="wind speed, m/s (default 0)")
     parser.add_argument(
-        "--wind-from-deg", type=float, default=0.0, help="where the wind blows from, ° (0 = N)"
+        "--wind-from-deg", type=float, help="where the wind blows from, ° (0 = N, the default)"
     )
     parser.add_argument(
         "--temperature-c",
@@ -223,6 +226,5 @@ def add_ride_options(parser: argparse.ArgumentParser, *, course: bool = False) -
     parser.add_argument(
         "--trainer-resistance-n",
         type=float,
-        default=15.5,
         help="the trainer's constant resistance, N (default 15.5, the paper's CompuTrainer)",
     )
