@@ -52,6 +52,21 @@ def test_every_subcommand_help_shows_an_example(cli, command):
         (["info", "/no/such/file.fit"], "/no/such/file.fit"),
         (["athlete", "check", "/no/such/athlete.json"], "no such file"),
         (["fit", "curve", "r.fit", "--durations-s", "3min"], "not a comma-separated list"),
+        # one change per --vary: the second word after it is not taken, and not dropped
+        (
+            [
+                "whatif",
+                "--course",
+                "c.csv",
+                "--athlete",
+                "a.json",
+                "--vary",
+                "cda_m2=-2%",
+                "mass_kg=-1",
+            ],
+            "mass_kg=-1: --vary takes one KEY=CHANGE; repeat --vary for each change "
+            "(--vary cda_m2=-2% --vary mass_kg=-1)",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line(cli, argv, expected):

@@ -8,6 +8,7 @@ from typing import Any
 from pacinglab.cli.output import EXIT_OK, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.cli.ride import add_ride_options, ride_request
+from pacinglab.errors import InputError
 from pacinglab.text import clock_text
 
 
@@ -15,6 +16,8 @@ def _cmd_whatif(args: argparse.Namespace) -> int:
     from pacinglab.io.courses import read_course
     from pacinglab.solver.whatif import DEFAULT_CHANGES, base_values, parse_change, what_if
 
+    if args.stray:
+        raise InputError(_stray_message(args.stray, args.vary or []))
     changes = args.vary or list(DEFAULT_CHANGES)
     for spec in changes:
         parse_change(spec)  # a bad KEY=CHANGE is refused before the course is read
@@ -38,6 +41,15 @@ def _cmd_whatif(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _stray_message(stray: list[str], vary: list[str]) -> str:
+    """What to do with words after the flags: each change is a --vary of its own."""
+    words = " ".join(stray)
+    if all("=" in word for word in stray):
+        flags = " ".join(f"--vary {change}" for change in [*vary, *stray])
+        return f"{words}: --vary takes one KEY=CHANGE; repeat --vary for each change ({flags})"
+    return f"{words}: whatif takes no such argument; give each change as --vary KEY=CHANGE"
+
+
 def register(commands: Any) -> None:
     """Add the what-if command to the `pacinglab` command tree."""
     parser = add_command(
@@ -56,7 +68,8 @@ def register(commands: Any) -> None:
         action="append",
         metavar="KEY=CHANGE",
         help="an athlete-file key or headwind_mps and its change: a percentage (-2%%, +5%%) or "
-        "a step in the key's unit (mass_kg=-1); repeat for more rows",
+        "a step in the key's unit (mass_kg=-1); one per --vary, repeat it for more rows",
     )
+    parser.add_argument("stray", nargs="*", help=argparse.SUPPRESS)
     parser.add_argument("--preset", default="default", help="grid: paper, default or fine")
     parser.add_argument("--json", action="store_true", help="print JSON")
