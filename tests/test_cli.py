@@ -1,5 +1,6 @@
 """The command line: help with examples, exit codes, one-line errors."""
 
+import argparse
 import json
 import subprocess
 import sys
@@ -88,6 +89,52 @@ def test_athlete_init_then_check_round_trips(cli, tmp_path):
     # a second init refuses to overwrite what the user has
     code, _, err = cli("athlete", "init", "-o", str(path), "--cp-w", "250", "--awc-j", "1")
     assert code == 2 and "exists" in err
+
+
+def test_every_command_that_reports_takes_json(cli, tmp_path):
+    # serve and worker run until stopped: they report no result
+    from pacinglab.cli import build_parser
+
+    def leaves(parser, path):
+        commands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not commands:
+            yield path, parser
+        for action in commands:
+            for name, sub in action.choices.items():
+                yield from leaves(sub, [*path, name])
+
+    found = {" ".join(path): parser for path, parser in leaves(build_parser(), [])}
+    assert {" ".join(command) for command in SUBCOMMANDS} <= set(found)
+    without = {
+        name
+        for name, parser in found.items()
+        if not any("--json" in action.option_strings for action in parser._actions)
+    }
+    assert without == {"serve", "worker"}
+
+
+def test_athlete_init_and_course_export_print_json(cli, tmp_path):
+    path = tmp_path / "athlete.json"
+    code, out, err = cli(
+        "athlete", "init", "-o", path, "--cp-w", "242", "--awc-j", "7841", "--json"
+    )
+    assert code == 0, err
+    written = json.loads(out)
+    assert written["output"] == str(path)
+    assert written["athlete"] == json.loads(path.read_text())
+    assert (written["athlete"]["cp_w"], written["athlete"]["mass_kg"]) == (242, 70)
+    course = tmp_path / "course.csv"
+    course.write_text("distance_m,elevation_m\n0,100\n500,105\n1000,100\n")
+    exported = tmp_path / "exported.csv"
+    code, out, err = cli(
+        "course", "export", course, "--format", "csv", "-o", exported, "--smoothing-m", "0",
+        "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    report = json.loads(out)
+    assert (report["output"], report["format"]) == (str(exported), "csv")
+    assert report["length_m"] == pytest.approx(1000.0)
+    assert report["points"] >= 3 and exported.stat().st_size > 0
 
 
 def test_athlete_init_refuses_a_unit_mistake(cli, tmp_path):

@@ -3,6 +3,7 @@ and `serve`. Each test has a fresh SQLite database in its own PACINGLAB_DATA_DIR
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
@@ -306,3 +307,49 @@ def _wait_for_health(url: str) -> httpx.Response:
             if time.monotonic() > deadline:
                 raise
             time.sleep(0.05)
+
+
+def test_the_operator_commands_print_json(cli, data_dir: Path) -> None:
+    head = head_revision(Settings())
+    code, out, err = cli("db", "upgrade", "--json")
+    assert code == 0, err
+    upgraded = json.loads(out)
+    assert (upgraded["revision_before"], upgraded["revision"]) == (None, head)
+    assert upgraded["head"] is True and upgraded["upgraded"] is True
+    code, out, err = cli("db", "upgrade", "--json")
+    assert json.loads(out)["upgraded"] is False
+
+    code, out, err = cli(
+        "users", "create", "--email", "Coach@Example.org", "--role", "coach",
+        "--password", PASSWORD, "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    assert json.loads(out) == {"id": 1, "email": "coach@example.org", "role": "coach"}
+
+    code, out, err = cli(
+        "tokens", "create", "--email", "coach@example.org", "--name", "ci",
+        "--expires-in-days", "7", "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    created = json.loads(out)
+    assert (created["id"], created["name"], created["email"]) == (1, "ci", "coach@example.org")
+    assert created["token"].startswith(users_service.TOKEN_PREFIX)
+    engine = make_engine(Settings().url)
+    with Session(engine) as db_session:
+        user = users_service.authenticate_token(db_session=db_session, token=created["token"])
+        (row,) = users_service.list_tokens(db_session=db_session, user=user)
+        assert created["expires_at"] == as_utc(row.expires_at).isoformat()
+    engine.dispose()
+
+    code, out, err = cli("seed", "--json")
+    assert code == 0, err
+    seeded = json.loads(out)
+    assert seeded["coach_email"] == DEMO_COACH_EMAIL and seeded["password"]
+    assert {"coach_id", "athlete_id", "course_id", "database"} <= set(seeded)
+    code, out, err = cli("seed", "--json")
+    again = json.loads(out)
+    # a second run changes nothing: the same rows, and no password to show
+    assert again["password"] is None
+    assert [again[k] for k in ("coach_id", "athlete_id", "course_id")] == [
+        seeded[k] for k in ("coach_id", "athlete_id", "course_id")
+    ]

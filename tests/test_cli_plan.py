@@ -203,3 +203,26 @@ def test_the_cli_names_the_formats_of_the_plan_files():
     from pacinglab.plans.files import SEGMENT_FORMAT_NAMES
 
     assert SEGMENT_FORMATS == SEGMENT_FORMAT_NAMES
+
+
+def test_plan_json_says_what_it_wrote_and_what_it_costs(cli, solved, tmp_path):
+    out = tmp_path / "plan.zwo"
+    code, stdout, err = cli(
+        "plan", "--solve", solved["result"], "--format", "zwo", "-o", out,
+        "--course", solved["course"], "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    report = json.loads(stdout)
+    steps = ET.parse(out).getroot().find("workout").findall("SteadyState")
+    assert (report["output"], report["format"], report["segments"]) == (str(out), "zwo", len(steps))
+    ridden = report["ridden"]
+    # the cost is the ridden plan's time against the full solution's
+    total_s = json.loads(solved["result"].read_text())["total_time_s"]
+    assert ridden["cost_s"] == pytest.approx(ridden["total_time_s"] - total_s, abs=1e-6)
+    assert report["critical_power_w"] == 242.0
+    out = tmp_path / "plan.csv"
+    code, stdout, err = cli("plan", "--solve", solved["result"], "--format", "csv", "-o", out,
+                            "--json")  # fmt: skip
+    assert code == 0, err
+    steps = len(json.loads(solved["result"].read_text())["power_w"])
+    assert json.loads(stdout) == {"output": str(out), "format": "csv", "steps": steps}

@@ -83,3 +83,19 @@ def test_the_cli_names_the_protocols_and_formats_of_the_core():
     assert cli_protocol.PROTOCOL_FORMATS == protocols.PROTOCOL_FORMATS
     assert cli_protocol.RECOVERY_POWERS == protocols.RECOVERY_POWERS
     assert cli_protocol.RECOVERY_MINUTES == protocols.RECOVERY_MINUTES
+
+
+def test_protocol_json_says_what_it_wrote(cli, athlete_with_get, tmp_path):
+    out = tmp_path / "interval.zwo"
+    code, stdout, err = cli(
+        "protocol", "interval", "--athlete", athlete_with_get, "--format", "zwo", "-o", out,
+        "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    report = json.loads(stdout)
+    # 10 min warm-up, 2 min at CP4, 2 min at 80 W, 3 min all-out, 5 min cool-down: 22 min
+    assert (report["output"], report["protocol"], report["format"]) == (str(out), "interval", "zwo")
+    assert (report["steps"], report["total_s"]) == (5, 22 * 60)
+    assert report["critical_power_w"] == 242.0
+    assert "FTP = CP = 242 W" in report["notes"][-1]
+    assert out.stat().st_size > 0

@@ -22,7 +22,10 @@ def _cmd_athlete_init(args: argparse.Namespace) -> int:
         values["name"] = args.name
     profile = parse_athlete(values, source="athlete")
     save_athlete(profile, path)
-    print(f"wrote {path}")
+    if args.json:
+        print_json({"output": str(path), "athlete": profile.model_dump()})
+    else:
+        print(f"wrote {path}")
     return EXIT_OK
 
 
@@ -54,6 +57,9 @@ def register(commands: Any) -> None:
     init.add_argument("-o", "--output", default="athlete.json", help="file to write")
     init.add_argument("--force", action="store_true", help="overwrite an existing file")
     init.add_argument("--name", help="athlete's name")
+    init.add_argument(
+        "--json", action="store_true", help="print the file written and the athlete as JSON"
+    )
     from pacinglab.athlete import ATHLETE_NUMBERS
     from pacinglab.ranges import range_text
 

@@ -55,6 +55,16 @@ def _cmd_course_export(args: argparse.Namespace) -> int:
 
     course = read_course_file(args.file, args.smoothing_m)
     write_course(course, args.output, args.format)
+    if args.json:
+        print_json(
+            {
+                "output": str(args.output),
+                "format": args.format,
+                "length_m": course.length_m,
+                "points": course.points,
+            }
+        )
+        return EXIT_OK
     print(f"wrote {args.output} ({course.length_m / 1000:.2f} km, {course.points} points)")
     return EXIT_OK
 
@@ -85,4 +95,7 @@ def register(commands: Any) -> None:
     export.add_argument("file", metavar="FILE")
     export.add_argument("--format", required=True, choices=["csv", "gpx", "geojson"])
     export.add_argument("-o", "--output", required=True, metavar="OUT")
+    export.add_argument(
+        "--json", action="store_true", help="print what was written as JSON instead of words"
+    )
     add_smoothing_option(export)

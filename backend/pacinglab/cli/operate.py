@@ -10,7 +10,7 @@ from contextlib import contextmanager, suppress
 from typing import TYPE_CHECKING, Any
 
 from pacinglab import __version__
-from pacinglab.cli.output import EXIT_OK
+from pacinglab.cli.output import EXIT_OK, print_json
 from pacinglab.cli.parser import add_command, add_group
 from pacinglab.errors import InputError
 
@@ -76,7 +76,19 @@ def _cmd_db_upgrade(args: argparse.Namespace) -> int:
     upgrade_to_head(settings)
     after = current_revision(settings)
     where = shown_url(settings.url)
-    marker = " (head)" if after == head_revision(settings) else ""
+    at_head = after == head_revision(settings)
+    if args.json:
+        print_json(
+            {
+                "database": where,
+                "revision_before": before,
+                "revision": after,
+                "head": at_head,
+                "upgraded": before != after,
+            }
+        )
+        return EXIT_OK
+    marker = " (head)" if at_head else ""
     if before == after:
         print(f"{where} is already at revision {after}{marker}")
     else:
@@ -97,7 +109,10 @@ def _cmd_users_create(args: argparse.Namespace) -> int:
         user = users_service.create(
             db_session=db_session, email=args.email, password=password, role=args.role
         )
-    print(f"created {user.role} {user.email} with id {user.id}")
+    if args.json:
+        print_json({"id": user.id, "email": user.email, "role": user.role})
+    else:
+        print(f"created {user.role} {user.email} with id {user.id}")
     return EXIT_OK
 
 
@@ -115,6 +130,7 @@ def _ask_password() -> str:
 
 def _cmd_tokens_create(args: argparse.Namespace) -> int:
     from pacinglab.db import transaction
+    from pacinglab.db.base import as_utc
     from pacinglab.db.revision import shown_url
     from pacinglab.users import service as users_service
 
@@ -132,6 +148,18 @@ def _cmd_tokens_create(args: argparse.Namespace) -> int:
         row, token = users_service.create_token(
             db_session=db_session, user=user, name=args.name, expires_in_days=args.expires_in_days
         )
+    if args.json:
+        expires_at = None if row.expires_at is None else as_utc(row.expires_at).isoformat()
+        print_json(
+            {
+                "id": row.id,
+                "name": row.name,
+                "email": user.email,
+                "expires_at": expires_at,
+                "token": token,
+            }
+        )
+        return EXIT_OK
     lasts = "" if row.expires_at is None else f", valid until {row.expires_at:%Y-%m-%d %H:%M} UTC"
     print(
         f"API token {row.name!r} (id {row.id}) for {user.email}{lasts}; it is shown once, keep "
@@ -152,11 +180,13 @@ def _cmd_seed(args: argparse.Namespace) -> int:
 
     settings = _settings()
     lines: list[str] = []
+    password = None
     with (
         _database(settings) as (session_factory, blob_store),
         transaction(session_factory) as db_session,
     ):
         seeded = seed_demo(db_session=db_session, blob_store=blob_store, echo=lines.append)
+        password = seeded.password
         if args.reset_password and seeded.password is None:
             password = secrets.token_urlsafe(12)
             coach = users_service.get(db_session=db_session, user_id=seeded.coach_id)
@@ -167,6 +197,19 @@ def _cmd_seed(args: argparse.Namespace) -> int:
             lines.append(
                 "  (forgot it? `pacinglab seed --reset-password` sets and prints a new one)"
             )
+    if args.json:
+        print_json(
+            {
+                "database": shown_url(settings.url),
+                "coach_id": seeded.coach_id,
+                "coach_email": seeded.coach_email,
+                "password": password,
+                "athlete_id": seeded.athlete_id,
+                "course_id": seeded.course_id,
+                "lines": lines,
+            }
+        )
+        return EXIT_OK
     for line in lines:
         print(line)
     print(
@@ -298,6 +341,9 @@ def register(commands: Any) -> None:
         "--password",
         help="at least 10 characters, not one repeated, not one of the most commonly used",
     )
+    users_create.add_argument(
+        "--json", action="store_true", help="print the account's id, email and role as JSON"
+    )
 
     tokens_commands = add_group(
         commands, "tokens", "Create API tokens.", "API tokens of the web service."
@@ -318,15 +364,23 @@ def register(commands: Any) -> None:
         help="the token stops working this many days from now (1–3650; default: never, "
         "until it is revoked)",
     )
+    tokens_create.add_argument(
+        "--json",
+        action="store_true",
+        help="print the token with its id, name, user and expiry as one JSON document",
+    )
 
     db_commands = add_group(commands, "db", "Migrate the database.", "The web service's database.")
-    add_command(
+    upgrade = add_command(
         db_commands,
         "upgrade",
         "Run the Alembic migrations up to the newest revision and print it (safe to repeat; "
         "the database is PACINGLAB_DATABASE_URL, by default SQLite in PACINGLAB_DATA_DIR).",
         "pacinglab db upgrade && pacinglab serve",
         _cmd_db_upgrade,
+    )
+    upgrade.add_argument(
+        "--json", action="store_true", help="print the revision before and after as JSON"
     )
 
     seed = add_command(
@@ -341,4 +395,7 @@ def register(commands: Any) -> None:
         "--reset-password",
         action="store_true",
         help="give the existing demo coach a new password and print it",
+    )
+    seed.add_argument(
+        "--json", action="store_true", help="print the demo's ids and sign-in as JSON"
     )

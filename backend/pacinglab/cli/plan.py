@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from pacinglab.cli.output import EXIT_OK, jsonable, print_lines
+from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
 from pacinglab.text import clock_text, read_input_bytes, write_atomically
@@ -113,13 +113,27 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     solution = PacingSolution.from_dict(document, source=str(args.solve))
     if args.format in STEP_FORMATS:
         write_atomically(args.output, _step_file(args.format, document))
-        print(f"wrote {args.output}: {solution.power_w.size} steps ({args.format})")
+        if args.json:
+            print_json(
+                {"output": str(args.output), "format": args.format, "steps": solution.power_w.size}
+            )
+        else:
+            print(f"wrote {args.output}: {solution.power_w.size} steps ({args.format})")
         return EXIT_OK
     physiology, ride = _physiology_and_ride(args, solution.provenance)
     course_name = (solution.provenance.get("course") or {}).get("name") or ""
     plan = segment_solution(solution, physiology, segments=args.segments, ride=ride,
                             name=course_name)  # fmt: skip
     write_atomically(args.output, plan_file(args.format, plan, ride.course if ride else None))
+    notes = []
+    if plan.cost is None:
+        notes.append("give --course COURSE to ride the plan in the simulator and see its cost")
+    if args.format in ("zwo", "mrc"):
+        notes.append(f"powers are fractions of FTP = CP = {plan.critical_power_w:.0f} W")
+    notes += plan.notes
+    if args.json:
+        print_json(_plan_report(args, plan, notes))
+        return EXIT_OK
     print(
         f"wrote {args.output}: {len(plan.segments)} segments ({args.format}), predicted "
         f"{clock_text(plan.total_time_s)}"
@@ -131,12 +145,30 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"({cost.cost_percent:+.2f} %) against the full solution; lowest W' "
             f"{cost.min_w_j:.0f} J"
         )
-    else:
-        print("  note: give --course COURSE to ride the plan in the simulator and see its cost")
-    if args.format in ("zwo", "mrc"):
-        print(f"  note: powers are fractions of FTP = CP = {plan.critical_power_w:.0f} W")
-    print_lines(plan.notes, "note: ")
+    print_lines(notes, "note: ")
     return EXIT_OK
+
+
+def _plan_report(args: argparse.Namespace, plan: Any, notes: list[str]) -> dict[str, Any]:
+    """What `pacinglab plan` reports of a segmented plan, as JSON: the file, the segments, the
+    predicted time and, ridden in the simulator, its cost against the full solution."""
+    cost = plan.cost
+    return {
+        "output": str(args.output),
+        "format": args.format,
+        "segments": len(plan.segments),
+        "total_time_s": plan.total_time_s,
+        "critical_power_w": plan.critical_power_w,
+        "ridden": None
+        if cost is None
+        else {
+            "total_time_s": cost.total_time_s,
+            "cost_s": cost.cost_s,
+            "cost_percent": cost.cost_percent,
+            "min_w_j": cost.min_w_j,
+        },
+        "notes": notes,
+    }
 
 
 def register(commands: Any) -> None:
@@ -168,4 +200,7 @@ def register(commands: Any) -> None:
         "--athlete",
         metavar="ATHLETE_JSON",
         help="the athlete file, when the result does not record the athlete",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print what was written as JSON instead of words"
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from pacinglab.cli.output import EXIT_OK
+from pacinglab.cli.output import EXIT_OK, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.text import write_atomically
 
@@ -30,18 +30,34 @@ def _cmd_protocol(args: argparse.Namespace) -> int:
         recovery_min=args.recovery_min,
     )
     write_atomically(args.output, protocol_file(protocol, args.format))
-    print(
-        f"wrote {args.output}: {protocol.title}, {len(protocol.steps)} steps, "
-        f"{protocol.total_s / 60:.1f} min ({args.format})"
-    )
+    notes = []
     if args.name == "interval":
-        print(
-            "  note: one of nine interval tests, ridden at least 24 h apart: --recovery "
+        notes.append(
+            "one of nine interval tests, ridden at least 24 h apart: --recovery "
             f"{'|'.join(RECOVERY_POWERS)} and --recovery-min "
             f"{'|'.join(str(m) for m in RECOVERY_MINUTES)}"
         )
     if args.format in ("zwo", "mrc"):
-        print(f"  note: powers are fractions of FTP = CP = {protocol.critical_power_w:.0f} W")
+        notes.append(f"powers are fractions of FTP = CP = {protocol.critical_power_w:.0f} W")
+    if args.json:
+        print_json(
+            {
+                "output": str(args.output),
+                "protocol": args.name,
+                "format": args.format,
+                "title": protocol.title,
+                "steps": len(protocol.steps),
+                "total_s": protocol.total_s,
+                "critical_power_w": protocol.critical_power_w,
+                "notes": notes,
+            }
+        )
+        return EXIT_OK
+    print(
+        f"wrote {args.output}: {protocol.title}, {len(protocol.steps)} steps, "
+        f"{protocol.total_s / 60:.1f} min ({args.format})"
+    )
+    print_lines(notes, "note: ")
     return EXIT_OK
 
 
@@ -76,4 +92,7 @@ def register(commands: Any) -> None:
         choices=RECOVERY_MINUTES,
         default=2,
         help="interval: the recovery's minutes (default 2)",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print what was written as JSON instead of words"
     )
