@@ -21,7 +21,9 @@ is not a whole number (`GET /solves/batch`, `/athletes/abc`) names no resource: 
 as if no route had matched, 405 where another route has that path (`Allow: POST` for
 /solves/batch), 404 otherwise, never a 422 about the id.
 A JSON body that cannot be read (not JSON, not UTF-8, sent as another media type) keeps the
-framework's status with words of our own (`pacinglab.api.body_errors`).
+framework's status with words of our own (`pacinglab.api.body_errors`); one with a key the
+route does not know is a 422 naming it and the nearest known key (`pacinglab.request_body`),
+the detail giving that before any other issue.
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
