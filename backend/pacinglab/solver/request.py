@@ -140,7 +140,8 @@ class SolveRequest:
     @classmethod
     def from_provenance(cls, course: Course, provenance: Mapping[str, Any]) -> SolveRequest:
         """The request a solution records in its `provenance`, on `course`; InputError when
-        `course` is not the course that was solved (its fingerprint differs)."""
+        `course` is not the course that was solved (its fingerprint differs). The options are
+        recorded with every name: those away from their defaults count as given."""
         recorded = provenance["course"]
         if recorded["sha256"] != course_fingerprint(course):
             raise InputError(
@@ -150,7 +151,7 @@ class SolveRequest:
             )
         athlete = parse_athlete(provenance["athlete"], source="the recorded athlete profile")
         return cls.from_options(
-            course, athlete, provenance["options"], course_id=recorded.get("id")
+            course, athlete, changed_options(provenance["options"]), course_id=recorded.get("id")
         ).validate()
 
     # ------------------------------------------------------------ validation

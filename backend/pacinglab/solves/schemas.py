@@ -38,7 +38,10 @@ class SolveOptions(RequestBody):
     (`lateral_accel_mps2`, on by default for a course with positions, and `spin_out_mps`).
     Null means not given: the default, except for `lateral_accel_mps2`, where null turns the
     corner limits off. Every value is checked when the solve is asked for: a bad one is
-    answered 422, never a failed job.
+    answered 422, never a failed job; an unknown key too, naming the nearest option. An option
+    set away from its default that changes nothing on the course with the other options
+    (`lateral_accel_mps2` on a course without positions, wind on a trainer, ...) is named in
+    the solution's `notes` (`SolveRequest.ineffective_option_notes`).
     """
 
     temperature_c: float | None = _ranged(
