@@ -205,7 +205,7 @@ def test_an_option_with_no_effect_here_says_so(course, bent_course, profile) -> 
         (bent_course, {"trainer": True, "wind_speed_mps": 3.0, "wind_from_deg": 0.0,
                        "temperature_c": 30.0},
          ["wind_speed_mps = 3 m/s has no effect on a trainer",
-          "wind_from_deg = 0 ° has no effect on a trainer",
+          "wind_from_deg = 0° has no effect on a trainer",
           "temperature_c = 30 °C has no effect on a trainer"]),
         (course, {"max_power_w": 600.0}, ["max_power_w = 600 W has no effect: the athlete's "
                                           "power limit (Eq. 5, CP + alpha·AWC) is at most 588 W"]),

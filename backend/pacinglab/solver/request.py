@@ -30,6 +30,10 @@ The options, in the user's words:
   JSON null, turns the corner caps off: the one option whose None is not the default), and
   `spin_out_mps`, the speed above which pedalling adds no propulsion (off unless given).
 
+An option given that changes nothing on the course with the other options (a corner grip on a
+course without positions, a wind on a trainer, …) is named in the solution's notes
+(`ineffective_option_notes`).
+
 `solve()` returns the `PacingSolution` with its provenance: the course's identity (id, name,
 length and a SHA-256 fingerprint of its profile), the athlete profile, the options as
 validated and the solver's version, so that `SolveRequest.from_provenance` can solve it again.
@@ -335,14 +339,14 @@ class SolveRequest:
             )
         if self.trainer:
             on_trainer = {
-                "wind_speed_mps": (self.wind_speed_mps, "m/s"),
+                "wind_speed_mps": (self.wind_speed_mps, " m/s"),
                 "wind_from_deg": (self.wind_from_deg, "°"),
-                "temperature_c": (self.temperature_c, "°C"),
+                "temperature_c": (self.temperature_c, " °C"),
             }
             for name, (value, unit) in on_trainer.items():
                 if name in given and not (name == "wind_speed_mps" and value == 0):
                     notes.append(
-                        f"{name} = {value:g} {unit} has no effect on a trainer: there is no air "
+                        f"{name} = {value:g}{unit} has no effect on a trainer: there is no air "
                         "drag there (trainer = true)"
                     )
         else:
