@@ -49,7 +49,7 @@ def test_the_option_names_are_the_cli_flags_and_the_api_keys() -> None:
         "wheel_inertia_kg_m2", "trainer", "trainer_resistance_n", "preset", "step_m",
         "v_nodes", "w_nodes", "u_nodes", "v0_mps", "w0_j", "from_distance_m", "elapsed_s",
         "reserve_j", "max_avg_power_w", "target_time_s", "insights", "lateral_accel_mps2",
-        "spin_out_mps",
+        "spin_out_mps", "cda_sd_pct", "mass_sd_kg", "crr_sd_pct",
     )  # fmt: skip
     assert tuple(SolveOptions.model_fields) == OPTION_NAMES
 
@@ -203,10 +203,11 @@ def test_an_option_with_no_effect_here_says_so(course, bent_course, profile) -> 
         (course, {"wind_from_deg": 90.0}, ["wind_from_deg = 90° has no effect: wind_speed_mps "
                                            "is 0"]),
         (bent_course, {"trainer": True, "wind_speed_mps": 3.0, "wind_from_deg": 0.0,
-                       "temperature_c": 30.0},
+                       "temperature_c": 30.0, "cda_sd_pct": 5.0},
          ["wind_speed_mps = 3 m/s has no effect on a trainer",
           "wind_from_deg = 0° has no effect on a trainer",
-          "temperature_c = 30 °C has no effect on a trainer"]),
+          "temperature_c = 30 °C has no effect on a trainer",
+          "cda_sd_pct = 5 % has no effect on a trainer"]),
         (course, {"max_power_w": 600.0}, ["max_power_w = 600 W has no effect: the athlete's "
                                           "power limit (Eq. 5, CP + alpha·AWC) is at most 588 W"]),
     ]  # fmt: skip
@@ -227,6 +228,10 @@ def test_options_that_change_the_problem_give_no_note(course, bent_course, profi
         (bent_course, {"wind_speed_mps": 3.0, "wind_from_deg": 90.0, "temperature_c": 30.0}),
         (course, {"max_power_w": 500.0}),  # below 588 W: it binds at a full tank
         (course, {"from_distance_m": 500.0, "elapsed_s": 60.0}),
+        # the finish band's rider uncertainties widen the band on the road
+        (course, {"cda_sd_pct": 5.0, "mass_sd_kg": 2.0, "crr_sd_pct": 20.0}),
+        # on a trainer the mass and the Crr still enter the resistance
+        (course, {"trainer": True, "mass_sd_kg": 2.0, "crr_sd_pct": 20.0}),
     ]
     for on, options in effective:
         assert request_of(on, profile, **options).validate().ineffective_option_notes() == (), (

@@ -170,3 +170,35 @@ def test_the_openapi_document_says_request_bodies_take_no_other_keys(client) -> 
     options = _schema(document, solve["properties"]["options"])
     assert options["title"] == "SolveOptions"
     assert options["additionalProperties"] is False
+
+
+def test_the_finish_band_keys_are_known_keys(recorded_client) -> None:
+    # the standard errors beside an athlete's fitted values and the rider's uncertainties of a
+    # solve's finish band are keys of the bodies, not unknown ones
+    client, queue = recorded_client
+    coach = make_person(client.app.state.runtime, "coach@example.org")
+    added = client.post(
+        f"{API}/athletes",
+        json={"name": "With errors", "profile": {**SUBJECT_14, "cp_se_w": 4.0, "awc_se_j": 350.0}},
+        headers=coach.headers,
+    )
+    assert added.status_code == 201, added.text
+    athlete_id, course_id = added.json()["id"], add_course(client, coach)
+    changes = {"alpha_se_per_s": 0.002, "recovery_a_se": 0.01, "recovery_b_se_w": 3.0}
+    changed = client.patch(f"{API}/athletes/{athlete_id}", json=changes, headers=coach.headers)
+    assert changed.status_code == 200, changed.text
+    profile = changed.json()["profile"]
+    assert {key: profile[key] for key in ("cp_se_w", "awc_se_j", *changes)} == {
+        "cp_se_w": 4.0,
+        "awc_se_j": 350.0,
+        **changes,
+    }
+    band = {"cda_sd_pct": 5.0, "mass_sd_kg": 2.0, "crr_sd_pct": 20.0}
+    asked = client.post(
+        f"{API}/solves",
+        json={"athlete_id": athlete_id, "course_id": course_id, "options": band},
+        headers=coach.headers,
+    )
+    assert asked.status_code == 202, asked.text
+    assert {key: asked.json()["options"][key] for key in band} == band
+    assert queue.jobs == [("solve", asked.json()["id"])]

@@ -25,6 +25,8 @@ The options, in the user's words:
   finishes within this; not with `max_avg_power_w`);
 * what the solution carries besides the plan: `insights` (the marginal values of W' and of
   power along the course, `pacinglab.solver.insights`; false unless asked for).
+* the finish band's rider uncertainties (`pacinglab.solver.uncertainty`): `cda_sd_pct`
+  (default 3), `mass_sd_kg` (1) and `crr_sd_pct` (10), one standard deviation each;
 * the road's speed limits (`pacinglab.physics.descents`): `lateral_accel_mps2`, the grip of a
   corner (the documented `DEFAULT_LATERAL_ACCEL_MPS2`, on for courses with positions; None,
   JSON null, turns the corner caps off: the one option whose None is not the default), and
@@ -59,7 +61,15 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2, SpeedLimits, speed_limits
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physiology, Rider
 from pacinglab.ranges import RANGES, range_message, range_text
+from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.result import PacingSolution
+from pacinglab.solver.uncertainty import (
+    DEFAULT_CDA_SD_PCT,
+    DEFAULT_CRR_SD_PCT,
+    DEFAULT_MASS_SD_KG,
+    Uncertainties,
+    uncertainties_of,
+)
 
 SOLVER_VERSION = __version__
 """The version recorded in every solution's provenance: the package's."""
@@ -105,6 +115,9 @@ class SolveRequest:
     insights: bool = False
     lateral_accel_mps2: float | None = DEFAULT_LATERAL_ACCEL_MPS2
     spin_out_mps: float | None = None
+    cda_sd_pct: float = DEFAULT_CDA_SD_PCT
+    mass_sd_kg: float = DEFAULT_MASS_SD_KG
+    crr_sd_pct: float = DEFAULT_CRR_SD_PCT
     course_id: int | None = None
     given_options: frozenset[str] = frozenset()
 
@@ -203,6 +216,8 @@ class SolveRequest:
         for name in (*NONE_MEANS_OFF, "spin_out_mps"):
             if getattr(self, name) is not None:
                 _check_number(name, getattr(self, name))
+        for name in UNCERTAINTY_OPTIONS:
+            _check_number(name, getattr(self, name))
         return self
 
     def _check_constraints(self) -> None:
@@ -319,8 +334,9 @@ class SolveRequest:
 
         * `lateral_accel_mps2` on a course without positions: no corners to cap the speed at
           (`speed_limits` has no corner caps);
-        * `wind_speed_mps` (above 0), `wind_from_deg` and `temperature_c` on a trainer: there
-          is no air drag (Eq. 9 without its drag term), and the air density only enters it;
+        * `wind_speed_mps` (above 0), `wind_from_deg`, `temperature_c` and `cda_sd_pct` on a
+          trainer: there is no air drag (Eq. 9 without its drag term), and the air density and
+          the CdA only enter it (the finish band's CdA term is 0 there);
         * `wind_from_deg` with no wind (`wind_speed_mps` 0): nothing blows from there;
         * `trainer_resistance_n` without `trainer`: it replaces the drag on a trainer only;
         * `max_power_w` at or above CP + alpha·AWC: the power limit of Eq. (5) never reaches
@@ -342,6 +358,7 @@ class SolveRequest:
                 "wind_speed_mps": (self.wind_speed_mps, " m/s"),
                 "wind_from_deg": (self.wind_from_deg, "°"),
                 "temperature_c": (self.temperature_c, " °C"),
+                "cda_sd_pct": (self.cda_sd_pct, " %"),
             }
             for name, (value, unit) in on_trainer.items():
                 if name in given and not (name == "wind_speed_mps" and value == 0):
@@ -374,6 +391,42 @@ class SolveRequest:
         """Whether the speed limits have corner caps (positions and a lateral limit)."""
         limits = self.speed_limits
         return limits is not None and limits.lateral_accel_mps2 is not None
+
+    @cached_property
+    def problem(self) -> PacingProblem:
+        """The one pacing problem of this request (`pacinglab.solver.problem`), validated once
+        and prepared once: the course, the rider and the day, the physiology, the speed limits
+        and the start state. The plan builder, the sheet and the plan files ride on it, so that
+        every figure of one solve comes from the problem that was solved. FieldError as
+        `validate()`."""
+        self.validate()
+        return PacingProblem(
+            course=self.course,
+            rider=self.rider,
+            physiology=self.physiology,
+            conditions=self.conditions,
+            speed_limits=self.speed_limits,
+            start=RiderState(
+                distance_m=float(self.from_distance_m),
+                speed_mps=float(self.v0_mps),
+                w_j=self.start_w_j,
+                elapsed_s=float(self.elapsed_s),
+            ),
+            name=self.course.name,
+        )
+
+    @property
+    def uncertainties(self) -> Uncertainties:
+        """The standard deviations of the finish band (`pacinglab.solver.uncertainty`): the
+        profile's standard errors and the rider's stated `cda_sd_pct`, `mass_sd_kg`,
+        `crr_sd_pct`."""
+        return uncertainties_of(
+            self.athlete,
+            self.rider,
+            cda_sd_pct=self.cda_sd_pct,
+            mass_sd_kg=self.mass_sd_kg,
+            crr_sd_pct=self.crr_sd_pct,
+        )
 
     def grid_overrides(self) -> dict[str, float | int]:
         """The grid options given, which override the preset's."""
@@ -418,6 +471,7 @@ class SolveRequest:
             progress=progress,
             insights=self.insights,
             time_without_limits=True,
+            uncertainties=self.uncertainties,
             **self.solver_options(),
         )
         return dataclasses.replace(
@@ -457,6 +511,9 @@ class SolveRequest:
             "options": self.options(),
         }
 
+
+UNCERTAINTY_OPTIONS = ("cda_sd_pct", "mass_sd_kg", "crr_sd_pct")
+"""The rider's stated uncertainties, for the solution's `finish_band_s`."""
 
 NONE_MEANS_OFF = ("lateral_accel_mps2",)
 """Options whose None (JSON null) turns something off rather than asking for the default."""
