@@ -214,3 +214,36 @@ def test_insights_say_where_a_watt_saves_the_most(cli, course, athlete):
         "solve", "--course", course, "--athlete", athlete, "--insights", "--preset", "paper"
     )
     assert code == 2 and "ask for insights with the default or fine preset" in err
+
+
+def test_the_finish_line_gives_the_band_of_the_solution_on_its_clock(
+    cli, tmp_path, course, athlete
+):
+    """The band printed is the document's `finish_band_s` (the rider's default uncertainties:
+    CdA 3 %, 1 kg, Crr 10 %), on the course clock for a re-plan; zero uncertainties give none
+    wider than the finish."""
+    out_path = tmp_path / "band.json"
+    code, out, err = cli("solve", "--course", course, "--athlete", athlete, "-o", out_path)
+    assert code == 0, err
+    document = json.loads(out_path.read_text())
+    low, high = document["finish_band_s"]
+    assert low < document["total_time_s"] < high
+    total = clock_text(document["total_time_s"])
+    assert f"finish {total} ({clock_text(low)}–{clock_text(high)} at ±1σ)" in out
+
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--from-distance-m", 1500,
+        "--elapsed-s", 200, "-o", out_path,
+    )  # fmt: skip
+    assert code == 0, err
+    document = json.loads(out_path.read_text())
+    low, high = (200.0 + x for x in document["finish_band_s"])
+    assert f"({clock_text(low)}–{clock_text(high)} at ±1σ) from the course start" in out
+
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--cda-sd-pct", 0, "--mass-sd-kg", 0,
+        "--crr-sd-pct", 0, "-o", out_path,
+    )  # fmt: skip
+    assert code == 0, err
+    low, high = json.loads(out_path.read_text())["finish_band_s"]
+    assert high - low == 0.0

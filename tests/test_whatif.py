@@ -19,8 +19,11 @@ from pacinglab.solver.solve import solve
 from pacinglab.solver.whatif import (
     DEFAULT_CHANGES,
     WHAT_IF_KEYS,
+    WhatIfRow,
+    WhatIfTable,
     changed_problem,
     parse_change,
+    resolution_s,
     what_if,
 )
 
@@ -138,3 +141,30 @@ def test_whatif_cli_refuses_a_bad_key_with_exit_2(cli, tmp_path, athlete) -> Non
                          "--vary", "weight=-1")  # fmt: skip
     assert code == 2
     assert "unknown key 'weight'; the keys are cp_w, awc_j" in err and "headwind_mps" in err
+
+
+def test_opposite_changes_lopsided_beyond_the_resolution_say_so() -> None:
+    """CP −2 % → +29.7 s but +2 % → −55.8 s (seen on a Tour course): 26.1 s apart from mirror
+    images, beyond a resolution of 5.6 s, is noted naming both and the resolution; cda ±5 %
+    at +13.1/−13.4 s (0.3 s apart) is a slope and says nothing."""
+    rows = (
+        WhatIfRow("cp_w", "-2%", 237.16, 2793.7, 29.7),
+        WhatIfRow("cp_w", "+2%", 246.84, 2708.2, -55.8),
+        WhatIfRow("cda_m2", "-5%", 0.285, 2750.6, -13.4),
+        WhatIfRow("cda_m2", "+5%", 0.315, 2777.1, 13.1),
+    )
+    table = WhatIfTable(2764.0, rows, 5.0, 20.0, resolution_s=5.6)
+    (note,) = table.notes()
+    assert note.startswith("cp_w=-2% and cp_w=+2% are lopsided (+29.7 s, -55.8 s: 26.1 s apart")
+    assert "resolution of 5.6 s" in note
+    assert table.to_dict()["notes"] == [note]
+    assert dataclasses.replace(table, resolution_s=30.0).notes() == []
+
+
+def test_the_resolution_is_the_dp_against_its_replay_and_the_stated_accuracy() -> None:
+    """|dp_time_s − total_time_s| + 0.2 % of the finish: 2 s + 5.52 s for a 2760 s finish."""
+
+    class Solved:
+        dp_time_s, total_time_s = 2758.0, 2760.0
+
+    assert resolution_s(Solved()) == pytest.approx(2.0 + 0.002 * 2760.0)

@@ -280,6 +280,21 @@ def register(commands: Any) -> None:
     solve_parser.add_argument("--w-nodes", type=int, help="W' balance nodes (overrides preset)")
     solve_parser.add_argument("--u-nodes", type=int, help="power nodes (overrides preset)")
     solve_parser.add_argument(
+        "--cda-sd-pct",
+        type=float,
+        help="how sure the CdA is, %% of it at 1σ, for the finish band (default 3)",
+    )
+    solve_parser.add_argument(
+        "--mass-sd-kg",
+        type=float,
+        help="how sure the mass of rider and bike is, kg at 1σ, for the finish band (default 1)",
+    )
+    solve_parser.add_argument(
+        "--crr-sd-pct",
+        type=float,
+        help="how sure the Crr is, %% of it at 1σ, for the finish band (default 10)",
+    )
+    solve_parser.add_argument(
         "--insights",
         action="store_true",
         help="also the seconds saved per extra kJ of W' along the course and per extra watt "
