@@ -5,12 +5,14 @@ dw/dt = CP − (a·P + b) below CP (Eq. (3) with Eq. (4)), capped at AWC; in the
 rider holds the maximum power of Eq. (5), P = CP + alpha·w, so w decays exponentially and each
 second's power is the exact mean of that exponential over the second.
 
-Noise (all three off with zero): the rider's power in the steady phases scatters around the
+Noise (all four off with zero): the rider's power in the steady phases scatters around the
 target with a standard deviation of `noise_w` (2 W by default, what an ergometer in ERG mode
 shows second to second); in the all-out the rider falls short of the maximum by a random
-fraction |N(0, all_out_shortfall)| of the excess each second (2 % by default); and the meter
-records whole watts (`meter_resolution_w`). The model is driven by the power the rider actually
-produced, so only the rounding is measurement error.
+fraction |N(0, all_out_shortfall)| of the excess each second (2 % by default); the meter adds
+N(0, `meter_noise_w`) to each second it records (0 by default), and records whole watts
+(`meter_resolution_w`). The model is driven by the power the rider actually produced, so only
+the meter's noise and rounding are measurement error: the meter noise makes an all-out that
+has emptied the tank waver around CP, some seconds above it and some below.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ def synthetic_interval_test(
     noise_w: float = 2.0,
     all_out_shortfall: float = 0.02,
     meter_resolution_w: float = 1.0,
+    meter_noise_w: float = 0.0,
     warmup_s: int = 600,
     warmup_power_w: float | None = None,
     all_out_s: int = 180,
@@ -75,6 +78,8 @@ def synthetic_interval_test(
     ride(steady(easy_w, cooldown_s))
 
     power_w = np.array(recorded)
+    if meter_noise_w > 0:
+        power_w = np.maximum(power_w + meter_noise_w * rng.standard_normal(power_w.size), 0.0)
     if meter_resolution_w > 0:
         power_w = np.round(power_w / meter_resolution_w) * meter_resolution_w
     return np.arange(power_w.size, dtype=float), power_w

@@ -259,6 +259,21 @@ def test_the_step_test_is_not_an_interval_test(shared_data, cli, athlete):
     assert "this is not an interval test: its first effort above CP (242 W) lasts 900 s" in err
 
 
+@pytest.mark.parametrize("cp_w", [241.94, 242, 243])
+def test_the_ramp_test_is_not_an_interval_test_with_one_reason_for_any_cp(shared_data, cli, cp_w):
+    # Once "the recovery lasts 13 s" at CP 242 W and "3 efforts above CP" at 243 W: a ramp
+    # test only rises, which needs no CP to see (tests/test_recovery.py has its numbers)
+    path = shared_data / "tests" / "bsx-ramp-test-fitcsv.csv"
+    code, out, err = cli("fit", "recovery", path, "--cp-w", cp_w, "--awc-j", 7841)
+    assert code == 2 and out == ""
+    assert err.startswith(f"pacinglab: {path}: this is not an interval test: its power rises ")
+    assert err.rstrip().endswith(
+        "and never falls back: no 30 s of it lie 10 % or more below an earlier 2 min, so it "
+        "holds no recovery; an interval test (Fig. 4) rides 2 min at CP4, recovers below CP "
+        "for 2–15 min, then rides a 3-minute all-out"
+    )
+
+
 def test_info_reads_or_refuses_every_real_file(shared_data, cli):
     files = _real_files(shared_data)
     assert len(files) == 10  # MANIFEST.md lists 8 rides and 2 tests

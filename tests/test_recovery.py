@@ -843,3 +843,155 @@ def test_a_cp4_interval_of_90_to_150_s_is_accepted(cp4_s, accepted):
         with pytest.raises(InputError) as refused:
             _analyse(14, time_s, power_w)
         assert f"its first effort above CP (242 W) lasts {cp4_s} s" in str(refused.value)
+
+
+# --- an all-out that wavers around CP, a recovery that drains, a ramp test ----------------
+
+
+def _waver_w(*blocks: tuple[int, float]) -> np.ndarray:
+    """Offsets from CP of (seconds, watts) blocks, the watts alternating in sign each second
+    from the sign given: (4, 3.0) is +3, −3, +3, −3."""
+    return np.concatenate(
+        [watts * np.where(np.arange(seconds) % 2 == 0, 1.0, -1.0) for seconds, watts in blocks]
+    )
+
+
+def test_an_all_out_that_fades_to_cp_and_wavers_around_it_is_one_effort():
+    """Sub 14's noiseless test (all-out 840-1020 s) whose last 70 s waver around CP: 10 s of
+    ±2 W, a 14 s dip 3 W under CP, then 46 s of ∓3 W. The dip lasts over the 10 s a hard phase
+    keeps, so the 46 s after it once made a third effort ("holds 3 efforts above CP"). A dip
+    shorter than the shortest recovery (30 s) whose power stays within 10 W of CP is noise
+    around CP, not a recovery: the all-out runs on to its last second above CP (1019 s, the
+    46 s ending on +3 W), and its work above CP is the first 110 s as simulated plus the
+    waver: 10 s summing to 0, the dip's 14 · −3 = −42 J and 23 pairs of −3 + 3 W."""
+    time_s, power = _noiseless(14, 160, 120)
+    power = power.copy()
+    waver_w = np.concatenate((_waver_w((10, 2.0)), np.full(14, -3.0), _waver_w((46, -3.0))))
+    power[950:1020] = 242.0 + waver_w
+    test = _analyse(14, time_s, power)
+    assert (test.all_out_start_s, test.all_out_end_s) == (840.0, 1020.0)
+    spent_before_waver_j = float(np.sum(power[840:950] - 242.0))
+    assert test.all_out_work_above_cp_j == pytest.approx(spent_before_waver_j - 42.0)
+    # the last 60 s (the dip and the 46 s) sum to −42 J: nothing is left in the tank
+    assert test.residual_j == 0.0
+    assert test.recovered_j == pytest.approx(test.deficit_j + test.all_out_work_above_cp_j - 7841.0)
+
+
+def test_a_dip_near_cp_of_30_s_or_a_deeper_short_dip_still_ends_an_effort():
+    """The merging is only for dips that cannot be a recovery: 30 s 3 W under CP are the
+    shortest recovery the analysis accepts (a third effort follows), and 14 s at 20 W under CP
+    are no noise around CP (the recovery between the all-out and the effort after it lasts
+    14 s, too short)."""
+    time_s, power = _noiseless(14, 160, 120)
+    power = power.copy()
+    power[950:1020] = 242.0 + np.concatenate((np.full(30, -3.0), _waver_w((40, 3.0))))
+    with pytest.raises(InputError, match=r"holds 3 efforts above CP"):
+        _analyse(14, time_s, power)
+    power[950:1020] = 242.0 + np.concatenate(
+        (_waver_w((10, 2.0)), np.full(14, -20.0), _waver_w((46, -3.0)))
+    )
+    with pytest.raises(InputError, match=r"holds 3 efforts above CP"):
+        _analyse(14, time_s, power)
+
+
+def test_a_third_effort_is_refused_also_when_the_meter_noise_makes_the_all_out_waver():
+    """A 60 s surge at 400 W in the warm-up of a test whose meter adds 4 W of noise to each
+    second (the all-out's last minute wavers around CP): still three efforts, the surge, the
+    CP4 interval and the all-out, at minutes 3, 10 and 18 (6 min at 163 W)."""
+    p = TABLE_II[14]
+    time_s, power = synthetic_interval_test(
+        p["cp_w"],
+        p["awc_j"],
+        p["alpha_per_s"],
+        p["recovery_a"],
+        p["recovery_b_w"],
+        recovery_power_w=163.0,
+        recovery_s=360,
+        seed=4,
+        noise_w=0.0,
+        meter_noise_w=4.0,
+    )
+    power = power.copy()
+    power[200:260] = 400.0
+    with pytest.raises(
+        InputError, match=r"holds 3 efforts above CP \(242 W\) .* minutes 3, 10, 18\)"
+    ):
+        _analyse(14, time_s, power)
+
+
+@pytest.mark.parametrize("recovery_s", [120, 360, 900])
+def test_a_recovery_where_a_p_plus_b_exceeds_cp_drains_the_tank_as_eq_3_says(recovery_s):
+    """Sub 12 (a 0.1176, b 196.5 W, CP 217 W) recovering midway between his P_GET of 173 W and
+    CP, at 195 W: a·P + b = 219.43 W > CP, so Eq. (3) drains the tank by 2.432 J each second
+    and w_rec = −2.432 J · T_rec exactly in a noiseless test (P_adj = 219.43 W, above CP)."""
+    p = TABLE_II[12]
+    rate_w = p["cp_w"] - (p["recovery_a"] * 195.0 + p["recovery_b_w"])
+    assert rate_w == pytest.approx(-2.432)
+    test = _analyse(12, *_noiseless(12, 195.0, recovery_s))
+    assert test.recovered_j == pytest.approx(rate_w * recovery_s, rel=1e-6)
+    assert test.adjusted_power_w == pytest.approx(219.432, abs=1e-3)
+    assert not test.saturated
+
+
+def test_recoveries_that_drain_and_refill_the_tank_give_sub_12_s_line():
+    """Sub 12's noiseless tests at 80 W (2 min), 0.9·173 = 155.7 W and 195 W (2, 6 and 15 min
+    each) all lie on P_adj = a·P + b, those at 195 W above CP: the fit returns Table II's
+    a and b, and warns that between (CP − b)/a = 174 W and CP the model drains AWC."""
+    p = TABLE_II[12]
+    protocol = [(80.0, 120)] + [(pw, s) for pw in (155.7, 195.0) for s in (120, 360, 900)]
+    fit = fit_recovery_model([_analyse(12, *_noiseless(12, pw, s)) for pw, s in protocol])
+    assert fit.reason is None
+    assert fit.recovery_a == pytest.approx(p["recovery_a"], abs=1e-7)
+    assert fit.recovery_b_w == pytest.approx(p["recovery_b_w"], abs=1e-5)
+    assert "recovers nothing above 174 W" in " ".join(fit.warnings)
+
+
+@pytest.mark.parametrize(("awc_j", "refused"), [(10240.0, False), (10270.0, True)])
+def test_a_recovery_below_cp_may_drain_at_most_5_percent_of_cp(awc_j, refused):
+    """Sub 14's noiseless 160 W, 2 min test read with a larger AWC: the all-out spends the
+    true tank, so w_rec = 3920.5 + 4778.2 − AWC = 8698.7 J − AWC. A recovery below CP may
+    drain up to 5 % of CP (12.1 W, 1452 J in 120 s) beyond the noise margin (1 % of AWC when
+    noiseless): the limit is 1452 + 0.01·AWC, which AWC 10240 J (w_rec −1541 J, limit 1554 J)
+    stays inside and AWC 10270 J (−1571 J, limit 1555 J) exceeds."""
+    time_s, power = _noiseless(14, 160, 120)
+    given = {"cp_w": 242.0, "awc_j": awc_j, "alpha_per_s": 0.0441}
+    if not refused:
+        test = analyse_interval_test(time_s, power, **given)
+        assert test.recovered_j == pytest.approx(8698.7 - awc_j, abs=0.5)
+        return
+    with pytest.raises(InputError) as refusal:
+        analyse_interval_test(time_s, power, **given)
+    assert re.fullmatch(
+        r"the tank lost 157\d J during a recovery ridden below CP \(120 s at 160 W\), 13\.1 W "
+        r"on average: more than a recovery below CP can drain \(Eq\. \(3\); at most 5 % of CP, "
+        r"12\.1 W\) and the 103 J noise margin, so the all-out did not empty what was left; "
+        r"check CP and AWC, or that the all-out was ridden all-out",
+        str(refusal.value),
+    )
+
+
+def test_a_ramp_test_is_no_interval_test_whatever_the_cp(shared_data):
+    """The BSX ramp test (80 W rising to 313 W, ended at exhaustion) once gave a different
+    reason for each CP: 'the recovery lasts 13 s' at 242 W, '3 efforts above CP' at 243 W,
+    'power stays above CP for 766 s' at 241.94 W. Its power never falls back after it rose,
+    which needs no CP to see, so every CP gets that one reason. The watts in it are the
+    record's hardest 2 min and the easiest 30 s before them (rolling means, computed here)."""
+    from pacinglab.io import power_1hz, read_activity
+
+    time_s, power = power_1hz(read_activity(shared_data / "tests" / "bsx-ramp-test-fitcsv.csv"))
+    means_2min_w = np.convolve(power, np.ones(120) / 120, "valid")
+    means_30s_w = np.convolve(power, np.ones(30) / 30, "valid")
+    hardest = int(np.argmax(means_2min_w))
+    easiest_w = means_30s_w[: hardest - 29].min()
+    reasons = set()
+    for cp_w in (150.0, 200.0, 241.94, 242.0, 243.0, 260.0, 300.0, 400.0):
+        with pytest.raises(InputError) as refusal:
+            analyse_interval_test(time_s, power, cp_w=cp_w, awc_j=7841.0, alpha_per_s=0.0441)
+        reasons.add(str(refusal.value))
+    assert reasons == {
+        f"this is not an interval test: its power rises (from {easiest_w:.0f} W over its "
+        f"easiest 30 s to {means_2min_w[hardest]:.0f} W over its hardest 2 min) and never falls "
+        "back: no 30 s of it lie 10 % or more below an earlier 2 min, so it holds no recovery; "
+        "an interval test (Fig. 4) rides 2 min at CP4, recovers below CP for 2–15 min, then "
+        "rides a 3-minute all-out"
+    }

@@ -36,6 +36,24 @@ MAX_DIP_IN_HARD_PHASE_S = 10
 MIN_RECOVERY_S = 30
 """Shortest recovery the analysis accepts: shorter ones are dominated by the phase edges."""
 
+NEAR_CP_W = 10.0
+"""A dip below CP shorter than `MIN_RECOVERY_S` whose mean stays within this many watts of CP
+does not end a hard phase either: it is noise around CP (an all-out that has emptied the tank
+wavers around CP by a few watts each second, and the seconds of a dip are those that fell
+below, about 0.8 of that scatter below CP on average), not a recovery."""
+
+EFFORT_WINDOW_S = 120
+"""The CP4 interval's 2 min: the window in which a record must show an effort to fall back from."""
+
+FALL_BACK_FRACTION = 0.10
+"""An interval test falls back after an effort: some 30 s (`MIN_RECOVERY_S`) lie at least 10 %
+below an earlier 2 min (the recovery or the cool-down; the protocol's recoveries lie 15-70 %
+below CP4 and its cool-down more). A ramp test's noise reaches 3-4 %."""
+
+MAX_DRAIN_FRACTION_OF_CP = 0.05
+"""A recovery below CP may drain the tank (Eq. (3) where a·P + b > CP) at up to 5 % of CP on
+average. Table II's largest drain below CP is Sub 12's a·CP + b − CP = 5 W, 2.3 % of CP."""
+
 TAIL_FOR_RESIDUAL_S = 60
 """Seconds at the end of the all-out used to estimate the energy left (Eq. (5) decay)."""
 
@@ -124,6 +142,7 @@ class RecoveryFit:
     below CP); `reason` then says what to add or check. `r_squared` needs three or more
     points (two points always lie on a line) and `rms_residual_w` is the root-mean-square
     distance of the points from the line.
+
     """
 
     recovery_a: float | None
@@ -161,7 +180,8 @@ def analyse_interval_test(
     """Find the phases of one interval test (Fig. 4) and the energy recovered in it.
 
     Phases come from the power alone. A hard phase is a run of seconds above CP in which dips
-    below CP last under `MAX_DIP_IN_HARD_PHASE_S`; the first hard phase of at least
+    below CP last under `MAX_DIP_IN_HARD_PHASE_S`, or under `MIN_RECOVERY_S` while their mean
+    stays within `NEAR_CP_W` of CP (noise around CP); the first hard phase of at least
     `MIN_HARD_PHASE_S` is the CP4 interval, the next one the all-out (it starts at the sharp
     rise after the recovery and ends at its last second above CP), and the recovery is what
     lies between. Summing only inside the two hard phases keeps the noise of the warm-up,
@@ -185,10 +205,13 @@ def analyse_interval_test(
     dropped too, which costs data but never biases the fit.
 
     Raises InputError, without naming the file (the caller does), when the record is not a
-    1 Hz series or does not follow the protocol: exactly two hard phases, a CP4 interval of
+    1 Hz series or does not follow the protocol: a record that rises and never falls back
+    (a ramp test, whatever the CP), then exactly two hard phases, a CP4 interval of
     `CP4_INTERVAL_S` spending more than 0 and at most AWC, a recovery below CP, an all-out of
     `ALL_OUT_S` that fades; and when w_rec exceeds D + margin (the tank never refills beyond
-    AWC) or falls below −margin (the protocol assumes recovery below CP, Section IV).
+    AWC) or falls below −(drain + margin), with drain = `MAX_DRAIN_FRACTION_OF_CP`·CP·T_rec: a
+    recovery below CP may drain the tank where a·P + b > CP (Eq. (3), Table II's Sub 12 above
+    174 W), but only slowly.
     """
     time, power = _validated_series(time_s, power_w)
     if not (math.isfinite(cp_w) and cp_w > 0):
@@ -253,12 +276,15 @@ def analyse_interval_test(
             "the test spent more above CP than the AWC given allows; check CP and AWC (from the "
             "3MT), or that the file is an interval test"
         )
-    if recovered_j < -margin_j:
+    max_drain_w = MAX_DRAIN_FRACTION_OF_CP * cp_w
+    if recovered_j < -(max_drain_w * recovery_s + margin_j):
         raise InputError(
             f"the tank lost {-recovered_j:.0f} J during a recovery ridden below CP "
-            f"({recovery_s} s at {recovery_power_w:.0f} W), but the protocol's recovery refills "
-            "it (Section IV): the all-out did not empty what was left; check CP and AWC, or that "
-            "the all-out was ridden all-out"
+            f"({recovery_s} s at {recovery_power_w:.0f} W), {-recovered_j / recovery_s:.1f} W "
+            f"on average: more than a recovery below CP can drain (Eq. (3); at most "
+            f"{100 * MAX_DRAIN_FRACTION_OF_CP:.0f} % of CP, {max_drain_w:.1f} W) and the "
+            f"{margin_j:.0f} J noise margin, so the all-out did not empty what was left; check CP "
+            "and AWC, or that the all-out was ridden all-out"
         )
     saturated = recovered_j >= deficit_j - margin_j
     if saturated:
@@ -426,10 +452,14 @@ def _protocol_phases(
 ) -> tuple[int, int, int, int]:
     """Indices (CP4 start, CP4 end, all-out start, all-out end) of the Fig. 4 protocol.
 
-    InputError, saying what the file holds instead, unless it has exactly two hard phases: a
-    CP4 interval of about 2 min, a recovery below CP of `MIN_RECOVERY_S` or more, and an
-    all-out of about 3 min whose power fades.
+    InputError, saying what the file holds instead, unless it falls back after an effort
+    (`_never_falls_back`) and has exactly two hard phases: a CP4 interval of about 2 min, a
+    recovery below CP of `MIN_RECOVERY_S` or more, and an all-out of about 3 min whose power
+    fades.
     """
+    never_falls_back = _never_falls_back(power)
+    if never_falls_back is not None:
+        raise InputError(never_falls_back)
     hard = _hard_phases(power, cp_w)
     cp4_w = cp_w + awc_j / 240
     if not hard:
@@ -522,8 +552,10 @@ def _validated_series(time_s: np.ndarray, power_w: np.ndarray) -> tuple[np.ndarr
 def _hard_phases(power: np.ndarray, cp_w: float) -> list[tuple[int, int]]:
     """Index ranges [start, end) of the phases above CP that last `MIN_HARD_PHASE_S` or more.
 
-    Each phase starts and ends on a second above CP; dips below CP shorter than
-    `MAX_DIP_IN_HARD_PHASE_S` inside it are kept (and counted, signed).
+    Each phase starts and ends on a second above CP; dips below CP inside it are kept (and
+    counted, signed) when they are shorter than `MAX_DIP_IN_HARD_PHASE_S`, or shorter than
+    `MIN_RECOVERY_S` (no recovery the analysis accepts) with a mean within `NEAR_CP_W` of CP:
+    an all-out that fades to CP and wavers around it stays one effort.
     """
     above = np.flatnonzero(power > cp_w)
     if above.size == 0:
@@ -531,6 +563,45 @@ def _hard_phases(power: np.ndarray, cp_w: float) -> list[tuple[int, int]]:
     breaks = np.flatnonzero(np.diff(above) > MAX_DIP_IN_HARD_PHASE_S)
     starts = np.concatenate(([above[0]], above[breaks + 1]))
     ends = np.concatenate((above[breaks], [above[-1]])) + 1
-    return [
-        (int(s), int(e)) for s, e in zip(starts, ends, strict=True) if e - s >= MIN_HARD_PHASE_S
-    ]
+    phases = [(int(starts[0]), int(ends[0]))]
+    for start, end in zip(starts[1:].tolist(), ends[1:].tolist(), strict=True):
+        dip_w = power[phases[-1][1] : start]
+        if dip_w.size < MIN_RECOVERY_S and float(dip_w.mean()) >= cp_w - NEAR_CP_W:
+            phases[-1] = (phases[-1][0], end)
+        else:
+            phases.append((start, end))
+    return [(s, e) for s, e in phases if e - s >= MIN_HARD_PHASE_S]
+
+
+def _never_falls_back(power: np.ndarray) -> str | None:
+    """Why the record is no interval test whatever the CP, or None when it may be one.
+
+    The protocol rises to an effort and falls back from it (the recovery after the CP4
+    interval, the cool-down after the all-out). A ramp or step test ended at exhaustion only
+    rises: its hardest `EFFORT_WINDOW_S` lie above its easiest `MIN_RECOVERY_S` before them by
+    `FALL_BACK_FRACTION` or more, and no `MIN_RECOVERY_S` of it lie that far below any earlier
+    `EFFORT_WINDOW_S`. Rolling means, no CP: the same answer for every CP. A record too short
+    for the two windows, or that never rises (flat), is left to the checks that use CP.
+    """
+    if power.size < EFFORT_WINDOW_S + MIN_RECOVERY_S:
+        return None
+    cumulative = np.concatenate(([0.0], np.cumsum(power)))
+    effort_w = (cumulative[EFFORT_WINDOW_S:] - cumulative[:-EFFORT_WINDOW_S]) / EFFORT_WINDOW_S
+    easy_w = (cumulative[MIN_RECOVERY_S:] - cumulative[:-MIN_RECOVERY_S]) / MIN_RECOVERY_S
+    hardest = int(np.argmax(effort_w))
+    if hardest < MIN_RECOVERY_S:
+        return None
+    easiest_before_w = float(easy_w[: hardest - MIN_RECOVERY_S + 1].min())
+    if effort_w[hardest] < (1.0 + FALL_BACK_FRACTION) * easiest_before_w:
+        return None
+    # each 30 s window from EFFORT_WINDOW_S on, against the hardest 2 min ending before it
+    hardest_before_w = np.maximum.accumulate(effort_w)[: easy_w.size - EFFORT_WINDOW_S]
+    if np.any(easy_w[EFFORT_WINDOW_S:] <= (1.0 - FALL_BACK_FRACTION) * hardest_before_w):
+        return None
+    return (
+        f"this is not an interval test: its power rises (from {easiest_before_w:.0f} W over its "
+        f"easiest 30 s to {effort_w[hardest]:.0f} W over its hardest 2 min) and never falls "
+        f"back: no 30 s of it lie {100 * FALL_BACK_FRACTION:.0f} % or more below an earlier "
+        "2 min, so it holds no recovery; an interval test (Fig. 4) rides 2 min at CP4, "
+        "recovers below CP for 2–15 min, then rides a 3-minute all-out"
+    )
