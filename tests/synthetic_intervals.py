@@ -18,8 +18,12 @@ has emptied the tank waver around CP, some seconds above it and some below.
 from __future__ import annotations
 
 import math
+from itertools import product
+from typing import NamedTuple
 
 import numpy as np
+
+from pacinglab.plans.protocols import RECOVERY_POWERS, recovery_power_w
 
 RAMP_UP_FRACTIONS = (0.35, 0.75)
 """Fraction of the maximal excess power held in the first seconds of the all-out (flywheel)."""
@@ -120,3 +124,66 @@ PROTOCOLS = {
 # CP, so a 2 W scatter drops seconds of the CP4 interval below CP, where the model recovers
 # instead of spending; 1 W (a steady ergometer) keeps the interval above CP as the protocol means.
 NOISE_W = {9: 1.0}
+
+
+# The paper's nine interval tests (Section IV, Fig. 4): recoveries at 80 W, 0.9·P_GET and midway
+# between P_GET and CP, each for 2, 6 and 15 min. P_GET is Sub 12's 173 W and, for Subs 6 and 14,
+# 0.75·CP (the gas exchange threshold typically lies at 70-80 % of CP). Sub 12's midway power,
+# (173 + 217)/2 = 195 W, lies above (CP − b)/a = 174 W, where his a·P + b exceeds CP: that
+# recovery drains the tank, by 217 − (0.1176·195 + 196.5) = −2.43 J each second.
+FIG4_P_GET_W = {6: 0.75 * 269.0, 12: 173.0, 14: 0.75 * 242.0}
+FIG4_RECOVERY_MINUTES = (2, 6, 15)
+FIG4_NOISE_W = (3.0, 5.0)
+"""Each test's meter noise, drawn uniformly from 3 to 5 W: N(0, noise) on each second."""
+
+
+class Fig4Test(NamedTuple):
+    """One of the nine interval tests: its recovery (`RECOVERY_POWERS` name, W, s), the
+    standard deviation of its meter noise (W) and its 1 Hz record."""
+
+    recovery: str
+    recovery_power_w: float
+    recovery_s: int
+    noise_w: float
+    time_s: np.ndarray
+    power_w: np.ndarray
+
+
+def fig4_interval_tests(
+    cp_w: float,
+    awc_j: float,
+    alpha_per_s: float,
+    recovery_a: float,
+    recovery_b_w: float,
+    *,
+    p_get_w: float,
+    seed: int,
+) -> list[Fig4Test]:
+    """The nine interval tests of Fig. 4 for one rider, simulated by `synthetic_interval_test`.
+
+    The recovery powers come from `pacinglab.plans.protocols.recovery_power_w`, the one
+    implementation the workouts use. The rider holds the trainer's targets exactly
+    (`noise_w` = 0) and falls short of the all-out's maximum by 2 % of the excess (the default);
+    the meter adds N(0, sigma) to every second with sigma drawn per test from `FIG4_NOISE_W`,
+    and records whole watts. The model is driven by the power ridden, so the true a and b hold
+    exactly and only the meter's noise stands between the fit and them.
+    """
+    rng = np.random.default_rng(seed)
+    tests = []
+    for i, (recovery, minutes) in enumerate(product(RECOVERY_POWERS, FIG4_RECOVERY_MINUTES)):
+        power_w = recovery_power_w(recovery, cp_w=cp_w, p_get_w=p_get_w)
+        noise_w = float(rng.uniform(*FIG4_NOISE_W))
+        time_s, power = synthetic_interval_test(
+            cp_w,
+            awc_j,
+            alpha_per_s,
+            recovery_a,
+            recovery_b_w,
+            recovery_power_w=power_w,
+            recovery_s=60 * minutes,
+            seed=1000 * seed + i,
+            noise_w=0.0,
+            meter_noise_w=noise_w,
+        )
+        tests.append(Fig4Test(recovery, power_w, 60 * minutes, noise_w, time_s, power))
+    return tests

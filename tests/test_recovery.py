@@ -20,9 +20,12 @@ from pacinglab.physiology.recovery import (
 
 from conftest import TABLE_II
 from synthetic_intervals import (
+    FIG4_NOISE_W,
+    FIG4_P_GET_W,
     NOISE_W,
     PROTOCOLS,
     RAMP_UP_FRACTIONS,
+    fig4_interval_tests,
     synthetic_interval_test,
     true_recovered_j,
 )
@@ -995,3 +998,53 @@ def test_a_ramp_test_is_no_interval_test_whatever_the_cp(shared_data):
         "an interval test (Fig. 4) rides 2 min at CP4, recovers below CP for 2–15 min, then "
         "rides a 3-minute all-out"
     }
+
+
+# --- the paper's nine interval tests (Fig. 4) ---------------------------------------------
+
+
+@pytest.mark.parametrize("subject", [6, 12, 14])
+def test_the_nine_fig4_tests_of_each_subject_give_its_a_and_b(subject):
+    """The paper's protocol: nine interval tests per rider, recovering at 80 W, 0.9·P_GET and
+    midway between P_GET and CP for 2, 6 and 15 min (tests/synthetic_intervals.py), each
+    second with 3-5 W of meter noise. The fit is per athlete: `fit_recovery_model` averages
+    P_adj over each rider's tests at one recovery power and fits one line through the three
+    points (Fig. 6), so it is checked over each subject's nine tests. The simulation follows
+    Table II's a and b exactly, so the fit must return them within the calibration's
+    tolerances, a ± 0.01 and b ± 3 W. The noise of w_rec is sigma·√(300 hard seconds), 87 J at
+    5 W: 0.7 W of P_adj for a 2 min test, the only one at 80 W that does not refill the tank.
+    Over 400 seeds (benchmarks/calibration_accuracy.py) the fitted a scatters by 0.0041-0.0055
+    and b by 0.86-0.97 W, so the tolerances are 1.8-2.4 and 3.1-3.5 of those standard
+    deviations: a meets its tolerance for 93.5-98 % of seeds, b for 99.5-100 %; the seeds
+    here are the subject numbers. Every test whose recovery refilled the tank
+    (T·(CP − a·P − b) ≥ AWC/2) is left out."""
+    p = TABLE_II[subject]
+    tests = fig4_interval_tests(**p, p_get_w=FIG4_P_GET_W[subject], seed=subject)
+    assert len(tests) == 9
+    assert all(FIG4_NOISE_W[0] <= t.noise_w <= FIG4_NOISE_W[1] for t in tests)
+    analyses = [
+        _analyse(subject, t.time_s, t.power_w, label=f"{t.recovery} {t.recovery_s} s")
+        for t in tests
+    ]
+    for test, analysis in zip(tests, analyses, strict=True):
+        if _truly_saturated(subject, test.recovery_power_w, test.recovery_s):
+            assert analysis.saturated, analysis.label
+    fit = fit_recovery_model(analyses)
+    assert len(fit.points) == 3
+    assert fit.recovery_a == pytest.approx(p["recovery_a"], abs=A_TOLERANCE)
+    assert fit.recovery_b_w == pytest.approx(p["recovery_b_w"], abs=B_TOLERANCE_W)
+
+
+def test_sub_12_s_midway_recovery_drains_the_tank_in_every_fig4_test():
+    """Sub 12's midway power, (173 + 217)/2 = 195 W, drains 2.43 J each second (Eq. (3)):
+    w_rec ≈ −292, −875 and −2189 J after 2, 6 and 15 min, within the noise of the sums
+    (sigma·√300 ≈ 87 J at 5 W, so ± 4 of those: 350 J)."""
+    p = TABLE_II[12]
+    tests = fig4_interval_tests(**p, p_get_w=FIG4_P_GET_W[12], seed=12)
+    for test in tests:
+        if test.recovery != "midway":
+            continue
+        assert test.recovery_power_w == 195.0
+        analysis = _analyse(12, test.time_s, test.power_w)
+        assert analysis.recovered_j == pytest.approx(-2.432 * test.recovery_s, abs=350.0)
+        assert analysis.adjusted_power_w > p["cp_w"]
