@@ -2,7 +2,9 @@
 
 Synthetic 3MTs and interval tests are generated from the paper's own model with the known
 parameters (tests/synthetic.py, tests/synthetic_intervals.py), fitted, and compared. Prints one
-table per fit: the true value, the mean fitted value and the worst error over SEEDS seeds.
+table per fit: the true value, the mean fitted value and the worst error over SEEDS seeds; for
+the paper's nine interval tests (Fig. 4) also the spread of a and b beside the fit's standard
+errors.
 
     .venv/bin/python benchmarks/calibration_accuracy.py [SEEDS]
 """
@@ -17,12 +19,19 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
+from pacinglab.errors import InputError
 from pacinglab.physiology.recovery import analyse_interval_test, fit_recovery_model
 from pacinglab.physiology.three_minute_test import fit_three_minute_test
 
 from conftest import TABLE_II
 from synthetic import ERGOMETER_NOISE_W, TOLERANCE_NOISE_W, synthetic_three_minute_test
-from synthetic_intervals import NOISE_W, PROTOCOLS, synthetic_interval_test
+from synthetic_intervals import (
+    FIG4_P_GET_W,
+    NOISE_W,
+    PROTOCOLS,
+    fig4_interval_tests,
+    synthetic_interval_test,
+)
 
 
 def three_minute_tests(seeds: int) -> None:
@@ -84,9 +93,44 @@ def recovery_tests(seeds: int) -> None:
         )
 
 
+def fig4_recovery_tests(seeds: int) -> None:
+    """The paper's nine interval tests (Fig. 4) per subject with 3-5 W of meter noise on each
+    second: the spread of the fitted a and b over the seeds beside the fit's own standard
+    errors (root-mean-square over the seeds), and how often a and b fall within 0.01 and 3 W."""
+    print(f"\nRecovery fit of the nine Fig. 4 tests, {seeds} seeds, meter noise 3-5 W")
+    header = ("Sub", 4), ("a true", 7), ("mean", 7), ("sd", 6), ("rms se", 6), ("worst", 6)
+    header += ("±0.01", 6), ("|", 1), ("b true", 7), ("mean", 7), ("sd", 5), ("rms se", 6)
+    header += ("worst", 5), ("±3 W", 6), ("|", 1), ("refused", 7)
+    print(" ".join(f"{name:>{width}}" for name, width in header))
+    for subject, p_get_w in FIG4_P_GET_W.items():
+        p = TABLE_II[subject]
+        athlete = {k: p[k] for k in ("cp_w", "awc_j", "alpha_per_s")}
+        fits, refused = [], 0
+        for seed in range(seeds):
+            tests = fig4_interval_tests(**p, p_get_w=p_get_w, seed=1000 * subject + seed)
+            try:
+                analyses = [analyse_interval_test(t.time_s, t.power_w, **athlete) for t in tests]
+            except InputError:
+                refused += 1
+                continue
+            fits.append(fit_recovery_model(analyses))
+        a = np.array([f.recovery_a for f in fits])
+        b = np.array([f.recovery_b_w for f in fits])
+        a_se = np.sqrt(np.mean([f.recovery_a_se**2 for f in fits]))
+        b_se = np.sqrt(np.mean([f.recovery_b_se_w**2 for f in fits]))
+        a_off, b_off = np.abs(a - p["recovery_a"]), np.abs(b - p["recovery_b_w"])
+        print(
+            f"{subject:>4} {p['recovery_a']:7.4f} {a.mean():7.4f} {a.std(ddof=1):6.4f} "
+            f"{a_se:6.4f} {a_off.max():6.4f} {np.mean(a_off <= 0.01):6.1%} | "
+            f"{p['recovery_b_w']:7.1f} {b.mean():7.2f} {b.std(ddof=1):5.2f} {b_se:6.2f} "
+            f"{b_off.max():5.2f} {np.mean(b_off <= 3.0):6.1%} | {refused:7d}"
+        )
+
+
 if __name__ == "__main__":
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 10
     started = time.perf_counter()
     three_minute_tests(seeds)
     recovery_tests(seeds)
+    fig4_recovery_tests(seeds)
     print(f"\n{time.perf_counter() - started:.1f} s")

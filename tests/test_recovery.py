@@ -1000,7 +1000,7 @@ def test_a_ramp_test_is_no_interval_test_whatever_the_cp(shared_data):
     }
 
 
-# --- the paper's nine interval tests (Fig. 4) ---------------------------------------------
+# --- the paper's nine interval tests (Fig. 4) and the fit's standard errors -----------------
 
 
 @pytest.mark.parametrize("subject", [6, 12, 14])
@@ -1048,3 +1048,68 @@ def test_sub_12_s_midway_recovery_drains_the_tank_in_every_fig4_test():
         analysis = _analyse(12, test.time_s, test.power_w)
         assert analysis.recovered_j == pytest.approx(-2.432 * test.recovery_s, abs=350.0)
         assert analysis.adjusted_power_w > p["cp_w"]
+
+
+def test_standard_errors_are_those_of_ordinary_least_squares():
+    """recovery_a_se and recovery_b_se_w are s·√((JᵀJ)⁻¹) of the line through the points,
+    s² = SSR/(n − 2): scipy's linregress gives the same (its stderr and intercept_stderr), and
+    to_dict carries them under the keys the athlete profile stores them by. Two points leave
+    no residual to estimate s from: both None."""
+    fit = fit_recovery_model(_noisy_protocol(14))
+    p_w = np.array([point.recovery_power_w for point in fit.points])
+    p_adj_w = np.array([point.adjusted_power_w for point in fit.points])
+    line = linregress(p_w, p_adj_w)
+    assert fit.recovery_a_se == pytest.approx(line.stderr, rel=1e-9)
+    assert fit.recovery_b_se_w == pytest.approx(line.intercept_stderr, rel=1e-9)
+    assert fit.recovery_a_se > 0 and fit.recovery_b_se_w > 0
+    document = fit.to_dict()
+    assert (document["recovery_a_se"], document["recovery_b_se_w"]) == (
+        fit.recovery_a_se,
+        fit.recovery_b_se_w,
+    )
+
+    two = fit_recovery_model(_at_points([(80.0, 230.0), (160.0, 235.0)]))
+    assert (two.recovery_a_se, two.recovery_b_se_w) == (None, None)
+    assert {"recovery_a_se": None, "recovery_b_se_w": None}.items() <= two.to_dict().items()
+
+
+def test_standard_errors_match_the_spread_of_the_estimates_over_seeded_repetitions():
+    """Points on a = 0.08, b = 220 W at 80, 110, ..., 230 W with N(0, 1 W) noise on each
+    P_adj, 2000 seeds. Analytically the fitted a scatters by 1 W/√Sxx = 0.00797 (Sxx =
+    Σ(P − P̄)² = 15750 W²) and b by 1 W·√(1/6 + P̄²/Sxx) = 1.301 W (P̄ = 155 W). The spread of the 2000
+    estimates matches those within 5 % (an SD over 2000 samples is uncertain by 1/√4000 =
+    1.6 %), and so does √mean(SE²) (s² is unbiased; its mean over 2000 seeds with 4 degrees
+    of freedom is uncertain by √(2/4/2000) = 1.6 %, 0.8 % after the root). A refused fit has
+    no standard errors."""
+    powers_w = np.arange(80.0, 231.0, 30.0)
+    sxx = float(np.sum((powers_w - powers_w.mean()) ** 2))
+    assert sxx == pytest.approx(15750.0)
+    a_sd, b_sd_w = 1.0 / math.sqrt(sxx), math.sqrt(1 / 6 + powers_w.mean() ** 2 / sxx)
+    assert (a_sd, b_sd_w) == pytest.approx((0.00797, 1.301), rel=1e-3)
+    rng = np.random.default_rng(2024)
+    template = _at_points([(p_w, 0.0) for p_w in powers_w])
+    fits = []
+    for _ in range(2000):
+        adjusted_w = 0.08 * powers_w + 220.0 + rng.standard_normal(powers_w.size)
+        fits.append(
+            fit_recovery_model(
+                [
+                    dataclasses.replace(t, adjusted_power_w=float(w))
+                    for t, w in zip(template, adjusted_w, strict=True)
+                ]
+            )
+        )
+    a = np.array([f.recovery_a for f in fits])
+    b_w = np.array([f.recovery_b_w for f in fits])
+    assert np.std(a, ddof=1) == pytest.approx(a_sd, rel=0.05)
+    assert np.std(b_w, ddof=1) == pytest.approx(b_sd_w, rel=0.05)
+    assert math.sqrt(np.mean([f.recovery_a_se**2 for f in fits])) == pytest.approx(a_sd, rel=0.05)
+    assert math.sqrt(np.mean([f.recovery_b_se_w**2 for f in fits])) == pytest.approx(
+        b_sd_w, rel=0.05
+    )
+
+    refused = fit_recovery_model(_at_points([(80.0, 230.0), (160.0, 226.0), (240.0, 219.0)]))
+    assert refused.recovery_a is None and (refused.recovery_a_se, refused.recovery_b_se_w) == (
+        None,
+        None,
+    )

@@ -354,6 +354,9 @@ def test_interval_tests_give_a_recovery_fit_to_apply(
         labtests_service.apply_test(db_session=db_session, test_id=first.id, user=coach)
     fit = second.result["recovery_fit"]
     assert len(fit["tests"]) == 2
+    assert (
+        fit["recovery_a_se"] is None and fit["recovery_b_se_w"] is None
+    )  # two points leave no residual
     athlete = labtests_service.apply_test(db_session=db_session, test_id=second.id, user=coach)
     db_session.commit()
     assert athlete.profile["recovery_a"] == pytest.approx(0.0772, abs=0.05)

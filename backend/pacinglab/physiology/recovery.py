@@ -143,6 +143,23 @@ class RecoveryFit:
     points (two points always lie on a line) and `rms_residual_w` is the root-mean-square
     distance of the points from the line.
 
+    `recovery_a_se` (dimensionless) and `recovery_b_se_w` (W) are the standard errors of
+    ordinary least squares through the n points (P_i, P_adj,i), each point weighted alike as
+    in the fit: with the design matrix J = [P_i, 1] and the residual variance
+    s² = SSR/(n − 2),
+
+        cov(a, b) = s²·(JᵀJ)⁻¹,   se(a) = s/√Sxx,   se(b) = s·√(1/n + P̄²/Sxx),
+
+    Sxx = Σ(P_i − P̄)². They need three or more points (two leave no residual to estimate s
+    from) and are None with a and b. With the paper's three points s rests on one degree of
+    freedom, so each standard error is rough (s/σ is then |N(0, 1)|, spread 75 % of its mean).
+    The points count as equally precise, as in the fit. In the paper's nine tests they are
+    not: the 80 W point rests on the 2 min test alone (the longer ones refill the tank), 3-4
+    times noisier than a mean of three, and far from the others; with 3-5 W of meter noise the
+    root-mean-square se(a) is 0.003 where a scatters by 0.004-0.0055 over seeds
+    (benchmarks/calibration_accuracy.py), so read se(a) as a lower bound there. The keys are
+    those of the athlete profile (`pacinglab.athlete.STANDARD_ERRORS`), where applying the
+    fit stores them beside a and b.
     """
 
     recovery_a: float | None
@@ -153,6 +170,8 @@ class RecoveryFit:
     tests: tuple[IntervalTestAnalysis, ...]
     warnings: tuple[str, ...]
     reason: str | None = None
+    recovery_a_se: float | None = None
+    recovery_b_se_w: float | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready form with the per-test details under `tests`."""
@@ -165,6 +184,8 @@ class RecoveryFit:
             "tests": [t.to_dict() for t in self.tests],
             "warnings": list(self.warnings),
             "reason": self.reason,
+            "recovery_a_se": self.recovery_a_se,
+            "recovery_b_se_w": self.recovery_b_se_w,
         }
 
 
@@ -386,6 +407,12 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
     refusal = _implausible_line(float(a), float(b_w), cp_w)
     if refusal is not None:
         return _refused_fit(points, analyses, warnings, refusal, r_squared, rms_residual_w)
+    recovery_a_se = recovery_b_se_w = None
+    if len(points) >= 3:
+        design = np.column_stack((p_w, np.ones_like(p_w)))
+        variance_w2 = float(np.sum(residual_w**2)) / (len(points) - 2)
+        covariance = variance_w2 * np.linalg.inv(design.T @ design)
+        recovery_a_se, recovery_b_se_w = (float(math.sqrt(v)) for v in np.diag(covariance))
     if a * cp_w + b_w > cp_w:
         zero_recovery_w = (cp_w - b_w) / a
         warnings.append(
@@ -401,6 +428,8 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
         rms_residual_w=rms_residual_w,
         tests=tuple(analyses),
         warnings=tuple(warnings),
+        recovery_a_se=recovery_a_se,
+        recovery_b_se_w=recovery_b_se_w,
     )
 
 
