@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -112,6 +113,9 @@ def test_three_minute_test_is_fitted_and_applied(
     db_session.commit()
     assert athlete.profile["cp_w"] == fit["cp_w"]
     assert athlete.profile["alpha_per_s"] == fit["alpha_per_s"]
+    for key in ("cp_se_w", "awc_se_j", "alpha_se_per_s"):  # stored beside the values
+        assert athlete.profile[key] == fit[key]
+        assert math.isfinite(athlete.profile[key]) and athlete.profile[key] > 0.0
     from_test = db_session.scalars(
         select(ParameterChange).where(ParameterChange.lab_test_id == test.id)
     ).all()
@@ -329,10 +333,13 @@ def test_interval_tests_give_a_recovery_fit_to_apply(
     runtime: Runtime, db_session: Session, coach: User, tmp_path: Path
 ) -> None:
     """Two interval tests at different recovery powers define the line P_adj = a·P + b of
-    Eq. (4); the synthetic tests follow Table II's a = 0.0772, b = 222.5 W."""
+    Eq. (4); the synthetic tests follow Table II's a = 0.0772, b = 222.5 W. Two points leave
+    no residual, so no standard errors; a third recovery power gives them, and applying that
+    fit stores them in the profile beside a and b (the history records only a and b). Applying
+    the two-point fit again clears them: its a and b have none."""
     athlete = new_athlete(db_session, coach, recovery_a=None, recovery_b_w=None)
     tests = []
-    for i, (power_w, recovery_s) in enumerate(((0.0, 120), (150.0, 240))):
+    for i, (power_w, recovery_s) in enumerate(((0.0, 120), (150.0, 240), (80.0, 120))):
         time_s, power = synthetic_interval_test(
             CP_W,
             AWC_J,
@@ -348,19 +355,41 @@ def test_interval_tests_give_a_recovery_fit_to_apply(
             upload(runtime, db_session, coach, athlete, data, kind="interval", filename=f"i{i}.csv")
         )
         wait_for_jobs(runtime)
-    first, second = (reload(db_session, t.id) for t in tests)
-    assert first.status == second.status == "done", (first.error, second.error)
+    first, second, third = (reload(db_session, t.id) for t in tests)
+    assert first.status == second.status == third.status == "done", (
+        first.error,
+        second.error,
+        third.error,
+    )
     with pytest.raises(InputError, match="no recovery model"):
         labtests_service.apply_test(db_session=db_session, test_id=first.id, user=coach)
     fit = second.result["recovery_fit"]
     assert len(fit["tests"]) == 2
-    assert (
-        fit["recovery_a_se"] is None and fit["recovery_b_se_w"] is None
-    )  # two points leave no residual
+    assert fit["recovery_a_se"] is None and fit["recovery_b_se_w"] is None
     athlete = labtests_service.apply_test(db_session=db_session, test_id=second.id, user=coach)
     db_session.commit()
     assert athlete.profile["recovery_a"] == pytest.approx(0.0772, abs=0.05)
     assert athlete.profile["recovery_b_w"] == pytest.approx(222.5, abs=10.0)
+    assert athlete.profile["recovery_a_se"] is None and athlete.profile["recovery_b_se_w"] is None
+
+    fit = third.result["recovery_fit"]
+    assert len(fit["points"]) == 3
+    athlete = labtests_service.apply_test(db_session=db_session, test_id=third.id, user=coach)
+    db_session.commit()
+    profile = athlete.profile
+    assert profile["recovery_a"] == fit["recovery_a"] == pytest.approx(0.0772, abs=0.02)
+    assert profile["recovery_b_w"] == fit["recovery_b_w"] == pytest.approx(222.5, abs=3.0)
+    for key in ("recovery_a_se", "recovery_b_se_w"):
+        assert profile[key] == fit[key]
+        assert math.isfinite(profile[key]) and profile[key] > 0.0
+    from_third = db_session.scalars(
+        select(ParameterChange).where(ParameterChange.lab_test_id == third.id)
+    ).all()
+    assert {c.key for c in from_third} == {"recovery_a", "recovery_b_w"}
+
+    athlete = labtests_service.apply_test(db_session=db_session, test_id=second.id, user=coach)
+    db_session.commit()
+    assert athlete.profile["recovery_a_se"] is None and athlete.profile["recovery_b_se_w"] is None
 
 
 def test_ride_has_a_summary_and_nothing_to_apply(
