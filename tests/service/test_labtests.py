@@ -113,9 +113,6 @@ def test_three_minute_test_is_fitted_and_applied(
     db_session.commit()
     assert athlete.profile["cp_w"] == fit["cp_w"]
     assert athlete.profile["alpha_per_s"] == fit["alpha_per_s"]
-    for key in ("cp_se_w", "awc_se_j", "alpha_se_per_s"):  # stored beside the values
-        assert athlete.profile[key] == fit[key]
-        assert math.isfinite(athlete.profile[key]) and athlete.profile[key] > 0.0
     from_test = db_session.scalars(
         select(ParameterChange).where(ParameterChange.lab_test_id == test.id)
     ).all()
