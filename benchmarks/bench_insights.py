@@ -49,7 +49,7 @@ def energy_errors(course, solution) -> list[float]:
         top = w if w + ENERGY_STEP_J > SUB_14.awc_j else w + ENERGY_STEP_J
         bottom = max(w - ENERGY_STEP_J, 0.0)
         times = [
-            solve(course, PLAN_RIDER, SUB_14, from_distance_m=at_m, from_speed_mps=speed,
+            solve(course, PLAN_RIDER, SUB_14, from_distance_m=at_m, v0_mps=speed,
                   w0_j=energy).dp_time_s
             for energy in (bottom, top)
         ]  # fmt: skip

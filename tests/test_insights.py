@@ -50,7 +50,7 @@ def hilly():
 
 def _dp_time_from(course, distance_m, speed_mps, w_j) -> float:
     return solve(
-        course, PLAN_RIDER, SUB_14, from_distance_m=distance_m, from_speed_mps=speed_mps,
+        course, PLAN_RIDER, SUB_14, from_distance_m=distance_m, v0_mps=speed_mps,
         w0_j=w_j,
     ).dp_time_s  # fmt: skip
 

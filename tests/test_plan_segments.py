@@ -171,7 +171,7 @@ def test_a_count_below_one_is_refused(solved, count):
 def test_a_replan_from_mid_course_is_segmented_from_its_start(solved):
     # From 5 km at 10 m/s with 4000 J left: the plan covers 5-20 km, its clock starts there.
     course, _ = solved["rolling"]
-    solution = solve(course, PLAN_RIDER, SUB_14, from_distance_m=5000.0, from_speed_mps=10.0,
+    solution = solve(course, PLAN_RIDER, SUB_14, from_distance_m=5000.0, v0_mps=10.0,
                      w0_j=4000.0)  # fmt: skip
     problem = plan_problem(course, SUB_14, distance_m=5000.0, speed_mps=10.0, w_j=4000.0)
     plan = segment_solution(solution, problem)

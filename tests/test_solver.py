@@ -156,7 +156,7 @@ def test_replan_from_a_state_on_the_optimal_path_keeps_the_plan() -> None:
         RIDER,
         SUB_14,
         from_distance_m=float(solution.distance_m[k]),
-        from_speed_mps=float(solution.speed_mps[k]),
+        v0_mps=float(solution.speed_mps[k]),
         w0_j=float(solution.w_j[k]),
     )
     remaining = solution.total_time_s - solution.time_s[k]
@@ -280,7 +280,6 @@ def test_paper_grid_on_a_steep_course_is_bang_bang() -> None:
         ({"w_nodes": -5}, "w_nodes"),
         ({"u_nodes": 2.5}, "u_nodes"),
         ({"v0_mps": 0.0}, "start speed"),
-        ({"from_speed_mps": -2.0}, "start speed"),
         ({"w0_j": 9000.0}, "start energy"),
         ({"w0_j": -1.0}, "start energy"),
         ({"from_distance_m": 2600.0}, "not on the course"),

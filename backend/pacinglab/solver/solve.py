@@ -417,7 +417,6 @@ def solve(
     v0_mps: float = 1.0,
     w0_j: float | None = None,
     from_distance_m: float = 0.0,
-    from_speed_mps: float | None = None,
     reserve_j: float | None = None,
     max_avg_power_w: float | None = None,
     target_time_s: float | None = None,
@@ -431,7 +430,7 @@ def solve(
 
     Backward sweep J_N = 0, J_k(v, w) = min_u [Δt_k + J_{k+1}(v_{k+1}, w_{k+1})] (Eq. 38-40)
     on the grid of `preset` (`PRESETS`; `step_m`, `v_nodes`, `w_nodes`, `u_nodes` override it),
-    forward sweep from (from_distance_m, v, w) with v = `from_speed_mps` (or `v0_mps`) and
+    forward sweep from (from_distance_m, v, w) with v = `v0_mps` and
     w = `w0_j` (AWC when None), then an accurate replay of the plan with `simulate`.
     A re-plan from a mid-course state solves the rest of the course only; its distances count
     from the course start. Raises InputError for impossible options and for a course the
@@ -469,7 +468,7 @@ def solve(
     return solve_with_warm_start(
         course, rider, physiology, conditions=conditions, preset=preset, step_m=step_m,
         v_nodes=v_nodes, w_nodes=w_nodes, u_nodes=u_nodes, v0_mps=v0_mps, w0_j=w0_j,
-        from_distance_m=from_distance_m, from_speed_mps=from_speed_mps, reserve_j=reserve_j,
+        from_distance_m=from_distance_m, reserve_j=reserve_j,
         max_avg_power_w=max_avg_power_w,
         target_time_s=target_time_s, progress=progress, insights=insights,
         speed_limits=speed_limits, time_without_limits=time_without_limits,
@@ -491,7 +490,6 @@ def solve_with_warm_start(
     v0_mps: float = 1.0,
     w0_j: float | None = None,
     from_distance_m: float = 0.0,
-    from_speed_mps: float | None = None,
     reserve_j: float | None = None,
     max_avg_power_w: float | None = None,
     target_time_s: float | None = None,
@@ -509,7 +507,7 @@ def solve_with_warm_start(
     report = progress or (lambda _fraction: None)
     problem = _problem(
         course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes,
-        v0_mps if from_speed_mps is None else from_speed_mps, w0_j, from_distance_m, reserve_j,
+        v0_mps, w0_j, from_distance_m, reserve_j,
         speed_limits,
     )  # fmt: skip
     if insights and problem.grid.scheme == "paper":
