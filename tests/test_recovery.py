@@ -20,9 +20,12 @@ from pacinglab.physiology.recovery import (
 
 from conftest import TABLE_II
 from synthetic_intervals import (
+    FIG4_NOISE_W,
+    FIG4_P_GET_W,
     NOISE_W,
     PROTOCOLS,
     RAMP_UP_FRACTIONS,
+    fig4_interval_tests,
     synthetic_interval_test,
     true_recovered_j,
 )
@@ -843,3 +846,273 @@ def test_a_cp4_interval_of_90_to_150_s_is_accepted(cp4_s, accepted):
         with pytest.raises(InputError) as refused:
             _analyse(14, time_s, power_w)
         assert f"its first effort above CP (242 W) lasts {cp4_s} s" in str(refused.value)
+
+
+# --- an all-out that wavers around CP, a recovery that drains, a ramp test ----------------
+
+
+def _waver_w(*blocks: tuple[int, float]) -> np.ndarray:
+    """Offsets from CP of (seconds, watts) blocks, the watts alternating in sign each second
+    from the sign given: (4, 3.0) is +3, −3, +3, −3."""
+    return np.concatenate(
+        [watts * np.where(np.arange(seconds) % 2 == 0, 1.0, -1.0) for seconds, watts in blocks]
+    )
+
+
+def test_an_all_out_that_fades_to_cp_and_wavers_around_it_is_one_effort():
+    """Sub 14's noiseless test (all-out 840-1020 s) whose last 70 s waver around CP: 10 s of
+    ±2 W, a 14 s dip 3 W under CP, then 46 s of ∓3 W. The dip lasts over the 10 s a hard phase
+    keeps, so the 46 s after it once made a third effort ("holds 3 efforts above CP"). A dip
+    shorter than the shortest recovery (30 s) whose power stays within 10 W of CP is noise
+    around CP, not a recovery: the all-out runs on to its last second above CP (1019 s, the
+    46 s ending on +3 W), and its work above CP is the first 110 s as simulated plus the
+    waver: 10 s summing to 0, the dip's 14 · −3 = −42 J and 23 pairs of −3 + 3 W."""
+    time_s, power = _noiseless(14, 160, 120)
+    power = power.copy()
+    waver_w = np.concatenate((_waver_w((10, 2.0)), np.full(14, -3.0), _waver_w((46, -3.0))))
+    power[950:1020] = 242.0 + waver_w
+    test = _analyse(14, time_s, power)
+    assert (test.all_out_start_s, test.all_out_end_s) == (840.0, 1020.0)
+    spent_before_waver_j = float(np.sum(power[840:950] - 242.0))
+    assert test.all_out_work_above_cp_j == pytest.approx(spent_before_waver_j - 42.0)
+    # the last 60 s (the dip and the 46 s) sum to −42 J: nothing is left in the tank
+    assert test.residual_j == 0.0
+    assert test.recovered_j == pytest.approx(test.deficit_j + test.all_out_work_above_cp_j - 7841.0)
+
+
+def test_a_dip_near_cp_of_30_s_or_a_deeper_short_dip_still_ends_an_effort():
+    """The merging is only for dips that cannot be a recovery: 30 s 3 W under CP are the
+    shortest recovery the analysis accepts (a third effort follows), and 14 s at 20 W under CP
+    are no noise around CP (the recovery between the all-out and the effort after it lasts
+    14 s, too short)."""
+    time_s, power = _noiseless(14, 160, 120)
+    power = power.copy()
+    power[950:1020] = 242.0 + np.concatenate((np.full(30, -3.0), _waver_w((40, 3.0))))
+    with pytest.raises(InputError, match=r"holds 3 efforts above CP"):
+        _analyse(14, time_s, power)
+    power[950:1020] = 242.0 + np.concatenate(
+        (_waver_w((10, 2.0)), np.full(14, -20.0), _waver_w((46, -3.0)))
+    )
+    with pytest.raises(InputError, match=r"holds 3 efforts above CP"):
+        _analyse(14, time_s, power)
+
+
+def test_a_third_effort_is_refused_also_when_the_meter_noise_makes_the_all_out_waver():
+    """A 60 s surge at 400 W in the warm-up of a test whose meter adds 4 W of noise to each
+    second (the all-out's last minute wavers around CP): still three efforts, the surge, the
+    CP4 interval and the all-out, at minutes 3, 10 and 18 (6 min at 163 W)."""
+    p = TABLE_II[14]
+    time_s, power = synthetic_interval_test(
+        p["cp_w"],
+        p["awc_j"],
+        p["alpha_per_s"],
+        p["recovery_a"],
+        p["recovery_b_w"],
+        recovery_power_w=163.0,
+        recovery_s=360,
+        seed=4,
+        noise_w=0.0,
+        meter_noise_w=4.0,
+    )
+    power = power.copy()
+    power[200:260] = 400.0
+    with pytest.raises(
+        InputError, match=r"holds 3 efforts above CP \(242 W\) .* minutes 3, 10, 18\)"
+    ):
+        _analyse(14, time_s, power)
+
+
+@pytest.mark.parametrize("recovery_s", [120, 360, 900])
+def test_a_recovery_where_a_p_plus_b_exceeds_cp_drains_the_tank_as_eq_3_says(recovery_s):
+    """Sub 12 (a 0.1176, b 196.5 W, CP 217 W) recovering midway between his P_GET of 173 W and
+    CP, at 195 W: a·P + b = 219.43 W > CP, so Eq. (3) drains the tank by 2.432 J each second
+    and w_rec = −2.432 J · T_rec exactly in a noiseless test (P_adj = 219.43 W, above CP)."""
+    p = TABLE_II[12]
+    rate_w = p["cp_w"] - (p["recovery_a"] * 195.0 + p["recovery_b_w"])
+    assert rate_w == pytest.approx(-2.432)
+    test = _analyse(12, *_noiseless(12, 195.0, recovery_s))
+    assert test.recovered_j == pytest.approx(rate_w * recovery_s, rel=1e-6)
+    assert test.adjusted_power_w == pytest.approx(219.432, abs=1e-3)
+    assert not test.saturated
+
+
+def test_recoveries_that_drain_and_refill_the_tank_give_sub_12_s_line():
+    """Sub 12's noiseless tests at 80 W (2 min), 0.9·173 = 155.7 W and 195 W (2, 6 and 15 min
+    each) all lie on P_adj = a·P + b, those at 195 W above CP: the fit returns Table II's
+    a and b, and warns that between (CP − b)/a = 174 W and CP the model drains AWC."""
+    p = TABLE_II[12]
+    protocol = [(80.0, 120)] + [(pw, s) for pw in (155.7, 195.0) for s in (120, 360, 900)]
+    fit = fit_recovery_model([_analyse(12, *_noiseless(12, pw, s)) for pw, s in protocol])
+    assert fit.reason is None
+    assert fit.recovery_a == pytest.approx(p["recovery_a"], abs=1e-7)
+    assert fit.recovery_b_w == pytest.approx(p["recovery_b_w"], abs=1e-5)
+    assert "recovers nothing above 174 W" in " ".join(fit.warnings)
+
+
+@pytest.mark.parametrize(("awc_j", "refused"), [(10240.0, False), (10270.0, True)])
+def test_a_recovery_below_cp_may_drain_at_most_5_percent_of_cp(awc_j, refused):
+    """Sub 14's noiseless 160 W, 2 min test read with a larger AWC: the all-out spends the
+    true tank, so w_rec = 3920.5 + 4778.2 − AWC = 8698.7 J − AWC. A recovery below CP may
+    drain up to 5 % of CP (12.1 W, 1452 J in 120 s) beyond the noise margin (1 % of AWC when
+    noiseless): the limit is 1452 + 0.01·AWC, which AWC 10240 J (w_rec −1541 J, limit 1554 J)
+    stays inside and AWC 10270 J (−1571 J, limit 1555 J) exceeds."""
+    time_s, power = _noiseless(14, 160, 120)
+    given = {"cp_w": 242.0, "awc_j": awc_j, "alpha_per_s": 0.0441}
+    if not refused:
+        test = analyse_interval_test(time_s, power, **given)
+        assert test.recovered_j == pytest.approx(8698.7 - awc_j, abs=0.5)
+        return
+    with pytest.raises(InputError) as refusal:
+        analyse_interval_test(time_s, power, **given)
+    assert re.fullmatch(
+        r"the tank lost 157\d J during a recovery ridden below CP \(120 s at 160 W\), 13\.1 W "
+        r"on average: more than a recovery below CP can drain \(Eq\. \(3\); at most 5 % of CP, "
+        r"12\.1 W\) and the 103 J noise margin, so the all-out did not empty what was left; "
+        r"check CP and AWC, or that the all-out was ridden all-out",
+        str(refusal.value),
+    )
+
+
+def test_a_ramp_test_is_no_interval_test_whatever_the_cp(shared_data):
+    """The BSX ramp test (80 W rising to 313 W, ended at exhaustion) once gave a different
+    reason for each CP: 'the recovery lasts 13 s' at 242 W, '3 efforts above CP' at 243 W,
+    'power stays above CP for 766 s' at 241.94 W. Its power never falls back after it rose,
+    which needs no CP to see, so every CP gets that one reason. The watts in it are the
+    record's hardest 2 min and the easiest 30 s before them (rolling means, computed here)."""
+    from pacinglab.io import power_1hz, read_activity
+
+    time_s, power = power_1hz(read_activity(shared_data / "tests" / "bsx-ramp-test-fitcsv.csv"))
+    means_2min_w = np.convolve(power, np.ones(120) / 120, "valid")
+    means_30s_w = np.convolve(power, np.ones(30) / 30, "valid")
+    hardest = int(np.argmax(means_2min_w))
+    easiest_w = means_30s_w[: hardest - 29].min()
+    reasons = set()
+    for cp_w in (150.0, 200.0, 241.94, 242.0, 243.0, 260.0, 300.0, 400.0):
+        with pytest.raises(InputError) as refusal:
+            analyse_interval_test(time_s, power, cp_w=cp_w, awc_j=7841.0, alpha_per_s=0.0441)
+        reasons.add(str(refusal.value))
+    assert reasons == {
+        f"this is not an interval test: its power rises (from {easiest_w:.0f} W over its "
+        f"easiest 30 s to {means_2min_w[hardest]:.0f} W over its hardest 2 min) and never falls "
+        "back: no 30 s of it lie 10 % or more below an earlier 2 min, so it holds no recovery; "
+        "an interval test (Fig. 4) rides 2 min at CP4, recovers below CP for 2–15 min, then "
+        "rides a 3-minute all-out"
+    }
+
+
+# --- the paper's nine interval tests (Fig. 4) and the fit's standard errors -----------------
+
+
+@pytest.mark.parametrize("subject", [6, 12, 14])
+def test_the_nine_fig4_tests_of_each_subject_give_its_a_and_b(subject):
+    """The paper's protocol: nine interval tests per rider, recovering at 80 W, 0.9·P_GET and
+    midway between P_GET and CP for 2, 6 and 15 min (tests/synthetic_intervals.py), each
+    second with 3-5 W of meter noise. The fit is per athlete: `fit_recovery_model` averages
+    P_adj over each rider's tests at one recovery power and fits one line through the three
+    points (Fig. 6), so it is checked over each subject's nine tests. The simulation follows
+    Table II's a and b exactly, so the fit must return them within the calibration's
+    tolerances, a ± 0.01 and b ± 3 W. The noise of w_rec is sigma·√(300 hard seconds), 87 J at
+    5 W: 0.7 W of P_adj for a 2 min test, the only one at 80 W that does not refill the tank.
+    Over 400 seeds (benchmarks/calibration_accuracy.py) the fitted a scatters by 0.0041-0.0055
+    and b by 0.86-0.97 W, so the tolerances are 1.8-2.4 and 3.1-3.5 of those standard
+    deviations: a meets its tolerance for 93.5-98 % of seeds, b for 99.5-100 %; the seeds
+    here are the subject numbers. Every test whose recovery refilled the tank
+    (T·(CP − a·P − b) ≥ AWC/2) is left out."""
+    p = TABLE_II[subject]
+    tests = fig4_interval_tests(**p, p_get_w=FIG4_P_GET_W[subject], seed=subject)
+    assert len(tests) == 9
+    assert all(FIG4_NOISE_W[0] <= t.noise_w <= FIG4_NOISE_W[1] for t in tests)
+    analyses = [
+        _analyse(subject, t.time_s, t.power_w, label=f"{t.recovery} {t.recovery_s} s")
+        for t in tests
+    ]
+    for test, analysis in zip(tests, analyses, strict=True):
+        if _truly_saturated(subject, test.recovery_power_w, test.recovery_s):
+            assert analysis.saturated, analysis.label
+    fit = fit_recovery_model(analyses)
+    assert len(fit.points) == 3
+    assert fit.recovery_a == pytest.approx(p["recovery_a"], abs=A_TOLERANCE)
+    assert fit.recovery_b_w == pytest.approx(p["recovery_b_w"], abs=B_TOLERANCE_W)
+
+
+def test_sub_12_s_midway_recovery_drains_the_tank_in_every_fig4_test():
+    """Sub 12's midway power, (173 + 217)/2 = 195 W, drains 2.43 J each second (Eq. (3)):
+    w_rec ≈ −292, −875 and −2189 J after 2, 6 and 15 min, within the noise of the sums
+    (sigma·√300 ≈ 87 J at 5 W, so ± 4 of those: 350 J)."""
+    p = TABLE_II[12]
+    tests = fig4_interval_tests(**p, p_get_w=FIG4_P_GET_W[12], seed=12)
+    for test in tests:
+        if test.recovery != "midway":
+            continue
+        assert test.recovery_power_w == 195.0
+        analysis = _analyse(12, test.time_s, test.power_w)
+        assert analysis.recovered_j == pytest.approx(-2.432 * test.recovery_s, abs=350.0)
+        assert analysis.adjusted_power_w > p["cp_w"]
+
+
+def test_standard_errors_are_those_of_ordinary_least_squares():
+    """recovery_a_se and recovery_b_se_w are s·√((JᵀJ)⁻¹) of the line through the points,
+    s² = SSR/(n − 2): scipy's linregress gives the same (its stderr and intercept_stderr), and
+    to_dict carries them under the keys the athlete profile stores them by. Two points leave
+    no residual to estimate s from: both None."""
+    fit = fit_recovery_model(_noisy_protocol(14))
+    p_w = np.array([point.recovery_power_w for point in fit.points])
+    p_adj_w = np.array([point.adjusted_power_w for point in fit.points])
+    line = linregress(p_w, p_adj_w)
+    assert fit.recovery_a_se == pytest.approx(line.stderr, rel=1e-9)
+    assert fit.recovery_b_se_w == pytest.approx(line.intercept_stderr, rel=1e-9)
+    assert fit.recovery_a_se > 0 and fit.recovery_b_se_w > 0
+    from pacinglab.athlete import STANDARD_ERRORS  # the profile's keys for them
+
+    document = fit.to_dict()
+    profile_keys = (STANDARD_ERRORS["recovery_a"], STANDARD_ERRORS["recovery_b_w"])
+    assert (document[profile_keys[0]], document[profile_keys[1]]) == (
+        fit.recovery_a_se,
+        fit.recovery_b_se_w,
+    )
+
+    two = fit_recovery_model(_at_points([(80.0, 230.0), (160.0, 235.0)]))
+    assert (two.recovery_a_se, two.recovery_b_se_w) == (None, None)
+    assert {"recovery_a_se": None, "recovery_b_se_w": None}.items() <= two.to_dict().items()
+
+
+def test_standard_errors_match_the_spread_of_the_estimates_over_seeded_repetitions():
+    """Points on a = 0.08, b = 220 W at 80, 110, ..., 230 W with N(0, 1 W) noise on each
+    P_adj, 2000 seeds. Analytically the fitted a scatters by 1 W/√Sxx = 0.00797 (Sxx =
+    Σ(P − P̄)² = 15750 W²) and b by 1 W·√(1/6 + P̄²/Sxx) = 1.301 W (P̄ = 155 W). The spread of the 2000
+    estimates matches those within 5 % (an SD over 2000 samples is uncertain by 1/√4000 =
+    1.6 %), and so does √mean(SE²) (s² is unbiased; its mean over 2000 seeds with 4 degrees
+    of freedom is uncertain by √(2/4/2000) = 1.6 %, 0.8 % after the root). A refused fit has
+    no standard errors."""
+    powers_w = np.arange(80.0, 231.0, 30.0)
+    sxx = float(np.sum((powers_w - powers_w.mean()) ** 2))
+    assert sxx == pytest.approx(15750.0)
+    a_sd, b_sd_w = 1.0 / math.sqrt(sxx), math.sqrt(1 / 6 + powers_w.mean() ** 2 / sxx)
+    assert (a_sd, b_sd_w) == pytest.approx((0.00797, 1.301), rel=1e-3)
+    rng = np.random.default_rng(2024)
+    template = _at_points([(p_w, 0.0) for p_w in powers_w])
+    fits = []
+    for _ in range(2000):
+        adjusted_w = 0.08 * powers_w + 220.0 + rng.standard_normal(powers_w.size)
+        fits.append(
+            fit_recovery_model(
+                [
+                    dataclasses.replace(t, adjusted_power_w=float(w))
+                    for t, w in zip(template, adjusted_w, strict=True)
+                ]
+            )
+        )
+    a = np.array([f.recovery_a for f in fits])
+    b_w = np.array([f.recovery_b_w for f in fits])
+    assert np.std(a, ddof=1) == pytest.approx(a_sd, rel=0.05)
+    assert np.std(b_w, ddof=1) == pytest.approx(b_sd_w, rel=0.05)
+    assert math.sqrt(np.mean([f.recovery_a_se**2 for f in fits])) == pytest.approx(a_sd, rel=0.05)
+    assert math.sqrt(np.mean([f.recovery_b_se_w**2 for f in fits])) == pytest.approx(
+        b_sd_w, rel=0.05
+    )
+
+    refused = fit_recovery_model(_at_points([(80.0, 230.0), (160.0, 226.0), (240.0, 219.0)]))
+    assert refused.recovery_a is None and (refused.recovery_a_se, refused.recovery_b_se_w) == (
+        None,
+        None,
+    )
