@@ -63,6 +63,16 @@ def test_fit_3mt_writes_the_athlete_file(tmp_path, cli):
     written = json.loads(athlete.read_text())
     assert written["cp_w"] == pytest.approx(242, abs=1.5)
     assert written["mass_kg"] == 70.0  # the defaults fill in what a 3MT cannot tell
+    # the fit's standard errors go beside its values; a CP typed in later has none
+    code, out, _ = cli("fit", "3mt", path, "--json")
+    fitted = json.loads(out)
+    for key in ("cp_se_w", "awc_se_j", "alpha_se_per_s"):
+        assert written[key] == pytest.approx(fitted[key]) and written[key] > 0.0
+    from pacinglab.athlete import update_athlete
+
+    update_athlete(athlete, cp_w=250.0)
+    written = json.loads(athlete.read_text())
+    assert written["cp_se_w"] is None and written["awc_se_j"] == pytest.approx(fitted["awc_se_j"])
 
 
 @pytest.mark.parametrize("subject", sorted(TABLE_II))

@@ -204,12 +204,22 @@ def save_athlete(profile: AthleteProfile, path: str | Path) -> None:
     write_atomically(path, json.dumps(profile.model_dump(), indent=2) + "\n")
 
 
+def merged_profile(current: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """`current` with `values` merged in: a fitted value (`STANDARD_ERRORS`) changed without its
+    standard error is one typed in, and loses the error stored beside the old value."""
+    merged = {**current, **values}
+    for key, se_key in STANDARD_ERRORS.items():
+        if key in values and se_key not in values and values[key] != current.get(key):
+            merged[se_key] = None
+    return merged
+
+
 def update_athlete(path: str | Path, **values: float | None) -> AthleteProfile:
-    """Merge fitted values into the athlete file at `path` (created when absent) and save it."""
+    """Merge fitted values (with their standard errors) into the athlete file at `path`
+    (created when absent) and save it (`merged_profile`)."""
     path = Path(path)
     current: dict[str, Any] = load_athlete(path).model_dump() if path.exists() else {}
-    current.update(values)
-    profile = parse_athlete(current, source=str(path))
+    profile = parse_athlete(merged_profile(current, values), source=str(path))
     save_athlete(profile, path)
     return profile
 

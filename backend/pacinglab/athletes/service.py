@@ -13,7 +13,7 @@ from typing import Any
 from sqlalchemy import Select, select
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import MODEL_NUMBERS, STANDARD_ERRORS, AthleteProfile, parse_athlete
+from pacinglab.athlete import MODEL_NUMBERS, AthleteProfile, merged_profile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
@@ -131,11 +131,7 @@ def set_parameters(
     history entry per changed number (source `lab_test` when `lab_test_id` is given, and
     `default` for a number emptied, None, which goes back to its default). A fitted value
     changed without its standard error (typed in) loses the one stored beside it."""
-    merged = {**athlete.profile, **values}
-    for key, se_key in STANDARD_ERRORS.items():
-        typed_in = key in values and se_key not in values
-        if typed_in and values[key] != athlete.profile.get(key):
-            merged[se_key] = None  # a value typed in has no standard error
+    merged = merged_profile(athlete.profile, values)
     if values.get("name"):
         athlete.name = str(values["name"]).strip()
     merged["name"] = athlete.name

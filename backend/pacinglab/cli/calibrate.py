@@ -83,8 +83,9 @@ def _cmd_fit_3mt(args: argparse.Namespace) -> int:
         from pacinglab.athlete import update_athlete
 
         update_athlete(
-            args.update_athlete, cp_w=fit.cp_w, awc_j=fit.awc_j, alpha_per_s=fit.alpha_per_s
-        )
+            args.update_athlete, cp_w=fit.cp_w, awc_j=fit.awc_j, alpha_per_s=fit.alpha_per_s,
+            cp_se_w=fit.cp_se_w, awc_se_j=fit.awc_se_j, alpha_se_per_s=fit.alpha_se_per_s,
+        )  # fmt: skip
     if args.json:
         print_json(document)
         return EXIT_OK
@@ -147,6 +148,8 @@ def _cmd_fit_recovery(args: argparse.Namespace) -> int:
             awc_j=awc_j,
             recovery_a=fit.recovery_a,
             recovery_b_w=fit.recovery_b_w,
+            recovery_a_se=fit.recovery_a_se,
+            recovery_b_se_w=fit.recovery_b_se_w,
         )
     if args.json:
         print_json(fit.to_dict())
