@@ -23,6 +23,7 @@ import warnings
 from collections.abc import Iterator
 from typing import Any
 
+import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
@@ -65,6 +66,9 @@ CHECKS = [
 ]
 RUN_LAST = ("POST /api/v1/users/me/sign-out-everywhere", "POST /api/v1/users/me/password")
 COURSE_M = 1_000.0  # a short course, so the seeded solve is done in a second or two
+SEEDED_SOLVE_OPTIONS = {"reserve_j": 1000.0, "insights": True, "wind_speed_mps": 3.0}
+"""The seeded solve's options: its solution document has a `constraint`, `insights` and a
+`wind`, so that the response checks cover them too."""
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
@@ -112,7 +116,11 @@ def seeded(
         assert course.status_code == 201, course.text
         solve = client.post(
             f"{API}/solves",
-            json={"athlete_id": athlete_id, "course_id": course.json()["id"]},
+            json={
+                "athlete_id": athlete_id,
+                "course_id": course.json()["id"],
+                "options": SEEDED_SOLVE_OPTIONS,
+            },
             headers=headers,
         )
         assert solve.status_code == 202, solve.text
@@ -240,6 +248,45 @@ def test_every_operation_answers_as_documented(signed_in: dict[str, Any]) -> Non
             failures.extend(_exercise(operation, signed_in, mode))
     shown = "\n\n".join(failures[:10])
     assert not failures, f"{len(failures)} answers failed the checks:\n{shown}"
+
+
+def test_a_solve_answer_is_checked_down_to_its_solution_document(signed_in: dict[str, Any]) -> None:
+    """The response schema check of `GET /solves/{id}` reaches into `result`: the seeded solve's
+    answer passes it (with its `constraint`, `insights` and `wind`), and the same answer fails
+    it with its `total_time_s` as text, a key of its `constraint` missing, or a key its `wind`
+    does not name."""
+    client, headers, ids = signed_in["client"], signed_in["headers"], signed_in["ids"]
+    schema = schemathesis.openapi.from_dict(client.app.openapi())
+    case = schema[f"{API}/solves/{{solve_id}}"]["GET"].Case(
+        path_parameters={"solve_id": ids["solve_id"]}
+    )
+    response = _send(client, case, headers)
+    case.validate_response(response, checks=[response_schema_conformance])
+    assert {"constraint", "insights", "wind"} <= set(response.json()["result"])
+
+    def as_text(result: dict[str, Any]) -> None:
+        result["total_time_s"] = str(result["total_time_s"])
+
+    def without_sweeps(result: dict[str, Any]) -> None:
+        del result["constraint"]["sweeps"]
+
+    def with_unknown_key(result: dict[str, Any]) -> None:
+        result["wind"]["gust_mps"] = 12.0
+
+    passed = []
+    for change in (as_text, without_sweeps, with_unknown_key):
+        body = response.json()
+        change(body["result"])
+        forged = httpx.Response(
+            200, json=body, headers={"content-type": "application/json"}, request=response.request
+        )
+        forged.elapsed = response.elapsed
+        try:
+            case.validate_response(forged, checks=[response_schema_conformance])
+        except (AssertionError, BaseExceptionGroup):
+            continue
+        passed.append(change.__name__)
+    assert not passed, f"the response check passed a result {', '.join(passed)}"
 
 
 METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")

@@ -88,3 +88,72 @@ def test_the_plan_says_what_its_rows_are(document: dict) -> None:
     assert "FTP = CP" in plan["description"]
     protocol = document["paths"][f"{API}/athletes/{{athlete_id}}/protocols/{{name}}"]["get"]
     assert "CP4 = CP + AWC/240" in protocol["description"]
+
+
+def _schema(document: dict, schema: dict) -> dict:
+    """`schema`, its `$ref` (or the one non-null branch of an `anyOf`) followed."""
+    branches = [branch for branch in schema.get("anyOf", [schema]) if branch != {"type": "null"}]
+    assert len(branches) == 1, schema
+    reference = branches[0].get("$ref")
+    if reference is None:
+        return branches[0]
+    return document["components"]["schemas"][reference.rsplit("/", 1)[1]]
+
+
+def _named_from(document: dict, name: str) -> set[str]:
+    """The component `name` and every component its schema names, at any depth."""
+    named, todo = set(), [name]
+    while todo:
+        current = todo.pop()
+        if current not in named:
+            named.add(current)
+            text = repr(document["components"]["schemas"][current])
+            todo.extend(re.findall(r"#/components/schemas/(\w+)", text))
+    return named
+
+
+def test_a_solve_result_is_the_typed_solution_document(document: dict) -> None:
+    """`SolveRead.result` names every key of `PacingSolution.to_dict()` (the
+    `pacinglab.solver.result` docstring) and of `SolveRequest.solution_document` (`wind`), each
+    with its type and a description with its unit, and takes no key it does not name."""
+    result = _schema(
+        document, document["components"]["schemas"]["SolveRead"]["properties"]["result"]
+    )
+    properties = result.get("properties", {})
+    assert set(properties) == {
+        "format", "version", "distance_m", "power_w", "speed_mps", "w_j", "time_s", "mode",
+        "total_time_s", "dp_time_s", "preset", "grid", "start", "solve_time_s", "compile_s",
+        "notes", "provenance", "constraint", "insights", "speed_limits", "wind",
+    }, result  # fmt: skip
+    assert result["additionalProperties"] is False
+    assert properties["total_time_s"]["type"] == "number"
+    assert properties["total_time_s"]["description"].endswith(", s.")
+    assert properties["power_w"]["items"] == {"type": "number"}
+    optional = {"provenance", "constraint", "insights", "speed_limits", "wind"}
+    assert set(result["required"]) == set(properties) - optional
+    for name, schema in properties.items():  # its own, or that of the object it names
+        assert schema.get("description") or _schema(document, schema).get("description"), name
+    constraint = _schema(document, properties["constraint"])
+    assert set(constraint["properties"]) == {
+        "reserve_j", "max_avg_power_w", "target_time_s", "work_weight_s_per_j", "sweeps",
+        "coarse_sweeps", "fastest_time_s", "reserve_left_j", "average_power_w", "work_j",
+        "finish_time_s",
+    }  # fmt: skip
+    start = _schema(document, properties["start"])
+    assert set(start["properties"]) == {"distance_m", "v_mps", "w_j", "elapsed_s"}
+    assert start["properties"]["v_mps"]["description"].endswith(", m/s.")
+    provenance = _schema(document, properties["provenance"])
+    course = _schema(document, provenance["properties"]["course"])
+    assert set(course["properties"]) == {"id", "name", "length_m", "points", "sha256"}
+    athlete = _schema(document, provenance["properties"]["athlete"])
+    assert {"cp_w", "awc_j", "cda_m2"} <= set(athlete["properties"])
+    undescribed = [
+        f"{name}.{key}"
+        for name in _named_from(document, "SolutionDocument") - {"AthleteProfile"}
+        for key, field in document["components"]["schemas"][name]["properties"].items()
+        if not (field.get("description") or _schema(document, field).get("description"))
+    ]
+    assert not undescribed, undescribed
+    wind = _schema(document, properties["wind"])
+    summary = _schema(document, wind["properties"]["summary"])
+    assert "strongest_headwind" in summary["properties"]

@@ -12,6 +12,7 @@ from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
 from pacinglab.solves.exports import PLAN_FORMATS
+from pacinglab.solves.result_schema import SolutionDocument
 
 
 def _ranged(name: str, default: Any, description: str) -> Any:
@@ -150,7 +151,10 @@ class PlanFormat(BaseModel):
 class SolveRead(SolveSummary):
     """A solve, its state and, once done, its solution, and the formats its plan downloads in."""
 
-    result: dict[str, Any] | None
+    result: SolutionDocument | None = Field(
+        description="Once done, the solution document (`pacinglab.solution` v1): the plan's "
+        "power per step and the states it leads to, as the solver wrote it; null until then."
+    )
     plan_formats: list[PlanFormat] = Field(
         default_factory=lambda: [PlanFormat(**entry) for entry in PLAN_FORMATS],
         description="The formats of `GET /solves/{id}/plan?format=`, once the solve is done.",
