@@ -7,12 +7,13 @@ an action the user's role does not allow on an athlete they can see is `Forbidde
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from typing import Any
 
 from sqlalchemy import Select, select
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import ATHLETE_NUMBERS, AthleteProfile, parse_athlete
+from pacinglab.athlete import MODEL_NUMBERS, STANDARD_ERRORS, AthleteProfile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
@@ -82,7 +83,8 @@ def create(
     name: str,
     profile: dict[str, Any],
 ) -> Athlete:
-    """A new athlete of coach `user`, with a validated profile and its first history entries.
+    """A new athlete of coach `user`, with a validated profile and its first history entries:
+    a number given is `manual`, one left out takes its default (or none) as `default`.
 
     Raises Forbidden for a non-coach, InputError naming the first bad profile field. The
     athlete's own account comes by invitation (`pacinglab.athletes.invitations`).
@@ -100,7 +102,10 @@ def create(
     athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
     db_session.add(athlete)
     db_session.flush()
-    _record(db_session, athlete, validated.model_dump(), source="manual", user=user)
+    not_given = {key for key in MODEL_NUMBERS if profile.get(key) is None}
+    _record(
+        db_session, athlete, validated.model_dump(), source="manual", user=user, defaults=not_given
+    )
     return athlete
 
 
@@ -123,8 +128,14 @@ def set_parameters(
     lab_test_id: int | None = None,
 ) -> Athlete:
     """Merge `values` into the athlete's profile after validating the result, and add a
-    history entry per changed number (source `lab_test` when `lab_test_id` is given)."""
+    history entry per changed number (source `lab_test` when `lab_test_id` is given, and
+    `default` for a number emptied, None, which goes back to its default). A fitted value
+    changed without its standard error (typed in) loses the one stored beside it."""
     merged = {**athlete.profile, **values}
+    for key, se_key in STANDARD_ERRORS.items():
+        typed_in = key in values and se_key not in values
+        if typed_in and values[key] != athlete.profile.get(key):
+            merged[se_key] = None  # a value typed in has no standard error
     if values.get("name"):
         athlete.name = str(values["name"]).strip()
     merged["name"] = athlete.name
@@ -139,7 +150,16 @@ def set_parameters(
     changed = {k: v for k, v in validated.items() if athlete.profile.get(k) != v}
     athlete.profile = validated
     source = "manual" if lab_test_id is None else "lab_test"
-    _record(db_session, athlete, changed, source=source, user=user, lab_test_id=lab_test_id)
+    emptied = {key for key, value in values.items() if value is None}
+    _record(
+        db_session,
+        athlete,
+        changed,
+        source=source,
+        user=user,
+        lab_test_id=lab_test_id,
+        defaults=emptied,
+    )
     db_session.flush()
     return athlete
 
@@ -187,16 +207,21 @@ def _record(
     source: str,
     user: User | None,
     lab_test_id: int | None = None,
+    defaults: Collection[str] = (),
 ) -> None:
-    for key in ATHLETE_NUMBERS:
+    """A history entry per number of `values`, from `source`; those of `defaults` were not
+    given and are the profile's default (source `default`, no lab test). The standard errors
+    stored beside the fitted values are not history of their own."""
+    for key in MODEL_NUMBERS:
         if key in values:
+            default = key in defaults
             db_session.add(
                 ParameterChange(
                     athlete_id=athlete.id,
                     key=key,
                     value=values[key],
-                    source=source,
-                    lab_test_id=lab_test_id,
+                    source="default" if default else source,
+                    lab_test_id=None if default else lab_test_id,
                     created_by_id=user.id if user is not None else None,
                 )
             )
