@@ -44,8 +44,11 @@ from pacinglab.users import service as users_service
 from .api_setup import (
     API,
     SUBJECT_14,
+    add_athlete,
+    add_course,
     course_csv,
     make_person,
+    solve_done,
     three_minute_test_fit,
     upload_test,
     wait_until,
@@ -67,8 +70,8 @@ CHECKS = [
 RUN_LAST = ("POST /api/v1/users/me/sign-out-everywhere", "POST /api/v1/users/me/password")
 COURSE_M = 1_000.0  # a short course, so the seeded solve is done in a second or two
 SEEDED_SOLVE_OPTIONS = {"reserve_j": 1000.0, "insights": True, "wind_speed_mps": 3.0}
-"""The seeded solve's options: its solution document has a `constraint`, `insights` and a
-`wind`, so that the response checks cover them too."""
+"""The seeded solve's options: its solution document has a `constraint`, `insights`, a `wind`
+and a finish band, so that the response checks cover them too."""
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
@@ -250,19 +253,23 @@ def test_every_operation_answers_as_documented(signed_in: dict[str, Any]) -> Non
     assert not failures, f"{len(failures)} answers failed the checks:\n{shown}"
 
 
-def test_a_solve_answer_is_checked_down_to_its_solution_document(signed_in: dict[str, Any]) -> None:
-    """The response schema check of `GET /solves/{id}` reaches into `result`: the seeded solve's
-    answer passes it (with its `constraint`, `insights` and `wind`), and the same answer fails
-    it with its `total_time_s` as text, a key of its `constraint` missing, or a key its `wind`
-    does not name."""
-    client, headers, ids = signed_in["client"], signed_in["headers"], signed_in["ids"]
+def test_a_solve_answer_is_checked_down_to_its_solution_document(client, runtime) -> None:
+    """The response schema check of `GET /solves/{id}` reaches into `result`: a solve with the
+    seeded solve's options (on a service of its own: the operations above may have deleted the
+    seeded rows) passes it, with its `constraint`, `insights`, `wind` and finish band, and the
+    same answer fails it with its `total_time_s` as text, a key of its `constraint` or of a term
+    of its band missing, or a key its `wind` does not name."""
+    coach = make_person(runtime, "coach@example.org")
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
+    solve = solve_done(client, coach, athlete_id, course_id, SEEDED_SOLVE_OPTIONS)
     schema = schemathesis.openapi.from_dict(client.app.openapi())
     case = schema[f"{API}/solves/{{solve_id}}"]["GET"].Case(
-        path_parameters={"solve_id": ids["solve_id"]}
+        path_parameters={"solve_id": solve["id"]}
     )
-    response = _send(client, case, headers)
+    response = _send(client, case, coach.headers)
     case.validate_response(response, checks=[response_schema_conformance])
-    assert {"constraint", "insights", "wind"} <= set(response.json()["result"])
+    written = set(response.json()["result"])
+    assert {"constraint", "insights", "wind", "finish_band_s", "finish_uncertainty"} <= written
 
     def as_text(result: dict[str, Any]) -> None:
         result["total_time_s"] = str(result["total_time_s"])
@@ -270,11 +277,14 @@ def test_a_solve_answer_is_checked_down_to_its_solution_document(signed_in: dict
     def without_sweeps(result: dict[str, Any]) -> None:
         del result["constraint"]["sweeps"]
 
+    def without_a_terms_sd(result: dict[str, Any]) -> None:
+        del result["finish_uncertainty"]["terms"][0]["sd"]
+
     def with_unknown_key(result: dict[str, Any]) -> None:
         result["wind"]["gust_mps"] = 12.0
 
     passed = []
-    for change in (as_text, without_sweeps, with_unknown_key):
+    for change in (as_text, without_sweeps, without_a_terms_sd, with_unknown_key):
         body = response.json()
         change(body["result"])
         forged = httpx.Response(

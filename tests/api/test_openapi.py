@@ -123,17 +123,22 @@ def test_a_solve_result_is_the_typed_solution_document(document: dict) -> None:
     assert set(properties) == {
         "format", "version", "distance_m", "power_w", "speed_mps", "w_j", "time_s", "mode",
         "total_time_s", "dp_time_s", "preset", "grid", "start", "solve_time_s", "compile_s",
-        "notes", "provenance", "constraint", "insights", "speed_limits", "wind",
+        "notes", "provenance", "constraint", "insights", "speed_limits", "finish_band_s",
+        "finish_uncertainty", "wind",
     }, result  # fmt: skip
     assert result["additionalProperties"] is False
     assert properties["total_time_s"]["type"] == "number"
     assert properties["total_time_s"]["description"].endswith(", s.")
     assert properties["power_w"]["items"] == {"type": "number"}
-    optional = {"provenance", "constraint", "insights", "speed_limits", "wind"}
+    optional = {
+        "compile_s", "provenance", "constraint", "insights", "speed_limits", "finish_band_s",
+        "finish_uncertainty", "wind",
+    }  # fmt: skip
     assert set(result["required"]) == set(properties) - optional
     for name, schema in properties.items():  # its own, or that of the object it names
         assert schema.get("description") or _schema(document, schema).get("description"), name
     constraint = _schema(document, properties["constraint"])
+    assert "coarse_sweeps" not in constraint["required"]  # absent from solves stored before it
     assert set(constraint["properties"]) == {
         "reserve_j", "max_avg_power_w", "target_time_s", "work_weight_s_per_j", "sweeps",
         "coarse_sweeps", "fastest_time_s", "reserve_left_j", "average_power_w", "work_j",
@@ -146,10 +151,16 @@ def test_a_solve_result_is_the_typed_solution_document(document: dict) -> None:
     course = _schema(document, provenance["properties"]["course"])
     assert set(course["properties"]) == {"id", "name", "length_m", "points", "sha256"}
     athlete = _schema(document, provenance["properties"]["athlete"])
-    assert {"cp_w", "awc_j", "cda_m2"} <= set(athlete["properties"])
+    assert {"cp_w", "awc_j", "cda_m2", "cp_se_w"} <= set(athlete["properties"])
+    assert "cp_se_w" not in athlete["required"]  # absent from solves stored before it
+    band = _schema(document, properties["finish_band_s"])
+    assert (band["minItems"], band["maxItems"], band["items"]) == (2, 2, {"type": "number"})
+    uncertainty = _schema(document, properties["finish_uncertainty"])
+    term = _schema(document, uncertainty["properties"]["terms"]["items"])
+    assert set(term["properties"]) == {"parameter", "value", "sd", "unit", "s_per_unit", "seconds"}
     undescribed = [
         f"{name}.{key}"
-        for name in _named_from(document, "SolutionDocument") - {"AthleteProfile"}
+        for name in _named_from(document, "SolutionDocument")
         for key, field in document["components"]["schemas"][name]["properties"].items()
         if not (field.get("description") or _schema(document, field).get("description"))
     ]

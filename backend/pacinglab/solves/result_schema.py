@@ -6,8 +6,14 @@ wind (`pacinglab.physics.wind`); a solve answered with a copy of an earlier one 
 `provenance.reused_from_solve_id` (`pacinglab.solves.service.reuse`). The models describe the
 document for the OpenAPI document and its clients and pass it through unchanged: every key is
 declared (a response model drops the keys it does not declare), none is added (a key the
-producer leaves out stays out, `_Document`; one it writes as null stays null), and no object
-takes undeclared keys.
+producer leaves out stays out, `_Document`; one it writes as null stays null).
+
+Every stored solve reads, however old: a key the solver has written since the first stored
+solves (`compile_s`, `provenance`, `finish_band_s`, an option added later, ...) is optional,
+and answered only where the document has it; a key is never taken out of these models, even
+once the solver stops writing it. The OpenAPI document names no key beyond these
+(`additionalProperties: false`, which the tests and Schemathesis hold the answers to), while a
+stored document with one is still answered, the key passed through, never refused.
 """
 
 from __future__ import annotations
@@ -16,18 +22,17 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, SerializerFunctionWrapHandler, model_serializer
 
-from pacinglab.athlete import AthleteProfile
-
 Mode = Literal["max", "singular", "cp", "coast", "recover"]
 """The modes of the optimal control (Eq. 34), `pacinglab.solver.result.MODES`."""
 
 
 class _Document(BaseModel):
     """A part of the solution document, serialised with the keys it was read with: an optional
-    key the producer left out is not answered as null. A key it does not declare is refused
-    (`additionalProperties: false`), never dropped."""
+    key the producer left out is not answered as null. A key it does not declare is passed
+    through as read, never dropped nor refused, while the JSON schema names none
+    (`additionalProperties: false`; module docstring)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="allow", json_schema_extra={"additionalProperties": False})
 
     @model_serializer(mode="wrap")
     def _as_written(self, handler: SerializerFunctionWrapHandler):
@@ -37,7 +42,7 @@ class _Document(BaseModel):
         return {
             key: value
             for key, value in written.items()
-            if key in self.model_fields_set or fields[key].is_required()
+            if key not in fields or key in self.model_fields_set or fields[key].is_required()
         }
 
 
@@ -88,9 +93,59 @@ class SolvedCourse(_Document):
     )
 
 
+class SolvedAthlete(_Document):
+    """The athlete profile as solved: the keys of the athlete file (`pacinglab.athlete.
+    AthleteProfile`), read as written, without the file's checks of its ranges (which are
+    for what is solved next, not for what was)."""
+
+    name: str | None = Field(description="The athlete's name (null: none given).")
+    cp_w: float = Field(description="Critical power CP, W.")
+    awc_j: float = Field(description="Anaerobic work capacity AWC, the full W' balance, J.")
+    alpha_per_s: float | None = Field(
+        description="The slope of the max-power model Pmax = alpha·w + CP (Eq. 5), 1/s "
+        "(null: not calibrated)."
+    )
+    recovery_a: float | None = Field(
+        description="a of the recovery model P_adj = a·P + b (Eq. 4) (null: not calibrated)."
+    )
+    recovery_b_w: float | None = Field(
+        description="b of the recovery model (Eq. 4), W (null: not calibrated)."
+    )
+    mass_kg: float = Field(description="The rider's mass, kg.")
+    bike_mass_kg: float = Field(description="The bike's mass, kg.")
+    cda_m2: float = Field(description="The drag area CdA, m².")
+    crr: float = Field(description="The rolling-resistance coefficient.")
+    drivetrain_efficiency: float = Field(description="The drivetrain's efficiency, a fraction.")
+    air_density_kg_m3: float = Field(description="The air density, kg/m³.")
+    p_get_w: float | None = Field(
+        default=None,
+        description="The power at the gas exchange threshold, W (null: not measured; absent "
+        "from solves stored before the profile had it).",
+    )
+    cp_se_w: float | None = Field(
+        default=None,
+        description="The standard error of the fitted CP, W (null: typed in; absent from "
+        "solves stored before the profile had standard errors, as are the four below).",
+    )
+    awc_se_j: float | None = Field(
+        default=None, description="The standard error of the fitted AWC, J."
+    )
+    alpha_se_per_s: float | None = Field(
+        default=None, description="The standard error of the fitted alpha, 1/s."
+    )
+    recovery_a_se: float | None = Field(
+        default=None, description="The standard error of the fitted recovery a."
+    )
+    recovery_b_se_w: float | None = Field(
+        default=None, description="The standard error of the fitted recovery b, W."
+    )
+
+
 class SolvedOptions(_Document):
     """The solve options as validated (`SolveRequest.options()`): every option, with the value
-    solved (the default where none was given; null: not given, or off)."""
+    solved (the default where none was given; null: not given, or off). An option added since
+    the first stored solves is absent from the solves stored before it, which solved without
+    it."""
 
     temperature_c: float | None = Field(
         description="Air temperature, °C (null: the athlete file's air density)."
@@ -111,20 +166,38 @@ class SolvedOptions(_Document):
     from_distance_m: float = Field(description="The distance of the course re-planned from, m.")
     elapsed_s: float = Field(description="Time already ridden to from_distance_m, s.")
     reserve_j: float | None = Field(
-        description="Finish with at least this W' balance, J (null: none)."
+        default=None, description="Finish with at least this W' balance, J (null: none)."
     )
     max_avg_power_w: float | None = Field(
-        description="The fastest plan whose average power is at most this, W (null: none)."
+        default=None,
+        description="The fastest plan whose average power is at most this, W (null: none).",
     )
     target_time_s: float | None = Field(
-        description="The plan with the least work that finishes within this, s (null: none)."
+        default=None,
+        description="The plan with the least work that finishes within this, s (null: none).",
     )
-    insights: bool = Field(description="Whether the solution carries its insights.")
+    insights: bool | None = Field(
+        default=None, description="Whether the solution carries its insights."
+    )
     lateral_accel_mps2: float | None = Field(
-        description="The grip of a corner, m/s² (null: no corner speed limits)."
+        default=None, description="The grip of a corner, m/s² (null: no corner speed limits)."
     )
     spin_out_mps: float | None = Field(
-        description="The speed at the top gear and cadence, m/s (null: off)."
+        default=None, description="The speed at the top gear and cadence, m/s (null: off)."
+    )
+    cda_sd_pct: float | None = Field(
+        default=None,
+        description="The uncertainty of the drag area on the day, % of CdA (one standard "
+        "deviation), for the finish band.",
+    )
+    mass_sd_kg: float | None = Field(
+        default=None,
+        description="The uncertainty of rider and bike mass on the day, kg (one standard "
+        "deviation).",
+    )
+    crr_sd_pct: float | None = Field(
+        default=None,
+        description="The uncertainty of the rolling resistance, % of Crr (one standard deviation).",
     )
 
 
@@ -133,11 +206,7 @@ class SolutionProvenance(_Document):
 
     solver_version: str = Field(description="The version of the solver that solved it.")
     course: SolvedCourse = Field(description="The course that was solved.")
-    athlete: AthleteProfile = Field(
-        description="The athlete profile as solved (the athlete file's keys: cp_w W, awc_j J, "
-        "alpha_per_s 1/s, recovery_a, recovery_b_w W, p_get_w W, mass_kg and bike_mass_kg kg, "
-        "cda_m2 m², crr, drivetrain_efficiency, air_density_kg_m3 kg/m³)."
-    )
+    athlete: SolvedAthlete = Field(description="The athlete profile as solved.")
     options: SolvedOptions = Field(description="The solve options as validated.")
     reused_from_solve_id: int | None = Field(
         default=None,
@@ -159,8 +228,10 @@ class SolutionConstraint(_Document):
         "on the average power or a target time)."
     )
     sweeps: int = Field(description="The DP sweeps taken.")
-    coarse_sweeps: int = Field(
-        description="The sweeps of the search's coarse grid, about 1/15 of a sweep each."
+    coarse_sweeps: int | None = Field(
+        default=None,
+        description="The sweeps of the search's coarse grid, about 1/15 of a sweep each (absent "
+        "from solves stored before the search had one).",
     )
     fastest_time_s: float = Field(description="The time of the fastest plan (μ = 0), s.")
     reserve_left_j: float = Field(description="The W' balance the plan finishes with, J.")
@@ -264,6 +335,31 @@ class SolutionWind(_Document):
     summary: WindSummary = Field(description="The strongest headwind and the climbing.")
 
 
+class BandTerm(_Document):
+    """One parameter's share of the finish band."""
+
+    parameter: str = Field(
+        description="The parameter: cp_w, awc_j, alpha_per_s, recovery_a, recovery_b_w, cda_m2, "
+        "mass_kg (rider and bike) or crr."
+    )
+    value: float | None = Field(description="Its value as solved, in its unit.")
+    sd: float = Field(description="Its standard deviation σ, in its unit (0: taken as known).")
+    unit: str = Field(description="Its unit (empty: a plain number).")
+    s_per_unit: float | None = Field(
+        description="The sensitivity ∂T/∂θ of the finish to it, s per unit (null: none read, "
+        "the path infeasible on both sides)."
+    )
+    seconds: float = Field(description="The seconds |∂T/∂θ|·σ it adds, in quadrature, s.")
+
+
+class FinishUncertainty(_Document):
+    """What the finish band is made of (`pacinglab.solver.uncertainty`): σ_T² = Σ (∂T/∂θ·σ_θ)²
+    over the calibration's standard errors and the rider's stated uncertainties."""
+
+    sigma_s: float = Field(description="One standard deviation σ_T of the finish, s.")
+    terms: list[BandTerm] = Field(description="Each parameter's share, in the band's order.")
+
+
 class SolutionDocument(_Document):
     """The optimal pacing plan (`pacinglab.solution` v1): power per step and the states it leads
     to at the N + 1 step edges, the grid and start it was solved on, and what was solved."""
@@ -291,14 +387,17 @@ class SolutionDocument(_Document):
     grid: SolutionGrid = Field(description="The DP grid the plan was solved on.")
     start: SolutionStart = Field(description="The state the plan starts in.")
     solve_time_s: float = Field(description="The wall time of the solve, s.")
-    compile_s: float = Field(
+    compile_s: float | None = Field(
+        default=None,
         description="The time spent before the solve compiling or loading the solver's "
-        "kernels, s (0 once the process has them)."
+        "kernels, s (0 once the process has them; absent from solves stored before it was "
+        "told apart from solve_time_s).",
     )
     notes: list[str] = Field(description="What the solve noted, in words.")
     provenance: SolutionProvenance | None = Field(
         default=None,
-        description="What was solved; absent from a solve that did not come from a solve request.",
+        description="What was solved; absent from a solve that did not come from a solve request "
+        "and from solves stored before it was recorded.",
     )
     constraint: SolutionConstraint | None = Field(
         default=None,
@@ -312,6 +411,17 @@ class SolutionDocument(_Document):
         default=None,
         description="Present only when the solve had speed limits: corner caps (a course with "
         "positions) or a spin-out speed.",
+    )
+    finish_band_s: list[float] | None = Field(
+        default=None,
+        min_length=2,
+        max_length=2,
+        description="The finish ± 1σ, [low, high], s; absent where the solve has no band (the "
+        "paper's grid, a plan held to an average power or a target time, and solves stored "
+        "before the band).",
+    )
+    finish_uncertainty: FinishUncertainty | None = Field(
+        default=None, description="What the finish band is made of; present with the band."
     )
     wind: SolutionWind | None = Field(
         default=None, description="Present only where the day has a wind."
