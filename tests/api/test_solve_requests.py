@@ -104,6 +104,7 @@ def test_a_solve_stores_its_options_as_validated(recorded_client) -> None:
     # every option named, those not given at their defaults
     defaults = {"trainer": False, "step_m": None, "v_nodes": None, "w_nodes": None, "u_nodes": None,
                 "reserve_j": None, "max_avg_power_w": None, "target_time_s": None,
-                "insights": False, "lateral_accel_mps2": 4.0, "spin_out_mps": None}  # fmt: skip
+                "insights": False, "lateral_accel_mps2": 4.0, "spin_out_mps": None,
+                "cda_sd_pct": 3.0, "mass_sd_kg": 1.0, "crr_sd_pct": 10.0}  # fmt: skip
     assert answer.json()["options"] == {**options, **defaults}
     assert queue.jobs == [("solve", answer.json()["id"])]
