@@ -167,8 +167,11 @@ def test_a_replan_says_what_it_assumed_and_keeps_the_course_clock(cli, tmp_path,
     # kilometre after 1.5 km is 2, and the finish is 200 s after the re-plan's own finish
     assert [row[0] for row in rows] == ["2.0", "3.0"]
     assert rows[-1][1] == clock_text(200.0 + total_s)
-    assert f"finish {clock_text(200.0 + total_s)} from the course start" in out
-    assert f"({total_s:.1f} s from 1.50 km)" in out
+    low_s, high_s = (200.0 + x for x in document["finish_band_s"])
+    assert (
+        f"finish {clock_text(200.0 + total_s)} ({clock_text(low_s)}–{clock_text(high_s)} at ±1σ) "
+        f"from the course start ({total_s:.1f} s from 1.50 km)"
+    ) in out
 
 
 def test_a_replan_without_the_time_ridden_says_its_clock_starts_there(cli, course, athlete):
@@ -214,3 +217,80 @@ def test_insights_say_where_a_watt_saves_the_most(cli, course, athlete):
         "solve", "--course", course, "--athlete", athlete, "--insights", "--preset", "paper"
     )
     assert code == 2 and "ask for insights with the default or fine preset" in err
+
+
+def test_compare_gives_each_fig10_figure_under_its_own_label(cli, course, athlete):
+    code, out, err = cli("compare", "--course", course, "--athlete", athlete, "--json")
+    assert code == 0, err
+    document = json.loads(out)
+    constant = document["comparisons"]["constant-power"]
+    assert constant["labels"] == ["optimal", "constant-power"]
+    optimal_w_j, constant_w_j = constant["w_left_j"]
+    # the optimum empties the tank; the best constant power finishes with W' left over
+    assert optimal_w_j == pytest.approx(document["optimal"]["w_j"][-1], abs=0.5)
+    assert optimal_w_j < constant_w_j
+    code, out, err = cli("compare", "--course", course, "--athlete", athlete)
+    assert code == 0, err
+    (line,) = [row for row in out.splitlines() if "constant-power vs optimal" in row]
+    cv_optimal, cv_constant = constant["power_cv"]
+    vi_optimal, vi_constant = constant["variability_index"]
+    assert f"power CV {cv_constant:.3f} vs {cv_optimal:.3f}" in line
+    assert f"VI {vi_constant:.3f} vs {vi_optimal:.3f}" in line
+    assert f"W' left at the finish {constant_w_j:.0f} vs {optimal_w_j:.0f} J" in line
+
+
+def test_solve_notes_an_option_with_no_effect_only_when_given(cli, course, athlete):
+    # the course is a CSV of distance and elevation: no positions, so no corners; the corner
+    # grip given at its default is still asked for, and says it does nothing here
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--lateral-accel-mps2", "4",
+        "--trainer-resistance-n", "15.5", "--wind-from-deg", "90",
+    )  # fmt: skip
+    assert code == 0, err
+    assert "note: lateral_accel_mps2 = 4 m/s² has no effect: the course has no positions" in out
+    assert "note: trainer_resistance_n = 15.5 N has no effect without trainer = true" in out
+    assert "note: wind_from_deg = 90° has no effect: wind_speed_mps is 0" in out
+    code, out, err = cli("solve", "--course", course, "--athlete", athlete, "--json")
+    assert code == 0, err
+    assert not any("has no effect" in note for note in json.loads(out)["notes"])
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--trainer", "--cda-sd-pct", "5",
+        "--mass-sd-kg", "2",
+    )  # fmt: skip
+    assert code == 0, err
+    # no air drag on a trainer, so the CdA's uncertainty widens no band; the mass's does
+    assert "note: cda_sd_pct = 5 % has no effect on a trainer" in out
+    assert "mass_sd_kg" not in out
+
+
+def test_the_finish_line_gives_the_band_of_the_solution_on_its_clock(
+    cli, tmp_path, course, athlete
+):
+    """The band printed is the document's `finish_band_s` (the rider's default uncertainties:
+    CdA 3 %, 1 kg, Crr 10 %), on the course clock for a re-plan; zero uncertainties give none
+    wider than the finish."""
+    out_path = tmp_path / "band.json"
+    code, out, err = cli("solve", "--course", course, "--athlete", athlete, "-o", out_path)
+    assert code == 0, err
+    document = json.loads(out_path.read_text())
+    low, high = document["finish_band_s"]
+    assert low < document["total_time_s"] < high
+    total = clock_text(document["total_time_s"])
+    assert f"finish {total} ({clock_text(low)}–{clock_text(high)} at ±1σ)" in out
+
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--from-distance-m", 1500,
+        "--elapsed-s", 200, "-o", out_path,
+    )  # fmt: skip
+    assert code == 0, err
+    document = json.loads(out_path.read_text())
+    low, high = (200.0 + x for x in document["finish_band_s"])
+    assert f"({clock_text(low)}–{clock_text(high)} at ±1σ) from the course start" in out
+
+    code, out, err = cli(
+        "solve", "--course", course, "--athlete", athlete, "--cda-sd-pct", 0, "--mass-sd-kg", 0,
+        "--crr-sd-pct", 0, "-o", out_path,
+    )  # fmt: skip
+    assert code == 0, err
+    low, high = json.loads(out_path.read_text())["finish_band_s"]
+    assert high - low == 0.0

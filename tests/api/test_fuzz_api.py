@@ -23,6 +23,7 @@ import warnings
 from collections.abc import Iterator
 from typing import Any
 
+import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
@@ -43,8 +44,11 @@ from pacinglab.users import service as users_service
 from .api_setup import (
     API,
     SUBJECT_14,
+    add_athlete,
+    add_course,
     course_csv,
     make_person,
+    solve_done,
     three_minute_test_fit,
     upload_test,
     wait_until,
@@ -65,6 +69,9 @@ CHECKS = [
 ]
 RUN_LAST = ("POST /api/v1/users/me/sign-out-everywhere", "POST /api/v1/users/me/password")
 COURSE_M = 1_000.0  # a short course, so the seeded solve is done in a second or two
+SEEDED_SOLVE_OPTIONS = {"reserve_j": 1000.0, "insights": True, "wind_speed_mps": 3.0}
+"""The seeded solve's options: its solution document has a `constraint`, `insights`, a `wind`
+and a finish band, so that the response checks cover them too."""
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
@@ -112,7 +119,11 @@ def seeded(
         assert course.status_code == 201, course.text
         solve = client.post(
             f"{API}/solves",
-            json={"athlete_id": athlete_id, "course_id": course.json()["id"]},
+            json={
+                "athlete_id": athlete_id,
+                "course_id": course.json()["id"],
+                "options": SEEDED_SOLVE_OPTIONS,
+            },
             headers=headers,
         )
         assert solve.status_code == 202, solve.text
@@ -240,6 +251,52 @@ def test_every_operation_answers_as_documented(signed_in: dict[str, Any]) -> Non
             failures.extend(_exercise(operation, signed_in, mode))
     shown = "\n\n".join(failures[:10])
     assert not failures, f"{len(failures)} answers failed the checks:\n{shown}"
+
+
+def test_a_solve_answer_is_checked_down_to_its_solution_document(client, runtime) -> None:
+    """The response schema check of `GET /solves/{id}` reaches into `result`: a solve with the
+    seeded solve's options (on a service of its own: the operations above may have deleted the
+    seeded rows) passes it, with its `constraint`, `insights`, `wind` and finish band, and the
+    same answer fails it with its `total_time_s` as text, a key of its `constraint` or of a term
+    of its band missing, or a key its `wind` does not name."""
+    coach = make_person(runtime, "coach@example.org")
+    athlete_id, course_id = add_athlete(client, coach), add_course(client, coach)
+    solve = solve_done(client, coach, athlete_id, course_id, SEEDED_SOLVE_OPTIONS)
+    schema = schemathesis.openapi.from_dict(client.app.openapi())
+    case = schema[f"{API}/solves/{{solve_id}}"]["GET"].Case(
+        path_parameters={"solve_id": solve["id"]}
+    )
+    response = _send(client, case, coach.headers)
+    case.validate_response(response, checks=[response_schema_conformance])
+    written = set(response.json()["result"])
+    assert {"constraint", "insights", "wind", "finish_band_s", "finish_uncertainty"} <= written
+
+    def as_text(result: dict[str, Any]) -> None:
+        result["total_time_s"] = str(result["total_time_s"])
+
+    def without_sweeps(result: dict[str, Any]) -> None:
+        del result["constraint"]["sweeps"]
+
+    def without_a_terms_sd(result: dict[str, Any]) -> None:
+        del result["finish_uncertainty"]["terms"][0]["sd"]
+
+    def with_unknown_key(result: dict[str, Any]) -> None:
+        result["wind"]["gust_mps"] = 12.0
+
+    passed = []
+    for change in (as_text, without_sweeps, without_a_terms_sd, with_unknown_key):
+        body = response.json()
+        change(body["result"])
+        forged = httpx.Response(
+            200, json=body, headers={"content-type": "application/json"}, request=response.request
+        )
+        forged.elapsed = response.elapsed
+        try:
+            case.validate_response(forged, checks=[response_schema_conformance])
+        except (AssertionError, BaseExceptionGroup):
+            continue
+        passed.append(change.__name__)
+    assert not passed, f"the response check passed a result {', '.join(passed)}"
 
 
 METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")

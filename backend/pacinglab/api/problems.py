@@ -21,7 +21,9 @@ is not a whole number (`GET /solves/batch`, `/athletes/abc`) names no resource: 
 as if no route had matched, 405 where another route has that path (`Allow: POST` for
 /solves/batch), 404 otherwise, never a 422 about the id.
 A JSON body that cannot be read (not JSON, not UTF-8, sent as another media type) keeps the
-framework's status with words of our own (`pacinglab.api.body_errors`).
+framework's status with words of our own (`pacinglab.api.body_errors`); one with a key the
+route does not know is a 422 naming it and the nearest known key (`pacinglab.request_body`),
+the detail giving that before any other issue.
 Anything else is a 500 whose detail says nothing about the code; the traceback goes to the log.
 """
 
@@ -47,6 +49,7 @@ from pacinglab.api.body_errors import (
 )
 from pacinglab.api.head import requested_method
 from pacinglab.errors import FieldError, InputError, UploadTooLarge
+from pacinglab.request_body import UNKNOWN_KEY
 from pacinglab.services_errors import (
     AuthenticationFailed,
     Conflict,
@@ -184,9 +187,11 @@ def _issue(error: dict[str, Any]) -> dict[str, Any]:
 
 
 def _validation_detail(issues: list[dict[str, Any]]) -> str:
+    """The first issue in words, an unknown key before any other: a misspelt key also makes
+    the key it stands for missing, and the unknown key's words name both."""
     if not issues:
         return "the request is invalid"
-    first = issues[0]
+    first = next((issue for issue in issues if issue["type"] == UNKNOWN_KEY), issues[0])
     where = ".".join(str(part) for part in first["loc"]) or "request"
     more = f" (and {len(issues) - 1} more)" if len(issues) > 1 else ""
     return f"{where}: {first['msg']}{more}"

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from pacinglab.cli.output import EXIT_OK, jsonable, print_lines
+from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
 from pacinglab.text import clock_text, read_input_bytes, write_atomically
@@ -122,13 +122,27 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     solution = PacingSolution.from_dict(document, source=str(args.solve))
     if args.format in STEP_FORMATS:
         write_atomically(args.output, _step_file(args.format, document))
-        print(f"wrote {args.output}: {solution.power_w.size} steps ({args.format})")
+        if args.json:
+            print_json(
+                {"output": str(args.output), "format": args.format, "steps": solution.power_w.size}
+            )
+        else:
+            print(f"wrote {args.output}: {solution.power_w.size} steps ({args.format})")
         return EXIT_OK
     problem = _problem_or_physiology(args, solution)
     course_name = (solution.provenance.get("course") or {}).get("name") or ""
     plan = segment_solution(solution, problem, segments=args.segments, name=course_name)
     course = getattr(problem, "course", None)
     write_atomically(args.output, plan_file(args.format, plan, course))
+    notes = []
+    if plan.cost is None:
+        notes.append("give --course COURSE to ride the plan in the simulator and see its cost")
+    if args.format in ("zwo", "mrc"):
+        notes.append(f"powers are fractions of FTP = CP = {plan.critical_power_w:.0f} W")
+    notes += plan.notes
+    if args.json:
+        print_json(_plan_report(args, plan, notes))
+        return EXIT_OK
     print(
         f"wrote {args.output}: {len(plan.segments)} segments ({args.format}), "
         f"{plan.length_m / 1000:.1f} km (km {plan.start_m / 1000:.1f}–{plan.end_m / 1000:.1f}), "
@@ -141,12 +155,34 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"{cost.cost_s:+.1f} s ({cost.cost_percent:+.2f} %) against the full solution; "
             f"lowest W' {cost.min_w_j:.0f} J"
         )
-    else:
-        print("  note: give --course COURSE to ride the plan in the simulator and see its cost")
-    if args.format in ("zwo", "mrc"):
-        print(f"  note: powers are fractions of FTP = CP = {plan.critical_power_w:.0f} W")
-    print_lines(plan.notes, "note: ")
+    print_lines(notes, "note: ")
     return EXIT_OK
+
+
+def _plan_report(args: argparse.Namespace, plan: Any, notes: list[str]) -> dict[str, Any]:
+    """What `pacinglab plan` reports of a segmented plan, as JSON: the file, the segments, the
+    stretch of course they cover (m), the predicted time (from the plan's start) and the full
+    solution's, and, ridden in the simulator on the solve's problem, its cost against it."""
+    cost = plan.cost
+    return {
+        "output": str(args.output),
+        "format": args.format,
+        "segments": len(plan.segments),
+        "start_m": plan.start_m,
+        "end_m": plan.end_m,
+        "total_time_s": plan.total_time_s,
+        "solution_time_s": plan.solution_time_s,
+        "critical_power_w": plan.critical_power_w,
+        "ridden": None
+        if cost is None
+        else {
+            "total_time_s": cost.total_time_s,
+            "cost_s": cost.cost_s,
+            "cost_percent": cost.cost_percent,
+            "min_w_j": cost.min_w_j,
+        },
+        "notes": notes,
+    }
 
 
 def register(commands: Any) -> None:
@@ -178,4 +214,7 @@ def register(commands: Any) -> None:
         "--athlete",
         metavar="ATHLETE_JSON",
         help="the athlete file, when the result does not record the athlete",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print what was written as JSON instead of words"
     )

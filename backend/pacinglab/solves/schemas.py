@@ -11,12 +11,14 @@ from pacinglab.db.job_rows import CancellableJobStatus
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
+from pacinglab.request_body import RequestBody
 from pacinglab.solver.uncertainty import (
     DEFAULT_CDA_SD_PCT,
     DEFAULT_CRR_SD_PCT,
     DEFAULT_MASS_SD_KG,
 )
 from pacinglab.solves.exports import PLAN_FORMATS
+from pacinglab.solves.result_schema import SolutionDocument
 
 
 def _ranged(name: str, default: Any, description: str) -> Any:
@@ -30,7 +32,7 @@ def _ranged(name: str, default: Any, description: str) -> Any:
     )
 
 
-class SolveOptions(BaseModel):
+class SolveOptions(RequestBody):
     """What to solve besides the athlete and the course: the options of
     `pacinglab.solver.request.SolveRequest`, with the names of `pacinglab solve`'s flags.
 
@@ -42,10 +44,11 @@ class SolveOptions(BaseModel):
     (`lateral_accel_mps2`, on by default for a course with positions, and `spin_out_mps`).
     Null means not given: the default, except for `lateral_accel_mps2`, where null turns the
     corner limits off. Every value is checked when the solve is asked for: a bad one is
-    answered 422, never a failed job.
+    answered 422, never a failed job; an unknown key too, naming the nearest option. An option
+    set away from its default that changes nothing on the course with the other options
+    (`lateral_accel_mps2` on a course without positions, wind on a trainer, ...) is named in
+    the solution's `notes` (`SolveRequest.ineffective_option_notes`).
     """
-
-    model_config = ConfigDict(extra="forbid")
 
     temperature_c: float | None = _ranged(
         "temperature_c", None, "air temperature, °C: air density from it and the course's altitude"
@@ -171,7 +174,10 @@ class PlanFormat(BaseModel):
 class SolveRead(SolveSummary):
     """A solve, its state and, once done, its solution, and the formats its plan downloads in."""
 
-    result: dict[str, Any] | None
+    result: SolutionDocument | None = Field(
+        description="Once done, the solution document (`pacinglab.solution` v1): the plan's "
+        "power per step and the states it leads to, as the solver wrote it; null until then."
+    )
     plan_formats: list[PlanFormat] = Field(
         default_factory=lambda: [PlanFormat(**entry) for entry in PLAN_FORMATS],
         description="The formats of `GET /solves/{id}/plan?format=`, once the solve is done.",

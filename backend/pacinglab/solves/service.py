@@ -23,7 +23,12 @@ from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, claim_queued, requir
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import FieldError, InputError
 from pacinglab.services_errors import Conflict, NotFound
-from pacinglab.solver.request import SOLVER_VERSION, SolveRequest, course_fingerprint
+from pacinglab.solver.request import (
+    SOLVER_VERSION,
+    SolveRequest,
+    changed_options,
+    course_fingerprint,
+)
 from pacinglab.solves.models import Solve
 from pacinglab.solves.schemas import SolveOptions
 from pacinglab.users.models import User
@@ -54,7 +59,7 @@ def request_for(
         return SolveRequest.from_options(
             courses_service.road_course(course),
             profile,
-            validated.model_dump(),
+            validated.model_dump(exclude_unset=True),
             course_id=course.id,
         ).validate()
     except FieldError as error:
@@ -220,31 +225,43 @@ def create_batch(
     user: User,
     pairs: Sequence[tuple[int, int]],
     options: dict[str, Any] | None = None,
+    pair_options: Sequence[dict[str, Any] | None] | None = None,
     max_queued: int | None = None,
 ) -> list[Solve]:
-    """Queue one solve per (athlete_id, course_id) pair, all with the same options and one
-    `batch_id`. Nothing is queued if any pair is refused (the caller rolls back), nor when
+    """Queue one solve per (athlete_id, course_id) pair, all with one `batch_id` and the
+    batch's `options`, each pair's own `pair_options` (one per pair, or None) merged over
+    them: a key of the pair's wins. Each pair is validated as the one request it makes; a
+    FieldError names the pair, its `loc` under `("pairs", index)` when the bad key is the
+    pair's own. Nothing is queued if any pair is refused (the caller rolls back), nor when
     the batch's solves to run (each one counts; those reused from done solves do not) would
     give the user more than `max_queued` solves and lab tests queued (QueueFull)."""
     if not pairs:
         raise InputError("a batch needs at least one (athlete, course) pair")
     if len(pairs) > MAX_BATCH_SOLVES:
         raise InputError(f"a batch has at most {MAX_BATCH_SOLVES} solves; got {len(pairs)}")
+    if pair_options is not None and len(pair_options) != len(pairs):
+        raise InputError(
+            f"a batch of {len(pairs)} pairs has {len(pair_options)} sets of pair options"
+        )
     batch_id = uuid.uuid4().hex
     rows = []
     for index, (athlete_id, course_id) in enumerate(pairs):
+        own = dict((pair_options or [None] * len(pairs))[index] or {})
         try:
             row = create(
                 db_session=db_session,
                 user=user,
                 athlete_id=athlete_id,
                 course_id=course_id,
-                options=options,
+                options={**(options or {}), **own},
                 batch_id=batch_id,
             )
         except FieldError as error:
             where = f"pairs[{index}] (athlete {athlete_id} on course {course_id})"
-            raise error.within(message=f"{where}: {error}") from None
+            message = f"{where}: {error}"
+            if error.loc[:1] == ("options",) and error.loc[1:2] and error.loc[1] in own:
+                raise error.within("pairs", index, message=message) from None
+            raise error.within(message=message) from None
         rows.append(row)
     added = sum(row.status == "queued" for row in rows)
     require_queue_room(
@@ -387,12 +404,13 @@ def request_of(*, db_session: Session, solve_id: int) -> SolveRequest:
 def stored_request(*, db_session: Session, row: Any, what: str) -> SolveRequest:
     """The request a stored job row asked for (a solve, a what-if run: its `course_id`,
     `athlete_profile` snapshot and `options`), its course rebuilt from the stored profile;
-    NotFound naming `what` when the course was deleted."""
+    NotFound naming `what` when the course was deleted. The options are stored with every
+    name, so those away from their defaults count as given (`changed_options`)."""
     course_row = db_session.get(Course, row.course_id)
     if course_row is None:
         raise NotFound(f"{what}: its course was deleted")
     profile = parse_athlete(row.athlete_profile, source=f"athlete profile of {what}")
-    return request_for(course=course_row, profile=profile, options=row.options)
+    return request_for(course=course_row, profile=profile, options=changed_options(row.options))
 
 
 def compute(
