@@ -138,9 +138,10 @@ def test_a_solve_result_is_the_typed_solution_document(document: dict) -> None:
     for name, schema in properties.items():  # its own, or that of the object it names
         assert schema.get("description") or _schema(document, schema).get("description"), name
     constraint = _schema(document, properties["constraint"])
-    assert "coarse_sweeps" not in constraint["required"]  # absent from solves stored before it
+    for name in ("coarse_sweeps", "method"):  # absent from solves stored before them
+        assert name not in constraint["required"]
     assert set(constraint["properties"]) == {
-        "reserve_j", "max_avg_power_w", "target_time_s", "work_weight_s_per_j", "sweeps",
+        "reserve_j", "max_avg_power_w", "target_time_s", "work_weight_s_per_j", "method", "sweeps",
         "coarse_sweeps", "fastest_time_s", "reserve_left_j", "average_power_w", "work_j",
         "finish_time_s",
     }  # fmt: skip

@@ -203,6 +203,7 @@ def _without(document: dict[str, Any], *paths: str) -> dict[str, Any]:
 
 
 BEFORE = {  # what the solver had not yet written, newest first
+    "mixed plans": ("constraint.method",),
     "the finish band": (
         "finish_band_s", "finish_uncertainty", "provenance.options.cda_sd_pct",
         "provenance.options.mass_sd_kg", "provenance.options.crr_sd_pct",

@@ -23,10 +23,9 @@ The JSON document, which the pacing-plan exports read:
                      none), "reserve_left_j", "average_power_w", "work_j", "finish_time_s": what
                      the plan achieves, "fastest_time_s": the time of the fastest plan (μ = 0),
                      "work_weight_s_per_j": the multiplier μ found, "method": "fastest" (the
-                     bound is slack), "multiplier" (the plan of μ) or "mixture" (two plans of
-                     the DP mixed where the finish of the plan of μ jumps past the bound; then
-                     "mixture": {"share", "work_weights_s_per_j", "finish_times_s",
-                     "average_powers_w" of both, "work_weight_s_per_j": the segment's |Δt/ΔW|}),
+                     bound is slack, μ = 0), "multiplier" (the plan of μ) or "mixture" (two
+                     plans of the DP mixed where the finish of the plan of μ jumps past the
+                     bound, named in the notes; μ is then the segment's |Δt/ΔW|),
                      "sweeps": DP sweeps taken, "coarse_sweeps": those of the search's coarse
                      grid, about 1/15 each}
       "speed_limits": {"lateral_accel_mps2", "braking_mps2", "spin_out_mps" (null: off),

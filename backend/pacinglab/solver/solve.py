@@ -388,7 +388,9 @@ class _Plan(NamedTuple):
     sweeps: int
     notes: tuple[str, ...]
     coarse_sweeps: int = 0
-    mixture: dict[str, Any] | None = None
+    mixture_weight_s_per_j: float | None = None
+    """For a mixture of two plans (`_mixed`): the multiplier of the segment between them,
+    |Δt/ΔW|; None for the plan of one μ."""
 
     @property
     def total_time_s(self) -> float:
@@ -617,12 +619,8 @@ def _solved(
             "coarse_sweeps": plan.coarse_sweeps,
             "fastest_time_s": fastest_s,
         }
-        if plan.mixture is not None:
-            constraint.update(
-                work_weight_s_per_j=plan.mixture["work_weight_s_per_j"],
-                method="mixture",
-                mixture=plan.mixture,
-            )
+        if plan.mixture_weight_s_per_j is not None:
+            constraint.update(work_weight_s_per_j=plan.mixture_weight_s_per_j, method="mixture")
     return plan, notes, constraint, fastest
 
 
@@ -1066,9 +1064,9 @@ def _mixture(
     its ends). The pair chosen is the one whose segment, cut where the gap (interpolated
     linearly) is 0, has the best objective; λ is then found by regula falsi on the mixture's
     replayed gap, aiming at the middle of the window (`MIXTURE_ITERATIONS` replays at most).
-    The mixture is kept where it beats the best feasible plan; its `mixture` records the two
-    plans' multipliers, λ and the segment's own multiplier |Δt/ΔW|. None when no plan is
-    feasible."""
+    The mixture is kept where it beats the best feasible plan; its notes name both plans and λ,
+    and its `mixture_weight_s_per_j` is the segment's own multiplier |Δt/ΔW|. None when no plan
+    is feasible."""
     plans = [plan for plan in plans if plan.replay is not None and plan.replay.finished]
     feasible = [plan for plan in plans if gap(plan) <= 0.0]
     if not feasible:
@@ -1155,13 +1153,7 @@ def _mixed(problem: _Problem, a: _Plan, b: _Plan, share: float) -> _Plan:
     work_a, work_b = a.work_j, b.work_j
     segment = abs(b.total_time_s - a.total_time_s) / max(abs(work_a - work_b), 1e-9)
     return plan._replace(
-        mixture={
-            "share": float(share),
-            "work_weights_s_per_j": [a.work_weight_s_per_j, b.work_weight_s_per_j],
-            "finish_times_s": [a.total_time_s, b.total_time_s],
-            "average_powers_w": [a.average_power_w, b.average_power_w],
-            "work_weight_s_per_j": float(segment),
-        },
+        mixture_weight_s_per_j=float(segment),
         notes=(*near.notes, (
             f"the plan mixes two plans of the DP, {100 * (1 - share):.0f} % of one's power and "
             f"{100 * share:.0f} % of the other's at every step (finishing in "
@@ -1410,7 +1402,7 @@ def _with_finish_band(
     if problem.grid.scheme == "paper":
         note = "no finish band on the paper's grid: its cost-to-go has steps, not slopes to read"
         return replace(solution, notes=(*solution.notes, note))
-    if plan.work_weight_s_per_j > 0.0 or plan.mixture is not None:
+    if plan.work_weight_s_per_j > 0.0 or plan.mixture_weight_s_per_j is not None:
         note = (
             "no finish band: the plan is held to an average power or a target time, which holds "
             "its finish; the band is that of the fastest plan"

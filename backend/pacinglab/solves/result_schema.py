@@ -227,6 +227,13 @@ class SolutionConstraint(_Document):
         description="The multiplier μ found: the plan minimises t + μ·W, s/J (0 without a cap "
         "on the average power or a target time)."
     )
+    method: Literal["fastest", "multiplier", "mixture"] | None = Field(
+        default=None,
+        description="How the plan was found: fastest (the bound is slack, μ = 0), multiplier (the "
+        "plan of μ) or mixture (two plans of the DP mixed, step by step, where the finish of the "
+        "plan of μ jumps past the bound; the notes name both, and μ is the segment's |Δt/ΔW|). "
+        "Absent from solves stored before the search could mix plans.",
+    )
     sweeps: int = Field(description="The DP sweeps taken.")
     coarse_sweeps: int | None = Field(
         default=None,
