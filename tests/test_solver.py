@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -271,24 +272,40 @@ def test_paper_grid_on_a_steep_course_is_bang_bang() -> None:
 # ---------------------------------------------------------------- bad input
 
 
-@pytest.mark.parametrize(
-    ("options", "words"),
-    [
-        ({"preset": "coarse"}, "preset"),
-        ({"step_m": -100.0}, "step"),
-        ({"v_nodes": 1}, "v_nodes"),
-        ({"w_nodes": -5}, "w_nodes"),
-        ({"u_nodes": 2.5}, "u_nodes"),
-        ({"v0_mps": 0.0}, "start speed"),
-        ({"w0_j": 9000.0}, "start energy"),
-        ({"w0_j": -1.0}, "start energy"),
-        ({"from_distance_m": 2600.0}, "not on the course"),
-        ({"from_distance_m": -1.0}, "not on the course"),
-    ],
-)
+IMPOSSIBLE = [
+    ({"preset": "coarse"}, "preset = 'coarse' is not one of paper, default, fine"),
+    ({"step_m": -100.0}, "step_m = -100 is outside 1–5000 m"),
+    ({"v_nodes": 1}, "v_nodes = 1 is outside 2–2000"),
+    ({"w_nodes": -5}, "w_nodes = -5 is outside 2–2000"),
+    ({"u_nodes": 2.5}, "u_nodes = 2.5 is not a whole number of nodes"),
+    ({"v0_mps": 0.0}, "v0_mps = 0 is outside 0.1–30.0 m/s; 0.1 m/s is a standing start"),
+    ({"w0_j": 9000.0}, "w0_j = 9000 J is outside 0–7841 J"),
+    ({"w0_j": -1.0}, "w0_j = -1 J is outside 0–7841 J"),
+    ({"from_distance_m": 2600.0}, "from_distance_m = 2600 m is beyond the end of the course"),
+    ({"from_distance_m": -1.0}, "from_distance_m = -1 m is not on the course"),
+]
+
+
+@pytest.mark.parametrize(("options", "words"), IMPOSSIBLE)
 def test_impossible_options_are_refused(options: dict, words: str) -> None:
-    with pytest.raises(InputError, match=words):
+    with pytest.raises(InputError, match=re.escape(words)):
         solve(generated_course("flat"), RIDER, SUB_14, **options)
+
+
+@pytest.mark.parametrize(("options", "words"), IMPOSSIBLE)
+def test_the_core_and_a_request_refuse_in_the_same_words(options: dict, words: str) -> None:
+    """One rule, one message (`pacinglab.ranges`): the solver called directly and a request of
+    the CLI or the API refuse the same option with the same sentence."""
+    from pacinglab.athlete import parse_athlete
+    from pacinglab.solver.request import SolveRequest
+
+    course = generated_course("flat")
+    with pytest.raises(InputError) as direct:
+        solve(course, RIDER, SUB_14, **options)
+    athlete = parse_athlete({"name": "S14", **TABLE_II[14]})
+    with pytest.raises(InputError) as requested:
+        SolveRequest.from_options(course, athlete, options).validate()
+    assert str(direct.value) == str(requested.value)
 
 
 def test_a_wall_the_athlete_cannot_climb_is_refused_naming_where() -> None:

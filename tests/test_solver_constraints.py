@@ -78,7 +78,7 @@ def test_the_reserve_is_kept_and_a_larger_one_never_makes_the_plan_faster(course
 
 
 def test_a_reserve_above_the_awc_is_refused(course) -> None:
-    with pytest.raises(InputError, match=r"finish reserve is 9000\.0 J; give a W' reserve"):
+    with pytest.raises(InputError, match=r"reserve_j = 9000 J is outside 0–7841 J"):
         solve(course, RIDER, SUB_14, reserve_j=9000.0)
 
 

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
-from pacinglab.errors import InputError
+from pacinglab.errors import FieldError, InputError
 
 # field: (lowest, highest, unit) — ranges wide enough for any adult rider, narrow enough to
 # catch a unit mistake (kJ for J, a CdA typed without its decimal point).
@@ -115,3 +116,96 @@ def check_range(name: str, value: float) -> float:
     if not (isinstance(value, int | float) and math.isfinite(value) and low <= value <= high):
         raise InputError(range_message(name, float(value)))
     return float(value)
+
+
+# ---------------------------------------------------------------- the rules of a solve
+# One rule set, one message per rule: `pacinglab.solver.request.SolveRequest.validate` (the CLI
+# and the API, before anything is queued) and `pacinglab.solver.solve` (a direct caller of the
+# core) both check with these, so a value is refused in the same words wherever it comes in.
+
+
+def is_number(value: object) -> bool:
+    """A finite int or float, not a bool (JSON's true is not 1)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_field(name: str, value: object, *, below_hint: str = "") -> float:
+    """`value` if it is a finite number inside the range of `name`; FieldError naming the
+    field, the value and the range with its unit (`below_hint` added to a value below it)."""
+    if not is_number(value):
+        message = f"{name} = {value!r} is not a number; give {range_text(name)}"
+        raise FieldError(message, loc=(name,))
+    number = float(value)  # type: ignore[arg-type]
+    low, high, _ = RANGES[name]
+    if not low <= number <= high:
+        hint = below_hint if number < low else ""
+        raise FieldError(range_message(name, number) + hint, loc=(name,))
+    return number
+
+
+NODE_OPTIONS = ("v_nodes", "w_nodes", "u_nodes")
+"""The grid's node counts, whole numbers in their ranges."""
+
+
+def check_nodes(name: str, value: object) -> int:
+    """A node count (`NODE_OPTIONS`): a whole number inside its range."""
+    number = check_field(name, value)
+    if number != int(number):
+        raise FieldError(f"{name} = {number:g} is not a whole number of nodes", loc=(name,))
+    return int(number)
+
+
+def check_preset(preset: object, presets: Iterable[str]) -> str:
+    """One of the solver's grids by name."""
+    names = tuple(presets)
+    if preset not in names:
+        raise FieldError(f"preset = {preset!r} is not one of {', '.join(names)}", loc=("preset",))
+    return str(preset)
+
+
+STANDING_START_HINT = "; 0.1 m/s is a standing start"
+
+
+def check_start_speed(v0_mps: object) -> float:
+    """The speed at the start, m/s (`v0_mps`)."""
+    return check_field("v0_mps", v0_mps, below_hint=STANDING_START_HINT)
+
+
+def check_start_energy(w0_j: object, awc_j: float) -> float:
+    """The W' balance at the start, 0 up to the athlete's AWC (a full tank)."""
+    if not is_number(w0_j) or not 0.0 <= float(w0_j) <= awc_j:  # type: ignore[arg-type]
+        value = f"{w0_j:g} J" if is_number(w0_j) else repr(w0_j)
+        raise FieldError(
+            f"w0_j = {value} is outside 0–{awc_j:g} J (0 up to the athlete's AWC, a full "
+            "tank); give the W' balance at the start in joules",
+            loc=("w0_j",),
+        )
+    return float(w0_j)  # type: ignore[arg-type]
+
+
+def check_reserve(reserve_j: object, awc_j: float) -> float:
+    """The W' balance to keep at the finish, 0 up to the athlete's AWC."""
+    if not is_number(reserve_j) or not 0.0 <= float(reserve_j) <= awc_j:  # type: ignore[arg-type]
+        shown = f"{reserve_j:g} J" if is_number(reserve_j) else repr(reserve_j)
+        raise FieldError(
+            f"reserve_j = {shown} is outside 0–{awc_j:g} J (0 up to the athlete's AWC); "
+            "give the W' balance to keep at the finish in joules",
+            loc=("reserve_j",),
+        )
+    return float(reserve_j)  # type: ignore[arg-type]
+
+
+def check_start_point(from_distance_m: object, start_m: float, end_m: float) -> float:
+    """Where a re-plan starts: on the course, at least 1 m before its finish."""
+    latest_m = end_m - 1.0
+    value = from_distance_m
+    if not is_number(value) or not start_m <= float(value) < latest_m:  # type: ignore[arg-type]
+        shown = f"{value:g} m" if is_number(value) else repr(value)
+        beyond = is_number(value) and float(value) >= latest_m  # type: ignore[arg-type]
+        where = "beyond the end of" if beyond else "not on"
+        raise FieldError(
+            f"from_distance_m = {shown} is {where} the course ({end_m:.0f} m); a re-plan "
+            f"starts at {start_m:g}–{latest_m:.0f} m",
+            loc=("from_distance_m",),
+        )
+    return float(value)  # type: ignore[arg-type]

@@ -46,7 +46,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import hashlib
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -60,7 +59,17 @@ from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2, SpeedLimits, speed_limits
 from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physiology, Rider
-from pacinglab.ranges import RANGES, range_message, range_text
+from pacinglab.ranges import (
+    NODE_OPTIONS,
+    RANGES,
+    check_field,
+    check_nodes,
+    check_preset,
+    check_reserve,
+    check_start_energy,
+    check_start_point,
+    check_start_speed,
+)
 from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.uncertainty import (
@@ -79,7 +88,6 @@ MAX_AVERAGE_SPEED_MPS = RANGES["v0_mps"][1]
 unit slip (minutes for seconds)."""
 
 GRID_OPTIONS = ("step_m", "v_nodes", "w_nodes", "u_nodes")
-NODE_OPTIONS = ("v_nodes", "w_nodes", "u_nodes")
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,20 +187,17 @@ class SolveRequest:
         from pacinglab.solver.solve import PRESETS  # the Numba kernels load with the solver
 
         for name in ("wind_speed_mps", "wind_from_deg", "trainer_resistance_n"):
-            _check_number(name, getattr(self, name))
+            check_field(name, getattr(self, name))
         for name in ("temperature_c", "max_power_w"):
             if getattr(self, name) is not None:
-                _check_number(name, getattr(self, name))
-        _check_number("wheel_inertia_kg_m2", self.wheel_inertia_kg_m2)
+                check_field(name, getattr(self, name))
+        check_field("wheel_inertia_kg_m2", self.wheel_inertia_kg_m2)
         for name in ("trainer", "insights"):
             if not isinstance(getattr(self, name), bool):
                 raise FieldError(
                     f"{name} = {getattr(self, name)!r} is not true or false", loc=(name,)
                 )
-        if self.preset not in PRESETS:
-            raise FieldError(
-                f"preset = {self.preset!r} is not one of {', '.join(PRESETS)}", loc=("preset",)
-            )
+        check_preset(self.preset, PRESETS)
         if self.insights and PRESETS[self.preset].scheme == "paper":
             raise FieldError(
                 "insights = true with preset = 'paper': the paper's grid rounds each next state "
@@ -201,40 +206,28 @@ class SolveRequest:
                 loc=("insights",),
             )
         if self.step_m is not None:
-            _check_number("step_m", self.step_m)
+            check_field("step_m", self.step_m)
         for name in NODE_OPTIONS:
-            value = getattr(self, name)
-            if value is None:
-                continue
-            _check_number(name, value)
-            if value != int(value):
-                raise FieldError(f"{name} = {value:g} is not a whole number of nodes", loc=(name,))
-        _check_number("v0_mps", self.v0_mps, below_hint="; 0.1 m/s is a standing start")
+            if getattr(self, name) is not None:
+                check_nodes(name, getattr(self, name))
+        check_start_speed(self.v0_mps)
         self._check_start_energy()
         self._check_start_point()
         self._check_constraints()
         for name in (*NONE_MEANS_OFF, "spin_out_mps"):
             if getattr(self, name) is not None:
-                _check_number(name, getattr(self, name))
+                check_field(name, getattr(self, name))
         for name in UNCERTAINTY_OPTIONS:
-            _check_number(name, getattr(self, name))
+            check_field(name, getattr(self, name))
         return self
 
     def _check_constraints(self) -> None:
         """A finish reserve within 0–AWC, a cap and a target in their ranges, not both."""
-        reserve_j = self.reserve_j
-        if reserve_j is not None:
-            awc_j = self.athlete.awc_j
-            if not _is_number(reserve_j) or not 0.0 <= reserve_j <= awc_j:
-                shown = f"{reserve_j:g} J" if _is_number(reserve_j) else repr(reserve_j)
-                raise FieldError(
-                    f"reserve_j = {shown} is outside 0–{awc_j:g} J (0 up to the athlete's AWC); "
-                    "give the W' balance to keep at the finish in joules",
-                    loc=("reserve_j",),
-                )
+        if self.reserve_j is not None:
+            check_reserve(self.reserve_j, self.athlete.awc_j)
         for name in ("max_avg_power_w", "target_time_s"):
             if getattr(self, name) is not None:
-                _check_number(name, getattr(self, name))
+                check_field(name, getattr(self, name))
         if self.max_avg_power_w is not None and self.target_time_s is not None:
             raise FieldError(
                 "max_avg_power_w and target_time_s do not go together: the first asks for the "
@@ -244,31 +237,13 @@ class SolveRequest:
             )
 
     def _check_start_energy(self) -> None:
-        if self.w0_j is None:
-            return
-        awc_j = self.athlete.awc_j
-        if not _is_number(self.w0_j) or not 0.0 <= self.w0_j <= awc_j:
-            value = f"{self.w0_j:g} J" if _is_number(self.w0_j) else repr(self.w0_j)
-            raise FieldError(
-                f"w0_j = {value} is outside 0–{awc_j:g} J (0 up to the athlete's AWC, a full "
-                "tank); give the W' balance at the start in joules",
-                loc=("w0_j",),
-            )
+        if self.w0_j is not None:
+            check_start_energy(self.w0_j, self.athlete.awc_j)
 
     def _check_start_point(self) -> None:
         start_m = float(self.course.distance_m[0])
-        end_m = float(self.course.distance_m[-1])
-        latest_m = end_m - 1.0
-        value = self.from_distance_m
-        if not _is_number(value) or not start_m <= value < latest_m:
-            shown = f"{value:g} m" if _is_number(value) else repr(value)
-            where = "beyond the end of" if _is_number(value) and value >= latest_m else "not on"
-            raise FieldError(
-                f"from_distance_m = {shown} is {where} the course ({end_m:.0f} m); a re-plan "
-                f"starts at {start_m:g}–{latest_m:.0f} m",
-                loc=("from_distance_m",),
-            )
-        _check_number("elapsed_s", self.elapsed_s)
+        value = check_start_point(self.from_distance_m, start_m, float(self.course.distance_m[-1]))
+        check_field("elapsed_s", self.elapsed_s)
         if self.elapsed_s > 0 and value == start_m:
             raise FieldError(
                 f"elapsed_s = {self.elapsed_s:g} s at the course start; the time already ridden "
@@ -550,20 +525,3 @@ def course_fingerprint(course: Course) -> str:
         if values is not None:
             digest.update(np.ascontiguousarray(values, dtype=np.float64).tobytes())
     return digest.hexdigest()
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _check_number(name: str, value: Any, *, below_hint: str = "") -> None:
-    """FieldError unless `value` is a finite number inside the range of `name` (`below_hint`
-    added to the message of a value below it)."""
-    if not _is_number(value):
-        raise FieldError(
-            f"{name} = {value!r} is not a number; give {range_text(name)}", loc=(name,)
-        )
-    low, high, _ = RANGES[name]
-    if not low <= value <= high:
-        hint = below_hint if value < low else ""
-        raise FieldError(range_message(name, float(value)) + hint, loc=(name,))

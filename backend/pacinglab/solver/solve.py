@@ -79,7 +79,15 @@ from pacinglab.physics.dynamics import (
 )
 from pacinglab.physics.parameters import Conditions, Physiology, Rider, check_physiology
 from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, simulate
-from pacinglab.ranges import RANGES
+from pacinglab.ranges import (
+    check_field,
+    check_nodes,
+    check_preset,
+    check_reserve,
+    check_start_energy,
+    check_start_point,
+    check_start_speed,
+)
 from pacinglab.solver.dp import (
     FEASIBLE_BELOW_S,
     INFEASIBLE_S,
@@ -292,25 +300,14 @@ def _grid_from_options(
     w_nodes: int | None,
     u_nodes: int | None,
 ) -> SolverGrid:
-    if preset not in PRESETS:
-        raise InputError(f"preset {preset!r} is unknown; choose one of {', '.join(PRESETS)}")
-    grid = PRESETS[preset]
+    """The grid of `preset` with its overrides, checked by the rules of every solve request
+    (`pacinglab.ranges`: the same words as the API's and the CLI's)."""
+    grid = PRESETS[check_preset(preset, PRESETS)]
     if step_m is not None:
-        if not (math.isfinite(step_m) and 1.0 <= step_m <= 5000.0):
-            raise InputError(f"step is {step_m} m; give a DP step between 1 and 5000 m")
-        grid = replace(grid, step_m=float(step_m))
-    for name, value, least in (
-        ("v_nodes", v_nodes, 2),
-        ("w_nodes", w_nodes, 2),
-        ("u_nodes", u_nodes, 2),
-    ):
-        if value is None:
-            continue
-        if isinstance(value, bool) or int(value) != value or not (least <= value <= 2000):
-            raise InputError(
-                f"{name} is {value}; give a whole number of nodes between {least} and 2000"
-            )
-        grid = replace(grid, **{name: int(value)})
+        grid = replace(grid, step_m=check_field("step_m", step_m))
+    for name, value in (("v_nodes", v_nodes), ("w_nodes", w_nodes), ("u_nodes", u_nodes)):
+        if value is not None:
+            grid = replace(grid, **{name: check_nodes(name, value)})
     return grid
 
 
@@ -653,29 +650,12 @@ def _problem(
     course_m = np.asarray(course.distance_m, dtype=np.float64)
     if course_m.ndim != 1 or course_m.size < 2 or np.any(np.diff(course_m) <= 0):
         raise InputError("a course needs at least two points with increasing distance")
-    end_m = float(course_m[-1])
-    if not (math.isfinite(from_distance_m) and course_m[0] <= from_distance_m < end_m - 1.0):
-        raise InputError(
-            f"re-plan distance {from_distance_m} m is not on the course "
-            f"({course_m[0]:g} to {end_m:g} m, at least 1 m before the finish)"
-        )
-    speed0 = float(v0_mps)
-    if not (math.isfinite(speed0) and speed0 > 0):
-        raise InputError(f"start speed is {speed0} m/s; give a positive speed (e.g. 1 m/s)")
-    highest_mps = RANGES["v0_mps"][1]
-    if speed0 > highest_mps:
-        raise InputError(
-            f"start speed is {speed0} m/s; give at most {highest_mps:g} m/s "
-            f"({highest_mps * 3.6:g} km/h)"
-        )
+    from_distance_m = check_start_point(from_distance_m, float(course_m[0]), float(course_m[-1]))
+    speed0 = check_start_speed(v0_mps)
     awc_j = float(physiology.awc_j)
-    w_start = awc_j if w0_j is None else float(w0_j)
-    if not (math.isfinite(w_start) and 0.0 <= w_start <= awc_j):
-        raise InputError(f"start energy is {w_start} J; give a value between 0 and AWC ({awc_j} J)")
-    if reserve_j is not None and not (math.isfinite(reserve_j) and 0.0 <= reserve_j <= awc_j):
-        raise InputError(
-            f"finish reserve is {reserve_j} J; give a W' reserve between 0 and AWC ({awc_j:g} J)"
-        )
+    w_start = awc_j if w0_j is None else check_start_energy(w0_j, awc_j)
+    if reserve_j is not None:
+        check_reserve(reserve_j, awc_j)
     prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m), speed_limits)
     w_spacing, n_w, reserve_node = _energy_grid(awc_j, grid.w_nodes, reserve_j)
     return _Problem(
