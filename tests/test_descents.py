@@ -309,15 +309,18 @@ def test_the_paper_sweep_keeps_the_cap_on_a_circle() -> None:
 def test_off_is_todays_solve_bit_for_bit() -> None:
     # Figures of the solver before the speed limits existed (commit e624d80), on the winding
     # 5 km course with positions: no limits, and limits whose caps are all infinite, give them.
+    # The figures of then agree to 1e-12 (the last bits move with the CPU's vector width and
+    # the compiled kernels' order of sums); in one process, no limits and endless caps agree to
+    # the bit.
     today = (470.5395829883641, 470.2957270469753)
     plain = solve(WINDING, WINDING_RIDER, WINDING_SUB_14, step_m=250.0)
-    assert (plain.total_time_s, plain.dp_time_s) == today
+    assert (plain.total_time_s, plain.dp_time_s) == pytest.approx(today, rel=1e-12)
     limits = speed_limits(WINDING)
     endless = dataclasses.replace(limits, cap_mps=np.full(limits.cap_mps.size, np.inf))
     unlimited = solve(WINDING, WINDING_RIDER, WINDING_SUB_14, step_m=250.0, speed_limits=endless)
-    assert (unlimited.total_time_s, unlimited.dp_time_s) == today
+    assert (unlimited.total_time_s, unlimited.dp_time_s) == (plain.total_time_s, plain.dp_time_s)
     ride = simulate(WINDING, WINDING_RIDER, WINDING_SUB_14, constant_power_plan(WINDING, 260.0))
-    assert ride.total_time_s == 474.0849762310404
+    assert ride.total_time_s == pytest.approx(474.0849762310404, rel=1e-12)
 
 
 # ---------------------------------------------------------------- the request, CLI and API

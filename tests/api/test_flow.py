@@ -53,7 +53,9 @@ def test_from_a_3mt_to_a_pacing_plan(client, runtime: Runtime, tmp_path: Path) -
     test = wait_until(client, upload.headers["location"], headers)
     assert test["status"] == "done", test["error"]
     fit = test["fit"]
-    assert set(fit) == {"cp_w", "awc_j", "alpha_per_s"}
+    # the values applying it gives the profile, each with its standard error beside it
+    assert set(fit) == {"cp_w", "awc_j", "alpha_per_s", "cp_se_w", "awc_se_j", "alpha_se_per_s"}
+    assert fit["cp_se_w"] == test["result"]["fit"]["cp_se_w"] > 0.0
     assert fit["cp_w"] == test["result"]["fit"]["cp_w"]
     # the synthetic test is generated from CP = 242 W (Table II, subject 14)
     assert fit["cp_w"] == pytest.approx(CP_W, abs=CP_TOLERANCE_W)
