@@ -29,16 +29,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import pacinglab.physics.simulate as simulate_module
-import pacinglab.solver.solve as solve_module
+import pacinglab.solver.sweeps as sweeps_module
 from bench_solver import RIDER, SUB_14, hilly_course
 from pacinglab.solver.solve import solve
 
 TICK_S = 0.010
 ROUNDS = 2
 ENTRY_KERNELS = (
-    (solve_module, "backward_rk4"),
-    (solve_module, "forward_rk4"),
-    (solve_module, "backward_paper"),
+    (sweeps_module, "backward_rk4"),
+    (sweeps_module, "forward_rk4"),
+    (sweeps_module, "backward_paper"),
     (simulate_module, "_ride"),
 )
 

@@ -25,7 +25,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from pacinglab.physics.dynamics import STILL_AIR
 from pacinglab.physics.parameters import Physiology
+from pacinglab.solver import prepare as prepare_module
 from pacinglab.solver import solve as solving
+from pacinglab.solver import sweeps as sweeps_module
 from pacinglab.solver.insights import dp_time_with_extra_power
 from pacinglab.solver.solve import solve
 
@@ -100,9 +102,9 @@ def main() -> None:
     for _ in range(3):  # interleaved: the machine is shared, so each kind sees the same load
         plain_s.append(best_of(1, lambda: solve(course, PLAN_RIDER, SUB_14)))
         with_s.append(best_of(1, lambda: solve(course, PLAN_RIDER, SUB_14, insights=True)))
-    problem = solving._problem(course, PLAN_RIDER, SUB_14, STILL_AIR, "default", None, None,
+    problem = prepare_module._problem(course, PLAN_RIDER, SUB_14, STILL_AIR, "default", None, None,
                                None, None, 1.0, None, 0.0, None)  # fmt: skip
-    plan = solving._plan(problem, 0.0, None)
+    plan = sweeps_module._plan(problem, 0.0, None)
     own_s = best_of(5, lambda: solving._insights(problem, plan))
     plain, more = min(plain_s), min(with_s)
     print(

@@ -111,11 +111,12 @@ def main() -> None:
           f"{hilly.min_grade:+.1%} to {hilly.max_grade:+.1%}")  # fmt: skip
     plain_s, plain_cost = run_plain(hilly)
     paper_s, paper = timed(hilly, preset="paper")
-    from pacinglab.solver import solve as solve_module
+    from pacinglab.solver.grid import PRESETS
+    from pacinglab.solver.sweeps import _solve_paper
 
     prepared = prepare(hilly, RIDER, step_m=100.0)
-    paper_cost = solve_module._solve_paper(
-        prepared, solve_module.PRESETS["paper"], rider_numbers(RIDER), physiology_numbers(SUB_14)
+    paper_cost = _solve_paper(
+        prepared, PRESETS["paper"], rider_numbers(RIDER), physiology_numbers(SUB_14)
     )
     same = np.max(np.abs(np.minimum(paper_cost, 1e6) - np.minimum(plain_cost, 1e6)))
     print(f"  plain paper DP (32×100×298, Euler, nearest): {plain_s:.3f} s")

@@ -32,8 +32,9 @@ from pacinglab.physics.descents import (
 from pacinglab.physics.dynamics import rider_numbers
 from pacinglab.physics.simulate import STALL_SPEED_MPS, PowerPlan, constant_power_plan, simulate
 from pacinglab.solver.dp import Numerics, _advance_packed
+from pacinglab.solver.prepare import _pieces
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.solve import _pieces, prepare, solve
+from pacinglab.solver.solve import prepare, solve
 from pacinglab.solves.schemas import SolveOptions
 from test_solver import RIDER, SUB_14
 

@@ -114,3 +114,28 @@ def test_every_core_module_imports_in_a_fresh_interpreter_in_either_order(order)
         [sys.executable, "-c", code, *modules], capture_output=True, text=True, timeout=120
     )
     assert done.returncode == 0, done.stderr
+
+
+def test_checking_a_solve_request_never_loads_numba():
+    """The grids live apart from the kernels (`pacinglab.solver.grid`): the API's and the CLI's
+    checks of a request, and a refusal of a bad one, load no Numba (a fresh interpreter)."""
+    code = """
+import sys
+import numpy as np
+from pacinglab.athlete import parse_athlete
+from pacinglab.errors import InputError
+from pacinglab.physics.course import Course
+from pacinglab.solver.request import SolveRequest
+
+course = Course(distance_m=np.arange(0.0, 2001.0, 100.0), elevation_m=np.zeros(21))
+athlete = parse_athlete({"name": "S14", "cp_w": 242.0, "awc_j": 7841.0})
+SolveRequest.from_options(course, athlete, {"preset": "fine", "v_nodes": 30}).validate()
+try:
+    SolveRequest.from_options(course, athlete, {"preset": "coarse"}).validate()
+except InputError:
+    pass
+print("numba" in sys.modules)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "False"

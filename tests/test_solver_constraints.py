@@ -13,15 +13,13 @@ from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import constant_power_plan, simulate
+from pacinglab.solver import constraints as constraints_module
 from pacinglab.solver import solve as solve_module
+from pacinglab.solver.constraints import AVERAGE_POWER_TOLERANCE_W, TARGET_TIME_TOLERANCE_S
+from pacinglab.solver.grid import FINISH_RESERVE_MARGIN_J
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution
-from pacinglab.solver.solve import (
-    AVERAGE_POWER_TOLERANCE_W,
-    FINISH_RESERVE_MARGIN_J,
-    TARGET_TIME_TOLERANCE_S,
-    solve,
-)
+from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
 
@@ -217,7 +215,8 @@ def test_a_bounds_fastest_plan_is_swept_on_a_narrow_band_and_is_the_unconstraine
         swept.append((work_weight, problem.grid.v_nodes, plan.bands.nodes))
         return plan
 
-    monkeypatch.setattr(solve_module, "_plan", recorded)
+    for module in (solve_module, constraints_module):  # the fastest plan, then the search
+        monkeypatch.setattr(module, "_plan", recorded)
     cap_w = round(average_w - 10.0)
     plan = solve(course, RIDER, SUB_14, max_avg_power_w=cap_w)
     # μ = 0 on the coarse grid's 9 speed nodes, then on 10 of the default grid's 25: the whole

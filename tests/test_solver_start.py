@@ -69,10 +69,11 @@ def test_every_start_speed_solves_and_a_faster_start_finishes_sooner(kind):
 
 def test_the_solver_takes_the_start_speeds_the_request_takes():
     # One range for v0 (pacinglab.ranges, 0.1–30 m/s): the core solve refuses what the CLI and
-    # the API refuse, naming the highest; 30 m/s itself solves.
+    # the API refuse, in their words (the range, and the km/h slip it looks like); 30 m/s
+    # itself solves.
     course = generated_course("flat", 2000.0)
     assert solve(course, RIDER, SUB_14, v0_mps=30.0).speed_mps[0] == 30.0
-    with pytest.raises(InputError, match="at most 30 m/s"):
+    with pytest.raises(InputError, match=r"v0_mps = 35 is outside 0\.1–30\.0 m/s; 35 km/h"):
         solve(course, RIDER, SUB_14, v0_mps=35.0)
 
 

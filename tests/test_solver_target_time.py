@@ -17,13 +17,14 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import STILL_AIR
 from pacinglab.physics.parameters import GRAVITY_M_S2
 from pacinglab.physics.simulate import constant_power_plan, simulate
-from pacinglab.solver import solve as solve_module
-from pacinglab.solver.solve import (
+from pacinglab.solver.constraints import (
     AVERAGE_POWER_TOLERANCE_W,
     TARGET_TIME_TOLERANCE_FRACTION,
     TARGET_TIME_TOLERANCE_S,
-    solve,
 )
+from pacinglab.solver.prepare import _problem
+from pacinglab.solver.solve import solve
+from pacinglab.solver.sweeps import _plan
 
 from conftest import TABLE_II
 
@@ -124,9 +125,9 @@ def test_a_target_on_the_flat_is_met_at_the_constant_power_it_takes(
 def multipliers_plans(flat):
     """(finish, work) of the plan of each multiplier μ = 1/(2x) for x from 165 to 235 W, each
     swept on the whole band: the plans a search for a target of 1000-1040 s chooses among."""
-    problem = solve_module._problem(flat, RIDER, SUB_14, STILL_AIR, "default", None, None, None,
+    problem = _problem(flat, RIDER, SUB_14, STILL_AIR, "default", None, None, None,
                                     None, 1.0, None, 0.0, None)  # fmt: skip
-    plans = [solve_module._plan(problem, 0.5 / x, None) for x in np.geomspace(165.0, 235.0, 9)]
+    plans = [_plan(problem, 0.5 / x, None) for x in np.geomspace(165.0, 235.0, 9)]
     return [(plan.total_time_s, plan.work_j) for plan in plans if plan.replay.finished]
 
 

@@ -176,16 +176,16 @@ def test_the_best_constant_power_keeps_the_corner_limits_the_optimum_keeps() -> 
 def test_a_request_computes_its_speed_limits_once(monkeypatch) -> None:
     # the curvature and the braking pass run once however often the solve, the baseline and
     # the replay of one request ask for the limits
-    import pacinglab.solver.request as requests
+    import pacinglab.physics.descents as descents
 
     computed = []
-    compute = requests.speed_limits
+    compute = descents.speed_limits
 
     def counting(*args, **kwargs):
         computed.append(args)
         return compute(*args, **kwargs)
 
-    monkeypatch.setattr(requests, "speed_limits", counting)
+    monkeypatch.setattr(descents, "speed_limits", counting)
     request = _request(hairpin_descent())
     limits = request.speed_limits
     assert limits is not None and limits.capped

@@ -11,7 +11,7 @@ from pacinglab.cli.courses import add_smoothing_option, read_course_file
 from pacinglab.cli.output import EXIT_OK, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.errors import InputError
-from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
+from pacinglab.physics.parameters import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.physics.splits import at_whole_km
 from pacinglab.text import clock_text
 

@@ -11,7 +11,7 @@ from pacinglab.cli.courses import read_course_file
 from pacinglab.cli.output import EXIT_OK, jsonable, print_json, print_lines
 from pacinglab.cli.parser import add_command
 from pacinglab.cli.ride import add_ride_options, add_speed_limit_options, ride_request
-from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
+from pacinglab.physics.parameters import DEFAULT_LATERAL_ACCEL_MPS2
 from pacinglab.text import clock_text, write_atomically
 
 

@@ -13,6 +13,13 @@ GRAVITY_M_S2 = 9.80665
 TRAINER_RESISTANCE_N = 15.5
 """The CompuTrainer's calibrated constant resistance in the paper's footnote 2 (N)."""
 
+DEFAULT_LATERAL_ACCEL_MPS2 = 4.0
+"""The grip of a planned corner, m/s² (0.41 g, a lean of 22°). Racers' cornering is commonly
+quoted near 0.6–0.8 g on dry roads; a plan takes less: it is ridden on a time-trial bike (the
+hands on the extensions or moving to the brakes), on roads the rider may not know, dry or not,
+and the 30 m curvature window reads the tightest hairpins wider than they are. The real rides'
+corners (docs/validation.md) are taken at 0.2–0.5 g by the riders recorded."""
+
 
 @dataclass(frozen=True)
 class Rider:

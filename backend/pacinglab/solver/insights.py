@@ -176,14 +176,15 @@ def dp_time_with_extra_power(
     stretch): the re-solve the `s_per_w` of a km is checked against. The DP's own time, since
     the simulator rides no extra power."""
     from pacinglab.physics.dynamics import STILL_AIR
-    from pacinglab.solver import solve as solving
+    from pacinglab.solver.prepare import _problem
+    from pacinglab.solver.sweeps import _plan
 
-    problem = solving._problem(
+    problem = _problem(
         course, rider, physiology, STILL_AIR if conditions is None else conditions, preset,
         step_m, v_nodes, w_nodes, u_nodes, v0_mps, None, 0.0, None,
     )  # fmt: skip
     prepared = problem.prepared
     extra = float(extra_w) * step_shares(prepared.edges_m, from_m, to_m)
     extended = problem._replace(prepared=replace(prepared, extra_power_w=extra))
-    plan = solving._plan(extended, 0.0, None)
+    plan = _plan(extended, 0.0, None)
     return float(plan.path.cost_s[0])

@@ -17,12 +17,14 @@ to the start, `elapsed_s`, which puts a re-plan's clock on the course's.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pacinglab.physics.course import Course
-from pacinglab.physics.descents import SpeedLimits
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
-from pacinglab.physics.simulate import PowerPlan, SimulationResult, simulate
+
+if TYPE_CHECKING:
+    from pacinglab.physics.descents import SpeedLimits
+    from pacinglab.physics.simulate import PowerPlan, SimulationResult
 
 
 @dataclass(frozen=True)
@@ -89,6 +91,8 @@ class PacingProblem:
         (`pacinglab.physics.simulate.simulate`: Eq. 8–10 with the speed limits kept).
         `enforce_power_limit` False rides the plan as given and reports where it asks more than
         the limit of Eq. (5)."""
+        from pacinglab.physics.simulate import simulate  # the Numba kernels load here
+
         return simulate(
             self.course,
             self.rider,

@@ -49,7 +49,7 @@ import hashlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -57,8 +57,13 @@ from pacinglab import __version__
 from pacinglab.athlete import AthleteProfile, parse_athlete, physiology_of, rider_of
 from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
-from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2, SpeedLimits, speed_limits
-from pacinglab.physics.parameters import TRAINER_RESISTANCE_N, Conditions, Physiology, Rider
+from pacinglab.physics.parameters import (
+    DEFAULT_LATERAL_ACCEL_MPS2,
+    TRAINER_RESISTANCE_N,
+    Conditions,
+    Physiology,
+    Rider,
+)
 from pacinglab.ranges import (
     NODE_OPTIONS,
     RANGES,
@@ -72,6 +77,10 @@ from pacinglab.ranges import (
 )
 from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.result import PacingSolution
+
+if TYPE_CHECKING:
+    from pacinglab.physics.descents import SpeedLimits
+
 from pacinglab.solver.uncertainty import (
     DEFAULT_CDA_SD_PCT,
     DEFAULT_CRR_SD_PCT,
@@ -184,7 +193,7 @@ class SolveRequest:
     def validate(self) -> SolveRequest:
         """This request if the solver can take it; FieldError naming the first bad option,
         its value and its range with the unit."""
-        from pacinglab.solver.solve import PRESETS  # the Numba kernels load with the solver
+        from pacinglab.solver.grid import PRESETS  # the grids alone: no Numba
 
         for name in ("wind_speed_mps", "wind_from_deg", "trainer_resistance_n"):
             check_field(name, getattr(self, name))
@@ -301,6 +310,8 @@ class SolveRequest:
         """The corner caps (from the course's positions, at `lateral_accel_mps2`) and the
         spin-out speed; None when neither applies. Computed once per request (the curvature
         and the braking pass over every point), however many solves and replays ask."""
+        from pacinglab.physics.descents import speed_limits  # the Numba kernels load here
+
         return speed_limits(self.course, self.lateral_accel_mps2, self.spin_out_mps)
 
     def ineffective_option_notes(self) -> tuple[str, ...]:

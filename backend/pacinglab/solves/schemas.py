@@ -8,8 +8,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.db.job_rows import CancellableJobStatus
-from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
-from pacinglab.physics.parameters import TRAINER_RESISTANCE_N
+from pacinglab.physics.parameters import DEFAULT_LATERAL_ACCEL_MPS2, TRAINER_RESISTANCE_N
 from pacinglab.ranges import RANGES, range_text
 from pacinglab.request_body import RequestBody
 from pacinglab.solver.uncertainty import (
