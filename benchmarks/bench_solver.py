@@ -2,6 +2,10 @@
 `default` and `fine` against a much finer DP, peak memory of `fine` on 40 km.
 
 Run: .venv/bin/python benchmarks/bench_solver.py
+
+`--against DIR` times this tree's solver against another tree's (DIR its `backend` folder, a
+checkout of an earlier commit: `git worktree add /tmp/before <commit>`): one worker process per
+tree, each case solved in both in turn, five rounds, the median of each and their ratio.
 """
 
 from __future__ import annotations
@@ -158,5 +162,95 @@ def main() -> None:
     )
 
 
+WORKER = """
+import json, sys, time
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from pacinglab.physics.course import Course
+from pacinglab.physics.parameters import Physiology, Rider
+from pacinglab.solver.solve import solve
+
+data = np.load(sys.argv[2])
+courses = {name: Course(distance_m=data[name + "_d"], elevation_m=data[name + "_e"])
+           for name in ("rolling", "hilly")}
+rider = Rider(**json.loads(sys.argv[3]))
+physiology = Physiology(**json.loads(sys.argv[4]))
+for line in sys.stdin:
+    course, options = json.loads(line)
+    started = time.perf_counter()
+    solution = solve(courses[course], rider, physiology, **options)
+    print(json.dumps([time.perf_counter() - started, solution.total_time_s]), flush=True)
+"""
+
+AGAINST_CASES = (
+    ("rolling", {"preset": "paper"}),
+    ("rolling", {"preset": "default"}),
+    ("rolling", {"preset": "fine"}),
+    ("hilly", {"preset": "default"}),
+    ("hilly", {"preset": "default", "target_time_s": 2500.0}),
+    ("hilly", {"preset": "default", "max_avg_power_w": 230.0}),
+)
+"""The cases timed against another tree: each preset, and the constrained plans' searches."""
+
+
+def against(other_backend: Path, rounds: int = 5) -> None:
+    """This tree's solves against those of `other_backend`, in one run (module docstring)."""
+    import dataclasses
+    import json
+    import statistics
+    import subprocess
+    import tempfile
+
+    courses = {"rolling": rolling_course(25000.0), "hilly": hilly_course(22000.0, 1)}
+    with tempfile.TemporaryDirectory() as folder:
+        arrays = Path(folder) / "courses.npz"
+        profiles = {}
+        for name, course in courses.items():
+            profiles[f"{name}_d"], profiles[f"{name}_e"] = course.distance_m, course.elevation_m
+        np.savez(arrays, **profiles)
+        this_backend = Path(__file__).resolve().parents[1] / "backend"
+        trees = {"before": other_backend.resolve(), "after": this_backend}
+        numbers = [json.dumps(dataclasses.asdict(RIDER)), json.dumps(dataclasses.asdict(SUB_14))]
+        workers = {}
+        for name, backend in trees.items():
+            command = [sys.executable, "-c", WORKER, str(backend), str(arrays), *numbers]
+            workers[name] = subprocess.Popen(
+                command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+            )
+
+        def ask(name: str, case: tuple[str, dict]) -> tuple[float, float]:
+            worker = workers[name]
+            worker.stdin.write(json.dumps(case) + "\n")
+            worker.stdin.flush()
+            return tuple(json.loads(worker.stdout.readline()))
+
+        for name in workers:  # compile or load the kernels, warm the caches
+            ask(name, ("rolling", {"preset": "paper"}))
+            ask(name, ("hilly", {"preset": "default"}))
+        times = {(name, i): [] for name in workers for i in range(len(AGAINST_CASES))}
+        finishes = {}
+        for round_ in range(rounds):
+            for i, case in enumerate(AGAINST_CASES):
+                order = list(workers) if round_ % 2 == 0 else list(workers)[::-1]
+                for name in order:  # each tree first in turn: no bias of going second
+                    seconds, finish = ask(name, case)
+                    times[(name, i)].append(seconds)
+                    finishes[(name, i)] = finish
+        for worker in workers.values():
+            worker.stdin.close()
+            worker.wait()
+    print(f"this tree against {other_backend} (median of {rounds}, interleaved):")
+    for i, (course, options) in enumerate(AGAINST_CASES):
+        before = statistics.median(times[("before", i)])
+        after = statistics.median(times[("after", i)])
+        same = finishes[("before", i)] == finishes[("after", i)]
+        print(f"  {course:8s} {json.dumps(options):52s} before {before:6.3f} s  after "
+              f"{after:6.3f} s  ratio {after / before:5.3f}  finish "
+              f"{finishes[('after', i)]:.2f} s{'' if same else ' (differs)'}")  # fmt: skip
+
+
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) == 3 and sys.argv[1] == "--against":
+        against(Path(sys.argv[2]))
+    else:
+        main()
