@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
 from pacinglab.athlete import parse_athlete
 from pacinglab.io.courses import read_course
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.solve import solve
+from pacinglab.solver.solve import solve_problem
 from pacinglab.solver.whatif import resolution_s
 
 COURSE = (Path(__file__).resolve().parents[2] / "shared/data/courses"
@@ -43,9 +43,10 @@ def main() -> None:
     request = SolveRequest.from_options(read_course(path), parse_athlete(ATHLETE), {}).validate()
 
     def run(uncertainties):
-        return solve(request.course, request.rider, request.physiology,
-                     conditions=request.conditions, time_without_limits=True,
-                     uncertainties=uncertainties, **request.solver_options())  # fmt: skip
+        settings = request.solve_settings()
+        return solve_problem(
+            request.problem, time_without_limits=True, uncertainties=uncertainties, **settings
+        )[0]
 
     run(None)  # compile and warm the caches
     plain_s, band_s, banded = [], [], None
@@ -76,11 +77,10 @@ def main() -> None:
         finishes = []
         for sign in (1.0, -1.0):
             changed = dataclasses.replace(owner, **{name: value * (1.0 + sign * STEP)})
-            rider, physiology = ((changed, request.physiology) if name in RIDER_KEYS
-                                 else (request.rider, changed))  # fmt: skip
-            finishes.append(solve(request.course, rider, physiology,
-                                  conditions=request.conditions,
-                                  **request.solver_options()).total_time_s)  # fmt: skip
+            which = "rider" if name in RIDER_KEYS else "physiology"
+            problem = dataclasses.replace(request.problem, **{which: changed})
+            solution = solve_problem(problem, **request.solve_settings())[0]
+            finishes.append(solution.total_time_s)
         step = STEP * value
         re_solved = (finishes[0] - finishes[1]) / (2.0 * step)
         tolerance = 0.2 * abs(re_solved) + resolution / (2.0 * step)

@@ -28,8 +28,10 @@ from pacinglab.physics.parameters import Physiology
 from pacinglab.solver import prepare as prepare_module
 from pacinglab.solver import solve as solving
 from pacinglab.solver import sweeps as sweeps_module
-from pacinglab.solver.insights import dp_time_with_extra_power
+from pacinglab.solver.grid import PRESETS
+from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.solve import solve
+from solver_reference import dp_time_with_extra_power
 
 from plan_courses import PLAN_RIDER, plan_course
 from timing import best_of
@@ -102,8 +104,9 @@ def main() -> None:
     for _ in range(3):  # interleaved: the machine is shared, so each kind sees the same load
         plain_s.append(best_of(1, lambda: solve(course, PLAN_RIDER, SUB_14)))
         with_s.append(best_of(1, lambda: solve(course, PLAN_RIDER, SUB_14, insights=True)))
-    problem = prepare_module._problem(course, PLAN_RIDER, SUB_14, STILL_AIR, "default", None, None,
-                               None, None, 1.0, None, 0.0, None)  # fmt: skip
+    start = RiderState(distance_m=0.0, speed_mps=1.0, w_j=SUB_14.awc_j)
+    asked = PacingProblem(course, PLAN_RIDER, SUB_14, STILL_AIR, None, start)
+    problem = prepare_module._problem(asked, PRESETS["default"], None)
     plan = sweeps_module._plan(problem, 0.0, None)
     own_s = best_of(5, lambda: solving._insights(problem, plan))
     plain, more = min(plain_s), min(with_s)

@@ -24,10 +24,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
 
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import (
+    STILL_AIR,
     acceleration_from_forces_mps2,
     physiology_numbers,
     recovery_coefficients,
-    rider_numbers,
 )
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.solver.solve import prepare, solve
@@ -116,12 +116,15 @@ def main() -> None:
     plain_s, plain_cost = run_plain(hilly)
     paper_s, paper = timed(hilly, preset="paper")
     from pacinglab.solver.grid import PRESETS
+    from pacinglab.solver.prepare import _problem
+    from pacinglab.solver.problem import PacingProblem, RiderState
     from pacinglab.solver.sweeps import _solve_paper
 
-    prepared = prepare(hilly, RIDER, step_m=100.0)
-    paper_cost = _solve_paper(
-        prepared, PRESETS["paper"], rider_numbers(RIDER), physiology_numbers(SUB_14)
-    )
+    start = RiderState(distance_m=0.0, speed_mps=1.0, w_j=SUB_14.awc_j)
+    asked = PacingProblem(hilly, RIDER, SUB_14, STILL_AIR, None, start)
+    # the paper's backward sweep with the plain DP's numbers: no margin below the limit
+    problem = _problem(asked, PRESETS["paper"], None)._replace(athlete=physiology_numbers(SUB_14))
+    paper_cost = _solve_paper(problem)
     same = np.max(np.abs(np.minimum(paper_cost, 1e6) - np.minimum(plain_cost, 1e6)))
     print(f"  plain paper DP (32×100×298, Euler, nearest): {plain_s:.3f} s")
     print(

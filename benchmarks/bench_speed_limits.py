@@ -11,6 +11,7 @@ Run: PYTHONPATH=backend .venv/bin/python benchmarks/bench_speed_limits.py
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from pacinglab.athlete import parse_athlete
 from pacinglab.io.courses import read_course
 from pacinglab.physics.course import WGS84, Course, course_from_track
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.solve import solve
+from pacinglab.solver.solve import solve_problem
 from pacinglab.text import clock_text
 
 from timing import best_of
@@ -55,14 +56,14 @@ def gentle_bends(length_m: float = 20000.0, radius_m: float = 60.0) -> Course:
 
 def measure(label: str, course: Course) -> None:
     request = SolveRequest.from_options(course, parse_athlete(ATHLETE), {}).validate()
-    options = request.solver_options()
-    inputs = (course, request.rider, request.physiology)
+    settings = request.solve_settings()
+    free = dataclasses.replace(request.problem, speed_limits=None)
 
     def without():
-        return solve(*inputs, conditions=request.conditions, **{**options, "speed_limits": None})
+        return solve_problem(free, **settings)[0]
 
     def limited():
-        return solve(*inputs, conditions=request.conditions, **options)
+        return solve_problem(request.problem, **settings)[0]
 
     def before():  # the limited problem, then the same request without the limits
         return limited(), without()

@@ -245,3 +245,35 @@ class ShootingReference:
                 if finish < best_time:
                     best_time, best_plan = finish, candidate
         return best_time, best_plan
+
+
+def dp_time_with_extra_power(
+    course: Course,
+    rider,
+    physiology,
+    *,
+    extra_w: float,
+    from_m: float,
+    to_m: float,
+    preset: str = "default",
+) -> float:
+    """The DP's finish time (`dp_time_s`) of the whole course, solved again with `extra_w` more
+    at the pedals between `from_m` and `to_m` that costs no W' (each step by its share of that
+    stretch, `pacinglab.solver.insights.step_shares`): the re-solve the insights' `s_per_w` of
+    a km is checked against. The DP's own time, since the simulator rides no extra power; a
+    problem no user can ask for, so it is built here from the solver's steps."""
+    from dataclasses import replace
+
+    from pacinglab.solver.grid import grid_from_options
+    from pacinglab.solver.insights import step_shares
+    from pacinglab.solver.prepare import _problem
+    from pacinglab.solver.problem import PacingProblem, RiderState
+    from pacinglab.solver.sweeps import _plan
+
+    start = RiderState(distance_m=float(course.distance_m[0]), speed_mps=1.0, w_j=physiology.awc_j)
+    asked = PacingProblem(course, rider, physiology, STILL_AIR, None, start)
+    problem = _problem(asked, grid_from_options(preset, None, None, None, None), None)
+    prepared = problem.prepared
+    extra = float(extra_w) * step_shares(prepared.edges_m, from_m, to_m)
+    extended = problem._replace(prepared=replace(prepared, extra_power_w=extra))
+    return float(_plan(extended, 0.0, None).path.cost_s[0])

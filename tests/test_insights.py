@@ -4,7 +4,7 @@ differences of re-solves (`pacinglab.solver.insights`).
 The re-solves are the reference: `s_per_kj` at a step start against the DP time of re-plans
 from the DP's own state there with ±0.5 kJ of W' (one-sided from below at a full tank), and
 `s_per_w` of a km against whole-course re-solves with ±5 W more at the pedals over that km
-(`dp_time_with_extra_power`). A 3 km course keeps each re-solve near 0.1 s.
+(`solver_reference.dp_time_with_extra_power`). A 3 km course keeps each re-solve near 0.1 s.
 
 Tolerances, from the grid: both sides are differences of the same piecewise-bilinear J, the
 DP's over ±Δw = AWC/32 = 245 J (±1 W), the re-solves' over ±500 J (±5 W), so they agree where
@@ -24,10 +24,11 @@ import pytest
 
 from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.parameters import Physiology
-from pacinglab.solver.insights import dp_time_with_extra_power, km_segments, step_shares
+from pacinglab.solver.insights import km_segments, step_shares
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.solve import solve
+from solver_reference import dp_time_with_extra_power
 
 from conftest import TABLE_II
 from plan_courses import PLAN_RIDER, plan_course

@@ -56,7 +56,8 @@ def test_the_option_names_are_the_cli_flags_and_the_api_keys() -> None:
 
 def test_defaults_are_a_rolling_start_with_a_full_tank(course, profile) -> None:
     request = request_of(course, profile).validate()
-    assert (request.v0_mps, request.start_w_j, request.from_distance_m) == (1.0, AWC_J, 0.0)
+    start = request.problem.start
+    assert (start.speed_mps, start.w_j, start.distance_m) == (1.0, AWC_J, 0.0)
     assert request.preset == "default" and request.grid_overrides() == {}
     assert request.conditions.trainer_resistance_n == TRAINER_RESISTANCE_N
     # None means not given, as the API's null and an absent CLI flag

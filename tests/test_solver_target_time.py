@@ -22,7 +22,9 @@ from pacinglab.solver.constraints import (
     TARGET_TIME_TOLERANCE_FRACTION,
     TARGET_TIME_TOLERANCE_S,
 )
+from pacinglab.solver.grid import PRESETS
 from pacinglab.solver.prepare import _problem
+from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.solve import solve
 from pacinglab.solver.sweeps import _plan
 
@@ -125,8 +127,9 @@ def test_a_target_on_the_flat_is_met_at_the_constant_power_it_takes(
 def multipliers_plans(flat):
     """(finish, work) of the plan of each multiplier μ = 1/(2x) for x from 165 to 235 W, each
     swept on the whole band: the plans a search for a target of 1000-1040 s chooses among."""
-    problem = _problem(flat, RIDER, SUB_14, STILL_AIR, "default", None, None, None,
-                                    None, 1.0, None, 0.0, None)  # fmt: skip
+    start = RiderState(distance_m=0.0, speed_mps=1.0, w_j=SUB_14.awc_j)
+    asked = PacingProblem(flat, RIDER, SUB_14, STILL_AIR, None, start)
+    problem = _problem(asked, PRESETS["default"], None)
     plans = [_plan(problem, 0.5 / x, None) for x in np.geomspace(165.0, 235.0, 9)]
     return [(plan.total_time_s, plan.work_j) for plan in plans if plan.replay.finished]
 

@@ -5,6 +5,7 @@ whole limited solve."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -19,7 +20,7 @@ from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import constant_power_plan, simulate
 from pacinglab.solver.dp import STEADY_TOLERANCE
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.solve import keeps_speed_limits, prepare, solve
+from pacinglab.solver.solve import keeps_speed_limits, prepare, solve_problem
 from pacinglab.solver.warmup import ensure_kernels_compiled
 from test_descents import course_of_path, hairpin_descent, path
 
@@ -61,14 +62,10 @@ def _request(course: Course, **options) -> SolveRequest:
 
 
 def _direct(request: SolveRequest, **changes):
-    """The solver called as before: one solve with whatever limits `changes` give."""
-    return solve(
-        request.course,
-        request.rider,
-        request.physiology,
-        conditions=request.conditions,
-        **{**request.solver_options(), **changes},
-    )
+    """The solver called as before: one solve of the request's problem, with whatever limits
+    `changes` give."""
+    problem = dataclasses.replace(request.problem, **changes)
+    return solve_problem(problem, **request.solve_settings())[0]
 
 
 def test_caps_that_never_bind_cost_one_solve_and_agree_with_a_limited_solve(
@@ -189,6 +186,6 @@ def test_a_request_computes_its_speed_limits_once(monkeypatch) -> None:
     request = _request(hairpin_descent())
     limits = request.speed_limits
     assert limits is not None and limits.capped
-    assert request.solver_options()["speed_limits"] is limits
+    assert request.problem.speed_limits is limits
     assert request.speed_limits is limits
     assert len(computed) == 1

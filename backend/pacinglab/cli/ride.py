@@ -52,7 +52,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         plan,
         conditions=request.conditions,
         v0_mps=request.v0_mps,
-        w0_j=request.start_w_j,
+        w0_j=request.problem.start.w_j,
         enforce_power_limit=args.enforce_power_limit,
         speed_limits=request.speed_limits,
     )

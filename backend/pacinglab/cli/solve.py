@@ -137,7 +137,7 @@ def _print_replan_start(args: argparse.Namespace, request: Any) -> None:
     speed = f"{request.v0_mps:.1f} m/s"
     if args.v0_mps is None:
         speed += " (assumed; give --v0-mps)"
-    energy = f"W' {request.start_w_j:.0f} J"
+    energy = f"W' {request.problem.start.w_j:.0f} J"
     if args.w0_j is None:
         energy += " (a full tank, assumed; give --w0-j)"
     where = f"re-plan from {request.from_distance_m / 1000:.2f} km"

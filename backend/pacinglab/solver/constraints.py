@@ -394,7 +394,7 @@ def _fastest_for_bound(problem: _Problem) -> _Plan:
     prepared = problem.prepared
     unwidened = np.ones(prepared.edges_m.size)
     whole = _speed_band(prepared, problem.grid, problem.rider, problem.physiology,
-                        problem.power_grid[-1], problem.speed0, unwidened)  # fmt: skip
+                        problem.power_grid[-1], problem.v0_mps, unwidened)  # fmt: skip
     speed = _at_edges(rough.replay, prepared.edges_m)[0]
     warm = WarmStart(speed, whole.v_low_mps, whole.v_spacing_mps)
     plan = _plan(problem, 0.0, warm, COARSE_PATH_SPEED_NODES)

@@ -96,7 +96,7 @@ EDGE_SNAP_FRACTION = 0.25
 """A step edge moves to a course point within this fraction of the step length."""
 
 
-def _grid_from_options(
+def grid_from_options(
     preset: str,
     step_m: float | None,
     v_nodes: int | None,

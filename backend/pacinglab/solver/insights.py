@@ -22,14 +22,15 @@ in w rather than a slope. With a cap on the average power or a target time, J is
 t + μ·W the plan minimises (`pacinglab.solver.solve`), at the multiplier μ found: the values
 are then in that cost's seconds, the bound held by μ rather than searched again.
 
-`dp_time_with_extra_power` and `solve`'s start options are the re-solves the values are
-checked against (finite differences, `tests/test_insights.py`, `benchmarks/bench_insights.py`).
+Re-solves from the DP's own states (`solve`'s start options) and with a watt more over a km
+(`tests/solver_reference.py`) are what the values are checked against (finite differences,
+`tests/test_insights.py`, `benchmarks/bench_insights.py`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -153,38 +154,3 @@ def insights_along(
         dp_speed_mps=speed_mps[:-1].copy(),
         dp_w_j=w_j[:-1].copy(),
     )
-
-
-def dp_time_with_extra_power(
-    course: Any,
-    rider: Any,
-    physiology: Any,
-    *,
-    extra_w: float,
-    from_m: float,
-    to_m: float,
-    conditions: Any = None,
-    preset: str = "default",
-    step_m: float | None = None,
-    v_nodes: int | None = None,
-    w_nodes: int | None = None,
-    u_nodes: int | None = None,
-    v0_mps: float = 1.0,
-) -> float:
-    """The DP's finish time (`dp_time_s`) of the whole course, solved again with `extra_w` more
-    at the pedals between `from_m` and `to_m` that costs no W' (each step by its share of that
-    stretch): the re-solve the `s_per_w` of a km is checked against. The DP's own time, since
-    the simulator rides no extra power."""
-    from pacinglab.physics.dynamics import STILL_AIR
-    from pacinglab.solver.prepare import _problem
-    from pacinglab.solver.sweeps import _plan
-
-    problem = _problem(
-        course, rider, physiology, STILL_AIR if conditions is None else conditions, preset,
-        step_m, v_nodes, w_nodes, u_nodes, v0_mps, None, 0.0, None,
-    )  # fmt: skip
-    prepared = problem.prepared
-    extra = float(extra_w) * step_shares(prepared.edges_m, from_m, to_m)
-    extended = problem._replace(prepared=replace(prepared, extra_power_w=extra))
-    plan = _plan(extended, 0.0, None)
-    return float(plan.path.cost_s[0])

@@ -60,9 +60,9 @@ from pacinglab.solver.grid import (
     SolverGrid,
     SpeedBand,
     _energy_grid,
-    _grid_from_options,
     _paper_powers,
 )
+from pacinglab.solver.problem import PacingProblem
 
 LIMIT_NOTE_W = 1.0
 """Cuts by the replay's power limit smaller than this are not noted."""
@@ -192,8 +192,8 @@ class _Problem(NamedTuple):
     power_grid: np.ndarray
     bike: RiderNumbers
     athlete: PhysiologyNumbers
-    speed0: float
-    w_start: float
+    v0_mps: float
+    w0_j: float
     from_distance_m: float
     w_spacing_j: float
     w_nodes: int
@@ -201,29 +201,31 @@ class _Problem(NamedTuple):
     speed_limits: SpeedLimits | None = None
 
 
-def _problem(
-    course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes, v0_mps,
-    w0_j, from_distance_m, reserve_j, speed_limits=None,
-) -> _Problem:  # fmt: skip
-    """Check the options and prepare the course: InputError for what the solver cannot take."""
-    grid = _grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
+def _problem(problem: PacingProblem, grid: SolverGrid, reserve_j: float | None) -> _Problem:
+    """`problem` checked (by the rules every request is checked by, `pacinglab.ranges`) and
+    prepared on `grid` with the finish reserve `reserve_j`: InputError for what the solver
+    cannot take."""
+    course, rider, physiology = problem.course, problem.rider, problem.physiology
     check_physiology(physiology)
     course_m = np.asarray(course.distance_m, dtype=np.float64)
     if course_m.ndim != 1 or course_m.size < 2 or np.any(np.diff(course_m) <= 0):
         raise InputError("a course needs at least two points with increasing distance")
-    from_distance_m = check_start_point(from_distance_m, float(course_m[0]), float(course_m[-1]))
-    speed0 = check_start_speed(v0_mps)
+    start = problem.start
+    from_distance_m = check_start_point(start.distance_m, float(course_m[0]), float(course_m[-1]))
+    v0_mps = check_start_speed(start.speed_mps)
     awc_j = float(physiology.awc_j)
-    w_start = awc_j if w0_j is None else check_start_energy(w0_j, awc_j)
+    w0_j = check_start_energy(start.w_j, awc_j)
     if reserve_j is not None:
         check_reserve(reserve_j, awc_j)
-    prepared = prepare(course, rider, conditions, grid.step_m, float(from_distance_m), speed_limits)
+    prepared = prepare(
+        course, rider, problem.conditions, grid.step_m, from_distance_m, problem.speed_limits
+    )
     w_spacing, n_w, reserve_node = _energy_grid(awc_j, grid.w_nodes, reserve_j)
     return _Problem(
         course=course,
         rider=rider,
         physiology=physiology,
-        conditions=conditions,
+        conditions=problem.conditions,
         grid=grid,
         prepared=prepared,
         power_grid=(
@@ -235,13 +237,13 @@ def _problem(
         athlete=physiology_numbers(
             physiology, limit_margin_w=LIMIT_MARGIN_W, reserve_j=min(RESERVE_J, awc_j)
         ),
-        speed0=speed0,
-        w_start=w_start,
-        from_distance_m=float(from_distance_m),
+        v0_mps=v0_mps,
+        w0_j=w0_j,
+        from_distance_m=from_distance_m,
         w_spacing_j=w_spacing,
         w_nodes=n_w,
         reserve_node=reserve_node,
-        speed_limits=speed_limits,
+        speed_limits=problem.speed_limits,
     )
 
 

@@ -300,11 +300,6 @@ class SolveRequest:
             trainer_resistance_n=float(self.trainer_resistance_n),
         )
 
-    @property
-    def start_w_j(self) -> float:
-        """The W' balance at the start: `w0_j`, or the athlete's AWC (a full tank)."""
-        return float(self.athlete.awc_j if self.w0_j is None else self.w0_j)
-
     @cached_property
     def speed_limits(self) -> SpeedLimits | None:
         """The corner caps (from the course's positions, at `lateral_accel_mps2`) and the
@@ -395,7 +390,7 @@ class SolveRequest:
             start=RiderState(
                 distance_m=float(self.from_distance_m),
                 speed_mps=float(self.v0_mps),
-                w_j=self.start_w_j,
+                w_j=float(self.athlete.awc_j if self.w0_j is None else self.w0_j),
                 elapsed_s=float(self.elapsed_s),
             ),
             name=self.course.name,
@@ -419,18 +414,14 @@ class SolveRequest:
         given = {name: getattr(self, name) for name in GRID_OPTIONS}
         return {name: value for name, value in given.items() if value is not None}
 
-    def solver_options(self) -> dict[str, Any]:
-        """The keyword arguments of `pacinglab.solver.solve.solve` besides the course, the
-        rider, the physiology and the conditions: the grid, the start and the constraints."""
+    def solve_settings(self) -> dict[str, Any]:
+        """The keyword arguments of `pacinglab.solver.solve.solve_problem` besides the problem
+        (`problem`): the grid and the constraints."""
         return {
             "preset": self.preset,
-            "v0_mps": float(self.v0_mps),
-            "w0_j": self.w0_j,
-            "from_distance_m": float(self.from_distance_m),
             "reserve_j": self.reserve_j,
             "max_avg_power_w": self.max_avg_power_w,
             "target_time_s": self.target_time_s,
-            "speed_limits": self.speed_limits,
             **self.grid_overrides(),
         }
 
@@ -441,24 +432,20 @@ class SolveRequest:
     # ------------------------------------------------------------ solving
 
     def solve(self, progress: Callable[[float], None] | None = None) -> PacingSolution:
-        """Validate and solve (`pacinglab.solver.solve.solve`); the solution's `start` also
-        records `elapsed_s`, and its `provenance` what was solved. With speed limits
-        `speed_limits.time_without_s` is the finish of the same request without them: one solve
-        when the plan without them keeps every cap (it is then the plan with them), two when a
-        cap binds (`solve_time_s` counts both)."""
-        from pacinglab.solver.solve import solve
+        """Its problem (`problem`, validated) solved (`pacinglab.solver.solve.solve_problem`);
+        the solution's `start` also records `elapsed_s`, and its `provenance` what was solved.
+        With speed limits `speed_limits.time_without_s` is the finish of the same request
+        without them: one solve when the plan without them keeps every cap (it is then the plan
+        with them), two when a cap binds (`solve_time_s` counts both)."""
+        from pacinglab.solver.solve import solve_problem  # the Numba kernels load here
 
-        self.validate()
-        solution = solve(
-            self.course,
-            self.rider,
-            self.physiology,
-            conditions=self.conditions,
+        solution, _ = solve_problem(
+            self.problem,
             progress=progress,
             insights=self.insights,
             time_without_limits=True,
             uncertainties=self.uncertainties,
-            **self.solver_options(),
+            **self.solve_settings(),
         )
         return dataclasses.replace(
             solution,

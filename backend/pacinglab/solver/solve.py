@@ -45,6 +45,7 @@ from pacinglab.solver.dp import (
 from pacinglab.solver.grid import (
     PRESETS,
     SolverGrid,
+    grid_from_options,
 )
 from pacinglab.solver.modes import (
     classify_modes,
@@ -58,6 +59,7 @@ from pacinglab.solver.prepare import (
     _step_caps,
     prepare,
 )
+from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.sweeps import (
     NEAR_SPEED_NODES,
@@ -88,6 +90,7 @@ __all__ = [
     "keeps_speed_limits",
     "prepare",
     "solve",
+    "solve_problem",
     "solve_with_warm_start",
 ]
 
@@ -179,35 +182,52 @@ def solve_with_warm_start(
     physiology: Physiology,
     *,
     conditions: Conditions = STILL_AIR,
+    v0_mps: float = 1.0,
+    w0_j: float | None = None,
+    from_distance_m: float = 0.0,
+    speed_limits: SpeedLimits | None = None,
+    **settings: Any,
+) -> tuple[PacingSolution, WarmStart]:
+    """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
+    when given, and the `WarmStart` of this solution for the next one: the pieces made into
+    their `PacingProblem` and solved (`solve_problem`, whose keywords `settings` are)."""
+    start = RiderState(
+        distance_m=from_distance_m,
+        speed_mps=v0_mps,
+        w_j=physiology.awc_j if w0_j is None else w0_j,
+    )
+    problem = PacingProblem(course, rider, physiology, conditions, speed_limits, start)
+    return solve_problem(problem, **settings)
+
+
+def solve_problem(
+    problem: PacingProblem,
+    *,
     preset: str = "default",
     step_m: float | None = None,
     v_nodes: int | None = None,
     w_nodes: int | None = None,
     u_nodes: int | None = None,
-    v0_mps: float = 1.0,
-    w0_j: float | None = None,
-    from_distance_m: float = 0.0,
     reserve_j: float | None = None,
     max_avg_power_w: float | None = None,
     target_time_s: float | None = None,
     progress: Callable[[float], None] | None = None,
     warm_start: WarmStart | None = None,
     insights: bool = False,
-    speed_limits: SpeedLimits | None = None,
     time_without_limits: bool = False,
     uncertainties: Uncertainties | None = None,
 ) -> tuple[PacingSolution, WarmStart]:
-    """`solve`, started from `warm_start` (a nearby problem's path and grid, see `WarmStart`)
-    when given, and the `WarmStart` of this solution for the next one."""
+    """The minimum-time plan of `problem` (`pacinglab.solver.problem.PacingProblem`: the
+    course, the rider, the athlete, the day, the road's speed limits and the start, checked
+    and prepared once) on the grid of `preset` with its overrides, under the constraints given
+    (`solve` says what each keyword does), started from `warm_start` when given; and the
+    `WarmStart` of this solution for the next one."""
     compile_s = ensure_kernels_compiled()
     started = time.perf_counter()
     report = progress or (lambda _fraction: None)
-    problem = _problem(
-        course, rider, physiology, conditions, preset, step_m, v_nodes, w_nodes, u_nodes,
-        v0_mps, w0_j, from_distance_m, reserve_j,
-        speed_limits,
-    )  # fmt: skip
-    if insights and problem.grid.scheme == "paper":
+    grid = grid_from_options(preset, step_m, v_nodes, w_nodes, u_nodes)
+    solving = _problem(problem, grid, reserve_j)
+    if insights and grid.scheme == "paper":
         raise InputError(
             "insights need the default or fine preset: the paper's grid rounds each next state "
             "to the nearest node, so its cost-to-go has steps in W', not a slope to read"
@@ -218,11 +238,12 @@ def solve_with_warm_start(
             "for the fastest plan, the second for the least work"
         )
     bounds = (reserve_j, max_avg_power_w, target_time_s)
+    speed_limits = problem.speed_limits
     time_without_s = None
     if time_without_limits and speed_limits is not None:
-        free_problem = problem._replace(
-            prepared=prepare(course, rider, conditions, problem.grid.step_m,
-                             float(from_distance_m)),
+        free_problem = solving._replace(
+            prepared=prepare(problem.course, problem.rider, problem.conditions, grid.step_m,
+                             solving.from_distance_m),
             speed_limits=None,
         )  # fmt: skip
         try:
@@ -243,21 +264,22 @@ def solve_with_warm_start(
         if not kept:
             # the limited problem's fastest plan from the free fastest one, as an unbounded
             # solve starts it: one fastest time, whatever the bound
-            warm = _capped_warm_start(problem, free_fastest)
+            warm = _capped_warm_start(solving, free_fastest)
             plan, notes, constraint, _ = _solved(
-                problem, bounds, _shared(report, 0.5, 0.5), warm, LIMITED_SPEED_NODES
+                solving, bounds, _shared(report, 0.5, 0.5), warm, LIMITED_SPEED_NODES
             )
     else:
-        plan, notes, constraint, _ = _solved(problem, bounds, report, warm_start)
-    solution = _solution(problem, plan, preset, notes, constraint, started, compile_s)
+        plan, notes, constraint, _ = _solved(solving, bounds, report, warm_start)
+    solution = _solution(solving, plan, preset, notes, constraint, started, compile_s)
     if time_without_s is not None:
         solution = replace(
             solution, speed_limits={**solution.speed_limits, "time_without_s": time_without_s}
         )
     if insights:
-        solution = replace(solution, insights=_insights(problem, plan))
+        solution = replace(solution, insights=_insights(solving, plan))
     if uncertainties is not None:
-        solution = _with_finish_band(solution, problem, plan, uncertainties, w0_j is None)
+        full_tank = solving.w0_j >= float(problem.physiology.awc_j)
+        solution = _with_finish_band(solution, solving, plan, uncertainties, full_tank)
     report(1.0)
     low, spacing = plan.grid_bands
     return solution, WarmStart(plan.path.speed_mps.copy(), low.copy(), spacing.copy())
@@ -366,8 +388,8 @@ def _solution(problem, plan, preset, notes, constraint, started, compile_s) -> P
         grid=grid_record,
         start={
             "distance_m": problem.from_distance_m,
-            "v_mps": problem.speed0,
-            "w_j": problem.w_start,
+            "v_mps": problem.v0_mps,
+            "w_j": problem.w0_j,
         },
         solve_time_s=time.perf_counter() - started,
         notes=tuple(notes),

@@ -121,7 +121,7 @@ def _capped_warm_start(problem: _Problem, free: _Plan) -> WarmStart | None:
     if problem.grid.scheme == "paper":
         return None
     bands = _speed_band(problem.prepared, problem.grid, problem.rider, problem.physiology,
-                        problem.power_grid[-1], problem.speed0,
+                        problem.power_grid[-1], problem.v0_mps,
                         np.ones(problem.prepared.edges_m.size))  # fmt: skip
     high = bands.v_low_mps + bands.v_spacing_mps * (bands.nodes - 1)
     braked = _replayed(problem, free.path, bands, bands, free.cost, 0.0, 0, ()).replay
@@ -139,41 +139,43 @@ def _terminal_cost(problem: _Problem, n_v: int) -> np.ndarray:
 
 def _plan(
     problem: _Problem,
-    work_weight: float,
+    work_weight_s_per_j: float,
     warm_start: WarmStart | None,
     near_nodes: int = NEAR_SPEED_NODES,
 ) -> _Plan:
-    """The DP plan at multiplier μ = `work_weight` and its replay: on a narrow band around
+    """The DP plan at multiplier μ = `work_weight_s_per_j` and its replay: on a narrow band around
     `warm_start`'s path when given (the whole grid where the path comes near that band's
     edge), else on the whole band, widened where the path reaches it."""
     grid, prepared = problem.grid, problem.prepared
     if grid.scheme == "paper":
         bands = _paper_band(prepared, grid)
-        cost = _solve_paper(prepared, grid, problem.bike, problem.athlete, problem, work_weight)
-        path = _forward(problem, bands, cost, work_weight)
-        return _replayed(problem, path, bands, bands, cost, work_weight, 1, ())
+        cost = _solve_paper(problem, work_weight_s_per_j)
+        path = _forward(problem, bands, cost, work_weight_s_per_j)
+        return _replayed(problem, path, bands, bands, cost, work_weight_s_per_j, 1, ())
     sweeps = 0
     if warm_start is not None and warm_start.v_low_mps.size == prepared.edges_m.size:
         grid_bands = (warm_start.v_low_mps, warm_start.v_spacing_mps)
         near = warm_start
         for attempt in range(NEAR_ATTEMPTS):
             bands = _near_band(near, grid.v_nodes, near_nodes * 2**attempt)
-            cost = _solve_rk4(problem, bands, work_weight)
-            path = _forward(problem, bands, cost, work_weight)
+            cost = _solve_rk4(problem, bands, work_weight_s_per_j)
+            path = _forward(problem, bands, cost, work_weight_s_per_j)
             sweeps += 1
             if path.reached < path.power_w.size:
                 near = warm_start  # fell below the band: wider, around the base path
                 continue
             if not _touching_near_band(path, bands, grid_bands, grid.v_nodes).any():
-                return _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, ())
+                return _replayed(
+                    problem, path, bands, grid_bands, cost, work_weight_s_per_j, sweeps, ()
+                )
             near = WarmStart(path.speed_mps, *grid_bands)  # follow the path, on a wider band
     notes: list[str] = []
     widen = np.ones(prepared.edges_m.size)
     for attempt in range(MAX_BAND_WIDENINGS + 1):
         bands = _speed_band(prepared, grid, problem.rider, problem.physiology,
-                            problem.power_grid[-1], problem.speed0, widen)  # fmt: skip
-        cost = _solve_rk4(problem, bands, work_weight)
-        path = _forward(problem, bands, cost, work_weight)
+                            problem.power_grid[-1], problem.v0_mps, widen)  # fmt: skip
+        cost = _solve_rk4(problem, bands, work_weight_s_per_j)
+        path = _forward(problem, bands, cost, work_weight_s_per_j)
         sweeps += 1
         touching = _touching_band(path, bands, prepared.edge_cap_mps)
         stopped = path.reached < path.power_w.size
@@ -185,7 +187,7 @@ def _plan(
             f"the speed band was widened at {int(touching.sum())} step edges where the "
             "optimal path reached it"
         )
-    return _replayed(problem, path, bands, bands, cost, work_weight, sweeps, tuple(notes))
+    return _replayed(problem, path, bands, bands, cost, work_weight_s_per_j, sweeps, tuple(notes))
 
 
 def _near_band(warm_start: WarmStart, v_nodes: int, count: int) -> SpeedBand:
@@ -197,7 +199,7 @@ def _near_band(warm_start: WarmStart, v_nodes: int, count: int) -> SpeedBand:
     return SpeedBand(low + first * spacing, spacing.copy(), count)
 
 
-def _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, notes) -> _Plan:
+def _replayed(problem, path, bands, grid_bands, cost, work_weight_s_per_j, sweeps, notes) -> _Plan:
     """The plan of a forward path, replayed by the accurate simulator."""
     replay, edge_time = None, np.zeros(path.time_s.size)
     if path.reached == path.power_w.size:
@@ -207,15 +209,17 @@ def _replayed(problem, path, bands, grid_bands, cost, work_weight, sweeps, notes
             problem.physiology,
             PowerPlan(distance_m=problem.prepared.edges_m.copy(), power_w=path.power_w.copy()),
             conditions=problem.conditions,
-            v0_mps=problem.speed0,
-            w0_j=problem.w_start,
+            v0_mps=problem.v0_mps,
+            w0_j=problem.w0_j,
             start_distance_m=problem.from_distance_m,
             enforce_power_limit=True,
             speed_limits=problem.speed_limits,
         )
         edge_time = _at_edges(replay, problem.prepared.edges_m)[2]
     whole = (grid_bands[0], grid_bands[1])
-    return _Plan(path, bands, whole, cost, replay, edge_time, float(work_weight), sweeps, notes)
+    return _Plan(
+        path, bands, whole, cost, replay, edge_time, float(work_weight_s_per_j), sweeps, notes
+    )
 
 
 def _refuse_unfinished(problem: _Problem, plan: _Plan) -> None:
@@ -246,19 +250,14 @@ def _warm_start_of(plan: _Plan) -> WarmStart:
     return WarmStart(plan.path.speed_mps, low, spacing)
 
 
-def _solve_paper(
-    prepared, grid, rider_numbers, physiology_numbers, problem=None, work_weight=0.0
-) -> np.ndarray:
-    """The paper's backward sweep; the W' grid and finish reserve of `problem` when given."""
+def _solve_paper(problem: _Problem, work_weight_s_per_j: float = 0.0) -> np.ndarray:
+    """The paper's backward sweep (Euler, nearest node, Section VII) on `problem`'s W' grid from
+    its terminal cost (`_terminal_cost`: the finish reserve)."""
+    prepared, grid = problem.prepared, problem.grid
     n = prepared.edges_m.size
-    if problem is None:
-        w_nodes = np.linspace(0.0, physiology_numbers.awc_j, grid.w_nodes)
-        cost = np.empty((n, grid.v_nodes, grid.w_nodes))
-        cost[-1] = 0.0
-    else:
-        w_nodes = np.arange(problem.w_nodes) * problem.w_spacing_j
-        cost = np.empty((n, grid.v_nodes, problem.w_nodes))
-        cost[-1] = _terminal_cost(problem, grid.v_nodes)
+    w_nodes = np.arange(problem.w_nodes) * problem.w_spacing_j
+    cost = np.empty((n, grid.v_nodes, problem.w_nodes))
+    cost[-1] = _terminal_cost(problem, grid.v_nodes)
     backward_paper(
         cost,
         np.linspace(grid.paper_v_min_mps, grid.paper_v_max_mps, grid.v_nodes),
@@ -268,9 +267,9 @@ def _solve_paper(
         prepared.step_resistance_n,
         prepared.step_drag_kg_m,
         prepared.step_headwind_mps,
-        rider_numbers,
-        physiology_numbers,
-        float(work_weight),
+        problem.bike,
+        problem.athlete,
+        float(work_weight_s_per_j),
         _step_caps(prepared),
         prepared.edge_cap_mps[1:].copy(),
         float(prepared.spin_out_mps),
@@ -278,7 +277,7 @@ def _solve_paper(
     return cost
 
 
-def _solve_rk4(problem: _Problem, bands, work_weight: float) -> np.ndarray:
+def _solve_rk4(problem: _Problem, bands, work_weight_s_per_j: float) -> np.ndarray:
     """The RK4 backward sweep on `bands` from the terminal cost (`_terminal_cost`)."""
     prepared, grid, power_grid = problem.prepared, problem.grid, problem.power_grid
     n_v = bands.nodes
@@ -299,7 +298,9 @@ def _solve_rk4(problem: _Problem, bands, work_weight: float) -> np.ndarray:
         _pieces(prepared),
         problem.bike,
         problem.athlete,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight), prepared.spin_out_mps),
+        Numerics(
+            grid.max_substep_m, STALL_SPEED_MPS, float(work_weight_s_per_j), prepared.spin_out_mps
+        ),
     )
     return cost
 
@@ -318,7 +319,7 @@ class ForwardPath(NamedTuple):
 
 
 def _forward(
-    problem: _Problem, bands: SpeedBand, cost: np.ndarray, work_weight: float
+    problem: _Problem, bands: SpeedBand, cost: np.ndarray, work_weight_s_per_j: float
 ) -> ForwardPath:
     """The forward sweep from the start state on the cost-to-go `cost`."""
     prepared, grid, powers = problem.prepared, problem.grid, problem.power_grid
@@ -330,8 +331,8 @@ def _forward(
     cost_along = np.zeros(n_steps + 1)
     refine = grid.refine_iterations if grid.scheme == "rk4" else 0
     reached = forward_rk4(
-        problem.speed0,
-        problem.w_start,
+        problem.v0_mps,
+        problem.w0_j,
         cost,
         bands.v_low_mps,
         bands.v_spacing_mps,
@@ -346,7 +347,9 @@ def _forward(
         _pieces(prepared),
         problem.bike,
         problem.athlete,
-        Numerics(grid.max_substep_m, STALL_SPEED_MPS, float(work_weight), prepared.spin_out_mps),
+        Numerics(
+            grid.max_substep_m, STALL_SPEED_MPS, float(work_weight_s_per_j), prepared.spin_out_mps
+        ),
         power,
         speed,
         w,

@@ -313,16 +313,10 @@ def resolution_s(solution: Any) -> float:
 
 
 def _solve(request: SolveRequest, conditions: Any, warm: WarmStart | None) -> tuple[Any, Any]:
-    from pacinglab.solver.solve import solve_with_warm_start  # the Numba kernels load here
+    from pacinglab.solver.solve import solve_problem  # the Numba kernels load here
 
-    solution, warm_start = solve_with_warm_start(
-        request.course,
-        request.rider,
-        request.physiology,
-        conditions=conditions,
-        warm_start=warm,
-        **request.solver_options(),
-    )
+    problem = dataclasses.replace(request.problem, conditions=conditions)
+    solution, warm_start = solve_problem(problem, warm_start=warm, **request.solve_settings())
     if not math.isfinite(solution.total_time_s):
         raise InputError("the what-if plan did not finish")
     return solution, warm_start
