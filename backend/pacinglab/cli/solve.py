@@ -152,11 +152,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from pacinglab.analysis.compare import compare_rides
     from pacinglab.analysis.traces import RideTrace
     from pacinglab.io import read_activity
-    from pacinglab.solver.baselines import best_constant_power
+    from pacinglab.solver.baselines import best_constant_power_of
 
     course = read_course_file(args.course, args.smoothing_m)
     request = ride_request(args, course)
-    rider, physiology, conditions = request.rider, request.physiology, request.conditions
+    physiology, conditions = request.physiology, request.conditions
     recorded = None
     mode = "trainer" if conditions.trainer else "road"
     if args.ride:
@@ -164,9 +164,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             read_activity(args.ride), course, physiology=physiology, trainer=conditions.trainer
         )
     optimal = request.solve()
-    constant = best_constant_power(
-        course, rider, physiology, conditions=conditions, speed_limits=request.speed_limits
-    )
+    constant = best_constant_power_of(request.problem)  # the solve's road, day and start
     reference = RideTrace.from_solution(optimal)
     comparisons = {
         "constant-power": compare_rides(

@@ -50,6 +50,7 @@ from pacinglab.physics.descents import SpeedLimits
 from pacinglab.physics.dynamics import STILL_AIR, power_limit_w
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import SimulationResult, constant_power_plan, simulate
+from pacinglab.solver.problem import PacingProblem
 
 POWER_TOLERANCE_W = 0.01
 """The bisection stops when the feasible and infeasible powers are this close (W)."""
@@ -104,6 +105,29 @@ class ConstantPowerBaseline:
             "simulations": self.simulations,
             "simulation": self.simulation.to_dict(),
         }
+
+
+def best_constant_power_of(
+    problem: PacingProblem, *, tolerance_w: float = POWER_TOLERANCE_W
+) -> ConstantPowerBaseline:
+    """The best constant power of `problem` (`best_constant_power`), ridden on the road and
+    day the solve was solved on and from its start speed and W' (a ride from the course start:
+    InputError for a re-plan, which a constant power from the start does not describe)."""
+    if problem.is_replan:
+        raise InputError(
+            f"the problem starts at {problem.start_m / 1000:.2f} km, and a constant power rides "
+            "from the course start"
+        )
+    return best_constant_power(
+        problem.course,
+        problem.rider,
+        problem.physiology,
+        conditions=problem.conditions,
+        v0_mps=problem.start.speed_mps,
+        w0_j=problem.start.w_j,
+        tolerance_w=tolerance_w,
+        speed_limits=problem.speed_limits,
+    )
 
 
 def best_constant_power(

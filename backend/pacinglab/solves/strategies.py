@@ -40,7 +40,7 @@ def strategies_of(
     """
     from pacinglab.analysis.strategies import summarise
     from pacinglab.analysis.traces import RideTrace
-    from pacinglab.solver.baselines import best_constant_power
+    from pacinglab.solver.baselines import best_constant_power_of
     from pacinglab.solver.result import PacingSolution
 
     solve = solves_service.get_done(
@@ -65,15 +65,7 @@ def strategies_of(
         )
     else:
         try:
-            baseline = best_constant_power(
-                request.course,
-                request.rider,
-                request.physiology,
-                conditions=request.conditions,
-                v0_mps=request.v0_mps,
-                w0_j=request.w0_j,
-                speed_limits=request.speed_limits,
-            )
+            baseline = best_constant_power_of(request.problem)
             traces["constant-power"] = RideTrace.from_simulation(baseline.simulation)
         except InputError as error:
             notes.append(f"no best constant power: {error}")
