@@ -31,7 +31,7 @@ ATHLETE = {"name": "Sub 14", "cp_w": 242.0, "awc_j": 7841.0, "alpha_per_s": 0.04
            "recovery_a": 0.0772, "recovery_b_w": 222.5, "cp_se_w": 2.0, "awc_se_j": 300.0,
            "alpha_se_per_s": 0.002, "recovery_a_se": 0.004, "recovery_b_se_w": 3.0}  # fmt: skip
 STEP = 0.02  # the what-if table's default steps (`pacinglab.solver.whatif.DEFAULT_CHANGES`)
-RIDER_KEYS = ("cda_m2", "mass_kg", "crr")
+RIDER_KEYS = ("cda_m2", "total_mass_kg", "crr")
 CHECKED = ("cp_w", "awc_j", "recovery_a", "recovery_b_w", *RIDER_KEYS)
 
 

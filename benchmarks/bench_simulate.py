@@ -34,7 +34,7 @@ from pacinglab.physics.simulate import PowerPlan, simulate
 
 from timing import best_of
 
-RIDER = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.004)
+RIDER = Rider(total_mass_kg=80.0, cda_m2=0.32, crr=0.004)
 ATHLETE = Physiology(
     cp_w=269.0, awc_j=12030.0, alpha_per_s=0.037, recovery_a=0.1072, recovery_b_w=237.5
 )
@@ -61,7 +61,7 @@ def synthetic_plan() -> PowerPlan:
 def baseline(course: Course, plan: PowerPlan) -> float:
     """solve_ivp RK45 per interval on dt/ds = 1/v, dv/ds = f₂/v, dw/ds = f₃/v; finish time."""
     points = np.union1d(course.distance_m, plan.distance_m)
-    m, cp = RIDER.mass_kg, ATHLETE.cp_w
+    m, cp = RIDER.total_mass_kg, ATHLETE.cp_w
     drag = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2
     grade = course.grade
     state = np.array([0.0, 1.0, ATHLETE.awc_j])

@@ -32,7 +32,7 @@ from pacinglab.physics.dynamics import (
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.solver.solve import prepare, solve
 
-RIDER = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=222.5,
                     alpha_per_s=0.0441)  # fmt: skip
 
@@ -93,7 +93,7 @@ def run_plain(course: Course) -> tuple[float, np.ndarray]:
                    np.linspace(0.0, 594.0, 298), np.diff(prepared.edges_m),
                    prepared.step_resistance_n, prepared.step_drag_kg_m,
                    (SUB_14.cp_w, SUB_14.awc_j, a, b, SUB_14.alpha_per_s),
-                   RIDER.mass_kg)  # fmt: skip
+                   RIDER.total_mass_kg)  # fmt: skip
     return time.perf_counter() - started, cost
 
 
@@ -176,7 +176,12 @@ from pacinglab.solver.solve import solve
 data = np.load(sys.argv[2])
 courses = {name: Course(distance_m=data[name + "_d"], elevation_m=data[name + "_e"])
            for name in ("rolling", "hilly")}
-rider = Rider(**json.loads(sys.argv[3]))
+numbers = json.loads(sys.argv[3])
+try:
+    rider = Rider(**numbers)
+except TypeError:  # a tree from before Rider.mass_kg became total_mass_kg
+    numbers["mass_kg"] = numbers.pop("total_mass_kg")
+    rider = Rider(**numbers)
 physiology = Physiology(**json.loads(sys.argv[4]))
 for line in sys.stdin:
     course, options = json.loads(line)

@@ -86,7 +86,7 @@ def main() -> int:
     if not RIDES.is_dir():
         print(f"{RIDES} is absent: nothing to report", file=sys.stderr)
         return 2
-    rider = Rider(mass_kg=args.mass_kg, cda_m2=0.32, crr=0.004)
+    rider = Rider(total_mass_kg=args.mass_kg, cda_m2=0.32, crr=0.004)
     summary = [
         "| ride | km checked | CdA m² / Crr | actual | predicted | error | error on moving time "
         "| stops | braking | wind | mass | unexplained |",

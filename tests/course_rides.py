@@ -16,7 +16,7 @@ from pacinglab.physics.simulate import constant_power_plan, simulate
 from conftest import TABLE_II
 from writers import write_geojson
 
-RIDER = Rider(mass_kg=70.0, cda_m2=0.28, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.28, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 COURSE_M = 5_000.0
 TRACK_STEP_M = 10.0

@@ -16,7 +16,7 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import Physiology, Rider
 
 SECTION_M = 25.0
-PLAN_RIDER = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+PLAN_RIDER = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
 KINDS = ("flat", "rolling", "hilly", "steep")
 
 

@@ -35,7 +35,7 @@ def simulated_ride(
     steps = rng.uniform(180.0, 400.0, size=duration_s // 30 + 1)
     if steady_w is not None:
         steps[:] = steady_w
-    m, g = rider.mass_kg, GRAVITY_M_S2
+    m, g = rider.total_mass_kg, GRAVITY_M_S2
 
     def accel(s, v, p):
         sin_t = grade_sin(s, hills_m)

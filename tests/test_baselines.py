@@ -16,7 +16,7 @@ from pacinglab.solver.baselines import POWER_TOLERANCE_W, best_constant_power
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=70.0, cda_m2=0.28, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.28, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 SUB_14_WITHOUT_ALPHA = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=222.5)
 
@@ -99,7 +99,9 @@ def test_a_steep_climb_stalls_low_powers_and_sets_the_lowest_power_that_finishes
     # power that finishes holds exactly the stall speed 0.5 m/s:
     # P = 0.5·(70·g·(sin θ + Crr·cos θ) + ½·1.225·0.28·0.25) = 84.60 W.
     theta = math.atan(0.25)
-    resistance_n = RIDER.mass_kg * GRAVITY_M_S2 * (math.sin(theta) + RIDER.crr * math.cos(theta))
+    resistance_n = (
+        RIDER.total_mass_kg * GRAVITY_M_S2 * (math.sin(theta) + RIDER.crr * math.cos(theta))
+    )
     drag_n = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2 * STALL_SPEED_MPS**2
     stall_w = STALL_SPEED_MPS * (resistance_n + drag_n)
     weak = Physiology(cp_w=60.0, awc_j=30_000.0)

@@ -35,7 +35,7 @@ def test_simulate_a_constant_power_on_the_flat_matches_the_cubic(cli, tmp_path, 
     # u = m g Crr v + ½ρCdA v³ (Eq. 9): exact up to the integrator's 1e-8 tolerance.
     flat = tmp_path / "flat.csv"
     flat.write_text("distance_m,elevation_m\n0,50\n5000,50\n")
-    rider = Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004)
+    rider = Rider(total_mass_kg=70.0, cda_m2=0.32, crr=0.004)
     v = steady_speed_mps(230.0, 0.0, rider)
     code, out, err = cli(
         "simulate", "--course", flat, "--athlete", athlete, "--power", 230,

@@ -22,7 +22,7 @@ from pacinglab.solver.result import PacingSolution
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=70.0, cda_m2=0.28, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.28, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 METRES_PER_DEGREE = 111_319.490793  # along the equator of WGS84: 2π·6378137 m / 360
 

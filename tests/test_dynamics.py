@@ -33,14 +33,14 @@ from pacinglab.physiology.energy import energy_rates_from_power_w
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.004)
+RIDER = Rider(total_mass_kg=80.0, cda_m2=0.32, crr=0.004)
 STILL = Conditions()
 DRAG_KG_M = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2
 
 
 def slope_force_n(grade: float, rider: Rider = RIDER) -> float:
     theta = math.atan(grade)
-    return rider.mass_kg * GRAVITY_M_S2 * (math.sin(theta) + rider.crr * math.cos(theta))
+    return rider.total_mass_kg * GRAVITY_M_S2 * (math.sin(theta) + rider.crr * math.cos(theta))
 
 
 # ---------------------------------------------------------------- air density
@@ -73,7 +73,7 @@ def test_air_density_refuses_altitudes_outside_the_troposphere() -> None:
 def test_acceleration_is_the_papers_eq_9_with_unit_efficiency_and_no_inertia() -> None:
     u, v, grade = 300.0, 9.0, 0.03
     theta = math.atan(grade)
-    m = RIDER.mass_kg
+    m = RIDER.total_mass_kg
     paper = (
         u / (m * v)
         - GRAVITY_M_S2 * (math.sin(theta) + RIDER.crr * math.cos(theta))
@@ -84,7 +84,11 @@ def test_acceleration_is_the_papers_eq_9_with_unit_efficiency_and_no_inertia() -
 
 def test_efficiency_and_wheel_inertia_scale_power_and_mass() -> None:
     rider = Rider(
-        mass_kg=80.0, cda_m2=0.32, crr=0.004, drivetrain_efficiency=0.97, wheel_inertia_kg_m2=0.14
+        total_mass_kg=80.0,
+        cda_m2=0.32,
+        crr=0.004,
+        drivetrain_efficiency=0.97,
+        wheel_inertia_kg_m2=0.14,
     )
     u, v = 250.0, 10.0
     net_n = 0.97 * u / v - slope_force_n(0.0, rider) - DRAG_KG_M * v**2
@@ -98,10 +102,12 @@ def test_headwind_equal_to_the_speed_doubles_the_air_speed() -> None:
     wind = Conditions(wind_speed_mps=v, wind_from_deg=90.0)
     # Riding east (heading 90°) into a wind from the east: drag ½ρCdA(2v)² = 4× the still drag.
     headwind = acceleration_mps2(0.0, v, 0.0, RIDER, wind, heading_deg=90.0)
-    assert (still - headwind) * RIDER.mass_kg == pytest.approx(3 * DRAG_KG_M * v**2, rel=1e-13)
+    assert (still - headwind) * RIDER.total_mass_kg == pytest.approx(
+        3 * DRAG_KG_M * v**2, rel=1e-13
+    )
     # Riding west with the same wind behind: air speed 0, no drag at all.
     tailwind = acceleration_mps2(0.0, v, 0.0, RIDER, wind, heading_deg=270.0)
-    assert tailwind * RIDER.mass_kg == pytest.approx(-slope_force_n(0.0), rel=1e-13)
+    assert tailwind * RIDER.total_mass_kg == pytest.approx(-slope_force_n(0.0), rel=1e-13)
     # A crosswind (from the north while riding east) has no component along the road.
     cross = Conditions(wind_speed_mps=v, wind_from_deg=0.0)
     assert acceleration_mps2(0.0, v, 0.0, RIDER, cross, heading_deg=90.0) == pytest.approx(
@@ -114,7 +120,9 @@ def test_a_tailwind_stronger_than_the_rider_pushes() -> None:
     wind = Conditions(wind_speed_mps=2 * v, wind_from_deg=180.0)
     # Heading north, wind from the south at 2v: air speed −v, drag −½ρCdA·v² (a push).
     a = acceleration_mps2(0.0, v, 0.0, RIDER, wind, heading_deg=0.0)
-    assert a * RIDER.mass_kg == pytest.approx(DRAG_KG_M * v**2 - slope_force_n(0.0), rel=1e-13)
+    assert a * RIDER.total_mass_kg == pytest.approx(
+        DRAG_KG_M * v**2 - slope_force_n(0.0), rel=1e-13
+    )
 
 
 def test_trainer_has_no_drag_no_downhill_push_and_the_calibrated_resistance() -> None:
@@ -122,8 +130,8 @@ def test_trainer_has_no_drag_no_downhill_push_and_the_calibrated_resistance() ->
     v, u = 8.0, 200.0
     # Downhill −5 %: gravity is dropped, rolling resistance stays, 15.5 N is added (footnote 2).
     theta = math.atan(-0.05)
-    rolling_n = RIDER.mass_kg * GRAVITY_M_S2 * RIDER.crr * math.cos(theta)
-    expected = (u / v - rolling_n - TRAINER_RESISTANCE_N) / RIDER.mass_kg
+    rolling_n = RIDER.total_mass_kg * GRAVITY_M_S2 * RIDER.crr * math.cos(theta)
+    expected = (u / v - rolling_n - TRAINER_RESISTANCE_N) / RIDER.total_mass_kg
     assert acceleration_mps2(u, v, -0.05, RIDER, trainer) == pytest.approx(expected, rel=1e-14)
 
 
@@ -162,7 +170,7 @@ def test_wind_is_left_out_without_a_heading() -> None:
 
 def test_trainer_steady_speed_is_power_over_the_constant_resistance() -> None:
     trainer = Conditions(trainer=True)
-    rider = Rider(mass_kg=75.0, cda_m2=0.3, crr=0.005, drivetrain_efficiency=0.97)
+    rider = Rider(total_mass_kg=75.0, cda_m2=0.3, crr=0.005, drivetrain_efficiency=0.97)
     for grade in (-0.06, 0.0, 0.04):
         theta = math.atan(grade)
         force = (
@@ -202,8 +210,10 @@ def test_section_forces_use_the_course_rolling_resistance_and_heading() -> None:
     )
     forces = section_forces(course, RIDER, Conditions(wind_speed_mps=3.0, wind_from_deg=0.0))
     theta = math.atan(0.02)
-    expected_0 = RIDER.mass_kg * GRAVITY_M_S2 * (math.sin(theta) + 0.004 * math.cos(theta))
-    assert forces.resistance_n == pytest.approx([expected_0, RIDER.mass_kg * GRAVITY_M_S2 * 0.012])
+    expected_0 = RIDER.total_mass_kg * GRAVITY_M_S2 * (math.sin(theta) + 0.004 * math.cos(theta))
+    assert forces.resistance_n == pytest.approx(
+        [expected_0, RIDER.total_mass_kg * GRAVITY_M_S2 * 0.012]
+    )
     assert forces.headwind_mps == pytest.approx([3.0, -3.0])
     # ½·rho·CdA = 0.5 · 1.225 · 0.32 = 0.196 kg/m on every section
     assert forces.drag_factor_kg_m == pytest.approx([0.196, 0.196], rel=1e-12)
@@ -214,10 +224,10 @@ def test_section_forces_use_the_course_rolling_resistance_and_heading() -> None:
 
 def test_bad_rider_numbers_are_refused() -> None:
     with pytest.raises(InputError, match="mass"):
-        steady_speed_mps(200.0, 0.0, Rider(mass_kg=0.0, cda_m2=0.3, crr=0.004))
+        steady_speed_mps(200.0, 0.0, Rider(total_mass_kg=0.0, cda_m2=0.3, crr=0.004))
     with pytest.raises(InputError, match="efficiency"):
         steady_speed_mps(
-            200.0, 0.0, Rider(mass_kg=80.0, cda_m2=0.3, crr=0.004, drivetrain_efficiency=1.2)
+            200.0, 0.0, Rider(total_mass_kg=80.0, cda_m2=0.3, crr=0.004, drivetrain_efficiency=1.2)
         )
     with pytest.raises(InputError, match="power"):
         steady_speed_mps(-1.0, 0.0, RIDER)
@@ -263,7 +273,9 @@ def test_one_energy_balance_for_arrays_and_the_kernels_named_numbers():
     assert math.isnan(numbers.alpha_per_s) and numbers.max_power_w == math.inf
     assert (numbers.recovery_a, numbers.recovery_b_w) == (1.0, 0.0)
     assert (numbers.limit_margin_w, numbers.reserve_j) == (0.0, 0.0)
-    bike = rider_numbers(Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004, drivetrain_efficiency=0.97))
+    bike = rider_numbers(
+        Rider(total_mass_kg=78.0, cda_m2=0.3, crr=0.004, drivetrain_efficiency=0.97)
+    )
     assert bike.efficiency == 0.97 and bike.effective_mass_kg == 78.0
 
 
@@ -316,7 +328,7 @@ def test_acceleration_needs_a_positive_speed() -> None:
 
 def test_a_rolling_resistance_given_replaces_the_riders() -> None:
     # A course's own Crr (a gravel section) is used in place of the rider's in Eq. (9).
-    gravel = Rider(mass_kg=RIDER.mass_kg, cda_m2=RIDER.cda_m2, crr=0.012)
+    gravel = Rider(total_mass_kg=RIDER.total_mass_kg, cda_m2=RIDER.cda_m2, crr=0.012)
     assert acceleration_mps2(300.0, 8.0, 0.02, RIDER, crr=0.012) == pytest.approx(
         acceleration_mps2(300.0, 8.0, 0.02, gravel), rel=1e-14
     )
@@ -348,7 +360,7 @@ def test_section_forces_on_a_trainer() -> None:
     )
     forces = section_forces(course, RIDER, Conditions(trainer=True, wind_speed_mps=5.0))
     theta = math.atan(0.03)
-    gravity_n = RIDER.mass_kg * GRAVITY_M_S2
+    gravity_n = RIDER.total_mass_kg * GRAVITY_M_S2
     expected_n = [
         gravity_n * (math.sin(theta) + 0.004 * math.cos(theta)) + TRAINER_RESISTANCE_N,
         gravity_n * 0.006 * math.cos(theta) + TRAINER_RESISTANCE_N,
@@ -390,7 +402,7 @@ def test_a_course_with_the_wrong_number_of_values_is_refused() -> None:
     ],
 )
 def test_each_unusable_rider_number_is_named(changes, message) -> None:
-    rider = Rider(**{"mass_kg": 80.0, "cda_m2": 0.32, "crr": 0.004, **changes})
+    rider = Rider(**{"total_mass_kg": 80.0, "cda_m2": 0.32, "crr": 0.004, **changes})
     with pytest.raises(InputError, match=message):
         section_forces(
             Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2)), rider, STILL
@@ -401,16 +413,16 @@ def test_zero_drag_and_rolling_resistance_are_usable() -> None:
     # CdA = 0 and Crr = 0 are the ends of their ranges (a vacuum, a perfect tyre): on the flat
     # the only force left is drag or rolling resistance alone.
     flat = Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2))
-    no_drag = Rider(mass_kg=80.0, cda_m2=0.0, crr=0.004)
+    no_drag = Rider(total_mass_kg=80.0, cda_m2=0.0, crr=0.004)
     assert section_forces(flat, no_drag, STILL).drag_factor_kg_m[0] == 0.0
-    no_rolling = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.0)
+    no_rolling = Rider(total_mass_kg=80.0, cda_m2=0.32, crr=0.0)
     assert section_forces(flat, no_rolling, STILL).resistance_n[0] == 0.0
 
 
 def test_a_rider_of_half_a_kilogram_in_air_of_half_the_density_is_usable() -> None:
     """Mass and air density need only be positive (0 is refused above): 0.5 kg and 0.5 kg/m³
     pass, and drag is ½·0.5·0.32 = 0.08 kg/m."""
-    rider = Rider(mass_kg=0.5, cda_m2=0.32, crr=0.004, air_density_kg_m3=0.5)
+    rider = Rider(total_mass_kg=0.5, cda_m2=0.32, crr=0.004, air_density_kg_m3=0.5)
     flat = Course(distance_m=np.array([0.0, 100.0]), elevation_m=np.zeros(2))
     forces = section_forces(flat, rider, STILL)
     assert forces.drag_factor_kg_m[0] == pytest.approx(0.08, rel=1e-12)

@@ -88,7 +88,7 @@ def test_a_self_paced_trainer_ride_has_the_shape_of_the_paper_s_fig10(cli, tmp_p
 
     from course_rides import write_course
 
-    rider = Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004)  # the athlete fixture's 62 + 8 kg
+    rider = Rider(total_mass_kg=70.0, cda_m2=0.32, crr=0.004)  # the athlete fixture's 62 + 8 kg
     plan = PowerPlan(distance_m=np.array([0.0, 1000.0, COURSE.length_m]),
                      power_w=np.array([300.0, 225.0]))  # fmt: skip
     ridden = simulate(COURSE, rider, SUB_14, plan, conditions=Conditions(trainer=True))

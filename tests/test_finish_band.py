@@ -34,9 +34,9 @@ def test_the_band_adds_the_terms_in_quadrature() -> None:
     finite slope (no recovery model) adds nothing, and the sign of a slope does not matter."""
     band = band_of(
         1000.0,
-        {"cp_w": 242.0, "cda_m2": 0.3, "mass_kg": 78.0},
-        {"cp_w": -1.5, "cda_m2": 400.0, "mass_kg": 6.0, "recovery_a": math.nan},
-        Uncertainties(cp_w=2.0, cda_m2=0.01, mass_kg=2.0, recovery_a=0.01),
+        {"cp_w": 242.0, "cda_m2": 0.3, "total_mass_kg": 78.0},
+        {"cp_w": -1.5, "cda_m2": 400.0, "total_mass_kg": 6.0, "recovery_a": math.nan},
+        Uncertainties(cp_w=2.0, cda_m2=0.01, total_mass_kg=2.0, recovery_a=0.01),
     )
     assert band.sigma_s == pytest.approx(13.0)
     assert (band.low_s, band.high_s) == pytest.approx((987.0, 1013.0))
@@ -55,7 +55,7 @@ def test_standard_errors_come_from_the_profile_and_the_rider_from_the_options() 
     assert found.awc_j == 0.0
     assert found.cda_m2 == pytest.approx(0.3 * 0.03)
     assert found.crr == pytest.approx(0.004 * 0.10)
-    assert found.mass_kg == 1.0
+    assert found.total_mass_kg == 1.0
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,7 @@ def test_no_uncertainty_gives_a_band_of_no_width(base) -> None:
 
 
 @pytest.mark.parametrize(
-    "name", ["cp_w", "awc_j", "recovery_b_w", "cda_m2", "mass_kg", "crr"]
+    "name", ["cp_w", "awc_j", "recovery_b_w", "cda_m2", "total_mass_kg", "crr"]
 )  # fmt: skip
 def test_each_slope_agrees_with_re_solves(base, name: str) -> None:
     """On a hilly 10 km course (climbs of 2.5 km at 5 %), Table II subject 14: measured at
@@ -78,7 +78,7 @@ def test_each_slope_agrees_with_re_solves(base, name: str) -> None:
     −0.0032 s/J, b 1.07 vs 0.94 s/W, CdA 878 vs 880 s/m², mass 3.97 vs 3.99 s/kg, Crr 11600
     vs 11660 s."""
     slopes = {term["parameter"]: term["s_per_unit"] for term in base.finish_uncertainty["terms"]}
-    if name in ("cda_m2", "mass_kg", "crr"):
+    if name in ("cda_m2", "total_mass_kg", "crr"):
         value = getattr(PLAN_RIDER, name)
         step = STEP * value
         finishes = [
@@ -101,7 +101,10 @@ def test_each_slope_agrees_with_re_solves(base, name: str) -> None:
 def test_the_band_is_centred_on_the_finish_and_as_wide_as_its_terms() -> None:
     """The solution's band is total_time_s ± σ, σ the quadrature of the terms it lists."""
     solution = solve(
-        HILLY, PLAN_RIDER, SUB_14, uncertainties=Uncertainties(cp_w=4.0, cda_m2=0.009, mass_kg=1.0)
+        HILLY,
+        PLAN_RIDER,
+        SUB_14,
+        uncertainties=Uncertainties(cp_w=4.0, cda_m2=0.009, total_mass_kg=1.0),
     )
     sigma = math.sqrt(sum(term["seconds"] ** 2 for term in solution.finish_uncertainty["terms"]))
     low, high = solution.finish_band_s

@@ -32,7 +32,7 @@ def stated_accuracy(length_m: float) -> float:
     return 2e-3 if length_m >= SHORT_COURSE_M else 6e-3
 
 
-RIDER = Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004)
+RIDER = Rider(total_mass_kg=78.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 
 grades = st.lists(st.floats(min_value=-0.06, max_value=0.08), min_size=4, max_size=16)

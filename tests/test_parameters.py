@@ -57,7 +57,7 @@ def test_an_empty_tank_is_accepted_and_stays_empty_at_cp() -> None:
     """AWC = 0 J is a usable athlete (the range is AWC ≥ 0): at CP Eq. (10) spends nothing, so
     a 500 m flat ride at 242 W finishes with w = 0 J all the way."""
     course = Course(distance_m=np.array([0.0, 500.0]), elevation_m=np.array([100.0, 100.0]))
-    rider = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+    rider = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
     physiology = _with({"alpha_per_s": None, "awc_j": 0.0})
     result = simulate(course, rider, physiology, constant_power_plan(course, 242.0))
     assert result.finished
@@ -67,7 +67,7 @@ def test_an_empty_tank_is_accepted_and_stays_empty_at_cp() -> None:
 @pytest.mark.parametrize("run", ["simulate", "solve"])
 def test_the_simulator_and_the_solver_both_check(run: str) -> None:
     course = Course(distance_m=np.array([0.0, 500.0]), elevation_m=np.array([100.0, 100.0]))
-    rider = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+    rider = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
     physiology = _with({"max_power_w": math.inf})
     with pytest.raises(InputError, match="maximum power is inf W"):
         if run == "simulate":

@@ -12,7 +12,7 @@ from pacinglab.physics.parameters import Physiology, Rider
 from conftest import TABLE_II
 from synthetic_rides import METRES_PER_DEGREE, simulated_ride, with_stop
 
-RIDER = Rider(mass_kg=78.0, cda_m2=0.30, crr=0.005)
+RIDER = Rider(total_mass_kg=78.0, cda_m2=0.30, crr=0.005)
 PHYSIOLOGY = Physiology(**{k: TABLE_II[14][k] for k in ("cp_w", "awc_j", "alpha_per_s")})
 SMOOTHING_M = 5.0  # the recorded elevation is exact: keep the course's hills at full height
 
@@ -58,7 +58,7 @@ def test_fitted_cda_and_crr_are_those_of_the_ride():
         longitude_deg=ride.longitude_deg,
         smoothing_m=SMOOTHING_M,
     )
-    wrong = Rider(mass_kg=78.0, cda_m2=0.40, crr=0.004)
+    wrong = Rider(total_mass_kg=78.0, cda_m2=0.40, crr=0.004)
     unfitted = replay_ride(ride, course, wrong, PHYSIOLOGY)
     fitted = replay_ride(ride, course, wrong, PHYSIOLOGY, fit_cda_crr=True)
     assert fitted.cda_m2 == pytest.approx(0.30, rel=0.01)
@@ -92,8 +92,8 @@ def test_the_ardennes_ride_replays(shared_data):
     from pacinglab.io.courses import read_course
 
     course = read_course(path)
-    report = replay_ride(series, course, Rider(mass_kg=78.0, cda_m2=0.32, crr=0.004), PHYSIOLOGY,
-                         fit_cda_crr=True)  # fmt: skip
+    rider = Rider(total_mass_kg=78.0, cda_m2=0.32, crr=0.004)
+    report = replay_ride(series, course, rider, PHYSIOLOGY, fit_cda_crr=True)
     assert report.compared_distance_m > 0.9 * course.length_m
     assert abs(report.difference_s) < 0.25 * report.actual_moving_time_s
     assert report.fit is not None and 0.15 < report.cda_m2 < 0.7

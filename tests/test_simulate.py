@@ -29,7 +29,7 @@ from pacinglab.physics.simulate import (
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=80.0, cda_m2=0.32, crr=0.004)
+RIDER = Rider(total_mass_kg=80.0, cda_m2=0.32, crr=0.004)
 DRAG_KG_M = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2
 SUB_6 = Physiology(**TABLE_II[6])
 SYMMETRIC = Physiology(cp_w=269.0, awc_j=12030.0, alpha_per_s=0.037)
@@ -42,7 +42,7 @@ def straight_course(length_m: float, grade: float, points: int, **extra: np.ndar
 
 def slope_force_n(grade: float, rider: Rider = RIDER) -> float:
     theta = math.atan(grade)
-    return rider.mass_kg * GRAVITY_M_S2 * (math.sin(theta) + rider.crr * math.cos(theta))
+    return rider.total_mass_kg * GRAVITY_M_S2 * (math.sin(theta) + rider.crr * math.cos(theta))
 
 
 # ---------------------------------------------------------------- closed forms
@@ -74,7 +74,7 @@ def test_coasting_downhill_follows_the_quadratic_drag_solution() -> None:
     grade = -0.06
     course = straight_course(600.0, grade, 31)
     v_terminal = math.sqrt(-slope_force_n(grade) / DRAG_KG_M)
-    k = DRAG_KG_M / RIDER.mass_kg
+    k = DRAG_KG_M / RIDER.total_mass_kg
     v0 = 0.01  # nearly from rest; the stall speed is lowered below it
     result = simulate(
         course,
@@ -113,7 +113,7 @@ def test_trainer_steady_speed_is_the_drag_free_balance() -> None:
     course = straight_course(3000.0, grade, 31)
     theta = math.atan(grade)
     # Footnote 2: no drag, no push downhill (max(sin θ, 0) = 0), 15.5 N added.
-    force = RIDER.mass_kg * GRAVITY_M_S2 * RIDER.crr * math.cos(theta) + TRAINER_RESISTANCE_N
+    force = RIDER.total_mass_kg * GRAVITY_M_S2 * RIDER.crr * math.cos(theta) + TRAINER_RESISTANCE_N
     v = 200.0 / force
     result = simulate(
         course, RIDER, SYMMETRIC, constant_power_plan(course, 200.0), conditions=trainer, v0_mps=v
@@ -203,7 +203,7 @@ def reference_ride(
     cp, awc = physiology.cp_w, physiology.awc_j
     a, b = physiology.recovery_a or 1.0, physiology.recovery_b_w or 0.0
     alpha = physiology.alpha_per_s
-    m, g, crr = RIDER.mass_kg, GRAVITY_M_S2, RIDER.crr
+    m, g, crr = RIDER.total_mass_kg, GRAVITY_M_S2, RIDER.crr
     points = np.union1d(course.distance_m, plan.distance_m)
     state = np.array([0.0, v0_mps, awc])
     out = [state.copy()]
@@ -379,7 +379,7 @@ def test_coasting_up_a_climb_stalls_where_the_analytic_speed_reaches_the_stall_s
     course = straight_course(2000.0, grade, 101)
     result = simulate(course, RIDER, SUB_6, constant_power_plan(course, 0.0), v0_mps=v0)
     # ½ d(v²)/ds = −k·(v² + q), q = F/½ρCdA: v² + q = (v0² + q)·e^{−2ks}.
-    k = DRAG_KG_M / RIDER.mass_kg
+    k = DRAG_KG_M / RIDER.total_mass_kg
     q = slope_force_n(grade) / DRAG_KG_M
     stall_m = math.log((v0**2 + q) / (STALL_SPEED_MPS**2 + q)) / (2 * k)
     # Located by Newton on the step to ~1e-14 m/s in v; the integration error (rtol 1e-8 of

@@ -76,7 +76,7 @@ def test_the_day_and_the_rider_on_the_day(course, profile) -> None:
     assert rider.air_density_kg_m3 == pytest.approx(expected, rel=1e-12)
     assert 1.10 < expected < 1.15  # warm air at 300 m is about 8 % lighter than 1.225
     assert rider.wheel_inertia_kg_m2 == 0.14
-    assert rider.mass_kg == 62.0 + 8.0  # rider + the default bike
+    assert rider.total_mass_kg == 62.0 + 8.0  # rider + the default bike
     assert request.physiology.max_power_w == 900.0
     assert request.physiology.cp_w == TABLE_II[14]["cp_w"]
     conditions = request.conditions

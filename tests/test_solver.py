@@ -18,7 +18,7 @@ from solver_reference import ShootingReference
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 SECTION_M = 25.0
 
@@ -186,7 +186,7 @@ def test_a_prepared_course_answers_for_its_own_rider_step_and_start() -> None:
     50; a re-plan from 1 km has the 15 steps from there.
     """
     course = generated_course("flat")
-    heavier = Rider(mass_kg=80.0, cda_m2=RIDER.cda_m2, crr=RIDER.crr)
+    heavier = Rider(total_mass_kg=80.0, cda_m2=RIDER.cda_m2, crr=RIDER.crr)
     first = prepare(course, RIDER, step_m=100.0)
     solve(course, RIDER, SUB_14)
     again = prepare(course, RIDER, step_m=100.0)

@@ -16,7 +16,7 @@ from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.32, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 
 

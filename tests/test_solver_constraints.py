@@ -23,7 +23,7 @@ from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 W_SPACING_J = SUB_14.awc_j / 32  # the default grid's 33 W' nodes
 

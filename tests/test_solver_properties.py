@@ -49,7 +49,7 @@ def test_plans_respect_the_model_on_random_courses(grades, subject, mass_kg):
         elevation_m=np.concatenate([[100.0], 100.0 + np.cumsum(grade * 25.0)]),
     )
     physiology = Physiology(**TABLE_II[subject])
-    rider = Rider(mass_kg=mass_kg, cda_m2=0.3, crr=0.004)
+    rider = Rider(total_mass_kg=mass_kg, cda_m2=0.3, crr=0.004)
     solution = solve(course, rider, physiology, preset="default", step_m=125.0)
 
     arrays = [solution.power_w, solution.speed_mps, solution.w_j, solution.time_s]

@@ -29,7 +29,7 @@ from pacinglab.solves.exports import plan_csv, plan_steps
 
 from conftest import TABLE_II
 
-RIDER = Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004)
+RIDER = Rider(total_mass_kg=78.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 SUB_14_WITHOUT_ALPHA = Physiology(**{**TABLE_II[14], "alpha_per_s": None})
 START_SPEEDS_MPS = (0.1, 0.2, 0.5, 1.0, 5.0)

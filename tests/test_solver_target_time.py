@@ -74,7 +74,7 @@ def plan_for(flat):
 def steady_power_w(speed_mps: float) -> float:
     """P = (½ρCdA·v² + Crr·m·g)·v: riding at a steady speed on the flat (Eq. 9, v̇ = 0)."""
     drag_n = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2 * speed_mps**2
-    return (drag_n + RIDER.crr * RIDER.mass_kg * GRAVITY_M_S2) * speed_mps
+    return (drag_n + RIDER.crr * RIDER.total_mass_kg * GRAVITY_M_S2) * speed_mps
 
 
 def steady_speed_mps(power_w: float) -> float:

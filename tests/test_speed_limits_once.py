@@ -136,7 +136,10 @@ def test_a_ride_keeps_the_limits_only_below_every_cap_and_the_spin_out_taper() -
     # a flat 1 km at 250 W from 5 m/s: the check passes for a cap just above the fastest
     # speed ridden and fails for one just below it; likewise for the spin-out taper
     flat = Course(distance_m=np.arange(0.0, 1001.0, 10.0), elevation_m=np.zeros(101))
-    rider, physiology = Rider(mass_kg=70.0, cda_m2=0.28, crr=0.004), Physiology(**TABLE_II[14])
+    rider, physiology = (
+        Rider(total_mass_kg=70.0, cda_m2=0.28, crr=0.004),
+        Physiology(**TABLE_II[14]),
+    )
     ride = simulate(flat, rider, physiology, constant_power_plan(flat, 250.0), v0_mps=5.0)
     fastest = float(ride.speed_mps.max())
 

@@ -19,7 +19,7 @@ from conftest import TABLE_II
 
 GRADES = np.array([8, 12, 20, 10, 6, 20, 9, 5]) / 100  # 500 m each: mean 11.25 %, max 20 %
 SECTION_M = 500.0
-RIDER = Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004)
+RIDER = Rider(total_mass_kg=70.0, cda_m2=0.32, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])
 
 

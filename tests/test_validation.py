@@ -124,7 +124,7 @@ def _braked_ride():
     altitude_m = np.interp(distance_m, road.distance_m, road.elevation_m)
     step_middle = np.concatenate(([0.0], 0.5 * (distance_m[1:] + distance_m[:-1])))
     power_w = np.where((step_middle > 2900.0) & (step_middle < 3100.0), 0.0, 250.0)
-    energy_j = 0.15 * RIDER.mass_kg * GRAVITY_M_S2 * 30.0
+    energy_j = 0.15 * RIDER.total_mass_kg * GRAVITY_M_S2 * 30.0
     return recorded(time_s, power_w, speed_mps, altitude_m, distance_m), energy_j
 
 
@@ -238,7 +238,9 @@ def test_the_ardennes_ride_validates_and_its_error_is_taken_apart(shared_data):
 
     path = shared_data / "rides" / "sweatpy-ardennes-4078723797.fit"
     series, course = read_activity(path), read_course(path)
-    report = validate_ride(series, course, Rider(mass_kg=70.0, cda_m2=0.32, crr=0.004), PHYSIOLOGY)
+    report = validate_ride(
+        series, course, Rider(total_mass_kg=70.0, cda_m2=0.32, crr=0.004), PHYSIOLOGY
+    )
     check = report.check
     assert -25.0 < check.error_pct < 0.0
     assert check.distance_m > 0.4 * course.length_m

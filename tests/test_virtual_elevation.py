@@ -10,7 +10,7 @@ from pacinglab.physics.virtual_elevation import fit_cda_crr
 
 from synthetic_rides import simulated_ride
 
-RIDER = Rider(mass_kg=78.0, cda_m2=0.30, crr=0.005)
+RIDER = Rider(total_mass_kg=78.0, cda_m2=0.30, crr=0.005)
 
 
 def test_recovers_cda_and_crr_of_a_simulated_ride():

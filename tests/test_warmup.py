@@ -14,7 +14,7 @@ from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.solver.solve import solve
 distance_m = np.arange(0.0, 2001.0, 50.0)
 course = Course(distance_m=distance_m, elevation_m=0.03 * distance_m)
-rider = Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004)
+rider = Rider(total_mass_kg=78.0, cda_m2=0.3, crr=0.004)
 athlete = Physiology(cp_w=242.0, awc_j=7841.0, alpha_per_s=0.0441)
 started = time.perf_counter()
 first = solve(course, rider, athlete)

@@ -77,7 +77,7 @@ def test_a_bad_change_is_refused_naming_the_keys_or_the_forms(spec, words) -> No
 def test_mass_kg_is_the_riders_mass_and_values_out_of_range_are_refused(request_) -> None:
     changed, _, value = changed_problem(request_, parse_change("mass_kg=-2%"))
     assert value == pytest.approx(62.0 * 0.98, rel=1e-12)
-    assert changed.rider.mass_kg == pytest.approx(value + 8.0, rel=1e-12)  # + the bike's 8 kg
+    assert changed.rider.total_mass_kg == pytest.approx(value + 8.0, rel=1e-12)  # + the bike's 8 kg
     with pytest.raises(InputError, match=r"cda_m2 = 1\.32 is outside 0\.1–1\.0 m²"):
         changed_problem(request_, parse_change("cda_m2=+1"))
     with pytest.raises(InputError, match="give a step in m/s such as \\+1"):
@@ -85,7 +85,7 @@ def test_mass_kg_is_the_riders_mass_and_values_out_of_range_are_refused(request_
 
 
 def test_the_headwind_is_uniform_along_the_road_with_or_without_headings() -> None:
-    rider = Rider(mass_kg=70.0, cda_m2=0.3, crr=0.004)
+    rider = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
     plain = Course(np.arange(5) * 100.0, np.zeros(5))
     forces = section_forces(plain, rider, Conditions(headwind_mps=2.0))
     np.testing.assert_array_equal(forces.headwind_mps, 2.0)

@@ -12,7 +12,7 @@ from pacinglab.physics.dynamics import drag_force_n, resistance_from_grade_n
 from pacinglab.physics.parameters import GRAVITY_M_S2, Conditions, Rider
 from pacinglab.physics.wind import feels_like, feels_like_grade, feels_like_of_plan
 
-RIDER = Rider(mass_kg=80.0, cda_m2=0.3, crr=0.004, air_density_kg_m3=1.2)
+RIDER = Rider(total_mass_kg=80.0, cda_m2=0.3, crr=0.004, air_density_kg_m3=1.2)
 
 
 def _hilly_course(heading_deg=None):
@@ -36,7 +36,7 @@ def test_zero_wind_feels_like_the_grade_exactly():
 def test_tailwind_at_the_riders_speed_removes_the_drag():
     # w = −v: no air speed, no drag; on a flat road with Crr = 0 the still-air equivalent must
     # take the drag ½ρCdA·v² away from gravity: sin θ_eq = −½ρCdA·v² / (m·g).
-    rider = Rider(mass_kg=80.0, cda_m2=0.3, crr=0.0, air_density_kg_m3=1.2)
+    rider = Rider(total_mass_kg=80.0, cda_m2=0.3, crr=0.0, air_density_kg_m3=1.2)
     v = 10.0
     sin_eq = -0.5 * 1.2 * 0.3 * v**2 / (80.0 * GRAVITY_M_S2)  # −18 N / 784.532 N
     assert sin_eq == pytest.approx(-0.0229436, rel=1e-5)
@@ -54,7 +54,7 @@ def test_headwind_on_a_flat_road_by_hand():
     # ρ = 1.2, CdA = 0.3, m = 80 kg, Crr = 0, v = 10 m/s into w = 5 m/s:
     # extra drag = 0.18·(15² − 10²) = 22.5 N; sin θ_eq = 22.5 / (80·9.80665) = 0.0286795;
     # grade = tan θ_eq = 0.0286913.
-    rider = Rider(mass_kg=80.0, cda_m2=0.3, crr=0.0, air_density_kg_m3=1.2)
+    rider = Rider(total_mass_kg=80.0, cda_m2=0.3, crr=0.0, air_density_kg_m3=1.2)
     sin_eq = 22.5 / (80.0 * 9.80665)
     grade = sin_eq / math.sqrt(1.0 - sin_eq**2)
     assert grade == pytest.approx(0.0286913, rel=1e-5)

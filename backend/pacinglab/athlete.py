@@ -118,7 +118,7 @@ class AthleteProfile(BaseModel):
 def rider_of(profile: AthleteProfile, *, air_density_kg_m3: float | None = None) -> Rider:
     """The rider and bike of Eq. (9): total mass = rider + bike."""
     return Rider(
-        mass_kg=profile.mass_kg + profile.bike_mass_kg,
+        total_mass_kg=profile.mass_kg + profile.bike_mass_kg,
         cda_m2=profile.cda_m2,
         crr=profile.crr,
         drivetrain_efficiency=profile.drivetrain_efficiency,

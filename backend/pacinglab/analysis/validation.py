@@ -277,10 +277,10 @@ def validate_ride(
     """
     if fit_on not in FIT_PARTS:
         raise InputError(f"fit on {fit_on!r}? give one of: {', '.join(FIT_PARTS)}")
-    if not (math.isfinite(mass_range_kg) and 0 < mass_range_kg < rider.mass_kg / 2):
+    if not (math.isfinite(mass_range_kg) and 0 < mass_range_kg < rider.total_mass_kg / 2):
         raise InputError(
             f"a mass range of ±{mass_range_kg} kg? give a positive number of kg below half "
-            f"the mass ({rider.mass_kg:g} kg)"
+            f"the mass ({rider.total_mass_kg:g} kg)"
         )
     if series.power_w is None or not np.any(np.nan_to_num(series.power_w) > 0):
         raise InputError("the ride has no power, so there is nothing to replay")
@@ -385,7 +385,9 @@ def validate_ride(
 
     sensitivity = {}
     for sign in (-1.0, 1.0):
-        heavier = dataclasses.replace(rider, mass_kg=rider.mass_kg + sign * mass_range_kg)
+        heavier = dataclasses.replace(
+            rider, total_mass_kg=rider.total_mass_kg + sign * mass_range_kg
+        )
         if fitting:
             refit = _fit(series, part, heavier)
             heavier = dataclasses.replace(heavier, cda_m2=refit.cda_m2, crr=refit.crr)
@@ -412,7 +414,7 @@ def validate_ride(
     return ValidationReport(
         mode="trainer" if trainer else "road",
         fit_on=fit_on if fitting else None,
-        mass_kg=rider.mass_kg,
+        mass_kg=rider.total_mass_kg,
         cda_m2=rider.cda_m2,
         crr=rider.crr,
         fit=fit,
@@ -567,7 +569,7 @@ def _ride_steps(
 
 def _braking_j(ride: _Ride, course: Course, rider: Rider) -> np.ndarray:
     """Energy taken by the brakes over each recording step (J, ≥ 0; module docstring)."""
-    m, g = rider.mass_kg, GRAVITY_M_S2
+    m, g = rider.total_mass_kg, GRAVITY_M_S2
     v0, v1 = ride.sample_speed[:-1], ride.sample_speed[1:]
     v_mean = 0.5 * (v0 + v1)
     rise = np.diff(np.interp(ride.along_m, course.distance_m, course.elevation_m))
@@ -597,7 +599,7 @@ def _braked_course(course: Course, rider: Rider, ride: _Ride, braking_j: np.ndar
     energy = np.bincount(ride.section, weights=braking_j, minlength=course.points - 1)
     cos_theta = np.cos(np.arctan(course.grade))
     base = np.full(course.points - 1, rider.crr) if course.crr is None else course.crr
-    extra = energy / (np.diff(course.distance_m) * rider.mass_kg * GRAVITY_M_S2 * cos_theta)
+    extra = energy / (np.diff(course.distance_m) * rider.total_mass_kg * GRAVITY_M_S2 * cos_theta)
     return dataclasses.replace(course, crr=base + extra)
 
 
@@ -605,7 +607,7 @@ def _fit_wind(
     series: ActivitySeries, ride: _Ride, course: Course, part: np.ndarray, rider: Rider
 ) -> tuple[WindFit | None, str]:
     """One wind and CdA fitted on the fit part's windows (Crr held), or None and why not."""
-    m, g = rider.mass_kg, GRAVITY_M_S2
+    m, g = rider.total_mass_kg, GRAVITY_M_S2
     altitude = np.asarray(series.altitude_m, dtype=float)
     speed = np.asarray(speed_channel(series), dtype=float)
     time_s = np.asarray(series.time_s, dtype=float)

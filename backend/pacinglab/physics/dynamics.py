@@ -224,8 +224,8 @@ def steady_speed_from_forces_mps(
 
 def check_rider(rider: Rider) -> None:
     """Raise InputError for a rider whose numbers Eq. (9) cannot use."""
-    if not (math.isfinite(rider.mass_kg) and rider.mass_kg > 0):
-        raise InputError(f"rider + bike mass is {rider.mass_kg} kg; give a positive mass")
+    if not (math.isfinite(rider.total_mass_kg) and rider.total_mass_kg > 0):
+        raise InputError(f"rider + bike mass is {rider.total_mass_kg} kg; give a positive mass")
     if not (math.isfinite(rider.cda_m2) and rider.cda_m2 >= 0):
         raise InputError(f"CdA is {rider.cda_m2} m²; give a drag area ≥ 0 (about 0.2-0.4 m²)")
     if not (math.isfinite(rider.crr) and rider.crr >= 0):
@@ -261,7 +261,7 @@ def section_forces(course: Course, rider: Rider, conditions: Conditions) -> Sect
     if crr.shape != (n,):
         raise InputError(f"course has {n} sections but {crr.size} rolling-resistance values")
     theta = np.arctan(grade)
-    gravity_n = rider.mass_kg * GRAVITY_M_S2
+    gravity_n = rider.total_mass_kg * GRAVITY_M_S2
     if conditions.trainer:
         resistance = (
             gravity_n * (np.maximum(np.sin(theta), 0.0) + crr * np.cos(theta))
@@ -288,7 +288,7 @@ def _section_numbers(
     check_rider(rider)
     resistance = resistance_from_grade_n(
         float(grade),
-        rider.mass_kg,
+        rider.total_mass_kg,
         rider.crr if crr is None else float(crr),
         conditions.trainer,
         conditions.trainer_resistance_n,

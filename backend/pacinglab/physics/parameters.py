@@ -25,13 +25,13 @@ corners (docs/validation.md) are taken at 0.2–0.5 g by the riders recorded."""
 class Rider:
     """Rider and bike as Eq. (9) sees them.
 
-    `mass_kg` is rider + bike (the paper's m_t). The wheels' rotational inertia adds an
+    `total_mass_kg` is rider + bike (the paper's m_t). The wheels' rotational inertia adds an
     effective mass I/r² to the inertial term only (not to gravity or rolling resistance):
     `effective_mass_kg`. `drivetrain_efficiency` turns pedal power into power at the wheel
     (1.0 in the paper, which equates the two).
     """
 
-    mass_kg: float
+    total_mass_kg: float
     cda_m2: float
     crr: float
     drivetrain_efficiency: float = 1.0
@@ -42,7 +42,7 @@ class Rider:
     @property
     def effective_mass_kg(self) -> float:
         """Mass for acceleration: m + I/r² (I is the wheels' total moment of inertia)."""
-        return self.mass_kg + self.wheel_inertia_kg_m2 / self.wheel_radius_m**2
+        return self.total_mass_kg + self.wheel_inertia_kg_m2 / self.wheel_radius_m**2
 
 
 @dataclass(frozen=True)

@@ -104,7 +104,7 @@ def fit_cda_crr(
     )
     if not (time_s.size == power_w.size == speed_mps.size == altitude_m.size) or time_s.size < 3:
         raise InputError("a CdA/Crr fit needs time, power, speed and elevation at every sample")
-    m, g = rider.mass_kg, GRAVITY_M_S2
+    m, g = rider.total_mass_kg, GRAVITY_M_S2
     dt = np.diff(time_s)
     v0, v1 = speed_mps[:-1], speed_mps[1:]
     power = power_w[1:]

@@ -109,7 +109,7 @@ def feels_like_grade(
     air = speed + wind
     extra_n = drag * (air * np.abs(air) - speed * speed)
     theta = np.arctan(grade)
-    s = np.sin(theta) + crr * np.cos(theta) + extra_n / (rider.mass_kg * GRAVITY_M_S2)
+    s = np.sin(theta) + crr * np.cos(theta) + extra_n / (rider.total_mass_kg * GRAVITY_M_S2)
     bound = np.sqrt(1.0 + crr * crr)
     if np.any(np.abs(s) > bound):
         raise InputError(

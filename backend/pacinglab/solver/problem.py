@@ -51,8 +51,8 @@ class RiderState:
 class PacingProblem:
     """The minimum-time problem of Eq. (11)–(12) as one frozen object.
 
-    `course` the road, `rider` its Eq. (9) rider and bike on the day (`mass_kg` rider plus
-    bike, the paper's m_t), `physiology` Eq. (5) and (10), `conditions` the wind and the
+    `course` the road, `rider` its Eq. (9) rider and bike on the day (`total_mass_kg` rider
+    plus bike, the paper's m_t), `physiology` Eq. (5) and (10), `conditions` the wind and the
     trainer, `speed_limits` the corner caps and spin-out (None: none), `start` the state the
     ride starts in, `name` the course's name as the coach gave it (plans, sheets and workouts
     carry it).

@@ -46,7 +46,7 @@ RELATIVE_STEP = 0.01
 that scale; J is bilinear between nodes, so a step much smaller reads one cell's slope only)."""
 
 PHYSIOLOGY_PARAMETERS = ("cp_w", "awc_j", "alpha_per_s", "recovery_a", "recovery_b_w")
-RIDER_PARAMETERS = ("cda_m2", "mass_kg", "crr")
+RIDER_PARAMETERS = ("cda_m2", "total_mass_kg", "crr")
 PARAMETERS = PHYSIOLOGY_PARAMETERS + RIDER_PARAMETERS
 """The parameters of the band, in the order the solution lists them."""
 
@@ -57,7 +57,7 @@ UNITS = {
     "recovery_a": "",
     "recovery_b_w": "W",
     "cda_m2": "m²",
-    "mass_kg": "kg",
+    "total_mass_kg": "kg",
     "crr": "",
 }
 
@@ -71,7 +71,7 @@ field test), the mass on the day to 1 kg, Crr to 10 % (tyre and road)."""
 @dataclass(frozen=True)
 class Uncertainties:
     """The standard deviation of each parameter of the band (0: taken as known), in its unit;
-    `mass_kg` is the mass of rider and bike together (Eq. 9's m_t)."""
+    `total_mass_kg` is the mass of rider and bike together (Eq. 9's m_t, `Rider.total_mass_kg`)."""
 
     cp_w: float = 0.0
     awc_j: float = 0.0
@@ -79,7 +79,7 @@ class Uncertainties:
     recovery_a: float = 0.0
     recovery_b_w: float = 0.0
     cda_m2: float = 0.0
-    mass_kg: float = 0.0
+    total_mass_kg: float = 0.0
     crr: float = 0.0
 
 
@@ -283,6 +283,6 @@ def uncertainties_of(
         recovery_a=se("recovery_a_se"),
         recovery_b_w=se("recovery_b_se_w"),
         cda_m2=rider.cda_m2 * float(cda_sd_pct) / 100.0,
-        mass_kg=float(mass_sd_kg),
+        total_mass_kg=float(mass_sd_kg),
         crr=rider.crr * float(crr_sd_pct) / 100.0,
     )

@@ -46,7 +46,7 @@ def _solve_a_small_course() -> None:
 
     distance_m = np.arange(0.0, 601.0, 50.0)
     course = Course(distance_m=distance_m, elevation_m=0.02 * distance_m)
-    rider = Rider(mass_kg=78.0, cda_m2=0.3, crr=0.004)
+    rider = Rider(total_mass_kg=78.0, cda_m2=0.3, crr=0.004)
     physiology = Physiology(cp_w=242.0, awc_j=7841.0, alpha_per_s=0.0441)
     for preset in ("default", "paper"):
         solve(course, rider, physiology, preset=preset, step_m=200.0, v_nodes=4, w_nodes=4,

@@ -5,7 +5,8 @@ For a base request (course, athlete, options) and a list of changes — an athle
 key's unit) — `what_if` solves the base problem once and then each changed problem, and
 returns the finish time of each with its difference from the base (`WhatIfTable`).
 
-`mass_kg` is the rider's mass (the bike's is `bike_mass_kg`; Eq. 9 sees their sum);
+`mass_kg` is the rider's mass (the bike's is `bike_mass_kg`; Eq. 9 sees their sum,
+`Rider.total_mass_kg`);
 `headwind_mps` is a uniform wind along the direction of travel, positive against the rider
 (`Conditions.headwind_mps`, added on every section, with or without headings), on top of the
 day's wind.

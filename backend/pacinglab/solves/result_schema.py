@@ -347,7 +347,7 @@ class BandTerm(_Document):
 
     parameter: str = Field(
         description="The parameter: cp_w, awc_j, alpha_per_s, recovery_a, recovery_b_w, cda_m2, "
-        "mass_kg (rider and bike) or crr."
+        "total_mass_kg (rider and bike) or crr."
     )
     value: float | None = Field(description="Its value as solved, in its unit.")
     sd: float = Field(description="Its standard deviation σ, in its unit (0: taken as known).")
