@@ -3,9 +3,10 @@
 
 Run: .venv/bin/python benchmarks/bench_solver.py
 
-`--against DIR` times this tree's solver against another tree's (DIR its `backend` folder, a
-checkout of an earlier commit: `git worktree add /tmp/before <commit>`): one worker process per
-tree, each case solved in both in turn, five rounds, the median of each and their ratio.
+`--against DIR [ROUNDS]` times this tree's solver against another tree's (DIR its `backend`
+folder, a checkout of an earlier commit: `git worktree add /tmp/before <commit>`): one worker
+process per tree, each case solved in both in turn, five rounds (or ROUNDS), the median of each
+and their ratio, and the ratio of the fastest of each (the steadier figure on a busy machine).
 """
 
 from __future__ import annotations
@@ -251,14 +252,15 @@ def against(other_backend: Path, rounds: int = 5) -> None:
     for i, (course, options) in enumerate(AGAINST_CASES):
         before = statistics.median(times[("before", i)])
         after = statistics.median(times[("after", i)])
+        fastest = min(times[("after", i)]) / min(times[("before", i)])
         same = finishes[("before", i)] == finishes[("after", i)]
         print(f"  {course:8s} {json.dumps(options):52s} before {before:6.3f} s  after "
-              f"{after:6.3f} s  ratio {after / before:5.3f}  finish "
-              f"{finishes[('after', i)]:.2f} s{'' if same else ' (differs)'}")  # fmt: skip
+              f"{after:6.3f} s  ratio {after / before:5.3f} (of the fastest {fastest:5.3f})  "
+              f"finish {finishes[('after', i)]:.2f} s{'' if same else ' (differs)'}")  # fmt: skip
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--against":
-        against(Path(sys.argv[2]))
+    if len(sys.argv) in (3, 4) and sys.argv[1] == "--against":
+        against(Path(sys.argv[2]), rounds=int(sys.argv[3]) if len(sys.argv) == 4 else 5)
     else:
         main()
