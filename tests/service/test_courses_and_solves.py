@@ -154,7 +154,8 @@ def test_solve_job_writes_progress_and_result(
     runtime, _ = recorded_runtime
     seen: dict = {}
 
-    def solve(course, rider, physiology, *, conditions, preset, progress, **start):
+    def solve_problem(problem, *, preset, progress, **settings):
+        course, physiology = problem.course, problem.physiology
         seen.update(length_m=course.length_m, cp_w=physiology.cp_w, preset=preset)
         with runtime.session_factory() as db_session:
             seen["status_while_running"] = db_session.get(Solve, seen["id"]).status
@@ -176,9 +177,9 @@ def test_solve_job_writes_progress_and_result(
             grid={},
             start={"distance_m": 0.0, "v_mps": 1.0, "w_j": physiology.awc_j},
             solve_time_s=0.01,
-        )
+        ), None
 
-    monkeypatch.setattr(solver_solve, "solve", solve)
+    monkeypatch.setattr(solver_solve, "solve_problem", solve_problem)
     # an hour between writes: the second report is skipped however slow the first commit was
     monkeypatch.setattr(runner, "PROGRESS_MIN_INTERVAL_S", 3600.0)
     with runtime.session_factory() as db_session:
