@@ -119,3 +119,52 @@ def test_no_constant_power_rides_a_climb_that_stalls_what_the_tank_allows():
     weak = Physiology(cp_w=60.0, awc_j=10_000.0)
     with pytest.raises(InputError, match=r"stalls on the climb at 1\.0\d km \(25%\)"):
         best_constant_power(climb_course(200.0, 0.25), RIDER, weak)
+
+
+# ---------------------------------------------------------------- held to a solve's bound
+
+
+def _flat_problem(length_m: float = 10000.0):
+    from pacinglab.physics.dynamics import STILL_AIR
+    from pacinglab.solver.problem import PacingProblem, RiderState
+
+    start = RiderState(distance_m=0.0, speed_mps=1.0, w_j=SUB_14.awc_j)
+    return PacingProblem(flat_course(length_m), RIDER, SUB_14, STILL_AIR, None, start)
+
+
+def test_within_a_target_the_constant_power_is_the_lowest_that_makes_it():
+    """Held to a target time, the constant power beside the plan is the least that finishes
+    within it: its finish is the target to within the bisection's 0.01 W (a few ms here), and
+    its work is no less than the least-work plan's, which is the least work of any ride within
+    the target (the solve's own claim, to the DP's 0.2 %)."""
+    from pacinglab.solver.baselines import constant_power_within
+    from pacinglab.solver.solve import solve_problem
+
+    problem = _flat_problem()
+    fastest, _ = constant_power_within(problem)
+    target_s = fastest.total_time_s + 60.0
+    held, note = constant_power_within(problem, target_time_s=target_s)
+    assert note is None and held.limited_by == "target_time"
+    assert target_s - 0.05 <= held.total_time_s <= target_s
+    assert held.power_w < fastest.power_w - 10.0
+    slower = problem.ride(constant_power_plan(problem.course, held.power_w - 0.1))
+    assert slower.total_time_s > target_s  # the lowest: a tenth of a watt less is too slow
+    plan, _ = solve_problem(problem, target_time_s=target_s)
+    plan_work_j = float(np.sum(plan.power_w * np.diff(plan.time_s)))
+    assert held.power_w * held.total_time_s >= plan_work_j * (1.0 - 0.002)
+
+
+def test_under_a_cap_the_constant_power_is_the_cap_and_a_target_too_fast_says_so():
+    from pacinglab.solver.baselines import constant_power_within
+
+    problem = _flat_problem()
+    fastest, _ = constant_power_within(problem)
+    capped, note = constant_power_within(problem, max_avg_power_w=fastest.power_w - 20.0)
+    assert note is None and capped.limited_by == "average_power_cap"
+    assert capped.power_w == pytest.approx(fastest.power_w - 20.0)
+    assert capped.total_time_s > fastest.total_time_s
+    loose, _ = constant_power_within(problem, max_avg_power_w=fastest.power_w + 50.0)
+    assert loose.power_w == fastest.power_w  # a cap above the best binds nothing
+    too_fast, note = constant_power_within(problem, target_time_s=fastest.total_time_s - 30.0)
+    assert too_fast.power_w == fastest.power_w
+    assert note is not None and note.startswith("no constant power finishes within")

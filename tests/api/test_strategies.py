@@ -132,3 +132,37 @@ def test_a_solve_beside_the_best_constant_power_and_a_ride(
         f"{API}/solves/{done['id']}/strategies?ride_test_id=999999", headers=headers
     )
     assert three_mt.status_code == 404
+
+
+def test_a_plan_held_to_a_target_is_set_beside_a_constant_power_held_to_it_too(
+    client, runtime: Runtime
+) -> None:
+    """A least-work plan within a target time is compared with the least constant power that
+    finishes within it, not with the fastest constant power (which would "beat" it by minutes):
+    both finish by the target, and the constant power does more work."""
+    headers = make_person(runtime, "coach@example.org").headers
+    athlete = client.post(
+        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
+    ).json()
+    course = client.post(
+        f"{API}/courses",
+        files={"file": ("hill.csv", course_csv(), "text/csv")},
+        data={"name": "Hill 2 km"},
+        headers=headers,
+    ).json()
+    ids = {"athlete_id": athlete["id"], "course_id": course["id"]}
+    fastest = client.post(f"{API}/solves", json=ids, headers=headers)
+    fastest = wait_until(client, fastest.headers["location"], headers)
+    target_s = round(fastest["result"]["total_time_s"] + 40.0)
+    held = client.post(
+        f"{API}/solves", json={**ids, "options": {"target_time_s": target_s}}, headers=headers
+    )
+    held = wait_until(client, held.headers["location"], headers)
+    assert held["status"] == "done", held["error"]
+    document = client.get(f"{API}/solves/{held['id']}/strategies", headers=headers).json()
+    optimal, constant = document["strategies"]
+    assert optimal["label"].startswith("Optimal within ")
+    assert constant["label"].startswith("Constant power within the target (")
+    assert optimal["total_time_s"] <= target_s + 0.5 and constant["total_time_s"] <= target_s
+    assert constant["total_time_s"] > target_s - 1.0  # the least power that makes it
+    assert constant["average_power_w"] > optimal["average_power_w"] - 1.0

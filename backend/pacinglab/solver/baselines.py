@@ -51,6 +51,7 @@ from pacinglab.physics.dynamics import STILL_AIR, power_limit_w
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.physics.simulate import SimulationResult, constant_power_plan, simulate
 from pacinglab.solver.problem import PacingProblem
+from pacinglab.text import clock_text
 
 POWER_TOLERANCE_W = 0.01
 """The bisection stops when the feasible and infeasible powers are this close (W)."""
@@ -58,9 +59,10 @@ POWER_TOLERANCE_W = 0.01
 _DOUBLINGS = 30
 """Without alpha or a maximum power the upper bracket is found by doubling, at most this often."""
 
-LIMITS = ("w_prime", "power_limit", "max_power")
+LIMITS = ("w_prime", "power_limit", "max_power", "average_power_cap", "target_time")
 """What stops a higher constant power: the tank empties (Eq. 10, w < 0), the power limit
-CP + alpha·w (Eq. 5) falls below the power, or the power exceeds the athlete's maximum."""
+CP + alpha·w (Eq. 5) falls below the power, or the power exceeds the athlete's maximum; or,
+held to a solve's bound (`constant_power_within`), the average-power cap or the target time."""
 
 
 @dataclass(frozen=True)
@@ -128,6 +130,61 @@ def best_constant_power_of(
         tolerance_w=tolerance_w,
         speed_limits=problem.speed_limits,
     )
+
+
+def constant_power_within(
+    problem: PacingProblem,
+    *,
+    max_avg_power_w: float | None = None,
+    target_time_s: float | None = None,
+    tolerance_w: float = POWER_TOLERANCE_W,
+) -> tuple[ConstantPowerBaseline, str | None]:
+    """The constant power held to the bound a solve was held to, so that it compares with that
+    solve's plan: under an average-power cap, the best constant power or the cap itself where
+    it is lower (a constant power averages itself); within a target time, the lowest constant
+    power that finishes within it (the least work at one power, as the plan is the least work
+    overall), by bisection to `tolerance_w`. Without a bound, `best_constant_power_of`. The
+    second value is a note where the bound cannot be met at a constant power (the fastest
+    constant power is slower than the target: it is returned)."""
+    best = best_constant_power_of(problem, tolerance_w=tolerance_w)
+    if max_avg_power_w is not None and best.power_w > max_avg_power_w:
+        plan = constant_power_plan(problem.course, float(max_avg_power_w))
+        capped = problem.ride(plan, enforce_power_limit=False)
+        return _baseline(
+            float(max_avg_power_w), capped, tolerance_w, "average_power_cap", None, 1
+        ), None
+    if target_time_s is None or max_avg_power_w is not None:
+        return best, None
+    if best.total_time_s > target_time_s:
+        return best, (
+            f"no constant power finishes within {clock_text(target_time_s)}: the best, "
+            f"{best.power_w:.0f} W, takes {clock_text(best.total_time_s)}"
+        )
+
+    def ride(power_w: float) -> SimulationResult:
+        return problem.ride(constant_power_plan(problem.course, power_w), enforce_power_limit=False)
+
+    def within(result: SimulationResult) -> bool:
+        return _feasible(result) and result.total_time_s <= target_time_s
+
+    high_w, high = best.power_w, best.simulation
+    low_w, count = 0.5 * high_w, 0
+    low = ride(low_w)
+    count += 1
+    while within(low) and low_w > 1.0:  # the target is slack even at half the power
+        high_w, high = low_w, low
+        low_w *= 0.5
+        low = ride(low_w)
+        count += 1
+    while high_w - low_w > tolerance_w:
+        middle_w = 0.5 * (low_w + high_w)
+        middle = ride(middle_w)
+        count += 1
+        if within(middle):
+            high_w, high = middle_w, middle
+        else:
+            low_w = middle_w
+    return _baseline(high_w, high, tolerance_w, "target_time", None, count), None
 
 
 def best_constant_power(

@@ -14,6 +14,7 @@ from pacinglab.blobs import BlobStore
 from pacinglab.errors import InputError
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.comparison import recorded_ride
+from pacinglab.text import clock_text
 from pacinglab.users.models import User
 
 LABELS = {
@@ -40,7 +41,7 @@ def strategies_of(
     """
     from pacinglab.analysis.strategies import summarise
     from pacinglab.analysis.traces import RideTrace
-    from pacinglab.solver.baselines import best_constant_power_of
+    from pacinglab.solver.baselines import constant_power_within
     from pacinglab.solver.result import PacingSolution
 
     solve = solves_service.get_done(
@@ -48,6 +49,11 @@ def strategies_of(
     )
     solution = PacingSolution.from_dict(solve.result, source=f"the result of solve {solve_id}")
     traces = {"optimal": RideTrace.from_solution(solution)}
+    labels = dict(LABELS)
+    if solution.constraint.get("target_time_s") is not None:
+        labels["optimal"] = f"Optimal within {clock_text(solution.constraint['target_time_s'])}"
+    elif solution.constraint.get("max_avg_power_w") is not None:
+        labels["optimal"] = f"Optimal at {solution.constraint['max_avg_power_w']:g} W or less"
     notes = []
     if ride_test_id is not None:
         traces["self-paced"] = recorded_ride(
@@ -65,8 +71,14 @@ def strategies_of(
         )
     else:
         try:
-            baseline = best_constant_power_of(request.problem)
+            baseline, note = constant_power_within(
+                request.problem,
+                max_avg_power_w=request.max_avg_power_w,
+                target_time_s=request.target_time_s,
+            )
             traces["constant-power"] = RideTrace.from_simulation(baseline.simulation)
+            labels["constant-power"] = constant_power_label(baseline)
+            notes += [] if note is None else [note]
         except InputError as error:
             notes.append(f"no best constant power: {error}")
     order = [name for name in LABELS if name in traces]
@@ -74,7 +86,7 @@ def strategies_of(
         "solve_id": solve.id,
         "strategies": [
             {
-                **summarise(traces[name], name=name, label=LABELS[name]).to_dict(),
+                **summarise(traces[name], name=name, label=labels[name]).to_dict(),
                 "distance_m": traces[name].distance_m.tolist(),
                 "power_w": _listed(traces[name].power_w),
                 "speed_mps": _listed(traces[name].speed_mps),
@@ -95,6 +107,16 @@ def strategies_of(
         ],
         "notes": notes,
     }
+
+
+def constant_power_label(baseline: Any) -> str:
+    """The constant-power column's name: the best constant power, or the one held to the
+    solve's bound (`pacinglab.solver.baselines.constant_power_within`)."""
+    if baseline.limited_by == "target_time":
+        return f"Constant power within the target ({baseline.power_w:.0f} W)"
+    if baseline.limited_by == "average_power_cap":
+        return f"Constant power at the cap ({baseline.power_w:.0f} W)"
+    return LABELS["constant-power"]
 
 
 def _listed(values: Any) -> list[float] | None:
