@@ -56,7 +56,10 @@ def test_bad_options_are_422_at_request_time(recorded_client) -> None:
         json={"athlete_id": athlete_id, "course_id": course_id, "options": {"u_nodes": 2.5}},
         headers=coach.headers,
     )
-    assert assert_problem(fraction, 422)["errors"][0]["loc"] == ["body", "options", "u_nodes"]
+    refused = assert_problem(fraction, 422)
+    assert refused["errors"][0]["loc"] == ["body", "options", "u_nodes"]
+    # in the words the core solver and the CLI use (pacinglab.ranges.check_nodes)
+    assert refused["errors"][0]["msg"] == "u_nodes = 2.5 is not a whole number of nodes"
     assert queue.jobs == []
     assert client.get(f"{API}/solves", headers=coach.headers).json()["total"] == 0
 

@@ -181,7 +181,8 @@ def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
 def _issue(error: dict[str, Any]) -> dict[str, Any]:
     return {
         "loc": [part if isinstance(part, int) else str(part) for part in error.get("loc", ())],
-        "msg": str(error.get("msg", "")),
+        # a validator's refusal in our own words, without pydantic's "Value error, " before it
+        "msg": str(error.get("msg", "")).removeprefix("Value error, "),
         "type": str(error.get("type", "")),
     }
 

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from datetime import datetime
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from pacinglab.db.job_rows import CancellableJobStatus
 from pacinglab.physics.parameters import DEFAULT_LATERAL_ACCEL_MPS2, TRAINER_RESISTANCE_N
-from pacinglab.ranges import RANGES, range_text
+from pacinglab.ranges import NODE_OPTIONS, RANGES, check_nodes, range_text
 from pacinglab.request_body import RequestBody
 from pacinglab.solver.uncertainty import (
     DEFAULT_CDA_SD_PCT,
@@ -67,6 +68,16 @@ class SolveOptions(RequestBody):
     v_nodes: int | None = _ranged("v_nodes", None, "speed nodes (overrides the preset)")
     w_nodes: int | None = _ranged("w_nodes", None, "W' balance nodes (overrides the preset)")
     u_nodes: int | None = _ranged("u_nodes", None, "power nodes (overrides the preset)")
+
+    @field_validator(*NODE_OPTIONS, mode="before")
+    @classmethod
+    def _whole_nodes(cls, value: Any, info: ValidationInfo) -> Any:
+        """A fraction of a node is refused in the words of every solve's rules
+        (`pacinglab.ranges.check_nodes`), not pydantic's own."""
+        if isinstance(value, float) and math.isfinite(value) and value != int(value):
+            check_nodes(str(info.field_name), value)
+        return value
+
     v0_mps: float | None = _ranged(
         "v0_mps", None, "speed at the start, m/s (null: 1 m/s, a rolling start; 0.1 standing)"
     )
