@@ -34,7 +34,7 @@ def test_every_option_is_refused_next_to_its_field_then_taken(coach_page, site: 
     assert "0–1 kg·m²" in refusal(page, "Wheel inertia (kg·m²)", "14", "wheel_inertia_kg_m2")
     assert "1–5000 m" in refusal(page, "Step length (m)", "0.5", "step_m")
     assert "2–2000" in refusal(page, "Speed nodes", "1", "v_nodes")
-    assert "valid integer" in refusal(page, "Power nodes", "40.5", "u_nodes")
+    assert "is not a whole number of nodes" in refusal(page, "Power nodes", "40.5", "u_nodes")
     assert "beyond the end of" in refusal(page, "Re-plan from (m)", "99000", "from_distance_m")
     # time ridden with no re-plan point is a slip, refused next to its own field
     assert "re-plan point" in refusal(page, "Time already ridden (s)", "600", "elapsed_s")
