@@ -171,28 +171,26 @@ def check_start_speed(v0_mps: object) -> float:
     return check_field("v0_mps", v0_mps, below_hint=STANDING_START_HINT)
 
 
+def _check_tank(name: str, value: object, awc_j: float, what: str) -> float:
+    """A W' balance `name` from 0 up to the athlete's AWC, refused naming `what` it is."""
+    if not is_number(value) or not 0.0 <= float(value) <= awc_j:  # type: ignore[arg-type]
+        shown = f"{value:g} J" if is_number(value) else repr(value)
+        raise FieldError(
+            f"{name} = {shown} is outside 0–{awc_j:g} J {what}; give the W' balance "
+            f"{'at the start' if name == 'w0_j' else 'to keep at the finish'} in joules",
+            loc=(name,),
+        )
+    return float(value)  # type: ignore[arg-type]
+
+
 def check_start_energy(w0_j: object, awc_j: float) -> float:
     """The W' balance at the start, 0 up to the athlete's AWC (a full tank)."""
-    if not is_number(w0_j) or not 0.0 <= float(w0_j) <= awc_j:  # type: ignore[arg-type]
-        value = f"{w0_j:g} J" if is_number(w0_j) else repr(w0_j)
-        raise FieldError(
-            f"w0_j = {value} is outside 0–{awc_j:g} J (0 up to the athlete's AWC, a full "
-            "tank); give the W' balance at the start in joules",
-            loc=("w0_j",),
-        )
-    return float(w0_j)  # type: ignore[arg-type]
+    return _check_tank("w0_j", w0_j, awc_j, "(0 up to the athlete's AWC, a full tank)")
 
 
 def check_reserve(reserve_j: object, awc_j: float) -> float:
     """The W' balance to keep at the finish, 0 up to the athlete's AWC."""
-    if not is_number(reserve_j) or not 0.0 <= float(reserve_j) <= awc_j:  # type: ignore[arg-type]
-        shown = f"{reserve_j:g} J" if is_number(reserve_j) else repr(reserve_j)
-        raise FieldError(
-            f"reserve_j = {shown} is outside 0–{awc_j:g} J (0 up to the athlete's AWC); "
-            "give the W' balance to keep at the finish in joules",
-            loc=("reserve_j",),
-        )
-    return float(reserve_j)  # type: ignore[arg-type]
+    return _check_tank("reserve_j", reserve_j, awc_j, "(0 up to the athlete's AWC)")
 
 
 def check_start_point(from_distance_m: object, start_m: float, end_m: float) -> float:

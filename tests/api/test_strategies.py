@@ -14,10 +14,8 @@ from .api_setup import SUBJECT_14, course_csv, make_person, ride_csv, wait_until
 API = "/api/v1"
 
 
-def test_a_solve_beside_the_best_constant_power_and_a_ride(
-    client, runtime: Runtime, tmp_path: Path
-) -> None:
-    headers = make_person(runtime, "coach@example.org").headers
+def _athlete_and_course(client, headers: dict) -> tuple[dict, dict]:
+    """Table II subject 14 and the 2 km hill, added by the coach of `headers`."""
     athlete = client.post(
         f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
     ).json()
@@ -27,6 +25,14 @@ def test_a_solve_beside_the_best_constant_power_and_a_ride(
         data={"name": "Hill 2 km"},
         headers=headers,
     ).json()
+    return athlete, course
+
+
+def test_a_solve_beside_the_best_constant_power_and_a_ride(
+    client, runtime: Runtime, tmp_path: Path
+) -> None:
+    headers = make_person(runtime, "coach@example.org").headers
+    athlete, course = _athlete_and_course(client, headers)
     solve = client.post(
         f"{API}/solves",
         json={"athlete_id": athlete["id"], "course_id": course["id"]},
@@ -141,15 +147,7 @@ def test_a_plan_held_to_a_target_is_set_beside_a_constant_power_held_to_it_too(
     finishes within it, not with the fastest constant power (which would "beat" it by minutes):
     both finish by the target, and the constant power does more work."""
     headers = make_person(runtime, "coach@example.org").headers
-    athlete = client.post(
-        f"{API}/athletes", json={"name": "Sub 14", "profile": SUBJECT_14}, headers=headers
-    ).json()
-    course = client.post(
-        f"{API}/courses",
-        files={"file": ("hill.csv", course_csv(), "text/csv")},
-        data={"name": "Hill 2 km"},
-        headers=headers,
-    ).json()
+    athlete, course = _athlete_and_course(client, headers)
     ids = {"athlete_id": athlete["id"], "course_id": course["id"]}
     fastest = client.post(f"{API}/solves", json=ids, headers=headers)
     fastest = wait_until(client, fastest.headers["location"], headers)

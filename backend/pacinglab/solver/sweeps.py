@@ -291,6 +291,17 @@ def _solve_rk4(problem: _Problem, bands, work_weight_s_per_j: float) -> np.ndarr
         power_grid,
         float(power_grid[1] - power_grid[0]),
         grid.refine_iterations,
+        *_course_and_rider(problem, work_weight_s_per_j),
+    )
+    return cost
+
+
+def _course_and_rider(problem: _Problem, work_weight_s_per_j: float) -> tuple:
+    """The arguments both RK4 sweeps (`backward_rk4`, `forward_rk4`) take after their grid:
+    the steps and their forces, the course pieces, the rider's and the athlete's numbers and
+    the numerics at the multiplier μ."""
+    prepared, grid = problem.prepared, problem.grid
+    return (
         np.diff(prepared.edges_m),
         prepared.step_resistance_n,
         prepared.step_drag_kg_m,
@@ -302,7 +313,6 @@ def _solve_rk4(problem: _Problem, bands, work_weight_s_per_j: float) -> np.ndarr
             grid.max_substep_m, STALL_SPEED_MPS, float(work_weight_s_per_j), prepared.spin_out_mps
         ),
     )
-    return cost
 
 
 class ForwardPath(NamedTuple):
@@ -340,16 +350,7 @@ def _forward(
         powers,
         float(powers[1] - powers[0]),
         refine,
-        np.diff(prepared.edges_m),
-        prepared.step_resistance_n,
-        prepared.step_drag_kg_m,
-        prepared.step_headwind_mps,
-        _pieces(prepared),
-        problem.bike,
-        problem.athlete,
-        Numerics(
-            grid.max_substep_m, STALL_SPEED_MPS, float(work_weight_s_per_j), prepared.spin_out_mps
-        ),
+        *_course_and_rider(problem, work_weight_s_per_j),
         power,
         speed,
         w,
