@@ -19,18 +19,18 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
 
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.io.courses import read_course
 from pacinglab.solver.request import SolveRequest
+from pacinglab.solver.sensitivity import resolution_s
 from pacinglab.solver.solve import solve_problem
-from pacinglab.solver.whatif import resolution_s
 
 COURSE = (Path(__file__).resolve().parents[2] / "shared/data/courses"
           / "tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin.geojson")  # fmt: skip
 ATHLETE = {"name": "Sub 14", "cp_w": 242.0, "awc_j": 7841.0, "alpha_per_s": 0.0441,
            "recovery_a": 0.0772, "recovery_b_w": 222.5, "cp_se_w": 2.0, "awc_se_j": 300.0,
            "alpha_se_per_s": 0.002, "recovery_a_se": 0.004, "recovery_b_se_w": 3.0}  # fmt: skip
-STEP = 0.02  # the what-if table's default steps (`pacinglab.solver.whatif.DEFAULT_CHANGES`)
+STEP = 0.02  # the what-if table's default steps (`pacinglab.solver.sensitivity.DEFAULT_CHANGES`)
 RIDER_KEYS = ("cda_m2", "total_mass_kg", "crr")
 CHECKED = ("cp_w", "awc_j", "recovery_a", "recovery_b_w", *RIDER_KEYS)
 

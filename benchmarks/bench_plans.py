@@ -117,7 +117,7 @@ def plan_cases():
     if not TOUR_FOLDER.is_dir():
         print(f"({TOUR_FOLDER} is absent: the Tour de France courses are left out)")
         return
-    from pacinglab.athlete import AthleteProfile
+    from pacinglab.athlete_profile import AthleteProfile
     from pacinglab.io.courses import read_course
     from pacinglab.seed import SUBJECT_14_PROFILE
     from pacinglab.solver.request import SolveRequest

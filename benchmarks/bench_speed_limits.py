@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.io.courses import read_course
 from pacinglab.physics.course import WGS84, Course, course_from_track
 from pacinglab.solver.request import SolveRequest

@@ -13,9 +13,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "backend"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_solver import hilly_course
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.whatif import what_if
+from pacinglab.solver.sensitivity import what_if
 
 from timing import best_of
 

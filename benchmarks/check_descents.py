@@ -19,7 +19,7 @@ import numpy as np
 
 from pacinglab.analysis.corners import sharpest_corners
 from pacinglab.analysis.replay import replay_ride
-from pacinglab.athlete import parse_athlete, physiology_of, rider_of
+from pacinglab.athlete_profile import parse_athlete, physiology_of, rider_of
 from pacinglab.io import read_activity
 from pacinglab.io.courses import read_course
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2, speed_limits

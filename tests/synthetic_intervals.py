@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pacinglab.plans.protocols import RECOVERY_POWERS, recovery_power_w
+from pacinglab.plans.lab_workouts import RECOVERY_POWERS, recovery_power_w
 
 RAMP_UP_FRACTIONS = (0.35, 0.75)
 """Fraction of the maximal excess power held in the first seconds of the all-out (flywheel)."""
@@ -161,7 +161,7 @@ def fig4_interval_tests(
 ) -> list[Fig4Test]:
     """The nine interval tests of Fig. 4 for one rider, simulated by `synthetic_interval_test`.
 
-    The recovery powers come from `pacinglab.plans.protocols.recovery_power_w`, the one
+    The recovery powers come from `pacinglab.plans.lab_workouts.recovery_power_w`, the one
     implementation the workouts use. The rider holds the trainer's targets exactly
     (`noise_w` = 0) and falls short of the all-out's maximum by 2 % of the excess (the default);
     the meter adds N(0, sigma) to every second with sigma drawn per test from `FIG4_NOISE_W`,

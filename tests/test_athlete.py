@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from pacinglab.athlete import (
+from pacinglab.athlete_profile import (
     AthleteProfile,
     load_athlete,
     parse_athlete,

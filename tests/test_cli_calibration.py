@@ -68,7 +68,7 @@ def test_fit_3mt_writes_the_athlete_file(tmp_path, cli):
     fitted = json.loads(out)
     for key in ("cp_se_w", "awc_se_j", "alpha_se_per_s"):
         assert written[key] == pytest.approx(fitted[key]) and written[key] > 0.0
-    from pacinglab.athlete import update_athlete
+    from pacinglab.athlete_profile import update_athlete
 
     update_athlete(athlete, cp_w=250.0)
     written = json.loads(athlete.read_text())

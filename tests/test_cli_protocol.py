@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from pacinglab.athlete import load_athlete
+from pacinglab.athlete_profile import load_athlete
 
 from conftest import TABLE_II
 
@@ -123,7 +123,7 @@ def test_an_unknown_protocol_or_format_is_a_usage_error(cli, athlete_with_get, t
 
 def test_the_cli_names_the_protocols_and_formats_of_the_core():
     from pacinglab.cli import protocol as cli_protocol
-    from pacinglab.plans import protocols
+    from pacinglab.plans import lab_workouts as protocols
 
     assert cli_protocol.PROTOCOL_NAMES == protocols.PROTOCOL_NAMES
     assert cli_protocol.PROTOCOL_FORMATS == protocols.PROTOCOL_FORMATS

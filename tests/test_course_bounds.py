@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pacinglab.athlete import AthleteProfile
+from pacinglab.athlete_profile import AthleteProfile
 from pacinglab.errors import InputError
 from pacinglab.io.courses import read_course, read_course_bytes
 from pacinglab.physics.course import (

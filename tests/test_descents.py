@@ -12,7 +12,7 @@ import pytest
 
 from pacinglab.analysis.corners import sharpest_corners
 from pacinglab.analysis.replay import replay_ride
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.errors import FieldError
 from pacinglab.io import read_activity
 from pacinglab.io.courses import read_course

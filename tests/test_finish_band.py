@@ -3,7 +3,8 @@ read from the solve's own cost-to-go, checked against what-if re-solves of the c
 
 The re-solves are the reference: (T(θ + h) − T(θ − h)) / 2h over ±5 % of each parameter, which
 the band's slope must meet within 20 % of itself plus the solve's resolution spread over the
-step (resolution / 2h: the DP's finish is that sure, `pacinglab.solver.whatif.resolution_s`)."""
+step (resolution / 2h: the DP's finish is that sure,
+`pacinglab.solver.sensitivity.resolution_s`)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ import math
 
 import pytest
 
-from pacinglab.athlete import AthleteProfile
+from pacinglab.athlete_profile import AthleteProfile
+from pacinglab.solver.sensitivity import resolution_s
 from pacinglab.solver.solve import solve
 from pacinglab.solver.uncertainty import (
     PARAMETERS,
@@ -20,7 +22,6 @@ from pacinglab.solver.uncertainty import (
     band_of,
     uncertainties_of,
 )
-from pacinglab.solver.whatif import resolution_s
 
 from course_rides import SUB_14
 from plan_courses import PLAN_RIDER, plan_course

@@ -142,7 +142,7 @@ def test_kilometres_follow_the_per_km_table_and_steps_share_a_cut() -> None:
 
 
 def test_the_option_is_true_or_false(hilly) -> None:
-    from pacinglab.athlete import parse_athlete
+    from pacinglab.athlete_profile import parse_athlete
 
     course, _ = hilly
     athlete = parse_athlete({**TABLE_II[14], "mass_kg": 70.0})

@@ -122,7 +122,7 @@ def test_checking_a_solve_request_never_loads_numba():
     code = """
 import sys
 import numpy as np
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
 from pacinglab.solver.request import SolveRequest

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from garmin_fit_sdk import Decoder, Stream
 
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.plans import segment_solution
 from pacinglab.plans.files import plan_file
 from pacinglab.solver.request import SolveRequest

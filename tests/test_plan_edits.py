@@ -154,7 +154,7 @@ def test_the_monaco_nice_plan_edited_keeps_its_bends(shared_data) -> None:
     """On the technical descent to Nice, the default plan written back as an edit keeps its
     freewheel stretches and rides to the automatic plan's time; the same edit without them
     pedals through the bends, where the caps brake it, and empties W' (refused, naming the km)."""
-    from pacinglab.athlete import AthleteProfile
+    from pacinglab.athlete_profile import AthleteProfile
     from pacinglab.io.courses import read_course
     from pacinglab.seed import SUBJECT_14_PROFILE
     from pacinglab.solver.request import SolveRequest

@@ -10,7 +10,7 @@ import pytest
 from garmin_fit_sdk import Decoder, Stream
 
 from pacinglab.errors import FieldError, InputError
-from pacinglab.plans.protocols import (
+from pacinglab.plans.lab_workouts import (
     cp4_w,
     interval_refill,
     interval_test,

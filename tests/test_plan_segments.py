@@ -320,7 +320,7 @@ TOUR_COURSES = (
 def test_tour_de_france_plans_are_rider_sized_and_cost_little(shared_data, stem):
     # The default preset's solve of each stage (seconds) with its corner caps; the default
     # plan within 0.5 % and 10 segments within 1.0 %, both ridden as written.
-    from pacinglab.athlete import AthleteProfile
+    from pacinglab.athlete_profile import AthleteProfile
     from pacinglab.io.courses import read_course
     from pacinglab.seed import SUBJECT_14_PROFILE
     from pacinglab.solver.request import SolveRequest
@@ -356,7 +356,7 @@ def test_the_monaco_nice_plan_is_rideable_by_pacinglab_simulate(shared_data, cli
     # default corner grip): never over CP + alpha·w, W' ≥ 0, and the plan's finish to 1e-6.
     import json
 
-    from pacinglab.athlete import AthleteProfile
+    from pacinglab.athlete_profile import AthleteProfile
     from pacinglab.io.courses import read_course
     from pacinglab.seed import SUBJECT_14_PROFILE
     from pacinglab.solver.request import SolveRequest
@@ -393,7 +393,7 @@ def test_the_monaco_nice_segments_csv_rides_as_the_plan_was_measured(shared_data
     import io
     import json
 
-    from pacinglab.athlete import AthleteProfile
+    from pacinglab.athlete_profile import AthleteProfile
     from pacinglab.io.courses import read_course
     from pacinglab.seed import SUBJECT_14_PROFILE
     from pacinglab.solver.request import SolveRequest

@@ -1062,7 +1062,7 @@ def test_standard_errors_are_those_of_ordinary_least_squares():
     assert fit.recovery_a_se == pytest.approx(line.stderr, rel=1e-9)
     assert fit.recovery_b_se_w == pytest.approx(line.intercept_stderr, rel=1e-9)
     assert fit.recovery_a_se > 0 and fit.recovery_b_se_w > 0
-    from pacinglab.athlete import STANDARD_ERRORS  # the profile's keys for them
+    from pacinglab.athlete_profile import STANDARD_ERRORS  # the profile's keys for them
 
     document = fit.to_dict()
     profile_keys = (STANDARD_ERRORS["recovery_a"], STANDARD_ERRORS["recovery_b_w"])

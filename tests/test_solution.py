@@ -116,7 +116,10 @@ def test_a_stored_solution_reads_back_as_it_was_written():
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ({"format": "pacinglab.athlete"}, "format 'pacinglab.athlete' version 1; expected"),
+        (
+            {"format": "pacinglab.athlete"},
+            "format 'pacinglab.athlete' version 1; expected",
+        ),
         ({"version": 2}, "format 'pacinglab.solution' version 2; expected"),
         ({"time_s": None}, "the solution lacks time_s"),
     ],

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import pacinglab
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import air_density_kg_m3

@@ -296,7 +296,7 @@ def test_impossible_options_are_refused(options: dict, words: str) -> None:
 def test_the_core_and_a_request_refuse_in_the_same_words(options: dict, words: str) -> None:
     """One rule, one message (`pacinglab.ranges`): the solver called directly and a request of
     the CLI or the API refuse the same option with the same sentence."""
-    from pacinglab.athlete import parse_athlete
+    from pacinglab.athlete_profile import parse_athlete
     from pacinglab.solver.request import SolveRequest
 
     course = generated_course("flat")

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import Physiology, Rider

@@ -17,7 +17,7 @@ import json
 import numpy as np
 import pytest
 
-from pacinglab.athlete import load_athlete, physiology_of, rider_of
+from pacinglab.athlete_profile import load_athlete, physiology_of, rider_of
 from pacinglab.errors import InputError
 from pacinglab.io.courses import read_course
 from pacinglab.io.plans import parse_power_plan

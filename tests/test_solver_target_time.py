@@ -11,7 +11,7 @@ import re
 import numpy as np
 import pytest
 
-from pacinglab.athlete import AthleteProfile, physiology_of, rider_of
+from pacinglab.athlete_profile import AthleteProfile, physiology_of, rider_of
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import STILL_AIR

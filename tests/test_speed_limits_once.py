@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import pacinglab.solver.solve as solver
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.io.courses import read_course
 from pacinglab.physics.course import Course
 from pacinglab.physics.descents import SPIN_OUT_TAPER_MPS, SpeedLimits

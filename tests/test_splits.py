@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pacinglab.athlete import load_athlete, rider_of
+from pacinglab.athlete_profile import load_athlete, rider_of
 from pacinglab.physics.dynamics import steady_speed_mps
 from pacinglab.physics.splits import at_whole_km, km_marks_m
 from pacinglab.text import clock_text

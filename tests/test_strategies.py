@@ -1,11 +1,11 @@
-"""Average and normalised power of a ride (`pacinglab.analysis.strategies`)."""
+"""Average and normalised power of a ride (`pacinglab.analysis.ride_summary`)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from pacinglab.analysis.strategies import average_power_w, normalised_power_w, summarise
+from pacinglab.analysis.ride_summary import average_power_w, normalised_power_w, summarise
 from pacinglab.analysis.traces import RideTrace
 
 

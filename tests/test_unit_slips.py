@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from pacinglab.athlete import AthleteProfile, parse_athlete
+from pacinglab.athlete_profile import AthleteProfile, parse_athlete
 from pacinglab.errors import InputError
 from pacinglab.ranges import check_range, range_message
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from pacinglab.errors import InputError, UploadTooLarge
-from pacinglab.uploads import MAX_FILENAME_CHARS, check_upload_size, clean_filename
+from pacinglab.upload_checks import MAX_FILENAME_CHARS, check_upload_size, clean_filename
 
 
 @pytest.mark.parametrize(

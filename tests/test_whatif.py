@@ -9,14 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
 from pacinglab.physics.dynamics import section_forces
 from pacinglab.physics.parameters import Conditions, Rider
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.solve import solve
-from pacinglab.solver.whatif import (
+from pacinglab.solver.sensitivity import (
     DEFAULT_CHANGES,
     WHAT_IF_KEYS,
     WhatIfRow,
@@ -26,6 +25,7 @@ from pacinglab.solver.whatif import (
     resolution_s,
     what_if,
 )
+from pacinglab.solver.solve import solve
 
 from conftest import TABLE_II
 

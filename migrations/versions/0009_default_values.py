@@ -48,7 +48,7 @@ DEFAULTS = {
     "drivetrain_efficiency": 1.0,
     "air_density_kg_m3": 1.225,
 }
-"""The defaults of `pacinglab.athlete.AthleteProfile` when this revision was written."""
+"""The defaults of `pacinglab.athlete_profile.AthleteProfile` when this revision was written."""
 
 
 def upgrade() -> None:

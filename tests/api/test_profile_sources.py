@@ -37,7 +37,7 @@ def test_values_never_given_are_defaults_and_typed_ones_by_hand(client, runtime:
     given = {key: ("manual", value, None) for key, value in SUBJECT_14.items()}
     assert {key: latest[key] for key in given} == given
     assert latest["bike_mass_kg"] == ("manual", 7.2, None)
-    # AthleteProfile's defaults (backend/pacinglab/athlete.py): rider 70 kg, CdA 0.32 m²,
+    # AthleteProfile's defaults (backend/pacinglab/athlete_profile.py): rider 70 kg, CdA 0.32 m²,
     # Crr 0.004, drivetrain efficiency 1.0 and air density 1.225 kg/m³; P_GET has none
     assert {key: latest[key] for key in DEFAULTS} == {
         key: ("default", value, None) for key, value in DEFAULTS.items()

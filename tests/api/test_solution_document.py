@@ -15,7 +15,7 @@ from typing import Any
 import jsonschema_rs
 from pydantic import BaseModel
 
-from pacinglab.athlete import AthleteProfile
+from pacinglab.athlete_profile import AthleteProfile
 from pacinglab.solves.models import Solve
 from pacinglab.solves.result_schema import SolutionDocument, SolvedAthlete
 from test_one_problem import write_hairpin

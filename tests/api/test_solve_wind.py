@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
 from pacinglab.physics.wind import feels_like_of_plan

@@ -10,7 +10,7 @@ from datetime import timedelta
 import pytest
 from sqlalchemy import update
 
-from pacinglab.athlete import parse_athlete
+from pacinglab.athlete_profile import parse_athlete
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
 from pacinglab.db.base import utc_now
@@ -19,7 +19,7 @@ from pacinglab.jobs.queue import RecordingJobQueue
 from pacinglab.jobs.reaper import reap
 from pacinglab.settings import Settings
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.whatif import DEFAULT_CHANGES, WHAT_IF_KEYS, what_if
+from pacinglab.solver.sensitivity import DEFAULT_CHANGES, WHAT_IF_KEYS, what_if
 from pacinglab.whatifs import service as whatifs_service
 from pacinglab.whatifs.models import WhatIfRun
 

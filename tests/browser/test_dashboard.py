@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DASHBOARD_PATHS
-from pacinglab.athlete import parse_athlete, physiology_of, rider_of
+from pacinglab.athlete_profile import parse_athlete, physiology_of, rider_of
 from pacinglab.io.courses import read_course
 from pacinglab.physics.simulate import PowerPlan, simulate
 from pacinglab.seed import SUBJECT_14_PROFILE, demo_course_csv
@@ -119,7 +119,7 @@ def test_adding_an_athlete_shows_each_refusal_next_to_its_field(coach_page, site
     cp_row = profile.locator("tr", has_text="Critical power (CP)")
     assert "300 W" in cp_row.inner_text()
     assert "15,000 J" in profile.locator("tr", has_text="AWC").inner_text()
-    # 70 kg is the profile's default mass (backend/pacinglab/athlete.py).
+    # 70 kg is the profile's default mass (backend/pacinglab/athlete_profile.py).
     assert "70.0 kg" in profile.locator("tr", has_text="Rider mass").inner_text()
 
 
@@ -136,7 +136,7 @@ def test_the_athlete_page_shows_the_profile_and_saves_an_edit(coach_page, site: 
     assert "0.0441 1/s" in profile.locator("tr", has_text="alpha").first.inner_text()
     assert "entered by hand" in profile.locator("tr", has_text="Critical power (CP)").inner_text()
     # The seed gives no bike mass, CdA or Crr: each shows the profile's default
-    # (backend/pacinglab/athlete.py: 8 kg, 0.32 m², 0.004) and says it is the default.
+    # (backend/pacinglab/athlete_profile.py: 8 kg, 0.32 m², 0.004) and says it is the default.
     for label, shown in (("Bike mass", "8.0 kg"), ("CdA", "0.320 m²"), ("Crr", "0.0040")):
         row = profile.locator("tr", has_text=label).inner_text()
         assert shown in row and "default" in row and "by hand" not in row, row

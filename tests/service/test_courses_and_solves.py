@@ -13,13 +13,12 @@ from pacinglab.athletes import service as athletes_service
 from pacinglab.blobs import Blob
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
-from pacinglab.errors import InputError
+from pacinglab.errors import Forbidden, InputError, NotFound
 from pacinglab.io.courses import read_course_bytes
 from pacinglab.jobs import runner
 from pacinglab.jobs.runner import run_job
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.seed import DEMO_ATHLETE_NAME, SUBJECT_14_PROFILE, demo_course_csv, seed_demo
-from pacinglab.services_errors import Forbidden, NotFound
 from pacinglab.solver import solve as solver_solve
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution

@@ -20,11 +20,11 @@ from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.models import AthleteInvitation
 from pacinglab.db import job_rows
 from pacinglab.db.base import utc_now
+from pacinglab.errors import QueueFull
 from pacinglab.jobs.fair import Waiting, turn_order
 from pacinglab.jobs.reaper import Reaper, Removed, reap, remove_expired
 from pacinglab.jobs.runner import JOB_CLAIMERS, run_job, run_next_job
 from pacinglab.jobs.runtime import Runtime, recover_interrupted
-from pacinglab.services_errors import QueueFull
 from pacinglab.settings import Settings
 from pacinglab.solver.request import SOLVER_VERSION
 from pacinglab.solves import service as solves_service

@@ -13,12 +13,11 @@ from sqlalchemy.orm import Session
 from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.blobs import Blob
-from pacinglab.errors import InputError
+from pacinglab.errors import Conflict, Forbidden, InputError, NotFound
 from pacinglab.jobs.runner import run_job
 from pacinglab.jobs.runtime import Runtime, recover_interrupted
 from pacinglab.labtests import service as labtests_service
 from pacinglab.labtests.models import LabTest
-from pacinglab.services_errors import Conflict, Forbidden, NotFound
 from pacinglab.users.models import User
 from service.service_setup import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
 

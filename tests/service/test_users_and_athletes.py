@@ -9,8 +9,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from pacinglab.athletes import service as athletes_service
-from pacinglab.errors import InputError
-from pacinglab.services_errors import AuthenticationFailed, Conflict, Forbidden, NotFound
+from pacinglab.errors import AuthenticationFailed, Conflict, Forbidden, InputError, NotFound
 from pacinglab.users import service as users_service
 from pacinglab.users.models import ApiToken, User
 from service.service_setup import PASSWORD, SUBJECT_14, link_athlete_user

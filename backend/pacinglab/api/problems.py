@@ -56,17 +56,19 @@ from pacinglab.api.body_errors import (
     wrong_content_type_detail,
 )
 from pacinglab.api.head import requested_method
-from pacinglab.errors import FieldError, InputError, UploadTooLarge
-from pacinglab.request_body import UNKNOWN_KEY
-from pacinglab.services_errors import (
+from pacinglab.errors import (
     AuthenticationFailed,
     Conflict,
+    FieldError,
     Forbidden,
+    InputError,
     NotFound,
     PreconditionFailed,
     PreconditionRequired,
     QueueFull,
+    UploadTooLarge,
 )
+from pacinglab.request_body import UNKNOWN_KEY
 
 logger = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.api.params import RowId
 from pacinglab.request_body import RequestBody
-from pacinglab.solver.whatif import DEFAULT_CHANGES, WHAT_IF_KEYS
+from pacinglab.solver.sensitivity import DEFAULT_CHANGES, WHAT_IF_KEYS
 from pacinglab.solves.schemas import SolveOptions, SolveSummary
 from pacinglab.solves.service import MAX_BATCH_SOLVES
 

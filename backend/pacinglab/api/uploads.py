@@ -22,7 +22,7 @@ from fastapi import UploadFile
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from pacinglab.api.problems import ProblemError, problem_response
-from pacinglab.uploads import UPLOAD_FIELD, check_upload_size, too_large_message
+from pacinglab.upload_checks import UPLOAD_FIELD, check_upload_size, too_large_message
 
 MULTIPART_OVERHEAD_BYTES = 64 * 1024
 UPLOAD_SLUG = "upload-too-large"

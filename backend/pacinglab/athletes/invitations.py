@@ -19,7 +19,7 @@ from sqlalchemy.orm import Session
 from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.models import AthleteInvitation
 from pacinglab.db.base import as_utc, utc_now
-from pacinglab.services_errors import Conflict, NotFound
+from pacinglab.errors import Conflict, NotFound
 from pacinglab.users import service as users_service
 from pacinglab.users.models import User
 

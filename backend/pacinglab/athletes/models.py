@@ -27,7 +27,8 @@ emptied to go back to the default)."""
 class Athlete(Base):
     """An athlete, owned by a coach and optionally linked to the athlete's own account.
 
-    `profile` is the validated athlete file (`pacinglab.athlete.AthleteProfile.model_dump()`).
+    `profile` is the validated athlete file
+    (`pacinglab.athlete_profile.AthleteProfile.model_dump()`).
     """
 
     __tablename__ = "athletes"

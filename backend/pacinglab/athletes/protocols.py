@@ -1,4 +1,4 @@
-"""An athlete's calibration tests as trainer workouts (`pacinglab.plans.protocols`), for the
+"""An athlete's calibration tests as trainer workouts (`pacinglab.plans.lab_workouts`), for the
 athletes a user may see."""
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def protocol_download(
     athlete's profile is not part of the request; 80w needs no P_GET), for an unknown
     protocol at the path's `name`, for another input the protocol cannot take at its query
     parameter, and for ERG or MRC of a protocol with an all-out step at `format`."""
-    from pacinglab.plans.protocols import PROTOCOL_MEDIA, protocol_file, protocol_for
+    from pacinglab.plans.lab_workouts import PROTOCOL_MEDIA, protocol_file, protocol_for
 
     athlete = athletes_service.get(db_session=db_session, user=user, athlete_id=athlete_id)
     profile = athletes_service.profile_of(athlete)

@@ -13,7 +13,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from pacinglab.athlete import ATHLETE_NUMBERS, AthleteProfile
+from pacinglab.athlete_profile import ATHLETE_NUMBERS, AthleteProfile
 from pacinglab.ranges import RANGES, range_text
 from pacinglab.request_body import RequestBody
 
@@ -36,7 +36,7 @@ PROFILE_KEYS: dict[str, str] = {
     "recovery_a_se": "The standard error of the fitted recovery a",
     "recovery_b_se_w": "The standard error of the fitted recovery b",
 }
-"""What each number of the athlete file is (`pacinglab.athlete`); its range and unit are in
+"""What each number of the athlete file is (`pacinglab.athlete_profile`); its range and unit are in
 `pacinglab.ranges.RANGES`."""
 
 PROFILE_RULES: dict[str, str] = {

@@ -13,11 +13,10 @@ from typing import Any
 from sqlalchemy import Select, false, select
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import MODEL_NUMBERS, AthleteProfile, merged_profile, parse_athlete
+from pacinglab.athlete_profile import MODEL_NUMBERS, AthleteProfile, merged_profile, parse_athlete
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
-from pacinglab.errors import FieldError, InputError
-from pacinglab.services_errors import Forbidden, NotFound
+from pacinglab.errors import FieldError, Forbidden, InputError, NotFound
 from pacinglab.text import clean_name
 from pacinglab.users.models import User
 

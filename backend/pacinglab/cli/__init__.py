@@ -32,9 +32,8 @@ from pacinglab.cli import (
 )
 from pacinglab.cli.output import EXIT_INPUT, EXIT_INTERNAL, EXIT_OK
 from pacinglab.cli.parser import Parser
-from pacinglab.errors import InputError
+from pacinglab.errors import InputError, ServiceError
 from pacinglab.logs import configure_logging
-from pacinglab.services_errors import ServiceError
 
 COMMAND_GROUPS = (
     calibrate,

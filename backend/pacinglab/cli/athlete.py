@@ -12,7 +12,7 @@ from pacinglab.errors import InputError
 
 
 def _cmd_athlete_init(args: argparse.Namespace) -> int:
-    from pacinglab.athlete import ATHLETE_NUMBERS, parse_athlete, save_athlete
+    from pacinglab.athlete_profile import ATHLETE_NUMBERS, parse_athlete, save_athlete
 
     path = Path(args.output)
     if path.exists() and not args.force:
@@ -30,7 +30,7 @@ def _cmd_athlete_init(args: argparse.Namespace) -> int:
 
 
 def _cmd_athlete_check(args: argparse.Namespace) -> int:
-    from pacinglab.athlete import load_athlete
+    from pacinglab.athlete_profile import load_athlete
 
     profile = load_athlete(args.file)
     if args.json:
@@ -60,7 +60,7 @@ def register(commands: Any) -> None:
     init.add_argument(
         "--json", action="store_true", help="print the file written and the athlete as JSON"
     )
-    from pacinglab.athlete import ATHLETE_NUMBERS
+    from pacinglab.athlete_profile import ATHLETE_NUMBERS
     from pacinglab.ranges import range_text
 
     for key in ATHLETE_NUMBERS:

@@ -80,7 +80,7 @@ def _cmd_fit_3mt(args: argparse.Namespace) -> int:
     document = fit.to_dict()
     document["file_repairs"] = list(repairs)
     if args.update_athlete:
-        from pacinglab.athlete import update_athlete
+        from pacinglab.athlete_profile import update_athlete
 
         update_athlete(
             args.update_athlete, cp_w=fit.cp_w, awc_j=fit.awc_j, alpha_per_s=fit.alpha_per_s,
@@ -102,7 +102,7 @@ def _cmd_fit_3mt(args: argparse.Namespace) -> int:
 
 def _athlete_cp_awc(args: argparse.Namespace) -> tuple[float, float, float | None]:
     """CP, AWC and alpha from the flags, falling back on --athlete."""
-    from pacinglab.athlete import load_athlete
+    from pacinglab.athlete_profile import load_athlete
     from pacinglab.ranges import check_range
 
     cp_w, awc_j, alpha = args.cp_w, args.awc_j, args.alpha_per_s
@@ -140,7 +140,7 @@ def _cmd_fit_recovery(args: argparse.Namespace) -> int:
     fit = fit_recovery_model(analyses)
     determined = fit.recovery_a is not None
     if determined and args.update_athlete:
-        from pacinglab.athlete import update_athlete
+        from pacinglab.athlete_profile import update_athlete
 
         update_athlete(
             args.update_athlete,
@@ -188,7 +188,7 @@ def _cmd_fit_curve(args: argparse.Namespace) -> int:
 
 
 def _cmd_wbal(args: argparse.Namespace) -> int:
-    from pacinglab.athlete import load_athlete
+    from pacinglab.athlete_profile import load_athlete
     from pacinglab.physiology.wbal import WBAL_MODELS, w_prime_balance
 
     athlete = load_athlete(args.athlete)

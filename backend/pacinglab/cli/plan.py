@@ -55,7 +55,7 @@ def _problem_or_physiology(args: argparse.Namespace, solution: Any) -> Any:
     and options, or --athlete with the recorded options, on the course given: the corner caps,
     the day and the start the solve kept); without it, only the athlete's physiology (the
     plan's times are then the solution's)."""
-    from pacinglab.athlete import load_athlete, parse_athlete, physiology_of
+    from pacinglab.athlete_profile import load_athlete, parse_athlete, physiology_of
     from pacinglab.io.courses import read_course
     from pacinglab.solver.request import SolveRequest
 
@@ -183,7 +183,7 @@ def _file_name(args: argparse.Namespace, solution: Any) -> str:
     """The name of the file written into the folder `-o` names: `<athlete>_<course>_<kind>`,
     ASCII slugs of the athlete's name (the athlete file's, else the one the result records)
     and the course's, as the web service names downloads (`pacinglab.plans.names`)."""
-    from pacinglab.athlete import load_athlete
+    from pacinglab.athlete_profile import load_athlete
     from pacinglab.plans.files import file_format
     from pacinglab.plans.names import download_names
 

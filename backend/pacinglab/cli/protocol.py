@@ -13,12 +13,12 @@ PROTOCOL_NAMES = ("3mt", "interval", "ramp")
 PROTOCOL_FORMATS = ("fit", "zwo", "erg", "mrc")
 RECOVERY_POWERS = ("80w", "0.9get", "midway")
 RECOVERY_MINUTES = (2, 6, 15)
-"""The names of `pacinglab.plans.protocols`, here so that `--help` imports no NumPy."""
+"""The names of `pacinglab.plans.lab_workouts`, here so that `--help` imports no NumPy."""
 
 
 def _cmd_protocol(args: argparse.Namespace) -> int:
-    from pacinglab.athlete import load_athlete
-    from pacinglab.plans.protocols import protocol_file, protocol_for
+    from pacinglab.athlete_profile import load_athlete
+    from pacinglab.plans.lab_workouts import protocol_file, protocol_for
 
     athlete = load_athlete(args.athlete)
     protocol = protocol_for(

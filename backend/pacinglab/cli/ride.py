@@ -18,7 +18,7 @@ def ride_request(args: argparse.Namespace, course: Any) -> Any:
     options of `pacinglab.solver.request.SolveRequest`, the same names as the API's. A flag
     left out is None (or absent), so the request takes its default and knows it was not given
     (`SolveRequest.ineffective_option_notes`)."""
-    from pacinglab.athlete import load_athlete
+    from pacinglab.athlete_profile import load_athlete
     from pacinglab.solver.request import OPTION_NAMES, SolveRequest
 
     options = {name: getattr(args, name) for name in OPTION_NAMES if hasattr(args, name)}

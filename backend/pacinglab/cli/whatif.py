@@ -14,7 +14,7 @@ from pacinglab.text import clock_text
 
 def _cmd_whatif(args: argparse.Namespace) -> int:
     from pacinglab.io.courses import read_course
-    from pacinglab.solver.whatif import DEFAULT_CHANGES, base_values, parse_change, what_if
+    from pacinglab.solver.sensitivity import DEFAULT_CHANGES, base_values, parse_change, what_if
 
     if args.stray:
         raise InputError(_stray_message(args.stray, args.vary or []))

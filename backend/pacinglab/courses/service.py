@@ -20,14 +20,13 @@ from pacinglab.blobs import BlobStore
 from pacinglab.courses.models import Course
 from pacinglab.db.base import RenderedJson, json_safe
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
-from pacinglab.errors import FieldError
+from pacinglab.errors import Conflict, FieldError, Forbidden, NotFound
 from pacinglab.physics.course import Course as RoadCourse
 from pacinglab.physics.course import course_summary
 from pacinglab.physics.elevation import DEFAULT_SMOOTHING_M, check_smoothing
-from pacinglab.services_errors import Conflict, Forbidden, NotFound
 from pacinglab.solves.models import Solve
 from pacinglab.text import clean_name, count_text
-from pacinglab.uploads import check_upload_size, clean_filename, refusing_the_file
+from pacinglab.upload_checks import check_upload_size, clean_filename, refusing_the_file
 from pacinglab.users.models import User
 
 _ARRAY_FIELDS = (

@@ -45,7 +45,7 @@ from sqlalchemy import (
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from pacinglab.db.base import UtcDateTime, utc_now
-from pacinglab.services_errors import NotFound, QueueFull
+from pacinglab.errors import NotFound, QueueFull
 
 JobStatus = Literal["queued", "running", "done", "failed"]
 JOB_STATUSES: tuple[str, ...] = get_args(JobStatus)

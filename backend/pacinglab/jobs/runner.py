@@ -39,11 +39,10 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from pacinglab.blobs import BlobStore
 from pacinglab.db import job_rows
-from pacinglab.errors import InputError
+from pacinglab.errors import InputError, NotFound
 from pacinglab.labtests import service as labtests_service
 from pacinglab.labtests.models import LabTest
 from pacinglab.logs import job_context
-from pacinglab.services_errors import NotFound
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.whatifs import service as whatifs_service

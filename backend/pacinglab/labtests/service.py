@@ -32,12 +32,16 @@ from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
 from pacinglab.db.job_rows import JOB_STATUSES, claim_queued, require_queue_room
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
-from pacinglab.errors import FieldError, InputError
+from pacinglab.errors import Conflict, FieldError, InputError, NotFound
 from pacinglab.labtests.formats import check_activity_file
 from pacinglab.labtests.models import LAB_TEST_KINDS, LabTest
 from pacinglab.labtests.schemas import LabTestDetail
-from pacinglab.services_errors import Conflict, NotFound
-from pacinglab.uploads import UPLOAD_FIELD, check_upload_size, clean_filename, refusing_the_file
+from pacinglab.upload_checks import (
+    UPLOAD_FIELD,
+    check_upload_size,
+    clean_filename,
+    refusing_the_file,
+)
 from pacinglab.users.models import User
 
 JOB_KIND = "labtest"

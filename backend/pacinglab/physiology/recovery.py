@@ -158,7 +158,7 @@ class RecoveryFit:
     times noisier than a mean of three, and far from the others; with 3-5 W of meter noise the
     root-mean-square se(a) is 0.003 where a scatters by 0.004-0.0055 over seeds
     (benchmarks/calibration_accuracy.py), so read se(a) as a lower bound there. The keys are
-    those of the athlete profile (`pacinglab.athlete.STANDARD_ERRORS`), where applying the
+    those of the athlete profile (`pacinglab.athlete_profile.STANDARD_ERRORS`), where applying the
     fit stores them beside a and b.
     """
 

@@ -6,7 +6,7 @@ infinite below R (on a W' grid with R as a node); a cap on the average power and
 minimise t_f + μ·W (W the work) with the multiplier μ found by a search, exact by Everett's
 theorem (the plan of μ is the fastest with no more work, and the least work in no more time).
 A warm start (`WarmStart`: a nearby solution's path and speed grid, as for the what-ifs of
-`pacinglab.solver.whatif` and the search's later μ) sweeps a narrow band of speed nodes around
+`pacinglab.solver.sensitivity` and the search's later μ) sweeps a narrow band of speed nodes around
 that path, widening it where the new path leaves it.
 """
 

@@ -54,7 +54,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pacinglab import __version__
-from pacinglab.athlete import AthleteProfile, parse_athlete, physiology_of, rider_of
+from pacinglab.athlete_profile import AthleteProfile, parse_athlete, physiology_of, rider_of
 from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.course import Course, check_course_bounds
 from pacinglab.physics.parameters import (

@@ -26,7 +26,7 @@ passes over the path's N steps and one prepare of the course per rider change â€
 of one solve.
 
 The band holds for small errors (first order). A parameter whose what-if re-solves are lopsided
-beyond the solve's resolution (`pacinglab.solver.whatif`) is where it is least to be trusted.
+beyond the solve's resolution (`pacinglab.solver.sensitivity`) is where it is least to be trusted.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import parse_athlete, physiology_of
+from pacinglab.athlete_profile import parse_athlete, physiology_of
 from pacinglab.blobs import BlobStore
 from pacinglab.courses import service as courses_service
 from pacinglab.errors import FieldError, InputError

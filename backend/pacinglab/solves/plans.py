@@ -24,11 +24,17 @@ from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.models import Athlete
 from pacinglab.courses.models import Course
 from pacinglab.db.base import utc_now
-from pacinglab.errors import FieldError, InputError
+from pacinglab.errors import (
+    Conflict,
+    FieldError,
+    InputError,
+    NotFound,
+    PreconditionFailed,
+    PreconditionRequired,
+)
 from pacinglab.plans.files import PlanFileFormat, file_format, ftp_note, plan_file
 from pacinglab.plans.names import download_names
 from pacinglab.plans.sheet import CardHeading
-from pacinglab.services_errors import Conflict, NotFound, PreconditionFailed, PreconditionRequired
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.solves.plan_state import plan_state, plan_tag, stored_edit

@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 
 from pacinglab.athletes import service as athletes_service
 from pacinglab.courses import service as courses_service
-from pacinglab.services_errors import Conflict, NotFound
+from pacinglab.errors import Conflict, NotFound
 from pacinglab.solver.request import course_fingerprint
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve

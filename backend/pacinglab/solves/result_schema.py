@@ -94,7 +94,7 @@ class SolvedCourse(_Document):
 
 
 class SolvedAthlete(_Document):
-    """The athlete profile as solved: the keys of the athlete file (`pacinglab.athlete.
+    """The athlete profile as solved: the keys of the athlete file (`pacinglab.athlete_profile.
     AthleteProfile`), read as written, without the file's checks of its ranges (which are
     for what is solved next, not for what was)."""
 

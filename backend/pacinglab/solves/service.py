@@ -15,7 +15,7 @@ from pydantic import ValidationError
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
-from pacinglab.athlete import AthleteProfile, parse_athlete
+from pacinglab.athlete_profile import AthleteProfile, parse_athlete
 from pacinglab.athletes import service as athletes_service
 from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
@@ -23,8 +23,7 @@ from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
 from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, claim_queued, require_queue_room
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
-from pacinglab.errors import FieldError, InputError
-from pacinglab.services_errors import Conflict, NotFound
+from pacinglab.errors import Conflict, FieldError, InputError, NotFound
 from pacinglab.solver.request import (
     SOLVER_VERSION,
     SolveRequest,

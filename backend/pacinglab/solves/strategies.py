@@ -41,7 +41,7 @@ def strategies_of(
     re-plans from mid-course, or a course no constant power rides, has no constant-power
     strategy: `notes` says why.
     """
-    from pacinglab.analysis.strategies import summarise
+    from pacinglab.analysis.ride_summary import summarise
     from pacinglab.analysis.traces import RideTrace
     from pacinglab.physics.simulate import constant_power_plan
     from pacinglab.solver.result import PacingSolution

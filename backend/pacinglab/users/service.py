@@ -17,8 +17,7 @@ from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from pacinglab.db.base import as_utc, utc_now
-from pacinglab.errors import FieldError, InputError
-from pacinglab.services_errors import AuthenticationFailed, Conflict, NotFound
+from pacinglab.errors import AuthenticationFailed, Conflict, FieldError, InputError, NotFound
 from pacinglab.text import clean_name
 from pacinglab.users.models import ROLES, ApiToken, BrowserSession, User
 from pacinglab.users.passwords import (

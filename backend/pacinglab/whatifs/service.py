@@ -20,10 +20,9 @@ from pacinglab.courses import service as courses_service
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
 from pacinglab.db.job_rows import claim_queued, require_queue_room
-from pacinglab.errors import FieldError
-from pacinglab.services_errors import NotFound
+from pacinglab.errors import FieldError, NotFound
 from pacinglab.solver.request import SolveRequest
-from pacinglab.solver.whatif import (
+from pacinglab.solver.sensitivity import (
     DEFAULT_CHANGES,
     ChangeError,
     base_values,

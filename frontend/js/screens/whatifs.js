@@ -7,7 +7,7 @@ import { statusTag } from "./parts.js";
 
 const POLL_MS = 1000;
 
-// The what-if keys that are not profile keys (backend/pacinglab/solver/whatif.py), as the
+// The what-if keys that are not profile keys (backend/pacinglab/solver/sensitivity.py), as the
 // profile's own are shown (profile.js): what each is and its unit.
 const OTHER_KEYS = [
   { key: "headwind_mps", label: "Headwind", unit: "m/s" },

@@ -20,8 +20,8 @@ from pacinglab.athletes.schemas import (
     AthleteRead,
     ParameterChangeRead,
 )
+from pacinglab.plans.lab_workouts import RECOVERY_MINUTES
 from pacinglab.plans.names import content_disposition
-from pacinglab.plans.protocols import RECOVERY_MINUTES
 
 router = APIRouter(
     prefix="/athletes",

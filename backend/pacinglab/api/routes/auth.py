@@ -30,7 +30,7 @@ from pacinglab.api.sessions import (
     session_id_hash,
     set_session_cookies,
 )
-from pacinglab.services_errors import AuthenticationFailed
+from pacinglab.errors import AuthenticationFailed
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
 from pacinglab.users.models import User

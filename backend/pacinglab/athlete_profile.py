@@ -11,7 +11,7 @@ fitted value its standard error (`cp_se_w`, `awc_se_j`, `alpha_se_per_s`, `recov
 `recovery_b_se_w`; null for a value typed in) gives the solve's finish band.
 `p_get_w`, the power at the gas exchange threshold of a ramp test with gas exchange (Section
 IV), is optional: the interval tests' recovery powers are 0.9·P_GET and midway between P_GET
-and CP (`pacinglab.plans.protocols`).
+and CP (`pacinglab.plans.lab_workouts`).
 
 Ride physics (Eq. 9): rider and bike mass, drag area, rolling resistance, drivetrain efficiency
 (1.0 as in the paper, which equates the pedal power with the power at the wheel) and air density
