@@ -419,3 +419,53 @@ def test_0009_marks_the_values_an_athlete_was_added_without_as_defaults(
         sources = text("SELECT DISTINCT source FROM athlete_parameter_history ORDER BY source")
         assert connection.execute(sources).scalars().all() == ["lab_test", "manual"]
     engine.dispose()
+
+
+def test_0013_stores_the_refusal_checks_of_3mts_analysed_before(settings: Settings) -> None:
+    """A done 3MT stored before 0013 has a fit but no `refusals`: the upgrade stores the checks'
+    sentences once. A generated Table II subject 14 3MT passes every check (`[]`); the same fit
+    with alpha 0.25/s, above the 0.2/s a fade over seconds allows, is refused for that; a
+    result that already has its checks, and an interval test, are left as they were."""
+    import json
+
+    from pacinglab.physiology.three_minute_test import fit_three_minute_test
+
+    from synthetic import synthetic_three_minute_test
+
+    upgrade_database(settings, revision="0012_solve_constant_power")
+    fit = fit_three_minute_test(*synthetic_three_minute_test(290.0, 18000.0, 0.031, seed=1))
+    good = {"fit": fit.to_dict(), "warnings": []}
+    fast = {"fit": {**fit.to_dict(), "alpha_per_s": 0.25}, "warnings": []}
+    kept = {"fit": {**fit.to_dict(), "alpha_per_s": 0.25}, "refusals": ["as stored"]}
+    interval = {"recovery_fit": {"recovery_a": 0.1}}
+    engine = make_engine(settings.url)
+    with engine.begin() as connection:
+        connection.execute(
+            text("INSERT INTO blobs (sha256, size_bytes, created_at) VALUES ('ab', 1, :t)"),
+            {"t": STAMP},
+        )
+        _add_row(connection, "users", 1)
+        _add_row(connection, "athletes", 1)
+        for n, result in enumerate((good, fast, kept, interval), start=1):
+            _add_row(connection, "lab_tests", n)
+            connection.execute(
+                text("UPDATE lab_tests SET result = :r, kind = :k WHERE id = :n"),
+                {"r": json.dumps(result), "k": "interval" if result is interval else "3mt", "n": n},
+            )
+    engine.dispose()
+
+    upgrade_database(settings)
+    engine = make_engine(settings.url)
+    with engine.connect() as connection:
+        stored = connection.execute(text("SELECT id, result FROM lab_tests ORDER BY id")).all()
+    engine.dispose()
+    results = {
+        row_id: result if isinstance(result, dict) else json.loads(result)
+        for row_id, result in stored
+    }
+    assert results[1] == {**good, "refusals": []}
+    assert results[2]["fit"] == fast["fit"]
+    assert len(results[2]["refusals"]) == 1
+    assert "alpha" in results[2]["refusals"][0] and "0.25" in results[2]["refusals"][0]
+    assert results[3] == kept
+    assert results[4] == interval

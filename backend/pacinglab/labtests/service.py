@@ -341,8 +341,10 @@ def fitted_parameters(test: LabTest) -> dict[str, float]:
     if test.kind == "3mt":
         fit = result.get("fit") or {}
         refusals = _stored_refusals(result)
-        if refusals is None:  # analysed before the checks were stored with the fit
-            refusals = _three_minute_test_refusals(fit)
+        if refusals is None:  # a result 0013_three_minute_test_refusals could not read
+            from pacinglab.physiology.three_minute_test import stored_fit_refusals
+
+            refusals = stored_fit_refusals(fit)
         if refusals:
             raise InputError(
                 f"lab test {test.id} cannot be applied: its file is not a 3-minute all-out test "
@@ -370,21 +372,6 @@ def _stored_refusals(result: dict[str, Any]) -> tuple[str, ...] | None:
     if not isinstance(refusals, list) or not all(isinstance(r, str) for r in refusals):
         return None
     return tuple(refusals)
-
-
-def _three_minute_test_refusals(stored_fit: dict[str, Any]) -> tuple[str, ...]:
-    """Why a stored 3MT fit (one analysed before the checks existed, say) is not a 3MT."""
-    from pacinglab.physiology.three_minute_test import (
-        ThreeMinuteTestFit,
-        three_minute_test_refusals,
-    )
-
-    names = [name for name in ThreeMinuteTestFit.__dataclass_fields__ if name != "warnings"]
-    missing = [name for name in names if stored_fit.get(name) is None]
-    if missing:
-        return (f"the stored fit has no {', '.join(missing)}",)
-    fit = ThreeMinuteTestFit(**{name: stored_fit[name] for name in names})
-    return three_minute_test_refusals(fit)
 
 
 def _analyse_three_minute_test(

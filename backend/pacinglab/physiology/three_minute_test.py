@@ -578,3 +578,16 @@ def _warnings(p: np.ndarray, effort: _Effort, fit: ThreeMinuteTestFit, fade: _Fa
             f"{fit.cp_naive_w:.0f} W) is biased by {bias_w:.1f} W; use cp_w = {fit.cp_w:.0f} W"
         )
     return warnings
+
+
+def stored_fit_refusals(stored_fit: dict[str, object]) -> tuple[str, ...]:
+    """`three_minute_test_refusals` of a fit stored as `ThreeMinuteTestFit.to_dict()` (one
+    analysed before the checks were stored with it, say); a fit missing a number is refused
+    for that."""
+    names = [name for name in ThreeMinuteTestFit.__dataclass_fields__ if name != "warnings"]
+    missing = [name for name in names if not isinstance(stored_fit.get(name), int | float)]
+    if missing:
+        return (f"the stored fit has no {', '.join(missing)}",)
+    return three_minute_test_refusals(
+        ThreeMinuteTestFit(**{name: float(stored_fit[name]) for name in names})
+    )
