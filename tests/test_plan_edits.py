@@ -11,6 +11,7 @@ from pacinglab.errors import InputError
 from pacinglab.physics.simulate import PowerPlan
 from pacinglab.plans import segment_solution
 from pacinglab.plans.edits import EDITED_NOTE, EditedSegment, check_edit, edited_plan, ride_edit
+from pacinglab.solver.dp import STEADY_TOLERANCE
 from pacinglab.solver.solve import solve
 from test_plan_segments import SUB_14
 
@@ -126,7 +127,8 @@ def test_a_merged_plan_costs_what_its_ride_says(flat) -> None:
     preview = ride_edit(problem, edit, solution.total_time_s)
     assert not edited.cost.limit_cuts
     assert edited.cost.total_time_s == pytest.approx(preview.total_time_s, rel=1e-12)
-    assert edited.cost.cost_s >= -0.05 * solution.total_time_s / 100  # not under the optimum
+    # not under the optimum, by more than half the DP's own tolerance (as a replay is held to)
+    assert edited.cost.cost_s >= -STEADY_TOLERANCE / 2 * solution.total_time_s
 
 
 def test_a_stored_edit_reads_back_as_it_was_saved() -> None:

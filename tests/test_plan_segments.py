@@ -460,3 +460,36 @@ def test_a_freewheel_run_across_a_segment_edge_is_a_cue_of_both_segments():
     free = np.array([False, False, True, True, True, False, False, False])
     stretches = _freewheel_stretches(edges_m, free, np.array([0.0, 300.0, 800.0]))
     assert stretches == (((200.0, 300.0),), ((300.0, 500.0),))
+
+
+def test_the_lowest_in_each_span_is_the_loops_minimum() -> None:
+    """`lowest_in_spans` against a Python loop over the spans: overlapping, touching, empty
+    and reaching the array's end; ∞ for an empty one."""
+    from pacinglab.plans.segments import lowest_in_spans
+
+    rng = np.random.default_rng(7)
+    values = rng.normal(300.0, 50.0, 500)
+    starts = rng.integers(0, 500, 200)
+    stops = np.minimum(starts + rng.integers(-3, 60, 200), 500)
+    stops[:3] = (500, 0, starts[2])  # to the end, empty by order, empty by equality
+    looped = [
+        float(np.min(values[a:b])) if b > a else math.inf
+        for a, b in zip(starts, stops, strict=True)
+    ]
+    assert lowest_in_spans(values, starts, stops).tolist() == looped
+
+
+@pytest.mark.parametrize("alpha_per_s", [0.0353, None])
+def test_the_power_limits_of_an_array_are_each_w_balances_limit(alpha_per_s) -> None:
+    """Eq. (5) on an array gives, exactly, `power_limit_w` at each of its W' balances, with
+    and without alpha (then the maximum power alone)."""
+    from pacinglab.physics.dynamics import power_limit_w, power_limits_w
+
+    p = TABLE_II[14]
+    physiology = Physiology(
+        cp_w=p["cp_w"], awc_j=p["awc_j"], alpha_per_s=alpha_per_s, max_power_w=900.0
+    )
+    w_j = np.linspace(-100.0, p["awc_j"], 333)
+    assert power_limits_w(w_j, physiology).tolist() == [
+        power_limit_w(float(w), physiology) for w in w_j
+    ]

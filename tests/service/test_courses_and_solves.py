@@ -283,3 +283,42 @@ def test_seed_is_idempotent(runtime: Runtime, db_session: Session) -> None:
     course = db_session.get(Course, first.course_id)
     assert course.length_m == pytest.approx(20_000.0)
     assert 50.0 < course.climbing_m < 1_000.0
+
+
+def test_a_solve_job_builds_its_problem_once_and_keeps_its_constant_power(
+    recorded_runtime, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One solve job rebuilds the stored request (course, profile, options) once: the best
+    constant power is found on the course the solve was solved on, and stored with the
+    solution. Ridden, it is no faster than the optimum: the `default` preset's finish is within
+    0.6 % of it on a course under 3 km (docs/solver.md, "Stated accuracy")."""
+    runtime, _ = recorded_runtime
+    built = []
+    stored_request = solves_service.stored_request
+
+    def counting(**kwargs):
+        built.append(kwargs["what"])
+        return stored_request(**kwargs)
+
+    monkeypatch.setattr(solves_service, "stored_request", counting)
+    with runtime.session_factory() as db_session:
+        coach = make_user(db_session, "coach@example.org")
+        athlete = athletes_service.create(
+            db_session=db_session, user=coach, name="A", profile=SUBJECT_14
+        )
+        course = add_course(runtime, db_session, coach, tiny_course_csv())
+        row = solves_service.create(
+            db_session=db_session, user=coach, athlete_id=athlete.id, course_id=course.id
+        )
+        db_session.commit()
+    assert run_job(runtime.job_context, "solve", row.id) == "done"
+    assert built == [f"solve {row.id}"]
+    with runtime.session_factory() as db_session:
+        done = db_session.get(Solve, row.id)
+        power_w = done.constant_power["power_w"]
+        assert 0.0 < power_w < SUBJECT_14["cp_w"] + SUBJECT_14["awc_j"] / done.total_time_s
+        request = solves_service.request_of(db_session=db_session, solve_id=row.id)
+    from pacinglab.physics.simulate import constant_power_plan
+
+    ridden = request.problem.ride(constant_power_plan(request.problem.course, power_w))
+    assert ridden.total_time_s >= done.total_time_s * (1.0 - 6e-3)

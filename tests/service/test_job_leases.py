@@ -130,7 +130,7 @@ def test_the_heartbeat_keeps_a_long_job_from_the_reaper(
     def slow_compute(*, db_session, solve_id, progress):
         started.set()
         time.sleep(2.5)
-        return {"total_time_s": 1.0}
+        return solves_service.ComputedSolve({"total_time_s": 1.0}, None)
 
     monkeypatch.setattr(runner.solves_service, "compute", slow_compute)
     context = JobContext(runtime.session_factory, runtime.blob_store, lease_s=1.0)

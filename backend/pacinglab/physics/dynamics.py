@@ -392,6 +392,16 @@ def power_limit_w(w_j: float, physiology: Physiology) -> float:
     )
 
 
+def power_limits_w(w_j: np.ndarray, physiology: Physiology) -> np.ndarray:
+    """`power_limit_w` at every W' balance of an array, min(CP + alpha·w, max_power) (Eq. 5),
+    in the same float arithmetic; all ∞ when neither alpha nor a maximum power is known."""
+    numbers = physiology_numbers(physiology)
+    w = np.asarray(w_j, dtype=float)
+    if math.isnan(numbers.alpha_per_s):
+        return np.full(w.shape, numbers.max_power_w)
+    return np.minimum(numbers.cp_w + numbers.alpha_per_s * w, numbers.max_power_w)
+
+
 def recovery_coefficients(physiology: Physiology) -> tuple[float, float]:
     """(a, b) of Eq. (4), P_adj = a·P + b; (1, 0) without a recovery model (P_adj = P)."""
     if physiology.recovery_a is None or physiology.recovery_b_w is None:

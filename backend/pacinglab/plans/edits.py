@@ -24,7 +24,6 @@ limit cut a target the rider could not hold there).
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -33,13 +32,14 @@ from typing import Any
 import numpy as np
 
 from pacinglab.errors import InputError
-from pacinglab.physics.dynamics import power_limit_w
+from pacinglab.physics.dynamics import power_limits_w
 from pacinglab.physics.parameters import Physiology
 from pacinglab.physics.simulate import SimulationResult, segment_power_plan
 from pacinglab.plans.segments import (
     MAX_PLAN_SEGMENTS,
     SegmentPlan,
     _start_steps,
+    lowest_in_spans,
     plan_cost,
     segment_rows,
 )
@@ -237,7 +237,19 @@ def edited_plan(
     limit held for its times and cost. A segment is the start when it ends where the
     solution's start does (the first steps at the limit of Eq. 5); its kind and cue follow the
     course's grade as the automatic plan's do."""
-    _ride_as_written(problem, segments, solution.total_time_s)
+    return edited_plan_and_ride(solution, problem, segments, name=name)[0]
+
+
+def edited_plan_and_ride(
+    solution: PacingSolution,
+    problem: PacingProblem,
+    segments: Sequence[EditedSegment],
+    *,
+    name: str | None = None,
+) -> tuple[SegmentPlan, EditedRide]:
+    """`edited_plan` and the ride as written that it checked (`ride_edit`'s), from one ride
+    of each kind."""
+    ride, _ = _ride_as_written(problem, segments, solution.total_time_s)
     edges_m, power_w, plan = _edges_and_plan(problem, segments)
     held = problem.ride(plan)
     if not held.finished:
@@ -270,7 +282,7 @@ def edited_plan(
             f"the power limit cuts the targets on {len(cost.limit_cuts)} steps of the ride: "
             "the rider cannot hold them there"
         )
-    return SegmentPlan(
+    segment_plan = SegmentPlan(
         segments=rows,
         critical_power_w=float(physiology.cp_w),
         total_time_s=float(time_at_m[-1]),
@@ -280,13 +292,13 @@ def edited_plan(
         solution_time_s=float(solution.total_time_s),
         elapsed_s=float(solution.start.get("elapsed_s", 0.0)),
     )
+    return segment_plan, ride
 
 
 def _limits_on(result: SimulationResult, physiology: Physiology, edges_m: np.ndarray) -> np.ndarray:
-    """The lowest power limit of Eq. (5) over each segment, on the ride's own W' balance."""
-    limit_w = np.array([power_limit_w(float(w), physiology) for w in result.w_j])
-    lows = []
-    for start_m, end_m in itertools.pairwise(edges_m):
-        inside = (result.distance_m >= start_m) & (result.distance_m <= end_m)
-        lows.append(float(np.min(limit_w[inside])) if inside.any() else math.inf)
-    return np.array(lows)
+    """The lowest power limit of Eq. (5) over each segment, on the ride's own W' balance (inf
+    for a segment holding no point of the ride)."""
+    distance_m = result.distance_m
+    starts = np.searchsorted(distance_m, edges_m[:-1], side="left")
+    stops = np.searchsorted(distance_m, edges_m[1:], side="right")
+    return lowest_in_spans(power_limits_w(result.w_j, physiology), starts, stops)

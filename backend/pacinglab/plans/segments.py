@@ -55,7 +55,7 @@ import numpy as np
 
 from pacinglab.errors import InputError
 from pacinglab.physics.course import Course
-from pacinglab.physics.dynamics import power_limit_w
+from pacinglab.physics.dynamics import power_limits_w
 from pacinglab.physics.parameters import Physiology
 from pacinglab.physics.simulate import PowerPlan, SimulationResult, segment_power_plan
 from pacinglab.solver.problem import PacingProblem
@@ -725,9 +725,22 @@ def _mean_powers(duration_s: np.ndarray, power_w: np.ndarray, cut: np.ndarray) -
 
 
 def _limits_along(solution: PacingSolution, physiology: Physiology, cut: np.ndarray) -> np.ndarray:
-    """The lowest power limit of Eq. (5) over each segment, on the solution's W' balance."""
-    at_edges = np.array([power_limit_w(float(w), physiology) for w in solution.w_j])
-    return np.array([float(np.min(at_edges[cut[j] : cut[j + 1] + 1])) for j in range(cut.size - 1)])
+    """The lowest power limit of Eq. (5) over each segment, on the solution's W' balance at
+    its steps' edges, those at both ends included."""
+    at_edges = power_limits_w(solution.w_j, physiology)
+    return lowest_in_spans(at_edges, cut[:-1], cut[1:] + 1)
+
+
+def lowest_in_spans(values: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """min(values[starts[k]:stops[k]]) for every k, ∞ for an empty span, in one pass."""
+    starts, stops = np.asarray(starts, dtype=np.intp), np.asarray(stops, dtype=np.intp)
+    lows = np.full(starts.shape, math.inf)
+    some = stops > starts
+    if some.any():
+        padded = np.append(np.asarray(values, dtype=float), math.inf)
+        ends = np.column_stack((starts[some], stops[some])).ravel()
+        lows[some] = np.minimum.reduceat(padded, ends)[::2]
+    return lows
 
 
 def _ride(ride: PacingProblem, plan: PowerPlan) -> SimulationResult:

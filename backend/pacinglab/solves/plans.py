@@ -197,7 +197,7 @@ def save_edit(
     ridden as the preview is: the plan state (`plan_state`) with the ride under `ride`.
     Forbidden for an athlete, NotFound, Conflict while not done, FieldError at the body's
     `segments` as the preview; PreconditionRequired / PreconditionFailed for `If-Match`."""
-    from pacinglab.plans.edits import EditedSegment, check_edit, edited_plan, ride_edit
+    from pacinglab.plans.edits import EditedSegment, check_edit, edited_plan_and_ride
 
     row, request, solution = done_solution(
         db_session=db_session, user=user, solve_id=solve_id, then="save an edit of its plan"
@@ -207,8 +207,7 @@ def save_edit(
     edit = [EditedSegment(*segment) for segment in segments]
     try:
         checked = check_edit(edit, start_m, end_m)
-        ride = ride_edit(request.problem, checked, solution.total_time_s)
-        edited_plan(solution, request.problem, checked)
+        _, ride = edited_plan_and_ride(solution, request.problem, checked)
     except InputError as error:
         raise FieldError(str(error), loc=("segments",), part="body") from None
     _locked_row(db_session, row, if_match)

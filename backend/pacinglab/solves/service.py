@@ -8,6 +8,7 @@ import json
 import logging
 import uuid
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from datetime import date
 from typing import Any
 
@@ -432,17 +433,33 @@ def stored_request(*, db_session: Session, row: Any, what: str) -> SolveRequest:
     return request_for(course=course_row, profile=profile, options=changed_options(row.options))
 
 
+@dataclass(frozen=True)
+class ComputedSolve:
+    """What a solve's job found, to store (`record_result`): the solution document and the
+    best constant power on the same problem (`constant_power_document`; None where finding it
+    failed unexpectedly, and then its first read finds it)."""
+
+    document: dict[str, Any]
+    constant_power: dict[str, Any] | None
+
+
 def compute(
     *, db_session: Session, solve_id: int, progress: Callable[[float], None] | None = None
-) -> dict[str, Any]:
+) -> ComputedSolve:
     """The solution document of a stored solve (`SolveRequest.solution_document`: with its
     provenance, and the `wind` object where the solve has a wind), reporting progress from 0
-    to 1. The session's read transaction ends before
-    the solve starts, so that a long solve holds no database snapshot. InputError for a course
-    the athlete cannot finish (naming where)."""
+    to 1, and the best constant power on its problem, found on the course already built. The
+    session's read transaction ends before the solve starts, so that a long solve holds no
+    database snapshot. InputError for a course the athlete cannot finish (naming where)."""
     request = request_of(db_session=db_session, solve_id=solve_id)
     db_session.rollback()
-    return request.solution_document(request.solve(progress))
+    document = request.solution_document(request.solve(progress))
+    try:
+        constant_power: dict[str, Any] | None = constant_power_document(request)
+    except Exception:  # the solution is kept; its first read finds the baseline instead
+        logger.exception("the best constant power of solve %d was not found", solve_id)
+        constant_power = None
+    return ComputedSolve(document, constant_power)
 
 
 def set_progress(*, db_session: Session, solve_id: int, progress: float) -> bool:
@@ -480,24 +497,18 @@ def constant_power_document(request: Any) -> dict[str, Any]:
     return {"power_w": baseline.power_w, "limited_by": baseline.limited_by, "note": note}
 
 
-def record_result(*, db_session: Session, solve_id: int, result: dict[str, Any]) -> Solve:
-    """Store a finished solve: status done, progress 1, the solution document, and the best
-    constant power beside it (`constant_power_document`, found before the row is written).
-    Only over a running row: NotFound when it was cancelled or deleted meanwhile, and nothing
-    is written."""
-    request = request_of(db_session=db_session, solve_id=solve_id)
-    try:
-        constant_power: dict[str, Any] | None = constant_power_document(request)
-    except Exception:  # the solution is kept; its first read finds the baseline instead
-        logger.exception("the best constant power of solve %d was not found", solve_id)
-        constant_power = None
+def record_result(*, db_session: Session, solve_id: int, result: ComputedSolve) -> Solve:
+    """Store a finished solve: status done, progress 1, the solution document and the best
+    constant power beside it (`compute`). Only over a running row: NotFound when it was
+    cancelled or deleted meanwhile, and nothing is written."""
+    constant_power = result.constant_power
     outcome = db_session.execute(
         update(Solve)
         .where(Solve.id == solve_id, Solve.status == "running")
         .values(
             status="done",
             progress=1.0,
-            result=json_safe(result),
+            result=json_safe(result.document),
             constant_power=None if constant_power is None else json_safe(constant_power),
             error=None,
             finished_at=utc_now(),
