@@ -421,6 +421,8 @@ def test_summary_has_exactly_the_json_keys(ramp):
         "raw_climbing_m",
         "max_grade",
         "min_grade",
+        "steepest_climb_100m",
+        "steepest_descent_100m",
         "points",
         "repairs",
         "name",
@@ -433,6 +435,43 @@ def test_summary_has_exactly_the_json_keys(ramp):
     # 6 % per 10 m of construction; the geodesic step is 10 m within 6 µm, hence 1e-6
     assert summary["max_grade"] == pytest.approx(0.06, abs=1e-6)
     assert summary["min_grade"] == pytest.approx(0.0, abs=1e-9)
+    # one 7 km ramp: over any 100 m of it the same 6 %, and no descent
+    assert summary["steepest_climb_100m"] == pytest.approx(0.06, abs=1e-6)
+    assert summary["steepest_descent_100m"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_the_steepest_grade_over_100_m_is_not_one_steep_step():
+    """A flat road with one 25 m step at 18.8 % (Monaco–Nice's steepest step): the section
+    grade says 18.8 %; over 100 m the steepest mean is 18.8 % × 25 / 100 = 4.7 %, and the
+    same step down is a 4.7 % descent. Against the brute-force mean over every start 1 cm
+    apart, which can only fall short of the exact extreme."""
+    from pacinglab.physics.course import steepest_grades
+
+    distance_m = np.arange(0.0, 1000.1, 25.0)
+    elevation_m = np.zeros_like(distance_m)
+    elevation_m[distance_m >= 400.0] += 0.188 * 25.0
+    elevation_m[distance_m >= 700.0] -= 0.188 * 25.0
+    grade = np.diff(elevation_m) / np.diff(distance_m)
+    assert grade.max() == pytest.approx(0.188) and grade.min() == pytest.approx(-0.188)
+    climb, descent = steepest_grades(distance_m, elevation_m)
+    assert (climb, descent) == (pytest.approx(0.047, abs=1e-12), pytest.approx(-0.047, abs=1e-12))
+    starts = np.arange(0.0, 900.0 + 1e-9, 0.01)
+    brute = (
+        np.interp(starts + 100.0, distance_m, elevation_m)
+        - np.interp(starts, distance_m, elevation_m)
+    ) / 100.0
+    assert brute.max() <= climb + 1e-12 and brute.max() == pytest.approx(climb, abs=1e-9)
+    assert brute.min() >= descent - 1e-12 and brute.min() == pytest.approx(descent, abs=1e-9)
+
+
+def test_the_steepest_grade_of_a_profile_shorter_than_100_m_is_over_all_of_it():
+    from pacinglab.physics.course import steepest_grades
+
+    assert steepest_grades(np.array([0.0, 30.0, 60.0]), np.array([0.0, 3.0, 1.8])) == (
+        pytest.approx(0.03),
+        pytest.approx(0.03),
+    )
+    assert all(math.isnan(g) for g in steepest_grades(np.array([0.0]), np.array([5.0])))
 
 
 def test_no_smoothing_round_trips_a_course_through_its_export():

@@ -469,3 +469,48 @@ def test_0013_stores_the_refusal_checks_of_3mts_analysed_before(settings: Settin
     assert "alpha" in results[2]["refusals"][0] and "0.25" in results[2]["refusals"][0]
     assert results[3] == kept
     assert results[4] == interval
+
+
+def test_0014_measures_the_steepest_100_m_of_courses_stored_before(settings: Settings) -> None:
+    """A course stored before 0014 has `max_grade` in its summary but not the grades over
+    100 m: the upgrade measures them on its stored profile, once. A flat 1 km with one 25 m
+    step up at 18.8 % and one down: ±4.7 % over 100 m (18.8 % × 25 / 100). A profile that
+    lost a number gets null for both; a summary that has them, and every other key, is kept."""
+    import json
+
+    upgrade_database(settings, revision="0013_three_minute_test_refusals")
+    distance_m = [25.0 * i for i in range(41)]
+    elevation_m = [0.0] * 16 + [4.7] * 12 + [0.0] * 13
+    stepped = {"distance_m": distance_m, "elevation_m": elevation_m}
+    lost = {"distance_m": distance_m, "elevation_m": [None, *elevation_m[1:]]}
+    summaries = [{"max_grade": 0.188}, {"max_grade": None}, {"steepest_climb_100m": 0.01,
+                 "steepest_descent_100m": -0.01}]  # fmt: skip
+    engine = make_engine(settings.url)
+    with engine.begin() as connection:
+        connection.execute(
+            text("INSERT INTO blobs (sha256, size_bytes, created_at) VALUES ('ab', 1, :t)"),
+            {"t": STAMP},
+        )
+        _add_row(connection, "users", 1)
+        for n, (profile, summary) in enumerate(
+            zip((stepped, lost, stepped), summaries, strict=True), 1
+        ):
+            _add_row(connection, "courses", n)
+            connection.execute(
+                text("UPDATE courses SET profile = :p, summary = :s WHERE id = :n"),
+                {"p": json.dumps(profile), "s": json.dumps(summary), "n": n},
+            )
+    engine.dispose()
+
+    upgrade_database(settings)
+    engine = make_engine(settings.url)
+    with engine.connect() as connection:
+        stored = connection.execute(text("SELECT summary FROM courses ORDER BY id")).scalars()
+        summaries_after = [s if isinstance(s, dict) else json.loads(s) for s in stored]
+    engine.dispose()
+    first, second, third = summaries_after
+    assert first["max_grade"] == 0.188
+    assert first["steepest_climb_100m"] == pytest.approx(0.047, abs=1e-12)
+    assert first["steepest_descent_100m"] == pytest.approx(-0.047, abs=1e-12)
+    assert second == {"max_grade": None, "steepest_climb_100m": None, "steepest_descent_100m": None}
+    assert third == summaries[2]

@@ -45,6 +45,8 @@ def _cmd_course_info(args: argparse.Namespace) -> int:
     )
     low, high = 100 * summary["min_grade"], 100 * summary["max_grade"]
     print(f"  grade         {low:+7.1f} % to {high:+.1f} %")
+    descent, climb = summary["steepest_descent_100m"], summary["steepest_climb_100m"]
+    print(f"  over 100 m    {100 * descent:+7.1f} % to {100 * climb:+.1f} %")
     for repair in summary["repairs"]:
         print(f"  repaired: {repair}")
     return EXIT_OK

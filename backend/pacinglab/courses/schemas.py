@@ -101,12 +101,22 @@ class CourseDetailRead(CourseRead):
     )
     raw_climbing_m: float | None = Field(description="Climbing of the file before cleaning, m.")
     max_grade: float | None = Field(
-        description="Steepest climb, as a fraction (0.05 is 5 %); null where the stored "
+        description="Steepest section between two points of the cleaned profile, as a "
+        "fraction (0.05 is 5 %); null where the stored "
         "profile has no grades to measure."
     )
     min_grade: float | None = Field(
-        description="Steepest descent, as a (negative) fraction; null where the stored "
+        description="Steepest descending section between two points, as a (negative) "
+        "fraction; null where the stored "
         "profile has no grades to measure."
+    )
+    steepest_climb_100m: float | None = Field(
+        description="Steepest climb over 100 m of the course, its mean grade as a fraction; "
+        "null where the stored profile has no grades to measure."
+    )
+    steepest_descent_100m: float | None = Field(
+        description="Steepest descent over 100 m of the course, its mean grade as a "
+        "(negative) fraction; null where the stored profile has no grades to measure."
     )
     points: int | None = Field(description="Number of points of the cleaned profile.")
     repairs: list[str] = Field(description="What the cleaning changed, in words.")

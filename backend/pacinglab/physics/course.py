@@ -3,6 +3,7 @@ construction from imported track points (`course_from_track`) and summary (`cour
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -322,11 +323,45 @@ def course_from_track(
     )
 
 
+STEEPEST_SPAN_M = 100.0
+"""The distance a course's steepest climb and descent are measured over (`steepest_grades`),
+so that one short steep section between two points is not called the course's steepest climb.
+On the four Tour de France time trials in the test data, over 100 m (and between two
+points): Lacapelle-Marival −9.9 / +12.4 % (−10.7 / +12.9 %), Passy −7.7 / +14.9 %
+(−8.1 / +15.4 %), Nuits −8.9 / +7.6 % (−9.2 / +7.7 %), Monaco–Nice −18.0 / +13.5 %
+(−18.8 / +13.8 %)."""
+
+
+def steepest_grades(
+    distance_m: np.ndarray, elevation_m: np.ndarray, span_m: float = STEEPEST_SPAN_M
+) -> tuple[float, float]:
+    """The steepest climb and descent of a profile as mean grades over `span_m` (fractions):
+    the largest and smallest (e(s + L) − e(s)) / L over every s of the course, the elevation
+    linear between points; over the whole course where it is shorter than L. The difference
+    is linear in s between the places where s or s + L is a point, so those places (every
+    point, and every point L before one) give its extremes exactly. NaN for fewer than two
+    points."""
+    d = np.asarray(distance_m, dtype=float)
+    e = np.asarray(elevation_m, dtype=float)
+    if d.size < 2:
+        return math.nan, math.nan
+    span = min(float(span_m), float(d[-1] - d[0]))
+    if not span > 0.0:
+        return math.nan, math.nan
+    last = float(d[-1]) - span
+    starts = np.concatenate((d, d - span))
+    starts = starts[(starts >= d[0]) & (starts <= last)]
+    grade = (np.interp(starts + span, d, e) - np.interp(starts, d, e)) / span
+    return float(grade.max()), float(grade.min())
+
+
 def course_summary(course: Course) -> dict[str, object]:
     """The course in JSON-ready numbers: length_m, climbing_m (cleaned), raw_climbing_m
-    (None when unknown), max_grade and min_grade (fractions), points, repairs (list of str),
-    name and has_positions."""
+    (None when unknown), max_grade and min_grade (fractions: the steepest section between two
+    points), steepest_climb_100m and steepest_descent_100m (fractions: over 100 m,
+    `steepest_grades`), points, repairs (list of str), name and has_positions."""
     raw = course.raw_climbing_m
+    climb, descent = steepest_grades(course.distance_m, course.elevation_m)
     return {
         "name": course.name,
         "length_m": course.length_m,
@@ -334,6 +369,8 @@ def course_summary(course: Course) -> dict[str, object]:
         "raw_climbing_m": float(raw) if np.isfinite(raw) else None,
         "max_grade": course.max_grade,
         "min_grade": course.min_grade,
+        "steepest_climb_100m": climb,
+        "steepest_descent_100m": descent,
         "points": course.points,
         "repairs": list(course.repairs),
         "has_positions": course.latitude_deg is not None and course.longitude_deg is not None,

@@ -205,6 +205,8 @@ def course_detail(row: Course) -> CourseDetailRead:
             "raw_climbing_m": summary.get("raw_climbing_m"),
             "max_grade": summary.get("max_grade"),
             "min_grade": summary.get("min_grade"),
+            "steepest_climb_100m": summary.get("steepest_climb_100m"),
+            "steepest_descent_100m": summary.get("steepest_descent_100m"),
             "points": summary.get("points"),
             "repairs": summary.get("repairs") or [],
             "raw_distance_m": profile.get("raw_distance_m"),
