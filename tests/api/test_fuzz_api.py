@@ -192,7 +192,7 @@ def _seed(client: TestClient, coach: Any, folder: Any) -> tuple[dict[str, Any], 
     copy_id = post("/solves", 202, json={**request, "options": SEEDED_SOLVE_OPTIONS})["id"]
     plan = client.get(f"{API}/solves/{solve_id}/plan?format=segments-json", headers=headers)
     edit = [{k: s[k] for k in ("start_m", "end_m", "power_w")} for s in plan.json()["segments"]]
-    rerun_id = post(f"/solves/{solve_id}/rerun", 202)["id"]
+    rerun_id = done(post(f"/solves/{solve_id}/rerun", 202), "/solves")
     whatif = {**request, "options": {"preset": "paper"}, "vary": ["cda_m2=-2%"]}
     whatif_id = done(post("/solves/whatif", 202, json=whatif), "/solves/whatif")
     spare_whatif_id = post("/solves/whatif", 202, json=whatif)["id"]
@@ -206,6 +206,7 @@ def _seed(client: TestClient, coach: Any, folder: Any) -> tuple[dict[str, Any], 
         "whatif_id": whatif_id,
         "name": "3mt",  # a test protocol's name
         "ride_test_id": ride_test_id,
+        "other_id": rerun_id,  # another done solve of the course
     }
     seeds = {
         "GET /api/v1/solves/{solve_id}/changes": Seed(path={"solve_id": rerun_id}),

@@ -237,9 +237,9 @@ class SegmentSplitRead(BaseModel):
     )
 
 
-class RideComparisonRead(BaseModel):
-    """A recorded ride against the optimal plan (`RideComparison.to_dict()`): the total time
-    difference, time lost per kilometre with its reasons, and both rides on a 100 m grid."""
+class ComparisonRead(BaseModel):
+    """Two rides of one course (`RideComparison.to_dict()`): the total time difference, time
+    lost per kilometre with its reasons, and both rides on a 100 m grid."""
 
     model_config = ConfigDict(extra="allow")
 
@@ -271,6 +271,11 @@ class RideComparisonRead(BaseModel):
     grid: dict[str, Any]
     notes: list[str]
     warnings: list[str]
+
+
+class RideComparisonRead(ComparisonRead):
+    """A recorded ride against the optimal plan, and against each segment of the plan."""
+
     segments: list[SegmentSplitRead] = Field(
         default_factory=list,
         description="The ride against each segment of the solve's plan (the coach's saved "
@@ -281,3 +286,20 @@ class RideComparisonRead(BaseModel):
         default="default",
         description="Which plan `segments` is of: the coach's saved edit or the automatic plan.",
     )
+
+
+class ComparedSolveRead(BaseModel):
+    """One of two solves compared."""
+
+    id: int
+    athlete_id: int
+    athlete_name: str
+    total_time_s: float = Field(description="The solve's finish, s.")
+    trainer: bool = Field(description="Whether it was solved for a trainer.")
+
+
+class SolveComparisonRead(ComparisonRead):
+    """Another solve's plan on the same course against this solve's (the reference, first in
+    `labels` and `solves`)."""
+
+    solves: list[ComparedSolveRead] = Field(description="This solve, then the other.")

@@ -83,6 +83,75 @@ def compare_with_ride(
     return document
 
 
+def compare_solves(
+    *, db_session: Session, user: User, solve_id: int, other_id: int
+) -> dict[str, Any]:
+    """Two done solves of one course side by side: the comparison document of the other
+    solve's plan against this one's (`compare_rides` of both solutions: the finish of each,
+    the time lost per kilometre with its reason, both on a 100 m grid), with `solves`, the
+    two solves as {"id", "athlete_id", "athlete_name", "total_time_s", "trainer"}; e.g. two
+    athletes on one course, or one athlete before and after a change of CP.
+
+    NotFound when `user` cannot see either; Conflict when one is not done; FieldError at the
+    query's `other_id` for the solve itself, a solve of another course, or one whose plan does
+    not cover this one's distances (a re-plan from mid-course).
+    """
+    from pacinglab.analysis.compare import compare_rides
+    from pacinglab.analysis.traces import RideTrace
+    from pacinglab.athletes import service as athletes_service
+    from pacinglab.solves.plans import done_solution
+
+    if other_id == solve_id:
+        raise _not_this_solve(f"solve {other_id} is this solve: give another solve's id")
+    solve, request, solution = done_solution(
+        db_session=db_session, user=user, solve_id=solve_id, then="compare it with another"
+    )
+    other, _, other_solution = done_solution(
+        db_session=db_session, user=user, solve_id=other_id, then="compare it with another"
+    )
+    if other.course_id != solve.course_id:
+        raise _not_this_solve(
+            f"solve {other_id} is of course {other.course_id}, not of solve {solve_id}'s "
+            f"course {solve.course_id}: compare two solves of one course"
+        )
+    labels = (f"plan of solve {solve_id}", f"plan of solve {other_id}")
+    both_on_trainer = on_trainer(solve) and on_trainer(other)
+    try:
+        comparison = compare_rides(
+            RideTrace.from_solution(solution),
+            RideTrace.from_solution(other_solution),
+            labels=labels,
+            course=request.course,
+            mode="trainer" if both_on_trainer else "road",
+        )
+    except InputError as error:
+        raise _not_this_solve(f"solve {other_id} cannot be compared: {error}") from None
+    document = comparison.to_dict()
+    if on_trainer(solve) != on_trainer(other):
+        document["notes"].append(
+            "one solve is for a trainer and the other for the road: their times differ by the "
+            "drag the trainer does not model, as well as by the pacing"
+        )
+    document["solves"] = [
+        {
+            "id": row.id,
+            "athlete_id": row.athlete_id,
+            "athlete_name": athletes_service.get(
+                db_session=db_session, user=user, athlete_id=row.athlete_id
+            ).name,
+            "total_time_s": float(ridden.total_time_s),
+            "trainer": on_trainer(row),
+        }
+        for row, ridden in ((solve, solution), (other, other_solution))
+    ]
+    return document
+
+
+def _not_this_solve(message: str) -> FieldError:
+    """The refusal of the query's `other_id`."""
+    return FieldError(message, loc=("other_id",), part="query")
+
+
 def on_trainer(solve: Solve) -> bool:
     """Whether the solve was solved for a trainer (its `trainer` option): a ride compared with
     it is then a trainer ride, mapped onto the course by the trainer's distance."""

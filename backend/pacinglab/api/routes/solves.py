@@ -20,6 +20,7 @@ from pacinglab.api.schemas import (
     SegmentPlanRead,
     SolveBatchCreate,
     SolveBatchRead,
+    SolveComparisonRead,
     SolveCreate,
 )
 from pacinglab.db.job_rows import CancellableJobStatus
@@ -27,7 +28,7 @@ from pacinglab.errors import FieldError
 from pacinglab.plans.names import content_disposition
 from pacinglab.plans.segments import MAX_PLAN_SEGMENTS
 from pacinglab.solves import service as solves_service
-from pacinglab.solves.comparison import compare_with_ride
+from pacinglab.solves.comparison import compare_solves, compare_with_ride
 from pacinglab.solves.exports import PLAN_COLUMNS, PLAN_FORMATS, plan_csv, plan_steps
 from pacinglab.solves.plans import (
     PLAN_CHOICES,
@@ -494,6 +495,34 @@ def compare_ride(
         segments=segments,
     )
     return RideComparisonRead.model_validate(document)
+
+
+@router.get(
+    "/{solve_id}/compare-solve",
+    response_model=SolveComparisonRead,
+    responses={**NOT_MODIFIED, **error_responses(404, 409, 422)},
+    summary="Compare another solve of the same course with this one",
+)
+def compare_solve(
+    solve_id: SolveId,
+    other_id: Annotated[
+        int,
+        id_query(
+            "Another done solve of the same course (its athlete, options or profile may "
+            "differ); the solve itself or one of another course is refused (422)."
+        ),
+    ],
+    user: CurrentUser,
+    db_session: SessionDep,
+) -> SolveComparisonRead:
+    """Two solves of one course side by side, e.g. two athletes, or one athlete before and
+    after a change of CP: each finish, the time the other plan loses (or gains) per kilometre
+    with the reason, and both plans' time, power, speed and W' on a 100 m grid. 409 while
+    either is not done."""
+    document = compare_solves(
+        db_session=db_session, user=user, solve_id=solve_id, other_id=other_id
+    )
+    return SolveComparisonRead.model_validate(document)
 
 
 @router.get(
