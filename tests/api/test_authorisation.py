@@ -150,6 +150,10 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
         Case("POST", "/tests/{test_id}/apply", f"/tests/{t}/apply", (401, 404, 403, 200)),
         # the test is done: only a failed one is run again
         Case("POST", "/tests/{test_id}/retry", f"/tests/{t}/retry", (401, 404, 403, 409)),
+        # filed as what it is already: nothing changes, but only the coach may ask
+        Case(
+            "PATCH", "/tests/{test_id}", f"/tests/{t}", (401, 404, 403, 200), json={"kind": "3mt"}
+        ),
         Case(
             "POST",
             "/courses",
@@ -210,6 +214,12 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             "GET",
             "/solves/{solve_id}/compare",
             f"/solves/{s}/compare?ride_test_id={r}",
+            (401, 404, 200, 200),
+        ),
+        Case(
+            "GET",
+            "/solves/{solve_id}/compare-solve",
+            f"/solves/{s}/compare-solve?other_id={world['rerun']}",
             (401, 404, 200, 200),
         ),
         Case(

@@ -183,6 +183,7 @@ def _seed(client: TestClient, coach: Any, folder: Any) -> tuple[dict[str, Any], 
     ride = ride_csv(folder, COURSE_M)
     ride_test_id = done(upload("ride.csv", ride, "ride"), "/tests")
     failed_test_id = done(upload("short.csv", ride, "3mt"), "/tests", "failed")  # 101 s, no 3MT
+    misfiled_test_id = done(upload("misfiled.csv", ride, "3mt"), "/tests", "failed")
     hill = course_csv(COURSE_M)
     course_id = post("/courses", files={"file": ("hill.csv", hill, "text/csv")})["id"]
     version_id = post(f"/courses/{course_id}/versions", json={"smoothing_m": 0.0})["id"]
@@ -213,6 +214,8 @@ def _seed(client: TestClient, coach: Any, folder: Any) -> tuple[dict[str, Any], 
         # the changes move the numbers to the ends of their ranges: not those the others solve
         "PATCH /api/v1/athletes/{athlete_id}": Seed(path={"athlete_id": spare_athlete_id}),
         "POST /api/v1/tests/{test_id}/retry": Seed(path={"test_id": failed_test_id}),
+        # a ride uploaded as a 3MT: re-filed, it is analysed again, leaving the others' tests
+        "PATCH /api/v1/tests/{test_id}": Seed(path={"test_id": misfiled_test_id}),
         "POST /api/v1/auth/login": Seed(body={"email": coach.email, "password": PASSWORD}),
         "POST /api/v1/invitations/accept": Seed(
             body={"token": invitation["url"].rsplit("/", 1)[1]}

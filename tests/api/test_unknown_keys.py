@@ -162,8 +162,8 @@ def test_the_openapi_document_says_request_bodies_take_no_other_keys(client) -> 
             content = operation.get("requestBody", {}).get("content", {})
             if "application/json" in content:
                 bodies[f"{method.upper()} {path}"] = content["application/json"]["schema"]
-    # the JSON bodies: 14 routes (uploads are forms; profile changes included)
-    assert len(bodies) == 14, sorted(bodies)
+    # the JSON bodies: 15 routes (uploads are forms; profile changes included)
+    assert len(bodies) == 15, sorted(bodies)
     for name, schema in bodies.items():
         objects = list(_objects(document, schema, set()))
         assert objects, name

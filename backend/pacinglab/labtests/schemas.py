@@ -8,8 +8,18 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from pacinglab.db.job_rows import JobStatus
+from pacinglab.request_body import RequestBody
 
 LabTestKind = Literal["3mt", "interval", "ride"]
+
+
+class LabTestChanges(RequestBody):
+    """What to change of a lab test: the kind it is filed as, analysed again as that kind."""
+
+    kind: LabTestKind = Field(
+        description="3mt, interval or ride: a ride uploaded as a 3MT by mistake is filed as a "
+        "ride and analysed again."
+    )
 
 
 class LabTestRead(BaseModel):

@@ -199,14 +199,48 @@ def retry(
     athletes_service.require_coach(user, "re-run lab tests")
     if test.status != "failed":
         raise Conflict(f"lab test {test_id} is {test.status}; only a failed test is re-run")
+    return _queue_again(db_session, test, user, max_queued, "running this lab test again")
+
+
+def refile(
+    *, db_session: Session, user: User, test_id: int, kind: str, max_queued: int | None = None
+) -> LabTest:
+    """File a test under another kind (a ride uploaded as a 3MT by mistake, say) and analyse
+    it again as that kind, as a new job (`retry`'s queue limit and fresh start). The same kind
+    changes nothing. Conflict while it is queued or running, and for a test whose values the
+    profile took (`applied_at`): those stay in the profile whatever the file is called."""
+    test = get(db_session=db_session, user=user, test_id=test_id)
+    athletes_service.require_coach(user, "re-file lab tests")
+    if kind not in LAB_TEST_KINDS:
+        raise FieldError(f"kind {kind!r} is not one of {', '.join(LAB_TEST_KINDS)}", loc=("kind",))
+    if kind == test.kind:
+        return test
+    if test.status not in ("done", "failed"):
+        raise Conflict(
+            f"lab test {test_id} is {test.status}: wait until its analysis ends, then file it "
+            f"as a {kind}"
+        )
+    if test.applied_at is not None:
+        raise Conflict(
+            f"lab test {test_id}'s values were applied to the athlete's profile: they stay "
+            "there whatever the test is filed as; upload the file again as a "
+            f"{kind} instead"
+        )
+    test.kind = kind
+    return _queue_again(db_session, test, user, max_queued, f"analysing this test as a {kind}")
+
+
+def _queue_again(
+    db_session: Session, test: LabTest, user: User, max_queued: int | None, what: str
+) -> LabTest:
+    """The test queued again as a new job, asked for by `user`: no result, attempts, lease or
+    times of its last run; QueueFull past `max_queued` (naming `what`), nothing changed."""
     test.status, test.error, test.result, test.warnings = "queued", None, None, []
     test.attempts, test.started_at, test.finished_at = 0, None, None
     test.lease_until, test.heartbeat_at, test.enqueued_at = None, None, utc_now()
     test.created_by_id = user.id
     db_session.flush()
-    require_queue_room(
-        db_session, user_id=user.id, added=1, limit=max_queued, what="running this lab test again"
-    )
+    require_queue_room(db_session, user_id=user.id, added=1, limit=max_queued, what=what)
     defer_job(db_session, JOB_KIND, test.id)
     return test
 

@@ -31,7 +31,13 @@ from pacinglab.api.uploads import (
 from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.schemas import AthleteRead
 from pacinglab.labtests import service as labtests_service
-from pacinglab.labtests.schemas import JobStatus, LabTestDetail, LabTestKind, LabTestRead
+from pacinglab.labtests.schemas import (
+    JobStatus,
+    LabTestChanges,
+    LabTestDetail,
+    LabTestKind,
+    LabTestRead,
+)
 
 router = APIRouter(tags=["lab tests"], route_class=ETagRoute, responses=error_responses(401, 500))
 
@@ -183,6 +189,35 @@ def retry_test(
         db_session=db_session,
         user=user,
         test_id=test_id,
+        max_queued=settings.max_queued_per_coach,
+    )
+    return labtests_service.detail(test)
+
+
+@router.patch(
+    "/tests/{test_id}",
+    response_model=LabTestDetail,
+    responses=error_responses(403, 404, 409, 422, 429),
+    summary="File a lab test as another kind",
+)
+def change_test(
+    test_id: LabTestId,
+    body: LabTestChanges,
+    user: CurrentUser,
+    db_session: SessionDep,
+    settings: SettingsDep,
+) -> LabTestDetail:
+    """File a test under another kind and analyse it again as that kind (the coach only): a
+    ride uploaded as a 3MT by mistake becomes a ride, with its summary and W' balance; poll
+    `GET /tests/{id}` as after the upload. The answer is the test, `queued` again (a new job,
+    counted against your queue as a retry is: 429 `queue-full`), or as it is when it already
+    is that kind. 409 while its analysis runs, and for a test whose values the profile
+    took."""
+    test = labtests_service.refile(
+        db_session=db_session,
+        user=user,
+        test_id=test_id,
+        kind=body.kind,
         max_queued=settings.max_queued_per_coach,
     )
     return labtests_service.detail(test)
