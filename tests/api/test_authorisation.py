@@ -186,6 +186,7 @@ def cases(world: dict[str, Any], tmp_path: Path) -> list[Case]:
             json={"pairs": [pair], "options": {"preset": "default"}},
         ),
         Case("GET", "/solves", "/solves", (401, 200, 200, 200)),
+        Case("GET", "/solve-options", "/solve-options", (401, 200, 200, 200)),
         Case("GET", "/solves/{solve_id}", f"/solves/{s}", (401, 404, 200, 200)),
         Case("GET", "/solves/{solve_id}/plan", f"/solves/{s}/plan", (401, 404, 200, 200)),
         Case(

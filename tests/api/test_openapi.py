@@ -34,8 +34,8 @@ def operations(document: dict):
 
 def test_every_route_declares_its_responses(document: dict) -> None:
     seen = list(operations(document))
-    # 45 API routes that need credentials, sign-in, accepting an invitation, the index, healthz
-    assert len(seen) == 49
+    # 46 API routes that need credentials, sign-in, accepting an invitation, the index, healthz
+    assert len(seen) == 50
     for method, path, operation in seen:
         name = f"{method.upper()} {path}"
         responses = operation["responses"]

@@ -23,16 +23,67 @@ from pacinglab.solves.exports import PLAN_FORMATS
 from pacinglab.solves.result_schema import SolutionDocument
 from pacinglab.stored import ReadsStoredResult
 
+OPTION_GROUPS: dict[str, str | None] = {
+    "main": None,
+    "day": "Conditions on the day",
+    "corners": "Corners and top speed",
+    "bounds": "The plan's bounds",
+    "start": "The start, or a re-plan from mid-course",
+    "grid": "The grid (overrides of the preset)",
+    "band": "The finish time's band (one standard deviation)",
+}
+"""The groups of the solve options in the new-solve form, in its order, each with its heading
+(the main group has none): `group` of each option's description (`pacinglab.solves.options`)."""
 
-def _ranged(name: str, default: Any, description: str) -> Any:
+
+def _shown(label: str, unit: str, group: str, help_text: str | None) -> dict[str, Any]:
+    """How a person is shown an option: its label (the schema's `title`), its unit, its group
+    of the form (`OPTION_GROUPS`) and a one-line help, as the schema's `x-` keys."""
+    return {"title": label, "x-unit": unit, "x-group": group, "x-help": help_text}
+
+
+def _ranged(
+    name: str, default: Any, description: str, *, label: str, group: str, help: str | None
+) -> Any:
     """A field whose range (from `pacinglab.ranges.RANGES`) is documented in the schema and
-    checked by `SolveRequest.validate()`, which names the field, value, range and unit."""
-    low, high, _ = RANGES[name]
+    checked by `SolveRequest.validate()`, which names the field, value, range and unit; with
+    the label, group and help the new-solve form shows it with (`_shown`)."""
+    low, high, unit = RANGES[name]
     return Field(
         default=default,
         description=f"{description} ({range_text(name)})",
-        json_schema_extra={"minimum": low, "maximum": high},
+        json_schema_extra={"minimum": low, "maximum": high, **_shown(label, unit, group, help)},
     )
+
+
+def _option(
+    default: Any,
+    description: str,
+    *,
+    label: str,
+    group: str,
+    help: str | None,
+    unit: str = "",
+    minimum: float | None = None,
+    choices: dict[Any, str] | None = None,
+) -> Any:
+    """A field without a range of its own in `RANGES` (a switch, a choice, a value bounded by
+    the athlete or the course), shown as `_shown` says; `choices` are its values, each with
+    the words the form gives it, in the form's order."""
+    extra: dict[str, Any] = _shown(label, unit, group, help)
+    if minimum is not None:
+        extra["minimum"] = minimum
+    if choices is not None:
+        extra["x-choices"] = [{"value": value, "label": text} for value, text in choices.items()]
+    return Field(default=default, description=description, json_schema_extra=extra)
+
+
+PRESET_LABELS = {
+    "default": "Default (100 m steps)",
+    "paper": "Paper (the paper's grid)",
+    "fine": "Fine (slower, closer)",
+}
+"""The solver's grids (`pacinglab.solver.grid.PRESETS`) as the form names them."""
 
 
 OPTION_RULES: dict[str, str] = {
@@ -57,13 +108,11 @@ NOT_BOTH_BOUNDS = {
 
 
 def _options_schema(schema: dict[str, Any]) -> None:
-    """The JSON schema of `SolveOptions` with the rules it checks: the presets as an enum, a
-    W' balance from 0, the rules of `OPTION_RULES` in the descriptions, and `not` a cap and a
-    target time together."""
+    """The JSON schema of `SolveOptions` with the rules it checks: the presets as an enum,
+    the rules of `OPTION_RULES` in the descriptions, and `not` a cap and a target time
+    together."""
     properties = schema["properties"]
     properties["preset"]["enum"] = list(PRESETS)
-    for name in ("w0_j", "reserve_j", "from_distance_m"):
-        properties[name]["minimum"] = 0.0
     for name, rule in OPTION_RULES.items():
         properties[name]["description"] += f". Refused (422) {rule}."
     schema["not"] = NOT_BOTH_BOUNDS
@@ -90,23 +139,102 @@ class SolveOptions(RequestBody):
     model_config = ConfigDict(json_schema_extra=_options_schema)
 
     temperature_c: float | None = _ranged(
-        "temperature_c", None, "air temperature, °C: air density from it and the course's altitude"
+        "temperature_c",
+        None,
+        "air temperature, °C: air density from it and the course's altitude",
+        label="Air temperature",
+        group="day",
+        help="The air's density comes from it and the course's altitude. Empty: the standard "
+        "air density.",
     )
-    wind_speed_mps: float = _ranged("wind_speed_mps", 0.0, "wind speed, m/s")
-    wind_from_deg: float = _ranged("wind_from_deg", 0.0, "where the wind blows from, ° (0 = N)")
-    max_power_w: float | None = _ranged("max_power_w", None, "absolute power cap, W")
+    wind_speed_mps: float = _ranged(
+        "wind_speed_mps",
+        0.0,
+        "wind speed, m/s",
+        label="Wind speed",
+        group="day",
+        help="The wind on the day, the same all along the course.",
+    )
+    wind_from_deg: float = _ranged(
+        "wind_from_deg",
+        0.0,
+        "where the wind blows from, ° (0 = N)",
+        label="Wind from",
+        group="day",
+        help="Where it blows from: 0 north, 90 east.",
+    )
+    max_power_w: float | None = _ranged(
+        "max_power_w",
+        None,
+        "absolute power cap, W",
+        label="Power cap",
+        group="day",
+        help="No plan goes above it. Empty: no cap beyond CP + alpha·w.",
+    )
     wheel_inertia_kg_m2: float = _ranged(
-        "wheel_inertia_kg_m2", 0.0, "both wheels' moment of inertia, kg·m²"
+        "wheel_inertia_kg_m2",
+        0.0,
+        "both wheels' moment of inertia, kg·m²",
+        label="Wheel inertia",
+        group="day",
+        help="Both wheels' moment of inertia; about 0.14 for road wheels.",
     )
-    trainer: bool = Field(default=False, description="on a trainer: no drag, no push downhill")
+    trainer: bool = _option(
+        False,
+        "on a trainer: no drag, no push downhill",
+        label="Where",
+        group="day",
+        help=None,
+        choices={False: "On the road", True: "On a trainer (no drag, no push downhill)"},
+    )
     trainer_resistance_n: float = _ranged(
-        "trainer_resistance_n", TRAINER_RESISTANCE_N, "the trainer's constant resistance, N"
+        "trainer_resistance_n",
+        TRAINER_RESISTANCE_N,
+        "the trainer's constant resistance, N",
+        label="Trainer resistance",
+        group="day",
+        help="On a trainer only: its constant resistance.",
     )
-    preset: str = Field(default="default", description="grid: paper, default or fine")
-    step_m: float | None = _ranged("step_m", None, "DP step length, m (overrides the preset)")
-    v_nodes: int | None = _ranged("v_nodes", None, "speed nodes (overrides the preset)")
-    w_nodes: int | None = _ranged("w_nodes", None, "W' balance nodes (overrides the preset)")
-    u_nodes: int | None = _ranged("u_nodes", None, "power nodes (overrides the preset)")
+    preset: str = _option(
+        "default",
+        "grid: paper, default or fine",
+        label="Preset",
+        group="main",
+        help=None,
+        choices=PRESET_LABELS,
+    )
+    step_m: float | None = _ranged(
+        "step_m",
+        None,
+        "DP step length, m (overrides the preset)",
+        label="Step length",
+        group="grid",
+        help="Empty: the preset's.",
+    )
+    v_nodes: int | None = _ranged(
+        "v_nodes",
+        None,
+        "speed nodes (overrides the preset)",
+        label="Speed nodes",
+        group="grid",
+        help="Empty: the preset's.",
+    )
+    w_nodes: int | None = _ranged(
+        "w_nodes",
+        None,
+        "W' balance nodes (overrides the preset)",
+        label="W' balance nodes",
+        group="grid",
+        help="Empty: the preset's.",
+    )
+    u_nodes: int | None = _ranged(
+        "u_nodes",
+        None,
+        "power nodes (overrides the preset)",
+        label="Power nodes",
+        group="grid",
+        help="Empty: the preset's.",
+    )
 
     @field_validator(*NODE_OPTIONS, mode="before")
     @classmethod
@@ -118,61 +246,119 @@ class SolveOptions(RequestBody):
         return value
 
     v0_mps: float | None = _ranged(
-        "v0_mps", None, "speed at the start, m/s (null: 1 m/s, a rolling start; 0.1 standing)"
+        "v0_mps",
+        None,
+        "speed at the start, m/s (null: 1 m/s, a rolling start; 0.1 standing)",
+        label="Start speed",
+        group="start",
+        help="Empty: 1 m/s, a rolling start; 0.1 for a standing start.",
     )
-    w0_j: float | None = Field(
-        default=None,
-        description="W' balance at the start, J, 0 up to the athlete's AWC (null: the AWC)",
+    w0_j: float | None = _option(
+        None,
+        "W' balance at the start, J, 0 up to the athlete's AWC (null: the AWC)",
+        label="W' balance at the start",
+        group="start",
+        help="0 up to the athlete's AWC. Empty: the AWC, a full tank.",
+        unit="J",
+        minimum=0.0,
     )
-    from_distance_m: float | None = Field(
-        default=None, description="re-plan from this distance of the course, m (null: 0)"
+    from_distance_m: float | None = _option(
+        None,
+        "re-plan from this distance of the course, m (null: 0)",
+        label="Re-plan from",
+        group="start",
+        help="Distance from the course start to plan from. Empty: the start.",
+        unit="m",
+        minimum=0.0,
     )
     elapsed_s: float | None = _ranged(
-        "elapsed_s", None, "time already ridden to from_distance_m, s (null: 0)"
+        "elapsed_s",
+        None,
+        "time already ridden to from_distance_m, s (null: 0)",
+        label="Time already ridden",
+        group="start",
+        help="The clock at the re-plan point, so that times read from the course start. Empty: 0.",
     )
-    reserve_j: float | None = Field(
-        default=None,
-        description="finish with at least this W' balance, J, 0 up to the athlete's AWC "
-        "(null: none)",
+    reserve_j: float | None = _option(
+        None,
+        "finish with at least this W' balance, J, 0 up to the athlete's AWC (null: none)",
+        label="W' left at the finish",
+        group="bounds",
+        help="At least this much W' at the line, e.g. for a triathlon's run; 0 up to the "
+        "athlete's AWC. Empty: none.",
+        unit="J",
+        minimum=0.0,
     )
     max_avg_power_w: float | None = _ranged(
-        "max_avg_power_w", None, "the fastest plan whose average power is at most this, W"
+        "max_avg_power_w",
+        None,
+        "the fastest plan whose average power is at most this, W",
+        label="Average power cap",
+        group="bounds",
+        help="The fastest plan whose average power is at most this; not with a target time. "
+        "Empty: none.",
     )
     target_time_s: float | None = _ranged(
-        "target_time_s", None, "the plan with the least work that finishes within this, s"
+        "target_time_s",
+        None,
+        "the plan with the least work that finishes within this, s",
+        label="Target time",
+        group="bounds",
+        help="The plan with the least work that finishes within this; not with an average "
+        "power cap. Empty: as fast as possible.",
     )
-    insights: bool = Field(
-        default=False,
-        description="the solution also carries `insights`: the seconds saved per extra kJ of W' "
-        "at each step start and per extra watt held over each km, from the DP's cost-to-go",
+    insights: bool = _option(
+        False,
+        "the solution also carries `insights`: the seconds saved per extra kJ of W' at each "
+        "step start and per extra watt held over each km, from the DP's cost-to-go",
+        label="Where watts matter most",
+        group="main",
+        help="Also how many seconds 1 W more over each kilometre, and 1 kJ more W', would "
+        "save along the course.",
+        choices={False: "No", True: "Yes, show it under the elevation"},
     )
     lateral_accel_mps2: float | None = _ranged(
         "lateral_accel_mps2",
         DEFAULT_LATERAL_ACCEL_MPS2,
         "the grip of a corner, m/s²: corner speed limits sqrt(a·R) from the course's positions "
         f"and braking into them (default {DEFAULT_LATERAL_ACCEL_MPS2:g}; null: off)",
+        label="Corner grip",
+        group="corners",
+        help="Corner speed limits sqrt(grip × radius) where the corner limits are on.",
     )
     spin_out_mps: float | None = _ranged(
         "spin_out_mps",
         None,
         "the speed at the top gear and cadence, m/s: pedalling adds no propulsion above it "
         "(null: off)",
+        label="Spin-out speed",
+        group="corners",
+        help="Top gear at top cadence: pedalling adds nothing above it. Empty: none.",
     )
     cda_sd_pct: float = _ranged(
         "cda_sd_pct",
         DEFAULT_CDA_SD_PCT,
         "the uncertainty of the drag area on the day, % of CdA (one standard deviation), for "
         "the solution's finish_band_s",
+        label="Drag area uncertainty",
+        group="band",
+        help="How far the day's CdA may be from the profile's, as a share of it.",
     )
     mass_sd_kg: float = _ranged(
         "mass_sd_kg",
         DEFAULT_MASS_SD_KG,
         "the uncertainty of rider and bike mass on the day, kg (one standard deviation)",
+        label="Mass uncertainty",
+        group="band",
+        help="How far the day's rider and bike mass may be from the profile's.",
     )
     crr_sd_pct: float = _ranged(
         "crr_sd_pct",
         DEFAULT_CRR_SD_PCT,
         "the uncertainty of the rolling resistance, % of Crr (one standard deviation)",
+        label="Rolling resistance uncertainty",
+        group="band",
+        help="How far the day's Crr may be from the profile's, as a share of it.",
     )
 
 

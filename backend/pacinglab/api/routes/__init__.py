@@ -10,6 +10,7 @@ from pacinglab.api.routes import (
     courses,
     invitations,
     labtests,
+    solve_options,
     solves,
     tokens,
     users,
@@ -18,7 +19,18 @@ from pacinglab.api.routes import (
 
 api_router = APIRouter(prefix=API_PREFIX, route_class=ETagRoute)
 # what-ifs before solves: `/solves/whatif` is a literal path beside `/solves/{solve_id}`
-for module in (auth, users, tokens, athletes, invitations, labtests, courses, whatifs, solves):
+for module in (
+    auth,
+    users,
+    tokens,
+    athletes,
+    invitations,
+    labtests,
+    courses,
+    whatifs,
+    solves,
+    solve_options,
+):
     api_router.include_router(module.router)
 
 __all__ = ["API_PREFIX", "api_router"]
