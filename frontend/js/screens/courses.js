@@ -1,3 +1,4 @@
+import { actionButton, refusalArea } from "../actions.js";
 import { all, api } from "../api.js";
 import { h, keyValues, link, loading, show } from "../dom.js";
 import { button, field, numberOrText, onSubmit } from "../forms.js";
@@ -74,30 +75,17 @@ function manage(course) {
     document.querySelector(".breadcrumbs").lastChild.textContent = renamed.name;
     document.title = `${renamed.name} · PacingLab`;
   });
-  const refused = h("p", { class: "problem-detail", role: "alert", hidden: true });
-  const remove = h(
-    "button",
-    {
-      type: "button",
-      class: "button button-warning",
-      onclick: async (event) => {
-        if (!window.confirm(`Delete ${course.name}? Its file and profile go with it.`)) return;
-        event.target.disabled = true;
-        refused.hidden = true;
-        try {
-          await api(`/courses/${course.id}`, { method: "DELETE" });
-          window.location.assign("/courses");
-        } catch (error) {
-          if (!("status" in error)) throw error;
-          refused.textContent = error.detail;
-          refused.hidden = false;
-        } finally {
-          event.target.disabled = false;
-        }
-      },
+  const refused = refusalArea();
+  const remove = actionButton("Delete this course", {
+    className: "button button-warning",
+    question: `Delete ${course.name}? Its file and profile go with it.`,
+    refusal: refused,
+    once: true,
+    run: async () => {
+      await api(`/courses/${course.id}`, { method: "DELETE" });
+      window.location.assign("/courses");
     },
-    "Delete this course",
-  );
+  });
   return h(
     "div",
     { class: "manage" },

@@ -1,26 +1,27 @@
 import { all, api } from "../api.js";
 import { h, loading, show } from "../dom.js";
 import { button, field, numberOrText, onSubmit } from "../forms.js";
+import { isUnderWay, poll } from "../poll.js";
 import { athletesTable, courseUploadForm, coursesTable, solvesTable } from "./parts.js";
 
 const RECENT_SOLVES = 10;
 const REFRESH_MS = 2000;
 
-const isUnderWay = (solve) => solve.status === "queued" || solve.status === "running";
-
 // Redraw the recent solves every REFRESH_MS while any is queued or running, until the page
 // shows another screen.
 async function followSolves(area, solves, athletes, courses) {
-  while (solves.items.some(isUnderWay)) {
-    await new Promise((resolve) => setTimeout(resolve, REFRESH_MS));
-    if (!area.isConnected) return;
-    solves = await api(`/solves?limit=${RECENT_SOLVES}`);
-    if (!area.isConnected) return;
-    // a keyboard user on one of the solves' links keeps the focus there through the redraw
-    const focused = area.contains(document.activeElement) ? document.activeElement.getAttribute("href") : null;
-    area.replaceChildren(solvesTable(solves.items, athletes, courses));
-    if (focused) area.querySelector(`a[href="${focused}"]`)?.focus();
-  }
+  await poll(solves, {
+    read: () => api(`/solves?limit=${RECENT_SOLVES}`),
+    going: (page) => page.items.some(isUnderWay),
+    alive: () => area.isConnected,
+    everyMs: REFRESH_MS,
+    shown: (page) => {
+      // a keyboard user on one of the solves' links keeps the focus there through the redraw
+      const focused = area.contains(document.activeElement) ? document.activeElement.getAttribute("href") : null;
+      area.replaceChildren(solvesTable(page.items, athletes, courses));
+      if (focused) area.querySelector(`a[href="${focused}"]`)?.focus();
+    },
+  });
 }
 
 // The coach's home: athletes (and adding one), courses (and uploading one), recent solves.

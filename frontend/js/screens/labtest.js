@@ -1,7 +1,9 @@
+import { actionButton, refusalArea } from "../actions.js";
 import { api } from "../api.js";
 import { h, keyValues, link, loading, show } from "../dom.js";
 import { draw } from "../plot.js";
 import { number, significant, when, withUnit } from "../format.js";
+import { isUnderWay, poll } from "../poll.js";
 import { PROFILE_KEYS } from "../profile.js";
 import { TEST_KINDS } from "./athlete.js";
 import { fact } from "./courses.js";
@@ -37,41 +39,30 @@ export async function testPage({ user, id }) {
     h("p", { class: "breadcrumbs" }, link("/", "Home"), " › ", link(`/athletes/${athlete.id}`, athlete.name), ` › Test ${id}`),
     h("h1", null, `${kind}: ${test.filename}`),
   ];
-  while (test.status === "queued" || test.status === "running") {
+  const fitting = (answer) =>
     show(
       `Test ${id}`,
       heading,
-      h("p", null, statusTag(test.status), " fitting the recording…"),
+      h("p", null, statusTag(answer.status), " fitting the recording…"),
       h("progress", { class: "progress", "aria-label": "Fitting the test" }),
     );
-    await new Promise((resolve) => setTimeout(resolve, POLL_MS));
-    test = await api(`/tests/${id}`);
+  if (isUnderWay(test)) {
+    fitting(test);
+    test = await poll(test, { read: () => api(`/tests/${id}`), going: isUnderWay, shown: (answer) => isUnderWay(answer) && fitting(answer), everyMs: POLL_MS });
   }
   const isCoach = user.role === "coach" && athlete.coach_id === user.id;
   const canApply = isCoach && test.fit;
   const applied = h("p", { class: "applied", role: "status" }, test.applied_at ? `Applied to the profile ${when(test.applied_at)}.` : "");
+  const notApplied = refusalArea();
   const apply = canApply
-    ? h(
-        "button",
-        {
-          type: "button",
-          class: "button",
-          onclick: async (event) => {
-            event.target.disabled = true;
-            try {
-              await api(`/tests/${id}/apply`, { method: "POST" });
-              applied.textContent = "Applied to the profile. ";
-              applied.append(link(`/athletes/${athlete.id}`, `See ${athlete.name}'s profile`));
-            } catch (error) {
-              applied.textContent = error.detail;
-              applied.classList.add("problem-detail");
-            } finally {
-              event.target.disabled = false;
-            }
-          },
+    ? actionButton("Apply to profile", {
+        refusal: notApplied,
+        run: async () => {
+          await api(`/tests/${id}/apply`, { method: "POST" });
+          applied.textContent = "Applied to the profile. ";
+          applied.append(link(`/athletes/${athlete.id}`, `See ${athlete.name}'s profile`));
         },
-        "Apply to profile",
-      )
+      })
     : null;
   const figure = figureArea(test);
   const hasQuality = test.quality && Object.values(test.quality).some((value) => value !== null);
@@ -93,6 +84,7 @@ export async function testPage({ user, id }) {
     hasQuality ? qualityTable(test.quality) : null,
     apply,
     applied,
+    notApplied,
     figure,
     isCoach ? manage(test, athlete) : null,
   );
@@ -150,43 +142,30 @@ function figureOf(test) {
 
 // Retry a failed test, or delete one (the athlete's coach only).
 function manage(test, athlete) {
-  const said = h("p", { class: "problem-detail", role: "alert", hidden: true });
-  const act = (label, className, run) =>
-    h(
-      "button",
-      {
-        type: "button",
-        class: className,
-        onclick: async (event) => {
-          event.target.disabled = true;
-          said.hidden = true;
-          try {
-            await run();
-          } catch (error) {
-            if (!("status" in error)) throw error;
-            said.textContent = error.detail;
-            said.hidden = false;
-          } finally {
-            event.target.disabled = false;
-          }
-        },
-      },
-      label,
-    );
+  const said = refusalArea();
   return h(
     "div",
     { class: "manage" },
     h("h2", null, "Manage this test"),
     test.status === "failed"
-      ? act("Retry the analysis", "button", async () => {
-          await api(`/tests/${test.id}/retry`, { method: "POST" });
-          window.location.reload();
+      ? actionButton("Retry the analysis", {
+          refusal: said,
+          once: true,
+          run: async () => {
+            await api(`/tests/${test.id}/retry`, { method: "POST" });
+            window.location.reload();
+          },
         })
       : null,
-    act("Delete this test", "button button-warning", async () => {
-      if (!window.confirm(`Delete ${test.filename}? Values it wrote to the profile stay.`)) return;
-      await api(`/tests/${test.id}`, { method: "DELETE" });
-      window.location.assign(`/athletes/${athlete.id}`);
+    actionButton("Delete this test", {
+      className: "button button-warning",
+      question: `Delete ${test.filename}? Values it wrote to the profile stay.`,
+      refusal: said,
+      once: true,
+      run: async () => {
+        await api(`/tests/${test.id}`, { method: "DELETE" });
+        window.location.assign(`/athletes/${athlete.id}`);
+      },
     }),
     said,
   );

@@ -1,3 +1,4 @@
+import { actionButton, refusalArea } from "../actions.js";
 import { api } from "../api.js";
 import { h, link, loading, table } from "../dom.js";
 import { duration, number } from "../format.js";
@@ -5,28 +6,16 @@ import { duration, number } from "../format.js";
 // Solve again (the coach): the recorded request with today's solver and the athlete's
 // current profile, as a new solve whose page then opens.
 export function rerunControl(solve) {
-  const refused = h("p", { class: "problem-detail", role: "alert", hidden: true });
-  const again = h(
-    "button",
-    {
-      type: "button",
-      class: "button button-secondary",
-      onclick: async () => {
-        again.disabled = true;
-        refused.hidden = true;
-        try {
-          const rerun = await api(`/solves/${solve.id}/rerun`, { method: "POST" });
-          window.location.assign(`/solves/${rerun.id}`);
-        } catch (error) {
-          if (!("status" in error)) throw error;
-          refused.textContent = error.detail;
-          refused.hidden = false;
-          again.disabled = false;
-        }
-      },
+  const refused = refusalArea();
+  const again = actionButton("Solve again", {
+    className: "button button-secondary",
+    refusal: refused,
+    once: true,
+    run: async () => {
+      const rerun = await api(`/solves/${solve.id}/rerun`, { method: "POST" });
+      window.location.assign(`/solves/${rerun.id}`);
     },
-    "Solve again",
-  );
+  });
   const hint = h("p", { class: "hint" }, "Solves the same course and options again with today's solver and the athlete's current profile.");
   return h("div", { class: "manage" }, h("h2", null, "Solve again"), hint, again, refused);
 }

@@ -2,10 +2,9 @@ import { api } from "../api.js";
 import { h, table } from "../dom.js";
 import { button, field, onSubmit } from "../forms.js";
 import { duration, number } from "../format.js";
+import { isUnderWay, poll } from "../poll.js";
 import { PROFILE_KEYS } from "../profile.js";
 import { statusTag } from "./parts.js";
-
-const POLL_MS = 1000;
 
 // The what-if keys that are not profile keys (backend/pacinglab/solver/sensitivity.py), as the
 // profile's own are shown (profile.js): what each is and its unit.
@@ -57,12 +56,12 @@ async function follow(area, run) {
   const state = h("p", { class: "whatif-state" });
   const bar = h("progress", { class: "progress", max: String(run.rows_total + 1), "aria-label": "What-if progress" });
   area.replaceChildren(state, bar);
-  while (run.status === "queued" || run.status === "running") {
-    state.replaceChildren(statusTag(run.status), ` ${run.status === "queued" ? "waiting for a worker" : `${run.rows_done} of ${run.rows_total} rows solved`}`);
-    bar.value = run.status === "queued" ? 0 : run.rows_done + 1;
-    await new Promise((resolve) => setTimeout(resolve, POLL_MS));
-    run = await api(`/solves/whatif/${run.id}`);
-  }
+  const shown = (answer) => {
+    state.replaceChildren(statusTag(answer.status), ` ${answer.status === "queued" ? "waiting for a worker" : `${answer.rows_done} of ${answer.rows_total} rows solved`}`);
+    bar.value = answer.status === "queued" ? 0 : answer.rows_done + 1;
+  };
+  if (isUnderWay(run)) shown(run);
+  run = await poll(run, { read: () => api(`/solves/whatif/${run.id}`), going: isUnderWay, shown: (answer) => isUnderWay(answer) && shown(answer) });
   if (run.status !== "done") {
     area.replaceChildren(statusTag(run.status), h("p", { class: "problem-detail" }, run.error || "The what-ifs were cancelled."));
     return;
