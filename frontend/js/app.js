@@ -10,7 +10,8 @@ import { home } from "./screens/home.js";
 import { athletePage } from "./screens/athlete.js";
 import { coursesPage, coursePage } from "./screens/courses.js";
 import { testPage } from "./screens/labtest.js";
-import { solvePage, newSolvePage } from "./screens/solves.js";
+import { newSolvePage } from "./screens/newsolve.js";
+import { solvePage } from "./screens/solves.js";
 import { accountPage } from "./screens/account.js";
 import { invitationPage } from "./screens/invitation.js";
 

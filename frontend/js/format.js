@@ -8,6 +8,12 @@ export function number(value, digits = 0) {
   });
 }
 
+// A kilometre mark: "3", or "20.35" at a finish between two whole kilometres.
+export function kmMark(distanceM) {
+  const value = distanceM / 1000;
+  return Math.abs(value - Math.round(value)) < 0.005 ? number(value, 0) : number(value, 2);
+}
+
 // A small uncertainty to two significant digits: 0.054 W, 0.00031 1/s.
 export function significant(value, unit) {
   if (value === null || value === undefined) return "–";
