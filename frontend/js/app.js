@@ -1,6 +1,7 @@
 // The dashboard: one page for every bookmarkable path. It finds who is signed in, then draws
 // the screen of the path; a path it does not know, or an id the API answers 404 for, shows
-// "not found". The server knows the same paths (backend/pacinglab/api/pages.py).
+// "not found". The paths are the server's (DASHBOARD_PATHS, backend/pacinglab/api/pages.py),
+// given to the page in its <meta name="pacinglab-pages">.
 
 import { api, ApiError } from "./api.js";
 import { show } from "./dom.js";
@@ -15,16 +16,34 @@ import { solvePage } from "./screens/solves.js";
 import { accountPage } from "./screens/account.js";
 import { invitationPage } from "./screens/invitation.js";
 
-const ROUTES = [
-  [/^\/$/, home],
-  [/^\/athletes\/(\d+)$/, athletePage],
-  [/^\/tests\/(\d+)$/, testPage],
-  [/^\/courses$/, coursesPage],
-  [/^\/courses\/(\d+)$/, coursePage],
-  [/^\/solves\/new$/, newSolvePage],
-  [/^\/solves\/(\d+)$/, solvePage],
-  [/^\/account$/, accountPage],
-];
+// The screen of each name the server gives its paths (DASHBOARD_PATHS); the invitation's is
+// drawn before anyone is signed in.
+const SCREENS = {
+  home,
+  athlete: athletePage,
+  test: testPage,
+  courses: coursesPage,
+  course: coursePage,
+  "new-solve": newSolvePage,
+  solve: solvePage,
+  account: accountPage,
+};
+
+// The page's paths (`<meta name="pacinglab-pages">`): each template as a pattern, "{name:int}"
+// a whole number and "{name}" one path segment, with the name of its screen.
+const PAGES = Object.entries(JSON.parse(document.querySelector('meta[name="pacinglab-pages"]').content)).map(([template, screen]) => {
+  const pattern = template.replace(/[.*+?^$()|[\]\\]/g, "\\$&").replace(/\{\w+:int\}/g, "(\\d+)").replace(/\{\w+\}/g, "([A-Za-z0-9_-]+)");
+  return { pattern: new RegExp(`^${pattern}$`), screen, numbered: template.includes(":int}") };
+});
+
+// The page a path shows, with its id (a number for "{name:int}"), or null.
+function pageOf(path) {
+  for (const { pattern, screen, numbered } of PAGES) {
+    const match = path.match(pattern);
+    if (match) return { screen, id: match[1] === undefined ? undefined : numbered ? Number(match[1]) : match[1] };
+  }
+  return null;
+}
 
 function header(user) {
   const nav = document.getElementById("nav");
@@ -37,14 +56,13 @@ async function signOut() {
   window.location.assign("/");
 }
 
-const INVITATION = /^\/invitations\/([A-Za-z0-9_-]+)$/;
-
 async function start() {
-  const invitation = window.location.pathname.match(INVITATION);
-  if (invitation) {
+  const path = window.location.pathname.replace(/(.)\/+$/, "$1");
+  const page = pageOf(path);
+  if (page && page.screen === "invitation") {
     // Opened before there is an account to sign in with.
     header(null);
-    invitationPage(invitation[1], start);
+    invitationPage(page.id, start);
     return;
   }
   let user;
@@ -58,16 +76,13 @@ async function start() {
     return;
   }
   header(user);
-  const path = window.location.pathname.replace(/(.)\/+$/, "$1");
-  const route = ROUTES.find(([pattern]) => pattern.test(path));
-  if (!route) {
+  const screen = page && SCREENS[page.screen];
+  if (!screen) {
     notFound(`There is no page at ${path}.`);
     return;
   }
-  const [pattern, screen] = route;
-  const id = path.match(pattern)[1];
   try {
-    await screen({ user, id: id === undefined ? undefined : Number(id) });
+    await screen({ user, id: page.id });
   } catch (error) {
     if (!(error instanceof ApiError)) throw error;
     if (error.status === 404) notFound(error.detail);

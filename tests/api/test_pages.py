@@ -3,6 +3,8 @@ from their packages, the offline API documentation and the Content-Security-Poli
 
 from __future__ import annotations
 
+import html
+import json
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -11,7 +13,12 @@ import plotly
 import pytest
 
 from pacinglab.api import create_app
-from pacinglab.api.pages import CONTENT_SECURITY_POLICY, DOCS_ASSETS_PATH, PLOTLY_JS_PATH
+from pacinglab.api.pages import (
+    CONTENT_SECURITY_POLICY,
+    DASHBOARD_PATHS,
+    DOCS_ASSETS_PATH,
+    PLOTLY_JS_PATH,
+)
 from pacinglab.settings import Settings
 
 from .conftest import TestClient
@@ -27,6 +34,7 @@ PAGE_PATHS = [
     "/account",
     "/invitations/Zx3-_kq",
 ]
+APP_JS = Path(__file__).resolve().parents[2] / "frontend" / "js" / "app.js"
 NOT_PAGES = ["/nowhere", "/athletes", "/athletes/seven", "/solves/7/plan", "/tests", "/x.html"]
 PROBLEM_PATHS = ["/api/v1/nowhere", "/static/nowhere.js", "/docs/nowhere", "/healthz/x"]
 
@@ -115,3 +123,16 @@ def test_redoc_is_served_without_its_one_off_machine_address(client: TestClient)
     script = client.get(f"{DOCS_ASSETS_PATH}/redoc.standalone.js").text
     assert "cdn.redoc.ly" not in script
     assert len(script) > 1_000_000  # the whole bundle, not a stand-in
+
+
+def test_the_page_is_given_its_paths_and_has_a_screen_for_each(client: TestClient):
+    """The one list of paths is the server's: the page reads it from its meta element, and
+    app.js's `SCREENS` has a screen for each name (the invitation's is drawn before sign-in)."""
+    page = client.get("/").text
+    given = re.search(r'<meta name="pacinglab-pages" content="([^"]*)">', page)
+    assert given is not None
+    assert json.loads(html.unescape(given.group(1))) == DASHBOARD_PATHS
+    screens = re.search(r"const SCREENS = \{(.*?)\};", APP_JS.read_text(), flags=re.S)
+    assert screens is not None
+    names = set(re.findall(r'^\s*"?([a-z-]+)"?\s*[:,]', screens.group(1), flags=re.M))
+    assert names == set(DASHBOARD_PATHS.values()) - {"invitation"}

@@ -1,17 +1,19 @@
 """The dashboard's pages and the API documentation pages.
 
 The dashboard is one HTML page (`frontend/index.html`) whose ES modules ask the API and draw.
-The server answers it with 200 for each bookmarkable path (`DASHBOARD_PATHS`) and with 404 for
-any other path outside `NON_PAGE_PREFIXES`; the page itself shows "not found" for those, and
-for ids the API does not know. Nothing is fetched from another machine: Plotly.js is served
-from the `plotly` package and Swagger UI and ReDoc from the `fastapi-offline` package, each
-under a path that carries its version, so a browser may keep them for good. Every answer
-carries `CONTENT_SECURITY_POLICY` and the other security headers (`pacinglab.api.security`).
+The server answers it with 200 for each bookmarkable path (`DASHBOARD_PATHS`, which the page is
+given to find its screen by) and with 404 for any other path outside `NON_PAGE_PREFIXES`; the
+page itself shows "not found" for those, and for ids the API does not know. Nothing is
+fetched from another machine: Plotly.js is served from the `plotly` package and Swagger UI
+and ReDoc from the `fastapi-offline` package, each under a path that carries its version, so
+a browser may keep them for good. Every answer carries `CONTENT_SECURITY_POLICY` and the
+other security headers (`pacinglab.api.security`).
 """
 
 from __future__ import annotations
 
 import html
+import json
 from importlib.metadata import version as package_version
 from importlib.resources import files
 from pathlib import Path
@@ -24,19 +26,27 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from pacinglab.api.routes import API_PREFIX
 from pacinglab.api.security import CONTENT_SECURITY_POLICY as CONTENT_SECURITY_POLICY
 
-DASHBOARD_PATHS = (
-    "/",
-    "/athletes/{athlete_id:int}",
-    "/tests/{test_id:int}",
-    "/courses",
-    "/courses/{course_id:int}",
-    "/solves/new",
-    "/solves/{solve_id:int}",
-    "/account",
-    "/invitations/{token}",
-)
-"""The dashboard's bookmarkable paths (the same list is `ROUTES` in frontend/js/app.js, and
-`INVITATION` there for an invitation link, which opens before anyone is signed in)."""
+DASHBOARD_PATHS: dict[str, str] = {
+    "/": "home",
+    "/athletes/{athlete_id:int}": "athlete",
+    "/tests/{test_id:int}": "test",
+    "/courses": "courses",
+    "/courses/{course_id:int}": "course",
+    "/solves/new": "new-solve",
+    "/solves/{solve_id:int}": "solve",
+    "/account": "account",
+    "/invitations/{token}": "invitation",
+}
+"""The dashboard's bookmarkable paths, each with the name of the screen it shows. The page is
+given them (`<meta name="pacinglab-pages">`, `dashboard_paths_json`): frontend/js/app.js
+matches the path against these templates and draws the screen of that name, so a path is
+declared here only. An invitation link opens before anyone is signed in."""
+
+
+def dashboard_paths_json() -> str:
+    """`DASHBOARD_PATHS` as the page's meta element carries it: JSON, escaped for an attribute."""
+    return html.escape(json.dumps(DASHBOARD_PATHS, separators=(",", ":")), quote=True)
+
 
 NON_PAGE_PREFIXES = (API_PREFIX, "/docs", "/redoc", "/static", "/healthz", "/openapi.json")
 """Paths whose unknown sub-paths answer a problem document, not the dashboard's page."""
@@ -67,7 +77,9 @@ def install_pages(app: FastAPI, *, frontend_dir: Path, title: str) -> None:
     """Serve the dashboard's page, the vendored scripts, /docs and /redoc, and the page's
     404 for unknown paths; call before mounting `frontend_dir` at /static."""
     template = (frontend_dir / "index.html").read_text(encoding="utf-8")
-    page = template.replace("{{ plotly_js }}", PLOTLY_JS_PATH)
+    page = template.replace("{{ plotly_js }}", PLOTLY_JS_PATH).replace(
+        "{{ dashboard_paths }}", dashboard_paths_json()
+    )
 
     def dashboard_page(status_code: int = 200) -> HTMLResponse:
         return HTMLResponse(page, status_code=status_code, headers={"Cache-Control": "no-cache"})
