@@ -70,24 +70,18 @@ export function clearErrors(form) {
   main().querySelector(".error-summary")?.remove();
 }
 
-// Where a problem document points, by field name: each of `errors[].loc` names a field by
-// its last part ("body", "profile", "cp_w"); a problem with only a detail that names one of
-// the form's fields ("cp_w = 5000 is outside 50–700 W") is put next to that field.
+// Where a problem document points (backend/pacinglab/api/problems.py): each of `errors` names
+// its field by `loc`, the path to it in the request (["body", "profile", "cp_w"],
+// ["body", "options", "w0_j"]), whose innermost part that is a field of the form is the field
+// it is shown next to; a problem without `errors`, or one whose `loc` names no field of the
+// form, is shown in the summary only.
 export function problemsOf(error, form) {
-  const names = [...form.querySelectorAll("[data-field]")].map((g) => g.dataset.field);
-  const problems = [];
-  for (const issue of error.errors || []) {
-    const named = [...(issue.loc || [])].reverse().find((part) => names.includes(String(part)));
-    problems.push({ field: named ? String(named) : null, message: issue.msg });
-  }
-  if (problems.length === 0) {
-    const pattern = new RegExp(`\\b(${names.join("|")})\\b`);
-    const match = names.length ? error.detail.match(pattern) : null;
-    // "athlete profile: cp_w = 0.3 is outside 50–700 W" reads from the field's name on.
-    const message = match ? error.detail.slice(match.index) : error.detail;
-    problems.push({ field: match ? match[1] : null, message });
-  }
-  return problems;
+  const names = new Set([...form.querySelectorAll("[data-field]")].map((g) => g.dataset.field));
+  const problems = (error.errors || []).map((issue) => {
+    const named = [...(issue.loc || [])].reverse().find((part) => names.has(String(part)));
+    return { field: named === undefined ? null : String(named), message: issue.msg };
+  });
+  return problems.length ? problems : [{ field: null, message: error.detail }];
 }
 
 // Show a refused answer: next to each field it names, and in a summary at the top.
