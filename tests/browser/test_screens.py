@@ -16,6 +16,8 @@ def test_the_course_list_and_the_new_solve_form_fit_a_phone(coach_page, site: Si
         wait_until_drawn(page)
         page.get_by_role("heading", name=heading, level=1).wait_for()
         screenshot(page, name)
+        if name == "new-solve":
+            screenshot(page, name, part="main form")
         page.set_viewport_size(PHONE)
         # every form control fits inside the 375 px page: none runs off its right edge
         overflowing = page.evaluate(

@@ -11,19 +11,21 @@ import { courseLabel } from "./parts.js";
 // form asks with a switch of its own before the grip.
 const CORNER_GRIP = "lateral_accel_mps2";
 
-// A value of a range or a default as people write it: 0.5, 86,400.
-const plain = (value) => Number(value).toLocaleString("en-GB", { maximumFractionDigits: 6 });
+// A value of a range or a default as people write it: 0.5, 86,400, −30.
+const plain = (value) => Number(value).toLocaleString("en-GB", { maximumFractionDigits: 6 }).replace("-", "−");
+
+// A number with its unit: "4 m/s²", "360°" (a degree sign goes without a space), "2,000".
+const withItsUnit = (text, unit) => (unit === "°" ? `${text}°` : unit ? `${text} ${unit}` : text);
 
 function rangeText({ minimum, maximum, unit }) {
-  const between = minimum < 0 ? `${plain(minimum)} to ${plain(maximum)}` : `${plain(minimum)}–${plain(maximum)}`;
-  return unit ? `${between} ${unit}` : between;
+  return withItsUnit(minimum < 0 ? `${plain(minimum)} to ${plain(maximum)}` : `${plain(minimum)}–${plain(maximum)}`, unit);
 }
 
 // The hint under a number: its range, the option's help and, where the default is a number,
 // what an empty field means.
 function hintOf(option) {
   const range = option.minimum !== null && option.maximum !== null ? `${rangeText(option)}.` : null;
-  const empty = typeof option.default === "number" ? `Empty: ${plain(option.default)}${option.unit ? ` ${option.unit}` : ""}.` : null;
+  const empty = typeof option.default === "number" ? `Empty: ${withItsUnit(plain(option.default), option.unit)}.` : null;
   return [range, option.help, empty].filter(Boolean).join(" ");
 }
 
