@@ -54,7 +54,7 @@ from pacinglab.seed import SUBJECT_14_PROFILE, seed_demo
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
 
-from synthetic import ERGOMETER_NOISE_W, synthetic_three_minute_test
+from support.synthetic import ERGOMETER_NOISE_W, synthetic_three_minute_test
 
 UPLOAD_TARGET_S = 1.0
 SOLVE_OVERHEAD_TARGET_S = 0.3

@@ -31,9 +31,9 @@ from pacinglab.solver import sweeps as sweeps_module
 from pacinglab.solver.grid import PRESETS
 from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.solve import solve
-from solver_reference import dp_time_with_extra_power
 
-from plan_courses import PLAN_RIDER, plan_course
+from support.plan_courses import PLAN_RIDER, plan_course
+from support.solver_reference import dp_time_with_extra_power
 from timing import best_of
 
 SUB_14 = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=222.5,

@@ -1,7 +1,7 @@
 """Pacing plans: the time to build every format for a 40 km plan, and what segmenting costs.
 
-The 40 km course is the tests' rolling kind (`tests/plan_courses.py`) running due north, so that
-it has positions for GPX and the FIT course; Table II subject 14 at 70 kg. "build" is the
+The 40 km course is the tests' rolling kind (`tests/support/plan_courses.py`) running due north,
+so that it has positions for GPX and the FIT course; Table II subject 14 at 70 kg. "build" is the
 segmentation with the simulator rides (breakpoint programme, feasibility passes, W' top-up) and
 then each of the nine segment files (`pacinglab.plans.files`); the time of each file alone is
 printed after it. The FIT workout and the FIT course are then decoded by Garmin's SDK.
@@ -42,7 +42,7 @@ from pacinglab.solver.solve import solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
 from timing import best_of
 
 SUB_14 = Physiology(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=222.5,

@@ -1,10 +1,10 @@
 """Fitted vs true calibration for the six subjects of the paper's Table II.
 
 Synthetic 3MTs and interval tests are generated from the paper's own model with the known
-parameters (tests/synthetic.py, tests/synthetic_intervals.py), fitted, and compared. Prints one
-table per fit: the true value, the mean fitted value and the worst error over SEEDS seeds; for
-the paper's nine interval tests (Fig. 4) also the spread of a and b beside the fit's standard
-errors.
+parameters (tests/support/synthetic.py, tests/support/synthetic_intervals.py), fitted, and
+compared. Prints one table per fit: the true value, the mean fitted value and the worst error
+over SEEDS seeds; for the paper's nine interval tests (Fig. 4) also the spread of a and b beside
+the fit's standard errors.
 
     .venv/bin/python benchmarks/calibration_accuracy.py [SEEDS]
 """
@@ -23,9 +23,9 @@ from pacinglab.errors import InputError
 from pacinglab.physiology.recovery import analyse_interval_test, fit_recovery_model
 from pacinglab.physiology.three_minute_test import fit_three_minute_test
 
-from conftest import TABLE_II
-from synthetic import ERGOMETER_NOISE_W, TOLERANCE_NOISE_W, synthetic_three_minute_test
-from synthetic_intervals import (
+from support.subjects import TABLE_II
+from support.synthetic import ERGOMETER_NOISE_W, TOLERANCE_NOISE_W, synthetic_three_minute_test
+from support.synthetic_intervals import (
     FIG4_P_GET_W,
     NOISE_W,
     PROTOCOLS,

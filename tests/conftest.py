@@ -11,7 +11,7 @@ import pytest
 from pacinglab.cli import main
 from pacinglab.logs import SERVICE_LOGGERS
 
-SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+from support.subjects import SHARED_DATA, TABLE_II
 
 SLOW_FOLDERS = ("browser", "faults")
 """Test folders marked `slow`: a real browser, and processes killed and restarted."""
@@ -33,17 +33,6 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         path = Path(str(item.fspath))
         if path.name in SLOW_MODULES or any(part in SLOW_FOLDERS for part in path.parts):
             item.add_marker(slow)
-
-
-# Table II of the paper: CP (W), AWC (J), a, b (W), alpha (1/s) for the six subjects.
-TABLE_II = {
-    6: dict(cp_w=269.0, awc_j=12030.0, recovery_a=0.1072, recovery_b_w=237.5, alpha_per_s=0.037),
-    9: dict(cp_w=233.0, awc_j=1010.0, recovery_a=0.088, recovery_b_w=204.5, alpha_per_s=0.0356),
-    11: dict(cp_w=335.0, awc_j=15092.0, recovery_a=0.0784, recovery_b_w=300.9, alpha_per_s=0.039),
-    12: dict(cp_w=217.0, awc_j=5637.0, recovery_a=0.1176, recovery_b_w=196.5, alpha_per_s=0.0458),
-    14: dict(cp_w=242.0, awc_j=7841.0, recovery_a=0.0772, recovery_b_w=222.5, alpha_per_s=0.0441),
-    16: dict(cp_w=206.0, awc_j=9137.0, recovery_a=0.2051, recovery_b_w=167.5, alpha_per_s=0.0248),
-}
 
 
 @contextmanager

@@ -13,7 +13,7 @@ from pacinglab.athlete_profile import (
 )
 from pacinglab.errors import InputError
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 
 @pytest.mark.parametrize("subject", sorted(TABLE_II))

@@ -14,7 +14,7 @@ from pacinglab.physics.parameters import GRAVITY_M_S2, Physiology, Rider
 from pacinglab.physics.simulate import STALL_SPEED_MPS, constant_power_plan, simulate
 from pacinglab.solver.baselines import POWER_TOLERANCE_W, best_constant_power
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=70.0, cda_m2=0.28, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])

@@ -12,15 +12,15 @@ import pytest
 
 from pacinglab.io import read_activity
 
-from conftest import TABLE_II
-from synthetic import (
+from support.subjects import TABLE_II
+from support.synthetic import (
     ERGOMETER_NOISE_W,
     TOLERANCE_NOISE_W,
     synthetic_power_curve_rides,
     synthetic_three_minute_test,
 )
-from synthetic_intervals import NOISE_W, PROTOCOLS, synthetic_interval_test
-from writers import write_csv, write_fit, write_tcx
+from support.synthetic_intervals import NOISE_W, PROTOCOLS, synthetic_interval_test
+from support.writers import write_csv, write_fit, write_tcx
 
 WRITERS = {"csv": write_csv, "fit": write_fit, "tcx": write_tcx}
 
@@ -36,7 +36,7 @@ def run_json(cli, *argv):
 def test_fit_3mt_meets_the_tolerances_from_every_file_format(tmp_path, cli, subject, file_format):
     # The tolerances of the calibration: CP within 1.5 W, AWC within 2 %, alpha within 5 %.
     # FIT and TCX store whole watts, which adds 1/√12 = 0.29 W of rounding noise to the
-    # generator's own; the tolerances stay ≥ 2.7 standard errors (tests/synthetic.py).
+    # generator's own; the tolerances stay ≥ 2.7 standard errors (tests/support/synthetic.py).
     p = TABLE_II[subject]
     noise_w = TOLERANCE_NOISE_W if subject == 9 else ERGOMETER_NOISE_W
     time_s, power_w = synthetic_three_minute_test(
@@ -77,7 +77,7 @@ def test_fit_3mt_writes_the_athlete_file(tmp_path, cli):
 
 @pytest.mark.parametrize("subject", sorted(TABLE_II))
 def test_fit_recovery_meets_the_tolerances_through_files(tmp_path, cli, subject):
-    # a within 0.01 and b within 3 W; the protocols (tests/synthetic_intervals.py) include tests
+    # a within 0.01 and b within 3 W; the protocols (support/synthetic_intervals.py) include tests
     # whose recovery refills the tank, which the fit must leave out. Files alternate between the
     # three formats so that every reader carries interval tests.
     p = TABLE_II[subject]

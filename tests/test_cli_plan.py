@@ -12,9 +12,9 @@ import pytest
 from pacinglab.cli import main
 from pacinglab.io.courses import write_course
 
-from conftest import TABLE_II
-from course_rides import write_course as write_winding_course
-from plan_courses import plan_course
+from support.course_rides import write_course as write_winding_course
+from support.plan_courses import plan_course
+from support.subjects import TABLE_II
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ import pytest
 
 from pacinglab.athlete_profile import load_athlete
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 
 @pytest.fixture

@@ -10,7 +10,7 @@ from pacinglab.cli import build_parser
 from pacinglab.solver.request import OPTION_NAMES
 from pacinglab.text import clock_text
 
-from writers import write_gpx
+from support.writers import write_gpx
 
 
 @pytest.fixture

@@ -20,7 +20,7 @@ from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
 from pacinglab.solver.baselines import best_constant_power
 from pacinglab.solver.result import PacingSolution
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=70.0, cda_m2=0.28, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])

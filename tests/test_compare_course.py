@@ -18,7 +18,7 @@ from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import Course
 from pacinglab.physics.simulate import constant_power_plan, simulate
 
-from course_rides import (
+from support.course_rides import (
     COURSE,
     RIDER,
     SUB_14,
@@ -27,7 +27,7 @@ from course_rides import (
     ride_distance_m,
     write_course,
 )
-from writers import write_csv, write_gpx
+from support.writers import write_csv, write_gpx
 
 
 def test_a_ride_that_follows_the_course_is_measured_on_it_and_compared():

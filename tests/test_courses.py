@@ -17,7 +17,7 @@ from pacinglab.io.courses import read_course, read_course_bytes, write_course
 from pacinglab.physics.course import Course, course_from_track, course_summary
 from pacinglab.physics.elevation import clean_elevation, climbing_m, given_points_grid_m
 
-from writers import (
+from support.writers import (
     write_course_csv,
     write_fit,
     write_fit_course,

@@ -38,11 +38,11 @@ from pacinglab.solver.solve import prepare, solve
 from pacinglab.solves.schemas import SolveOptions
 from test_solver import RIDER, SUB_14
 
-from conftest import TABLE_II
-from course_rides import COURSE as WINDING
-from course_rides import RIDER as WINDING_RIDER
-from course_rides import SUB_14 as WINDING_SUB_14
-from course_rides import recorded_ride
+from support.course_rides import COURSE as WINDING
+from support.course_rides import RIDER as WINDING_RIDER
+from support.course_rides import SUB_14 as WINDING_SUB_14
+from support.course_rides import recorded_ride
+from support.subjects import TABLE_II
 
 METRES_PER_DEGREE = math.pi / 180.0 * EARTH_RADIUS_M
 

@@ -31,7 +31,7 @@ from pacinglab.physics.parameters import (
 )
 from pacinglab.physiology.energy import energy_rates_from_power_w
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=80.0, cda_m2=0.32, crr=0.004)
 STILL = Conditions()

@@ -8,7 +8,7 @@ import pytest
 
 from pacinglab.physiology.three_minute_test import energy_power_points, fit_three_minute_test
 
-from synthetic import synthetic_three_minute_test
+from support.synthetic import synthetic_three_minute_test
 
 # Table II, subject 14
 CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441

@@ -11,9 +11,9 @@ from pacinglab.analysis.traces import RideTrace
 from pacinglab.errors import InputError
 from test_replay import RIDER
 
-from course_rides import COURSE, SUB_14, recorded_ride, ride_distance_m
-from synthetic_rides import simulated_ride, write_ride_fit
-from writers import write_fit
+from support.course_rides import COURSE, SUB_14, recorded_ride, ride_distance_m
+from support.synthetic_rides import simulated_ride, write_ride_fit
+from support.writers import write_fit
 
 
 def _ride_file(tmp_path):
@@ -97,7 +97,7 @@ def test_a_self_paced_trainer_ride_has_the_shape_of_the_paper_s_fig10(cli, tmp_p
     from pacinglab.physics.parameters import Conditions, Rider
     from pacinglab.physics.simulate import PowerPlan, simulate
 
-    from course_rides import write_course
+    from support.course_rides import write_course
 
     rider = Rider(total_mass_kg=70.0, cda_m2=0.32, crr=0.004)  # the athlete fixture's 62 + 8 kg
     plan = PowerPlan(distance_m=np.array([0.0, 1000.0, COURSE.length_m]),

@@ -13,8 +13,8 @@ from pacinglab.errors import InputError
 from pacinglab.io import read_activity_bytes
 from pacinglab.io.courses import read_course_bytes
 
-from conftest import TABLE_II
-from writers import write_geojson, write_gpx
+from support.subjects import TABLE_II
+from support.writers import write_geojson, write_gpx
 
 POINTS = 40
 """Points of the small track the tests write, 1 s and about 11 m apart."""

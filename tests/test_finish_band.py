@@ -23,8 +23,8 @@ from pacinglab.solver.uncertainty import (
     uncertainties_of,
 )
 
-from course_rides import SUB_14
-from plan_courses import PLAN_RIDER, plan_course
+from support.course_rides import SUB_14
+from support.plan_courses import PLAN_RIDER, plan_course
 
 HILLY = plan_course("hilly", 10000.0)
 STEP = 0.05

@@ -36,8 +36,8 @@ from pacinglab.io.courses import read_course_bytes
 from pacinglab.io.file_kinds import MAX_JSON_DEPTH, json_depth
 from pacinglab.io.plans import parse_power_plan
 
-from conftest import SHARED_DATA
-from writers import write_csv, write_fit, write_geojson, write_gpx, write_tcx
+from support.subjects import SHARED_DATA
+from support.writers import write_csv, write_fit, write_geojson, write_gpx, write_tcx
 
 TIME_LIMIT_MS = 5_000
 """Per file: the largest fuzzed real file (148 kB of FIT) reads in about 0.6 s here."""

@@ -28,10 +28,10 @@ from pacinglab.solver.insights import km_segments, step_shares
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.solve import solve
-from solver_reference import dp_time_with_extra_power
 
-from conftest import TABLE_II
-from plan_courses import PLAN_RIDER, plan_course
+from support.plan_courses import PLAN_RIDER, plan_course
+from support.solver_reference import dp_time_with_extra_power
+from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
 RELATIVE = 0.05

@@ -14,7 +14,7 @@ from pacinglab.io import read_activity, read_activity_bytes, summarise_activity
 from pacinglab.io.activity import POWER_CAP_W, SPIKE_MARGIN_W
 from pacinglab.io.courses import read_course
 
-from writers import DEFAULT_START, write_csv, write_fit, write_gpx, write_tcx
+from support.writers import DEFAULT_START, write_csv, write_fit, write_gpx, write_tcx
 
 SEMICIRCLE_DEG = 180.0 / 2**31
 

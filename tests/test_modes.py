@@ -15,7 +15,7 @@ import pytest
 from pacinglab.physics.parameters import Physiology
 from pacinglab.solver.solve import classify_modes
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
 NO_LIMIT = Physiology(cp_w=242.0, awc_j=7841.0)

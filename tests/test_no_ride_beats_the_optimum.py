@@ -21,7 +21,7 @@ from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import PowerPlan, constant_power_plan, simulate
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 SECTION_M = 250.0
 SHORT_COURSE_M = 3000.0

@@ -24,8 +24,8 @@ from pacinglab.plans.files import plan_file
 from pacinglab.solver.request import SolveRequest
 from test_descents import hairpin_descent
 
-from conftest import TABLE_II
-from writers import write_geojson
+from support.subjects import TABLE_II
+from support.writers import write_geojson
 
 ACCURACY = 0.002
 """The `default` preset's stated accuracy: 0.2 % of the finish time."""

@@ -15,7 +15,7 @@ from pacinglab.physics.parameters import Physiology, Rider, check_physiology
 from pacinglab.physics.simulate import constant_power_plan, simulate
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
 BAD = [

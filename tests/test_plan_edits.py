@@ -15,7 +15,7 @@ from pacinglab.solver.dp import STEADY_TOLERANCE
 from pacinglab.solver.solve import solve
 from test_plan_segments import SUB_14
 
-from plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
 
 LENGTH_M = 20_000.0
 

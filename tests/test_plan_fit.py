@@ -16,8 +16,8 @@ from pacinglab.plans import segment_solution
 from pacinglab.plans.fit import fit_course_bytes, fit_workout_bytes, step_name
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
-from plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
 METRES_PER_DEGREE = 111195.0

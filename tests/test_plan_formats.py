@@ -28,8 +28,8 @@ from pacinglab.plans.formats import (
 from pacinglab.plans.segments import SEGMENT_COLUMNS
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
-from plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
 METRES_PER_DEGREE = 111195.0

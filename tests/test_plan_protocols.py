@@ -25,7 +25,7 @@ from pacinglab.plans.lab_workouts import (
 )
 from test_plan_formats import read_trainer_file
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 P_GET_W = {6: 200.0, 9: 180.0, 11: 250.0, 12: 165.0, 14: 180.0, 16: 150.0}
 """Gas exchange thresholds for the tests (Table II gives none): about 0.75·CP."""

@@ -23,8 +23,8 @@ from pacinglab.plans.formats import segments_csv
 from pacinglab.plans.segments import MIN_SEGMENT_S
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
-from plan_courses import KINDS, PLAN_RIDER, plan_course, plan_problem
+from support.plan_courses import KINDS, PLAN_RIDER, plan_course, plan_problem
+from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
 LENGTH_M = 20000.0

@@ -21,8 +21,8 @@ from pacinglab.plans.sheet import (
     target_size_pt,
 )
 
-from conftest import TABLE_II
-from plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
 MM_TO_PT = 72.0 / 25.4

@@ -15,7 +15,7 @@ from pacinglab.plans import segment_solution
 from pacinglab.solver.solve import solve
 from test_plan_segments import SUB_14
 
-from plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
 
 
 def segment(start_m, end_m, power_w, end_time_s, kind="steady"):

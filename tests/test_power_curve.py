@@ -18,7 +18,7 @@ from pacinglab.physiology.power_curve import (
     mean_maximal_power,
 )
 
-from synthetic import synthetic_power_curve_rides
+from support.synthetic import synthetic_power_curve_rides
 
 EFFORTS_2P_S = [120, 180, 300, 480, 720, 1200]
 EFFORTS_3P_S = [60, 120, 180, 300, 480, 720, 1200]

@@ -18,8 +18,8 @@ from pacinglab.physiology.recovery import (
     fit_recovery_model,
 )
 
-from conftest import TABLE_II
-from synthetic_intervals import (
+from support.subjects import TABLE_II
+from support.synthetic_intervals import (
     FIG4_NOISE_W,
     FIG4_P_GET_W,
     NOISE_W,
@@ -1006,7 +1006,7 @@ def test_a_ramp_test_is_no_interval_test_whatever_the_cp(shared_data):
 @pytest.mark.parametrize("subject", [6, 12, 14])
 def test_the_nine_fig4_tests_of_each_subject_give_its_a_and_b(subject):
     """The paper's protocol: nine interval tests per rider, recovering at 80 W, 0.9·P_GET and
-    midway between P_GET and CP for 2, 6 and 15 min (tests/synthetic_intervals.py), each
+    midway between P_GET and CP for 2, 6 and 15 min (tests/support/synthetic_intervals.py), each
     second with 3-5 W of meter noise. The fit is per athlete: `fit_recovery_model` averages
     P_adj over each rider's tests at one recovery power and fits one line through the three
     points (Fig. 6), so it is checked over each subject's nine tests. The simulation follows

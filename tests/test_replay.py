@@ -9,8 +9,8 @@ from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import course_from_track
 from pacinglab.physics.parameters import Physiology, Rider
 
-from conftest import TABLE_II
-from synthetic_rides import METRES_PER_DEGREE, simulated_ride, with_stop
+from support.subjects import TABLE_II
+from support.synthetic_rides import METRES_PER_DEGREE, simulated_ride, with_stop
 
 RIDER = Rider(total_mass_kg=78.0, cda_m2=0.30, crr=0.005)
 PHYSIOLOGY = Physiology(**{k: TABLE_II[14][k] for k in ("cp_w", "awc_j", "alpha_per_s")})

@@ -27,7 +27,7 @@ from pacinglab.physics.simulate import (
     simulate,
 )
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=80.0, cda_m2=0.32, crr=0.004)
 DRAG_KG_M = 0.5 * RIDER.air_density_kg_m3 * RIDER.cda_m2

@@ -19,7 +19,7 @@ from pacinglab.solver.request import OPTION_NAMES, SolveRequest, course_fingerpr
 from pacinglab.solver.solve import PRESETS
 from pacinglab.solves.schemas import SolveOptions
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 COURSE_M = 2_000.0
 AWC_J = TABLE_II[14]["awc_j"]

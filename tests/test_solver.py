@@ -14,9 +14,9 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import constant_power_plan, simulate
 from pacinglab.solver.solve import PRESETS, prepare, solve
-from solver_reference import ShootingReference
 
-from conftest import TABLE_II
+from support.solver_reference import ShootingReference
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])

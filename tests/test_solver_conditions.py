@@ -14,7 +14,7 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=70.0, cda_m2=0.32, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])

@@ -21,7 +21,7 @@ from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])

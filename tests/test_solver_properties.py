@@ -22,7 +22,7 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 SECTION_M = 250.0
 

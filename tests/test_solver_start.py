@@ -27,7 +27,7 @@ from pacinglab.physics.simulate import PowerPlan, simulate
 from pacinglab.solver.solve import solve
 from pacinglab.solves.exports import plan_csv, plan_steps
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 RIDER = Rider(total_mass_kg=78.0, cda_m2=0.3, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])

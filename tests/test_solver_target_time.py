@@ -28,7 +28,7 @@ from pacinglab.solver.problem import PacingProblem, RiderState
 from pacinglab.solver.solve import solve
 from pacinglab.solver.sweeps import _plan
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 # Table II subject 14 as `pacinglab athlete init` writes it: 70 kg and an 8 kg bike, CdA 0.32,
 # Crr 0.004, ρ 1.225 (the profile's defaults)

@@ -24,7 +24,7 @@ from pacinglab.solver.solve import keeps_speed_limits, prepare, solve_problem
 from pacinglab.solver.warmup import ensure_kernels_compiled
 from test_descents import course_of_path, hairpin_descent, path
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 PROFILE = parse_athlete({**TABLE_II[14], "mass_kg": 62.0})
 

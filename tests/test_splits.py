@@ -11,7 +11,7 @@ from pacinglab.physics.dynamics import steady_speed_mps
 from pacinglab.physics.splits import at_whole_km, km_marks_m
 from pacinglab.text import clock_text
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 
 def test_marks_are_the_whole_kilometres_after_the_start_and_the_finish():

@@ -15,7 +15,7 @@ from pacinglab.physics.dynamics import energy_rate_w, steady_speed_mps
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 GRADES = np.array([8, 12, 20, 10, 6, 20, 9, 5]) / 100  # 500 m each: mean 11.25 %, max 20 %
 SECTION_M = 500.0

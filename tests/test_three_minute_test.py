@@ -24,8 +24,8 @@ from pacinglab.physiology.three_minute_test import (
     three_minute_test_refusals,
 )
 
-from conftest import TABLE_II
-from synthetic import (
+from support.subjects import TABLE_II
+from support.synthetic import (
     ERGOMETER_NOISE_W,
     REALISTIC_NOISE_W,
     TOLERANCE_NOISE_W,
@@ -52,7 +52,7 @@ def _fit(subject: int, **options) -> ThreeMinuteTestFit:
 @pytest.mark.parametrize("subject", SUBJECTS)
 def test_fit_recovers_table_ii_within_tolerance(subject, seed):
     # A 3 s ramp-up and the noise of an ergometer in ERG mode, 2 W per second, for every subject
-    # but Sub 9: the standard errors per watt of noise (tests/synthetic.py) then put the
+    # but Sub 9: the standard errors per watt of noise (tests/support/synthetic.py) then put the
     # tolerances 1.5 W, 2 % and 5 % at 3 or more standard errors (the tightest: Sub 16's AWC,
     # 2 % / (2 × 0.32 %) = 3.1 SE). Sub 9's 1010 J tank is resolved to 2 % only at 0.3 W of
     # noise (2 % / (0.3 × 1.7 %) = 3.9 SE); at more noise one 3MT cannot pin it, whatever the fit.
@@ -167,7 +167,7 @@ def test_standard_errors_are_honest():
 
 
 def test_standard_errors_scale_with_noise_as_documented():
-    # tests/synthetic.py documents, per watt of noise, SEs for Sub 9 of 0.12 W (CP), 18 J (AWC)
+    # support/synthetic.py documents, per watt of noise, SEs for Sub 9 of 0.12 W (CP), 18 J (AWC)
     # and 2.2 % (alpha); at 5 W they are five times that, to the precision of the residual.
     fit = _fit(9, seed=7, noise_w=REALISTIC_NOISE_W)
     assert fit.cp_se_w == pytest.approx(5 * 0.12, rel=0.2)
@@ -265,7 +265,7 @@ def test_to_dict_holds_the_fit_and_the_warnings():
 # --- refusing what is not a 3MT (thresholds: docs/calibration.md) ---------------------------
 
 ACCEPTANCE_SEEDS = range(10)
-ROAD_NOISE_W = 2 * REALISTIC_NOISE_W  # the noisiest road power meter (tests/synthetic.py)
+ROAD_NOISE_W = 2 * REALISTIC_NOISE_W  # the noisiest road power meter (tests/support/synthetic.py)
 
 
 @pytest.mark.parametrize("subject", SUBJECTS)

@@ -10,7 +10,7 @@ from pacinglab.athlete_profile import AthleteProfile, parse_athlete
 from pacinglab.errors import InputError
 from pacinglab.ranges import check_range, range_message
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 
 @pytest.mark.parametrize(

@@ -8,7 +8,7 @@ from pacinglab.physics.dynamics import steady_speed_mps
 from pacinglab.physics.parameters import Rider
 from pacinglab.physics.virtual_elevation import fit_cda_crr
 
-from synthetic_rides import simulated_ride
+from support.synthetic_rides import simulated_ride
 
 RIDER = Rider(total_mass_kg=78.0, cda_m2=0.30, crr=0.005)
 

@@ -16,7 +16,7 @@ from pacinglab.physiology.wbal import (
     w_prime_balance,
 )
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 SUB14 = TABLE_II[14]
 CP_W = SUB14["cp_w"]

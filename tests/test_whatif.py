@@ -27,7 +27,7 @@ from pacinglab.solver.sensitivity import (
 )
 from pacinglab.solver.solve import solve
 
-from conftest import TABLE_II
+from support.subjects import TABLE_II
 
 DP_ACCURACY = 1e-3  # the solver's own accuracy, 0.1 % of the time (dp.STEADY_TOLERANCE)
 

@@ -4,13 +4,13 @@ Every test that takes `client` runs twice: on a SQLite file of its own in its tm
 a PostgreSQL database of its own on the server at `PACINGLAB_TEST_POSTGRES_URL` (default
 `postgresql+psycopg://postgres@127.0.0.1:5432/test`), dropped afterwards; the PostgreSQL run
 is skipped, with the reason, when that server cannot be reached. Both are copies of databases
-migrated once per run (`databases.MigratedTemplates`). The application runs its own lifespan:
-the migrations (nothing left to do), then the job runtime with the embedded thread queue.
+migrated once per run (`support.databases.MigratedTemplates`). The application runs its own
+lifespan: the migrations (nothing left to do), then the job runtime with the embedded thread
+queue.
 """
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -21,7 +21,8 @@ from pacinglab.jobs.queue import RecordingJobQueue
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 
-from databases import MigratedTemplates, database_templates, migrated_copy
+from support.api import MAX_UPLOAD_BYTES, TestClient
+from support.databases import MigratedTemplates, database_templates, migrated_copy
 
 __all__ = ["database_templates"]  # the shared fixture, re-exported for this folder's tests
 
@@ -30,17 +31,9 @@ __all__ = ["database_templates"]  # the shared fixture, re-exported for this fol
 def database_url(
     request: pytest.FixtureRequest, tmp_path: Path, database_templates: MigratedTemplates
 ) -> Iterator[str]:
-    """This folder's tests' database, a migrated copy (`databases.migrated_copy`): a SQLite
+    """This folder's tests' database, a migrated copy (`support.databases.migrated_copy`): a SQLite
     file, or a PostgreSQL database (skipped, with the reason, where none is reachable)."""
     yield from migrated_copy(request.param, tmp_path, database_templates)
-
-
-with warnings.catch_warnings():
-    warnings.simplefilter("ignore")  # the test client warns of its httpx transport
-    from fastapi.testclient import TestClient
-
-MAX_UPLOAD_BYTES = 200_000
-"""The upload limit of the tests' service: well above their files (a 3MT FIT is about 2 kB)."""
 
 
 @pytest.fixture

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pacinglab.api.sessions import CSRF_COOKIE, SESSION_COOKIE
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import PASSWORD, make_person
+from support.api import PASSWORD, make_person
 
 API = "/api/v1"
 NEW_PASSWORD = "a new password of mine"

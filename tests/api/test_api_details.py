@@ -10,7 +10,7 @@ from typing import Any
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, course_csv, make_person, three_minute_test_fit, wait_until
+from support.api import SUBJECT_14, course_csv, make_person, three_minute_test_fit, wait_until
 
 API = "/api/v1"
 RFC_3339_UTC = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d+)?Z$")

@@ -16,8 +16,7 @@ from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 from pacinglab.users.models import ApiToken, BrowserSession
 
-from .api_setup import PASSWORD, SUBJECT_14, course_csv, make_person
-from .conftest import TestClient
+from support.api import PASSWORD, SUBJECT_14, TestClient, course_csv, make_person
 
 API = "/api/v1"
 PRODUCTION_KEY = "Qm7vT2xZp9LwR4cYh8NbJ3sKd6FgU1eA"

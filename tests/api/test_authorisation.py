@@ -16,7 +16,7 @@ from typing import Any
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.users import service as users_service
 
-from .api_setup import (
+from support.api import (
     COURSE_M,
     SUBJECT_14,
     Person,

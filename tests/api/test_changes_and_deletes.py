@@ -9,8 +9,8 @@ import numpy as np
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, course_csv, make_person, upload_test, wait_until
-from writers import write_csv
+from support.api import SUBJECT_14, course_csv, make_person, upload_test, wait_until
+from support.writers import write_csv
 
 API = "/api/v1"
 SHORT_TEST_S = 95

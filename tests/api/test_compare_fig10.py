@@ -9,9 +9,9 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, add_athlete, add_winding_course, make_person, solve_done
-from course_rides import COURSE, recorded_ride, ride_distance_m
-from writers import write_csv
+from support.api import SUBJECT_14, add_athlete, add_winding_course, make_person, solve_done
+from support.course_rides import COURSE, recorded_ride, ride_distance_m
+from support.writers import write_csv
 
 API = "/api/v1"
 

@@ -7,9 +7,9 @@ from pathlib import Path
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import add_athlete, add_winding_course, make_person, solve_done
-from course_rides import COURSE, off_course_km, recorded_ride, ride_distance_m
-from writers import write_csv, write_gpx
+from support.api import add_athlete, add_winding_course, make_person, solve_done
+from support.course_rides import COURSE, off_course_km, recorded_ride, ride_distance_m
+from support.writers import write_csv, write_gpx
 
 API = "/api/v1"
 
@@ -55,7 +55,7 @@ def test_a_ride_off_the_course_is_refused_and_one_without_positions_warned(
     assert refused.headers["content-type"] == "application/problem+json"
     detail = refused.json()["detail"]
     assert "does not follow the course" in detail
-    # 50 km north of a road winding ±30° about east (tests/course_rides.py)
+    # 50 km north of a road winding ±30° about east (tests/support/course_rides.py)
     assert 49.4 <= off_course_km(detail) <= 50.0
 
     no_positions = write_csv(

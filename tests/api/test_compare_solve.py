@@ -7,7 +7,7 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import API, add_athlete, add_course, make_person, solve_done
+from support.api import API, add_athlete, add_course, make_person, solve_done
 
 
 def test_two_athletes_on_one_course_side_by_side(client, runtime: Runtime) -> None:

@@ -9,7 +9,7 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import API, make_person
+from support.api import API, make_person
 
 
 @pytest.mark.parametrize(

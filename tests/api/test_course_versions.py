@@ -14,7 +14,7 @@ from pacinglab.courses.models import Course
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.solver.request import course_fingerprint
 
-from .api_setup import SUBJECT_14, make_person, wait_until
+from support.api import SUBJECT_14, make_person, wait_until
 
 API = "/api/v1"
 FILE_DISTANCE_M = [0.0, 2400.0, 4800.0, 7200.0, 9600.0, 12000.0]

@@ -12,7 +12,7 @@ import pytest
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.solves.exports import PLAN_COLUMNS
 
-from .api_setup import (
+from support.api import (
     CP_W,
     SUBJECT_14,
     course_csv,
@@ -22,7 +22,7 @@ from .api_setup import (
     wait_until,
 )
 
-CP_TOLERANCE_W = 1.5  # the fit's CP SE is 0.11 W per W of noise (tests/synthetic.py)
+CP_TOLERANCE_W = 1.5  # the fit's CP SE is 0.11 W per W of noise (tests/support/synthetic.py)
 API = "/api/v1"
 
 

@@ -59,7 +59,7 @@ from pacinglab.settings import Settings
 from pacinglab.solves.schemas import NOT_BOTH_BOUNDS
 from pacinglab.users import service as users_service
 
-from .api_setup import (
+from support.api import (
     API,
     PASSWORD,
     SUBJECT_14,
@@ -73,7 +73,7 @@ from .api_setup import (
     upload_test,
     wait_until,
 )
-from databases import postgres_schema
+from support.databases import postgres_schema
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # the test client warns of its httpx transport
@@ -122,7 +122,7 @@ def module_database(
     request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
 ) -> Iterator[str]:
     """A database of this module's own: a SQLite file, or a PostgreSQL schema (skipped, with
-    the reason, when no server is reachable), as tests/databases.py makes them per test."""
+    the reason, when no server is reachable), as tests/support/databases.py makes them per test."""
     if request.param == "sqlite":
         yield f"sqlite:///{tmp_path_factory.mktemp('fuzz-db') / 'pacinglab.db'}"
         return

@@ -17,8 +17,14 @@ from pacinglab.api.params import MAX_ID, MAX_OFFSET
 from pacinglab.api.problems import RETRY_AFTER_S, install_problem_handlers
 from pacinglab.settings import Settings
 
-from .api_setup import API, SUBJECT_14, make_person, three_minute_test_fit, upload_test
-from .test_problems import assert_problem
+from support.api import (
+    API,
+    SUBJECT_14,
+    assert_problem,
+    make_person,
+    three_minute_test_fit,
+    upload_test,
+)
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # the test client warns of its httpx transport

@@ -13,7 +13,7 @@ from pacinglab.db.base import as_utc, utc_now
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.users import service as users_service
 
-from .api_setup import PASSWORD, SUBJECT_14, make_person
+from support.api import PASSWORD, SUBJECT_14, make_person
 
 API = "/api/v1"
 

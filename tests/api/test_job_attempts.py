@@ -12,7 +12,7 @@ from pacinglab.jobs.reaper import reap
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 
-from .api_setup import add_athlete, add_course, make_person
+from support.api import add_athlete, add_course, make_person
 
 API = "/api/v1"
 HOUR_S = 3600.0

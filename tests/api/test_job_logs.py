@@ -17,7 +17,7 @@ from pacinglab.jobs import runner
 from pacinglab.logs import configure_logging
 from pacinglab.solves.models import Solve
 
-from .api_setup import add_athlete, add_course, make_person
+from support.api import add_athlete, add_course, make_person
 
 API = "/api/v1"
 

@@ -19,7 +19,7 @@ from pacinglab.settings import Settings
 from pacinglab.solves.models import Solve
 from pacinglab.whatifs.models import WhatIfRun
 
-from .api_setup import (
+from support.api import (
     API,
     add_athlete,
     add_course,

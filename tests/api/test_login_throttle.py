@@ -20,7 +20,7 @@ from pacinglab.api.throttle import Backoff, LoginThrottle
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 
-from .api_setup import PASSWORD, SUBJECT_14, make_person
+from support.api import PASSWORD, SUBJECT_14, make_person
 
 API = "/api/v1"
 

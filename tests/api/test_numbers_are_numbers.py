@@ -23,7 +23,7 @@ import pacinglab.users.schemas  # noqa: F401  (every request body is declared)
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.request_body import NOT_A_NUMBER, RequestBody, _numbers_only
 
-from .api_setup import API, add_athlete, course_csv, make_person, solve_done
+from support.api import API, add_athlete, course_csv, make_person, solve_done
 
 TINY_SMOOTHINGS = [1e-300, 5e-324, 2.2e-309, 0.5, 0.999]
 """Above 0 and below the 1 m grid: the denormals the probe sent, and two ordinary ones."""

@@ -21,7 +21,7 @@ from pacinglab.api.pages import (
 )
 from pacinglab.settings import Settings
 
-from .conftest import TestClient
+from support.api import TestClient
 
 PAGE_PATHS = [
     "/",

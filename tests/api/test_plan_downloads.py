@@ -16,8 +16,8 @@ from pacinglab.api.schemas import SegmentPlanRead
 from pacinglab.jobs.runtime import Runtime
 from test_plan_names import disposition_filename
 
-from .api_setup import SUBJECT_14, course_csv, make_person, wait_until
-from course_rides import write_course
+from support.api import SUBJECT_14, course_csv, make_person, wait_until
+from support.course_rides import write_course
 
 API = "/api/v1"
 LABELS = {

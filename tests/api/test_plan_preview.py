@@ -7,7 +7,7 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import API, add_athlete, add_course, make_person, solve_done
+from support.api import API, add_athlete, add_course, make_person, solve_done
 
 
 def edit_of(plan: dict, change=lambda power: power) -> list[dict]:

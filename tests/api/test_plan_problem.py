@@ -19,7 +19,7 @@ from pacinglab.solver.result import PacingSolution
 from pacinglab.solves import service as solves_service
 from test_one_problem import ACCURACY, write_hairpin
 
-from .api_setup import SUBJECT_14, make_person, wait_until
+from support.api import SUBJECT_14, make_person, wait_until
 
 API = "/api/v1"
 NAME = "TdF24 s7 ITT"

@@ -16,32 +16,21 @@ from pacinglab.jobs.runtime import Runtime
 from pacinglab.labtests.models import LabTest
 from pacinglab.settings import Settings
 
-from .api_setup import (
+from support.api import (
+    MAX_UPLOAD_BYTES,
     SUBJECT_14,
+    TestClient,
+    assert_problem,
     course_csv,
     make_person,
     three_minute_test_fit,
     upload_test,
     wait_until,
 )
-from .conftest import MAX_UPLOAD_BYTES, TestClient
-from synthetic import synthetic_three_minute_test
-from writers import write_fit
+from support.synthetic import synthetic_three_minute_test
+from support.writers import write_fit
 
 API = "/api/v1"
-PROBLEM = "application/problem+json"
-
-
-def assert_problem(answer, status: int, words: str | None = None) -> dict:
-    """The answer is a problem document of `status` whose detail contains `words`."""
-    assert answer.status_code == status, answer.text
-    assert answer.headers["content-type"] == PROBLEM
-    document = answer.json()
-    assert document["status"] == status
-    assert {"type", "title", "status", "detail"} <= set(document)
-    if words is not None:
-        assert words in document["detail"]
-    return document
 
 
 def stored_uploads(runtime: Runtime) -> tuple[int, int, list[Path]]:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, make_person
+from support.api import SUBJECT_14, make_person
 
 API = "/api/v1"
 

@@ -13,17 +13,17 @@ from pacinglab.jobs.runtime import job_owner
 from pacinglab.settings import Settings
 from pacinglab.solves import service as solves_service
 
-from .api_setup import (
+from support.api import (
+    MAX_UPLOAD_BYTES,
     add_athlete,
     add_course,
+    assert_problem,
     count_solve_runs,
     make_person,
     three_minute_test_fit,
     upload_test,
     wait_until,
 )
-from .conftest import MAX_UPLOAD_BYTES
-from .test_problems import assert_problem
 
 API = "/api/v1"
 LIMIT = 3

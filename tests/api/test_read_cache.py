@@ -14,11 +14,12 @@ import httpx
 import pytest
 from sqlalchemy import create_engine, text
 
-from api.api_setup import SUBJECT_14, make_person
 from pacinglab.api import create_app
 from pacinglab.api.read_cache import ReadCache, _Answer
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
+
+from support.api import SUBJECT_14, make_person
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # the test client warns of its httpx transport

@@ -9,7 +9,7 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import (
+from support.api import (
     API,
     add_athlete,
     make_person,

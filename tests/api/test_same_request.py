@@ -11,8 +11,8 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, make_person, wait_until
-from writers import write_gpx
+from support.api import SUBJECT_14, make_person, wait_until
+from support.writers import write_gpx
 
 API = "/api/v1"
 METRES_PER_DEGREE = 111_319.490793  # of latitude, and of longitude on the equator

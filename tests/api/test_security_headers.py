@@ -13,7 +13,7 @@ from pacinglab.api import create_app
 from pacinglab.api.security import CONTENT_SECURITY_POLICY
 from pacinglab.settings import Settings
 
-from .conftest import TestClient
+from support.api import TestClient
 
 PATHS = [
     "/",

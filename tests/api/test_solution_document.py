@@ -20,7 +20,7 @@ from pacinglab.solves.models import Solve
 from pacinglab.solves.result_schema import SolutionDocument, SolvedAthlete
 from test_one_problem import write_hairpin
 
-from .api_setup import add_athlete, add_course, make_person, solve_done
+from support.api import add_athlete, add_course, make_person, solve_done
 
 API = "/api/v1"
 OPTIONAL = (

@@ -11,7 +11,7 @@ import pytest
 from pacinglab.jobs import runner
 from pacinglab.solver.request import SolveRequest
 
-from .api_setup import SUBJECT_14, course_csv, make_person, wait_until
+from support.api import SUBJECT_14, course_csv, make_person, wait_until
 
 API = "/api/v1"
 WAIT_S = 30.0

@@ -8,8 +8,7 @@ from pacinglab.ranges import RANGES
 from pacinglab.solver.grid import PRESETS
 from pacinglab.solves.schemas import OPTION_GROUPS, SolveOptions
 
-from .api_setup import add_athlete, add_course, make_person
-from .test_problems import assert_problem
+from support.api import add_athlete, add_course, assert_problem, make_person
 
 API = "/api/v1"
 

@@ -11,7 +11,7 @@ import pytest
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 
-from .api_setup import SUBJECT_14, course_csv, make_person, wait_until
+from support.api import SUBJECT_14, course_csv, make_person, wait_until
 
 API = "/api/v1"
 TDF_COURSES = (

@@ -3,8 +3,7 @@ option, whatever the solve job would refuse; nothing is queued."""
 
 from __future__ import annotations
 
-from .api_setup import SUBJECT_14, add_athlete, add_course, make_person, wait_until
-from .test_problems import assert_problem
+from support.api import SUBJECT_14, add_athlete, add_course, assert_problem, make_person, wait_until
 
 API = "/api/v1"
 AWC_J = SUBJECT_14["awc_j"]  # 7841 J, Table II subject 14

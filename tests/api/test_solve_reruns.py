@@ -4,7 +4,7 @@ solver and the athlete's current profile, always running the DP, and
 
 from __future__ import annotations
 
-from .api_setup import (
+from support.api import (
     SUBJECT_14,
     add_athlete,
     add_course,

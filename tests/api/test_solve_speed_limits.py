@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pacinglab.physics.descents import DEFAULT_LATERAL_ACCEL_MPS2
 
-from .api_setup import add_athlete, add_course, make_person
+from support.api import add_athlete, add_course, make_person
 
 API = "/api/v1"
 

@@ -15,8 +15,8 @@ from pacinglab.courses.models import Course
 from pacinglab.physics.wind import feels_like_of_plan
 from pacinglab.solver.request import SolveRequest
 
-from .api_setup import SUBJECT_14, add_athlete, make_person, wait_until
-from course_rides import write_course
+from support.api import SUBJECT_14, add_athlete, make_person, wait_until
+from support.course_rides import write_course
 
 API = "/api/v1"
 WIND_KEYS = {

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.text import JOINERS
 
-from .api_setup import (
+from support.api import (
     API,
     SUBJECT_14,
     add_athlete,

@@ -28,7 +28,7 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # the test client warns of its httpx transport
     from fastapi.testclient import TestClient
 
-from .api_setup import (
+from support.api import (
     API,
     add_athlete,
     add_course,

@@ -9,7 +9,7 @@ import pytest
 
 from pacinglab.jobs.runtime import Runtime
 
-from .api_setup import SUBJECT_14, course_csv, make_person, ride_csv, wait_until
+from support.api import SUBJECT_14, course_csv, make_person, ride_csv, wait_until
 
 API = "/api/v1"
 
@@ -107,7 +107,7 @@ def test_a_solve_beside_the_best_constant_power_and_a_ride(
     assert constant["normalised_power_w"] == pytest.approx(constant["average_power_w"], abs=0.5)
     assert constant["average_power_w"] > 242.0
     assert 0.0 <= constant["w_finish_j"] < 7841.0
-    # the ride: 250 W for 200 s (tests/api/api_setup.py ride_csv)
+    # the ride: 250 W for 200 s (tests/support/api.py ride_csv)
     assert ridden["total_time_s"] == pytest.approx(200.0, abs=1.0)
     assert ridden["average_power_w"] == pytest.approx(250.0, abs=0.5)
     assert len(ridden["power_w"]) == len(ridden["distance_m"]) - 1

@@ -6,8 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from .api_setup import SUBJECT_14, add_athlete, add_course, make_person
-from .test_problems import assert_problem
+from support.api import SUBJECT_14, add_athlete, add_course, assert_problem, make_person
 
 API = "/api/v1"
 

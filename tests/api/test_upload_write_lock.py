@@ -23,7 +23,7 @@ import pytest
 from faults.test_sqlite_uploads import course_csv, ride_csv
 from pacinglab.settings import Settings
 
-from .api_setup import API, add_athlete, make_person, upload_test
+from support.api import API, add_athlete, make_person, upload_test
 
 pytestmark = pytest.mark.parametrize("database_url", ["sqlite"], indirect=True)
 

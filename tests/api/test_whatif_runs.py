@@ -23,7 +23,8 @@ from pacinglab.solver.sensitivity import DEFAULT_CHANGES, WHAT_IF_KEYS, what_if
 from pacinglab.whatifs import service as whatifs_service
 from pacinglab.whatifs.models import WhatIfRun
 
-from .api_setup import (
+from support.api import (
+    MAX_UPLOAD_BYTES,
     SUBJECT_14,
     add_athlete,
     add_course,
@@ -31,7 +32,6 @@ from .api_setup import (
     make_person,
     wait_until,
 )
-from .conftest import MAX_UPLOAD_BYTES
 
 API = "/api/v1"
 WAIT_S = 30.0

@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 import httpx
 
 from .conftest import DESKTOP, PHONE, Site, screenshot, wait_until_drawn
-from course_rides import write_course
+from support.course_rides import write_course
 
 PASSWORD = "saddle chain summit dawn"
 
@@ -224,7 +224,7 @@ def test_the_route_downloads_need_a_course_with_positions(coach_page, site: Site
         page.locator(".downloads").get_by_role("link", name="GPX").click()
     gpx_root = ET.parse(download.value.path()).getroot()
     points = gpx_root.findall(".//{*}trkpt")
-    # the winding course starts at 45° N 5° E (tests/course_rides.py)
+    # the winding course starts at 45° N 5° E (tests/support/course_rides.py)
     assert len(points) > 100
     assert abs(float(points[0].get("lat")) - 45.0) < 1e-4
     assert abs(float(points[0].get("lon")) - 5.0) < 1e-4

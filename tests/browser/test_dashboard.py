@@ -29,9 +29,9 @@ from .conftest import (
     session_cookies,
     wait_until_drawn,
 )
-from synthetic import synthetic_three_minute_test
-from synthetic_intervals import synthetic_interval_test
-from writers import write_csv
+from support.synthetic import synthetic_three_minute_test
+from support.synthetic_intervals import synthetic_interval_test
+from support.writers import write_csv
 
 # Table II of the paper, subject 14: the truth the uploaded 3MT is generated from.
 CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441

@@ -21,7 +21,7 @@ from pacinglab.plans.segments import MAX_PLAN_SEGMENTS, Segment, SegmentPlan, de
 from pacinglab.plans.sheet import MIN_TARGET_PT, CardHeading, sheet_html, strip_html
 
 from .conftest import DESKTOP, PHONE, SCREENSHOT_DIR
-from plan_courses import plan_course
+from support.plan_courses import plan_course
 
 LENGTH_M = 40000.0
 COURSE = plan_course("rolling", LENGTH_M)

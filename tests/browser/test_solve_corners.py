@@ -13,7 +13,7 @@ import numpy as np
 from test_descents import hairpin_descent
 
 from .conftest import Site, screenshot, wait_until_drawn
-from writers import write_geojson
+from support.writers import write_geojson
 
 CAP = "Corner speed limit"
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import httpx
 
 from .conftest import Site, screenshot, wait_until_drawn
-from course_rides import write_course
+from support.course_rides import write_course
 
 WIND = {"wind_speed_mps": 6.0, "wind_from_deg": 90.0}
 """From the east, into the face of a rider on the winding course (east, ±30°)."""

@@ -42,8 +42,8 @@ from pacinglab.db.revision import upgrade_to_head
 from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
 
-from databases import POSTGRES_URL, postgres_schema
-from synthetic import synthetic_three_minute_test
+from support.databases import POSTGRES_URL, postgres_schema
+from support.synthetic import synthetic_three_minute_test
 
 BACKEND = Path(__file__).resolve().parents[2] / "backend"
 APPLICATION = "pacinglab-serve-under-test"

@@ -41,7 +41,7 @@ from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.users import service as users_service
 
-from databases import postgres_schema
+from support.databases import postgres_schema
 
 REDIS_URL = os.environ.get("PACINGLAB_TEST_REDIS_URL", "redis://127.0.0.1:6379/15")
 LEASE_S = 3.0

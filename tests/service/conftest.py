@@ -20,9 +20,9 @@ from pacinglab.jobs.queue import RecordingJobQueue
 from pacinglab.jobs.runtime import Runtime, start_runtime
 from pacinglab.settings import Settings
 from pacinglab.users.models import User
-from service.service_setup import make_user
 
-from databases import database_url
+from support.databases import database_url
+from support.service import make_user
 
 __all__ = ["database_url"]  # the shared fixture, re-exported for this folder's tests
 

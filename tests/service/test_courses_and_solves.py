@@ -25,7 +25,8 @@ from pacinglab.solver.result import PacingSolution
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.users.models import User
-from service.service_setup import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
+
+from support.service import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
 
 TINY_COURSE_M = 2_000.0
 

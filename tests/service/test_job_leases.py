@@ -25,8 +25,9 @@ from pacinglab.jobs.runtime import Runtime, start_runtime
 from pacinglab.settings import Settings
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
-from service.service_setup import SUBJECT_14, make_user
 from service.test_courses_and_solves import add_course, tiny_course_csv
+
+from support.service import SUBJECT_14, make_user
 
 HOUR_S = 3600.0
 

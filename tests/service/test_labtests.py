@@ -19,15 +19,15 @@ from pacinglab.jobs.runtime import Runtime, recover_interrupted
 from pacinglab.labtests import service as labtests_service
 from pacinglab.labtests.models import LabTest
 from pacinglab.users.models import User
-from service.service_setup import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
 
-from synthetic import synthetic_three_minute_test
-from synthetic_intervals import synthetic_interval_test
-from writers import write_csv, write_fit
+from support.service import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
+from support.synthetic import synthetic_three_minute_test
+from support.synthetic_intervals import synthetic_interval_test
+from support.writers import write_csv, write_fit
 
 # Table II, subject 14: the truth the synthetic 3MT is generated from.
 CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441
-CP_TOLERANCE_W = 1.5  # the fit's CP SE is 0.11 W per W of noise (tests/synthetic.py)
+CP_TOLERANCE_W = 1.5  # the fit's CP SE is 0.11 W per W of noise (tests/support/synthetic.py)
 
 
 def three_minute_test_bytes(tmp_path: Path, *, seed: int = 14, fit_file: bool = False) -> bytes:

@@ -430,7 +430,7 @@ def test_0013_stores_the_refusal_checks_of_3mts_analysed_before(settings: Settin
 
     from pacinglab.physiology.three_minute_test import fit_three_minute_test
 
-    from synthetic import synthetic_three_minute_test
+    from support.synthetic import synthetic_three_minute_test
 
     upgrade_database(settings, revision="0012_solve_constant_power")
     fit = fit_three_minute_test(*synthetic_three_minute_test(290.0, 18000.0, 0.031, seed=1))

@@ -12,7 +12,8 @@ from pacinglab.athletes import service as athletes_service
 from pacinglab.errors import AuthenticationFailed, Conflict, Forbidden, InputError, NotFound
 from pacinglab.users import service as users_service
 from pacinglab.users.models import ApiToken, User
-from service.service_setup import PASSWORD, SUBJECT_14, link_athlete_user
+
+from support.service import PASSWORD, SUBJECT_14, link_athlete_user
 
 
 def test_email_is_unique_ignoring_case(db_session: Session, coach: User) -> None:

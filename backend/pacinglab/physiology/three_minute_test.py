@@ -41,7 +41,7 @@ fit for independent noise on each second, and its Jacobian gives the standard er
 
 Precision: for white noise of sigma W per second, the standard errors scale with sigma; the
 AWC error is dominated by the CP error times the 180 s (≈ 0.11–0.17 W and 13–29 J per watt of
-noise for the six Table II subjects, see tests/synthetic.py for the table).
+noise for the six Table II subjects, see tests/support/synthetic.py for the table).
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ t + μ·W the plan minimises (`pacinglab.solver.solve`), at the multiplier μ fo
 are then in that cost's seconds, the bound held by μ rather than searched again.
 
 Re-solves from the DP's own states (`solve`'s start options) and with a watt more over a km
-(`tests/solver_reference.py`) are what the values are checked against (finite differences,
+(`tests/support/solver_reference.py`) are what the values are checked against (finite differences,
 `tests/test_insights.py`, `benchmarks/bench_insights.py`).
 """
 

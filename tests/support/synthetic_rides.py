@@ -4,7 +4,7 @@ import numpy as np
 
 from pacinglab.physics.parameters import GRAVITY_M_S2, Rider
 
-from writers import write_fit
+from support.writers import write_fit
 
 METRES_PER_DEGREE = 111_319.490793  # along the equator of WGS84: 2π·6378137 m / 360
 

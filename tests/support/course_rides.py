@@ -13,8 +13,8 @@ from pacinglab.physics.course import WGS84, Course, course_from_track
 from pacinglab.physics.parameters import Physiology, Rider
 from pacinglab.physics.simulate import constant_power_plan, simulate
 
-from conftest import TABLE_II
-from writers import write_geojson
+from support.subjects import TABLE_II
+from support.writers import write_geojson
 
 RIDER = Rider(total_mass_kg=70.0, cda_m2=0.28, crr=0.004)
 SUB_14 = Physiology(**TABLE_II[14])

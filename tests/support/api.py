@@ -1,8 +1,9 @@
-"""People, files and waiting shared by the HTTP tests."""
+"""People, files, waiting and problem documents shared by the HTTP tests, and their test client."""
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -11,11 +12,11 @@ import numpy as np
 
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.users import service as users_service
-from service.service_setup import PASSWORD, SUBJECT_14, make_user
 
-from course_rides import write_course
-from synthetic import synthetic_three_minute_test
-from writers import write_csv, write_fit
+from support.course_rides import write_course
+from support.service import PASSWORD, SUBJECT_14, make_user
+from support.synthetic import synthetic_three_minute_test
+from support.writers import write_csv, write_fit
 
 API = "/api/v1"
 JOB_TIMEOUT_S = 60.0
@@ -26,7 +27,28 @@ COURSE_STEP_M = 20.0
 # Table II, subject 14: the truth the synthetic 3MT is generated from.
 CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441
 
-__all__ = ["PASSWORD", "SUBJECT_14"]
+__all__ = ["PASSWORD", "SUBJECT_14", "TestClient"]  # re-exported for the HTTP tests
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")  # the test client warns of its httpx transport
+    from fastapi.testclient import TestClient
+
+MAX_UPLOAD_BYTES = 200_000
+"""The upload limit of the tests' service: well above their files (a 3MT FIT is about 2 kB)."""
+
+PROBLEM = "application/problem+json"
+
+
+def assert_problem(answer, status: int, words: str | None = None) -> dict:
+    """The answer is a problem document of `status` whose detail contains `words`."""
+    assert answer.status_code == status, answer.text
+    assert answer.headers["content-type"] == PROBLEM
+    document = answer.json()
+    assert document["status"] == status
+    assert {"type", "title", "status", "detail"} <= set(document)
+    if words is not None:
+        assert words in document["detail"]
+    return document
 
 
 @dataclass(frozen=True)
@@ -75,7 +97,7 @@ def invite_person(
 
 
 def three_minute_test_fit(tmp_path: Path, *, seed: int = 14) -> bytes:
-    """A FIT file of a synthetic 3-minute all-out test of subject 14 (tests/synthetic.py)."""
+    """A FIT file of a synthetic 3-minute all-out test of subject 14 (support/synthetic.py)."""
     time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=seed)
     return write_fit(tmp_path / f"3mt-{seed}.fit", time_s, power_w).read_bytes()
 
