@@ -6,11 +6,9 @@ from __future__ import annotations
 import json
 import os
 import re
-import signal
 import socket
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -29,8 +27,9 @@ from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
 from pacinglab.users.models import User
 
+from support.servers import healthy_url, interrupt
+
 PASSWORD = "correct horse battery staple"
-SERVER_START_TIMEOUT_S = 60.0
 
 
 @pytest.fixture
@@ -310,8 +309,8 @@ def test_serve_migrates_and_answers_until_interrupted(
             env={**os.environ, "PACINGLAB_DATA_DIR": str(data_dir)},
         )
     try:
-        url = _wait_for_url(log, server)
-        response = _wait_for_health(url)
+        url = healthy_url(server, log)
+        response = httpx.get(f"{url}/healthz", timeout=5)
         assert response.status_code == 200
         assert (data_dir / "pacinglab.db").is_file()  # migrated before serving
         # uvicorn says nothing of itself (server_header=False); the security headers are on
@@ -321,36 +320,9 @@ def test_serve_migrates_and_answers_until_interrupted(
             assert answer.headers["x-content-type-options"] == "nosniff"
             assert answer.headers["content-security-policy"].startswith("default-src 'self'")
     finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            code = server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            raise
+        code = interrupt(server)
     assert code == 0, log.read_text()
     assert ('"GET /healthz HTTP/1.1" 200' in log.read_text()) is access_log
-
-
-def _wait_for_url(log: Path, server: subprocess.Popen[bytes]) -> str:
-    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
-    while time.monotonic() < deadline:
-        match = re.search(r"serving (http://\S+)", log.read_text())
-        if match:
-            return match.group(1)
-        assert server.poll() is None, log.read_text()
-        time.sleep(0.05)
-    raise AssertionError(f"the server printed no address in {SERVER_START_TIMEOUT_S} s")
-
-
-def _wait_for_health(url: str) -> httpx.Response:
-    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
-    while True:
-        try:
-            return httpx.get(f"{url}/healthz", timeout=5)
-        except httpx.TransportError:
-            if time.monotonic() > deadline:
-                raise
-            time.sleep(0.05)
 
 
 def test_the_operator_commands_print_json(cli, data_dir: Path) -> None:

@@ -20,7 +20,6 @@ from pacinglab.physics.course import Course
 from pacinglab.physics.descents import (
     DEFAULT_BRAKING_MPS2,
     DEFAULT_LATERAL_ACCEL_MPS2,
-    EARTH_RADIUS_M,
     MIN_TURN_RADIUS_M,
     SPIN_OUT_TAPER_MPS,
     braking_cap_mps,
@@ -36,45 +35,13 @@ from pacinglab.solver.prepare import _pieces
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.solve import prepare, solve
 from pacinglab.solves.schemas import SolveOptions
-from test_solver import RIDER, SUB_14
 
 from support.course_rides import COURSE as WINDING
 from support.course_rides import RIDER as WINDING_RIDER
 from support.course_rides import SUB_14 as WINDING_SUB_14
 from support.course_rides import recorded_ride
-from support.subjects import TABLE_II
-
-METRES_PER_DEGREE = math.pi / 180.0 * EARTH_RADIUS_M
-
-
-def course_of_path(
-    x_m: np.ndarray, y_m: np.ndarray, elevation_m: np.ndarray, spacing_m: float
-) -> Course:
-    """A course along points of the local plane (east, north metres) about 0° N 0° E."""
-    return Course(
-        distance_m=np.arange(x_m.size) * spacing_m,
-        elevation_m=elevation_m,
-        latitude_deg=y_m / METRES_PER_DEGREE,
-        longitude_deg=x_m / METRES_PER_DEGREE,
-    )
-
-
-def path(pieces: list[tuple[float, float]], spacing_m: float = 5.0):
-    """Points every `spacing_m` along straights and arcs: (length m, curvature 1/m) each."""
-    x, y, heading = [0.0], [0.0], 0.0
-    for length_m, curvature in pieces:
-        for _ in range(round(length_m / spacing_m)):
-            heading += curvature * spacing_m
-            x.append(x[-1] + spacing_m * math.sin(heading))
-            y.append(y[-1] + spacing_m * math.cos(heading))
-    return np.array(x), np.array(y)
-
-
-def hairpin_descent() -> Course:
-    """3 km down at 6 %: 1.5 km straight, a 180° hairpin of radius 15 m, 1.5 km straight."""
-    x, y = path([(1500.0, 0.0), (math.pi * 15.0, 1.0 / 15.0), (1500.0, 0.0)])
-    distance = np.arange(x.size) * 5.0
-    return course_of_path(x, y, -0.06 * distance, 5.0)
+from support.descents import course_of_path, hairpin_descent, path
+from support.subjects import RIDER, SUB_14, TABLE_II
 
 
 def circle_course(radius_m: float, laps: float = 1.0, spacing_m: float = 1.0) -> Course:

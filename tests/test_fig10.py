@@ -9,10 +9,9 @@ import pytest
 
 from pacinglab.analysis.traces import RideTrace
 from pacinglab.errors import InputError
-from test_replay import RIDER
 
 from support.course_rides import COURSE, SUB_14, recorded_ride, ride_distance_m
-from support.synthetic_rides import simulated_ride, write_ride_fit
+from support.synthetic_rides import RIDER, simulated_ride, write_ride_fit
 from support.writers import write_fit
 
 

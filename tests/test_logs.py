@@ -7,9 +7,7 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import re
-import signal
 import subprocess
 import sys
 import time
@@ -21,10 +19,10 @@ import pytest
 from pacinglab.cli.operate import log_settings
 from pacinglab.logs import configure_logging, job_context
 
+from support.servers import SERVER_START_S, environment, interrupt
+
 TEXT_LINE = re.compile(r"(?P<time>\S+) (?P<level>[A-Z]+) (?P<logger>\S+) (?:job=(?P<job>\S+) )?")
 """A text line: time, level, logger, the job where there is one, then the message to its end."""
-
-SERVER_START_TIMEOUT_S = 60.0
 
 
 def text_records(err: str) -> list[dict[str, str | None]]:
@@ -185,8 +183,7 @@ def test_serve_writes_its_loggers_lines_as_json_at_the_level_of_its_flag(tmp_pat
     stray = data_dir / "blobs" / "ab" / ("ab" + "c" * 62)
     stray.parent.mkdir(parents=True)
     stray.write_bytes(b"an upload that never committed")
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PACINGLAB_")}
-    env.update(
+    env = environment(
         PACINGLAB_DATA_DIR=str(data_dir),
         PACINGLAB_BLOB_SWEEP_AFTER_S="0",
         PACINGLAB_LOG_FORMAT="json",
@@ -197,18 +194,13 @@ def test_serve_writes_its_loggers_lines_as_json_at_the_level_of_its_flag(tmp_pat
     with log.open("w") as stream:
         server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stream, env=env)
     try:
-        deadline = time.monotonic() + SERVER_START_TIMEOUT_S
+        deadline = time.monotonic() + SERVER_START_S
         while "Application startup complete." not in log.read_text():
             assert server.poll() is None, log.read_text()
             assert time.monotonic() < deadline, f"no start-up in the log:\n{log.read_text()}"
             time.sleep(0.05)
     finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            code = server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            raise
+        code = interrupt(server)
     assert code == 0, log.read_text()
     records = [json.loads(line) for line in log.read_text().splitlines()]
     assert {"uvicorn.error", "pacinglab.blobs"} <= {record["logger"] for record in records}

@@ -22,13 +22,9 @@ from pacinglab.athlete_profile import parse_athlete
 from pacinglab.plans import segment_solution
 from pacinglab.plans.files import plan_file
 from pacinglab.solver.request import SolveRequest
-from test_descents import hairpin_descent
 
+from support.descents import ACCURACY, hairpin_descent, write_hairpin
 from support.subjects import TABLE_II
-from support.writers import write_geojson
-
-ACCURACY = 0.002
-"""The `default` preset's stated accuracy: 0.2 % of the finish time."""
 
 SUB_14 = parse_athlete({**TABLE_II[14], "mass_kg": 62.0}, source="Table II subject 14")
 COURSE = hairpin_descent()
@@ -38,12 +34,6 @@ CLOCK = re.compile(r"(\d+):(\d\d):(\d\d)")
 def seconds_of(clock: str) -> int:
     hours, minutes, seconds = (int(part) for part in CLOCK.fullmatch(clock).groups())
     return 3600 * hours + 60 * minutes + seconds
-
-
-def write_hairpin(path):
-    """The hairpin descent as a GeoJSON course ([lon, lat, elevation] positions)."""
-    positions = np.column_stack((COURSE.longitude_deg, COURSE.latitude_deg, COURSE.elevation_m))
-    return write_geojson(path, [positions.tolist()])
 
 
 @pytest.fixture(scope="module")

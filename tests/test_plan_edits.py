@@ -13,9 +13,9 @@ from pacinglab.plans import segment_solution
 from pacinglab.plans.edits import EDITED_NOTE, EditedSegment, check_edit, edited_plan, ride_edit
 from pacinglab.solver.dp import STEADY_TOLERANCE
 from pacinglab.solver.solve import solve
-from test_plan_segments import SUB_14
 
 from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.subjects import SUB_14
 
 LENGTH_M = 20_000.0
 

@@ -29,6 +29,7 @@ from pacinglab.plans.segments import SEGMENT_COLUMNS
 from pacinglab.solver.solve import solve
 
 from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.readers import read_trainer_file
 from support.subjects import TABLE_II
 
 SUB_14 = Physiology(**TABLE_II[14])
@@ -49,28 +50,6 @@ def course():
 def plan(course):
     solution = solve(course, PLAN_RIDER, SUB_14)
     return segment_solution(solution, plan_problem(course, SUB_14), name="rolling 6 km")
-
-
-def read_trainer_file(text: str) -> dict:
-    """A small ERG/MRC reader: header keys, the units line and the (minutes, value) rows."""
-    header, rows, texts, block = {}, [], [], None
-    for line in text.splitlines():
-        if line.startswith("[") and line.endswith("]"):
-            block = None if line.startswith("[END") else line
-            continue
-        if block == "[COURSE HEADER]":
-            if "=" in line:
-                key, value = line.split("=", 1)
-                header[key.strip()] = value.strip()
-            else:
-                header["units"] = line.split()
-        elif block == "[COURSE DATA]":
-            minutes, value = line.split("\t")
-            rows.append((float(minutes), float(value)))
-        elif block == "[COURSE TEXT]":
-            at_s, message, shown_s = line.split("\t")
-            texts.append((float(at_s), message, float(shown_s)))
-    return {"header": header, "rows": np.array(rows), "texts": texts}
 
 
 def expected_steps(plan):

@@ -4,9 +4,6 @@ which RFC 6266's `filename*` is the HTTP form), and 15 characters at most on an 
 
 from __future__ import annotations
 
-from email.message import Message
-from email.utils import collapse_rfc2231_value
-
 import pytest
 
 from pacinglab.plans.names import (
@@ -17,6 +14,8 @@ from pacinglab.plans.names import (
     head_unit_name,
     slug,
 )
+
+from support.readers import disposition_filename
 
 
 @pytest.mark.parametrize(
@@ -38,16 +37,6 @@ def test_a_long_name_is_cut_at_a_hyphen_to_40_characters():
     cut = slug("Grand Prix des Nations contre-la-montre individuel 2027", "course")
     assert cut == "grand-prix-des-nations-contre-la-montre"  # 39 characters, at a word
     assert len(slug("x" * 90, "course")) == 40  # no hyphen to cut at
-
-
-def disposition_filename(header: str) -> str:
-    """The file name a browser saves as: `filename*` (RFC 2231 encoded) where it is given,
-    which RFC 6266 § 4.3 prefers, else `filename`."""
-    message = Message()
-    message["Content-Disposition"] = header
-    names = [v for k, v in message.get_params(header="content-disposition") if k == "filename"]
-    encoded = [value for value in names if isinstance(value, tuple)]
-    return collapse_rfc2231_value(encoded[0] if encoded else names[0])
 
 
 def test_the_original_names_go_along_in_filename_star_and_read_back():

@@ -23,8 +23,8 @@ from pacinglab.plans.lab_workouts import (
     ramp_test,
     three_minute_test,
 )
-from test_plan_formats import read_trainer_file
 
+from support.readers import read_trainer_file
 from support.subjects import TABLE_II
 
 P_GET_W = {6: 200.0, 9: 180.0, 11: 250.0, 12: 165.0, 14: 180.0, 16: 150.0}

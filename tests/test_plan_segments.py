@@ -24,9 +24,8 @@ from pacinglab.plans.segments import MIN_SEGMENT_S
 from pacinglab.solver.solve import solve
 
 from support.plan_courses import KINDS, PLAN_RIDER, plan_course, plan_problem
-from support.subjects import TABLE_II
+from support.subjects import SUB_14, TABLE_II
 
-SUB_14 = Physiology(**TABLE_II[14])
 LENGTH_M = 20000.0
 
 

@@ -13,9 +13,9 @@ from pacinglab.analysis.traces import RideTrace
 from pacinglab.errors import InputError
 from pacinglab.plans import segment_solution
 from pacinglab.solver.solve import solve
-from test_plan_segments import SUB_14
 
 from support.plan_courses import PLAN_RIDER, plan_course, plan_problem
+from support.subjects import SUB_14
 
 
 def segment(start_m, end_m, power_w, end_time_s, kind="steady"):

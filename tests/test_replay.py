@@ -1,34 +1,20 @@
 """Replaying recorded rides: the rider's own power on the ride's own course."""
 
-import numpy as np
 import pytest
 
 from pacinglab.analysis.replay import replay_ride
 from pacinglab.io import read_activity
-from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import course_from_track
-from pacinglab.physics.parameters import Physiology, Rider
+from pacinglab.physics.parameters import Rider
 
-from support.subjects import TABLE_II
-from support.synthetic_rides import METRES_PER_DEGREE, simulated_ride, with_stop
-
-RIDER = Rider(total_mass_kg=78.0, cda_m2=0.30, crr=0.005)
-PHYSIOLOGY = Physiology(**{k: TABLE_II[14][k] for k in ("cp_w", "awc_j", "alpha_per_s")})
-SMOOTHING_M = 5.0  # the recorded elevation is exact: keep the course's hills at full height
-
-
-def recorded(time_s, power_w, speed_mps, altitude_m, distance_m) -> ActivitySeries:
-    """The simulated ride as a device records it, eastwards along the equator."""
-    return ActivitySeries(
-        time_s=time_s,
-        power_w=power_w,
-        source_format="fit",
-        speed_mps=speed_mps,
-        distance_m=distance_m,
-        latitude_deg=np.zeros_like(distance_m),
-        longitude_deg=distance_m / METRES_PER_DEGREE,
-        altitude_m=altitude_m,
-    )
+from support.synthetic_rides import (
+    PHYSIOLOGY,
+    RIDER,
+    SMOOTHING_M,
+    recorded,
+    simulated_ride,
+    with_stop,
+)
 
 
 def test_replay_of_a_ride_recorded_from_the_model_predicts_its_time():

@@ -16,10 +16,8 @@ from pacinglab.physics.simulate import constant_power_plan, simulate
 from pacinglab.solver.solve import PRESETS, prepare, solve
 
 from support.solver_reference import ShootingReference
-from support.subjects import TABLE_II
+from support.subjects import RIDER, SUB_14, TABLE_II
 
-RIDER = Rider(total_mass_kg=70.0, cda_m2=0.3, crr=0.004)
-SUB_14 = Physiology(**TABLE_II[14])
 SECTION_M = 25.0
 
 

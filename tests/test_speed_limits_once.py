@@ -22,8 +22,8 @@ from pacinglab.solver.dp import STEADY_TOLERANCE
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.solve import keeps_speed_limits, prepare, solve_problem
 from pacinglab.solver.warmup import ensure_kernels_compiled
-from test_descents import course_of_path, hairpin_descent, path
 
+from support.descents import course_of_path, hairpin_descent, path
 from support.subjects import TABLE_II
 
 PROFILE = parse_athlete({**TABLE_II[14], "mass_kg": 62.0})

@@ -13,9 +13,16 @@ from pacinglab.errors import InputError
 from pacinglab.physics.course import course_from_track
 from pacinglab.physics.parameters import GRAVITY_M_S2, Conditions
 from pacinglab.physics.simulate import PowerPlan, simulate
-from test_replay import PHYSIOLOGY, RIDER, SMOOTHING_M, recorded
 
-from support.synthetic_rides import simulated_ride, with_stop, write_ride_fit
+from support.synthetic_rides import (
+    PHYSIOLOGY,
+    RIDER,
+    SMOOTHING_M,
+    recorded,
+    simulated_ride,
+    with_stop,
+    write_ride_fit,
+)
 from support.writers import write_fit
 
 WRONG = dataclasses.replace(RIDER, cda_m2=0.40, crr=0.004)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import re
-import signal
 import sqlite3
 import subprocess
 import sys
@@ -25,8 +24,9 @@ import httpx
 import pytest
 from alembic.script import ScriptDirectory
 
+from support.servers import SERVER_START_S, interrupt, printed_url
+
 CHECKOUT_DIR = Path(__file__).resolve().parents[1]
-SERVER_START_TIMEOUT_S = 60.0
 REQUEST_TIMEOUT_S = 30.0
 
 
@@ -157,7 +157,7 @@ def test_serve_answers_the_dashboard_its_files_and_the_docs(installed: Installed
             stderr=subprocess.STDOUT,
         )
     try:
-        url = _wait_for_url(log, server)
+        url = printed_url(server, log)
         page = _get(f"{url}/")
         assert page.status_code == 200, page.text
         assert "<title>PacingLab</title>" in page.text
@@ -179,29 +179,13 @@ def test_serve_answers_the_dashboard_its_files_and_the_docs(installed: Installed
         assert plotly.status_code == 200
         assert plotly.headers["content-type"].startswith("text/javascript")
     finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            code = server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            raise
+        code = interrupt(server)
     assert code == 0, log.read_text()
-
-
-def _wait_for_url(log: Path, server: subprocess.Popen[bytes]) -> str:
-    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
-    while time.monotonic() < deadline:
-        match = re.search(r"serving (http://\S+)", log.read_text())
-        if match:
-            return match.group(1)
-        assert server.poll() is None, log.read_text()
-        time.sleep(0.05)
-    raise AssertionError(f"the server printed no address in {SERVER_START_TIMEOUT_S} s")
 
 
 def _get(url: str) -> httpx.Response:
     """GET `url`, waiting while the server is not yet listening."""
-    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
+    deadline = time.monotonic() + SERVER_START_S
     while True:
         try:
             return httpx.get(url, timeout=REQUEST_TIMEOUT_S)

@@ -15,12 +15,12 @@ from pathlib import Path
 import httpx
 import pytest
 
-from faults.test_api_faults import Server, coach_token
 from pacinglab.api.throttle import Backoff, LoginThrottle
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 
 from support.api import PASSWORD, SUBJECT_14, make_person
+from support.servers import Server, coach_token
 
 API = "/api/v1"
 

@@ -14,10 +14,10 @@ from garmin_fit_sdk import Decoder, Stream
 
 from pacinglab.api.schemas import SegmentPlanRead
 from pacinglab.jobs.runtime import Runtime
-from test_plan_names import disposition_filename
 
 from support.api import SUBJECT_14, course_csv, make_person, wait_until
 from support.course_rides import write_course
+from support.readers import disposition_filename
 
 API = "/api/v1"
 LABELS = {

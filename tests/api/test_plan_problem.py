@@ -17,9 +17,9 @@ from pacinglab.jobs.runtime import Runtime
 from pacinglab.plans import segment_solution
 from pacinglab.solver.result import PacingSolution
 from pacinglab.solves import service as solves_service
-from test_one_problem import ACCURACY, write_hairpin
 
 from support.api import SUBJECT_14, make_person, wait_until
+from support.descents import ACCURACY, write_hairpin
 
 API = "/api/v1"
 NAME = "TdF24 s7 ITT"

@@ -18,9 +18,9 @@ from pydantic import BaseModel
 from pacinglab.athlete_profile import AthleteProfile
 from pacinglab.solves.models import Solve
 from pacinglab.solves.result_schema import SolutionDocument, SolvedAthlete
-from test_one_problem import write_hairpin
 
 from support.api import add_athlete, add_course, make_person, solve_done
+from support.descents import write_hairpin
 
 API = "/api/v1"
 OPTIONAL = (

@@ -20,10 +20,10 @@ from contextlib import contextmanager
 
 import pytest
 
-from faults.test_sqlite_uploads import course_csv, ride_csv
 from pacinglab.settings import Settings
 
 from support.api import API, add_athlete, make_person, upload_test
+from support.faults import course_csv, ride_csv
 
 pytestmark = pytest.mark.parametrize("database_url", ["sqlite"], indirect=True)
 

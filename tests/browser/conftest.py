@@ -17,10 +17,8 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -38,34 +36,22 @@ from pacinglab.settings import Settings
 from pacinglab.users import service as users_service
 from pacinglab.users.passwords import hash_password
 
-SERVER_START_TIMEOUT_S = 60.0
-OTHER_COACH_EMAIL = "other.coach@example.org"
-OTHER_PASSWORD = "another long passphrase"
-RIDER_EMAIL = "rider@example.org"
-ACCOUNT_EMAIL = "changes.password@example.org"
-"""A coach of their own, whose password a test changes (the demo coach's sessions must last)."""
-SCREENSHOT_DIR = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
-DESKTOP = {"width": 1440, "height": 900}
-PHONE = {"width": 375, "height": 740}
+from support.browser import (
+    ACCOUNT_EMAIL,
+    DESKTOP,
+    OTHER_COACH_EMAIL,
+    OTHER_PASSWORD,
+    RIDER_EMAIL,
+    Site,
+    session_cookies,
+)
+from support.servers import environment, healthy_url, interrupt
+
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome")
 
 # Chromium reports each answer of 400 or more as a console error; the API's own refusals are
 # what some tests provoke (a wrong password, a 422, a 404), so those are not the page's faults.
 _API_REFUSAL = re.compile(r"Failed to load resource: the server responded with a status of 4\d\d")
-
-
-@dataclass(frozen=True)
-class Site:
-    """The running test server and the people and things seeded in it."""
-
-    base_url: str
-    coach_email: str
-    coach_password: str
-    athlete_id: int
-    course_id: int
-    other_athlete_id: int
-    token: str
-    solve_id: int = 0
 
 
 def _chromium() -> str:
@@ -138,15 +124,13 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Site]:
     """`pacinglab serve` on a free loopback port, on a seeded temporary database."""
     data_dir = tmp_path_factory.mktemp("browser-data")
     seeded = _seed(data_dir)
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PACINGLAB_")}
-    env["PACINGLAB_DATA_DIR"] = str(data_dir)
-    env["PACINGLAB_ENV"] = "development"
+    env = environment(PACINGLAB_DATA_DIR=str(data_dir), PACINGLAB_ENV="development")
     log = data_dir / "server.log"
     command = [sys.executable, "-m", "pacinglab.cli", "serve", "--host", "127.0.0.1", "--port", "0"]
     with log.open("w") as stream:
         server = subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
     try:
-        base_url = _wait_for_server(server, log)
+        base_url = healthy_url(server, log)
         # A solve of the demo athlete on the demo course, queued now so that it is done by
         # the time a test opens it.
         queued = httpx.post(
@@ -157,28 +141,7 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Site]:
         assert queued.status_code == 202, queued.text
         yield replace(seeded, base_url=base_url, solve_id=queued.json()["id"])
     finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
-
-
-def _wait_for_server(server: subprocess.Popen[bytes], log: Path) -> str:
-    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
-    while time.monotonic() < deadline:
-        if server.poll() is not None:
-            pytest.fail(f"the server stopped at start:\n{log.read_text()}")
-        match = re.search(r"serving (http://\S+)", log.read_text())
-        if match:
-            try:
-                if httpx.get(f"{match.group(1)}/healthz", timeout=5).status_code == 200:
-                    return match.group(1)
-            except httpx.TransportError:
-                pass
-        time.sleep(0.05)
-    pytest.fail(f"the server did not answer in {SERVER_START_TIMEOUT_S:.0f} s:\n{log.read_text()}")
+        interrupt(server)
 
 
 @dataclass
@@ -225,15 +188,6 @@ def page(browser, site: Site, guards: Guards):
     assert guards.requests, "no request went through the guard"
 
 
-def session_cookies(site: Site, email: str, password: str) -> list[dict[str, str]]:
-    """The session and CSRF cookies of one sign-in through the API."""
-    answer = httpx.post(
-        f"{site.base_url}/api/v1/auth/login", json={"email": email, "password": password}
-    )
-    assert answer.status_code == 200, answer.text
-    return [{"name": k, "value": v, "url": site.base_url} for k, v in answer.cookies.items()]
-
-
 @pytest.fixture(scope="session")
 def coach_cookies(site: Site) -> list[dict[str, str]]:
     """The demo coach's session cookies."""
@@ -245,26 +199,3 @@ def coach_page(page, coach_cookies: list[dict[str, str]]):
     """`page`, signed in as the demo coach (the sign-in form has a test of its own)."""
     page.context.add_cookies(coach_cookies)
     return page
-
-
-def wait_until_drawn(page) -> None:
-    """Wait until the screen has drawn: a heading, and nothing left loading."""
-    page.locator("main h1").first.wait_for()
-    page.locator("main .loading").wait_for(state="detached")
-
-
-def screenshot(page, name: str, part: str | None = None) -> None:
-    """With PACINGLAB_SCREENSHOTS=1: the page at 1440 and 375 px, as docs/screenshots PNGs;
-    with `part` (a selector), that part of it only, as NAME-part-WIDTH.png."""
-    if os.environ.get("PACINGLAB_SCREENSHOTS") != "1":
-        return
-    SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
-    for size in (DESKTOP, PHONE):
-        page.set_viewport_size(size)
-        page.wait_for_timeout(300)  # the charts' ResizeObserver redraws
-        if part is None:
-            page.screenshot(path=SCREENSHOT_DIR / f"{name}-{size['width']}.png", full_page=True)
-        else:
-            path = SCREENSHOT_DIR / f"{name}-part-{size['width']}.png"
-            page.locator(part).first.screenshot(path=path)
-    page.set_viewport_size(DESKTOP)

@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 
 import httpx
 
-from .conftest import DESKTOP, PHONE, Site, screenshot, wait_until_drawn
+from support.browser import DESKTOP, PHONE, Site, screenshot, wait_until_drawn
 from support.course_rides import write_course
 
 PASSWORD = "saddle chain summit dawn"

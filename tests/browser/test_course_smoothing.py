@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import httpx
 
-from .conftest import Site, screenshot
+from support.browser import Site, screenshot
 
 SIX_POINTS = "distance_m,elevation_m\n0,100\n2400,160\n4800,220\n7200,280\n9600,200\n12000,120\n"
 

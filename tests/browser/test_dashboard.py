@@ -19,7 +19,7 @@ from pacinglab.io.courses import read_course
 from pacinglab.physics.simulate import PowerPlan, simulate
 from pacinglab.seed import SUBJECT_14_PROFILE, demo_course_csv
 
-from .conftest import (
+from support.browser import (
     ACCOUNT_EMAIL,
     OTHER_PASSWORD,
     PHONE,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import re
 
-from .conftest import Site, screenshot, wait_until_drawn
+from support.browser import Site, screenshot, wait_until_drawn
 
 MAX_TABS = 80
 FOCUSED = """() => {

@@ -7,7 +7,7 @@ import re
 
 import httpx
 
-from .conftest import Site
+from support.browser import Site
 
 
 def refusal(page, label: str, value: str, field: str) -> str:

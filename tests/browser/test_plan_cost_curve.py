@@ -5,7 +5,7 @@ from __future__ import annotations
 import httpx
 import pytest
 
-from .conftest import Site, screenshot
+from support.browser import Site, screenshot
 
 
 def test_the_solve_page_draws_what_fewer_segments_cost(coach_page, site: Site):

@@ -9,7 +9,7 @@ import time
 import httpx
 import pytest
 
-from .conftest import Site, screenshot
+from support.browser import Site, screenshot
 
 
 def _api(site: Site, path: str, **kwargs):

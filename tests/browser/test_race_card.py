@@ -20,7 +20,7 @@ import pytest
 from pacinglab.plans.segments import MAX_PLAN_SEGMENTS, Segment, SegmentPlan, default_segment_count
 from pacinglab.plans.sheet import MIN_TARGET_PT, CardHeading, sheet_html, strip_html
 
-from .conftest import DESKTOP, PHONE, SCREENSHOT_DIR
+from support.browser import DESKTOP, PHONE, SCREENSHOT_DIR
 from support.plan_courses import plan_course
 
 LENGTH_M = 40000.0

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from .conftest import PHONE, Site, screenshot, wait_until_drawn
+from support.browser import PHONE, Site, screenshot, wait_until_drawn
 
 
 def test_the_course_list_and_the_new_solve_form_fit_a_phone(coach_page, site: Site):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import httpx
 
-from .conftest import Site, screenshot
+from support.browser import Site, screenshot
 
 # A grid of about 60 × 70 × 70 nodes at 50 m steps: some 20 s on the demo course, so the solve
 # is still queued or running when the page opens and its Cancel button is pressed.

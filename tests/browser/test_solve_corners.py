@@ -10,9 +10,8 @@ from pathlib import Path
 import httpx
 import numpy as np
 
-from test_descents import hairpin_descent
-
-from .conftest import Site, screenshot, wait_until_drawn
+from support.browser import Site, screenshot, wait_until_drawn
+from support.descents import hairpin_descent
 from support.writers import write_geojson
 
 CAP = "Corner speed limit"

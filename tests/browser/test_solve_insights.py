@@ -10,7 +10,7 @@ import time
 import httpx
 import pytest
 
-from .conftest import Site, screenshot
+from support.browser import Site, screenshot
 
 FIGURE = """() => {
   const chart = document.querySelector(".chart-stack");

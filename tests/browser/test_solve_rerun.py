@@ -8,7 +8,7 @@ import time
 
 import httpx
 
-from .conftest import Site, screenshot
+from support.browser import Site, screenshot
 
 PROFILE = {"cp_w": 242.0, "awc_j": 7841.0, "recovery_a": 0.0772, "recovery_b_w": 222.5}
 RAISED_CP_W = 262.0

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import httpx
 
-from .conftest import Site, screenshot, wait_until_drawn
+from support.browser import Site, screenshot, wait_until_drawn
 from support.course_rides import write_course
 
 WIND = {"wind_speed_mps": 6.0, "wind_from_deg": 90.0}

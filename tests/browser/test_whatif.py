@@ -7,7 +7,7 @@ import time
 
 import httpx
 
-from .conftest import PHONE, Site, screenshot, wait_until_drawn
+from support.browser import PHONE, Site, screenshot, wait_until_drawn
 
 WAIT_S = 120.0
 

@@ -20,11 +20,6 @@ from __future__ import annotations
 import hashlib
 import http.client
 import json
-import os
-import re
-import signal
-import subprocess
-import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -33,23 +28,19 @@ from pathlib import Path
 import httpx
 import pytest
 from sqlalchemy import create_engine, text
-from sqlalchemy.orm import Session
 
-from faults.test_worker_faults import FAULT_TABLE, rolling_course_csv, wait_until
 from pacinglab.blobs import BlobStore
 from pacinglab.db.engine import make_engine
 from pacinglab.db.revision import upgrade_to_head
 from pacinglab.settings import Settings
-from pacinglab.users import service as users_service
 
 from support.databases import POSTGRES_URL, postgres_schema
+from support.faults import FAULT_TABLE, SUB_14, rolling_course_csv
+from support.servers import Server, coach_token, wait_until
 from support.synthetic import synthetic_three_minute_test
 
-BACKEND = Path(__file__).resolve().parents[2] / "backend"
 APPLICATION = "pacinglab-serve-under-test"
 """The `application_name` of the server's PostgreSQL connections: what the test terminates."""
-SUB_14 = {"cp_w": 242.0, "awc_j": 7841.0, "recovery_a": 0.0772, "recovery_b_w": 222.5}
-SERVER_START_S = 60.0
 
 
 @pytest.fixture
@@ -62,73 +53,6 @@ def settings(tmp_path: Path) -> Iterator[Settings]:
         yield settings
 
 
-class Server:
-    """One `pacinglab serve` process of the test (embedded job queue), restartable;
-    `environment` adds variables of its own (`PACINGLAB_TRUSTED_PROXIES`)."""
-
-    def __init__(
-        self, settings: Settings, log_dir: Path, environment: dict[str, str] | None = None
-    ) -> None:
-        self.settings, self.log_dir = settings, log_dir
-        self.environment = environment or {}
-        self.process: subprocess.Popen[bytes] | None = None
-        self.starts = 0
-
-    def start(self) -> str:
-        environment = {k: v for k, v in os.environ.items() if not k.startswith("PACINGLAB_")}
-        environment |= {
-            "PYTHONPATH": str(BACKEND),
-            "PACINGLAB_DATABASE_URL": self.settings.url,
-            "PACINGLAB_DATA_DIR": str(self.settings.data_dir),
-            "PACINGLAB_BLOB_SWEEP_AFTER_S": str(self.settings.blob_sweep_after_s),
-            "PACINGLAB_WORKERS": "1",
-            **self.environment,
-        }
-        log_path = self.log_dir / f"serve-{self.starts}.log"
-        self.starts += 1
-        command = [sys.executable, "-m", "pacinglab.cli", "serve", "--host", "127.0.0.1"]
-        with log_path.open("wb") as log:
-            self.process = subprocess.Popen(
-                [*command, "--port", "0", "--no-access-log"],
-                env=environment,
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                start_new_session=True,
-            )
-        found: list[str] = []
-
-        def answering() -> bool:
-            assert self.process is not None
-            if self.process.poll() is not None:
-                raise AssertionError(f"the server stopped at start:\n{log_path.read_text()}")
-            match = re.search(r"serving (http://\S+)", log_path.read_text(errors="replace"))
-            if match is None:
-                return False
-            try:
-                if httpx.get(f"{match.group(1)}/healthz", timeout=5).status_code == 200:
-                    found.append(match.group(1))
-                    return True
-            except httpx.TransportError:
-                pass
-            return False
-
-        wait_until(answering, SERVER_START_S, "the server answering /healthz")
-        return f"{found[0]}/api/v1"
-
-    def kill(self) -> None:
-        assert self.process is not None
-        os.killpg(self.process.pid, signal.SIGKILL)
-        self.process.wait(timeout=10)
-
-    def stop(self) -> None:
-        if self.process is not None and self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                self.kill()
-
-
 @pytest.fixture
 def server(settings: Settings, tmp_path: Path) -> Iterator[Server]:
     running = Server(settings, tmp_path)
@@ -139,24 +63,6 @@ def server(settings: Settings, tmp_path: Path) -> Iterator[Server]:
         for log in sorted(tmp_path.glob("serve-*.log")):
             print(f"--- {log.name} (last lines)")
             print("\n".join(log.read_text(errors="replace").splitlines()[-15:]))
-
-
-def coach_token(settings: Settings, email: str) -> str:
-    """An API token of a new coach `email`."""
-    engine = make_engine(settings.url)
-    try:
-        with Session(engine) as db_session:
-            coach = users_service.create(
-                db_session=db_session,
-                email=email,
-                password="correct horse battery staple",
-                role="coach",
-            )
-            _, token = users_service.create_token(db_session=db_session, user=coach, name="t")
-            db_session.commit()
-    finally:
-        engine.dispose()
-    return token
 
 
 def three_minute_test_csv(seed: int) -> bytes:

@@ -17,50 +17,18 @@ import time
 from pathlib import Path
 
 import httpx
-import numpy as np
 from sqlalchemy import text
 
-from faults.test_api_faults import SUB_14, Server, coach_token
 from pacinglab.blobs import BlobStore
 from pacinglab.db.engine import make_engine
 from pacinglab.db.revision import upgrade_to_head
 from pacinglab.settings import Settings
 
-FILE_BYTES = 3_000_000
+from support.faults import FILE_BYTES, SUB_14, course_csv, ride_csv
+from support.servers import Server, coach_token
+
 EACH_KIND = 4
 ANALYSIS_TIMEOUT_S = 120.0
-
-
-def ride_csv(seed: int, target_bytes: int = FILE_BYTES) -> bytes:
-    """A 5 Hz ride of about `target_bytes` round a 30 km loop, its power drawn from `seed`
-    (so that each file is its own blob)."""
-    samples = target_bytes // 55  # bytes a row, about
-    time_s = np.arange(samples) / 5.0
-    power_w = np.clip(250.0 + 30.0 * np.random.default_rng(seed).standard_normal(samples), 0, None)
-    distance_m = np.cumsum(10.0 + np.sin(time_s / 300.0)) / 5.0
-    angle = 2.0 * np.pi * distance_m / 30_000.0
-    lat, lon = 45.0 + 0.04 * np.sin(angle), 5.0 + 0.06 * np.cos(angle)
-    altitude_m = 200.0 + 50.0 * np.sin(3.0 * angle)
-    rows = "".join(
-        f"{t:.1f},{p:.1f},145,90,{d:.1f},{a:.7f},{o:.7f},{e:.1f}\n"
-        for t, p, d, a, o, e in zip(time_s, power_w, distance_m, lat, lon, altitude_m, strict=True)
-    )
-    return ("time_s,power_w,heart_rate,cadence,distance_m,lat,lon,altitude_m\n" + rows).encode()
-
-
-def course_csv(seed: int, target_bytes: int = FILE_BYTES) -> bytes:
-    """A course of `distance_m,lat,lon,ele` every 2 m, of about `target_bytes`, its hills as
-    high as `seed` makes them (so that each file is its own blob)."""
-    points = target_bytes // 41
-    distance_m = np.arange(points) * 2.0
-    angle = 2.0 * np.pi * distance_m / 30_000.0
-    lat, lon = 45.0 + 0.04 * np.sin(angle), 5.0 + 0.06 * np.cos(angle)
-    ele = 200.0 + (40.0 + seed) * np.sin(3.0 * angle)
-    rows = "".join(
-        f"{d:.2f},{a:.9f},{o:.9f},{e:.2f}\n"
-        for d, a, o, e in zip(distance_m, lat, lon, ele, strict=True)
-    )
-    return ("distance_m,lat,lon,ele\n" + rows).encode()
 
 
 def test_eight_large_uploads_at_once_on_sqlite_are_all_stored_whole(tmp_path: Path) -> None:

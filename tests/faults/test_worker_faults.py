@@ -21,13 +21,11 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pytest
 from sqlalchemy import select, text
 
@@ -42,14 +40,14 @@ from pacinglab.solves.models import Solve
 from pacinglab.users import service as users_service
 
 from support.databases import postgres_schema
+from support.faults import FAULT_TABLE, rolling_course_csv
+from support.servers import BACKEND, wait_until
 
 REDIS_URL = os.environ.get("PACINGLAB_TEST_REDIS_URL", "redis://127.0.0.1:6379/15")
 LEASE_S = 3.0
 """The test workers' lease: a killed worker's solve is queued again about 3 s after it died."""
 JOB_DEADLINE_S = 45.0
-BACKEND = Path(__file__).resolve().parents[2] / "backend"
 DONE_LINE = re.compile(r"succeeded in [0-9.e-]+s: '(\w+) (\d+) done'")
-FAULT_TABLE: list[tuple[str, int, int, int, int]] = []
 
 
 def _redis_unreachable() -> str | None:
@@ -177,14 +175,6 @@ def runtime(settings: Settings) -> Iterator[Runtime]:
         running.close()
 
 
-def rolling_course_csv(length_m: float) -> bytes:
-    """A course of `length_m` with rolling hills of 15 m every 2 km (steps of 50 m)."""
-    distance_m = np.arange(0.0, length_m + 1.0, 50.0)
-    elevation_m = 100.0 + 15.0 * np.sin(2.0 * np.pi * distance_m / 2_000.0)
-    rows = [f"{d:.1f},{e:.3f}" for d, e in zip(distance_m, elevation_m, strict=True)]
-    return ("distance_m,elevation_m\n" + "\n".join(rows) + "\n").encode()
-
-
 def submit_solves(
     runtime: Runtime, count: int, *, length_m: float, preset: str, email: str = "coach@x.org"
 ) -> list[int]:
@@ -229,14 +219,6 @@ def submit_solves(
             db_session.commit()
             solve_ids.append(row.id)
     return solve_ids
-
-
-def wait_until(condition: Callable[[], bool], timeout_s: float, what: str) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"{what} did not happen within {timeout_s:.0f} s")
-        time.sleep(0.2)
 
 
 def statuses(runtime: Runtime, solve_ids: list[int]) -> dict[int, tuple[str, float, bool]]:

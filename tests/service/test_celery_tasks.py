@@ -18,10 +18,17 @@ from pacinglab.jobs.celery_queue import RETRY_BASE_S, TASK_NAME, make_celery
 from pacinglab.settings import Settings
 from pacinglab.whatifs import service as whatifs_service
 from pacinglab.whatifs.models import WhatIfRun
-from service.test_courses_and_solves import add_course, tiny_course_csv
-from service.test_job_leases import claim, queue_solves, row, set_columns
 
-from support.service import SUBJECT_14, make_user
+from support.service import (
+    SUBJECT_14,
+    add_course,
+    claim,
+    make_user,
+    queue_solves,
+    row,
+    set_columns,
+    tiny_course_csv,
+)
 
 
 @pytest.fixture

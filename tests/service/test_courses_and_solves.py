@@ -26,29 +26,15 @@ from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.users.models import User
 
-from support.service import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
-
-TINY_COURSE_M = 2_000.0
-
-
-def tiny_course_csv() -> bytes:
-    """A 2 km course with one 10 m hill (steps of 20 m)."""
-    distance_m = np.arange(0.0, TINY_COURSE_M + 1.0, 20.0)
-    elevation_m = 100.0 + 10.0 * np.sin(np.pi * distance_m / TINY_COURSE_M)
-    rows = [f"{d:.1f},{e:.3f}" for d, e in zip(distance_m, elevation_m, strict=True)]
-    return ("distance_m,elevation_m\n" + "\n".join(rows) + "\n").encode()
-
-
-def add_course(runtime: Runtime, db_session: Session, user: User, data: bytes) -> Course:
-    row = courses_service.create(
-        db_session=db_session,
-        blob_store=runtime.blob_store,
-        user=user,
-        filename="course.csv",
-        data=data,
-    )
-    db_session.commit()
-    return row
+from support.service import (
+    SUBJECT_14,
+    TINY_COURSE_M,
+    add_course,
+    link_athlete_user,
+    make_user,
+    tiny_course_csv,
+    wait_for_jobs,
+)
 
 
 def test_course_upload_stores_summary_profile_and_original(

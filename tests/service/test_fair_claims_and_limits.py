@@ -30,10 +30,16 @@ from pacinglab.solver.request import SOLVER_VERSION
 from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 from pacinglab.users.models import BrowserSession, User
-from service.test_courses_and_solves import add_course, tiny_course_csv
-from service.test_job_leases import claim, row, set_columns
 
-from support.service import SUBJECT_14, make_user
+from support.service import (
+    SUBJECT_14,
+    add_course,
+    claim,
+    make_user,
+    row,
+    set_columns,
+    tiny_course_csv,
+)
 
 HOUR_S = 3600.0
 

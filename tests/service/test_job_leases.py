@@ -13,58 +13,19 @@ from datetime import timedelta
 
 import pytest
 from pydantic import ValidationError
-from sqlalchemy import update
 
-from pacinglab.athletes import service as athletes_service
 from pacinglab.db import job_rows
 from pacinglab.db.base import utc_now
 from pacinglab.jobs import runner
 from pacinglab.jobs.reaper import reap
 from pacinglab.jobs.runner import JobContext, run_job
-from pacinglab.jobs.runtime import Runtime, start_runtime
+from pacinglab.jobs.runtime import start_runtime
 from pacinglab.settings import Settings
-from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
-from service.test_courses_and_solves import add_course, tiny_course_csv
 
-from support.service import SUBJECT_14, make_user
+from support.service import claim, queue_solves, row, set_columns
 
 HOUR_S = 3600.0
-
-
-def queue_solves(runtime: Runtime, count: int) -> list[int]:
-    """`count` committed solves of subject 14 on the 2 km course."""
-    with runtime.session_factory() as db_session:
-        coach = make_user(db_session, "coach@example.org")
-        athlete = athletes_service.create(
-            db_session=db_session, user=coach, name="A", profile=SUBJECT_14
-        )
-        course = add_course(runtime, db_session, coach, tiny_course_csv())
-        rows = [
-            solves_service.create(
-                db_session=db_session, user=coach, athlete_id=athlete.id, course_id=course.id
-            )
-            for _ in range(count)
-        ]
-        db_session.commit()
-    return [row.id for row in rows]
-
-
-def claim(runtime: Runtime, solve_id: int) -> None:
-    with runtime.session_factory() as db_session:
-        assert solves_service.claim(db_session=db_session, solve_id=solve_id)
-        db_session.commit()
-
-
-def set_columns(runtime: Runtime, solve_id: int, **values) -> None:
-    with runtime.session_factory() as db_session:
-        db_session.execute(update(Solve).where(Solve.id == solve_id).values(**values))
-        db_session.commit()
-
-
-def row(runtime: Runtime, solve_id: int) -> Solve:
-    with runtime.session_factory() as db_session:
-        return db_session.get(Solve, solve_id)
 
 
 def test_an_expired_lease_is_requeued_and_a_live_one_left_alone(recorded_runtime) -> None:

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import pytest
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
-from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.models import Athlete, ParameterChange
 from pacinglab.blobs import Blob
 from pacinglab.errors import Conflict, Forbidden, InputError, NotFound
@@ -20,66 +18,22 @@ from pacinglab.labtests import service as labtests_service
 from pacinglab.labtests.models import LabTest
 from pacinglab.users.models import User
 
-from support.service import SUBJECT_14, link_athlete_user, make_user, wait_for_jobs
-from support.synthetic import synthetic_three_minute_test
+from support.service import (
+    link_athlete_user,
+    make_user,
+    new_athlete,
+    reload,
+    stage,
+    three_minute_test_bytes,
+    upload,
+    wait_for_jobs,
+)
 from support.synthetic_intervals import synthetic_interval_test
-from support.writers import write_csv, write_fit
+from support.writers import write_csv
 
 # Table II, subject 14: the truth the synthetic 3MT is generated from.
 CP_W, AWC_J, ALPHA_PER_S = 242.0, 7841.0, 0.0441
 CP_TOLERANCE_W = 1.5  # the fit's CP SE is 0.11 W per W of noise (tests/support/synthetic.py)
-
-
-def three_minute_test_bytes(tmp_path: Path, *, seed: int = 14, fit_file: bool = False) -> bytes:
-    time_s, power_w = synthetic_three_minute_test(CP_W, AWC_J, ALPHA_PER_S, seed=seed)
-    if fit_file:
-        return write_fit(tmp_path / f"3mt-{seed}.fit", time_s, power_w).read_bytes()
-    return write_csv(tmp_path / f"3mt-{seed}.csv", time_s, power_w).read_bytes()
-
-
-def new_athlete(db_session: Session, coach: User, name: str = "Sub 14", **profile) -> Athlete:
-    athlete = athletes_service.create(
-        db_session=db_session, user=coach, name=name, profile={**SUBJECT_14, **profile}
-    )
-    db_session.commit()
-    return athlete
-
-
-def stage(
-    runtime: Runtime,
-    db_session: Session,
-    coach: User,
-    athlete: Athlete,
-    data: bytes,
-    *,
-    kind: str = "3mt",
-    filename: str = "3mt.csv",
-) -> LabTest:
-    """A lab test created in the session's transaction, not committed."""
-    return labtests_service.create(
-        db_session=db_session,
-        blob_store=runtime.blob_store,
-        user=coach,
-        athlete_id=athlete.id,
-        kind=kind,
-        filename=filename,
-        data=data,
-        max_upload_bytes=runtime.settings.max_upload_bytes,
-    )
-
-
-def upload(runtime: Runtime, db_session: Session, *args: Any, **options: str) -> LabTest:
-    """A lab test created as `stage` makes it (coach, athlete, data), and committed."""
-    test = stage(runtime, db_session, *args, **options)
-    db_session.commit()
-    return test
-
-
-def reload(db_session: Session, test_id: int) -> LabTest:
-    db_session.expire_all()
-    test = db_session.get(LabTest, test_id)
-    assert test is not None
-    return test
 
 
 def test_three_minute_test_is_fitted_and_applied(

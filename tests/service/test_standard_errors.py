@@ -14,9 +14,8 @@ from pacinglab.athletes.models import ParameterChange
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.labtests import service as labtests_service
 from pacinglab.users.models import User
-from service.test_labtests import new_athlete, reload, three_minute_test_bytes, upload
 
-from support.service import wait_for_jobs
+from support.service import new_athlete, reload, three_minute_test_bytes, upload, wait_for_jobs
 
 
 def test_a_fit_stores_its_errors_and_a_value_typed_in_drops_its_own(

@@ -2,13 +2,21 @@
 
 import numpy as np
 
-from pacinglab.physics.parameters import GRAVITY_M_S2, Rider
+from pacinglab.io.series import ActivitySeries
+from pacinglab.physics.parameters import GRAVITY_M_S2, Physiology, Rider
 
+from support.subjects import TABLE_II
 from support.writers import write_fit
 
 METRES_PER_DEGREE = 111_319.490793  # along the equator of WGS84: 2π·6378137 m / 360
 
 HILLS_M = (15.0, 8.0)
+
+RIDER = Rider(total_mass_kg=78.0, cda_m2=0.30, crr=0.005)
+"""The replay tests' rider: 78 kg with the bike, CdA 0.30 m², Crr 0.005."""
+PHYSIOLOGY = Physiology(**{k: TABLE_II[14][k] for k in ("cp_w", "awc_j", "alpha_per_s")})
+"""Table II subject 14 without the recovery terms, the replay tests' physiology."""
+SMOOTHING_M = 5.0  # the recorded elevation is exact: keep the course's hills at full height
 
 
 def elevation_m(s, hills_m=HILLS_M):
@@ -90,4 +98,18 @@ def write_ride_fit(path, time_s, power_w, speed_mps, altitude_m, distance_m):
         altitude_m=altitude_m,
         speed_mps=speed_mps,
         distance_m=distance_m,
+    )
+
+
+def recorded(time_s, power_w, speed_mps, altitude_m, distance_m) -> ActivitySeries:
+    """The simulated ride as a device records it, eastwards along the equator."""
+    return ActivitySeries(
+        time_s=time_s,
+        power_w=power_w,
+        source_format="fit",
+        speed_mps=speed_mps,
+        distance_m=distance_m,
+        latitude_deg=np.zeros_like(distance_m),
+        longitude_deg=distance_m / METRES_PER_DEGREE,
+        altitude_m=altitude_m,
     )
