@@ -32,13 +32,16 @@ run: install
 	@echo ""
 	$(BIN)/pacinglab serve --host $(HOST) --port $(PORT)
 
+# Lint and format, then the copy check: no block of 10 or more lines repeated in the service's
+# Python or JavaScript but the ones tools/copies.py allows, each with its reason.
 lint: install
-	$(BIN)/ruff check backend tests benchmarks migrations
-	$(BIN)/ruff format --check backend tests benchmarks migrations
+	$(BIN)/ruff check backend tests benchmarks migrations tools
+	$(BIN)/ruff format --check backend tests benchmarks migrations tools
+	$(BIN)/python tools/copies.py
 
 format: install
-	$(BIN)/ruff format backend tests benchmarks migrations
-	$(BIN)/ruff check --fix backend tests benchmarks migrations
+	$(BIN)/ruff format backend tests benchmarks migrations tools
+	$(BIN)/ruff check --fix backend tests benchmarks migrations tools
 
 # Debian's Chromium for the browser tests (tests/browser), installed where it is missing; as
 # root with apt-get only: elsewhere the browser tests skip and say why.
@@ -50,9 +53,9 @@ browser:
 test: lint browser
 	$(BIN)/python -m pytest -q
 
-# The quick loop while working: lint, then every test not marked slow (tests/conftest.py
-# marks the browser, fault and fuzz tests, the NLP reference and the wheel install slow), with
-# its time.
+# The quick loop while working: lint (with the copy check), then every test not marked slow
+# (tests/conftest.py marks the browser, fault and fuzz tests, the NLP reference and the wheel
+# install slow), with its time.
 check: lint
 	@start=$$(date +%s); $(BIN)/python -m pytest -q -m "not slow"; status=$$?; \
 	  echo "make check: $$(( $$(date +%s) - start )) s"; exit $$status
