@@ -10,7 +10,7 @@ import pytest
 
 from pacinglab.analysis.compare import compare_rides
 from pacinglab.analysis.reasons import terrain_of
-from pacinglab.analysis.traces import RideTrace, _check_coverage, _check_follows, _distance_text
+from pacinglab.analysis.traces import RideTrace, check_coverage, check_follows, distance_text
 from pacinglab.errors import InputError
 from pacinglab.io.series import ActivitySeries
 from pacinglab.physics.course import Course
@@ -492,7 +492,7 @@ def test_the_summary_gives_the_totals_the_warnings_and_each_km_numbered_from_1(o
     ],
 )
 def test_a_distance_off_the_course_is_given_in_m_or_km(distance_m, text):
-    assert _distance_text(distance_m) == text
+    assert distance_text(distance_m) == text
 
 
 def test_without_power_or_w_prime_the_reason_is_the_speed_difference():
@@ -926,10 +926,10 @@ def test_a_ride_s_length_comes_from_its_positions_or_its_distances(fields, refus
     )
     course = profile_course([0.0, 6000.0], [0.0])
     if refusal is None:
-        assert _check_coverage(series, course) is None
+        assert check_coverage(series, course) is None
     else:
         with pytest.raises(InputError, match=refusal):
-            _check_coverage(series, course)
+            check_coverage(series, course)
 
 
 def test_the_warning_names_what_has_no_positions():
@@ -966,7 +966,7 @@ def test_the_warning_names_what_has_no_positions():
         ),
     ]
     for series, course, start in cases:
-        (warning,) = _check_follows(series, course)
+        (warning,) = check_follows(series, course)
         assert warning.startswith(f"{start}: only the ride's length was matched")
 
 

@@ -453,11 +453,11 @@ def test_steady_roads_get_fewer_segments_than_rolling_ones(solved):
 def test_a_freewheel_run_across_a_segment_edge_is_a_cue_of_both_segments():
     # Steps of 100 m, freewheeling from 200 to 500 m; segments edged at 0, 300, 800 m: the run
     # is 200-300 m in the first segment and 300-500 m in the second, nothing lost or doubled.
-    from pacinglab.plans.segments import _freewheel_stretches
+    from pacinglab.plans.segments import freewheel_stretches
 
     edges_m = np.arange(9) * 100.0
     free = np.array([False, False, True, True, True, False, False, False])
-    stretches = _freewheel_stretches(edges_m, free, np.array([0.0, 300.0, 800.0]))
+    stretches = freewheel_stretches(edges_m, free, np.array([0.0, 300.0, 800.0]))
     assert stretches == (((200.0, 300.0),), ((300.0, 500.0),))
 
 

@@ -13,7 +13,7 @@ from pacinglab.physiology.power_curve import (
     ALPHA_NOTE,
     ThreeParameterFit,
     TwoParameterFit,
-    _check_submaximal,
+    check_submaximal,
     fit_power_curve,
     mean_maximal_power,
 )
@@ -298,7 +298,7 @@ def test_a_fit_with_no_positive_cp_or_w_prime_says_the_powers_look_sub_maximal(
     lie on the curve, so nothing else is said)."""
     mmp_w = cp_w + w_prime_j / np.array([120.0, 300.0])
     found: list[str] = []
-    _check_submaximal(_two(cp_w, w_prime_j), np.array([120, 300]), mmp_w, found)
+    check_submaximal(_two(cp_w, w_prime_j), np.array([120, 300]), mmp_w, found)
     message = (
         f"the fit gives CP {cp_w:.0f} W and W' {w_prime_j:.0f} J: the best powers do not fall "
         "with duration as maximal efforts do; they look sub-maximal"
@@ -312,7 +312,7 @@ def test_a_best_power_3_percent_below_the_2_parameter_curve_looks_sub_maximal(fr
     durations = np.array([120, 300])
     mmp_w = np.array([fraction * (250.0 + 20000.0 / 120.0), 250.0 + 20000.0 / 300.0])
     found: list[str] = []
-    _check_submaximal(_two(250.0, 20000.0), durations, mmp_w, found)
+    check_submaximal(_two(250.0, 20000.0), durations, mmp_w, found)
     assert len(found) == warned
     if warned:
         assert found[0].startswith("the best 120 s (404 W) is 3 % below the curve (417 W)")
@@ -326,7 +326,7 @@ def test_the_3_parameter_curve_is_the_one_a_best_power_is_compared_with():
     mmp_w = _morton_w(durations)
     mmp_w[0] = 253.0
     found: list[str] = []
-    _check_submaximal(three, durations, mmp_w, found)
+    check_submaximal(three, durations, mmp_w, found)
     assert found == [
         "the best 60 s (253 W) is 49 % below the curve (500 W): it looks sub-maximal, and CP "
         "and W' are only as good as the hardest efforts"

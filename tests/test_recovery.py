@@ -13,9 +13,9 @@ from scipy.stats import linregress
 from pacinglab.errors import InputError
 from pacinglab.physiology.recovery import (
     IntervalTestAnalysis,
-    _implausible_line,
     analyse_interval_test,
     fit_recovery_model,
+    implausible_line,
 )
 
 from support.subjects import TABLE_II
@@ -818,7 +818,7 @@ def test_a_line_rising_faster_than_power_is_refused():
 def test_the_recovery_line_s_range_ends(a, b_w, refused):
     """Eq. (4)'s ranges at their ends (CP 242 W): 0 ≤ a < 1 and 0 W ≤ b < CP. (b's high end,
     700 W, is CP's too, so b = 700 W always meets b ≥ CP.)"""
-    reason = _implausible_line(a, b_w, 242.0)
+    reason = implausible_line(a, b_w, 242.0)
     if refused is None:
         assert reason is None
     else:

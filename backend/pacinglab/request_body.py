@@ -91,7 +91,7 @@ def _not_a_number(annotation: Any, value: Any) -> bool:
     if isinstance(value, list | tuple):
         items = _item_type(annotation)
         return items is not None and any(_not_a_number(items, item) for item in value)
-    return _is_text_or_bool(value) and _numbers_only(annotation)
+    return _is_text_or_bool(value) and numbers_only(annotation)
 
 
 @functools.cache
@@ -105,7 +105,8 @@ def _leaves(annotation: Any) -> frozenset[Any]:
     return frozenset({origin or annotation})
 
 
-def _numbers_only(annotation: Any) -> bool:
+def numbers_only(annotation: Any) -> bool:
+    """Whether `annotation` takes only numbers (int or float), or None."""
     leaves = _leaves(annotation) - {type(None)}
     return bool(leaves) and leaves <= {int, float}
 

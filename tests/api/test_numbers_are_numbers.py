@@ -21,7 +21,7 @@ import pacinglab.courses.schemas
 import pacinglab.solves.schemas
 import pacinglab.users.schemas  # noqa: F401  (every request body is declared)
 from pacinglab.jobs.runtime import Runtime
-from pacinglab.request_body import NOT_A_NUMBER, RequestBody, _numbers_only
+from pacinglab.request_body import NOT_A_NUMBER, RequestBody, numbers_only
 
 from support.api import API, add_athlete, course_csv, make_person, solve_done
 
@@ -42,7 +42,7 @@ NUMERIC_FIELDS = [
     (model, name)
     for model in _request_bodies()
     for name, field in model.model_fields.items()
-    if _numbers_only(field.annotation)
+    if numbers_only(field.annotation)
 ]
 
 

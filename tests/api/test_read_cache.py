@@ -15,7 +15,7 @@ import pytest
 from sqlalchemy import create_engine, text
 
 from pacinglab.api import create_app
-from pacinglab.api.read_cache import ReadCache, _Answer
+from pacinglab.api.read_cache import CachedAnswer, ReadCache
 from pacinglab.jobs.runtime import Runtime
 from pacinglab.settings import Settings
 
@@ -130,8 +130,8 @@ def test_the_cache_can_be_turned_off(settings: Settings) -> None:
         assert client.get(url, headers=coach.headers).status_code == 200
 
 
-def _answer(version: int, body: bytes = b"{}") -> _Answer:
-    return _Answer(version, 0.0, 200, [], body, None)
+def _answer(version: int, body: bytes = b"{}") -> CachedAnswer:
+    return CachedAnswer(version, 0.0, 200, [], body, None)
 
 
 def test_an_answer_computed_across_a_commit_is_not_kept() -> None:

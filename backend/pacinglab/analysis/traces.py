@@ -155,8 +155,8 @@ class RideTrace:
             )
             warnings: tuple[str, ...] = ()
         else:
-            warnings = _check_follows(series, course)
-        _check_coverage(series, course)
+            warnings = check_follows(series, course)
+        check_coverage(series, course)
         start_m = float(course.distance_m[0])
         along_m = start_m + distance_along(series, course.length_m)
         step_s = np.diff(np.asarray(series.time_s, dtype=np.float64))
@@ -261,7 +261,7 @@ def _interpolated(values: np.ndarray | None, trace: RideTrace, distance_m: np.nd
     return None if values is None else np.interp(distance_m, trace.distance_m, values)
 
 
-def _check_follows(series: ActivitySeries, course: Course) -> tuple[str, ...]:
+def check_follows(series: ActivitySeries, course: Course) -> tuple[str, ...]:
     """Refuse a ride whose positions do not follow the course's (`OFF_COURSE_M`); without
     positions on either, the warning that only the length was matched."""
     offset = course_offset(series, course)
@@ -283,15 +283,15 @@ def _check_follows(series: ActivitySeries, course: Course) -> tuple[str, ...]:
         share = 100.0 * OFFSET_QUANTILE
         raise InputError(
             f"the ride does not follow the course: its positions lie up to "
-            f"{_distance_text(offset.max_m)} from the course line, {100.0 - share:.0f} % of "
-            f"them more than {_distance_text(offset.within_m)} (a ride of the course keeps "
+            f"{distance_text(offset.max_m)} from the course line, {100.0 - share:.0f} % of "
+            f"them more than {distance_text(offset.within_m)} (a ride of the course keeps "
             f"{share:.0f} % within {OFF_COURSE_M:.0f} m); compare a ride of this course, or "
             "import the ride as a course and compare on that"
         )
     return ()
 
 
-def _distance_text(distance_m: float) -> str:
+def distance_text(distance_m: float) -> str:
     """'38 m' below 1 km, else '50.0 km' (one decimal) or '4,012 km' (whole, from 1,000 km)."""
     if distance_m < 1000.0:
         return f"{distance_m:.0f} m"
@@ -300,7 +300,7 @@ def _distance_text(distance_m: float) -> str:
     return f"{distance_m / 1000:,.0f} km"
 
 
-def _check_coverage(series: ActivitySeries, course: Course) -> None:
+def check_coverage(series: ActivitySeries, course: Course) -> None:
     """Refuse a ride whose own length is not the course's (within `COVERAGE_TOLERANCE`)."""
     if series.latitude_deg is not None and series.longitude_deg is not None:
         latitude = np.asarray(series.latitude_deg, dtype=np.float64)

@@ -44,7 +44,9 @@ KEY_HEADERS = (b"host", b"authorization", b"cookie")
 
 
 @dataclass(frozen=True)
-class _Answer:
+class CachedAnswer:
+    """One kept answer: the database version it was read at, when, and what was sent."""
+
     version: int
     stored_at: float
     status: int
@@ -68,7 +70,7 @@ class ReadCache:
         self.max_body_bytes = max_body_bytes
         self.max_total_bytes = max_total_bytes
         self.max_age_s = max_age_s
-        self._answers: OrderedDict[tuple[Any, ...], _Answer] = OrderedDict()
+        self._answers: OrderedDict[tuple[Any, ...], CachedAnswer] = OrderedDict()
         self._bytes = 0
         self._version: int | None = None
         self.hits = self.misses = self.stores = 0
@@ -81,7 +83,7 @@ class ReadCache:
     def __len__(self) -> int:
         return len(self._answers)
 
-    def lookup(self, key: tuple[Any, ...], version: int) -> _Answer | None:
+    def lookup(self, key: tuple[Any, ...], version: int) -> CachedAnswer | None:
         """The kept answer for `key` at database `version`, if any (and count it)."""
         if version != self._version:
             self.clear()
@@ -97,7 +99,7 @@ class ReadCache:
         self.hits += 1
         return answer
 
-    def store(self, key: tuple[Any, ...], answer: _Answer, version_after: int) -> None:
+    def store(self, key: tuple[Any, ...], answer: CachedAnswer, version_after: int) -> None:
         """Keep `answer` unless the database changed while it was computed."""
         if answer.version != version_after or version_after != self._version:
             return
@@ -187,7 +189,7 @@ class ReadCacheMiddleware:
             return
         headers = [(bytes(name), bytes(value)) for name, value in head.get("headers", ())]
         etag = next((value.decode("latin-1") for name, value in headers if name == b"etag"), None)
-        answer = _Answer(version, started, head["status"], headers, b"".join(chunks), etag)
+        answer = CachedAnswer(version, started, head["status"], headers, b"".join(chunks), etag)
         self.cache.store(key, answer, watch.version())
 
 
@@ -207,7 +209,7 @@ def _request_key(scope: Scope) -> tuple[tuple[Any, ...], str | None]:
     return key, if_none_match
 
 
-async def _send_answer(send: Send, answer: _Answer, if_none_match: str | None) -> None:
+async def _send_answer(send: Send, answer: CachedAnswer, if_none_match: str | None) -> None:
     if answer.etag is not None and none_match(if_none_match, answer.etag):
         headers = [(n, v) for n, v in answer.headers if n in (b"etag", b"cache-control")]
         await send({"type": "http.response.start", "status": 304, "headers": headers})

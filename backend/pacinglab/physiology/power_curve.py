@@ -171,7 +171,7 @@ def fit_power_curve(
     three = _fit_three_parameter(durations, mmp_w, warnings)
     for model in (two, three):
         if model is not None:
-            _check_submaximal(model, durations, mmp_w, warnings)
+            check_submaximal(model, durations, mmp_w, warnings)
     return PowerCurveFit(
         durations_s=tuple(int(d) for d in durations),
         mmp_w=tuple(float(v) for v in mmp_w),
@@ -303,12 +303,15 @@ def _fit_three_parameter(
     )
 
 
-def _check_submaximal(
+def check_submaximal(
     model: TwoParameterFit | ThreeParameterFit,
     durations: np.ndarray,
     mmp_w: np.ndarray,
     warnings: list[str],
 ) -> None:
+    """Add to `warnings` why the best powers `mmp_w` (at `durations`) look sub-maximal for
+    `model`: a CP or W' of 0 or below, or a best power `SUBMAXIMAL_FRACTION` or more below
+    the model's curve."""
     if model.w_prime_j <= 0 or model.cp_w <= 0:
         warnings.append(
             f"the fit gives CP {model.cp_w:.0f} W and W' {model.w_prime_j:.0f} J: the best "

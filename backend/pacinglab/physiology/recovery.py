@@ -404,7 +404,7 @@ def fit_recovery_model(analyses: Sequence[IntervalTestAnalysis]) -> RecoveryFit:
     if len(points) >= 3:
         spread = float(np.sum((p_adj_w - p_adj_w.mean()) ** 2))
         r_squared = 1.0 - float(np.sum(residual_w**2)) / spread if spread > 0 else None
-    refusal = _implausible_line(float(a), float(b_w), cp_w)
+    refusal = implausible_line(float(a), float(b_w), cp_w)
     if refusal is not None:
         return _refused_fit(points, analyses, warnings, refusal, r_squared, rms_residual_w)
     recovery_a_se = recovery_b_se_w = None
@@ -454,7 +454,7 @@ def _refused_fit(
     )
 
 
-def _implausible_line(a: float, b_w: float, cp_w: float) -> str | None:
+def implausible_line(a: float, b_w: float, cp_w: float) -> str | None:
     """Why P_adj = a·P + b cannot be an athlete's recovery model, or None when it can.
 
     Eq. (4) needs 0 ≤ a < 1 (recovery slows as power rises towards CP, and P_adj rises with

@@ -455,7 +455,7 @@ def segment_solution(
         power = np.maximum(
             np.minimum(_mean_powers(weight_s, solution.power_w, cut_array), limit_w), 0.0
         )
-        freewheel = _freewheel_stretches(edges_m, free, cut_m)
+        freewheel = freewheel_stretches(edges_m, free, cut_m)
         return power, freewheel, tuple(stretch for inside in freewheel for stretch in inside)
 
     power, freewheel, ridden_freewheel = targets(free)
@@ -605,7 +605,7 @@ def _breakpoints_of(
     return np.asarray(_trace(choices, count)), free
 
 
-def _freewheel_stretches(
+def freewheel_stretches(
     edges_m: np.ndarray, free: np.ndarray, cut_m: np.ndarray
 ) -> tuple[tuple[tuple[float, float], ...], ...]:
     """The runs of freewheeling steps as (start, end) course distances, for each segment the
