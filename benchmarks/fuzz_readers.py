@@ -32,7 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from pacinglab.errors import InputError
 from pacinglab.io import read_activity_bytes
 from pacinglab.io.courses import read_course_bytes
-from test_fuzz_readers import REAL_FILES, _generated_files
+
+from support.fuzz_seeds import REAL_FILES, generated_files
 
 SHARED_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 INSERTS = (b"\r", b"\x00", b"[[[[", b"1e300", b"-", b"<x>", b'"', b"\r\n", b"]]}")
@@ -86,7 +87,7 @@ def main() -> None:
     rng = random.Random(options.seed)
 
     with tempfile.TemporaryDirectory() as folder:
-        seeds = _generated_files(Path(folder))
+        seeds = generated_files(Path(folder))
     real = [SHARED_DATA / relative for relative in REAL_FILES]
     real += [*sorted((SHARED_DATA / "rides").glob("*.fit")), SHARED_DATA / GPX_RIDE]
     real = list(dict.fromkeys(real))

@@ -36,8 +36,9 @@ from pacinglab.io.courses import read_course_bytes
 from pacinglab.io.file_kinds import MAX_JSON_DEPTH, json_depth
 from pacinglab.io.plans import parse_power_plan
 
+from support.fuzz_seeds import REAL_FILES, generated_files
 from support.subjects import SHARED_DATA
-from support.writers import write_csv, write_fit, write_geojson, write_gpx, write_tcx
+from support.writers import write_fit
 
 TIME_LIMIT_MS = 5_000
 """Per file: the largest fuzzed real file (148 kB of FIT) reads in about 0.6 s here."""
@@ -279,28 +280,6 @@ def test_real_fit_files_that_broke_fitdecode_are_refused_as_damaged(shared_data:
 # -- Hypothesis: mutated generated files ----------------------------------------------------
 
 
-def _generated_files(folder: Path) -> dict[str, bytes]:
-    """One small file of each format, made by the tests' writers."""
-    time_s = np.arange(0.0, 120.0)
-    power_w = 200.0 + 50.0 * np.sin(time_s / 10.0)
-    lat = 45.0 + 1e-4 * time_s
-    lon = 5.0 + 1e-4 * time_s
-    ele = 100.0 + 0.1 * time_s
-    distance = 10.0 * time_s
-    channels = {"latitude_deg": lat, "longitude_deg": lon, "altitude_m": ele}
-    line = [[float(x), float(y), float(z)] for x, y, z in zip(lon, lat, ele, strict=True)]
-    return {
-        "ride.fit": write_fit(folder / "r.fit", time_s, power_w, **channels).read_bytes(),
-        "ride.tcx": write_tcx(folder / "r.tcx", time_s, power_w, **channels).read_bytes(),
-        "ride.gpx": write_gpx(folder / "r.gpx", time_s, power_w, **channels).read_bytes(),
-        "ride.csv": write_csv(
-            folder / "r.csv", time_s, power_w, distance_m=distance, altitude_m=ele
-        ).read_bytes(),
-        "route.geojson": write_geojson(folder / "r.geojson", [line[:60], line[60:]]).read_bytes(),
-        "route.json": json.dumps({"type": "LineString", "coordinates": line}).encode(),
-    }
-
-
 @st.composite
 def mutated(draw: st.DrawFn, data: bytes) -> bytes:
     """`data` with a few bytes overwritten, a run inserted or deleted, or its end cut off."""
@@ -329,7 +308,7 @@ def mutated(draw: st.DrawFn, data: bytes) -> bytes:
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[str, bytes]:
-    return _generated_files(tmp_path_factory.mktemp("fuzz-readers"))
+    return generated_files(tmp_path_factory.mktemp("fuzz-readers"))
 
 
 @pytest.mark.parametrize(
@@ -431,13 +410,6 @@ def test_a_smoothing_finer_than_the_grid_is_refused(smoothing_m: float) -> None:
 # The smallest of each kind: a damaged FIT file is decoded to its end before its checksum
 # fails (0.2 s for this one, 0.6 s for the 148 kB Edge 810 ride, which
 # benchmarks/fuzz_readers.py adds with the other rides).
-
-REAL_FILES = [
-    "rides/null_compressed_speed_dist.fit",
-    "tests/peripedal-step-test.csv",
-    "tests/bsx-ramp-test-fitcsv.csv",
-    "courses/tdf2024_stage07_ITT_Nuits-St-Georges_Gevrey-Chambertin.geojson",
-]
 
 
 @pytest.mark.parametrize("relative", REAL_FILES)
