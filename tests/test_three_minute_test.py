@@ -10,17 +10,17 @@ from scipy.stats import linregress
 
 from pacinglab.errors import InputError
 from pacinglab.physiology.three_minute_test import (
+    Effort,
+    Fade,
     ThreeMinuteTestFit,
-    _Effort,
-    _Fade,
-    _find_effort,
-    _first_second_at_max,
-    _fit_fade,
-    _linear_start,
-    _naive_fit,
-    _no_fade_message,
-    _warnings,
+    find_effort,
+    first_second_at_max,
+    fit_fade,
     fit_three_minute_test,
+    fit_warnings,
+    linear_start,
+    naive_fit,
+    no_fade_message,
     three_minute_test_refusals,
 )
 
@@ -534,7 +534,7 @@ def test_the_fade_fit_starts_from_the_last_30_s_when_the_linear_form_gives_no_de
     """Where the linear form's decay 1 − exp(−alpha) lies outside 0 to 1, the start is CP =
     the last-30-s mean, A = P_0 − CP (at least 1 W), alpha = 0.035 1/s (the middle of Table
     II's 0.025-0.046)."""
-    start = _linear_start(fade_w)
+    start = linear_start(fade_w)
     cp_w = float(np.mean(fade_w[-30:]))
     assert start.tolist() == [cp_w, max(fade_w[0] - cp_w, 1.0), 0.035]
     assert start[1] == (1.0 if fade_w[0] < cp_w else pytest.approx(40.0, abs=1e-6))
@@ -542,7 +542,7 @@ def test_the_fade_fit_starts_from_the_last_30_s_when_the_linear_form_gives_no_de
 
 def test_the_linear_form_starts_the_fade_fit_at_the_answer_for_a_noiseless_fade():
     """For a noiseless fade the linear form is exact: CP, A and alpha = −ln(ratio)."""
-    start = _linear_start(_geometric_fade(242.0, 300.0, math.exp(-0.0441)))
+    start = linear_start(_geometric_fade(242.0, 300.0, math.exp(-0.0441)))
     assert start == pytest.approx([242.0, 300.0, 0.0441], rel=1e-9)
 
 
@@ -550,7 +550,7 @@ def test_a_fade_fit_that_rises_to_its_plateau_is_refused():
     """P_k = 300 − 50·exp(−0.03·k): the fit is exact, with alpha = 0.03 1/s > 0 but an
     amplitude of −50 W: power rises to its plateau, which no all-out effort does."""
     with pytest.raises(InputError) as refused:
-        _fit_fade(_geometric_fade(300.0, -50.0, math.exp(-0.03)))
+        fit_fade(_geometric_fade(300.0, -50.0, math.exp(-0.03)))
     assert str(refused.value) == (
         "power does not fade from the peak the way an all-out effort does (the fitted decay "
         "rate is 0.0300 1/s); check that the file holds a 3-minute all-out test"
@@ -560,7 +560,7 @@ def test_a_fade_fit_that_rises_to_its_plateau_is_refused():
 @pytest.mark.parametrize("amplitude_w", [300.0, 0.5])
 def test_the_fade_fit_of_a_noiseless_fade_is_exact(amplitude_w):
     """Any positive amplitude fades, half a watt too; the fit is exact (no residual, R² 1)."""
-    fade = _fit_fade(_geometric_fade(242.0, amplitude_w, math.exp(-0.0441)))
+    fade = fit_fade(_geometric_fade(242.0, amplitude_w, math.exp(-0.0441)))
     assert (fade.cp_w, fade.amplitude_w, fade.alpha_per_s) == pytest.approx(
         (242.0, amplitude_w, 0.0441), rel=1e-8
     )
@@ -568,7 +568,7 @@ def test_the_fade_fit_of_a_noiseless_fade_is_exact(amplitude_w):
     assert fade.r_squared == pytest.approx(1.0, abs=1e-12)
 
 
-FADE_AT_MAX = _Fade(
+FADE_AT_MAX = Fade(
     cp_w=250.0,
     amplitude_w=200.0,
     alpha_per_s=0.05,
@@ -601,13 +601,13 @@ def test_the_first_second_at_maximum_power_steps_back_along_the_fitted_fade(belo
     p[1:12] = [_model_w(second - 12) for second in range(1, 12)]
     for second, off_w in below_w.items():
         p[second] -= off_w
-    effort = _Effort(hardest=2, onset=2, peak=12, end=100)
-    assert _first_second_at_max(p, effort, FADE_AT_MAX) == first
+    effort = Effort(hardest=2, onset=2, peak=12, end=100)
+    assert first_second_at_max(p, effort, FADE_AT_MAX) == first
 
 
 @pytest.mark.parametrize("peak", [0, 2])
 def test_the_papers_reading_of_an_effort_against_a_slow_reference(peak):
-    """_naive_fit, against the paper's method written out second by second: CP the mean of the
+    """naive_fit, against the paper's method written out second by second: CP the mean of the
     last 30 s, AWC the area above it, w from AWC down (Eq. 3) taken mid-second, and alpha the
     least-squares slope through the origin of P − CP against w from the peak on (Eq. 5)."""
     rng = np.random.default_rng(5)
@@ -621,7 +621,7 @@ def test_the_papers_reading_of_an_effort_against_a_slow_reference(peak):
         w_j -= p - cp_w
     xy = sum(w * (p - cp_w) for w, p in zip(w_mid_j[peak:], effort_w[peak:], strict=True))
     xx = sum(w * w for w in w_mid_j[peak:])
-    assert _naive_fit(effort_w, peak) == pytest.approx((cp_w, awc_j, xy / xx), rel=1e-12)
+    assert naive_fit(effort_w, peak) == pytest.approx((cp_w, awc_j, xy / xx), rel=1e-12)
 
 
 CLIMBS = "power climbs to the hardest 3 minutes"
@@ -646,8 +646,8 @@ def test_a_flat_hardest_3_minutes_after_80_to_97_percent_of_them_is_a_climb(
     """The file starts with `before_s` at `before_w`, then 180 s at 300 W: the 3 min before
     the hardest (as much as there is, 90 s or more) averaging 80-97 % of them is a step test."""
     p = np.concatenate((np.full(before_s, before_w), np.full(180, 300.0), np.full(60, 100.0)))
-    effort = _Effort(hardest=before_s, onset=before_s, peak=before_s, end=before_s + 180)
-    assert _no_fade_message(p, effort, 300.0, 300.0).startswith(message)
+    effort = Effort(hardest=before_s, onset=before_s, peak=before_s, end=before_s + 180)
+    assert no_fade_message(p, effort, 300.0, 300.0).startswith(message)
 
 
 def _sprint(before_w: list[float], fade_s: int = 180) -> np.ndarray:
@@ -673,7 +673,7 @@ def _sprint(before_w: list[float], fade_s: int = 180) -> np.ndarray:
     ],
 )
 def test_the_sprint_starts_where_power_first_rises_15_percent_above_its_floor(p, onset, peak):
-    effort = _find_effort(p)
+    effort = find_effort(p)
     assert (effort.onset, effort.peak) == (onset, peak)
 
 
@@ -685,7 +685,7 @@ def test_the_ramp_check_looks_for_the_hardest_10_s_in_the_second_half():
     p[40:50] = 500.0
     p[100:111] = 475.0
     p[150:] = 120.0
-    effort = _find_effort(p)
+    effort = find_effort(p)
     assert (effort.hardest, effort.onset, effort.peak) == (0, 40, 40)
 
 
@@ -726,30 +726,30 @@ def test_power_rising_at_the_end_is_5_w_over_the_last_30_s_at_t_over_3(rise_w, t
     assert tail.slope * 29 == pytest.approx(rise_w, rel=1e-9)
     if t_ratio is not None:
         assert tail.slope / tail.stderr == pytest.approx(t_ratio, rel=1e-9)
-    effort = _Effort(
+    effort = Effort(
         hardest=round(fit.effort_start_s),
         onset=round(fit.effort_start_s),
         peak=round(fit.alpha_fit_start_s),
         end=end,
     )
-    fade = _fit_fade(power[effort.peak : end])
-    warnings = _warnings(power, effort, fit, fade)
+    fade = fit_fade(power[effort.peak : end])
+    warnings = fit_warnings(power, effort, fit, fade)
     assert any(w.startswith("power rising at the end") for w in warnings) is warned
 
 
 def test_the_papers_reading_is_taken_over_the_effort_from_its_peak():
-    """The naive values of a fit are the paper's reading (`_naive_fit`, checked against a slow
+    """The naive values of a fit are the paper's reading (`naive_fit`, checked against a slow
     reference above) of the seconds from the onset to the end, with Eq. (5)'s slope fitted from
     the peak, 3 s after the onset here."""
     time_s, power = synthetic_three_minute_test(242.0, 7841.0, 0.0441, seed=1)
     fit = fit_three_minute_test(time_s, power)
     onset, peak, end = int(fit.effort_start_s), int(fit.alpha_fit_start_s), int(fit.effort_end_s)
     assert peak - onset == 3
-    expected = _naive_fit(power[onset:end], peak - onset)
+    expected = naive_fit(power[onset:end], peak - onset)
     assert (fit.cp_naive_w, fit.awc_naive_j, fit.alpha_naive_per_s) == pytest.approx(
         expected, rel=1e-12
     )
-    from_onset = _naive_fit(power[onset:end], 0)
+    from_onset = naive_fit(power[onset:end], 0)
     assert abs(from_onset[2] - expected[2]) > 1e-6 * expected[2]
 
 

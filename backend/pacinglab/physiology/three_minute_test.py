@@ -165,7 +165,11 @@ class ThreeMinuteTestFit:
 
 
 @dataclass(frozen=True)
-class _Effort:
+class Effort:
+    """Where the all-out effort is in a 1 Hz recording (`find_effort`), as second indices: the
+    start of the hardest 180 s, the onset of the sharp rise, the first second at maximum
+    power, and the end. One stage of `fit_three_minute_test`, public to be tested alone."""
+
     hardest: int
     onset: int
     peak: int
@@ -182,26 +186,26 @@ def fit_three_minute_test(time_s: np.ndarray, power_w: np.ndarray) -> ThreeMinut
     3MT (`three_minute_test_refusals`, every failed check named).
     """
     time_s, power_w = _validated(time_s, power_w)
-    effort = _find_effort(power_w)
+    effort = find_effort(power_w)
     p = power_w
     duration_s = effort.end - effort.onset
 
     first_30_w = float(np.mean(p[effort.onset : effort.onset + LAST_SECONDS_FOR_CP_S]))
     last_30_w = float(np.mean(p[effort.end - LAST_SECONDS_FOR_CP_S : effort.end]))
     if first_30_w - last_30_w < max(MIN_FADE_W, MIN_FADE_FRACTION * last_30_w):
-        raise InputError(_no_fade_message(p, effort, first_30_w, last_30_w))
+        raise InputError(no_fade_message(p, effort, first_30_w, last_30_w))
     if duration_s < MIN_EFFORT_S:
         raise InputError(
             f"3MT file has {duration_s} s of all-out effort; a 3-minute all-out test needs at "
             f"least {MIN_EFFORT_S} s (power collapsed at {time_s[effort.end]:.0f} s)"
         )
 
-    fade = _fit_fade(p[effort.peak : effort.end])
-    first_max = _first_second_at_max(p, effort, fade)
+    fade = fit_fade(p[effort.peak : effort.end])
+    first_max = first_second_at_max(p, effort, fade)
     if first_max < effort.peak:
         effort = replace(effort, peak=first_max)
-        fade = _fit_fade(p[effort.peak : effort.end])
-    naive = _naive_fit(p[effort.onset : effort.end], effort.peak - effort.onset)
+        fade = fit_fade(p[effort.peak : effort.end])
+    naive = naive_fit(p[effort.onset : effort.end], effort.peak - effort.onset)
     ramp_w = p[effort.onset : effort.peak]
     above = ramp_w > fade.cp_w
     ramp_excess_j = float(np.sum(ramp_w[above] - fade.cp_w))
@@ -243,7 +247,7 @@ def fit_three_minute_test(time_s: np.ndarray, power_w: np.ndarray) -> ThreeMinut
             + ". A 3MT is one all-out effort of 180 s whose power fades from a sprint to a "
             "plateau at CP"
         )
-    warnings = _warnings(p, effort, fit, fade)
+    warnings = fit_warnings(p, effort, fit, fade)
     return replace(fit, warnings=tuple(warnings))
 
 
@@ -344,7 +348,7 @@ def three_minute_test_refusals(fit: ThreeMinuteTestFit) -> tuple[str, ...]:
     return tuple(reasons)
 
 
-def _first_second_at_max(p: np.ndarray, effort: _Effort, fade: _Fade) -> int:
+def first_second_at_max(p: np.ndarray, effort: Effort, fade: Fade) -> int:
     """Earliest second from which power stays within 3 RMS residuals of the fitted fade.
 
     The highest second can come a few seconds after the first second at maximum power when the
@@ -386,7 +390,7 @@ def _validated(time_s: np.ndarray, power_w: np.ndarray) -> tuple[np.ndarray, np.
     return time_s, power_w
 
 
-def _find_effort(p: np.ndarray) -> _Effort:
+def find_effort(p: np.ndarray) -> Effort:
     """Onset (start of the sharp rise), peak (first second at maximum power) and end."""
     n = p.size
     window = min(TEST_DURATION_S, n)
@@ -430,10 +434,12 @@ def _find_effort(p: np.ndarray) -> _Effort:
             below = np.flatnonzero(ahead < COLLAPSE_FRACTION * reference_w)
             end = second + int(below[0])
             break
-    return _Effort(hardest=hardest, onset=onset, peak=peak, end=end)
+    return Effort(hardest=hardest, onset=onset, peak=peak, end=end)
 
 
-def _no_fade_message(p: np.ndarray, effort: _Effort, first_30_w: float, last_30_w: float) -> str:
+def no_fade_message(p: np.ndarray, effort: Effort, first_30_w: float, last_30_w: float) -> str:
+    """Why a recording whose hardest 3 minutes do not fade is not a 3MT, in words: power that
+    climbs to them (a ramp or step test), or no all-out effort at all."""
     effort_w = float(np.mean(p[effort.hardest : effort.hardest + TEST_DURATION_S]))
     previous = p[max(0, effort.hardest - TEST_DURATION_S) : effort.hardest]
     if previous.size >= TEST_DURATION_S // 2:
@@ -452,7 +458,7 @@ def _no_fade_message(p: np.ndarray, effort: _Effort, first_30_w: float, last_30_
     )
 
 
-def _naive_fit(effort_w: np.ndarray, peak_offset: int) -> tuple[float, float, float]:
+def naive_fit(effort_w: np.ndarray, peak_offset: int) -> tuple[float, float, float]:
     """The paper's reading: CP = last-30-s mean, AWC = area above it, alpha from Eq. (5).
 
     w is taken at the middle of each second, w_k − (P_k − CP)/2, so that for a noiseless
@@ -468,7 +474,10 @@ def _naive_fit(effort_w: np.ndarray, peak_offset: int) -> tuple[float, float, fl
 
 
 @dataclass(frozen=True)
-class _Fade:
+class Fade:
+    """The fitted fade P_k = CP + A·exp(−alpha·k) of the effort after its peak (`fit_fade`),
+    with the parameters' covariance, the residual variance, R² and the residuals."""
+
     cp_w: float
     amplitude_w: float
     alpha_per_s: float
@@ -479,7 +488,7 @@ class _Fade:
     residuals_w: np.ndarray
 
 
-def _fit_fade(fade_w: np.ndarray) -> _Fade:
+def fit_fade(fade_w: np.ndarray) -> Fade:
     """Least-squares fit of P_k = CP + A·exp(−alpha·k), k = 0 .. len − 1, with its covariance."""
     k = np.arange(fade_w.size, dtype=float)
 
@@ -491,7 +500,7 @@ def _fit_fade(fade_w: np.ndarray) -> _Fade:
         return np.column_stack([np.ones_like(k), e, -x[1] * k * e])
 
     result = least_squares(
-        residuals, _linear_start(fade_w), jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12
+        residuals, linear_start(fade_w), jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12
     )
     cp_w, amplitude_w, alpha = (float(v) for v in result.x)
     if not (alpha > 0 and amplitude_w > 0):
@@ -505,7 +514,7 @@ def _fit_fade(fade_w: np.ndarray) -> _Fade:
     j = jacobian(result.x)
     covariance = var_w2 * np.linalg.inv(j.T @ j)
     sst = float(np.sum((fade_w - fade_w.mean()) ** 2))
-    return _Fade(
+    return Fade(
         cp_w=cp_w,
         amplitude_w=amplitude_w,
         alpha_per_s=alpha,
@@ -517,7 +526,7 @@ def _fit_fade(fade_w: np.ndarray) -> _Fade:
     )
 
 
-def _linear_start(fade_w: np.ndarray) -> np.ndarray:
+def linear_start(fade_w: np.ndarray) -> np.ndarray:
     """(CP, A, alpha) from the linear form P_k = c0 + c1·k + c2·E_k of Eq. (3) + Eq. (5)."""
     k = np.arange(fade_w.size, dtype=float)
     work_before_j = np.concatenate(([0.0], np.cumsum(fade_w)[:-1]))
@@ -531,7 +540,7 @@ def _linear_start(fade_w: np.ndarray) -> np.ndarray:
     return np.array([cp_w, max(fade_w[0] - cp_w, 1.0), 0.035])
 
 
-def _warnings(p: np.ndarray, effort: _Effort, fit: ThreeMinuteTestFit, fade: _Fade) -> list[str]:
+def fit_warnings(p: np.ndarray, effort: Effort, fit: ThreeMinuteTestFit, fade: Fade) -> list[str]:
     """Sentences a coach can act on."""
     warnings = []
     peak_after_s = effort.peak - effort.onset
