@@ -15,6 +15,7 @@ from sqlalchemy.exc import OperationalError
 from pacinglab.errors import InputError
 from pacinglab.jobs import runner
 from pacinglab.logs import configure_logging
+from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 
 from support.api import add_athlete, add_course, make_person
@@ -82,7 +83,7 @@ def test_a_failed_solve_logs_the_reason_stored_on_it_and_its_records_carry_the_j
         logging.getLogger("pacinglab.solves.service").warning("the climb is too steep")
         raise InputError(reason)
 
-    monkeypatch.setattr(runner.solves_service, "compute", refused)
+    monkeypatch.setattr(solves_service, "compute", refused)
     outcome, records, took_s = run_logged(client, capsys, solve_id)
     assert outcome == "failed"
     assert [(r["logger"], r["job"]) for r in records] == [
@@ -105,7 +106,7 @@ def test_a_solve_stopped_by_the_database_is_logged_as_a_warning_and_raised(
     def dropped(**_):
         raise OperationalError("SELECT 1", {}, Exception("server closed the connection"))
 
-    monkeypatch.setattr(runner.solves_service, "compute", dropped)
+    monkeypatch.setattr(solves_service, "compute", dropped)
     configure_logging("info", "json")
     capsys.readouterr()
     with pytest.raises(OperationalError):
@@ -133,7 +134,7 @@ def test_a_solve_cancelled_while_it_runs_logs_that_it_was_cancelled(
         progress(0.1)
         raise AssertionError("the progress report did not stop the cancelled solve")
 
-    monkeypatch.setattr(runner.solves_service, "compute", cancelled_on_the_way)
+    monkeypatch.setattr(solves_service, "compute", cancelled_on_the_way)
     outcome, records, took_s = run_logged(client, capsys, solve_id)
     assert outcome == "cancelled"
     pattern = rf"solve {solve_id} cancelled in (\d+\.\d\d) s"

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from pacinglab.db.job_rows import QUEUE_FULL_RETRY_AFTER_S
 from pacinglab.jobs import runner
+from pacinglab.jobs.limits import QUEUE_FULL_RETRY_AFTER_S
 from pacinglab.jobs.runtime import job_owner
 from pacinglab.settings import Settings
 from pacinglab.solves import service as solves_service

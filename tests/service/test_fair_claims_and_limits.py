@@ -1,5 +1,5 @@
 """The job layer's database rules, on SQLite and PostgreSQL: the Celery workers' fair claim
-(`job_rows.claim_next`, round-robin across coaches), the limit on attempts of a job whose
+(`claims.claim_next`, round-robin across coaches), the limit on attempts of a job whose
 worker keeps dying, the per-coach queue limit under concurrent submissions, the indexed
 request key of identical solves, and the reaper's removal of expired sessions and used
 invitations. The real worker processes are in tests/faults."""
@@ -20,10 +20,13 @@ from pacinglab.athletes import service as athletes_service
 from pacinglab.athletes.models import AthleteInvitation
 from pacinglab.db import job_rows
 from pacinglab.db.base import utc_now
+from pacinglab.db.job_rows import JobRows
 from pacinglab.errors import QueueFull
+from pacinglab.jobs import claims, limits
 from pacinglab.jobs.fair import Waiting, turn_order
+from pacinglab.jobs.kinds import job_kinds
 from pacinglab.jobs.reaper import Reaper, Removed, reap, remove_expired
-from pacinglab.jobs.runner import JOB_CLAIMERS, run_job, run_next_job
+from pacinglab.jobs.runner import run_job, run_next_job
 from pacinglab.jobs.runtime import Runtime, recover_interrupted
 from pacinglab.settings import Settings
 from pacinglab.solver.request import SOLVER_VERSION
@@ -69,7 +72,7 @@ def coach_with_solves(runtime: Runtime, email: str, count: int, **options) -> li
 
 def claim_next(runtime: Runtime) -> tuple[str, int] | None:
     with runtime.session_factory() as db_session:
-        claimed = job_rows.claim_next(db_session, JOB_CLAIMERS)
+        claimed = claims.claim_next(db_session, list(job_kinds().values()))
         db_session.commit()
     return claimed
 
@@ -202,7 +205,7 @@ def test_a_start_given_back_after_a_database_error_is_not_an_attempt(recorded_ru
     for _ in range(5):
         claim(runtime, solve_id)
         with runtime.session_factory() as db_session:
-            assert job_rows.release(db_session, Solve, solve_id)
+            assert JobRows(Solve).release(db_session, solve_id)
             db_session.commit()
     assert (row(runtime, solve_id).status, row(runtime, solve_id).attempts) == ("queued", 0)
 
@@ -273,13 +276,13 @@ def submit_at_once(runtime: Runtime, count: int, limit: int) -> Counter[str]:
 def slow_count(monkeypatch: pytest.MonkeyPatch) -> None:
     """Make every count of queued jobs take 0.3 s, so that concurrent submissions overlap
     between their INSERT and their commit."""
-    counted = job_rows.queued_count
+    counted = limits.queued_count
 
     def slowly(db_session, user_id):
         time.sleep(0.3)
         return counted(db_session, user_id)
 
-    monkeypatch.setattr(job_rows, "queued_count", slowly)
+    monkeypatch.setattr(limits, "queued_count", slowly)
 
 
 def queued_of(runtime: Runtime) -> int:
@@ -312,7 +315,7 @@ def test_without_the_lock_postgresql_lets_concurrent_submissions_past(
     # Every count waits until all 8 have flushed their row, and no submission commits before
     # all have counted (barriers, not a sleep: on a loaded machine one submission's validation
     # can outlast another's whole transaction): each counts 3 + its own = 4, none refused.
-    counted = job_rows.queued_count
+    counted = limits.queued_count
     all_flushed, all_counted = threading.Barrier(8), threading.Barrier(8)
 
     def after_all_flushed(db_session, user_id):
@@ -321,8 +324,8 @@ def test_without_the_lock_postgresql_lets_concurrent_submissions_past(
         all_counted.wait(30.0)
         return queued
 
-    monkeypatch.setattr(job_rows, "queued_count", after_all_flushed)
-    monkeypatch.setattr(job_rows, "lock_user_queue", lambda db_session, user_id: None)
+    monkeypatch.setattr(limits, "queued_count", after_all_flushed)
+    monkeypatch.setattr(limits, "lock_user_queue", lambda db_session, user_id: None)
     outcome = submit_at_once(runtime, 8, limit=5)
     assert outcome == Counter({"queued": 8})
     assert queued_of(runtime) == 11

@@ -16,11 +16,12 @@ from pydantic import ValidationError
 
 from pacinglab.db import job_rows
 from pacinglab.db.base import utc_now
-from pacinglab.jobs import runner
+from pacinglab.db.job_rows import JobRows
 from pacinglab.jobs.reaper import reap
 from pacinglab.jobs.runner import JobContext, run_job
 from pacinglab.jobs.runtime import start_runtime
 from pacinglab.settings import Settings
+from pacinglab.solves import service as solves_service
 from pacinglab.solves.models import Solve
 
 from support.service import claim, queue_solves, row, set_columns
@@ -55,14 +56,14 @@ def test_a_renewed_lease_runs_from_now(recorded_runtime) -> None:
     claim(runtime, solve_id)
     before = utc_now()
     with runtime.session_factory() as db_session:
-        assert job_rows.renew_lease(db_session, Solve, solve_id, 120.0)
+        assert JobRows(Solve).renew(db_session, solve_id, 120.0)
         db_session.commit()
     renewed = row(runtime, solve_id)
     assert before <= renewed.heartbeat_at <= utc_now()
     assert renewed.lease_until - renewed.heartbeat_at == timedelta(seconds=120.0)
     set_columns(runtime, solve_id, status="cancelled")
     with runtime.session_factory() as db_session:  # only a running row holds a lease
-        assert not job_rows.renew_lease(db_session, Solve, solve_id, 120.0)
+        assert not JobRows(Solve).renew(db_session, solve_id, 120.0)
 
 
 def test_queued_rows_are_enqueued_again_once_per_period(recorded_runtime) -> None:
@@ -94,7 +95,7 @@ def test_the_heartbeat_keeps_a_long_job_from_the_reaper(
         time.sleep(2.5)
         return solves_service.ComputedSolve({"total_time_s": 1.0}, None)
 
-    monkeypatch.setattr(runner.solves_service, "compute", slow_compute)
+    monkeypatch.setattr(solves_service, "compute", slow_compute)
     context = JobContext(runtime.session_factory, runtime.blob_store, lease_s=1.0)
     with ThreadPoolExecutor(1) as pool:
         outcome = pool.submit(run_job, context, "solve", solve_id)

@@ -29,8 +29,8 @@ import threading
 from celery import Celery, Task
 from kombu import Queue
 
-from pacinglab.db import job_rows
 from pacinglab.db.engine import make_engine, make_session_factory
+from pacinglab.jobs.kinds import job_kind
 from pacinglab.jobs.runner import JobContext, is_transient, run_next_job
 from pacinglab.settings import Settings
 
@@ -89,15 +89,13 @@ def _run_job_task(task: Task, kind: str, row_id: int) -> str:
     """Woken by job `kind` on row `row_id`, run the job whose turn it is (see the module
     docstring); returns `"<kind> <id> <outcome>"` of the job it ran, for the worker's log, or
     `"<kind> <row_id> skipped"` when no job was queued."""
-    from pacinglab.jobs.reaper import JOB_MODELS
-
     context = _context_of(task.app)
     settings: Settings = task.app.conf.pacinglab_settings
     try:
-        model = dict(JOB_MODELS)[kind]
+        rows = job_kind(kind).rows
         with context.session_factory() as db_session:
-            job_rows.fail_exhausted(db_session, model, settings.job_max_attempts, [row_id])
-            job_rows.requeue_expired(db_session, model, [row_id])
+            rows.fail_exhausted(db_session, settings.job_max_attempts, [row_id])
+            rows.requeue_expired(db_session, [row_id])
             db_session.commit()
         ran = run_next_job(context)
     except Exception as error:

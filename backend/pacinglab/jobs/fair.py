@@ -17,7 +17,7 @@ read from there: the owner served least recently goes first, and one never serve
 other (in the rotation above a newcomer waits behind the owners already waiting; either way a
 single job behind a flood of another owner's is at most the second to start). A worker given
 any task claims the first queued job of the first owner in that order
-(`pacinglab.db.job_rows.claim_next`).
+(`pacinglab.jobs.claims.claim_next`).
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ cheap indexed queries per job table:
   gone) goes back to queued and is enqueued again; a live worker renews its lease every third
   of `PACINGLAB_JOB_LEASE_S`, so its rows are left alone, and so several processes can share
   one database. A row started `PACINGLAB_JOB_MAX_ATTEMPTS` times (3), its worker lost each
-  time, is failed instead, with a reason that says so (`job_rows.exhausted_reason`);
+  time, is failed instead, with a reason that says so (`pacinglab.db.job_rows.exhausted_reason`);
 - a queued row last enqueued more than `PACINGLAB_REQUEUE_AFTER_S` ago is enqueued again: the
   broker may have lost its task (Redis restarted without its data). A duplicate task is
   harmless: the first claims the row, the others find it taken and do nothing.
@@ -27,23 +27,13 @@ from dataclasses import dataclass
 from sqlalchemy.orm import Session, sessionmaker
 
 from pacinglab.athletes import invitations
-from pacinglab.db import job_rows
+from pacinglab.db.job_rows import DEFAULT_MAX_ATTEMPTS
+from pacinglab.jobs.kinds import job_kinds
 from pacinglab.jobs.queue import JobQueue
-from pacinglab.labtests import service as labtests_service
-from pacinglab.labtests.models import LabTest
-from pacinglab.solves import service as solves_service
-from pacinglab.solves.models import Solve
 from pacinglab.users import service as users_service
-from pacinglab.whatifs import service as whatifs_service
-from pacinglab.whatifs.models import WhatIfRun
 
 logger = logging.getLogger(__name__)
 
-JOB_MODELS = (
-    (labtests_service.JOB_KIND, LabTest),
-    (solves_service.JOB_KIND, Solve),
-    (whatifs_service.JOB_KIND, WhatIfRun),
-)
 EXPIRED_BATCH = 200
 EXPIRED_BATCHES_PER_PASS = 10
 
@@ -63,7 +53,7 @@ def reap(
     job_queue: JobQueue,
     *,
     requeue_after_s: float,
-    max_attempts: int = job_rows.DEFAULT_MAX_ATTEMPTS,
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS,
 ) -> Reaped:
     """Fail the running jobs whose lease expired for the `max_attempts`-th time, queue again
     the other ones whose lease expired and enqueue them, and enqueue again the queued jobs
@@ -72,15 +62,13 @@ def reap(
     stale: list[tuple[str, int]] = []
     failed: list[tuple[str, int]] = []
     with session_factory() as db_session:
-        for kind, model in JOB_MODELS:
+        for name, kind in job_kinds().items():
             failed.extend(
-                (kind, row_id)
-                for row_id in job_rows.fail_exhausted(db_session, model, max_attempts)
+                (name, row_id) for row_id in kind.rows.fail_exhausted(db_session, max_attempts)
             )
-            expired.extend((kind, row_id) for row_id in job_rows.requeue_expired(db_session, model))
+            expired.extend((name, row_id) for row_id in kind.rows.requeue_expired(db_session))
             stale.extend(
-                (kind, row_id)
-                for row_id in job_rows.stale_queued(db_session, model, requeue_after_s)
+                (name, row_id) for row_id in kind.rows.stale_queued(db_session, requeue_after_s)
             )
         db_session.commit()
     for kind, row_id in (*expired, *stale):
@@ -143,7 +131,7 @@ class Reaper:
         *,
         interval_s: float,
         requeue_after_s: float,
-        max_attempts: int = job_rows.DEFAULT_MAX_ATTEMPTS,
+        max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     ) -> None:
         self._session_factory = session_factory
         self._job_queue = job_queue

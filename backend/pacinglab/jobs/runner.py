@@ -1,11 +1,13 @@
-"""The job functions, by kind. Each takes a row id, opens its own sessions and calls the
-services: claim the queued row (marking it running), compute, store the result or a reason
-the user can read. A job for a row that is not queued does nothing.
+"""The one runner of every job kind (`pacinglab.jobs.kinds`). A job takes a row id, opens its
+own sessions and calls its kind's service functions: claim the queued row (marking it
+running), compute, store the result or a reason the user can read. A job for a row that is
+not queued does nothing.
 
-A solve is cancelled cooperatively: its progress callback, which the solver calls between its
-stages (course prepared, each DP sweep, plan replayed), reads the row's status each time and
-raises `SolveCancelled` once it is no longer running, so the solve stops there; the result is
-written only over a running row, so a solve cancelled after its last stage writes nothing.
+A solve (and a what-if run) is cancelled cooperatively: its progress callback, which the
+solver calls between its stages (course prepared, each DP sweep, plan replayed), reports
+through `RunningJob`, which reads the row's status each time and raises `SolveCancelled`
+once it is no longer running, so the solve stops there; the result is written only over a
+running row, so a solve cancelled after its last stage writes nothing.
 
 Every job has a time limit (`JobContext.time_limit_s`, `PACINGLAB_JOB_TIME_LIMIT_S`, 600 s by
 default), checked where cancelling is (a solve's progress callback, a what-if's after each
@@ -14,7 +16,7 @@ ends failed with the reason ("took longer than 600 s: use a coarser preset or a 
 course"), not retried.
 
 While a job runs, a heartbeat thread renews its row's lease every third of `lease_s`
-(`job_rows.renew_lease`), so that the reaper (`pacinglab.jobs.reaper`) of any process queues
+(`JobRows.renew`), so that the reaper (`pacinglab.jobs.reaper`) of any process queues
 it again only once this worker has died. A transient database error (`TransientJobError`:
 the connection dropped) is not the job's failure: the row is given back to the queue where
 possible and the error raised for the queue to retry.
@@ -31,22 +33,18 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from sqlalchemy.exc import DBAPIError, OperationalError
 from sqlalchemy.orm import Session, sessionmaker
 
 from pacinglab.blobs import BlobStore
-from pacinglab.db import job_rows
+from pacinglab.db.job_rows import DEFAULT_LEASE_S, JobRows
 from pacinglab.errors import InputError, NotFound
-from pacinglab.labtests import service as labtests_service
-from pacinglab.labtests.models import LabTest
+from pacinglab.jobs.claims import claim, claim_next
+from pacinglab.jobs.kinds import JobKind, job_kind, job_kinds
 from pacinglab.logs import job_context
-from pacinglab.solves import service as solves_service
-from pacinglab.solves.models import Solve
-from pacinglab.whatifs import service as whatifs_service
-from pacinglab.whatifs.models import WhatIfRun
 
 logger = logging.getLogger(__name__)
 
@@ -58,7 +56,7 @@ which empties the API's read cache (`pacinglab.api.read_cache`)."""
 
 
 class SolveCancelled(Exception):
-    """Raised in a running solve's progress callback once its row is no longer running."""
+    """Raised in a running job's progress report once its row is no longer running."""
 
 
 DEFAULT_JOB_TIME_LIMIT_S = 600.0
@@ -83,10 +81,6 @@ def time_limit_check(
     return check
 
 
-SOLVE_ADVICE = "use a coarser preset or a shorter course"
-ANALYSIS_ADVICE = "upload a shorter recording, or one test per file"
-
-
 TransientJobError = (OperationalError,)
 """Database errors that say nothing about the job (the server restarted, the connection
 dropped): the job is retried, not marked failed."""
@@ -108,12 +102,61 @@ class JobContext:
 
     session_factory: sessionmaker[Session]
     blob_store: BlobStore
-    lease_s: float = job_rows.DEFAULT_LEASE_S
+    lease_s: float = DEFAULT_LEASE_S
     time_limit_s: float = DEFAULT_JOB_TIME_LIMIT_S
 
 
+@dataclass
+class RunningJob:
+    """What a kind's `run` is handed for its claimed row: the job context, the row id, the
+    time-limit check (`check_time`: JobTookTooLong once the job has run past its limit) and
+    the progress reports, which stop the job once its row is no longer running."""
+
+    context: JobContext
+    kind: JobKind[Any]
+    row_id: int
+    check_time: Callable[[], None]
+    _last_progress: float = field(default=0.0, init=False)
+    _last_write_s: float = field(default=float("-inf"), init=False)
+
+    @property
+    def blob_store(self) -> BlobStore:
+        return self.context.blob_store
+
+    def report(self, write: Callable[[Session], bool]) -> None:
+        """Check the time limit, then in a session of its own `write` the row's progress
+        (True while the row is running), renew its lease and commit; SolveCancelled once the
+        row is no longer running."""
+        self.check_time()
+        with self.context.session_factory() as db_session:
+            running = write(db_session) and self.kind.rows.renew(
+                db_session, self.row_id, self.context.lease_s
+            )
+            db_session.commit()
+        self._stop_unless(running)
+
+    def report_progress(self, progress: float, write: Callable[[Session], bool]) -> None:
+        """`report`, for a progress (0–1) reported often: written only once it has moved
+        PROGRESS_MIN_STEP and PROGRESS_MIN_INTERVAL_S has passed since the last write; between
+        writes only whether the row still runs is read (the time limit checked each call)."""
+        now = time.monotonic()
+        step = progress - self._last_progress
+        if step >= PROGRESS_MIN_STEP and now - self._last_write_s >= PROGRESS_MIN_INTERVAL_S:
+            self._last_progress, self._last_write_s = progress, now
+            self.report(write)
+            return
+        self.check_time()
+        with self.context.session_factory() as db_session:
+            running = self.kind.rows.is_running(db_session, self.row_id)
+        self._stop_unless(running)
+
+    def _stop_unless(self, running: bool) -> None:
+        if not running:
+            raise SolveCancelled(f"{self.kind.what} {self.row_id} is no longer running")
+
+
 @contextmanager
-def holding_lease(context: JobContext, model: Any, row_id: int) -> Iterator[None]:
+def holding_lease(context: JobContext, rows: JobRows[Any], row_id: int) -> Iterator[None]:
     """Renew the lease of the running row now and every `lease_s / 3` seconds until the block
     ends, on a thread of its own. The solver's Numba kernels release the GIL while they run
     (`nogil=True`), so the thread renews on time during a DP sweep too; the solve's progress
@@ -123,11 +166,11 @@ def holding_lease(context: JobContext, model: Any, row_id: int) -> Iterator[None
     def renew() -> bool:
         try:
             with context.session_factory() as db_session:
-                running = job_rows.renew_lease(db_session, model, row_id, context.lease_s)
+                running = rows.renew(db_session, row_id, context.lease_s)
                 db_session.commit()
             return running
         except Exception:
-            logger.warning("could not renew the lease of %s %d", model.__name__, row_id)
+            logger.warning("could not renew the lease of %s %d", rows.model.__name__, row_id)
             return True
 
     renew()
@@ -145,11 +188,11 @@ def holding_lease(context: JobContext, model: Any, row_id: int) -> Iterator[None
         thread.join()
 
 
-def _give_back(context: JobContext, model: Any, row_id: int) -> None:
+def _give_back(context: JobContext, rows: JobRows[Any], row_id: int) -> None:
     """After a transient error: put the row back in the queue if the database answers (if it
     does not, its lease expires and a reaper does it)."""
     with suppress(Exception), context.session_factory() as db_session:
-        job_rows.release(db_session, model, row_id)
+        rows.release(db_session, row_id)
         db_session.commit()
 
 
@@ -161,153 +204,53 @@ def internal_failure_reason(what: str, error: BaseException) -> str:
     )
 
 
-def run_claimed_lab_test(context: JobContext, test_id: int) -> str | None:
-    """Analyse a lab test this worker has claimed (running); its final status, or None when
-    it was deleted meanwhile."""
+def run_claimed(context: JobContext, kind: JobKind[Any], row_id: int) -> str | None:
+    """Run a job of `kind` on row `row_id`, which this worker has claimed (running), holding
+    its lease: compute (`kind.run`), then store the result (`kind.record`) or why it failed.
+    Its final status, or None when the row was deleted meanwhile."""
+    job = RunningJob(
+        context, kind, row_id, time_limit_check(context.time_limit_s, kind.work_name, kind.advice)
+    )
     try:
-        with holding_lease(context, LabTest, test_id), context.session_factory() as db_session:
-            result = labtests_service.analyse(
-                db_session=db_session,
-                blob_store=context.blob_store,
-                test_id=test_id,
-                between_stages=time_limit_check(context.time_limit_s, "analysis", ANALYSIS_ADVICE),
-            )
+        with holding_lease(context, kind.rows, row_id), context.session_factory() as db_session:
+            result = kind.run(db_session, job)
     except Exception as error:
         if is_transient(error):
-            _give_back(context, LabTest, test_id)
+            _give_back(context, kind.rows, row_id)
             raise
-        return _lab_test_failed(context, test_id, error)
+        return _stopped(context, kind, row_id, error)
     with context.session_factory() as db_session:
         try:
-            labtests_service.record_result(db_session=db_session, test_id=test_id, result=result)
+            kind.record(db_session, row_id, result)
         except NotFound:
-            return None
+            return _cancelled_or_none(context, kind.model, row_id)
         db_session.commit()
     return "done"
 
 
-def _lab_test_failed(context: JobContext, test_id: int, error: Exception) -> str | None:
-    """Record why an analysis failed: the user's file, its time, or an internal error."""
-    if isinstance(error, InputError | JobTookTooLong):
-        return _fail(context, LabTest, test_id, str(error), "lab test")
-    if isinstance(error, NotFound):
-        return None
-    logger.error("analysis of lab test %d failed", test_id, exc_info=error)
-    return _fail(context, LabTest, test_id, internal_failure_reason("analysis", error), "lab test")
+def _stopped(context: JobContext, kind: JobKind[Any], row_id: int, error: Exception) -> str | None:
+    """What a job that stopped early ends as: cancelled, or failed with its reason (the
+    user's input, its time, a row it needs gone, or an internal error)."""
+    if isinstance(error, SolveCancelled):
+        return _cancelled_or_none(context, kind.model, row_id)
+    if isinstance(error, InputError | NotFound | JobTookTooLong):
+        return _fail(context, kind, row_id, str(error))
+    if kind.work_name == kind.what:
+        logger.error("%s %d failed", kind.what, row_id, exc_info=error)
+    else:
+        logger.error("%s of %s %d failed", kind.work_name, kind.what, row_id, exc_info=error)
+    return _fail(context, kind, row_id, internal_failure_reason(kind.work_name, error))
 
 
-def _fail(context: JobContext, model: Any, row_id: int, reason: str, what: str) -> str | None:
+def _fail(context: JobContext, kind: JobKind[Any], row_id: int, reason: str) -> str | None:
     """Record the failure on the row and return "failed"; None when the row is gone."""
     with context.session_factory() as db_session:
         try:
-            job_rows.record_failure(db_session, model, row_id, reason, what)
+            kind.rows.fail(db_session, row_id, reason, kind.what)
         except NotFound:
             return None
         db_session.commit()
     return "failed"
-
-
-def run_claimed_solve(context: JobContext, solve_id: int) -> str | None:
-    """Solve a stored pacing problem this worker has claimed (running); its final status, or
-    None when it was deleted meanwhile."""
-    try:
-        with holding_lease(context, Solve, solve_id), context.session_factory() as db_session:
-            result = solves_service.compute(
-                db_session=db_session,
-                solve_id=solve_id,
-                progress=_progress_writer(context, solve_id),
-            )
-    except Exception as error:
-        if is_transient(error):
-            _give_back(context, Solve, solve_id)
-            raise
-        return _solve_failed(context, solve_id, error)
-    with context.session_factory() as db_session:
-        try:
-            solves_service.record_result(db_session=db_session, solve_id=solve_id, result=result)
-        except NotFound:
-            return _cancelled_or_none(context, Solve, solve_id)
-        db_session.commit()
-    return "done"
-
-
-def _solve_failed(context: JobContext, solve_id: int, error: Exception) -> str | None:
-    """What a solve that stopped early ends as: cancelled, or failed with its reason."""
-    if isinstance(error, SolveCancelled):
-        return _cancelled_or_none(context, Solve, solve_id)
-    if isinstance(error, InputError | NotFound | JobTookTooLong):
-        return _fail(context, Solve, solve_id, str(error), "solve")
-    logger.error("solve %d failed", solve_id, exc_info=error)
-    return _fail(context, Solve, solve_id, internal_failure_reason("solve", error), "solve")
-
-
-def _progress_writer(context: JobContext, solve_id: int) -> Callable[[float], None]:
-    """A callback that writes progress (0–1) to the solve, moved 1 % and 0.25 s after the last
-    (renewing its lease with it), and at every call raises SolveCancelled once the solve is no
-    longer running, and JobTookTooLong once it has run past the job's time limit."""
-    last = {"progress": 0.0, "time_s": float("-inf")}
-    check_time = time_limit_check(context.time_limit_s, "solve", SOLVE_ADVICE)
-
-    def write(progress: float) -> None:
-        check_time()
-        now = time.monotonic()
-        step = progress - last["progress"]
-        with context.session_factory() as db_session:
-            if step < PROGRESS_MIN_STEP or now - last["time_s"] < PROGRESS_MIN_INTERVAL_S:
-                running = solves_service.is_running(db_session=db_session, solve_id=solve_id)
-            else:
-                last["progress"], last["time_s"] = progress, now
-                running = solves_service.set_progress(
-                    db_session=db_session, solve_id=solve_id, progress=progress
-                ) and job_rows.renew_lease(db_session, Solve, solve_id, context.lease_s)
-                db_session.commit()
-        if not running:
-            raise SolveCancelled(f"solve {solve_id} is no longer running")
-
-    return write
-
-
-def run_claimed_whatif(context: JobContext, whatif_id: int) -> str | None:
-    """Solve a claimed what-if run's base and each changed problem (`whatifs_service.compute`),
-    writing `rows_done` to the row after each; its final status, or None when it was deleted
-    meanwhile. Cancelled like a solve: the progress callback raises `SolveCancelled` after the
-    row under way once the run is no longer running."""
-
-    check_time = time_limit_check(context.time_limit_s, "what-if run", SOLVE_ADVICE)
-
-    def rows_solved(rows_done: int, _rows_total: int) -> None:
-        check_time()
-        with context.session_factory() as db_session:
-            running = whatifs_service.set_progress(
-                db_session=db_session, whatif_id=whatif_id, rows_done=rows_done
-            ) and job_rows.renew_lease(db_session, WhatIfRun, whatif_id, context.lease_s)
-            db_session.commit()
-        if not running:
-            raise SolveCancelled(f"what-if run {whatif_id} is no longer running")
-
-    try:
-        with holding_lease(context, WhatIfRun, whatif_id), context.session_factory() as session:
-            result = whatifs_service.compute(
-                db_session=session, whatif_id=whatif_id, progress=rows_solved
-            )
-    except Exception as error:
-        if is_transient(error):
-            _give_back(context, WhatIfRun, whatif_id)
-            raise
-        if isinstance(error, SolveCancelled):
-            return _cancelled_or_none(context, WhatIfRun, whatif_id)
-        if isinstance(error, InputError | NotFound | JobTookTooLong):
-            return _fail(context, WhatIfRun, whatif_id, str(error), "what-if run")
-        logger.error("what-if run %d failed", whatif_id, exc_info=error)
-        reason = internal_failure_reason("what-if run", error)
-        return _fail(context, WhatIfRun, whatif_id, reason, "what-if run")
-    with context.session_factory() as db_session:
-        try:
-            whatifs_service.record_result(db_session=db_session, whatif_id=whatif_id, result=result)
-        except NotFound:
-            return _cancelled_or_none(context, WhatIfRun, whatif_id)
-        db_session.commit()
-    return "done"
 
 
 def _cancelled_or_none(context: JobContext, model: Any, row_id: int) -> str | None:
@@ -316,36 +259,29 @@ def _cancelled_or_none(context: JobContext, model: Any, row_id: int) -> str | No
         return "cancelled" if row is not None and row.status == "cancelled" else None
 
 
-def _logged(
-    kind: str, model: Any, run_claimed: Callable[[JobContext, int], str | None]
-) -> Callable[[JobContext, int], str | None]:
-    """`run_claimed` of job `kind`, its start and end logged at INFO with the attempt, the
-    time it took and how it ended (`solve 42 started (attempt 1)`, `solve 42 done in 3.21 s`,
-    `solve 42 failed in 0.40 s: <the reason stored on the row>`), and every record made while
-    it runs marked with the job (`pacinglab.logs.job_context`). An error that stops the job
-    unfinished (a transient database error, raised for the queue to retry) is logged at
-    WARNING."""
-
-    def run(context: JobContext, row_id: int) -> str | None:
-        with job_context(kind, row_id):
-            started_s = time.monotonic()
-            if logger.isEnabledFor(logging.INFO):
-                row = _row_state(context, model, row_id)
-                attempt = "" if row is None else f" (attempt {row[0]})"
-                logger.info("%s %d started%s", kind, row_id, attempt)
-            try:
-                outcome = run_claimed(context, row_id)
-            except BaseException as error:
-                took_s = time.monotonic() - started_s
-                name = type(error).__name__
-                logger.warning("%s %d stopped after %.2f s on %s", kind, row_id, took_s, name)
-                raise
+def run_logged(context: JobContext, kind: JobKind[Any], row_id: int) -> str | None:
+    """`run_claimed`, its start and end logged at INFO with the attempt, the time it took and
+    how it ended (`solve 42 started (attempt 1)`, `solve 42 done in 3.21 s`, `solve 42 failed
+    in 0.40 s: <the reason stored on the row>`), and every record made while it runs marked
+    with the job (`pacinglab.logs.job_context`). An error that stops the job unfinished (a
+    transient database error, raised for the queue to retry) is logged at WARNING."""
+    with job_context(kind.name, row_id):
+        started_s = time.monotonic()
+        if logger.isEnabledFor(logging.INFO):
+            row = _row_state(context, kind.model, row_id)
+            attempt = "" if row is None else f" (attempt {row[0]})"
+            logger.info("%s %d started%s", kind.name, row_id, attempt)
+        try:
+            outcome = run_claimed(context, kind, row_id)
+        except BaseException as error:
             took_s = time.monotonic() - started_s
-            if logger.isEnabledFor(logging.INFO):
-                logger.info("%s", _ending(context, kind, model, row_id, outcome, took_s))
-            return outcome
-
-    return run
+            name = type(error).__name__
+            logger.warning("%s %d stopped after %.2f s on %s", kind.name, row_id, took_s, name)
+            raise
+        took_s = time.monotonic() - started_s
+        if logger.isEnabledFor(logging.INFO):
+            logger.info("%s", _ending(context, kind, row_id, outcome, took_s))
+        return outcome
 
 
 def _row_state(context: JobContext, model: Any, row_id: int) -> tuple[int, str | None] | None:
@@ -360,84 +296,58 @@ def _row_state(context: JobContext, model: Any, row_id: int) -> tuple[int, str |
 
 
 def _ending(
-    context: JobContext, kind: str, model: Any, row_id: int, outcome: str | None, took_s: float
+    context: JobContext, kind: JobKind[Any], row_id: int, outcome: str | None, took_s: float
 ) -> str:
     """The line that ends a job's log: its outcome, time and, for a failure, the reason."""
     if outcome is None:
-        return f"{kind} {row_id} ended in {took_s:.2f} s: deleted meanwhile"
-    line = f"{kind} {row_id} {outcome} in {took_s:.2f} s"
+        return f"{kind.name} {row_id} ended in {took_s:.2f} s: deleted meanwhile"
+    line = f"{kind.name} {row_id} {outcome} in {took_s:.2f} s"
     if outcome == "failed":
-        row = _row_state(context, model, row_id)
+        row = _row_state(context, kind.model, row_id)
         if row is not None and row[1]:
             line += f": {row[1]}"
     return line
 
 
-CLAIMED_JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
-    labtests_service.JOB_KIND: _logged(labtests_service.JOB_KIND, LabTest, run_claimed_lab_test),
-    solves_service.JOB_KIND: _logged(solves_service.JOB_KIND, Solve, run_claimed_solve),
-    whatifs_service.JOB_KIND: _logged(whatifs_service.JOB_KIND, WhatIfRun, run_claimed_whatif),
-}
-"""Each job kind's function for a row its worker has claimed, logged (`_logged`)."""
-
-JOB_CLAIMERS = (
-    (
-        labtests_service.JOB_KIND,
-        LabTest,
-        lambda db_session, row_id: labtests_service.claim(db_session=db_session, test_id=row_id),
-    ),
-    (
-        solves_service.JOB_KIND,
-        Solve,
-        lambda db_session, row_id: solves_service.claim(db_session=db_session, solve_id=row_id),
-    ),
-    (
-        whatifs_service.JOB_KIND,
-        WhatIfRun,
-        lambda db_session, row_id: whatifs_service.claim(db_session=db_session, whatif_id=row_id),
-    ),
-)
-"""Each job kind, its model and the service function that claims one of its rows."""
-
-
-def _claiming(
-    claim: Callable[[Session, int], bool], run_claimed: Callable[[JobContext, int], str | None]
-) -> Callable[[JobContext, int], str | None]:
+def _claiming(kind: JobKind[Any]) -> Callable[[JobContext, int], str | None]:
     """The job function of one kind: claim row `row_id` (only while it is queued), then run
-    it; None when it was not queued."""
+    it, logged (`run_logged`); None when it was not queued."""
 
     def run(context: JobContext, row_id: int) -> str | None:
         with context.session_factory() as db_session:
-            claimed = claim(db_session, row_id)
+            claimed = claim(db_session, kind, row_id)
             db_session.commit()
-        return run_claimed(context, row_id) if claimed else None
+        return run_logged(context, kind, row_id) if claimed else None
 
     return run
 
 
-JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = {
-    kind: _claiming(claim, CLAIMED_JOB_FUNCTIONS[kind]) for kind, _model, claim in JOB_CLAIMERS
-}
+class _JobFunctions(dict[str, Callable[[JobContext, int], str | None]]):
+    """Each kind's job function, made on first use (the kinds are read only then)."""
+
+    def __missing__(self, name: str) -> Callable[[JobContext, int], str | None]:
+        function = self[name] = _claiming(job_kind(name))
+        return function
+
+
+JOB_FUNCTIONS: dict[str, Callable[[JobContext, int], str | None]] = _JobFunctions()
 """Each job kind's function of `run_job`: the row given, claimed and run."""
 
 
 def run_next_job(context: JobContext) -> tuple[str, int, str | None] | None:
-    """Claim the queued job whose turn it is (`job_rows.claim_next`: round-robin across the
-    users who asked, each one's oldest first) and run it; its kind, row id and final status,
-    or None when no job was left to claim."""
+    """Claim the queued job whose turn it is (`pacinglab.jobs.claims.claim_next`: round-robin
+    across the users who asked, each one's oldest first) and run it; its kind, row id and final
+    status, or None when no job was left to claim."""
+    kinds = job_kinds()
     with context.session_factory() as db_session:
-        claimed = job_rows.claim_next(db_session, JOB_CLAIMERS)
+        claimed = claim_next(db_session, list(kinds.values()))
         db_session.commit()
     if claimed is None:
         return None
-    kind, row_id = claimed
-    return kind, row_id, CLAIMED_JOB_FUNCTIONS[kind](context, row_id)
+    name, row_id = claimed
+    return name, row_id, run_logged(context, kinds[name], row_id)
 
 
 def run_job(context: JobContext, kind: str, row_id: int) -> str | None:
     """Run job `kind` on row `row_id`; ValueError for an unknown kind."""
-    try:
-        function = JOB_FUNCTIONS[kind]
-    except KeyError:
-        raise ValueError(f"unknown job kind {kind!r}; known: {', '.join(JOB_FUNCTIONS)}") from None
-    return function(context, row_id)
+    return JOB_FUNCTIONS[kind](context, row_id)

@@ -18,17 +18,12 @@ from sqlalchemy.orm import Session, sessionmaker
 from pacinglab.blobs import BlobStore
 from pacinglab.db.changes import SQLiteChangeWatch, change_watch
 from pacinglab.db.engine import make_engine, make_session_factory
-from pacinglab.db.job_rows import DEFAULT_MAX_ATTEMPTS, owner_of, requeue_interrupted
+from pacinglab.db.job_rows import DEFAULT_MAX_ATTEMPTS
+from pacinglab.jobs.kinds import job_kinds
 from pacinglab.jobs.queue import JobQueue, ThreadJobQueue
 from pacinglab.jobs.reaper import Reaper, reap
 from pacinglab.jobs.runner import JobContext, run_job
-from pacinglab.labtests import service as labtests_service
-from pacinglab.labtests.models import LabTest
 from pacinglab.settings import Settings
-from pacinglab.solves import service as solves_service
-from pacinglab.solves.models import Solve
-from pacinglab.whatifs import service as whatifs_service
-from pacinglab.whatifs.models import WhatIfRun
 
 
 @dataclass
@@ -121,20 +116,13 @@ def start_runtime(
     return runtime
 
 
-JOB_MODELS = {
-    labtests_service.JOB_KIND: LabTest,
-    solves_service.JOB_KIND: Solve,
-    whatifs_service.JOB_KIND: WhatIfRun,
-}
-
-
 def job_owner(session_factory: sessionmaker[Session], kind: str, row_id: int) -> int | None:
     """The user who asked for job `kind` on row `row_id` (the queue's round-robin turns)."""
-    model = JOB_MODELS.get(kind)
-    if model is None:
+    found = job_kinds().get(kind)
+    if found is None:
         return None
     with session_factory() as db_session:
-        return owner_of(db_session, model, row_id)
+        return found.rows.owner_of(db_session, row_id)
 
 
 def recover_interrupted(
@@ -143,14 +131,14 @@ def recover_interrupted(
     *,
     max_attempts: int = DEFAULT_MAX_ATTEMPTS,
 ) -> int:
-    """Queue again the lab tests, solves and what-if runs a stopped worker left running
-    (failing those it stopped on `max_attempts` times), and enqueue every queued one; returns
-    how many jobs were enqueued."""
+    """Queue again the jobs of every kind a stopped worker left running (failing those it
+    stopped on `max_attempts` times), and enqueue every queued one; returns how many jobs were
+    enqueued."""
     jobs: list[tuple[str, int]] = []
     with session_factory() as db_session:
-        for kind, model in JOB_MODELS.items():
+        for name, kind in job_kinds().items():
             jobs.extend(
-                (kind, row_id) for row_id in requeue_interrupted(db_session, model, max_attempts)
+                (name, row_id) for row_id in kind.rows.requeue_interrupted(db_session, max_attempts)
             )
         db_session.commit()
     for kind, row_id in jobs:

@@ -30,9 +30,10 @@ from pacinglab.athletes.models import Athlete
 from pacinglab.blobs import BlobStore
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import JOB_STATUSES, claim_queued, require_queue_room
+from pacinglab.db.job_rows import JOB_STATUSES, JobRows
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import Conflict, FieldError, InputError, NotFound
+from pacinglab.jobs.limits import require_queue_room
 from pacinglab.labtests.formats import check_activity_file
 from pacinglab.labtests.models import LAB_TEST_KINDS, LabTest
 from pacinglab.labtests.schemas import LabTestDetail
@@ -255,7 +256,7 @@ def delete(*, db_session: Session, user: User, test_id: int) -> None:
 
 def claim(*, db_session: Session, test_id: int) -> bool:
     """Mark a queued test running; False when it is not queued (done, failed, or taken)."""
-    return claim_queued(db_session, LabTest, test_id)
+    return JobRows(LabTest).claim(db_session, test_id)
 
 
 def analyse(

@@ -22,9 +22,10 @@ from pacinglab.courses import service as courses_service
 from pacinglab.courses.models import Course
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, claim_queued, require_queue_room
+from pacinglab.db.job_rows import CANCELLABLE_JOB_STATUSES, JobRows
 from pacinglab.db.pagination import DEFAULT_PAGE_LIMIT, Page, paginate
 from pacinglab.errors import Conflict, FieldError, InputError, NotFound
+from pacinglab.jobs.limits import require_queue_room
 from pacinglab.solver.request import (
     SOLVER_VERSION,
     SolveRequest,
@@ -393,15 +394,9 @@ def cancel_or_delete(
         delete(db_session=db_session, user=user, solve_id=solve_id)
 
 
-def is_running(*, db_session: Session, solve_id: int) -> bool:
-    """Whether the solve is still running: False once it is cancelled (or deleted)."""
-    status = db_session.scalar(select(Solve.status).where(Solve.id == solve_id))
-    return status == "running"
-
-
 def claim(*, db_session: Session, solve_id: int) -> bool:
     """Mark a queued solve running with progress 0; False when it is not queued."""
-    claimed = claim_queued(db_session, Solve, solve_id)
+    claimed = JobRows(Solve).claim(db_session, solve_id)
     if claimed:
         db_session.execute(
             update(Solve)

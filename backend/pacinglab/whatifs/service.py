@@ -19,8 +19,9 @@ from pacinglab.athletes import service as athletes_service
 from pacinglab.courses import service as courses_service
 from pacinglab.db.base import json_safe, utc_now
 from pacinglab.db.engine import defer_job
-from pacinglab.db.job_rows import claim_queued, require_queue_room
+from pacinglab.db.job_rows import JobRows
 from pacinglab.errors import FieldError, NotFound
+from pacinglab.jobs.limits import require_queue_room
 from pacinglab.solver.request import SolveRequest
 from pacinglab.solver.sensitivity import (
     DEFAULT_CHANGES,
@@ -118,7 +119,7 @@ def cancel_or_delete(*, db_session: Session, user: User, whatif_id: int) -> None
 
 def claim(*, db_session: Session, whatif_id: int) -> bool:
     """Mark a queued run running with nothing solved yet; False when it is not queued."""
-    claimed = claim_queued(db_session, WhatIfRun, whatif_id)
+    claimed = JobRows(WhatIfRun).claim(db_session, whatif_id)
     if claimed:
         db_session.execute(
             update(WhatIfRun)
