@@ -148,7 +148,7 @@ def test_a_solution_records_what_it_solved_and_solves_again_from_it(course, prof
     document = json.loads(json.dumps(request.solve().to_dict()))
     provenance = document["provenance"]
     assert provenance["solver_version"] == pacinglab.__version__
-    assert provenance["athlete"] == profile.model_dump()
+    assert provenance["athlete"] == profile.to_dict()
     assert provenance["options"] == request.options()
     assert provenance["course"] == {
         "id": None,

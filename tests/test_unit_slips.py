@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from pacinglab.athlete_profile import AthleteProfile, parse_athlete
+from pacinglab.athlete_profile import ATHLETE_KEYS, parse_athlete
 from pacinglab.errors import InputError
 from pacinglab.ranges import check_range, range_message
 
@@ -44,7 +44,7 @@ def test_an_athlete_file_in_kilojoules_and_pounds_is_refused_with_the_conversion
 def test_unknown_keys_list_the_known_ones_in_the_file_order() -> None:
     with pytest.raises(InputError) as refused:
         parse_athlete({"cp_w": 242, "awc_j": 7841, "weight_kg": 62})
-    known = ", ".join(AthleteProfile.model_fields)
+    known = ", ".join(ATHLETE_KEYS)
     assert known.startswith(
         "name, cp_w, awc_j, alpha_per_s, recovery_a, recovery_b_w, p_get_w, mass_kg"
     )

@@ -1,7 +1,8 @@
 """The athlete file (`athlete.json`): the exchange format of every command and of the API.
 
-One pydantic model validates it. Each number has a range and a unit; a value outside it is
-refused by name ("cda_m2 = 3.2 is outside 0.1–1.0 m²; did you mean 0.32?").
+`parse_athlete` validates it into a frozen `AthleteProfile` (plain Python: the solver uses it,
+and the core imports nothing of the web). Each number has a range and a unit; a value outside
+it is refused by name ("cda_m2 = 3.2 is outside 0.1–1.0 m²; did you mean 0.32?").
 
 Physiology (the paper's Table II and Eq. 3–5): `cp_w` critical power, `awc_j` anaerobic work
 capacity, `alpha_per_s` the slope of the max-power model Pmax = alpha·w + CP (Eq. 5),
@@ -23,17 +24,9 @@ from __future__ import annotations
 import difflib
 import json
 import math
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
-
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    ValidationError,
-    ValidationInfo,
-    field_validator,
-    model_validator,
-)
 
 from pacinglab.errors import FieldError, InputError
 from pacinglab.physics.parameters import Physiology, Rider
@@ -52,10 +45,10 @@ class _KeyProblem(ValueError):
         self.key = key
 
 
-class AthleteProfile(BaseModel):
-    """A validated athlete file. Unknown keys are refused, so a typo cannot pass silently."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
+@dataclass(frozen=True, kw_only=True)
+class AthleteProfile:
+    """A validated athlete file (`parse_athlete` checks one; made directly, nothing is
+    checked). Unknown keys are refused, so a typo cannot pass silently."""
 
     name: str | None = None
     cp_w: float
@@ -76,57 +69,64 @@ class AthleteProfile(BaseModel):
     recovery_a_se: float | None = None
     recovery_b_se_w: float | None = None
 
-    @field_validator("name")
-    @classmethod
-    def _clean_name(cls, name: str | None) -> str | None:
-        """The name as it is stored and shown (`pacinglab.text.clean_name`); none when only
-        invisible characters were given."""
-        return clean_name(name) or None
+    def to_dict(self) -> dict[str, Any]:
+        """The athlete file's keys and values, in its order (what is stored and saved)."""
+        return {key: getattr(self, key) for key in ATHLETE_KEYS}
 
-    @model_validator(mode="before")
-    @classmethod
-    def _check(cls, data: Any, info: ValidationInfo) -> Any:
-        if not isinstance(data, dict):
-            raise ValueError("the athlete file must be a JSON object of keys such as cp_w, awc_j")
-        known = list(cls.model_fields)  # in the file's order: name, cp_w, awc_j, ...
-        for key in data:
-            if key not in known:
-                close = difflib.get_close_matches(str(key), known, n=1)
-                hint = f"; did you mean {close[0]}?" if close else ""
-                raise _KeyProblem(
-                    str(key), f"unknown key {key!r}{hint} (known keys: {', '.join(known)})"
-                )
-        for key in ("cp_w", "awc_j"):
-            if data.get(key) is None:
-                hint = (info.context or {}).get("calibration_hint", CALIBRATION_HINT)
-                raise _KeyProblem(key, f"{key} is missing; {hint}")
-        for key, value in data.items():
-            if key == "name" or value is None:
-                continue
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise _KeyProblem(key, f"{key} = {value!r} is not a number")
-            if value != value or not (RANGES[key][0] <= value <= RANGES[key][1]):
-                raise _KeyProblem(key, range_message(key, _as_float(value)))
-        a, b = data.get("recovery_a"), data.get("recovery_b_w")
-        if (a is None) != (b is None):
+
+ATHLETE_KEYS: tuple[str, ...] = tuple(field.name for field in fields(AthleteProfile))
+"""The keys of the athlete file, in its order: name, cp_w, awc_j, ..."""
+
+
+def _checked(data: Any, calibration_hint: str) -> dict[str, Any]:
+    """The values of athlete document `data`, numbers as floats and the name as it is stored
+    and shown (`pacinglab.text.clean_name`; none when only invisible characters were given);
+    `_KeyProblem` naming the first bad key, ValueError for a document that is not an object."""
+    if not isinstance(data, dict):
+        raise ValueError("the athlete file must be a JSON object of keys such as cp_w, awc_j")
+    for key in data:
+        if key not in ATHLETE_KEYS:
+            close = difflib.get_close_matches(str(key), ATHLETE_KEYS, n=1)
+            hint = f"; did you mean {close[0]}?" if close else ""
             raise _KeyProblem(
-                "recovery_b_w" if b is None else "recovery_a",
-                "recovery_a and recovery_b_w come together: give both or neither",
+                str(key), f"unknown key {key!r}{hint} (known keys: {', '.join(ATHLETE_KEYS)})"
             )
-        if b is not None and b >= data["cp_w"]:
-            raise _KeyProblem(
-                "recovery_b_w",
-                f"recovery_b_w = {b:g} W is not below cp_w = {data['cp_w']:g} W: the athlete "
-                "could never recover, even at 0 W (Eq. 4; Table II has b ≈ 0.8–0.9·CP)",
-            )
-        p_get = data.get("p_get_w")
-        if p_get is not None and p_get >= data["cp_w"]:
-            raise _KeyProblem(
-                "p_get_w",
-                f"p_get_w = {p_get:g} W is not below cp_w = {data['cp_w']:g} W: the gas exchange "
-                "threshold lies below critical power; check both values",
-            )
-        return data
+    for key in ("cp_w", "awc_j"):
+        if data.get(key) is None:
+            raise _KeyProblem(key, f"{key} is missing; {calibration_hint}")
+    values = dict(data)
+    for key, value in data.items():
+        if key == "name" or value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise _KeyProblem(key, f"{key} = {value!r} is not a number")
+        if value != value or not (RANGES[key][0] <= value <= RANGES[key][1]):
+            raise _KeyProblem(key, range_message(key, _as_float(value)))
+        values[key] = float(value)
+    a, b = data.get("recovery_a"), data.get("recovery_b_w")
+    if (a is None) != (b is None):
+        raise _KeyProblem(
+            "recovery_b_w" if b is None else "recovery_a",
+            "recovery_a and recovery_b_w come together: give both or neither",
+        )
+    if b is not None and b >= data["cp_w"]:
+        raise _KeyProblem(
+            "recovery_b_w",
+            f"recovery_b_w = {b:g} W is not below cp_w = {data['cp_w']:g} W: the athlete "
+            "could never recover, even at 0 W (Eq. 4; Table II has b ≈ 0.8–0.9·CP)",
+        )
+    p_get = data.get("p_get_w")
+    if p_get is not None and p_get >= data["cp_w"]:
+        raise _KeyProblem(
+            "p_get_w",
+            f"p_get_w = {p_get:g} W is not below cp_w = {data['cp_w']:g} W: the gas exchange "
+            "threshold lies below critical power; check both values",
+        )
+    name = data.get("name")
+    if name is not None and not isinstance(name, str):
+        raise _KeyProblem("name", f"name = {name!r} is not text")
+    values["name"] = (clean_name(name) or None) if name is not None else None
+    return values
 
 
 def rider_of(profile: AthleteProfile, *, air_density_kg_m3: float | None = None) -> Rider:
@@ -152,7 +152,7 @@ def physiology_of(profile: AthleteProfile, *, max_power_w: float | None = None) 
     )
 
 
-ATHLETE_NUMBERS: tuple[str, ...] = tuple(k for k in AthleteProfile.model_fields if k != "name")
+ATHLETE_NUMBERS: tuple[str, ...] = tuple(key for key in ATHLETE_KEYS if key != "name")
 """The numeric keys of the athlete file, each with a range in `pacinglab.ranges.RANGES`."""
 
 STANDARD_ERRORS: dict[str, str] = {
@@ -182,17 +182,11 @@ def parse_athlete(
     `calibration_hint` says how to get a missing cp_w or awc_j, in the caller's terms.
     """
     try:
-        return AthleteProfile.model_validate(data, context={"calibration_hint": calibration_hint})
-    except ValidationError as error:
-        first = error.errors()[0]
-        context = first.get("ctx", {}).get("error")
-        detail = str(context) if context is not None else first["msg"]
-        if isinstance(context, _KeyProblem):
-            raise FieldError(f"{source}: {detail}", loc=(context.key,)) from None
-        if first.get("loc"):
-            loc = tuple(part if isinstance(part, int) else str(part) for part in first["loc"])
-            raise FieldError(f"{source}: {detail}", loc=loc) from None
-        raise InputError(f"{source}: {detail}") from None
+        return AthleteProfile(**_checked(data, calibration_hint))
+    except _KeyProblem as problem:
+        raise FieldError(f"{source}: {problem}", loc=(problem.key,)) from None
+    except ValueError as error:
+        raise InputError(f"{source}: {error}") from None
 
 
 def load_athlete(path: str | Path) -> AthleteProfile:
@@ -215,7 +209,7 @@ def load_athlete(path: str | Path) -> AthleteProfile:
 
 def save_athlete(profile: AthleteProfile, path: str | Path) -> None:
     """Write the athlete file atomically: a crash never leaves a half-written file."""
-    write_atomically(path, json.dumps(profile.model_dump(), indent=2) + "\n")
+    write_atomically(path, json.dumps(profile.to_dict(), indent=2) + "\n")
 
 
 def merged_profile(current: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
@@ -232,7 +226,7 @@ def update_athlete(path: str | Path, **values: float | None) -> AthleteProfile:
     """Merge fitted values (with their standard errors) into the athlete file at `path`
     (created when absent) and save it (`merged_profile`)."""
     path = Path(path)
-    current: dict[str, Any] = load_athlete(path).model_dump() if path.exists() else {}
+    current: dict[str, Any] = load_athlete(path).to_dict() if path.exists() else {}
     profile = parse_athlete(merged_profile(current, values), source=str(path))
     save_athlete(profile, path)
     return profile

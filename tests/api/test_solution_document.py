@@ -15,7 +15,7 @@ from typing import Any
 import jsonschema_rs
 from pydantic import BaseModel
 
-from pacinglab.athlete_profile import AthleteProfile
+from pacinglab.athlete_profile import ATHLETE_KEYS
 from pacinglab.solves.models import Solve
 from pacinglab.solves.result_schema import SolutionDocument, SolvedAthlete
 
@@ -137,7 +137,7 @@ def test_every_kind_of_result_round_trips_and_validates(client, runtime, tmp_pat
         if written[name] != keys
     }
     assert not differences, differences
-    assert set(SolvedAthlete.model_fields) == set(AthleteProfile.model_fields)
+    assert set(SolvedAthlete.model_fields) == set(ATHLETE_KEYS)
 
     validator = _validator(client)
     for label, solve in solves.items():

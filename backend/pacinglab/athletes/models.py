@@ -28,7 +28,7 @@ class Athlete(Base):
     """An athlete, owned by a coach and optionally linked to the athlete's own account.
 
     `profile` is the validated athlete file
-    (`pacinglab.athlete_profile.AthleteProfile.model_dump()`).
+    (`pacinglab.athlete_profile.AthleteProfile.to_dict()`).
     """
 
     __tablename__ = "athletes"

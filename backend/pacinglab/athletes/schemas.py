@@ -8,6 +8,7 @@ where a key may be empty, and the rules between keys (`PROFILE_RULES`) in the de
 
 from __future__ import annotations
 
+import dataclasses
 from datetime import datetime
 from typing import Any
 
@@ -47,8 +48,10 @@ PROFILE_RULES: dict[str, str] = {
 }
 """The athlete file's rules between keys (`AthleteProfile._check`), in words."""
 
+_PROFILE_FIELDS = {field.name: field for field in dataclasses.fields(AthleteProfile)}
+
 REQUIRED_PROFILE_KEYS = tuple(
-    key for key, field in AthleteProfile.model_fields.items() if field.is_required()
+    key for key, field in _PROFILE_FIELDS.items() if field.default is dataclasses.MISSING
 )
 """The keys every profile has: cp_w and awc_j."""
 
@@ -58,7 +61,7 @@ def profile_key_schema(key: str, *, change: bool = False) -> dict[str, Any]:
     null where the key may be empty (no default, not required), the rules between keys in the
     description. `change`: in a change of the profile, where null empties a key."""
     low, high, _ = RANGES[key]
-    default = AthleteProfile.model_fields[key].default
+    default = _PROFILE_FIELDS[key].default
     nullable = key not in REQUIRED_PROFILE_KEYS and default is None
     words = [f"{PROFILE_KEYS[key]} ({range_text(key)})"]
     if key in PROFILE_RULES:

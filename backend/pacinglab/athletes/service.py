@@ -111,12 +111,12 @@ def create(
         )
     except FieldError as error:
         raise error.within("profile") from None
-    athlete = Athlete(coach_id=user.id, name=name, profile=validated.model_dump())
+    athlete = Athlete(coach_id=user.id, name=name, profile=validated.to_dict())
     db_session.add(athlete)
     db_session.flush()
     not_given = {key for key in MODEL_NUMBERS if profile.get(key) is None}
     _record(
-        db_session, athlete, validated.model_dump(), source="manual", user=user, defaults=not_given
+        db_session, athlete, validated.to_dict(), source="manual", user=user, defaults=not_given
     )
     return athlete
 
@@ -150,7 +150,7 @@ def set_parameters(
     try:
         validated = parse_athlete(
             merged, source="athlete profile", calibration_hint=CALIBRATION_HINT
-        ).model_dump()
+        ).to_dict()
     except FieldError as error:
         if lab_test_id is not None:  # the values are a test's, not a field of the request
             raise InputError(str(error)) from None

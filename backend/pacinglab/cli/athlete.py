@@ -23,7 +23,7 @@ def _cmd_athlete_init(args: argparse.Namespace) -> int:
     profile = parse_athlete(values, source="athlete")
     save_athlete(profile, path)
     if args.json:
-        print_json({"output": str(path), "athlete": profile.model_dump()})
+        print_json({"output": str(path), "athlete": profile.to_dict()})
     else:
         print(f"wrote {path}")
     return EXIT_OK
@@ -34,10 +34,10 @@ def _cmd_athlete_check(args: argparse.Namespace) -> int:
 
     profile = load_athlete(args.file)
     if args.json:
-        print_json(profile.model_dump())
+        print_json(profile.to_dict())
     else:
         print(f"{args.file}: valid")
-        for key, value in profile.model_dump().items():
+        for key, value in profile.to_dict().items():
             print(f"  {key:<24} {value}")
     return EXIT_OK
 

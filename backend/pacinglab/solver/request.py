@@ -494,7 +494,7 @@ class SolveRequest:
                 "points": int(np.size(self.course.distance_m)),
                 "sha256": course_fingerprint(self.course),
             },
-            "athlete": self.athlete.model_dump(),
+            "athlete": self.athlete.to_dict(),
             "options": self.options(),
         }
 

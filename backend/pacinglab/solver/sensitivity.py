@@ -229,7 +229,7 @@ def changed_problem(request: SolveRequest, change: Change) -> tuple[SolveRequest
             "first or vary another key"
         )
     value = change.applied_to(float(current))
-    document = {**request.athlete.model_dump(), change.parameter: value}
+    document = {**request.athlete.to_dict(), change.parameter: value}
     athlete = parse_athlete(document, source=f"what-if {change.parameter}={change.text}")
     changed = dataclasses.replace(request, athlete=athlete).validate()
     return changed, conditions, value

@@ -31,7 +31,8 @@ from pacinglab.physics.dynamics import (
     rider_numbers,
 )
 from pacinglab.physics.parameters import Conditions, Physiology, Rider
-from pacinglab.physics.simulate import STALL_SPEED_MPS
+from pacinglab.physics.simulate import STALL_SPEED_MPS, constant_power_plan, simulate
+from pacinglab.solver.compile_once import compiled_once
 from pacinglab.solver.constraints import (
     _capped_average_power,
     _FasterThanFastest,
@@ -79,7 +80,6 @@ from pacinglab.solver.uncertainty import (
     band_of,
     sensitivities,
 )
-from pacinglab.solver.warmup import ensure_kernels_compiled
 
 __all__ = [
     "PRESETS",
@@ -503,3 +503,22 @@ def _speed_limits_record(problem: _Problem, plan: _Plan) -> dict[str, Any]:
         "binding": binding,
         "spin_out_m": spun_m,
     }
+
+
+def ensure_kernels_compiled() -> float:
+    """Compile (or load from Numba's cache) every kernel once per process
+    (`pacinglab.solver.compile_once`) by solving a 600 m course on the `default` and `paper`
+    presets and riding a constant power on it; the seconds this call spent doing so or
+    waiting for another thread that was (0 once they are ready)."""
+    return compiled_once(_solve_a_small_course)
+
+
+def _solve_a_small_course() -> None:
+    distance_m = np.arange(0.0, 601.0, 50.0)
+    course = Course(distance_m=distance_m, elevation_m=0.02 * distance_m)
+    rider = Rider(total_mass_kg=78.0, cda_m2=0.3, crr=0.004)
+    physiology = Physiology(cp_w=242.0, awc_j=7841.0, alpha_per_s=0.0441)
+    for preset in ("default", "paper"):
+        solve(course, rider, physiology, preset=preset, step_m=200.0, v_nodes=4, w_nodes=4,
+              insights=preset == "default")  # fmt: skip
+    simulate(course, rider, physiology, constant_power_plan(course, 250.0))
