@@ -40,7 +40,7 @@ from sqlalchemy.exc import DBAPIError, OperationalError
 from sqlalchemy.orm import Session, sessionmaker
 
 from pacinglab.blobs import BlobStore
-from pacinglab.db.job_rows import DEFAULT_LEASE_S, JobRows
+from pacinglab.db.job_rows import DEFAULT_LEASE_S, JobRow, JobRows
 from pacinglab.errors import InputError, NotFound
 from pacinglab.jobs.claims import claim, claim_next
 from pacinglab.jobs.kinds import JobKind, job_kind, job_kinds
@@ -253,7 +253,7 @@ def _fail(context: JobContext, kind: JobKind[Any], row_id: int, reason: str) -> 
     return "failed"
 
 
-def _cancelled_or_none(context: JobContext, model: Any, row_id: int) -> str | None:
+def _cancelled_or_none(context: JobContext, model: type[JobRow], row_id: int) -> str | None:
     with context.session_factory() as db_session:
         row = db_session.get(model, row_id)
         return "cancelled" if row is not None and row.status == "cancelled" else None
@@ -284,7 +284,9 @@ def run_logged(context: JobContext, kind: JobKind[Any], row_id: int) -> str | No
         return outcome
 
 
-def _row_state(context: JobContext, model: Any, row_id: int) -> tuple[int, str | None] | None:
+def _row_state(
+    context: JobContext, model: type[JobRow], row_id: int
+) -> tuple[int, str | None] | None:
     """The row's attempts and stored error; None when it is gone or cannot be read (the end
     of a job is logged without it rather than the job failing on its log)."""
     try:
