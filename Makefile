@@ -54,11 +54,13 @@ test: lint browser
 	$(BIN)/python -m pytest -q
 
 # The quick loop while working: lint (with the copy check), then every test not marked slow
-# (tests/conftest.py marks the browser, fault and fuzz tests, the NLP reference and the wheel
-# install slow), with its time.
+# (tests/conftest.py says which: the browser, fault and fuzz tests, the NLP reference, the
+# wheel install, real servers, real files, the solver's accuracy sweeps, whole-ride analyses,
+# fresh interpreters and the PostgreSQL runs), on every core (pytest-xdist, a module per
+# worker), with its time.
 check: lint
-	@start=$$(date +%s); $(BIN)/python -m pytest -q -m "not slow"; status=$$?; \
-	  echo "make check: $$(( $$(date +%s) - start )) s"; exit $$status
+	@start=$$(date +%s); $(BIN)/python -m pytest -q -m "not slow" -n auto --dist loadfile; \
+	  status=$$?; echo "make check: $$(( $$(date +%s) - start )) s"; exit $$status
 
 bench: install
 	$(BIN)/python benchmarks/bench_readers.py

@@ -21,17 +21,52 @@ SLOW_MODULES = (
     "test_solver.py",
     "test_insights.py",
     "test_wheel_install.py",
+    "test_cli_operator.py",
+    "test_login_throttle.py",
+    "test_logs.py",
+    "test_solver_target_time.py",
+    "test_solver_constraints.py",
+    "test_solver_start.py",
+    "test_finish_band.py",
+    "test_speed_limits_once.py",
+    "test_plan_segments.py",
+    "test_descents.py",
+    "test_validation.py",
+    "test_virtual_elevation.py",
+    "test_fig10.py",
+    "test_replay.py",
+    "test_layers.py",
+    "test_warmup.py",
 )
-"""Test modules marked `slow`: the fuzzers, those against the shooting NLP reference, and the
-wheel built, installed in a new environment and served from it."""
+"""Test modules marked `slow`: the fuzzers; those against the shooting NLP reference; the
+wheel built, installed in a new environment and served from it; those that start `pacinglab
+serve` and talk to it over the network (the operator commands, the login throttle behind a
+proxy, the service's log lines); the solver's accuracy sweeps, dozens of DP solves each
+(targets, caps, start states, the finish band, corner limits, segmented plans); the analyses
+of whole simulated rides (validation, virtual elevation, Fig. 10, replay); and those that
+import the package in fresh interpreters (the layering, the compiled kernels' cache)."""
+SLOW_FIXTURES = ("shared_data",)
+"""A test that takes one of these fixtures is marked `slow`: it reads the real third-party
+files in ../shared/data (rides, courses and lab tests of whole hours)."""
+SLOW_PARAMETERS = ("postgresql",)
+"""A test run with one of these parameters is marked `slow`: `make check` runs the database
+tests on SQLite, `make test` on SQLite and on PostgreSQL."""
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Mark `slow` what `make check` leaves to `make test` (`SLOW_FOLDERS`, `SLOW_MODULES`)."""
+    """Mark `slow` what `make check` leaves to `make test`: `SLOW_FOLDERS`, `SLOW_MODULES`,
+    tests taking a fixture of `SLOW_FIXTURES` and runs with a parameter of `SLOW_PARAMETERS`."""
     slow = pytest.mark.slow
     for item in items:
         path = Path(str(item.fspath))
-        if path.name in SLOW_MODULES or any(part in SLOW_FOLDERS for part in path.parts):
+        callspec = getattr(item, "callspec", None)
+        parameters = set(callspec.id.split("-")) if callspec is not None else set()
+        if (
+            path.name in SLOW_MODULES
+            or any(part in SLOW_FOLDERS for part in path.parts)
+            or any(name in getattr(item, "fixturenames", ()) for name in SLOW_FIXTURES)
+            or parameters & set(SLOW_PARAMETERS)
+        ):
             item.add_marker(slow)
 
 
