@@ -4,8 +4,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from sqlalchemy.orm import Session
 
 from pacinglab.jobs.kinds import SOLVE_ADVICE, JobKind
@@ -14,7 +12,7 @@ from pacinglab.solves import service
 from pacinglab.solves.models import Solve
 
 
-def _solve(db_session: Session, job: RunningJob) -> dict[str, Any]:
+def _solve(db_session: Session, job: RunningJob) -> service.ComputedSolve:
     def progress(fraction: float) -> None:
         job.report_progress(
             fraction,
